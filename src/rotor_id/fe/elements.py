@@ -1,0 +1,248 @@
+"""Finite elements for planar bending of a rotor: each element kind owns its matrices.
+
+Every node carries two degrees of freedom, the lateral deflection ``w`` (m) and
+the section rotation ``theta`` (rad), in that order: node ``n`` owns global
+DOFs ``2n`` and ``2n + 1``. Element properties may be floats or CasADi
+expressions; the matrices come out as NumPy arrays for floats and as CasADi
+``SX`` otherwise, so the same code builds numeric and differentiable models.
+
+>>> beam = TimoshenkoBeam(nodes=(0, 1), length_m=1.0, bending_stiffness_n_m2=1.0,
+...                       shear_stiffness_n=None, mass_per_length_kg_m=420.0,
+...                       rotary_inertia_per_length_kg_m=0.0)
+>>> beam.mass_matrix()[0].round(6).tolist()      # Euler-Bernoulli consistent mass row: 156, 22L, 54, -13L
+[156.0, 22.0, 54.0, -13.0]
+>>> beam.stiffness_matrix()[1].tolist()
+[6.0, 4.0, -6.0, 2.0]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+
+__all__ = [
+    "DOFS_PER_NODE",
+    "node_dofs",
+    "TimoshenkoBeam",
+    "RigidDisc",
+    "TranslationalSpring",
+    "RotationalSpring",
+    "ElasticLayer",
+    "as_matrix",
+]
+
+DOFS_PER_NODE = 2
+
+
+def node_dofs(node: int) -> tuple[int, int]:
+    """Global DOF indices ``(w, theta)`` of a node."""
+    return (DOFS_PER_NODE * node, DOFS_PER_NODE * node + 1)
+
+
+def _is_symbolic(value: Any) -> bool:
+    return isinstance(value, (ca.SX, ca.MX, ca.DM))
+
+
+def as_matrix(entries: Sequence[Sequence[Any]]) -> np.ndarray | ca.SX:
+    """Nested lists of scalars -> NumPy array (all numeric) or CasADi ``SX``."""
+    if any(_is_symbolic(v) for row in entries for v in row):
+        return ca.vertcat(*[ca.horzcat(*[ca.SX(v) if not _is_symbolic(v) else v for v in row]) for row in entries])
+    return np.array(entries, dtype=float)
+
+
+@dataclass(frozen=True)
+class TimoshenkoBeam:
+    """Two-node planar Timoshenko beam with consistent mass and rotary inertia.
+
+    Interdependent interpolation (Friedman & Kosmatka 1993, Comput. Struct.
+    47:473): cubic deflection and quadratic rotation coupled through the shear
+    parameter ``phi = 12 EI / (kappa G A L^2)``; the stiffness matrix is exact
+    for a uniform beam in statics, and the mass matrix is consistent with the
+    same shape functions. ``shear_stiffness_n=None`` gives Euler-Bernoulli
+    (``phi = 0``); ``rotary_inertia_per_length_kg_m=0`` drops rotary inertia.
+
+    Attributes
+    ----------
+    nodes: global node indices (left, right).
+    length_m: element length L, m.
+    bending_stiffness_n_m2: EI, N m^2.
+    shear_stiffness_n: kappa G A, N, or ``None`` for no shear deformation.
+    mass_per_length_kg_m: rho A, kg/m.
+    rotary_inertia_per_length_kg_m: rho I (diametral), kg m.
+    """
+
+    nodes: tuple[int, int]
+    length_m: float
+    bending_stiffness_n_m2: Any
+    shear_stiffness_n: Any | None
+    mass_per_length_kg_m: Any
+    rotary_inertia_per_length_kg_m: Any = 0.0
+
+    def dofs(self) -> tuple[int, ...]:
+        return node_dofs(self.nodes[0]) + node_dofs(self.nodes[1])
+
+    @property
+    def shear_parameter(self) -> Any:
+        """phi = 12 EI / (kappa G A L^2), dimensionless (0 without shear deformation)."""
+        if self.shear_stiffness_n is None:
+            return 0.0
+        return 12.0 * self.bending_stiffness_n_m2 / (self.shear_stiffness_n * self.length_m**2)
+
+    def stiffness_entries(self) -> list[list[Any]]:
+        L, phi = self.length_m, self.shear_parameter
+        c = self.bending_stiffness_n_m2 / (L**3 * (1.0 + phi))
+        a, b = (4.0 + phi) * L**2, (2.0 - phi) * L**2
+        return [
+            [12.0 * c, 6.0 * L * c, -12.0 * c, 6.0 * L * c],
+            [6.0 * L * c, a * c, -6.0 * L * c, b * c],
+            [-12.0 * c, -6.0 * L * c, 12.0 * c, -6.0 * L * c],
+            [6.0 * L * c, b * c, -6.0 * L * c, a * c],
+        ]
+
+    def mass_entries(self) -> list[list[Any]]:
+        L, phi = self.length_m, self.shear_parameter
+        d = (1.0 + phi) ** 2
+        t = self.mass_per_length_kg_m * L / d
+        m1 = (13.0 / 35.0 + 7.0 / 10.0 * phi + phi**2 / 3.0) * t
+        m2 = (11.0 / 210.0 + 11.0 / 120.0 * phi + phi**2 / 24.0) * L * t
+        m3 = (9.0 / 70.0 + 3.0 / 10.0 * phi + phi**2 / 6.0) * t
+        m4 = (13.0 / 420.0 + 3.0 / 40.0 * phi + phi**2 / 24.0) * L * t
+        m5 = (1.0 / 105.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
+        m6 = (1.0 / 140.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
+        r = self.rotary_inertia_per_length_kg_m / (L * d)
+        r1 = 6.0 / 5.0 * r
+        r2 = (1.0 / 10.0 - phi / 2.0) * L * r
+        r3 = (2.0 / 15.0 + phi / 6.0 + phi**2 / 3.0) * L**2 * r
+        r4 = (-1.0 / 30.0 - phi / 6.0 + phi**2 / 6.0) * L**2 * r
+        return [
+            [m1 + r1, m2 + r2, m3 - r1, -m4 + r2],
+            [m2 + r2, m5 + r3, m4 - r2, -m6 + r4],
+            [m3 - r1, m4 - r2, m1 + r1, -m2 - r2],
+            [-m4 + r2, -m6 + r4, -m2 - r2, m5 + r3],
+        ]
+
+    def stiffness_matrix(self) -> np.ndarray | ca.SX:
+        """4x4 stiffness on (w1, theta1, w2, theta2), N/m, N, N m/rad."""
+        return as_matrix(self.stiffness_entries())
+
+    def mass_matrix(self) -> np.ndarray | ca.SX:
+        """4x4 consistent mass on (w1, theta1, w2, theta2), kg, kg m, kg m^2."""
+        return as_matrix(self.mass_entries())
+
+    def deflection_shape_functions(self, xi: np.ndarray, phi: float) -> np.ndarray:
+        """Deflection shape functions at ``xi = (x - x_left)/L``, shape (len(xi), 4).
+
+        ``phi`` is the numeric shear parameter (pass :attr:`shear_parameter`
+        evaluated at the model's parameter values).
+        """
+        xi = np.asarray(xi, dtype=float)
+        L, s = self.length_m, 1.0 / (1.0 + phi)
+        n1 = s * (1 - 3 * xi**2 + 2 * xi**3 + phi * (1 - xi))
+        n2 = s * L * (xi - 2 * xi**2 + xi**3 + 0.5 * phi * (xi - xi**2))
+        n3 = s * (3 * xi**2 - 2 * xi**3 + phi * xi)
+        n4 = s * L * (-(xi**2) + xi**3 + 0.5 * phi * (-xi + xi**2))
+        return np.stack([n1, n2, n3, n4], axis=-1)
+
+
+@dataclass(frozen=True)
+class RigidDisc:
+    """A rigid body held by one node, its centre of gravity ``offset_m`` along the axis.
+
+    The body's CG moves by ``w + offset * theta``, so the 2x2 mass matrix on
+    (w, theta) is ``[[m, m e], [m e, m e^2 + I_d]]`` with ``I_d`` the
+    diametral inertia about the body's own CG.
+    """
+
+    node: int
+    mass_kg: Any
+    diametral_inertia_kg_m2: Any = 0.0
+    offset_m: float = 0.0
+
+    def dofs(self) -> tuple[int, ...]:
+        return node_dofs(self.node)
+
+    def mass_entries(self) -> list[list[Any]]:
+        m, e, i_d = self.mass_kg, self.offset_m, self.diametral_inertia_kg_m2
+        return [[m, m * e], [m * e, m * e * e + i_d]]
+
+    def stiffness_entries(self) -> None:
+        return None
+
+    def mass_matrix(self) -> np.ndarray | ca.SX:
+        return as_matrix(self.mass_entries())
+
+
+@dataclass(frozen=True)
+class _TwoNodeSpring:
+    node_a: int
+    node_b: int
+    stiffness: Any
+    _component = 0  # 0: w, 1: theta
+
+    def dofs(self) -> tuple[int, ...]:
+        return (node_dofs(self.node_a)[self._component], node_dofs(self.node_b)[self._component])
+
+    def stiffness_entries(self) -> list[list[Any]]:
+        k = self.stiffness
+        return [[k, -k], [-k, k]]
+
+    def mass_entries(self) -> None:
+        return None
+
+    def stiffness_matrix(self) -> np.ndarray | ca.SX:
+        return as_matrix(self.stiffness_entries())
+
+
+@dataclass(frozen=True)
+class TranslationalSpring(_TwoNodeSpring):
+    """Spring between the deflections of two nodes; ``stiffness`` in N/m."""
+
+    _component = 0
+
+
+@dataclass(frozen=True)
+class RotationalSpring(_TwoNodeSpring):
+    """Spring between the rotations of two nodes; ``stiffness`` in N m/rad."""
+
+    _component = 1
+
+
+@dataclass(frozen=True)
+class ElasticLayer:
+    """A distributed translational interface between two parallel beam elements.
+
+    Stores ``U = 1/2 int_0^L k (w_b - w_a)^2 dx`` with ``k`` the stiffness per
+    unit length (N/m^2) and the relative deflection interpolated linearly
+    between the element ends. Only deflections are linked: the two beams'
+    sections stay free to rotate apart. DOF order: (w_a1, w_a2, w_b1, w_b2).
+    """
+
+    nodes_a: tuple[int, int]
+    nodes_b: tuple[int, int]
+    length_m: float
+    stiffness_per_length_n_m2: Any
+
+    def dofs(self) -> tuple[int, ...]:
+        w = lambda n: node_dofs(n)[0]  # noqa: E731
+        return (w(self.nodes_a[0]), w(self.nodes_a[1]), w(self.nodes_b[0]), w(self.nodes_b[1]))
+
+    def stiffness_entries(self) -> list[list[Any]]:
+        c = self.stiffness_per_length_n_m2 * self.length_m / 6.0
+        base = [[2.0, 1.0], [1.0, 2.0]]
+        rows = []
+        for i in range(4):
+            row = []
+            for j in range(4):
+                sign = 1.0 if (i < 2) == (j < 2) else -1.0
+                row.append(sign * base[i % 2][j % 2] * c)
+            rows.append(row)
+        return rows
+
+    def mass_entries(self) -> None:
+        return None
+
+    def stiffness_matrix(self) -> np.ndarray | ca.SX:
+        return as_matrix(self.stiffness_entries())

@@ -1,0 +1,149 @@
+"""Free-free modal analysis: ``K phi = lambda M phi``, rigid-body modes removed.
+
+Rigid-body modes are found by their shapes, not by a count: an eigenvector
+whose mass-weighted projection on the rigid motions (translation and
+rotation of the whole rotor) exceeds one half is rigid. The solve then checks
+that exactly the two planar rigid-body modes were found and that they are
+separated from the first elastic mode by a clear gap.
+
+>>> from rotor_id.geometry import Material, Rotor, ShaftSegment
+>>> from rotor_id.models import build_model
+>>> rotor = Rotor("bar", Material(2.1e11, 0.3, 7800.0), (ShaftSegment(1.0, 0.05),))
+>>> modes = solve_modes(build_model(rotor, "shaft"), n_modes=2)
+>>> modes.frequencies_hz.round(1).tolist()
+[229.5, 625.2]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import SolverError
+from ..models.base import FEModel
+
+__all__ = ["ModalResult", "solve_modes", "solve_eigenproblem", "RIGID_PROJECTION_THRESHOLD", "RIGID_GAP_RATIO"]
+
+#: A mode whose mass-weighted fraction in the rigid-body subspace exceeds this is rigid.
+RIGID_PROJECTION_THRESHOLD = 0.5
+#: The rigid modes' |lambda| must lie below this fraction of the first elastic lambda.
+RIGID_GAP_RATIO = 1e-3
+N_RIGID_PLANAR = 2
+
+
+@dataclass(frozen=True, eq=False)
+class ModalResult:
+    """Elastic free-free modes of a model at given parameter values.
+
+    Attributes
+    ----------
+    model: the :class:`FEModel` solved.
+    parameter_values: the parameters used, shape (n_parameters,).
+    eigenvalues: lambda = omega^2 of the elastic modes, ascending, shape (n_modes,), rad^2/s^2.
+    frequencies_hz: natural frequencies, shape (n_modes,), Hz.
+    shapes: mass-normalised eigenvectors (phi^T M phi = 1), shape (n_dof, n_modes);
+        sign fixed so the largest shaft deflection is positive.
+    rigid_eigenvalues: the two rigid-body eigenvalues found (numerically ~0), rad^2/s^2.
+    """
+
+    model: FEModel
+    parameter_values: np.ndarray
+    eigenvalues: np.ndarray
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray
+    rigid_eigenvalues: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.eigenvalues.size)
+
+    def deflection_at(self, positions_m: Any) -> np.ndarray:
+        """Shaft deflection of each mode at axial positions, shape (n_positions, n_modes).
+
+        Interpolated with each shaft element's own (Timoshenko) shape functions.
+        """
+        x = np.atleast_1d(np.asarray(positions_m, dtype=float))
+        model = self.model
+        mesh_x = model.mesh.x_m
+        if np.any(x < mesh_x[0] - 1e-12) or np.any(x > mesh_x[-1] + 1e-12):
+            raise ValueError(f"positions must lie on the shaft, 0 to {mesh_x[-1]!r} m")
+        phis = model.shaft_shear_parameters(self.parameter_values)
+        elem = np.clip(np.searchsorted(mesh_x, x, side="right") - 1, 0, model.mesh.n_elements - 1)
+        out = np.empty((x.size, self.n_modes))
+        for k, (xk, e) in enumerate(zip(x, elem)):
+            beam = model.shaft_beams[e]
+            xi = (xk - mesh_x[e]) / beam.length_m
+            n = beam.deflection_shape_functions(np.array([xi]), float(phis[e]))[0]
+            out[k] = n @ self.shapes[list(beam.dofs()), :]
+        return out
+
+
+def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_lowest`` eigenpairs of the symmetric-definite pencil (K, M), dense LAPACK."""
+    n = k.shape[0]
+    hi = min(n_lowest, n) - 1
+    try:
+        lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
+    except (np.linalg.LinAlgError, ValueError) as err:
+        raise SolverError(f"generalised eigenproblem failed: {err} (is the mass matrix positive definite?)") from err
+    return lam, vec
+
+
+def _rigid_fraction(vec: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.ndarray:
+    """Mass-weighted fraction of each column of ``vec`` lying in span(rigid), shape (n_vec,)."""
+    mr = m @ rigid
+    gram = rigid.T @ mr
+    coeff = np.linalg.solve(gram, mr.T @ vec)
+    proj_norm = np.einsum("ij,ij->j", coeff, gram @ coeff)
+    total = np.einsum("ij,ij->j", vec, m @ vec)
+    return proj_norm / total
+
+
+def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4) -> ModalResult:
+    """The ``n_modes`` lowest elastic free-free modes at parameter ``values`` (default: the defaults)."""
+    if n_modes < 1:
+        raise ValueError(f"n_modes must be at least 1, got {n_modes!r}")
+    p = model.check_values(values)
+    k, m = model.matrices(p)
+    return _modes_from_matrices(model, p, k, m, n_modes)
+
+
+def _modes_from_matrices(model: FEModel, p: np.ndarray, k: np.ndarray, m: np.ndarray, n_modes: int) -> ModalResult:
+    n_want = n_modes + N_RIGID_PLANAR + 2  # a margin in case a rigid mode sorts above an elastic one
+    if n_want > model.n_dof:
+        raise SolverError(f"model has {model.n_dof} DOFs: too few for {n_modes} elastic modes; refine the mesh")
+    lam, vec = solve_eigenproblem(k, m, n_want)
+    rigid_mask = _rigid_fraction(vec, m, model.rigid_body_modes()) > RIGID_PROJECTION_THRESHOLD
+    if int(rigid_mask.sum()) != N_RIGID_PLANAR:
+        raise SolverError(
+            f"found {int(rigid_mask.sum())} rigid-body modes by shape, expected {N_RIGID_PLANAR} "
+            f"(eigenvalues {lam[:4]}): the model is not a single free-free body"
+        )
+    lam_rigid, lam_el, vec_el = lam[rigid_mask], lam[~rigid_mask], vec[:, ~rigid_mask]
+    if lam_el.size < n_modes:
+        raise SolverError(f"only {lam_el.size} elastic modes available, {n_modes} asked")
+    lam_el, vec_el = lam_el[:n_modes], vec_el[:, :n_modes]
+    if np.max(np.abs(lam_rigid)) > RIGID_GAP_RATIO * lam_el[0]:
+        raise SolverError(
+            f"rigid-body eigenvalues {lam_rigid} are not separated from the first elastic one {lam_el[0]:.6g}: "
+            "the model has a near-mechanism (e.g. a link stiffness close to zero)"
+        )
+    if np.any(lam_el <= 0):
+        raise SolverError(f"non-positive elastic eigenvalue {lam_el.min():.6g}")
+    # mass-normalise (eigh already does, but be explicit) and fix signs deterministically
+    norms = np.sqrt(np.einsum("ij,ij->j", vec_el, m @ vec_el))
+    vec_el = vec_el / norms
+    w = vec_el[model.shaft_dofs(), :]
+    signs = np.sign(w[np.argmax(np.abs(w), axis=0), np.arange(w.shape[1])])
+    vec_el = vec_el * np.where(signs == 0, 1.0, signs)
+    return ModalResult(
+        model=model,
+        parameter_values=p,
+        eigenvalues=lam_el,
+        frequencies_hz=np.sqrt(lam_el) / (2.0 * np.pi),
+        shapes=vec_el,
+        rigid_eigenvalues=lam_rigid,
+    )

@@ -1,0 +1,66 @@
+"""Core models: each turns a rotor into a differentiable :class:`FEModel`.
+
+=============  ==========  ==================================================
+name           parameter   what the core is
+=============  ==========  ==================================================
+``shaft``      none        absent: the bare shaft and its discs (verification)
+``equivalent`` ``pt``      a thicker shaft plus lumped discs (paper Model 01)
+``api684``     none        a thicker shaft carrying the core's mass (Eq. 4)
+``unbranched`` ``E_core``  a hollow beam on the shaft's nodes (Model 02)
+``branched``   ``Kc``      a second beam on an elastic layer (Model 03)
+=============  ==========  ==================================================
+
+>>> from rotor_id.geometry import Material, Rotor, ShaftSegment
+>>> rotor = Rotor("bar", Material(2.1e11, 0.3, 7800.0), (ShaftSegment(1.0, 0.05),))
+>>> model = build_model(rotor, "shaft")
+>>> model.n_dof, round(model.total_mass_kg(), 4) == round(rotor.shaft_mass_kg, 4)
+(162, True)
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from ..errors import ModelError
+from ..geometry import Rotor
+from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from .branched import build_branched
+from .equivalent import build_api684, build_equivalent, pt_upper_bound
+from .shaft import build_shaft
+from .unbranched import build_unbranched
+
+__all__ = [
+    "FEModel",
+    "ModelAssembly",
+    "ModelOptions",
+    "Parameter",
+    "MODEL_BUILDERS",
+    "MODEL_NAMES",
+    "build_model",
+    "pt_upper_bound",
+]
+
+MODEL_BUILDERS: dict[str, Callable[[Rotor, ModelOptions], FEModel]] = {
+    "shaft": build_shaft,
+    "equivalent": build_equivalent,
+    "api684": build_api684,
+    "unbranched": build_unbranched,
+    "branched": build_branched,
+}
+MODEL_NAMES: tuple[str, ...] = tuple(MODEL_BUILDERS)
+
+
+def build_model(rotor: Rotor, name: str, options: ModelOptions | None = None, **option_overrides) -> FEModel:
+    """Build the named core model for ``rotor``.
+
+    ``option_overrides`` are :class:`ModelOptions` fields, e.g.
+    ``build_model(rotor, "branched", element_length_m=0.01)``.
+    """
+    if name not in MODEL_BUILDERS:
+        raise ModelError(f"unknown model {name!r}; expected one of {', '.join(MODEL_NAMES)}")
+    opts = options if options is not None else ModelOptions()
+    if option_overrides:
+        from dataclasses import replace
+
+        opts = replace(opts, **option_overrides)
+    return MODEL_BUILDERS[name](rotor, opts)

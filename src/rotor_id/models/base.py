@@ -1,0 +1,287 @@
+"""What every core model is: parameters, options, and a differentiable FE model.
+
+A model builder (one module per core model) turns a :class:`~rotor_id.geometry.Rotor`
+into an :class:`FEModel`: global stiffness ``K(p)`` and mass ``M(p)`` built from
+CasADi symbols ``p`` (one per :class:`Parameter`), compiled once into CasADi
+functions for the matrices and their exact parameter derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ModelError
+from ..fe.assembly import assemble
+from ..fe.elements import DOFS_PER_NODE, TimoshenkoBeam
+from ..fe.mesh import AxialMesh
+from ..fe.sections import SHEAR_FORMULAS, ShearFormula
+from ..geometry import Rotor
+
+__all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter, in SI units.
+
+    ``log_scale`` says the parameter spans decades and is best searched and
+    fitted in log space (``E_core``, ``Kc``).
+    """
+
+    name: str
+    unit: str
+    default: float
+    lower: float
+    upper: float
+    log_scale: bool = False
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower < self.upper):
+            raise ModelError(f"parameter {self.name}: bounds [{self.lower!r}, {self.upper!r}] are not an interval")
+        if self.log_scale and self.lower <= 0:
+            raise ModelError(f"parameter {self.name}: a log-scale parameter needs a positive lower bound")
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Modelling choices shared by all core models.
+
+    Attributes
+    ----------
+    element_length_m: target element size (``None``: shaft length / 80).
+    extra_nodes_m: additional node positions (e.g. accelerometer stations), m.
+    shear_formula: Timoshenko shear coefficient, ``"hutchinson"`` (2001) or ``"cowper"`` (1966).
+    shaft_shear: shear deformation in the shaft elements.
+    rotary_inertia: rotary inertia of beam sections (and of the equivalent model's core
+        discs, which stand in for core sections). Rings and discs keep theirs always.
+    core_shear: shear deformation in the core beam (unbranched, branched).
+    core_section: stiffness section of the core beam: ``"full"`` (bore to phi_CH) or
+        ``"yoke"`` (bore to phi_CO, the slotted teeth carrying no bending). The core's
+        mass is spread uniformly over the full annulus either way.
+    equivalent_formula: ``"eq1"`` phi_EQV = phi_E (1 + pt), or ``"eq2"``
+        phi_EQV = phi_E + (phi_CH - phi_E) pt (the paper's Eqs. 1 and 2).
+    """
+
+    element_length_m: float | None = None
+    extra_nodes_m: tuple[float, ...] = ()
+    shear_formula: ShearFormula = "hutchinson"
+    shaft_shear: bool = True
+    rotary_inertia: bool = True
+    core_shear: bool = True
+    core_section: Literal["full", "yoke"] = "full"
+    equivalent_formula: Literal["eq1", "eq2"] = "eq1"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "extra_nodes_m", tuple(float(x) for x in self.extra_nodes_m))
+        if self.shear_formula not in SHEAR_FORMULAS:
+            raise ModelError(f"shear_formula must be one of {SHEAR_FORMULAS}, got {self.shear_formula!r}")
+        if self.core_section not in ("full", "yoke"):
+            raise ModelError(f"core_section must be 'full' or 'yoke', got {self.core_section!r}")
+        if self.equivalent_formula not in ("eq1", "eq2"):
+            raise ModelError(f"equivalent_formula must be 'eq1' or 'eq2', got {self.equivalent_formula!r}")
+        if self.element_length_m is not None and not (
+            math.isfinite(self.element_length_m) and self.element_length_m > 0
+        ):
+            raise ModelError(f"element_length_m must be positive, got {self.element_length_m!r}")
+
+
+@dataclass
+class ModelAssembly:
+    """Mutable workspace of a model builder: nodes, elements, parameters.
+
+    Builders add nodes and elements, then call :meth:`finish`. Node ``i`` of
+    the shaft is global node ``i``; further beams (the branched model's core)
+    get nodes appended after the shaft's.
+    """
+
+    rotor: Rotor
+    options: ModelOptions
+    mesh: AxialMesh
+    parameters: list[Parameter] = field(default_factory=list)
+    symbols: list[ca.SX] = field(default_factory=list)
+    elements: list[Any] = field(default_factory=list)
+    shaft_beams: list[TimoshenkoBeam] = field(default_factory=list)
+    node_x_m: list[float] = field(default_factory=list)
+    node_groups: dict[str, tuple[int, ...]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.node_x_m:
+            self.node_x_m = list(self.mesh.x_m)
+            self.node_groups["shaft"] = tuple(range(self.mesh.n_nodes))
+
+    def add_parameter(self, parameter: Parameter) -> ca.SX:
+        """Register a parameter and return its CasADi symbol."""
+        if any(p.name == parameter.name for p in self.parameters):
+            raise ModelError(f"parameter {parameter.name!r} is defined twice")
+        sym = ca.SX.sym(parameter.name)
+        self.parameters.append(parameter)
+        self.symbols.append(sym)
+        return sym
+
+    def add_nodes(self, group: str, x_m: Sequence[float]) -> tuple[int, ...]:
+        start = len(self.node_x_m)
+        self.node_x_m.extend(float(x) for x in x_m)
+        ids = tuple(range(start, start + len(x_m)))
+        self.node_groups[group] = ids
+        return ids
+
+    def finish(self, name: str, expected_mass_kg: float) -> "FEModel":
+        n_dof = DOFS_PER_NODE * len(self.node_x_m)
+        k_sx, m_sx = assemble(self.elements, n_dof)
+        p_sx = ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
+        return FEModel(
+            name=name,
+            rotor=self.rotor,
+            options=self.options,
+            parameters=tuple(self.parameters),
+            mesh=self.mesh,
+            node_x_m=np.array(self.node_x_m),
+            node_groups=dict(self.node_groups),
+            shaft_beams=tuple(self.shaft_beams),
+            p_sx=p_sx,
+            stiffness_sx=k_sx,
+            mass_sx=m_sx,
+            expected_mass_kg=float(expected_mass_kg),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class FEModel:
+    """A built model: ``K(p)``, ``M(p)`` and their exact derivatives, for one rotor.
+
+    Attributes
+    ----------
+    name: model name (``"branched"``, ...).
+    rotor: the rotor it was built for.
+    options: the :class:`ModelOptions` used.
+    parameters: the free parameters, in the order of the vector ``p``.
+    mesh: the shaft's axial mesh; shaft node ``i`` sits at ``mesh.x_m[i]``.
+    node_x_m: axial position of every node (shaft first, then e.g. core), m.
+    node_groups: node indices per beam, e.g. ``{"shaft": ..., "core": ...}``.
+    shaft_beams: the shaft's elements, left to right (for shape interpolation).
+    p_sx, stiffness_sx, mass_sx: the CasADi symbols and sparse symbolic matrices,
+        for use inside a CasADi NLP.
+    expected_mass_kg: the mass the model must carry (the rotor's, or the bare shaft's).
+    """
+
+    name: str
+    rotor: Rotor
+    options: ModelOptions
+    parameters: tuple[Parameter, ...]
+    mesh: AxialMesh
+    node_x_m: np.ndarray
+    node_groups: dict[str, tuple[int, ...]]
+    shaft_beams: tuple[TimoshenkoBeam, ...]
+    p_sx: ca.SX
+    stiffness_sx: ca.SX
+    mass_sx: ca.SX
+    expected_mass_kg: float
+
+    def __post_init__(self) -> None:
+        p = self.p_sx
+        k_nz, m_nz = self.stiffness_sx.nonzeros(), self.mass_sx.nonzeros()
+        k_nz = ca.vertcat(*k_nz) if k_nz else ca.SX(0, 1)
+        m_nz = ca.vertcat(*m_nz) if m_nz else ca.SX(0, 1)
+        phis = [b.shear_parameter for b in self.shaft_beams]
+        object.__setattr__(self, "_values_fn", ca.Function("km_nz", [p], [k_nz, m_nz]))
+        object.__setattr__(
+            self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.jacobian(k_nz, p), ca.jacobian(m_nz, p)])
+        )
+        object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX) else v for v in phis])]))
+        object.__setattr__(self, "_k_pattern", self.stiffness_sx.sparsity().get_triplet())
+        object.__setattr__(self, "_m_pattern", self.mass_sx.sparsity().get_triplet())
+
+    # --------------------------------------------------------------- sizes
+    @property
+    def n_dof(self) -> int:
+        return int(self.stiffness_sx.size1())
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.parameters)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    # ---------------------------------------------------------- parameters
+    def default_values(self) -> np.ndarray:
+        """The parameters' default values, shape (n_parameters,)."""
+        return np.array([p.default for p in self.parameters], dtype=float)
+
+    def check_values(self, values: Any = None) -> np.ndarray:
+        """Validate a parameter vector (``None``: the defaults); returns a float array.
+
+        Raises :class:`ModelError` naming the parameter that is non-finite or out of bounds.
+        """
+        if values is None:
+            return self.default_values()
+        p = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+        if p.size != self.n_parameters:
+            names = ", ".join(self.parameter_names) or "none"
+            raise ModelError(f"model {self.name!r} takes {self.n_parameters} parameter(s) ({names}), got {p.size}")
+        for spec, v in zip(self.parameters, p):
+            if not math.isfinite(v):
+                raise ModelError(f"parameter {spec.name} must be finite, got {v!r}")
+            if not spec.lower <= v <= spec.upper:
+                raise ModelError(
+                    f"parameter {spec.name} = {v!r} {spec.unit} is outside its bounds "
+                    f"[{spec.lower!r}, {spec.upper!r}] for rotor {self.rotor.name!r}"
+                )
+        return p
+
+    # ------------------------------------------------------------ matrices
+    def _dense(self, pattern: tuple[list[int], list[int]], nz: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.n_dof, self.n_dof))
+        rows, cols = pattern
+        np.add.at(out, (np.asarray(rows, dtype=int), np.asarray(cols, dtype=int)), nz)
+        return out
+
+    def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
+        p = self.check_values(values)
+        k_nz, m_nz = self._values_fn(p)
+        return self._dense(self._k_pattern, np.array(k_nz).ravel()), self._dense(self._m_pattern, np.array(m_nz).ravel())
+
+    def matrix_derivatives(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ``(dK/dp, dM/dp)``, each of shape (n_parameters, n_dof, n_dof)."""
+        p = self.check_values(values)
+        dk, dm = self._jacobian_fn(p)
+        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        return (
+            np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]) if self.n_parameters else np.zeros((0, self.n_dof, self.n_dof)),
+            np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]) if self.n_parameters else np.zeros((0, self.n_dof, self.n_dof)),
+        )
+
+    def shaft_shear_parameters(self, values: Any = None) -> np.ndarray:
+        """Shear parameter phi of each shaft element at the parameter values, shape (n_elements,)."""
+        return np.array(self._phi_fn(self.check_values(values))).ravel()
+
+    # ------------------------------------------------------------- physics
+    def rigid_body_modes(self) -> np.ndarray:
+        """Free-free rigid-body motions, shape (n_dof, 2): translation, rotation about x = 0."""
+        r = np.zeros((self.n_dof, 2))
+        r[0::2, 0] = 1.0
+        r[0::2, 1] = self.node_x_m
+        r[1::2, 1] = 1.0
+        return r
+
+    def total_mass_kg(self, values: Any = None) -> float:
+        """Mass carried by the model, ``t^T M t`` for the unit rigid translation ``t``, kg."""
+        _, m = self.matrices(values)
+        t = self.rigid_body_modes()[:, 0]
+        return float(t @ m @ t)
+
+    def shaft_dofs(self) -> np.ndarray:
+        """Global DOF indices of the shaft's deflections, in node order."""
+        return DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
+
+    def __repr__(self) -> str:
+        names = ", ".join(self.parameter_names) or "no parameters"
+        return f"FEModel({self.name!r}, rotor={self.rotor.name!r}, {self.n_dof} DOFs, {names})"

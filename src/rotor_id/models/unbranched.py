@@ -1,0 +1,43 @@
+"""Model 02, unbranched: a hollow core beam superimposed on the shaft, same nodes.
+
+Under the core, each shaft element gets a second beam on the same two nodes
+with Young's modulus ``E_core`` (the parameter), the shaft's Poisson ratio,
+the stiffness section per ``options.core_section``, and the core's mass
+spread uniformly (see :func:`~rotor_id.models.common.core_beam`). Both beams
+share deflection and section rotation at every node.
+"""
+
+from __future__ import annotations
+
+from ..fe.mesh import rotor_mesh
+from ..geometry import Rotor
+from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from .common import add_discs, add_rings, add_shaft, core_beam, core_element_indices, require_core
+
+__all__ = ["build_unbranched", "E_CORE_DEFAULT_PA"]
+
+E_CORE_DEFAULT_PA = 12.0e9  # paper Table 5, average
+
+
+def build_unbranched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEModel:
+    """Model 02 with parameter ``E_core`` (Pa, fitted in log scale)."""
+    require_core(rotor, "unbranched")
+    asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
+    e_core = asm.add_parameter(
+        Parameter(
+            name="E_core",
+            unit="Pa",
+            default=E_CORE_DEFAULT_PA,
+            lower=1.0e7,
+            upper=5.0 * rotor.material.youngs_modulus_pa,
+            log_scale=True,
+            description="Young's modulus of the core beam",
+        )
+    )
+    add_shaft(asm)
+    x = asm.mesh.x_m
+    for e in core_element_indices(asm):
+        asm.elements.append(core_beam(rotor, options, (e, e + 1), float(x[e + 1] - x[e]), e_core))
+    add_rings(asm, asm.mesh.node_at)
+    add_discs(asm)
+    return asm.finish("unbranched", rotor.total_mass_kg)
