@@ -1,0 +1,26 @@
+"""Readers and writers for the exchange formats of ``shared/formats.md``.
+
+- rotor geometry, TOML: :func:`load_rotor`, :func:`load_rotors`, :func:`dumps_rotor`, :func:`write_rotor_toml`
+  (and :func:`loads_rotor` for text);
+- measured natural frequencies, CSV: :func:`load_modes` -> :class:`MeasuredModes`;
+- measured mode shapes, CSV: :func:`load_shapes` -> :class:`MeasuredShapes`.
+
+Every malformed input raises :class:`~rotor_id.errors.InputError` naming the
+file and the key or row; input files are never modified.
+"""
+
+from .modes_csv import MeasuredModes, load_modes
+from .rotor_toml import dumps_rotor, load_rotor, load_rotors, loads_rotor, write_rotor_toml
+from .shapes_csv import MeasuredShapes, load_shapes
+
+__all__ = [
+    "load_rotor",
+    "loads_rotor",
+    "load_rotors",
+    "dumps_rotor",
+    "write_rotor_toml",
+    "load_modes",
+    "MeasuredModes",
+    "load_shapes",
+    "MeasuredShapes",
+]

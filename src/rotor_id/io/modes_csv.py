@@ -1,0 +1,191 @@
+"""Measured natural frequencies as CSV (``shared/formats.md`` section 2).
+
+Columns: ``mode`` and ``frequency_hz`` (required), ``rotor`` and ``std_hz``
+(optional); any other column is an error naming it. Frequencies in Hz,
+free-free, non-rotating. A UTF-8 byte-order mark is tolerated (stripped) and
+whitespace around cells is ignored. Row numbers in messages are 1-based line
+numbers of the file (the header is row 1).
+
+>>> import tempfile, pathlib
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = pathlib.Path(tmp) / "modes.csv"
+...     _ = path.write_text("rotor,mode,frequency_hz,std_hz\\nR1,2,1203,\\nR1,1,688,5\\nR1,3,-,\\n")
+...     modes = load_modes(path)["R1"]
+>>> modes.labels, modes.frequencies_hz.tolist(), modes.std_hz.tolist()
+((1, 2), [688.0, 1203.0], [5.0, nan])
+>>> modes.notes[0].startswith("row 4: mode 3")
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from . import _csv
+
+__all__ = ["MeasuredModes", "load_modes"]
+
+_REQUIRED = ("mode", "frequency_hz")
+_OPTIONAL = ("rotor", "std_hz")
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredModes:
+    """The measured natural frequencies of one rotor.
+
+    ``labels`` are the test's mode labels (positive integers, not a promise of
+    pairing with the model's mode of that number); ``frequencies_hz`` and
+    ``std_hz`` (Hz) are read-only arrays aligned with them. ``std_hz`` is NaN
+    where the file gives no uncertainty: the documented default is applied by
+    the fitting code, not here. ``notes`` records rows skipped as not measured.
+    """
+
+    rotor: str | None
+    labels: tuple[int, ...]
+    frequencies_hz: np.ndarray
+    std_hz: np.ndarray | None = None
+    source: str | None = None
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        labels = tuple(int(label) for label in self.labels)
+        freqs = _csv.read_only(self.frequencies_hz)
+        std = _csv.read_only(np.full(len(labels), np.nan) if self.std_hz is None else self.std_hz)
+        if not len(labels) == freqs.size == std.size:
+            raise InputError(
+                f"labels, frequencies_hz and std_hz differ in length ({len(labels)}, {freqs.size}, {std.size})",
+                file=self.source,
+            )
+        if len(set(labels)) != len(labels) or any(label <= 0 for label in labels):
+            raise InputError(f"mode labels must be distinct positive integers, got {labels}", file=self.source)
+        if not np.all(np.isfinite(freqs) & (freqs > 0)):
+            raise InputError("frequencies_hz must be finite and positive", file=self.source)
+        if not np.all(np.isnan(std) | (np.isfinite(std) & (std > 0))):
+            raise InputError("std_hz must be NaN (not given) or finite and positive", file=self.source)
+        object.__setattr__(self, "labels", labels)
+        object.__setattr__(self, "frequencies_hz", freqs)
+        object.__setattr__(self, "std_hz", std)
+        object.__setattr__(self, "notes", tuple(self.notes))
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MeasuredModes):
+            return NotImplemented
+        return (
+            (self.rotor, self.labels, self.source, self.notes) == (other.rotor, other.labels, other.source, other.notes)
+            and np.array_equal(self.frequencies_hz, other.frequencies_hz)
+            and np.array_equal(self.std_hz, other.std_hz, equal_nan=True)
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # holds arrays
+
+    def with_rotor(self, name: str) -> "MeasuredModes":
+        """The same measurements attributed to rotor ``name``."""
+        return dataclasses.replace(self, rotor=name)
+
+
+@dataclass
+class _Collected:
+    """Rows of one rotor gathered while reading."""
+
+    modes: dict[int, tuple[float, float]] = dataclasses.field(default_factory=dict)
+    notes: list[str] = dataclasses.field(default_factory=list)
+
+
+def _parse_std(row: _csv.Row, label: str) -> float:
+    """``std_hz``: empty or ``-`` -> NaN (not given), else finite and positive, Hz."""
+    if row.cells.get("std_hz", "") in _csv.NOT_MEASURED:
+        return math.nan
+    value = _csv.parse_number(row, "std_hz", label)
+    if value <= 0.0:
+        raise InputError(f"column 'std_hz': must be positive, got {row.cells['std_hz']!r}", file=label, field=row.field)
+    return value
+
+
+def _parse_frequency(row: _csv.Row, label: str) -> float | None:
+    """``frequency_hz`` in Hz, or ``None`` for ``-``/empty (not measured)."""
+    cell = row.cells["frequency_hz"]
+    if cell in _csv.NOT_MEASURED:
+        return None
+    try:
+        value = _csv.parse_number(row, "frequency_hz", label)
+    except InputError as err:
+        raise InputError(err.message + " (write '-' or leave it empty if not measured)", file=label, field=row.field) from None
+    if value <= 0.0:
+        raise InputError(f"column 'frequency_hz': must be positive, got {cell!r}", file=label, field=row.field)
+    return value
+
+
+def _collect(rows: list[_csv.Row], default_rotor: str | None, label: str) -> dict[str, _Collected]:
+    """Validate every row and gather them by rotor; duplicates are errors naming both rows."""
+    out: dict[str, _Collected] = {}
+    first_row: dict[tuple[str, int], int] = {}
+    for row in rows:
+        name = _csv.row_rotor(row, default_rotor, label)
+        mode = _csv.parse_label(row, label)
+        freq = _parse_frequency(row, label)
+        std = _parse_std(row, label)
+        if (name, mode) in first_row:
+            raise InputError(
+                f"duplicate mode {mode} of rotor {name!r}: row {first_row[name, mode]} gives it already",
+                file=label,
+                field=row.field,
+            )
+        first_row[name, mode] = row.line
+        got = out.setdefault(name, _Collected())
+        if freq is None:
+            shown = "'-'" if row.cells["frequency_hz"] else "empty"
+            got.notes.append(f"row {row.line}: mode {mode} of rotor {name!r} not measured ({shown} frequency), skipped")
+        else:
+            got.modes[mode] = (freq, std)
+    return out
+
+
+def _build(name: str, got: _Collected, label: str) -> MeasuredModes:
+    labels = tuple(sorted(got.modes))
+    return MeasuredModes(
+        rotor=name,
+        labels=labels,
+        frequencies_hz=np.array([got.modes[m][0] for m in labels]),
+        std_hz=np.array([got.modes[m][1] for m in labels]),
+        source=label,
+        notes=tuple(got.notes),
+    )
+
+
+def load_modes(path: str | os.PathLike[str], rotor: str | None = None) -> dict[str, MeasuredModes]:
+    """Read a measured-modes CSV into ``{rotor name: MeasuredModes}``; the file is only read.
+
+    ``load_modes(path)`` returns every rotor of the file, which then needs a
+    ``rotor`` column. ``load_modes(path, rotor="X")`` returns ``{"X": ...}``
+    only: with a ``rotor`` column, X must be in the file and rows of other
+    rotors are left out (though still checked); without one, every row is
+    X's (pass the geometry's ``name``). Modes are sorted by label.
+
+    Errors (:class:`InputError`, naming the file and ``row N`` and the column):
+    a missing ``mode``/``frequency_hz`` column or any unknown column; a label
+    that is not a positive integer; a frequency that is text, zero, negative,
+    NaN or inf; a ``std_hz`` that is given but not finite and positive; a
+    duplicate (rotor, mode). A frequency of ``-`` or an empty cell means "not
+    measured": the row is skipped with a note in :attr:`MeasuredModes.notes`.
+    An empty ``std_hz`` (or ``-``) is NaN, to be replaced by the fitting
+    code's documented default.
+    """
+    label = str(path)
+    header, rows = _csv.read_rows(path, _REQUIRED, _OPTIONAL)
+    if "rotor" not in header and rotor is None:
+        raise InputError(
+            "the file has no 'rotor' column: add one, or pass rotor=<the geometry's name>", file=label, field="row 1"
+        )
+    collected = _collect(rows, rotor, label)
+    _csv.check_requested_rotor(list(collected), rotor, label)
+    names = [rotor] if rotor is not None else list(collected)
+    return {name: _build(name, collected[name], label) for name in names}

@@ -1,0 +1,450 @@
+"""Rotor geometry as TOML (``shared/formats.md`` section 1): read and write.
+
+:func:`load_rotor` reads one file and enforces every rule of the format; a
+malformed file raises :class:`~rotor_id.errors.InputError` naming the file and
+the dotted key (``shaft.segments[1].outer_diameter_m``). Unknown keys are
+refused (they are usually typos such as ``lenght_m``). Valid but implausible
+values (millimetres written as metres, ...) give an
+:class:`~rotor_id.errors.ImplausibleValueWarning`. :func:`dumps_rotor` and
+:func:`write_rotor_toml` write a file that reads back to an equal rotor.
+All values are SI: m, kg, Pa, kg/m^3, kg m^2.
+
+>>> import tempfile, pathlib
+>>> from rotor_id.geometry import Material, Rotor, ShaftSegment
+>>> steel = Material(youngs_modulus_pa=2.05e11, poisson_ratio=0.29, density_kg_m3=7850.0)
+>>> rotor = Rotor(name="demo", material=steel, segments=(ShaftSegment(0.5, 0.05),))
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = write_rotor_toml(rotor, pathlib.Path(tmp) / "demo.toml")
+...     load_rotor(path) == rotor
+True
+"""
+
+from __future__ import annotations
+
+import datetime
+import difflib
+import math
+import os
+import tempfile
+import tomllib
+import warnings
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import ImplausibleValueWarning, InputError
+from ..geometry import Core, Disc, Material, Ring, Rotor, ShaftSegment, plausibility_warnings
+
+__all__ = ["load_rotor", "loads_rotor", "load_rotors", "dumps_rotor", "write_rotor_toml"]
+
+
+# =================================================================== writing
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # read once at import: os.umask can only be read by setting it
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string, with quotes, backslashes and control characters escaped."""
+    escapes = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+    out = []
+    for ch in text:
+        if ch in escapes:
+            out.append(escapes[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_float(value: float) -> str:
+    """A finite number as a TOML float written with ``repr`` (round-trips exactly)."""
+    value = float(value)
+    if not math.isfinite(value):  # a validated Rotor never holds one
+        raise ValueError(f"cannot write the non-finite value {value!r}")
+    return repr(value)
+
+
+def _key_lines(pairs: Iterable[tuple[str, float | None]]) -> list[str]:
+    """``key = value`` lines for numeric pairs; ``None`` values (optional, unset) are left out."""
+    return [f"{key} = {_toml_float(value)}" for key, value in pairs if value is not None]
+
+
+def dumps_rotor(rotor: Rotor) -> str:
+    """The rotor as TOML text in the layout of ``formats.md``; :func:`loads_rotor` reads it back equal.
+
+    Floats are written with ``repr`` so they round-trip exactly; optional keys
+    left unset (``None``) are omitted, so they resolve the same way on reading.
+    ``rotor.source`` is not written.
+    """
+    lines = [f"name = {_toml_string(rotor.name)}"]
+    if rotor.note:
+        lines.append(f"note = {_toml_string(rotor.note)}")
+    mat = rotor.material
+    lines += ["", "[shaft.material]"] + _key_lines(
+        [
+            ("youngs_modulus_pa", mat.youngs_modulus_pa),
+            ("poisson_ratio", mat.poisson_ratio),
+            ("density_kg_m3", mat.density_kg_m3),
+        ]
+    )
+    for seg in rotor.segments:
+        lines += ["", "[[shaft.segments]]"] + _key_lines(
+            [
+                ("length_m", seg.length_m),
+                ("outer_diameter_m", seg.outer_diameter_m),
+                ("inner_diameter_m", seg.inner_diameter_m),
+            ]
+        )
+    if rotor.core is not None:
+        core = rotor.core
+        lines += ["", "[core]"] + _key_lines(
+            [
+                ("start_m", core.start_m),
+                ("length_m", core.length_m),
+                ("outer_diameter_m", core.outer_diameter_m),
+                ("inner_diameter_m", core.inner_diameter_m),
+                ("yoke_diameter_m", core.yoke_diameter_m),
+                ("mass_kg", core.mass_kg),
+            ]
+        )
+    for ring in rotor.rings:
+        lines += ["", "[[rings]]", f"side = {_toml_string(ring.side)}"] + _key_lines(
+            [
+                ("length_m", ring.length_m),
+                ("outer_diameter_m", ring.outer_diameter_m),
+                ("inner_diameter_m", ring.inner_diameter_m),
+                ("mass_kg", ring.mass_kg),
+                ("cg_offset_m", ring.cg_offset_m),
+            ]
+        )
+    for disc in rotor.discs:
+        lines += ["", "[[discs]]"] + _key_lines(
+            [
+                ("position_m", disc.position_m),
+                ("mass_kg", disc.mass_kg),
+                ("diametral_inertia_kg_m2", disc.diametral_inertia_kg_m2),
+                ("polar_inertia_kg_m2", disc.polar_inertia_kg_m2),
+            ]
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_rotor_toml(rotor: Rotor, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
+    """Write :func:`dumps_rotor` text to ``path`` atomically; return the path.
+
+    The text goes to a temporary file in the same folder, which then replaces
+    ``path`` in one step, so a reader never sees a half-written file. An
+    existing ``path`` is refused with :class:`InputError` unless ``overwrite=True``.
+    """
+    path = Path(path)
+    text = dumps_rotor(rotor)
+    if path.exists() and not overwrite:
+        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            os.chmod(tmp_name, _new_file_mode(path))  # mkstemp makes it private (0600)
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _move_into_place(tmp_name, path, overwrite)
+    finally:
+        if os.path.exists(tmp_name):
+            os.unlink(tmp_name)
+    return path
+
+
+def _new_file_mode(path: Path) -> int:
+    """Permission bits for the written file: those of the file replaced, else 0666 less the umask."""
+    try:
+        return path.stat().st_mode & 0o777
+    except OSError:
+        return 0o666 & ~_UMASK
+
+
+def _move_into_place(tmp_name: str, path: Path, overwrite: bool) -> None:
+    """Rename ``tmp_name`` to ``path``; without ``overwrite`` an existing ``path`` is never replaced."""
+    if overwrite:
+        os.replace(tmp_name, path)
+        return
+    try:
+        os.link(tmp_name, path)  # atomic, and fails if path appeared meanwhile
+    except FileExistsError:
+        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
+    except OSError:  # hard links unsupported here: best effort
+        if path.exists():
+            raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
+        os.replace(tmp_name, path)
+
+
+# =================================================================== reading
+_TYPE_NAMES = {
+    str: "a string",
+    bool: "a boolean",
+    int: "an integer",
+    float: "a float",
+    list: "an array",
+    dict: "a table",
+    datetime.datetime: "a date-time",
+    datetime.date: "a date",
+    datetime.time: "a time",
+}
+
+_TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs")
+_SHAFT_KEYS = ("material", "segments")
+_MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
+_SEGMENT_KEYS = ("length_m", "outer_diameter_m", "inner_diameter_m")
+_CORE_KEYS = ("start_m", "length_m", "outer_diameter_m", "inner_diameter_m", "yoke_diameter_m", "mass_kg")
+_RING_KEYS = ("side", "length_m", "outer_diameter_m", "inner_diameter_m", "mass_kg", "cg_offset_m")
+_DISC_KEYS = ("position_m", "mass_kg", "diametral_inertia_kg_m2", "polar_inertia_kg_m2")
+
+
+def _type_name(value: Any) -> str:
+    return _TYPE_NAMES.get(type(value), type(value).__name__)
+
+
+def _join(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
+
+
+def _missing(field: str) -> InputError:
+    return InputError("required key is missing", field=field)
+
+
+def _reject_unknown(table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+    """Refuse any key of ``table`` not in ``allowed``, suggesting the closest allowed key."""
+    for key in table:
+        if key in allowed:
+            continue
+        close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]!r}?" if close else "allowed: " + ", ".join(allowed)
+        raise InputError(f"unknown key {key!r} ({hint})", field=_join(prefix, key))
+
+
+def _number(table: Mapping[str, Any], key: str, prefix: str, *, required: bool = True, default: float | None = None) -> float | None:
+    """A finite number (TOML integer or float) as ``float``; ``default`` when optional and absent."""
+    field = _join(prefix, key)
+    if key not in table:
+        if required:
+            raise _missing(field)
+        return default
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"must be a number, got {_type_name(value)} {value!r}", field=field)
+    value = float(value)
+    if not math.isfinite(value):
+        raise InputError(f"must be finite, got {value!r}", field=field)
+    return value
+
+
+def _string(table: Mapping[str, Any], key: str, prefix: str, *, required: bool = True, default: str | None = None) -> str | None:
+    """A TOML string; ``default`` when optional and absent."""
+    field = _join(prefix, key)
+    if key not in table:
+        if required:
+            raise _missing(field)
+        return default
+    value = table[key]
+    if not isinstance(value, str):
+        raise InputError(f"must be a string, got {_type_name(value)} {value!r}", field=field)
+    return value
+
+
+def _table(parent: Mapping[str, Any], key: str, prefix: str, *, required: bool) -> dict[str, Any] | None:
+    """The sub-table ``[prefix.key]``, or ``None`` when optional and absent."""
+    field = _join(prefix, key)
+    if key not in parent:
+        if required:
+            raise _missing(field)
+        return None
+    value = parent[key]
+    if not isinstance(value, dict):
+        raise InputError(f"must be a table [{field}], got {_type_name(value)} {value!r}", field=field)
+    return value
+
+
+def _array_of_tables(parent: Mapping[str, Any], key: str, prefix: str, *, required: bool) -> list[dict[str, Any]]:
+    """The array of tables ``[[prefix.key]]``; empty when optional and absent."""
+    field = _join(prefix, key)
+    if key not in parent:
+        if required:
+            raise _missing(field)
+        return []
+    value = parent[key]
+    if not isinstance(value, list) or not all(isinstance(item, dict) for item in value):
+        raise InputError(f"must be an array of tables [[{field}]], got {_type_name(value)}", field=field)
+    return value
+
+
+def _read_material(shaft: Mapping[str, Any]) -> Material:
+    prefix = "shaft.material"
+    table = _table(shaft, "material", "shaft", required=True)
+    _reject_unknown(table, _MATERIAL_KEYS, prefix)
+    return Material(**{key: _number(table, key, prefix) for key in _MATERIAL_KEYS})
+
+
+def _read_segments(shaft: Mapping[str, Any]) -> tuple[ShaftSegment, ...]:
+    segments = []
+    for i, table in enumerate(_array_of_tables(shaft, "segments", "shaft", required=True)):
+        prefix = f"shaft.segments[{i}]"
+        _reject_unknown(table, _SEGMENT_KEYS, prefix)
+        segments.append(
+            ShaftSegment(
+                length_m=_number(table, "length_m", prefix),
+                outer_diameter_m=_number(table, "outer_diameter_m", prefix),
+                inner_diameter_m=_number(table, "inner_diameter_m", prefix, required=False, default=0.0),
+            )
+        )
+    return tuple(segments)
+
+
+def _read_core(data: Mapping[str, Any]) -> Core | None:
+    table = _table(data, "core", "", required=False)
+    if table is None:
+        return None
+    _reject_unknown(table, _CORE_KEYS, "core")
+    return Core(
+        start_m=_number(table, "start_m", "core"),
+        length_m=_number(table, "length_m", "core"),
+        outer_diameter_m=_number(table, "outer_diameter_m", "core"),
+        mass_kg=_number(table, "mass_kg", "core"),
+        inner_diameter_m=_number(table, "inner_diameter_m", "core", required=False),
+        yoke_diameter_m=_number(table, "yoke_diameter_m", "core", required=False),
+    )
+
+
+def _read_rings(data: Mapping[str, Any]) -> tuple[Ring, ...]:
+    rings = []
+    for i, table in enumerate(_array_of_tables(data, "rings", "", required=False)):
+        prefix = f"rings[{i}]"
+        _reject_unknown(table, _RING_KEYS, prefix)
+        rings.append(
+            Ring(
+                side=_string(table, "side", prefix),
+                length_m=_number(table, "length_m", prefix),
+                outer_diameter_m=_number(table, "outer_diameter_m", prefix),
+                mass_kg=_number(table, "mass_kg", prefix),
+                cg_offset_m=_number(table, "cg_offset_m", prefix),
+                inner_diameter_m=_number(table, "inner_diameter_m", prefix, required=False),
+            )
+        )
+    return tuple(rings)
+
+
+def _read_discs(data: Mapping[str, Any]) -> tuple[Disc, ...]:
+    discs = []
+    for i, table in enumerate(_array_of_tables(data, "discs", "", required=False)):
+        prefix = f"discs[{i}]"
+        _reject_unknown(table, _DISC_KEYS, prefix)
+        discs.append(
+            Disc(
+                position_m=_number(table, "position_m", prefix),
+                mass_kg=_number(table, "mass_kg", prefix),
+                diametral_inertia_kg_m2=_number(table, "diametral_inertia_kg_m2", prefix, required=False, default=0.0),
+                polar_inertia_kg_m2=_number(table, "polar_inertia_kg_m2", prefix, required=False, default=0.0),
+            )
+        )
+    return tuple(discs)
+
+
+def _rotor_from_data(data: Mapping[str, Any], source: str | None) -> Rotor:
+    """Build (and so validate) the Rotor from parsed TOML; errors carry the dotted key."""
+    _reject_unknown(data, _TOP_KEYS, "")
+    name = _string(data, "name", "")
+    note = _string(data, "note", "", required=False, default="")
+    shaft = _table(data, "shaft", "", required=True)
+    _reject_unknown(shaft, _SHAFT_KEYS, "shaft")
+    return Rotor(
+        name=name,
+        material=_read_material(shaft),
+        segments=_read_segments(shaft),
+        core=_read_core(data),
+        rings=_read_rings(data),
+        discs=_read_discs(data),
+        note=note,
+        source=source,
+    )
+
+
+def _parse(text: str, label: str) -> dict[str, Any]:
+    if not text.strip():
+        raise InputError("the file is empty", file=label)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:  # its message ends "(at line N, column M)"
+        raise InputError(f"TOML syntax error: {err}", file=label) from None
+    if not data:
+        raise InputError("the file holds no keys (only comments or blank lines)", file=label)
+    return data
+
+
+def _warn_implausible(rotor: Rotor, label: str, stacklevel: int) -> None:
+    for field, msg in plausibility_warnings(rotor):
+        warnings.warn(f"{label}: {field}: {msg}", ImplausibleValueWarning, stacklevel=stacklevel + 1)
+
+
+def loads_rotor(text: str, *, source: str | None = None) -> Rotor:
+    """A validated :class:`Rotor` from TOML text; ``source`` names it in messages (default ``"<string>"``).
+
+    Same rules, errors and warnings as :func:`load_rotor`.
+    """
+    return _loads_rotor(text, source, stacklevel=3)
+
+
+def _loads_rotor(text: str, source: str | None, stacklevel: int) -> Rotor:
+    """:func:`loads_rotor`; ``stacklevel`` points warnings at the public caller."""
+    label = "<string>" if source is None else str(source)
+    data = _parse(text, label)
+    try:
+        rotor = _rotor_from_data(data, source)
+    except InputError as err:
+        raise (err if err.file else err.with_file(label)) from None
+    _warn_implausible(rotor, label, stacklevel)
+    return rotor
+
+
+def load_rotor(path: str | os.PathLike[str]) -> Rotor:
+    """Read and validate one rotor TOML file (``formats.md`` section 1); the file is only read.
+
+    Raises :class:`InputError` with ``file=path`` and ``field`` the dotted key
+    for a missing required key ("required key is missing"), a value of the
+    wrong type, NaN or inf, an unknown key (with a "did you mean" hint), a
+    TOML syntax error (the message names the line), an empty file, and any
+    rule the :class:`Rotor` checks (positive sizes, inner < outer diameter,
+    core on the shaft, 0 < Poisson ratio < 0.5, ring side left/right).
+    Optional keys default as in ``formats.md``: segment ``inner_diameter_m``
+    0; core ``inner_diameter_m``/``yoke_diameter_m`` and ring
+    ``inner_diameter_m`` ``None`` (resolved by :class:`Rotor`); disc inertias 0;
+    ``note`` "". Each implausible value warns with :class:`ImplausibleValueWarning`.
+    """
+    label = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read the file: {err.strerror or err}", file=label) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(f"not UTF-8 text (byte {err.start}): TOML files must be UTF-8", file=label) from None
+    return _loads_rotor(text, label, stacklevel=3)
+
+
+def load_rotors(paths: Iterable[str | os.PathLike[str]]) -> tuple[Rotor, ...]:
+    """Read several rotor files, in order, refusing a rotor name used twice (the error names both files)."""
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    seen: dict[str, str] = {}
+    rotors = []
+    for path in paths:
+        rotor = load_rotor(path)
+        if rotor.name in seen:
+            raise InputError(
+                f"duplicate rotor name {rotor.name!r}: {seen[rotor.name]} defines it already "
+                "(names must be unique among the rotors of a study)",
+                file=str(path),
+                field="name",
+            )
+        seen[rotor.name] = str(path)
+        rotors.append(rotor)
+    return tuple(rotors)
