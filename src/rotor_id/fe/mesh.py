@@ -15,10 +15,19 @@ import numpy as np
 
 from ..geometry import Rotor
 
-__all__ = ["AxialMesh", "axial_mesh", "rotor_mesh", "DEFAULT_ELEMENTS_ALONG_SHAFT", "POSITION_TOLERANCE_M"]
+__all__ = [
+    "AxialMesh",
+    "axial_mesh",
+    "rotor_mesh",
+    "DEFAULT_ELEMENTS_ALONG_SHAFT",
+    "DEFAULT_MIN_CORE_ELEMENTS",
+    "POSITION_TOLERANCE_M",
+]
 
 #: Default element size is the shaft length divided by this (see :func:`rotor_mesh`).
-DEFAULT_ELEMENTS_ALONG_SHAFT = 80
+DEFAULT_ELEMENTS_ALONG_SHAFT = 50
+#: With the default size, the core gets at least this many elements.
+DEFAULT_MIN_CORE_ELEMENTS = 12
 #: Required positions closer than this are merged into one node.
 POSITION_TOLERANCE_M = 1e-9
 
@@ -48,12 +57,19 @@ class AxialMesh:
         return 0.5 * (self.x_m[:-1] + self.x_m[1:])
 
 
-def axial_mesh(length_m: float, required_m: Iterable[float] = (), element_length_m: float | None = None) -> AxialMesh:
+def axial_mesh(
+    length_m: float,
+    required_m: Iterable[float] = (),
+    element_length_m: float | None = None,
+    zones: Iterable[tuple[float, float, float]] = (),
+) -> AxialMesh:
     """Nodes at 0, ``length_m`` and every required position; gaps split evenly.
 
     Each gap between consecutive required positions is divided into the
-    fewest equal elements no longer than ``element_length_m``.
+    fewest equal elements no longer than ``element_length_m``, or than ``h``
+    for a gap inside a zone ``(start_m, end_m, h)``.
     """
+    zones = list(zones)
     if not length_m > 0:
         raise ValueError(f"length_m must be positive, got {length_m!r}")
     h = length_m / DEFAULT_ELEMENTS_ALONG_SHAFT if element_length_m is None else float(element_length_m)
@@ -70,7 +86,8 @@ def axial_mesh(length_m: float, required_m: Iterable[float] = (), element_length
             merged.append(x)
     nodes = [merged[0]]
     for a, b in zip(merged[:-1], merged[1:]):
-        n = max(1, math.ceil((b - a) / h - 1e-9))
+        h_gap = min([h] + [hz for (za, zb, hz) in zones if za - POSITION_TOLERANCE_M <= a and b <= zb + POSITION_TOLERANCE_M])
+        n = max(1, math.ceil((b - a) / h_gap - 1e-9))
         nodes.extend(np.linspace(a, b, n + 1)[1:].tolist())
     nodes[-1] = float(length_m)
     return AxialMesh(x_m=np.array(nodes))
@@ -80,7 +97,9 @@ def rotor_mesh(rotor: Rotor, element_length_m: float | None = None, extra_positi
     """Mesh of a rotor with nodes at every shaft step, core face, disc and extra position.
 
     Ring end plates are the core faces; rings hang off those nodes, so they need
-    no node of their own. Default element size: shaft length / 80.
+    no node of their own. Default element size: shaft length / 50, and at most
+    core length / 12 along the core (the branched model's elastic layer
+    converges as h^2 there, the beams as h^4).
     """
     required = list(rotor.segment_edges_m)
     if rotor.core is not None:
@@ -88,4 +107,7 @@ def rotor_mesh(rotor: Rotor, element_length_m: float | None = None, extra_positi
     required += [d.position_m for d in rotor.discs]
     required += list(extra_positions_m)
     length = rotor.shaft_length_m
-    return axial_mesh(length, required, element_length_m)
+    zones = []
+    if element_length_m is None and rotor.core is not None:
+        zones.append((rotor.core.start_m, rotor.core.end_m, rotor.core.length_m / DEFAULT_MIN_CORE_ELEMENTS))
+    return axial_mesh(length, required, element_length_m, zones)

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
@@ -32,6 +33,10 @@ RIGID_PROJECTION_THRESHOLD = 0.5
 #: The rigid modes' |lambda| must lie below this fraction of the first elastic lambda.
 RIGID_GAP_RATIO = 1e-3
 N_RIGID_PLANAR = 2
+#: Below this many DOFs the dense solve runs on one BLAS thread: threading a
+#: small factorisation costs more than it gains, and oversubscribes shared cores.
+SINGLE_THREAD_MAX_DOF = 2000
+_THREADPOOLS = ThreadpoolController()
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +91,11 @@ def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.
     n = k.shape[0]
     hi = min(n_lowest, n) - 1
     try:
-        lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
+        if n <= SINGLE_THREAD_MAX_DOF:
+            with _THREADPOOLS.limit(limits=1, user_api="blas"):
+                lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
+        else:
+            lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
     except (np.linalg.LinAlgError, ValueError) as err:
         raise SolverError(f"generalised eigenproblem failed: {err} (is the mass matrix positive definite?)") from err
     return lam, vec

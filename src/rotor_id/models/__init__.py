@@ -14,7 +14,7 @@ name           parameter   what the core is
 >>> rotor = Rotor("bar", Material(2.1e11, 0.3, 7800.0), (ShaftSegment(1.0, 0.05),))
 >>> model = build_model(rotor, "shaft")
 >>> model.n_dof, round(model.total_mass_kg(), 4) == round(rotor.shaft_mass_kg, 4)
-(162, True)
+(102, True)
 """
 
 from __future__ import annotations
