@@ -1,0 +1,119 @@
+"""Evaluating a model inside a fit: cached eigen-solves, fit variables, counting.
+
+A fit works on *fit variables* ``u``: the parameter itself, or its base-10
+logarithm for parameters that span decades (``Parameter.log_scale``).
+:class:`ModalEvaluator` maps ``u`` to parameter values, solves the model once
+per distinct point (frequencies and exact sensitivities come from the same
+solve), and counts the solves in ``evaluations``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from typing import Sequence
+
+import numpy as np
+
+from ..models.base import FEModel, Parameter
+from ..modal.eigen import ModalResult, solve_modes
+from ..modal.sensitivity import frequency_sensitivities
+
+__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator"]
+
+_LN10 = math.log(10.0)
+
+
+def to_fit_variable(parameter: Parameter, value: float) -> float:
+    """Parameter value -> fit variable (log10 for log-scale parameters)."""
+    return math.log10(value) if parameter.log_scale else float(value)
+
+
+def from_fit_variable(parameter: Parameter, u: float) -> float:
+    """Fit variable -> parameter value."""
+    return 10.0**u if parameter.log_scale else float(u)
+
+
+class ModalEvaluator:
+    """Solves ``model`` for the lowest ``n_modes`` elastic modes at fit-variable points.
+
+    ``varied`` names the parameters the fit varies (default: all); the others
+    stay at ``fixed_values`` (default: the model's defaults). ``evaluations``
+    counts eigen-solves; a small cache makes a value-then-Jacobian request at
+    the same point cost one solve.
+    """
+
+    def __init__(
+        self,
+        model: FEModel,
+        n_modes: int,
+        varied: Sequence[str] | None = None,
+        fixed_values: dict[str, float] | None = None,
+        cache_size: int = 64,
+    ):
+        self.model = model
+        self.n_modes = int(n_modes)
+        names = model.parameter_names
+        self.varied = tuple(names if varied is None else varied)
+        unknown = [v for v in self.varied if v not in names]
+        if unknown:
+            raise ValueError(f"model {model.name!r} has no parameter(s) {unknown}; it has {list(names)}")
+        self._index = [names.index(v) for v in self.varied]
+        base = model.default_values()
+        for key, val in (fixed_values or {}).items():
+            base[names.index(key)] = val
+        self._base = model.check_values(base)
+        self.evaluations = 0
+        self._cache: OrderedDict[tuple[float, ...], tuple[ModalResult, np.ndarray | None]] = OrderedDict()
+        self._cache_size = cache_size
+
+    @property
+    def specs(self) -> tuple[Parameter, ...]:
+        return tuple(self.model.parameters[i] for i in self._index)
+
+    def values(self, u: Sequence[float]) -> np.ndarray:
+        """Full parameter vector at fit variables ``u``."""
+        p = self._base.copy()
+        for k, (i, spec) in enumerate(zip(self._index, self.specs)):
+            p[i] = from_fit_variable(spec, float(u[k]))
+        return p
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the fit variables."""
+        lo = np.array([to_fit_variable(s, s.lower) for s in self.specs])
+        hi = np.array([to_fit_variable(s, s.upper) for s in self.specs])
+        return lo, hi
+
+    def _solve(self, u: Sequence[float], with_jacobian: bool) -> tuple[ModalResult, np.ndarray | None]:
+        key = tuple(float(x) for x in u)
+        hit = self._cache.get(key)
+        if hit is not None and (hit[1] is not None or not with_jacobian):
+            self._cache.move_to_end(key)
+            return hit
+        if hit is None:
+            p = self.values(u)
+            p = np.clip(p, [s.lower for s in self.model.parameters], [s.upper for s in self.model.parameters])
+            modes = solve_modes(self.model, p, self.n_modes)
+            self.evaluations += 1
+        else:
+            modes = hit[0]
+        jac = None
+        if with_jacobian:
+            dfdp = frequency_sensitivities(modes)[:, self._index]
+            chain = np.array([_LN10 * from_fit_variable(s, float(x)) if s.log_scale else 1.0 for s, x in zip(self.specs, u)])
+            jac = dfdp * chain[None, :]
+        self._cache[key] = (modes, jac)
+        if len(self._cache) > self._cache_size:
+            self._cache.popitem(last=False)
+        return modes, jac
+
+    def modes(self, u: Sequence[float]) -> ModalResult:
+        return self._solve(u, False)[0]
+
+    def frequencies(self, u: Sequence[float]) -> np.ndarray:
+        """Model frequencies (n_modes,), Hz."""
+        return self._solve(u, False)[0].frequencies_hz
+
+    def jacobian(self, u: Sequence[float]) -> np.ndarray:
+        """d f / d u, shape (n_modes, n_varied), Hz per fit-variable unit."""
+        return self._solve(u, True)[1]

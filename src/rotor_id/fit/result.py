@@ -1,0 +1,172 @@
+"""The result of a fit: a fixed schema, documented field by field."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .pairing import Pairing
+
+__all__ = ["FitResult", "LocalMinimum"]
+
+
+@dataclass(frozen=True)
+class LocalMinimum:
+    """A local minimum of the fit's cost found from the bracketing grid."""
+
+    values: tuple[float, ...]
+    chi2: float
+    mean_abs_error_pct: float
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """A model's parameter(s) fitted to one rotor's measured frequencies.
+
+    Attributes
+    ----------
+    rotor, model: names of the rotor and of the core model.
+    parameters: names of the fitted parameters; ``units`` their SI units.
+    values: fitted values, shape (n_fitted,), SI units.
+    stderr: standard errors, shape (n_fitted,), SI units (delta method through
+        the fit variable, which is log10 for log-scale parameters).
+    ci95: 95 % intervals, shape (n_fitted, 2), SI units; exact transforms of the
+        symmetric interval in the fit variable, so asymmetric for log-scale parameters.
+    uncertainty_basis: ``"data"``: covariance (J^T W J)^-1 with the given std_hz,
+        normal quantile; ``"residual"``: that covariance scaled by the reduced
+        chi-square, Student-t quantile with ``dof`` (used when any std_hz was
+        defaulted). Both assume independent Gaussian errors and a model that is
+        linear in the fit variable over the interval; neither covers model-form
+        error or the geometry reconstruction's uncertainty.
+    mode_labels: measured mode labels, in order; ``measured_hz``, ``std_hz`` (as used),
+        ``model_hz`` (paired model frequencies at the optimum), all shape (n_modes,).
+    errors_pct: (model - measured)/measured x 100 per mode.
+    mean_abs_error_pct: the paper's criterion: mean of |errors_pct|.
+    chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted, their ratio.
+    pairing: the :class:`~rotor_id.fit.pairing.Pairing` used (with the MAC matrix when shapes were given).
+    evaluations: eigen-solves spent by the fit (bracketing + refinement).
+    converged: the local solver reported convergence; ``status`` says how or why not.
+    solver: ``"scipy"`` (least_squares, trust-region reflective) or ``"ipopt"`` (CasADi NLP).
+    at_bound: per parameter ``"lower"``, ``"upper"`` or ``None``: on a bound the data
+        do not bound the parameter and its interval is not meaningful.
+    local_minima: every distinct local minimum refined, best first.
+    competing: True when a second local minimum is statistically as good
+        (chi-square within :data:`~rotor_id.fit.single.COMPETING_DELTA_CHI2` x scale of the best).
+    per_mode_values: for each measured mode alone, the parameter values (1-parameter fits)
+        that reproduce it exactly; empty where no value in bounds does.
+    per_mode_evaluations: eigen-solves spent finding ``per_mode_values``.
+    all_values: the model's full parameter vector at the optimum.
+    """
+
+    rotor: str
+    model: str
+    parameters: tuple[str, ...]
+    units: tuple[str, ...]
+    values: np.ndarray
+    stderr: np.ndarray
+    ci95: np.ndarray
+    uncertainty_basis: str
+    mode_labels: tuple[int, ...]
+    measured_hz: np.ndarray
+    std_hz: np.ndarray
+    model_hz: np.ndarray
+    errors_pct: np.ndarray
+    mean_abs_error_pct: float
+    chi2: float
+    dof: int
+    reduced_chi2: float
+    pairing: Pairing
+    evaluations: int
+    converged: bool
+    status: str
+    solver: str
+    at_bound: tuple[str | None, ...]
+    local_minima: tuple[LocalMinimum, ...]
+    competing: bool
+    per_mode_values: tuple[tuple[float, ...], ...]
+    per_mode_evaluations: int
+    all_values: np.ndarray
+    warnings: tuple[str, ...] = field(default=())
+
+    # ------------------------------------------------- one-parameter shortcuts
+    @property
+    def parameter(self) -> str:
+        """The fitted parameter's name (one-parameter fits)."""
+        self._require_single()
+        return self.parameters[0]
+
+    @property
+    def value(self) -> float:
+        """The fitted value (one-parameter fits), SI units."""
+        self._require_single()
+        return float(self.values[0])
+
+    def _require_single(self) -> None:
+        if len(self.parameters) != 1:
+            raise AttributeError(f"this fit has {len(self.parameters)} parameters; use .values")
+
+    @property
+    def per_mode_spread(self) -> tuple[float, float] | None:
+        """(min, max) over modes of the values that reproduce each mode alone; None if fewer than two modes have one."""
+        firsts = [v[0] for v in self.per_mode_values if v]
+        if len(firsts) < 2:
+            return None
+        return (min(firsts), max(firsts))
+
+    def fit_report(self) -> str:
+        """A readable multi-line report."""
+        from ..report import format_fit
+
+        return format_fit(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (SI units; NaN as None)."""
+
+        def num(x: float) -> float | None:
+            x = float(x)
+            return None if not np.isfinite(x) else x
+
+        single = len(self.parameters) == 1
+        out: dict[str, Any] = {
+            "rotor": self.rotor,
+            "model": self.model,
+            "parameter": {"name": self.parameters[0], "unit": self.units[0]} if single else None,
+            "parameters": [{"name": n, "unit": u} for n, u in zip(self.parameters, self.units)],
+            "value": num(self.values[0]) if single else None,
+            "values": [num(v) for v in self.values],
+            "stderr": [num(v) for v in self.stderr],
+            "ci95": [num(v) for v in self.ci95[0]] if single else None,
+            "ci95_all": [[num(a), num(b)] for a, b in self.ci95],
+            "uncertainty_basis": self.uncertainty_basis,
+            "mode_labels": list(self.mode_labels),
+            "measured_hz": [num(v) for v in self.measured_hz],
+            "std_hz": [num(v) for v in self.std_hz],
+            "frequencies_hz": [num(v) for v in self.model_hz],
+            "errors_pct": [num(v) for v in self.errors_pct],
+            "mean_abs_error_pct": num(self.mean_abs_error_pct),
+            "chi2": num(self.chi2),
+            "dof": self.dof,
+            "reduced_chi2": num(self.reduced_chi2),
+            "pairing": {
+                "method": self.pairing.method,
+                "model_modes": [m + 1 for m in self.pairing.model_modes],
+                "mac": None if self.pairing.mac is None else np.round(self.pairing.mac, 6).tolist(),
+                "warnings": list(self.pairing.warnings),
+            },
+            "evaluations": self.evaluations,
+            "converged": self.converged,
+            "status": self.status,
+            "solver": self.solver,
+            "at_bound": list(self.at_bound),
+            "competing_minima": self.competing,
+            "local_minima": [
+                {"values": [num(v) for v in m.values], "chi2": num(m.chi2), "mean_abs_error_pct": num(m.mean_abs_error_pct)}
+                for m in self.local_minima
+            ],
+            "per_mode_values": [[num(v) for v in vals] for vals in self.per_mode_values],
+            "per_mode_evaluations": self.per_mode_evaluations,
+            "warnings": list(self.warnings),
+        }
+        return out

@@ -1,0 +1,56 @@
+"""Plain-text reports of results (numerics live elsewhere; this only formats)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["format_fit", "format_value"]
+
+
+def format_value(value: float, unit: str) -> str:
+    """A value with its unit, e.g. ``5.10e+10 N/m`` or ``0.312`` (dimensionless)."""
+    if not np.isfinite(value):
+        return "n/a"
+    if unit == "1":
+        return f"{value:.4g}"
+    return f"{value:.4g} {unit}"
+
+
+def format_fit(result) -> str:
+    """Multi-line report of a :class:`~rotor_id.fit.result.FitResult`."""
+    lines = [f"[[Fit]] rotor {result.rotor}, model {result.model}, solver {result.solver}"]
+    lines.append(
+        f"    converged: {result.converged} ({result.status}); evaluations: {result.evaluations}"
+        + (f" (+{result.per_mode_evaluations} for per-mode values)" if result.per_mode_evaluations else "")
+    )
+    lines.append(
+        f"    chi-square {result.chi2:.4g}, dof {result.dof}, reduced {result.reduced_chi2:.4g}; "
+        f"uncertainty basis: {result.uncertainty_basis}"
+    )
+    lines.append("[[Parameters]]")
+    for name, unit, v, se, (a, b), side in zip(
+        result.parameters, result.units, result.values, result.stderr, result.ci95, result.at_bound
+    ):
+        flag = f"  ON {side.upper()} BOUND" if side else ""
+        lines.append(
+            f"    {name:8s} = {format_value(v, unit)} +/- {format_value(se, unit)}  "
+            f"95% [{format_value(a, unit)}, {format_value(b, unit)}]{flag}"
+        )
+    lines.append("[[Modes]]  (pairing by " + result.pairing.method + ")")
+    lines.append("    label  model#  measured Hz   model Hz   error %")
+    for lab, m, fm, fs, e in zip(result.mode_labels, result.pairing.model_modes, result.measured_hz, result.model_hz, result.errors_pct):
+        lines.append(f"    {lab:5d}  {m + 1:6d}  {fm:11.1f}  {fs:9.1f}  {e:+8.2f}")
+    lines.append(f"    mean |error| (paper's criterion): {result.mean_abs_error_pct:.2f} %")
+    if result.per_mode_values:
+        lines.append("[[Per-mode values]]  (parameter reproducing each mode alone)")
+        unit = result.units[0]
+        for lab, vals in zip(result.mode_labels, result.per_mode_values):
+            text = ", ".join(format_value(v, unit) for v in vals) if vals else "none in bounds"
+            lines.append(f"    mode {lab}: {text}")
+        spread = result.per_mode_spread
+        if spread is not None:
+            lines.append(f"    spread: {format_value(spread[0], unit)} to {format_value(spread[1], unit)}")
+    if result.warnings:
+        lines.append("[[Warnings]]")
+        lines.extend(f"    {w}" for w in result.warnings)
+    return "\n".join(lines)
