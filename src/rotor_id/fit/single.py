@@ -51,6 +51,8 @@ PER_MODE_GRID = 12
 #: Model modes computed beyond the measured ones when pairing by MAC.
 EXTRA_PAIRING_MODES = 2
 SOLVERS = ("scipy", "ipopt")
+#: How the IPOPT path gets the Hessian of its cost (see FrequencyCallback).
+IPOPT_SECOND_DERIVATIVES = "finite-differences"
 _TOL = 1e-12
 
 
@@ -103,27 +105,29 @@ def _refine_scipy(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndar
 def _refine_ipopt(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool, str]:
     ev = problem.evaluator
     model = ev.model
-    callback = FrequencyCallback(model, ev.n_modes)
+    callback = FrequencyCallback(model, ev.n_modes, second_derivatives=IPOPT_SECOND_DERIVATIVES)
     u = ca.MX.sym("u", len(ev.varied))
     base = ev.values(u0)
     p_parts = []
     for i, spec in enumerate(model.parameters):
         if spec.name in ev.varied:
             k = ev.varied.index(spec.name)
-            p_parts.append(10.0 ** u[k] if spec.log_scale else u[k])
+            value = 10.0 ** u[k] if spec.log_scale else u[k]
+            p_parts.append(ca.fmin(ca.fmax(value, spec.lower), spec.upper))  # 10**log10(upper) may round above it
         else:
             p_parts.append(ca.MX(base[i]))
     f = callback(ca.vertcat(*p_parts))
     r = (f[[int(i) for i in problem.idx]] - problem.measured_hz) / problem.sigma_hz
-    nlp = {"x": u, "f": 0.5 * ca.sumsqr(r)}
+    # Scaled so that IPOPT's absolute tolerances mean the same for every rotor.
+    scale = 1.0 / max(1.0, problem.chi2(u0))
+    nlp = {"x": u, "f": 0.5 * scale * ca.sumsqr(r)}
     opts = {
         "ipopt.print_level": 0,
         "print_time": False,
         "ipopt.sb": "yes",
-        "ipopt.tol": 1e-14,
-        "ipopt.acceptable_tol": 1e-12,
-        "ipopt.hessian_approximation": "limited-memory",
-        "ipopt.max_iter": 200,
+        "ipopt.tol": 1e-10,
+        "ipopt.bound_relax_factor": 0.0,
+        "ipopt.max_iter": 100,
     }
     solver = ca.nlpsol("fit", "ipopt", nlp, opts)
     sol = solver(x0=u0, lbx=lo, ubx=hi)

@@ -28,11 +28,30 @@ from .sensitivity import frequency_sensitivities
 __all__ = ["frequency_function", "FrequencyCallback"]
 
 
+SECOND_DERIVATIVES = (None, "gauss-newton", "finite-differences")
+
+
 class _FrequencyJacobian(ca.Callback):
     def __init__(self, name: str, parent: "FrequencyCallback", opts: dict):
         ca.Callback.__init__(self)
         self._parent = parent
+        self._zero = None
+        if parent.second_derivatives == "finite-differences":
+            opts = {**opts, "enable_fd": True}
         self.construct(name, opts)
+
+    def has_jacobian(self) -> bool:
+        return self._parent.second_derivatives == "gauss-newton"
+
+    def get_jacobian(self, name, inames, onames, opts):
+        # Gauss-Newton: the frequencies' second derivatives are taken as zero, so
+        # the exact Hessian of 1/2 |r(f(p))|^2 that an NLP asks for is J^T J.
+        n_p, n_f = self._parent.model.n_parameters, self._parent.n_modes
+        shapes = [(n_p, 1), (n_f, 1), (n_f, n_p)]
+        ins = [ca.MX.sym(n, *shape) for n, shape in zip(inames, shapes)]
+        outs = [ca.MX.zeros(n_f * n_p, n_p), ca.MX.zeros(n_f * n_p, n_f)]
+        self._zero = ca.Function(name, ins, outs, inames, onames)
+        return self._zero
 
     def get_n_in(self) -> int:
         return 2  # p and the nominal output
@@ -49,6 +68,10 @@ class _FrequencyJacobian(ca.Callback):
 
     def eval(self, arg):
         p = np.array(arg[0]).ravel()
+        if self._parent.second_derivatives == "finite-differences":
+            # finite-difference probes may step just past a bound; clip them back onto it
+            specs = self._parent.model.parameters
+            p = np.clip(p, [s.lower for s in specs], [s.upper for s in specs])
         modes = solve_modes(self._parent.model, p, self._parent.n_modes)
         self._parent.evaluations += 1
         return [ca.DM(frequency_sensitivities(modes))]
@@ -59,12 +82,27 @@ class FrequencyCallback(ca.Callback):
 
     Attribute ``evaluations`` counts eigen-solves (values and Jacobians).
     Keep a reference to the callback for as long as CasADi functions use it.
+
+    ``second_derivatives`` says what a second derivative (an exact-Hessian
+    NLP) gets: ``None``, none (CasADi raises); ``"gauss-newton"``, zero, so
+    the Hessian of a least-squares cost is J^T J; ``"finite-differences"``,
+    central differences of the exact Jacobian.
     """
 
-    def __init__(self, model: FEModel, n_modes: int, name: str = "frequencies", opts: dict | None = None):
+    def __init__(
+        self,
+        model: FEModel,
+        n_modes: int,
+        name: str = "frequencies",
+        opts: dict | None = None,
+        second_derivatives: str | None = None,
+    ):
         ca.Callback.__init__(self)
+        if second_derivatives not in SECOND_DERIVATIVES:
+            raise ValueError(f"second_derivatives must be one of {SECOND_DERIVATIVES}, got {second_derivatives!r}")
         self.model = model
         self.n_modes = int(n_modes)
+        self.second_derivatives = second_derivatives
         self.evaluations = 0
         self._jacobian = None
         self.construct(name, dict(opts or {}))
@@ -94,6 +132,9 @@ class FrequencyCallback(ca.Callback):
         return self._jacobian
 
 
-def frequency_function(model: FEModel, n_modes: int = 4) -> FrequencyCallback:
-    """The model's first ``n_modes`` elastic frequencies (Hz) as a differentiable CasADi function."""
-    return FrequencyCallback(model, n_modes)
+def frequency_function(model: FEModel, n_modes: int = 4, second_derivatives: str | None = None) -> FrequencyCallback:
+    """The model's first ``n_modes`` elastic frequencies (Hz) as a differentiable CasADi function.
+
+    See :class:`FrequencyCallback` for ``second_derivatives``.
+    """
+    return FrequencyCallback(model, n_modes, second_derivatives=second_derivatives)

@@ -227,6 +227,7 @@ class FEModel:
             names = ", ".join(self.parameter_names) or "none"
             raise ModelError(f"model {self.name!r} takes {self.n_parameters} parameter(s) ({names}), got {p.size}")
         for spec, v in zip(self.parameters, p):
+            v = float(v)
             if not math.isfinite(v):
                 raise ModelError(f"parameter {spec.name} must be finite, got {v!r}")
             if not spec.lower <= v <= spec.upper:
@@ -252,11 +253,14 @@ class FEModel:
     def matrix_derivatives(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``(dK/dp, dM/dp)``, each of shape (n_parameters, n_dof, n_dof)."""
         p = self.check_values(values)
+        if self.n_parameters == 0:
+            empty = np.zeros((0, self.n_dof, self.n_dof))
+            return empty, empty.copy()
         dk, dm = self._jacobian_fn(p)
         dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
         return (
-            np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]) if self.n_parameters else np.zeros((0, self.n_dof, self.n_dof)),
-            np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]) if self.n_parameters else np.zeros((0, self.n_dof, self.n_dof)),
+            np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]),
+            np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]),
         )
 
     def shaft_shear_parameters(self, values: Any = None) -> np.ndarray:
