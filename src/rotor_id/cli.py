@@ -6,6 +6,11 @@ Usage::
     rotor-id modes ROTOR.toml --model {shaft,equivalent,api684,unbranched,branched}
              [--param VALUE] [--n-modes N] [--positions X [X ...]]
              [--element-length M] [--json]
+    rotor-id fit ROTOR.toml MODES.csv --model {equivalent,unbranched,branched}
+             [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--json]
+    rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
+             --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
+             [--element-length M] [--json]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -16,6 +21,20 @@ N/m); without it the model's default (the paper's Table 5 average) is used.
 :class:`~rotor_id.errors.ImplausibleValueWarning`) go to stderr, one line
 each, never to stdout.
 
+``fit`` fits the model's parameter to one rotor's measured frequencies (the
+rotor's rows of MODES.csv, selected by the geometry's ``name``; a file without
+a ``rotor`` column is all that rotor's) and prints
+:meth:`~rotor_id.fit.result.FitResult.fit_report`. ``calibrate`` finds one
+value of the parameter for several rotors (:func:`~rotor_id.fit.joint.calibrate`)
+and prints, per rotor, the mean |error| at that value and with the value
+calibrated on the other rotors. With ``--json`` both print one object: the
+result's ``to_dict()`` plus ``rotor_id_version``, ``options`` and ``inputs``
+(each input file's path and the SHA-256 of its bytes), keys sorted, so the
+same inputs give byte-identical output. A result that did not converge, sits
+on a parameter bound, has competing minima or a doubtful mode pairing is still
+a result (exit code 0): its status is in the JSON and, in the human output,
+repeated on stderr as warnings.
+
 Exit codes
 ----------
 ====  ===================================================================
@@ -23,7 +42,8 @@ Exit codes
 1     unexpected internal error (a bug; rerun with ``--debug`` for the traceback)
 2     usage error (bad or missing arguments; argparse's own code)
 3     bad input (:class:`~rotor_id.errors.InputError`): missing, unreadable or
-      malformed rotor file, invalid value, ``--positions`` off the shaft
+      malformed rotor, modes or shapes file, a rotor with no rows in the modes
+      file, duplicate rotor names, invalid value, ``--positions`` off the shaft
 4     model or parameter error (:class:`~rotor_id.errors.ModelError`):
       ``--param`` out of bounds or given to a parameter-free model
 5     solver failure (:class:`~rotor_id.errors.SolverError`)
@@ -40,6 +60,7 @@ An error is one line on stderr, ``rotor-id: error: <message>``; the global
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import sys
@@ -54,7 +75,20 @@ import numpy as np
 from . import __version__
 from .errors import InputError, ModelError, RotorIdError, SolverError
 
-__all__ = ["main", "build_parser", "SUBCOMMANDS", "Subcommand", "EXIT_CODES", "ModesReport", "compute_modes"]
+__all__ = [
+    "main",
+    "build_parser",
+    "SUBCOMMANDS",
+    "Subcommand",
+    "EXIT_CODES",
+    "ModesReport",
+    "compute_modes",
+    "InputFile",
+    "read_input",
+    "fit_to_json",
+    "calibration_to_json",
+    "format_calibration_text",
+]
 
 PROG = "rotor-id"
 
@@ -85,6 +119,9 @@ def exit_code_for(err: BaseException) -> int:
 def _one_line(text: object) -> str:
     """``text`` with its lines joined, so a message is always one line on stderr."""
     return " ".join(str(text).split())
+
+
+_ELEMENT_LENGTH_HELP = "target element length, m (default: shaft length / 50, at most core length / 12 along the core)"
 
 
 # ====================================================================== modes
@@ -217,7 +254,7 @@ def _add_modes_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-modes", type=_positive_int, default=4, metavar="N", help="elastic modes to report (default 4)")
     p.add_argument("--positions", type=float, nargs="+", metavar="X", help="axial positions for the deflections, m")
     p.add_argument(
-        "--element-length", type=_positive_float, metavar="M", help="target element length, m (default: shaft length / 80)"
+        "--element-length", type=_positive_float, metavar="M", help=_ELEMENT_LENGTH_HELP
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
 
@@ -235,6 +272,257 @@ def _run_modes(args: argparse.Namespace) -> int:
         print(json.dumps(modes_to_json(report), indent=2, allow_nan=False))
     else:
         print(format_modes_text(report))
+    return EXIT_OK
+
+
+# ================================================================== inputs
+@dataclass(frozen=True)
+class InputFile:
+    """An input file's path (as given), its bytes as read once, and their SHA-256."""
+
+    path: str
+    data: bytes
+    sha256: str
+
+    def provenance(self) -> dict[str, str]:
+        return {"path": self.path, "sha256": self.sha256}
+
+
+def read_input(path: str | Path) -> InputFile:
+    """Read ``path``'s bytes once; a missing or unreadable file is an :class:`InputError`."""
+    label = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read the file: {err.strerror or err}", file=label) from None
+    return InputFile(label, data, hashlib.sha256(data).hexdigest())
+
+
+def _rotor_from(file: InputFile):
+    """The validated rotor parsed from exactly the bytes that were hashed (rules of ``load_rotor``)."""
+    from .io import loads_rotor
+
+    try:
+        text = file.data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(f"not UTF-8 text (byte {err.start}): TOML files must be UTF-8", file=file.path) from None
+    return loads_rotor(text, source=file.path)
+
+
+def _rotors_from(files: Sequence[InputFile]) -> list:
+    """Rotors of several files, refusing a name used twice (as ``load_rotors`` does)."""
+    seen: dict[str, str] = {}
+    rotors = []
+    for file in files:
+        rotor = _rotor_from(file)
+        if rotor.name in seen:
+            raise InputError(
+                f"duplicate rotor name {rotor.name!r}: {seen[rotor.name]} defines it already "
+                "(names must be unique among the rotors of a study)",
+                file=file.path,
+                field="name",
+            )
+        seen[rotor.name] = file.path
+        rotors.append(rotor)
+    return rotors
+
+
+def _measured_sets(modes: InputFile, rotors: Sequence[Any], sources: Sequence[str]) -> list:
+    """Each rotor's measured set from the modes file, in the rotors' order.
+
+    One rotor: its rows (or every row of a file without a ``rotor`` column).
+    Several: the file must have a ``rotor`` column and rows for each of them.
+    The CSV reader takes a path, so it reads the file again after hashing.
+    """
+    from .io import load_modes
+
+    if len(rotors) == 1:
+        name = rotors[0].name
+        return [load_modes(modes.path, rotor=name)[name]]
+    try:
+        sets = load_modes(modes.path)
+    except InputError as err:
+        if "no 'rotor' column" in err.message:
+            raise InputError(
+                f"the file has no 'rotor' column, which {len(rotors)} rotors need", file=modes.path, field=err.field
+            ) from None
+        raise
+    out = []
+    for rotor, source in zip(rotors, sources):
+        if rotor.name not in sets:
+            found = ", ".join(repr(n) for n in sets)
+            raise InputError(
+                f"rotor {rotor.name!r} (from {source}) has no rows in the file (it holds {found})",
+                file=modes.path,
+                field="rotor",
+            )
+        out.append(sets[rotor.name])
+    return out
+
+
+def _warn(message: str) -> None:
+    """One warning line on stderr, formatted like the library's warnings."""
+    print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
+
+
+def _dumps(obj: dict[str, Any]) -> str:
+    """Deterministic JSON: sorted keys, and never NaN or inf (a ValueError if one slipped through)."""
+    return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False)
+
+
+def _with_provenance(result: dict[str, Any], inputs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+    extra = {"rotor_id_version": __version__, "inputs": inputs, "options": options}
+    clash = sorted(set(result) & set(extra))
+    if clash:  # a result schema change must not silently overwrite provenance
+        raise RuntimeError(f"result keys {clash} collide with the CLI's provenance keys")
+    return {**result, **extra}
+
+
+# ======================================================================= fit
+_FIT_MODELS = ("equivalent", "unbranched", "branched")
+
+
+def fit_to_json(result, inputs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+    """The ``--json`` object of ``rotor-id fit``: ``FitResult.to_dict()`` plus provenance."""
+    return _with_provenance(result.to_dict(), inputs, options)
+
+
+def _fit_status_warnings(result) -> list[str]:
+    """Everything about a fit's status a reader must not miss (the JSON holds it too)."""
+    out = []
+    if not result.converged:
+        out.append(f"the fit did not converge: {result.status}")
+    out.extend(result.warnings)  # bounds, competing minima, pairing, no degrees of freedom
+    return list(dict.fromkeys(out))
+
+
+def _add_fit_arguments(p: argparse.ArgumentParser) -> None:
+    from .fit.single import SOLVERS
+
+    p.add_argument("rotor", metavar="ROTOR.toml", help="rotor geometry file")
+    p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
+    p.add_argument("--model", required=True, choices=_FIT_MODELS, help="core model whose parameter is fitted")
+    p.add_argument("--shapes", metavar="SHAPES.csv", help="measured mode shapes: pair modes by MAC instead of by order")
+    p.add_argument("--solver", choices=SOLVERS, default="scipy", help="least_squares (default) or IPOPT via CasADi")
+    p.add_argument("--element-length", type=_positive_float, metavar="M", help=_ELEMENT_LENGTH_HELP)
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+
+
+def _run_fit(args: argparse.Namespace) -> int:
+    from .fit import fit_rotor
+    from .io import load_shapes
+    from .models import build_model
+
+    rotor_in = read_input(args.rotor)
+    rotor = _rotor_from(rotor_in)
+    modes_in = read_input(args.modes)
+    measured = _measured_sets(modes_in, [rotor], [rotor_in.path])[0]
+    inputs: dict[str, Any] = {"rotor": rotor_in.provenance(), "modes": modes_in.provenance()}
+    shapes = None
+    if args.shapes is not None:
+        shapes_in = read_input(args.shapes)
+        shapes = load_shapes(shapes_in.path, rotors=rotor, rotor=rotor.name)[rotor.name]
+        inputs["shapes"] = shapes_in.provenance()
+    model = build_model(rotor, args.model, element_length_m=args.element_length)
+    result = fit_rotor(model, measured, shapes, solver=args.solver)
+    if args.json:
+        print(_dumps(fit_to_json(result, inputs, {"element_length_m": args.element_length})))
+    else:
+        print(result.fit_report())
+        for message in _fit_status_warnings(result):
+            _warn(message)
+    return EXIT_OK
+
+
+# ================================================================= calibrate
+def calibration_to_json(result, inputs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+    """The ``--json`` object of ``rotor-id calibrate``: ``JointResult.to_dict()`` plus provenance."""
+    return _with_provenance(result.to_dict(), inputs, options)
+
+
+def _calibration_status_warnings(result) -> list[str]:
+    out = []
+    if not result.converged:
+        out.append(f"the calibration did not converge: {result.status}")
+    if result.at_bound is not None:
+        out.append(
+            f"{result.parameter} sits on its {result.at_bound} bound: the data do not bound it; "
+            "its interval is not meaningful"
+        )
+    return out
+
+
+def format_calibration_text(result) -> str:
+    """The human-readable table of ``rotor-id calibrate``."""
+    from .report import format_value
+
+    d = result.to_dict()
+    unit = result.unit
+    low, high = d["ci95"]
+    interval = (
+        f"  95% [{format_value(low, unit)}, {format_value(high, unit)}]"
+        if low is not None and high is not None
+        else f"  (no interval for objective {result.objective})"
+        if result.objective != "lsq"
+        else "  (no interval)"
+    )
+    bound = f"  ON {result.at_bound.upper()} BOUND" if result.at_bound else ""
+    lines = [
+        f"model {result.model}, objective {result.objective}, {len(result.rotors)} rotors",
+        f"{result.parameter} = {format_value(result.value, unit)}{interval}{bound}",
+        "",
+        f"{'rotor':<12}  {'mean |error| %':>14}  {'leave-one-out %':>15}  {'value without it':>16}",
+    ]
+    loo, loo_values = d["leave_one_out"], d["leave_one_out_values"]
+    for name in result.rotors:
+        mean = d["per_rotor"][name]
+        left_out = "-" if loo is None or loo[name] is None else f"{loo[name]:.2f}"
+        without = "-" if loo_values is None or loo_values[name] is None else format_value(loo_values[name], unit)
+        lines.append(f"{name:<12}  {mean:>14.2f}  {left_out:>15}  {without:>16}")
+    lines += [
+        "",
+        f"worst |error| over all rotors and modes: {result.worst_abs_error_pct:.2f} %",
+        f"converged: {result.converged} ({result.status}); evaluations: {result.evaluations}",
+    ]
+    return "\n".join(lines)
+
+
+def _add_calibrate_arguments(p: argparse.ArgumentParser) -> None:
+    from .fit.joint import OBJECTIVES
+
+    p.add_argument("rotors", metavar="ROTOR.toml", nargs="+", help="rotor geometry files (distinct rotor names)")
+    p.add_argument(
+        "--modes", required=True, metavar="MODES.csv", help="measured frequencies of every rotor (a 'rotor' column)"
+    )
+    p.add_argument("--model", required=True, choices=_FIT_MODELS, help="core model whose one parameter is shared")
+    p.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="lsq",
+        help="lsq: weighted least squares over all modes (default); minimax: smallest worst error; "
+        "paper_rule: mean of the per-rotor optima",
+    )
+    p.add_argument("--element-length", type=_positive_float, metavar="M", help=_ELEMENT_LENGTH_HELP)
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+
+
+def _run_calibrate(args: argparse.Namespace) -> int:
+    from .fit import calibrate
+    from .models import build_model
+
+    rotor_ins = [read_input(path) for path in args.rotors]
+    rotors = _rotors_from(rotor_ins)
+    modes_in = read_input(args.modes)
+    measured = _measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
+    models = [build_model(r, args.model, element_length_m=args.element_length) for r in rotors]
+    result = calibrate(models, measured, args.objective)
+    if args.json:
+        inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
+        print(_dumps(calibration_to_json(result, inputs, {"element_length_m": args.element_length})))
+    else:
+        print(format_calibration_text(result))
+        for message in _calibration_status_warnings(result):
+            _warn(message)
     return EXIT_OK
 
 
@@ -268,12 +556,22 @@ class Subcommand:
     run: Callable[[argparse.Namespace], int]
 
 
-#: Subcommand name -> definition. Later: fit, calibrate, diagnose, reproduce.
+#: Subcommand name -> definition. Later: diagnose, reproduce.
 SUBCOMMANDS: dict[str, Subcommand] = {
     "modes": Subcommand(
         help="free-free natural frequencies (and mode-shape deflections) of one rotor and model",
         add_arguments=_add_modes_arguments,
         run=_run_modes,
+    ),
+    "fit": Subcommand(
+        help="fit a core model's parameter to one rotor's measured frequencies",
+        add_arguments=_add_fit_arguments,
+        run=_run_fit,
+    ),
+    "calibrate": Subcommand(
+        help="one value of a core model's parameter for several rotors, with leave-one-rotor-out errors",
+        add_arguments=_add_calibrate_arguments,
+        run=_run_calibrate,
     ),
 }
 
