@@ -17,6 +17,7 @@ expressions; the matrices come out as NumPy arrays for floats and as CasADi
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -124,13 +125,25 @@ class TimoshenkoBeam:
             [-m4 + r2, -m6 + r4, -m2 - r2, m5 + r3],
         ]
 
+    def _template_args(self) -> list[Any]:
+        return [self.length_m, self.bending_stiffness_n_m2, self.shear_parameter,
+                self.mass_per_length_kg_m, self.rotary_inertia_per_length_kg_m]
+
+    def matrices(self) -> tuple[np.ndarray | ca.SX, np.ndarray | ca.SX]:
+        """(stiffness, mass), both 4x4: NumPy for numeric properties, CasADi SX otherwise."""
+        args = self._template_args()
+        k, m = _beam_template()(*args)
+        if any(_is_symbolic(a) for a in args):
+            return k, m
+        return np.array(k), np.array(m)
+
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
         """4x4 stiffness on (w1, theta1, w2, theta2), N/m, N, N m/rad."""
-        return as_matrix(self.stiffness_entries())
+        return self.matrices()[0]
 
     def mass_matrix(self) -> np.ndarray | ca.SX:
         """4x4 consistent mass on (w1, theta1, w2, theta2), kg, kg m, kg m^2."""
-        return as_matrix(self.mass_entries())
+        return self.matrices()[1]
 
     def deflection_shape_functions(self, xi: np.ndarray, phi: float) -> np.ndarray:
         """Deflection shape functions at ``xi = (x - x_left)/L``, shape (len(xi), 4).
@@ -145,6 +158,33 @@ class TimoshenkoBeam:
         n3 = s * (3 * xi**2 - 2 * xi**3 + phi * xi)
         n4 = s * L * (-(xi**2) + xi**3 + 0.5 * phi * (-xi + xi**2))
         return np.stack([n1, n2, n3, n4], axis=-1)
+
+
+@functools.cache
+def _beam_template() -> ca.Function:
+    """The beam's matrices as one CasADi Function of (L, EI, phi, rho A, rho I).
+
+    Building each element's matrices by calling this once is far cheaper than
+    composing them from scalar symbolic operations element by element.
+    """
+    L, ei, phi, mu, j = (ca.SX.sym(n) for n in ("L", "EI", "phi", "mu", "j"))
+    proto = TimoshenkoBeam((0, 1), L, ei, None, mu, j)
+    # the shear parameter enters as an input, so bypass the property:
+    object.__setattr__(proto, "shear_stiffness_n", 12.0 * ei / (phi * L**2))
+    k = as_matrix(_with_phi(proto.stiffness_entries, phi))
+    m = as_matrix(_with_phi(proto.mass_entries, phi))
+    return ca.Function("timoshenko_beam", [L, ei, phi, mu, j], [k, m])
+
+
+def _with_phi(method, phi):
+    beam = method.__self__
+    cls = type(beam)
+    original = cls.shear_parameter
+    try:
+        cls.shear_parameter = property(lambda self: phi)
+        return method()
+    finally:
+        cls.shear_parameter = original
 
 
 @dataclass(frozen=True)
@@ -174,6 +214,9 @@ class RigidDisc:
     def mass_matrix(self) -> np.ndarray | ca.SX:
         return as_matrix(self.mass_entries())
 
+    def matrices(self) -> tuple[None, np.ndarray | ca.SX]:
+        return None, self.mass_matrix()
+
 
 @dataclass(frozen=True)
 class _TwoNodeSpring:
@@ -193,7 +236,14 @@ class _TwoNodeSpring:
         return None
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
-        return as_matrix(self.stiffness_entries())
+        return self.stiffness * _SPRING_PATTERN if _is_symbolic(self.stiffness) else float(self.stiffness) * _SPRING_PATTERN
+
+    def matrices(self) -> tuple[np.ndarray | ca.SX, None]:
+        return self.stiffness_matrix(), None
+
+
+_SPRING_PATTERN = np.array([[1.0, -1.0], [-1.0, 1.0]])
+_LAYER_PATTERN = np.array([[2.0, 1.0, -2.0, -1.0], [1.0, 2.0, -1.0, -2.0], [-2.0, -1.0, 2.0, 1.0], [-1.0, -2.0, 1.0, 2.0]]) / 6.0
 
 
 @dataclass(frozen=True)
@@ -245,4 +295,10 @@ class ElasticLayer:
         return None
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
-        return as_matrix(self.stiffness_entries())
+        k = self.stiffness_per_length_n_m2
+        if _is_symbolic(k):
+            return (k * self.length_m) * ca.DM(_LAYER_PATTERN)
+        return float(k) * self.length_m * _LAYER_PATTERN
+
+    def matrices(self) -> tuple[np.ndarray | ca.SX, None]:
+        return self.stiffness_matrix(), None

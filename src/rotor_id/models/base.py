@@ -14,6 +14,7 @@ from typing import Any, Literal, Sequence
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import ModelError
 from ..fe.assembly import assemble
@@ -185,17 +186,16 @@ class FEModel:
 
     def __post_init__(self) -> None:
         p = self.p_sx
-        k_nz, m_nz = self.stiffness_sx.nonzeros(), self.mass_sx.nonzeros()
-        k_nz = ca.vertcat(*k_nz) if k_nz else ca.SX(0, 1)
-        m_nz = ca.vertcat(*m_nz) if m_nz else ca.SX(0, 1)
+        k_nz, m_nz = self.stiffness_sx.nz[:], self.mass_sx.nz[:]
         phis = [b.shear_parameter for b in self.shaft_beams]
+        phi = ca.vertcat(*[v if isinstance(v, ca.SX) else ca.SX(v) for v in phis]) if phis else ca.SX(0, 1)
         object.__setattr__(self, "_values_fn", ca.Function("km_nz", [p], [k_nz, m_nz]))
         object.__setattr__(
-            self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.jacobian(k_nz, p), ca.jacobian(m_nz, p)])
+            self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(ca.jacobian(k_nz, p)), ca.densify(ca.jacobian(m_nz, p))])
         )
-        object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX) else v for v in phis])]))
-        object.__setattr__(self, "_k_pattern", self.stiffness_sx.sparsity().get_triplet())
-        object.__setattr__(self, "_m_pattern", self.mass_sx.sparsity().get_triplet())
+        object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi]))
+        object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
+        object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
 
     # --------------------------------------------------------------- sizes
     @property
@@ -238,11 +238,31 @@ class FEModel:
         return p
 
     # ------------------------------------------------------------ matrices
-    def _dense(self, pattern: tuple[list[int], list[int]], nz: np.ndarray) -> np.ndarray:
+    def _dense(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> np.ndarray:
         out = np.zeros((self.n_dof, self.n_dof))
-        rows, cols = pattern
-        np.add.at(out, (np.asarray(rows, dtype=int), np.asarray(cols, dtype=int)), nz)
+        out[pattern[0], pattern[1]] = nz  # a sparsity pattern lists each entry once
         return out
+
+    def _sparse(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
+        return sp.csc_matrix((nz, (pattern[0], pattern[1])), shape=(self.n_dof, self.n_dof))
+
+    def sparse_matrices(self, values: Any = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
+        p = self.check_values(values)
+        k_nz, m_nz = self._values_fn(p)
+        return self._sparse(self._k_pattern, np.array(k_nz).ravel()), self._sparse(self._m_pattern, np.array(m_nz).ravel())
+
+    def sparse_matrix_derivatives(self, values: Any = None) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
+        """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter."""
+        p = self.check_values(values)
+        if self.n_parameters == 0:
+            return [], []
+        dk, dm = self._jacobian_fn(p)
+        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        return (
+            [self._sparse(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)],
+            [self._sparse(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)],
+        )
 
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
