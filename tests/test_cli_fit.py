@@ -139,7 +139,9 @@ def test_fit_human_report():
     assert code == 0, err
     assert out.startswith("[[Fit]] rotor 225IIP, model equivalent")
     assert "mean |error| (paper's criterion)" in out
-    assert err == ""  # an interior, converged optimum: nothing to warn about
+    # an interior, converged optimum: the only warning is that the residual-scaled
+    # interval (reduced chi-square in the hundreds on this reconstruction) is cut at the bounds
+    assert all("95 % interval of pt reaches past its bounds" in line for line in err.splitlines()), err
 
 
 def test_fit_on_a_bound_is_a_result_with_its_status_on_stderr():

@@ -1,9 +1,11 @@
 """Synthetic hammer-test data from a *truth* model unlike the one that will be fitted.
 
 To avoid the inverse crime, the truth differs from any model a fit builds
-with default options: it is meshed :data:`TRUTH_REFINEMENT` times finer and
-uses the other shear-coefficient formula (Cowper where fits use Hutchinson),
-and the "measured" values carry Gaussian noise of a stated level. Callers
+with default options: it is meshed :data:`TRUTH_REFINEMENT` times finer
+(optionally it also uses the other shear-coefficient formula, a physics
+difference of 0.2 to 0.4 % in the frequencies, which a one-parameter fit
+absorbs as a bias comparable to 0.5 % noise), and the "measured" values carry
+Gaussian noise of a stated level. Hidden effects go in through ``truth_model``. Callers
 choose the truth's parameter values; the generator never returns them with
 the data, so a test must hand the fit only the measured data.
 
@@ -51,10 +53,14 @@ class SyntheticTest:
     truth: FEModel
 
 
-def truth_options(rotor: Rotor, base: ModelOptions | None = None) -> ModelOptions:
-    """Options of a truth model: a finer mesh and the other shear formula."""
+def truth_options(rotor: Rotor, base: ModelOptions | None = None, other_shear_formula: bool = False) -> ModelOptions:
+    """Options of a truth model: a mesh :data:`TRUTH_REFINEMENT` times finer (and optionally the other shear formula)."""
     base = base or ModelOptions()
     h = rotor.shaft_length_m / (DEFAULT_ELEMENTS_ALONG_SHAFT * TRUTH_REFINEMENT)
+    if base.element_length_m is not None:
+        h = min(h, base.element_length_m / TRUTH_REFINEMENT)
+    if not other_shear_formula:
+        return replace(base, element_length_m=h)
     other = "cowper" if base.shear_formula == "hutchinson" else "hutchinson"
     return replace(base, element_length_m=h, shear_formula=other)
 
@@ -71,6 +77,7 @@ def synthesize(
     shape_noise: float = 0.02,
     options: ModelOptions | None = None,
     truth_model: FEModel | None = None,
+    other_shear_formula: bool = False,
 ) -> SyntheticTest:
     """Measured frequencies (and shapes at ``positions_m``) of ``rotor`` under a truth model.
 
@@ -81,7 +88,7 @@ def synthesize(
     (e.g. one with an effect no fitted model contains); it must be of ``rotor``.
     """
     rng = np.random.default_rng(seed)
-    truth = truth_model if truth_model is not None else build_model(rotor, model, truth_options(rotor, options))
+    truth = truth_model if truth_model is not None else build_model(rotor, model, truth_options(rotor, options, other_shear_formula))
     p = truth.default_values()
     for name, v in (values or {}).items():
         p[truth.parameter_names.index(name)] = v

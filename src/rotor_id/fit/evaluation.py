@@ -30,8 +30,13 @@ def to_fit_variable(parameter: Parameter, value: float) -> float:
 
 
 def from_fit_variable(parameter: Parameter, u: float) -> float:
-    """Fit variable -> parameter value."""
-    return 10.0**u if parameter.log_scale else float(u)
+    """Fit variable -> parameter value (``inf`` past the float range, not an overflow)."""
+    if not parameter.log_scale:
+        return float(u)
+    u = float(u)
+    if u > 308.0:
+        return math.inf
+    return 10.0**u
 
 
 class ModalEvaluator:

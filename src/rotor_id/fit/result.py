@@ -33,7 +33,8 @@ class FitResult:
     stderr: standard errors, shape (n_fitted,), SI units (delta method through
         the fit variable, which is log10 for log-scale parameters).
     ci95: 95 % intervals, shape (n_fitted, 2), SI units; exact transforms of the
-        symmetric interval in the fit variable, so asymmetric for log-scale parameters.
+        symmetric interval in the fit variable, so asymmetric for log-scale parameters;
+        cut at the parameter's bounds (with a warning) where it reaches past them.
     uncertainty_basis: ``"data"``: covariance (J^T W J)^-1 with the given std_hz,
         normal quantile; ``"residual"``: that covariance scaled by the reduced
         chi-square, Student-t quantile with ``dof`` (used when any std_hz was

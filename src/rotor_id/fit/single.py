@@ -304,6 +304,12 @@ def _result(model, measured, evaluator, problem, pairing, minima, u, converged, 
     dpdu = np.array([math.log(10.0) * v if s.log_scale else 1.0 for s, v in zip(specs, values)])
     stderr = np.abs(dpdu) * se_u
     ci = np.array([[from_fit_variable(s, x - quantile * e), from_fit_variable(s, x + quantile * e)] for s, x, e in zip(specs, u, se_u)])
+    for i, s in enumerate(specs):  # an interval reaching past a bound is cut at it, and said so
+        if np.isfinite(ci[i]).all() and (ci[i, 0] < s.lower or ci[i, 1] > s.upper):
+            warnings.append(
+                f"the 95 % interval of {s.name} reaches past its bounds and is cut at them: the data barely constrain it"
+            )
+        ci[i] = np.clip(ci[i], s.lower, s.upper)
     for name, side in zip(evaluator.varied, at_bound):
         if side is not None:
             warnings.append(f"{name} sits on its {side} bound: the data do not bound it; its interval is not meaningful")
