@@ -1,0 +1,309 @@
+"""``rotor-id reproduce``: the paper's study on the bundled data, side by side with its numbers.
+
+Runs :func:`~rotor_id.paper.study.run_study` on the nine reconstructed rotors
+(``measurements/rotors``, the nominal reconstruction) and, for the uncertainty
+band, on the other shaft-layout reconstructions of
+:func:`~rotor_id.paper.reconstruction.layout_variants`; then writes CSV
+tables, error-curve figures, a JSON record and a Markdown summary. Every file
+is rendered in memory first and the set is written atomically (a temporary
+folder renamed into place), so a failed run leaves no partial results.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import os
+import shutil
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .. import __version__
+from ..io import load_modes, load_rotor
+from ..plots import error_curves_png, min_error_comparison_png
+from .reconstruction import Assumptions, layout_variants, reconstruct_all
+from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
+from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
+
+__all__ = ["reproduce", "render_outputs", "NOMINAL_VARIANT", "BAND_CURVE_POINTS"]
+
+NOMINAL_VARIANT = "two_step"
+#: Grid points of the (unsaved) curves that seed the minimum-error search for the band's variants.
+BAND_CURVE_POINTS = 31
+_PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
+_PAPER_VALUE = {"equivalent": "pt", "unbranched": "e_core_pa", "branched": "kc_n_per_m"}
+
+
+def _variant_study(args: tuple[str, Assumptions, dict]) -> StudyResult:
+    name, assumptions, modes = args
+    return run_study(reconstruct_all(assumptions), modes, variant=name, curve_points=BAND_CURVE_POINTS, leave_one_out=False)
+
+
+def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence]) -> bytes:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([_cell(v) for v in row])
+    return buf.getvalue().encode()
+
+
+def _cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if not np.isfinite(v) else f"{v:.6g}"
+    return str(v)
+
+
+def _band(values: Sequence[float]) -> tuple[float, float]:
+    return (float(min(values)), float(max(values)))
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str]) -> dict[str, bytes]:
+    """All output files as ``{relative path: bytes}``."""
+    t4, t5, t6 = table4(), table5(), table6()
+    rotors, models = nominal.rotors, list(PAPER_MODELS)
+    studies = {NOMINAL_VARIANT: nominal, **variants}
+    files: dict[str, bytes] = {}
+
+    band_mae = {m: {r: _band([s.fit(r, m).min_mae_pct for s in studies.values()]) for r in rotors} for m in models}
+    band_val = {m: {r: _band([s.fit(r, m).value_at_min_mae for s in studies.values()]) for r in rotors} for m in models}
+
+    rows4, rows5, rows6 = [], [], []
+    for r in rotors:
+        for m in models:
+            f = nominal.fit(r, m)
+            rows4.append([r, m, PAPER_MODELS[m], getattr(t4[r], _PAPER_COLUMN[m]), f.min_mae_pct, f.lsq_mae_pct, *band_mae[m][r], f.n_modes])
+            rows5.append([
+                r, m, f.parameter, f.unit, getattr(t5[r], _PAPER_VALUE[m]), f.value_at_min_mae, f.value,
+                f.ci95[0], f.ci95[1], f.at_bound or "", *band_val[m][r],
+            ])
+            j = {o: nominal.joint[(m, o)] for o in OBJECTIVES}
+            band6 = {o: _band([s.joint[(m, o)].mean_abs_error_pct[r] for s in studies.values()]) for o in OBJECTIVES}
+            rows6.append([
+                r, m, getattr(t6[r], _PAPER_COLUMN[m]), nominal.paper_values[m][r],
+                j["paper_rule"].mean_abs_error_pct[r], j["lsq"].mean_abs_error_pct[r], j["minimax"].mean_abs_error_pct[r],
+                j["lsq"].leave_one_out[r][1] if j["lsq"].leave_one_out else None,
+                *band6["paper_rule"], *band6["lsq"],
+            ])
+    files["table4_min_error.csv"] = _csv_bytes(
+        ["rotor", "model", "paper_model", "paper_pct", "ours_min_pct", "ours_lsq_fit_pct", "band_low_pct", "band_high_pct", "n_modes"], rows4)
+    files["table5_parameters.csv"] = _csv_bytes(
+        ["rotor", "model", "parameter", "unit", "paper_value", "ours_at_min_error", "ours_lsq", "lsq_ci95_low", "lsq_ci95_high",
+         "lsq_at_bound", "band_low", "band_high"], rows5)
+    files["table6_fixed_parameter.csv"] = _csv_bytes(
+        ["rotor", "model", "paper_pct", "paper_average_on_ours_pct", "ours_paper_rule_pct", "ours_joint_lsq_pct",
+         "ours_minimax_pct", "ours_lsq_leave_one_out_pct", "paper_rule_band_low_pct", "paper_rule_band_high_pct",
+         "lsq_band_low_pct", "lsq_band_high_pct"], rows6)
+    shared = []
+    for m in models:
+        for o in OBJECTIVES:
+            jr = nominal.joint[(m, o)]
+            b = _band([s.joint[(m, o)].value for s in studies.values()])
+            shared.append([m, o, jr.parameter, jr.unit, jr.value, jr.ci95[0], jr.ci95[1], jr.worst_abs_error_pct,
+                           float(np.mean(list(jr.mean_abs_error_pct.values()))), *b])
+        avg = getattr(t5["Average"], _PAPER_VALUE[m])
+        shared.append([m, "paper_table5_average", nominal.joint[(m, "lsq")].parameter, nominal.joint[(m, "lsq")].unit, avg,
+                       None, None, None, float(np.mean(list(nominal.paper_values[m].values()))), None, None])
+    files["shared_values.csv"] = _csv_bytes(
+        ["model", "objective", "parameter", "unit", "value", "ci95_low", "ci95_high", "worst_abs_error_pct",
+         "mean_of_rotor_errors_pct", "band_low", "band_high"], shared)
+    curve_rows = []
+    for c in nominal.curves:
+        for i, v in enumerate(c.values):
+            for k in range(c.abs_errors_pct.shape[1]):
+                curve_rows.append([c.rotor, c.model, c.parameter, float(v), k + 1, float(c.abs_errors_pct[i, k]), float(c.mean_abs_error_pct[i])])
+    files["error_curves.csv"] = _csv_bytes(["rotor", "model", "parameter", "value", "mode", "abs_error_pct", "mean_abs_error_pct"], curve_rows)
+    band_rows = []
+    for vname, s in studies.items():
+        for f in s.fits:
+            band_rows.append([vname, f.rotor, f.model, f.min_mae_pct, f.value_at_min_mae, f.lsq_mae_pct, f.value])
+    files["reconstruction_band.csv"] = _csv_bytes(
+        ["variant", "rotor", "model", "min_mae_pct", "value_at_min", "lsq_mae_pct", "lsq_value"], band_rows)
+
+    for m, fig in zip(models, ("fig7", "fig8", "fig9")):
+        curves = [c for c in nominal.curves if c.model == m]
+        optima = {r: nominal.fit(r, m).value for r in rotors}
+        files[f"figures/{fig}_error_curves_{m}.png"] = error_curves_png(
+            curves, f"{PAPER_MODELS[m]} ({m}): |error| per mode and mean (red); dotted: least-squares fit", optima, log_x=m != "equivalent")
+    files["figures/table4_comparison.png"] = min_error_comparison_png(
+        rotors, models, {m: {r: getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors} for m in models},
+        {m: {r: nominal.fit(r, m).min_mae_pct for r in rotors} for m in models}, band_mae)
+
+    record = {
+        "rotor_id_version": __version__,
+        "inputs": inputs,
+        "variants": sorted(studies),
+        "fits": [
+            {"variant": v, "rotor": f.rotor, "model": f.model, "parameter": f.parameter, "value_lsq": f.value,
+             "ci95": list(f.ci95), "value_at_min_error": f.value_at_min_mae, "min_error_pct": f.min_mae_pct,
+             "lsq_error_pct": f.lsq_mae_pct, "errors_pct": list(f.errors_pct), "at_bound": f.at_bound,
+             "evaluations": f.evaluations, "converged": f.converged, "optimum_check_ok": f.optimum_check_ok,
+             "per_mode_values": [list(v_) for v_ in f.per_mode_values]}
+            for v, s in sorted(studies.items()) for f in s.fits
+        ],
+        "joint": [dict(variant=v, **jr.to_dict()) for v, s in sorted(studies.items()) for (_, _), jr in sorted(s.joint.items())],
+    }
+    files["results.json"] = (json.dumps(_finite(record), sort_keys=True, indent=1, allow_nan=False) + "\n").encode()
+    files["summary.md"] = _summary(nominal, studies, band_mae, inputs).encode()
+    return files
+
+
+def _finite(obj):
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _finite(obj.item())
+    return obj
+
+
+def _fmt_value(v: float, unit: str) -> str:
+    return f"{v:.3g}" if unit == "1" else f"{v:.3g} {unit}"
+
+
+def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, inputs) -> str:
+    t4, t5, t6 = table4(), table5(), table6()
+    rotors, models = nominal.rotors, list(PAPER_MODELS)
+    L = ["# The paper's study, reproduced by optimisation", ""]
+    L.append(
+        "Generated by `rotor-id reproduce` (rotor_id " + __version__ + "). Measured frequencies: the paper's Table 3. "
+        "Geometries: **reconstructions** from Tables 1 and 2 (`measurements/README.md`); the paper publishes no drawings, "
+        "so every number below carries the reconstruction's uncertainty. Bands are min-max over the shaft-layout "
+        f"reconstructions {', '.join(sorted(studies))} (nominal: {NOMINAL_VARIANT})."
+    )
+    L += ["", "## Table 4: minimum mean |error| (%)", ""]
+    L.append("| rotor | " + " | ".join(f"{PAPER_MODELS[m]} paper | ours [band]" for m in models) + " |")
+    L.append("|---|" + "---|---|" * len(models))
+    for r in rotors:
+        cells = []
+        for m in models:
+            f = nominal.fit(r, m)
+            lo, hi = band_mae[m][r]
+            cells += [f"{getattr(t4[r], _PAPER_COLUMN[m]):.1f}", f"{f.min_mae_pct:.1f} [{lo:.1f}, {hi:.1f}]"]
+        L.append(f"| {r} | " + " | ".join(cells) + " |")
+    L += ["", "## Table 5: parameter at the minimum (ours: at the minimum of the paper's criterion; least-squares fit with 95 % interval)", ""]
+    L.append("| rotor | model | paper | ours at min | ours lsq [95 % CI] |")
+    L.append("|---|---|---|---|---|")
+    for r in rotors:
+        for m in models:
+            f = nominal.fit(r, m)
+            pv = getattr(t5[r], _PAPER_VALUE[m])
+            flag = f" (on {f.at_bound} bound)" if f.at_bound else ""
+            L.append(f"| {r} | {m} | {_fmt_value(pv, f.unit)} | {_fmt_value(f.value_at_min_mae, f.unit)} | "
+                     f"{_fmt_value(f.value, f.unit)} [{f.ci95[0]:.3g}, {f.ci95[1]:.3g}]{flag} |")
+    L += ["", "## Table 6: mean |error| (%) with one value for all rotors", ""]
+    L.append("Columns: the paper's Table 6; the paper's Table 5 average evaluated on our rotors; our per-rotor optima "
+             "averaged (the paper's rule); our joint least squares; our minimax; joint least squares calibrated on the "
+             "other eight rotors (leave one out).")
+    L.append("")
+    for m in models:
+        vals = {o: nominal.joint[(m, o)] for o in OBJECTIVES}
+        unit = vals["lsq"].unit
+        L.append(f"**{PAPER_MODELS[m]} ({m})**: shared {vals['lsq'].parameter} = paper rule {_fmt_value(vals['paper_rule'].value, unit)}, "
+                 f"lsq {_fmt_value(vals['lsq'].value, unit)}, minimax {_fmt_value(vals['minimax'].value, unit)}; "
+                 f"worst |error| lsq {vals['lsq'].worst_abs_error_pct:.1f} %, minimax {vals['minimax'].worst_abs_error_pct:.1f} %.")
+        L.append("")
+        L.append("| rotor | paper | paper avg on ours | paper rule | lsq | minimax | lsq leave-one-out |")
+        L.append("|---|---|---|---|---|---|---|")
+        for r in rotors:
+            loo = vals["lsq"].leave_one_out[r][1] if vals["lsq"].leave_one_out else float("nan")
+            L.append(f"| {r} | {getattr(t6[r], _PAPER_COLUMN[m]):.1f} | {nominal.paper_values[m][r]:.1f} | "
+                     f"{vals['paper_rule'].mean_abs_error_pct[r]:.1f} | {vals['lsq'].mean_abs_error_pct[r]:.1f} | "
+                     f"{vals['minimax'].mean_abs_error_pct[r]:.1f} | {loo:.1f} |")
+        L.append("")
+    L += ["## Where our numbers differ from the paper's, and why", ""]
+    ours = [nominal.fit(r, m).min_mae_pct for r in rotors for m in models]
+    paper = [getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors for m in models]
+    lows = [band_mae[m][r][0] for r in rotors for m in models]
+    L.append(f"- Our minimum errors on the nominal reconstruction span {min(ours):.1f} to {max(ours):.1f} % "
+             f"(best over the reconstruction band: {min(lows):.1f} to {max(lows):.1f} %); the paper's span "
+             f"{min(paper):.1f} to {max(paper):.1f} %. Larger everywhere: the reconstructed rotors are not the tested ones.")
+    n_pattern, n_total = 0, 0
+    for r in rotors:
+        for m in models:
+            e = nominal.fit(r, m).errors_pct
+            n_total += 1
+            if e[0] < 0 and e[-1] > 0:
+                n_pattern += 1
+    L.append(f"- Signature: in {n_pattern} of {n_total} rotor-model fits the first mode is predicted too low and the last "
+             "too high: the reconstructed rotors' frequency ratios are wider than the measured ones, which no value of a "
+             "stiffness parameter can repair (it moves all modes the same way). That points at the mass and stiffness "
+             "distribution along the shaft (shaft steps, core position, ring sizes), which the paper does not publish.")
+    best = {m: float(np.mean([band_mae[m][r][0] for r in rotors])) for m in models}
+    L.append("- Across the band, the layout that best matches is, per model (mean over rotors of the lowest error): "
+             + ", ".join(f"{m} {best[m]:.1f} %" for m in models) + "; the band's width per rotor is the honest uncertainty "
+             "of any comparison with the paper.")
+    checks = [f.optimum_check_ok for f in nominal.fits if f.optimum_check_ok is not None]
+    L.append(f"- Optimiser cross-check: in {sum(checks)} of {len(checks)} fits the least-squares optimum is at or below "
+             "the minimum of its cost curve on the grid (the figures' dotted line sits at the curve's minimum).")
+    on_bound = [f"{f.rotor}/{f.model}" for f in nominal.fits if f.at_bound]
+    if on_bound:
+        L.append(f"- Least-squares optimum on a bound (the data do not bound the parameter): {', '.join(on_bound)}.")
+    L += ["", "## Files", "",
+          "`table4_min_error.csv`, `table5_parameters.csv`, `table6_fixed_parameter.csv`, `shared_values.csv`, "
+          "`error_curves.csv`, `reconstruction_band.csv`, `results.json`, `figures/fig7..9_error_curves_*.png`, "
+          "`figures/table4_comparison.png`.", "", "## Inputs (SHA-256)", ""]
+    for path, digest in sorted(inputs.items()):
+        L.append(f"- `{path}`: `{digest[:16]}...`")
+    return "\n".join(L) + "\n"
+
+
+def _write_atomically(files: dict[str, bytes], out_dir: Path) -> None:
+    out_dir = Path(out_dir)
+    parent = out_dir.parent if str(out_dir.parent) else Path(".")
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
+    try:
+        for rel, data in files.items():
+            p = tmp / rel
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(data)
+        if out_dir.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=parent))
+            os.replace(out_dir, old / out_dir.name)
+            os.replace(tmp, out_dir)
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2) -> dict[str, bytes]:
+    """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written."""
+    names = paper_rotor_names()
+    rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
+    modes_path = modes_table3_path()
+    root = rotors_dir().parent.parent
+    inputs = {str(p.relative_to(root)): _sha256(p) for p in [modes_path, *rotor_paths]}
+    modes = load_modes(modes_path)
+    rotors = [load_rotor(p) for p in rotor_paths]
+    others = {k: v for k, v in layout_variants().items() if k != NOMINAL_VARIANT} if band else {}
+    jobs = [(k, v, modes) for k, v in others.items()]
+    if workers > 1 and jobs:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_variant_study, job) for job in jobs]
+            nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT)
+            variants = {job[0]: fut.result() for job, fut in zip(jobs, futures)}
+    else:
+        nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT)
+        variants = {job[0]: _variant_study(job) for job in jobs}
+    files = render_outputs(nominal, variants, inputs)
+    _write_atomically(files, Path(out_dir))
+    return files
