@@ -98,8 +98,10 @@ def rotor_mesh(rotor: Rotor, element_length_m: float | None = None, extra_positi
 
     Ring end plates are the core faces; rings hang off those nodes, so they need
     no node of their own. Default element size: shaft length / 50, and at most
-    core length / 12 along the core (the branched model's elastic layer
-    converges as h^2 there, the beams as h^4).
+    core length / 12 along the core. Frequencies converge as h^2 (h^4 for
+    Euler-Bernoulli beams: the Timoshenko element's shear strain is constant
+    per element, and the branched model's elastic layer is linear); at the
+    default mesh the discretisation error is about 0.1 % on a beam of L/D = 3.
     """
     required = list(rotor.segment_edges_m)
     if rotor.core is not None:
