@@ -21,12 +21,21 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse.linalg
 from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
 
-__all__ = ["ModalResult", "solve_modes", "solve_eigenproblem", "RIGID_PROJECTION_THRESHOLD", "RIGID_GAP_RATIO"]
+__all__ = [
+    "ModalResult",
+    "solve_modes",
+    "solve_eigenproblem",
+    "solve_eigenproblem_sparse",
+    "RIGID_PROJECTION_THRESHOLD",
+    "RIGID_GAP_RATIO",
+    "DENSE_MAX_DOF",
+]
 
 #: A mode whose mass-weighted fraction in the rigid-body subspace exceeds this is rigid.
 RIGID_PROJECTION_THRESHOLD = 0.5
@@ -37,6 +46,16 @@ N_RIGID_PLANAR = 2
 #: small factorisation costs more than it gains, and oversubscribes shared cores.
 SINGLE_THREAD_MAX_DOF = 2000
 _THREADPOOLS = ThreadpoolController()
+#: Up to this many DOFs the dense LAPACK solve is used; above, sparse shift-invert
+#: Lanczos (ARPACK) for the lowest modes. Measured on this project's rotors: dense
+#: costs 4 ms at 216 DOFs and grows as n^3 (about 0.2 s at 528), sparse costs
+#: 7 to 11 ms at 216 to 528 DOFs and grows about linearly.
+DENSE_MAX_DOF = 400
+#: The sparse solve shifts to -SHIFT_FRACTION x a Rayleigh-quotient estimate of the
+#: first elastic eigenvalue: far enough from zero that K - sigma M is well
+#: conditioned (a shift of -1 rad^2/s^2 loses 4e-7 relative accuracy), close
+#: enough that the lowest modes converge first.
+SHIFT_FRACTION = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +120,25 @@ def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.
     return lam, vec
 
 
+def _first_eigenvalue_estimate(k, m, x_m: np.ndarray, n_dof: int) -> float:
+    """An upper-bound estimate of the first elastic eigenvalue: the Rayleigh quotient of a bow shape."""
+    v = np.zeros(n_dof)
+    xc = (x_m - x_m.mean()) / max(np.ptp(x_m), 1e-300)
+    v[0::2] = xc**2 - np.mean(xc**2)
+    v[1::2] = 2.0 * xc / max(np.ptp(x_m), 1e-300)
+    return float(v @ (k @ v)) / float(v @ (m @ v))
+
+
+def solve_eigenproblem_sparse(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_lowest`` eigenpairs nearest ``shift`` (below the spectrum) by shift-invert Lanczos."""
+    try:
+        lam, vec = scipy.sparse.linalg.eigsh(k.tocsc(), k=n_lowest, M=m.tocsc(), sigma=shift, which="LM")
+    except (RuntimeError, ValueError, scipy.sparse.linalg.ArpackError) as err:
+        raise SolverError(f"sparse eigen-solve failed: {err}") from err
+    order = np.argsort(lam)
+    return lam[order], vec[:, order]
+
+
 def _rigid_fraction(vec: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.ndarray:
     """Mass-weighted fraction of each column of ``vec`` lying in span(rigid), shape (n_vec,)."""
     mr = m @ rigid
@@ -116,15 +154,20 @@ def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4) -> ModalRe
     if n_modes < 1:
         raise ValueError(f"n_modes must be at least 1, got {n_modes!r}")
     p = model.check_values(values)
-    k, m = model.matrices(p)
-    return _modes_from_matrices(model, p, k, m, n_modes)
-
-
-def _modes_from_matrices(model: FEModel, p: np.ndarray, k: np.ndarray, m: np.ndarray, n_modes: int) -> ModalResult:
     n_want = n_modes + N_RIGID_PLANAR + 2  # a margin in case a rigid mode sorts above an elastic one
     if n_want > model.n_dof:
         raise SolverError(f"model has {model.n_dof} DOFs: too few for {n_modes} elastic modes; refine the mesh")
-    lam, vec = solve_eigenproblem(k, m, n_want)
+    if model.n_dof <= DENSE_MAX_DOF:
+        k, m = model.matrices(p)
+        lam, vec = solve_eigenproblem(k, m, n_want)
+    else:
+        k, m = model.sparse_matrices(p)
+        estimate = _first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+        lam, vec = solve_eigenproblem_sparse(k, m, n_want, -SHIFT_FRACTION * estimate)
+    return _modes_from_matrices(model, p, k, m, lam, vec, n_modes)
+
+
+def _modes_from_matrices(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, vec: np.ndarray, n_modes: int) -> ModalResult:
     rigid_mask = _rigid_fraction(vec, m, model.rigid_body_modes()) > RIGID_PROJECTION_THRESHOLD
     if int(rigid_mask.sum()) != N_RIGID_PLANAR:
         raise SolverError(

@@ -18,7 +18,7 @@ __all__ = ["eigenvalue_sensitivities", "frequency_sensitivities"]
 
 def eigenvalue_sensitivities(modes: ModalResult) -> np.ndarray:
     """d lambda_i / d p_j at the modes' parameter values, shape (n_modes, n_parameters), rad^2/s^2 per unit."""
-    dk, dm = modes.model.matrix_derivatives(modes.parameter_values)
+    dk, dm = modes.model.sparse_matrix_derivatives(modes.parameter_values)
     phi, lam = modes.shapes, modes.eigenvalues
     out = np.empty((modes.n_modes, modes.model.n_parameters))
     for j in range(modes.model.n_parameters):
