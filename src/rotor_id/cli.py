@@ -11,6 +11,7 @@ Usage::
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json]
+    rotor-id reproduce [--out DIR] [--no-band] [--workers N]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -34,6 +35,10 @@ same inputs give byte-identical output. A result that did not converge, sits
 on a parameter bound, has competing minima or a doubtful mode pairing is still
 a result (exit code 0): its status is in the JSON and, in the human output,
 repeated on stderr as warnings.
+
+``reproduce`` runs the paper's study on the bundled data
+(:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
+``results.json`` and figures to ``--out`` (replaced whole, only on success).
 
 Exit codes
 ----------
@@ -526,6 +531,31 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="reproduce_out", metavar="DIR",
+                   help="output folder, replaced whole when the run succeeds (default: reproduce_out)")
+    p.add_argument("--no-band", action="store_true",
+                   help="skip the other shaft-layout reconstructions (no uncertainty band; faster)")
+    p.add_argument("--workers", type=_positive_int, default=2, metavar="N",
+                   help="processes for the reconstruction band (default 2)")
+
+
+def _summary_headline(summary: str) -> str:
+    """The summary's Table 4 and its findings: what a run should show on the terminal."""
+    sections = summary.split("\n## ")
+    keep = [sec for sec in sections if sec.startswith(("Table 4", "Where our numbers differ"))]
+    return "\n\n".join("## " + sec.strip() for sec in keep)
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    from .paper.reproduce import reproduce
+
+    files = reproduce(args.out, band=not args.no_band, workers=args.workers)
+    print(_summary_headline(files["summary.md"].decode()))
+    print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
+    return EXIT_OK
+
+
 # ================================================================ framework
 def _positive_int(text: str) -> int:
     try:
@@ -556,7 +586,7 @@ class Subcommand:
     run: Callable[[argparse.Namespace], int]
 
 
-#: Subcommand name -> definition. Later: diagnose, reproduce.
+#: Subcommand name -> definition. Later: diagnose.
 SUBCOMMANDS: dict[str, Subcommand] = {
     "modes": Subcommand(
         help="free-free natural frequencies (and mode-shape deflections) of one rotor and model",
@@ -572,6 +602,11 @@ SUBCOMMANDS: dict[str, Subcommand] = {
         help="one value of a core model's parameter for several rotors, with leave-one-rotor-out errors",
         add_arguments=_add_calibrate_arguments,
         run=_run_calibrate,
+    ),
+    "reproduce": Subcommand(
+        help="the paper's study on the bundled data: Tables 4-6, error curves, reconstruction band",
+        add_arguments=_add_reproduce_arguments,
+        run=_run_reproduce,
     ),
 }
 
