@@ -39,7 +39,7 @@ from .result import FitResult, LocalMinimum
 __all__ = ["fit_rotor", "N_BRACKET", "COMPETING_DELTA_CHI2", "BOUND_TOLERANCE", "SOLVERS", "EXTRA_PAIRING_MODES"]
 
 #: Grid points that bracket a one-parameter range before local refinement.
-N_BRACKET = 8
+N_BRACKET = 7
 #: A second local minimum competes when its chi-square exceeds the best by less than
 #: this (the 95 % quantile of chi-square with 1 degree of freedom), times the
 #: reduced chi-square when the uncertainty basis is "residual".
@@ -53,7 +53,7 @@ EXTRA_PAIRING_MODES = 2
 SOLVERS = ("scipy", "ipopt")
 #: How the IPOPT path gets the Hessian of its cost (see FrequencyCallback).
 IPOPT_SECOND_DERIVATIVES = "finite-differences"
-_TOL = 1e-12
+_TOL = 1e-10
 
 
 def _check_inputs(model: FEModel, measured: MeasuredModes, varied: Sequence[str], solver: str) -> None:

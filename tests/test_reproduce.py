@@ -1,0 +1,85 @@
+"""`rotor-id reproduce` end to end (nominal reconstruction only, to stay quick), and its all-or-nothing writing."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from rotor_id.paper import reproduce as repro
+from rotor_id.paper.tables import paper_rotor_names, table4
+
+EXPECTED_FILES = {
+    "summary.md", "table4_min_error.csv", "table5_parameters.csv", "table6_fixed_parameter.csv",
+    "shared_values.csv", "error_curves.csv", "reconstruction_band.csv", "results.json",
+    "figures/fig7_error_curves_equivalent.png", "figures/fig8_error_curves_unbranched.png",
+    "figures/fig9_error_curves_branched.png", "figures/table4_comparison.png",
+}
+
+
+@pytest.fixture(scope="module")
+def out_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro") / "out"
+    out.mkdir()
+    (out / "stale.txt").write_text("from an earlier run")
+    repro.reproduce(out, band=False)
+    return out
+
+
+def test_reproduce_writes_every_file_and_replaces_the_folder_whole(out_dir):
+    written = {str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file()}
+    assert written == EXPECTED_FILES  # the stale file went with the old folder
+    assert not list(out_dir.parent.glob(".out.*"))  # no temporary folders left behind
+
+
+def test_table4_sits_beside_the_papers_numbers(out_dir):
+    rows = list(csv.DictReader((out_dir / "table4_min_error.csv").open()))
+    assert len(rows) == 3 * len(paper_rotor_names())
+    t4 = table4()
+    col = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
+    for row in rows:
+        assert float(row["paper_pct"]) == pytest.approx(getattr(t4[row["rotor"]], col[row["model"]]))
+        # the minimum of the paper's criterion is never above its value at the least-squares optimum
+        assert float(row["ours_min_pct"]) <= float(row["ours_lsq_fit_pct"]) + 1e-9
+
+
+def test_every_least_squares_optimum_sits_at_its_curves_minimum(out_dir):
+    record = json.loads((out_dir / "results.json").read_text())
+    fits = record["fits"]
+    assert len(fits) == 27
+    assert all(f["optimum_check_ok"] for f in fits)
+    assert all(f["converged"] for f in fits)
+
+
+def test_minimax_worst_error_is_never_above_least_squares(out_dir):
+    rows = {(r["model"], r["objective"]): r for r in csv.DictReader((out_dir / "shared_values.csv").open())}
+    for model in ("equivalent", "unbranched", "branched"):
+        assert float(rows[(model, "minimax")]["worst_abs_error_pct"]) <= float(rows[(model, "lsq")]["worst_abs_error_pct"]) + 1e-9
+
+
+def test_summary_states_the_reconstruction_caveat(out_dir):
+    text = (out_dir / "summary.md").read_text()
+    assert "reconstructions" in text and "Where our numbers differ" in text
+
+
+def test_a_failed_write_leaves_the_previous_results_untouched(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.md").write_text("previous results")
+    # the second file cannot be written (its parent is a file): the set must not land
+    broken = {"a.txt": b"1", "a.txt/b.txt": b"2"}
+    with pytest.raises(OSError):
+        repro._write_atomically(broken, out)
+    assert (out / "summary.md").read_text() == "previous results"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_failed_study_writes_nothing(tmp_path, monkeypatch):
+    def fail(*args, **kwargs):
+        raise RuntimeError("simulated failure mid-run")
+
+    monkeypatch.setattr(repro, "run_study", fail)
+    with pytest.raises(RuntimeError, match="simulated"):
+        repro.reproduce(tmp_path / "out", band=False)
+    assert list(tmp_path.iterdir()) == []
