@@ -55,7 +55,7 @@ class JointResult:
     objective: ``"lsq"``, ``"minimax"`` or ``"paper_rule"``.
     value: the shared value, SI units.
     stderr, ci95: standard error and 95 % interval (``lsq`` only, residual-scaled
-        with Student-t; NaN otherwise). They assume one true value for all rotors.
+        with Student-t, cut at the bounds; NaN otherwise). They assume one true value for all rotors.
     rotors: rotor names, in the order given.
     errors_pct: per rotor, (model - measured)/measured x 100 per mode at ``value``.
     mean_abs_error_pct: per rotor, the paper's criterion at ``value``.
@@ -240,7 +240,9 @@ def calibrate(
             q = float(scipy.stats.t.ppf(0.975, dof))
             value = from_fit_variable(spec, u)
             stderr = abs(value * np.log(10.0) if spec.log_scale else 1.0) * se_u
-            ci = (from_fit_variable(spec, u - q * se_u), from_fit_variable(spec, u + q * se_u))
+            # cut at the bounds, as for single-rotor fits
+            ci = (max(from_fit_variable(spec, u - q * se_u), from_fit_variable(spec, joint.lo)),
+                  min(from_fit_variable(spec, u + q * se_u), from_fit_variable(spec, joint.hi)))
     elif objective == "minimax":
         u, converged, status = _minimax(joint, n_bracket)
     else:
