@@ -32,6 +32,7 @@ __all__ = [
     "TranslationalSpring",
     "RotationalSpring",
     "ElasticLayer",
+    "RotationalLayer",
     "as_matrix",
 ]
 
@@ -302,3 +303,17 @@ class ElasticLayer:
 
     def matrices(self) -> tuple[np.ndarray | ca.SX, None]:
         return self.stiffness_matrix(), None
+
+
+@dataclass(frozen=True)
+class RotationalLayer(ElasticLayer):
+    """A distributed rotational interface between two parallel beam elements.
+
+    Stores ``U = 1/2 int_0^L k_r (theta_b - theta_a)^2 dx`` with ``k_r`` in
+    N m/rad per metre, the relative rotation interpolated linearly. DOF order:
+    (theta_a1, theta_a2, theta_b1, theta_b2).
+    """
+
+    def dofs(self) -> tuple[int, ...]:
+        t = lambda n: node_dofs(n)[1]  # noqa: E731
+        return (t(self.nodes_a[0]), t(self.nodes_a[1]), t(self.nodes_b[0]), t(self.nodes_b[1]))

@@ -28,6 +28,7 @@ from .branched import build_branched
 from .equivalent import build_api684, build_equivalent, pt_upper_bound
 from .shaft import build_shaft
 from .unbranched import build_unbranched
+from .extensions import EXTENSIONS, Extension
 
 __all__ = [
     "FEModel",
@@ -38,6 +39,8 @@ __all__ = [
     "MODEL_NAMES",
     "build_model",
     "pt_upper_bound",
+    "EXTENSIONS",
+    "Extension",
 ]
 
 MODEL_BUILDERS: dict[str, Callable[[Rotor, ModelOptions], FEModel]] = {
@@ -63,4 +66,6 @@ def build_model(rotor: Rotor, name: str, options: ModelOptions | None = None, **
         from dataclasses import replace
 
         opts = replace(opts, **option_overrides)
+    if opts.extensions and name not in ("equivalent", "unbranched", "branched"):
+        raise ModelError(f"the {name!r} model takes no extensions")
     return MODEL_BUILDERS[name](rotor, opts)

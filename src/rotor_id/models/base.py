@@ -67,6 +67,8 @@ class ModelOptions:
         mass is spread uniformly over the full annulus either way.
     equivalent_formula: ``"eq1"`` phi_EQV = phi_E (1 + pt), or ``"eq2"``
         phi_EQV = phi_E + (phi_CH - phi_E) pt (the paper's Eqs. 1 and 2).
+    extensions: names of :mod:`rotor_id.models.extensions` mechanisms to add, each
+        with its own parameters after the base model's.
     """
 
     element_length_m: float | None = None
@@ -77,9 +79,11 @@ class ModelOptions:
     core_shear: bool = True
     core_section: Literal["full", "yoke"] = "full"
     equivalent_formula: Literal["eq1", "eq2"] = "eq1"
+    extensions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "extra_nodes_m", tuple(float(x) for x in self.extra_nodes_m))
+        object.__setattr__(self, "extensions", tuple(self.extensions))
         if self.shear_formula not in SHEAR_FORMULAS:
             raise ModelError(f"shear_formula must be one of {SHEAR_FORMULAS}, got {self.shear_formula!r}")
         if self.core_section not in ("full", "yoke"):
@@ -110,6 +114,9 @@ class ModelAssembly:
     shaft_beams: list[TimoshenkoBeam] = field(default_factory=list)
     node_x_m: list[float] = field(default_factory=list)
     node_groups: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    modifiers: dict[str, Any] = field(default_factory=dict)
+    layer_pairs: list[tuple[tuple[int, int], tuple[int, int], float, float]] = field(default_factory=list)
+    extensions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.node_x_m:
@@ -125,6 +132,10 @@ class ModelAssembly:
         self.symbols.append(sym)
         return sym
 
+    def modifier(self, name: str, default: Any = 1.0) -> Any:
+        """A value an extension set for the builder to use (e.g. a stiffness factor), else ``default``."""
+        return self.modifiers.get(name, default)
+
     def add_nodes(self, group: str, x_m: Sequence[float]) -> tuple[int, ...]:
         start = len(self.node_x_m)
         self.node_x_m.extend(float(x) for x in x_m)
@@ -133,9 +144,12 @@ class ModelAssembly:
         return ids
 
     def finish(self, name: str, expected_mass_kg: float) -> "FEModel":
+        """Assemble and compile. ``expected_mass_kg`` is the mass carried at the parameters' defaults."""
         n_dof = DOFS_PER_NODE * len(self.node_x_m)
         k_sx, m_sx = assemble(self.elements, n_dof)
         p_sx = ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
+        if self.extensions:
+            name = "+".join((name, *self.extensions))
         return FEModel(
             name=name,
             rotor=self.rotor,

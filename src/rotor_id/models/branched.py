@@ -16,7 +16,8 @@ from ..fe.elements import ElasticLayer
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
 from .base import FEModel, ModelAssembly, ModelOptions, Parameter
-from .common import add_discs, add_rings, add_shaft, core_beam, core_element_indices, require_core
+from .extensions import complete_extensions, install_extensions
+from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, require_core
 
 __all__ = ["build_branched", "KC_DEFAULT_N_M"]
 
@@ -38,6 +39,7 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
             description="total stiffness of the core-shaft links, spread evenly along the stack",
         )
     )
+    install_extensions(asm, "branched")
     add_shaft(asm)
     elems = core_element_indices(asm)
     x = asm.mesh.x_m
@@ -45,11 +47,16 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
     core_nodes = asm.add_nodes("core", [float(x[n]) for n in shaft_nodes])
     to_core = dict(zip(shaft_nodes, core_nodes))
     k_per_length = kc / rotor.core.length_m
+    profile = asm.modifier("layer_profile", None)  # the contact_profile extension: k(x) = k * profile(x)
     for e in elems:
         length = float(x[e + 1] - x[e])
         nodes_core = (to_core[e], to_core[e + 1])
-        asm.elements.append(core_beam(rotor, options, nodes_core, length, rotor.material.youngs_modulus_pa))
-        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, length, k_per_length))
+        x_mid = 0.5 * float(x[e] + x[e + 1])
+        k = k_per_length if profile is None else k_per_length * profile(x_mid)
+        asm.elements.append(core_beam_for(asm, nodes_core, length, rotor.material.youngs_modulus_pa))
+        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, length, k))
+        asm.layer_pairs.append(((e, e + 1), nodes_core, length, x_mid))
     add_rings(asm, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
     add_discs(asm)
+    complete_extensions(asm)
     return asm.finish("branched", rotor.total_mass_kg)

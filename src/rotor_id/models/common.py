@@ -17,6 +17,7 @@ __all__ = [
     "core_beam",
     "core_mass_per_length_kg_m",
     "core_rotary_inertia_per_length_kg_m",
+    "core_beam_for",
     "add_rings",
     "add_discs",
     "require_core",
@@ -35,11 +36,13 @@ def shaft_beam(
     x_left_m: float,
     length_m: float,
     outer_diameter_m: Any = None,
+    modulus_factor: Any = 1.0,
 ) -> TimoshenkoBeam:
     """A shaft element over ``[x_left_m, x_left_m + length_m]``.
 
     ``outer_diameter_m`` overrides the segment's outer diameter (the
-    equivalent-diameter model passes a CasADi expression here).
+    equivalent-diameter model passes a CasADi expression here);
+    ``modulus_factor`` scales the shaft's E and G (the ``shaft_modulus`` extension).
     """
     seg = rotor.segment_at(x_left_m + 0.5 * length_m)
     mat = rotor.material
@@ -48,11 +51,11 @@ def shaft_beam(
     area, inertia = area_m2(do, di), second_moment_m4(do, di)
     kappa_ga = None
     if options.shaft_shear:
-        kappa_ga = shear_coefficient(di / do, mat.poisson_ratio, options.shear_formula) * mat.shear_modulus_pa * area
+        kappa_ga = modulus_factor * shear_coefficient(di / do, mat.poisson_ratio, options.shear_formula) * mat.shear_modulus_pa * area
     return TimoshenkoBeam(
         nodes=nodes,
         length_m=length_m,
-        bending_stiffness_n_m2=mat.youngs_modulus_pa * inertia,
+        bending_stiffness_n_m2=modulus_factor * mat.youngs_modulus_pa * inertia,
         shear_stiffness_n=kappa_ga,
         mass_per_length_kg_m=mat.density_kg_m3 * area,
         rotary_inertia_per_length_kg_m=mat.density_kg_m3 * inertia if options.rotary_inertia else 0.0,
@@ -82,7 +85,7 @@ def add_shaft(
         if e in under:
             d = asm.rotor.segment_at(0.5 * (x[e] + x[e + 1])).outer_diameter_m
             override = outer_diameter_under_core(d)
-        beam = shaft_beam(asm.rotor, asm.options, (e, e + 1), float(x[e]), length, override)
+        beam = shaft_beam(asm.rotor, asm.options, (e, e + 1), float(x[e]), length, override, asm.modifier("shaft_modulus_factor"))
         asm.elements.append(beam)
         asm.shaft_beams.append(beam)
 
@@ -99,14 +102,22 @@ def core_rotary_inertia_per_length_kg_m(rotor: Rotor) -> float:
 
 
 def core_beam(
-    rotor: Rotor, options: ModelOptions, nodes: tuple[int, int], length_m: float, youngs_modulus_pa: Any
+    rotor: Rotor,
+    options: ModelOptions,
+    nodes: tuple[int, int],
+    length_m: float,
+    youngs_modulus_pa: Any,
+    shear_factor: Any = 1.0,
+    mass_factor: Any = 1.0,
 ) -> TimoshenkoBeam:
     """An element of the core as a hollow beam (section per ``options.core_section``).
 
     Stiffness from the stiffness section with modulus ``youngs_modulus_pa`` and
     the shaft's Poisson ratio; mass and rotary inertia from the core's mass
     spread uniformly over the full annulus (bore to phi_CH), so the core
-    carries exactly ``core.mass_kg``.
+    carries exactly ``core.mass_kg`` (times ``mass_factor``, the ``core_mass``
+    extension). ``shear_factor`` scales the core's shear stiffness alone (the
+    ``core_shear`` extension: a laminated stack is far softer in shear).
     """
     core = rotor.core
     bore = rotor.core_bore_m
@@ -122,14 +133,14 @@ def core_beam(
     area, inertia = area_m2(outer, bore), second_moment_m4(outer, bore)
     kappa_ga = None
     if options.core_shear:
-        kappa_ga = shear_coefficient(bore / outer, nu, options.shear_formula) * youngs_modulus_pa / (2.0 * (1.0 + nu)) * area
+        kappa_ga = shear_factor * shear_coefficient(bore / outer, nu, options.shear_formula) * youngs_modulus_pa / (2.0 * (1.0 + nu)) * area
     return TimoshenkoBeam(
         nodes=nodes,
         length_m=length_m,
         bending_stiffness_n_m2=youngs_modulus_pa * inertia,
         shear_stiffness_n=kappa_ga,
-        mass_per_length_kg_m=core_mass_per_length_kg_m(rotor),
-        rotary_inertia_per_length_kg_m=core_rotary_inertia_per_length_kg_m(rotor) if options.rotary_inertia else 0.0,
+        mass_per_length_kg_m=mass_factor * core_mass_per_length_kg_m(rotor),
+        rotary_inertia_per_length_kg_m=mass_factor * core_rotary_inertia_per_length_kg_m(rotor) if options.rotary_inertia else 0.0,
     )
 
 
@@ -149,6 +160,14 @@ def add_rings(asm: ModelAssembly, plate_node: Callable[[float], int]) -> None:
                 offset_m=rotor.ring_cg_m(ring) - x_plate,
             )
         )
+
+
+def core_beam_for(asm: ModelAssembly, nodes: tuple[int, int], length_m: float, youngs_modulus_pa: Any) -> TimoshenkoBeam:
+    """:func:`core_beam` with the assembly's extension modifiers applied."""
+    return core_beam(
+        asm.rotor, asm.options, nodes, length_m, youngs_modulus_pa,
+        shear_factor=asm.modifier("core_shear_factor"), mass_factor=asm.modifier("core_mass_factor"),
+    )
 
 
 def add_discs(asm: ModelAssembly) -> None:

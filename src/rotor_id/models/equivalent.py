@@ -24,6 +24,7 @@ from ..fe.elements import RigidDisc
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
 from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from .extensions import complete_extensions, install_extensions
 from .common import (
     add_discs,
     add_rings,
@@ -69,8 +70,9 @@ def _add_core_remainder(asm: ModelAssembly, thicken: Callable[[float], Any]) -> 
     """Lump the core's mass and inertia not carried by the thickened shaft onto the core nodes."""
     rotor = asm.rotor
     rho = rotor.material.density_kg_m3
-    mu_core = core_mass_per_length_kg_m(rotor)
-    j_core = core_rotary_inertia_per_length_kg_m(rotor) if asm.options.rotary_inertia else 0.0
+    mass_factor = asm.modifier("core_mass_factor")
+    mu_core = mass_factor * core_mass_per_length_kg_m(rotor)
+    j_core = mass_factor * core_rotary_inertia_per_length_kg_m(rotor) if asm.options.rotary_inertia else 0.0
     x = asm.mesh.x_m
     for e in core_element_indices(asm):
         d = rotor.segment_at(0.5 * (x[e] + x[e + 1])).outer_diameter_m
@@ -97,11 +99,13 @@ def build_equivalent(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
             description=f"relative increase of the shaft diameter under the core ({options.equivalent_formula})",
         )
     )
+    install_extensions(asm, "equivalent")
     thicken = _thickened(options.equivalent_formula, rotor.core.outer_diameter_m, pt)
     add_shaft(asm, thicken)
     _add_core_remainder(asm, thicken)
     add_rings(asm, asm.mesh.node_at)
     add_discs(asm)
+    complete_extensions(asm)
     return asm.finish("equivalent", rotor.total_mass_kg)
 
 
