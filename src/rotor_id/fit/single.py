@@ -201,6 +201,7 @@ def fit_rotor(
     initial: dict[str, float] | None = None,
     n_bracket: int = N_BRACKET,
     per_mode: bool = True,
+    model_modes: Sequence[int] | None = None,
 ) -> FitResult:
     """Fit ``model``'s parameters (all, or those in ``varied``) to ``measured``.
 
@@ -214,13 +215,22 @@ def fit_rotor(
     initial: starting values for multi-parameter fits (one-parameter fits bracket the range instead).
     n_bracket: grid points of the one-parameter bracketing.
     per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits).
+    model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
+        (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
     """
     varied = tuple(model.parameter_names if varied is None else varied)
     _check_inputs(model, measured, varied, solver)
     measured_hz = np.asarray(measured.frequencies_hz, dtype=float)
     sigma_hz = standard_uncertainty_hz(measured_hz, measured.std_hz)
     basis = uncertainty_basis(measured.std_hz)
+    if model_modes is not None:
+        model_modes = tuple(int(m) for m in model_modes)
+        if len(model_modes) != len(measured) or len(set(model_modes)) != len(model_modes) or min(model_modes) < 0:
+            raise InputError(f"model_modes {model_modes} must give one distinct model mode per measured mode", file=measured.source)
+        shapes = None
     n_candidates = len(measured) + (EXTRA_PAIRING_MODES if shapes is not None else 0)
+    if model_modes is not None:
+        n_candidates = max(n_candidates, max(model_modes) + 1)
     evaluator = ModalEvaluator(model, n_candidates, varied, fixed_values)
     lo, hi = evaluator.bounds()
     u_init = None
@@ -231,7 +241,7 @@ def fit_rotor(
 
     # pair at the centre of the range (or the initial point), then bracket and refine
     u_pair = u_init if u_init is not None else 0.5 * (lo + hi)
-    pairing = _pairing(evaluator, u_pair, measured, shapes)
+    pairing = Pairing("given", model_modes) if model_modes is not None else _pairing(evaluator, u_pair, measured, shapes)
     problem = _Problem(evaluator, measured_hz, sigma_hz, pairing)
     starts = _bracket_starts(problem, lo, hi, n_bracket, u_init)
     refine = _refine_scipy if solver == "scipy" else _refine_ipopt

@@ -63,6 +63,13 @@ class Extension:
     parameters: Callable[[Rotor], tuple[Parameter, ...]]
     install: Callable[[ModelAssembly, tuple[ca.SX, ...]], None] | None = None
     complete: Callable[[ModelAssembly, tuple[ca.SX, ...]], None] | None = None
+    probe: Callable[[Rotor], tuple[float, ...]] | None = None
+
+    def probe_values(self, rotor: Rotor) -> tuple[float, ...]:
+        """A clearly-present but plausible magnitude of the mechanism, for screening (default: the midpoint of the bounds)."""
+        if self.probe is not None:
+            return self.probe(rotor)
+        return tuple(0.5 * (p.lower + p.upper) for p in self.parameters(rotor))
 
 
 EXTENSIONS: dict[str, Extension] = {}
@@ -128,6 +135,7 @@ register(Extension(
     parameters=lambda rotor: (Parameter("core_shear_factor", "1", 1.0, 1e-4, 1.0, log_scale=True,
                                         description="core shear stiffness / isotropic value"),),
     install=_set("core_shear_factor"),
+    probe=lambda rotor: (0.1,),
 ))
 
 
@@ -145,6 +153,7 @@ register(Extension(
     parameters=lambda rotor: (Parameter("Kr", "N m/rad", 1e-2, 1e-2, 1e12, log_scale=True,
                                         description="total rotational link stiffness (1e-2: negligible)"),),
     complete=_rotational_layer,
+    probe=lambda rotor: (1e7,),
 ))
 
 
@@ -167,6 +176,7 @@ register(Extension(
     parameters=lambda rotor: (Parameter("contact_profile_a", "1", 0.0, -0.45, 0.95,
                                         description="profile amplitude (0: uniform)"),),
     install=_profile,
+    probe=lambda rotor: (0.5,),
 ))
 
 register(Extension(
@@ -175,6 +185,7 @@ register(Extension(
     applies_to=CORE_MODELS,
     parameters=lambda rotor: (Parameter("core_mass_factor", "1", 1.0, 0.6, 1.4, description="core mass / nominal"),),
     install=_set("core_mass_factor"),
+    probe=lambda rotor: (1.1,),
 ))
 
 register(Extension(
@@ -183,6 +194,7 @@ register(Extension(
     applies_to=CORE_MODELS,
     parameters=lambda rotor: (Parameter("shaft_modulus_factor", "1", 1.0, 0.7, 1.3, description="shaft E / nominal"),),
     install=_set("shaft_modulus_factor"),
+    probe=lambda rotor: (1.05,),
 ))
 
 
@@ -197,4 +209,5 @@ register(Extension(
     parameters=lambda rotor: (Parameter("end_mass_kg", "kg", 0.0, 0.0, 0.2 * rotor.total_mass_kg,
                                         description="lumped mass at x = 0"),),
     complete=_end_mass,
+    probe=lambda rotor: (0.03 * rotor.total_mass_kg,),
 ))
