@@ -1,0 +1,103 @@
+"""rotor_id.paper.discrepancy_study: stability bookkeeping, the joint extended leave-one-out, the summary."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rotor_id.io import load_modes
+from rotor_id.io.modes_csv import MeasuredModes
+from rotor_id.modal import solve_modes
+from rotor_id.models import build_model
+from rotor_id.paper import discrepancy_study as ds
+from rotor_id.paper.reconstruction import reconstruct_all
+from rotor_id.paper.tables import modes_table3_path
+
+TWO = ("225IIP", "250IVP")
+
+
+@pytest.fixture(scope="module")
+def two_rotors():
+    return [r for r in reconstruct_all() if r.name in TWO]
+
+
+@pytest.fixture(scope="module")
+def table3():
+    return load_modes(modes_table3_path())
+
+
+def _row(rotor, model, variant, cause, best=None):
+    return {"rotor": rotor, "base_model": model, "variant": variant, "cause": cause,
+            "best_candidate": best or cause, "error_before_pct": 5.0, "best_candidate_error_pct": 2.0}
+
+
+def test_stability_flips_stable_and_nominal_only():
+    rows = [
+        _row("A", "branched", "two_step", "end_mass"), _row("A", "branched", "stepped", "end_mass"),
+        _row("A", "branched", "uniform", "end_mass"),
+        _row("B", "branched", "two_step", "end_mass"), _row("B", "branched", "stepped", "core_shear"),
+        _row("C", "branched", "two_step", "unexplained", "shaft_modulus"),
+    ]
+    out = {(s["rotor"], s["base_model"]): s for s in ds.cause_stability(rows)}
+    assert out[("A", "branched")]["status"] == ds.STABLE and out[("A", "branched")]["cause"] == "end_mass"
+    assert out[("B", "branched")]["status"] == ds.FLIPS and out[("B", "branched")]["cause"] is None
+    assert out[("B", "branched")]["per_variant"] == {"two_step": "end_mass", "stepped": "core_shear"}
+    assert out[("C", "branched")]["status"] == "nominal only"
+    # the best candidate is compared on request
+    best = {s["rotor"]: s for s in ds.cause_stability(rows, key="best_candidate")}
+    assert best["C"]["nominal"] == "shaft_modulus"
+
+
+def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
+    rows = [_row("A", "branched", "two_step", "x", "end_mass+core_shear"), _row("B", "branched", "two_step", "x", "end_mass"),
+            _row("C", "branched", "two_step", "x", "spurious_mode"), _row("D", "branched", "two_step", "x", "none"),
+            _row("E", "equivalent", "two_step", "x", "shaft_modulus")]
+    assert ds.named_causes(rows, "branched") == [("end_mass", 2), ("core_shear", 1)]
+
+
+def test_joint_extended_at_neutral_equals_one_parameter_joint_lsq(two_rotors, table3):
+    """Holding the extension parameter at its neutral value must reproduce calibrate(..., 'lsq').leave_one_out."""
+    ref = ds.joint_lsq_leave_one_out("branched", two_rotors, table3)
+    held = ds.joint_extended_leave_one_out("branched", "shaft_modulus", two_rotors, table3, hold_extension_at=1.0)
+    none = ds.joint_extended_leave_one_out("branched", None, two_rotors, table3)
+    assert set(held.per_rotor) == set(TWO) == set(ref)
+    for name in TWO:
+        assert held.per_rotor[name] == pytest.approx(ref[name], rel=1e-4)
+        assert none.per_rotor[name] == pytest.approx(ref[name], rel=1e-4)
+
+
+def test_joint_extended_recovers_shared_values_on_synthetic_data(two_rotors):
+    """Noise-free data made by the extended model with shared values: each held-out rotor is predicted exactly."""
+    truth = {"Kc": 3e10, "shaft_modulus_factor": 1.12}
+    measured = {}
+    for r in two_rotors:
+        model = build_model(r, "branched", extensions=("shaft_modulus",))
+        p = model.default_values()
+        for k, v in truth.items():
+            p[model.parameter_names.index(k)] = v
+        f = solve_modes(model, p, 4).frequencies_hz
+        measured[r.name] = MeasuredModes(rotor=r.name, labels=(1, 2, 3, 4), frequencies_hz=f)
+    res = ds.joint_extended_leave_one_out("branched", "shaft_modulus", two_rotors, measured)
+    assert res.parameters == ("Kc", "shaft_modulus_factor")
+    assert len(res.per_rotor) == 2
+    for name in TWO:
+        assert res.per_rotor[name] < 1e-3
+        assert res.values[name]["shaft_modulus_factor"] == pytest.approx(1.12, rel=1e-3)
+        assert res.values[name]["Kc"] == pytest.approx(3e10, rel=1e-2)
+
+
+def test_diagnose_paper_rotors_rows_and_summary(table3):
+    rows = ds.diagnose_paper_rotors(models=("equivalent",), variants=("two_step",), rotors=("225IIP",))
+    assert len(rows) == 1
+    row = rows[0]
+    assert row["rotor"] == "225IIP" and row["variant"] == ds.NOMINAL_VARIANT
+    assert row["verdict"] in ("consistent", "discrepancy")
+    assert "default 1 %" in row["noise_model"]
+    assert np.isfinite(row["error_before_pct"])
+    md = ds.summary_section(rows)
+    assert md.startswith("## Discrepancy diagnosis") and "| 225IIP |" in md
+
+
+def test_unknown_variant_rejected():
+    with pytest.raises(ValueError, match="unknown variant"):
+        ds.diagnose_paper_rotors(variants=("nope",))
