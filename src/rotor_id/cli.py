@@ -12,6 +12,8 @@ Usage::
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json]
     rotor-id reproduce [--out DIR] [--no-band] [--workers N]
+    rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
+             [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -35,6 +37,17 @@ same inputs give byte-identical output. A result that did not converge, sits
 on a parameter bound, has competing minima or a doubtful mode pairing is still
 a result (exit code 0): its status is in the JSON and, in the human output,
 repeated on stderr as warnings.
+
+``diagnose`` tests the base model (default ``branched``) against one rotor's
+measured frequencies (:func:`~rotor_id.discrepancy.diagnose`): the chi-square
+noise test, and on a discrepancy the missing mechanism with its estimates, the
+alternatives and the errors before and after (also held out). With
+``--shapes`` it adds the MAC per mode and the COMAC per station of the base
+model at its fitted value (:mod:`rotor_id.discrepancy.shapes`). ``--figures
+DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
+``mode_shapes.png``), all rendered before any is written. ``--json`` prints
+``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,
+``options`` and ``inputs``.
 
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
@@ -93,6 +106,9 @@ __all__ = [
     "fit_to_json",
     "calibration_to_json",
     "format_calibration_text",
+    "diagnosis_to_json",
+    "format_diagnosis_text",
+    "write_figures",
 ]
 
 PROG = "rotor-id"
@@ -531,6 +547,155 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ================================================================== diagnose
+_DIAGNOSE_FIGURES = ("residuals.png", "per_mode_values.png", "mode_shapes.png")
+
+
+def format_diagnosis_text(d: dict[str, Any], **kwargs: Any) -> str:
+    """The human-readable report of ``rotor-id diagnose`` (see :mod:`rotor_id.report_diagnosis`)."""
+    from .report_diagnosis import format_diagnosis_text as _format
+
+    return _format(d, **kwargs)
+
+
+def diagnosis_to_json(diagnosis, inputs: dict[str, Any], options: dict[str, Any],
+                      extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The ``--json`` object of ``rotor-id diagnose``: ``Diagnosis.to_dict()``, ``extra``, provenance."""
+    result = diagnosis.to_dict()
+    for key, value in (extra or {}).items():
+        if key in result:
+            raise RuntimeError(f"diagnosis key {key!r} collides with the CLI's extra keys")
+        result[key] = value
+    return _with_provenance(result, inputs, options)
+
+
+def write_figures(files: dict[str, bytes], out_dir: str | Path, protect: Sequence[str | Path] = ()) -> list[str]:
+    """Write already-rendered ``files`` (name -> bytes) into ``out_dir``, all or nothing as far as the OS allows.
+
+    A missing ``out_dir`` is made as a temporary sibling and renamed into place;
+    into an existing folder each file is written to a temporary folder inside it
+    and renamed over its name. A target that is one of the ``protect``\\ ed
+    files (the inputs), or an ``out_dir`` that is a file, is an :class:`InputError`.
+    """
+    import os
+    import shutil
+    import tempfile
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError("--figures must name a folder, not an existing file", file=str(out))
+    guarded = {Path(p).resolve() for p in protect}
+    for name in files:
+        if (out / name).resolve() in guarded:
+            raise InputError(f"--figures would overwrite the input file {out / name}", file=str(out))
+    try:
+        if not out.exists():
+            parent = out.resolve().parent
+            parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+            try:
+                for name, data in files.items():
+                    (tmp / name).write_bytes(data)
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; the result is an ordinary folder
+                os.replace(tmp, out)
+            except BaseException:
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise
+        else:
+            tmp = Path(tempfile.mkdtemp(prefix=".figures.tmp-", dir=out))
+            try:
+                for name, data in files.items():
+                    (tmp / name).write_bytes(data)
+                for name in files:
+                    os.replace(tmp / name, out / name)
+            finally:
+                shutil.rmtree(tmp, ignore_errors=True)
+    except OSError as err:
+        raise InputError(f"cannot write the figures: {err.strerror or err}", file=str(out)) from None
+    return [str(out / name) for name in files]
+
+
+def _add_diagnose_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("rotor", metavar="ROTOR.toml", help="rotor geometry file")
+    p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
+    p.add_argument("--model", choices=_FIT_MODELS, default="branched", help="base core model (default branched)")
+    p.add_argument("--shapes", metavar="SHAPES.csv",
+                   help="measured mode shapes: MAC per mode and COMAC per station of the base model's fit")
+    p.add_argument("--no-heldout", action="store_true",
+                   help="skip the leave-one-mode-out errors (faster)")
+    p.add_argument("--figures", metavar="DIR", help="write residuals.png, per_mode_values.png (and mode_shapes.png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+
+
+def _run_diagnose(args: argparse.Namespace) -> int:
+    from .discrepancy import diagnose
+    from .io import load_shapes
+    from .models import build_model
+    from .models.extensions import EXTENSIONS
+    from .report_diagnosis import parameter_specs
+
+    if args.figures is not None and Path(args.figures).exists() and not Path(args.figures).is_dir():
+        raise InputError("--figures must name a folder, not an existing file", file=args.figures)
+    rotor_in = read_input(args.rotor)
+    rotor = _rotor_from(rotor_in)
+    modes_in = read_input(args.modes)
+    measured = _measured_sets(modes_in, [rotor], [rotor_in.path])[0]
+    inputs: dict[str, Any] = {"rotor": rotor_in.provenance(), "modes": modes_in.provenance()}
+    shapes = None
+    if args.shapes is not None:
+        shapes_in = read_input(args.shapes)
+        shapes = load_shapes(shapes_in.path, rotors=rotor, rotor=rotor.name)[rotor.name]
+        inputs["shapes"] = shapes_in.provenance()
+    diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout)
+    d = diagnosis.to_dict()
+    labels = [int(v) for v in measured.labels]
+    base = build_model(rotor, args.model)
+    specs = parameter_specs(rotor, base)
+
+    comparison = None
+    shapes_dict = None
+    if shapes is not None:
+        from .discrepancy.shapes import compare_shapes
+
+        values = [diagnosis.base.estimates[n] for n in base.parameter_names]
+        comparison = compare_shapes(base, values, shapes, labels)
+        shapes_dict = comparison.to_dict()
+
+    written: list[str] = []
+    if args.figures is not None:
+        from . import plots
+
+        unit = base.parameters[0].unit
+        files = {
+            "residuals.png": plots.diagnosis_residuals_png(diagnosis, labels),
+            "per_mode_values.png": plots.per_mode_values_png(diagnosis, unit, labels),
+        }
+        if comparison is not None:
+            core = None if rotor.core is None else (rotor.core.start_m, rotor.core.start_m + rotor.core.length_m)
+            files["mode_shapes.png"] = plots.mode_shapes_png(
+                comparison, f"{rotor.name}: measured vs {args.model} model mode shapes "
+                f"({base.parameter_names[0]} = {values[0]:.4g} {unit})", core_m=core)
+        protect = [rotor_in.path, modes_in.path] + ([args.shapes] if args.shapes else [])
+        written = write_figures(files, args.figures, protect)
+
+    if args.json:
+        options = {"model": args.model, "heldout": not args.no_heldout, "figures": args.figures}
+        extra = {"mode_labels": labels, "shapes": shapes_dict,
+                 "units": {name: spec.unit for name, spec in specs.items()}}
+        print(_dumps(diagnosis_to_json(diagnosis, inputs, options, extra)))
+    else:
+        mechanisms = {name: ext.mechanism for name, ext in EXTENSIONS.items()}
+        mechanisms.setdefault("spurious_mode", "a measured frequency that is no bending mode of the rotor")
+        print(format_diagnosis_text(d, labels=labels, measured_hz=[float(f) for f in measured.frequencies_hz],
+                                    specs=specs, mechanisms=mechanisms, heldout=not args.no_heldout,
+                                    shapes=shapes_dict))
+        if written:
+            print(f"\n{len(written)} figures written to {args.figures}/ ({', '.join(Path(w).name for w in written)})")
+    return EXIT_OK
+
+
 def _add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="reproduce_out", metavar="DIR",
                    help="output folder, replaced whole when the run succeeds (default: reproduce_out)")
@@ -586,7 +751,7 @@ class Subcommand:
     run: Callable[[argparse.Namespace], int]
 
 
-#: Subcommand name -> definition. Later: diagnose.
+#: Subcommand name -> definition.
 SUBCOMMANDS: dict[str, Subcommand] = {
     "modes": Subcommand(
         help="free-free natural frequencies (and mode-shape deflections) of one rotor and model",
@@ -602,6 +767,11 @@ SUBCOMMANDS: dict[str, Subcommand] = {
         help="one value of a core model's parameter for several rotors, with leave-one-rotor-out errors",
         add_arguments=_add_calibrate_arguments,
         run=_run_calibrate,
+    ),
+    "diagnose": Subcommand(
+        help="test the base model against one rotor's data and name the missing mechanism",
+        add_arguments=_add_diagnose_arguments,
+        run=_run_diagnose,
     ),
     "reproduce": Subcommand(
         help="the paper's study on the bundled data: Tables 4-6, error curves, reconstruction band",

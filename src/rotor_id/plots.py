@@ -11,7 +11,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["error_curves_png", "min_error_comparison_png", "figure_png"]
+__all__ = [
+    "error_curves_png",
+    "min_error_comparison_png",
+    "figure_png",
+    "diagnosis_residuals_png",
+    "per_mode_values_png",
+    "mode_shapes_png",
+]
 
 _MARKERS = ("D", "s", "x", "^", "o", "v")
 
@@ -74,4 +81,141 @@ def min_error_comparison_png(rotors: Sequence[str], models: Sequence[str], paper
         ax.set_ylabel("minimum mean |error| %", fontsize=8)
     axes.ravel()[0].legend(fontsize=7)
     fig.tight_layout()
+    return figure_png(fig)
+
+
+# ---------------------------------------------------------------- diagnosis
+def _as_dict(d) -> dict:
+    return d.to_dict() if hasattr(d, "to_dict") else d
+
+
+def _after_label(d: dict) -> str:
+    causes = d["chosen"]["causes"]
+    if not causes:
+        return "after (base model: consistent)"
+    name = " + ".join(causes)
+    if d["causes"] == ["unexplained"]:
+        return f"best candidate {name} (fails the noise test)"
+    return f"after: base + {name}"
+
+
+def diagnosis_residuals_png(d, labels: Sequence[int] | None = None) -> bytes:
+    """Bars of each mode's error (model - measured, % of measured) before (base) and after (chosen model).
+
+    ``d`` is a :class:`~rotor_id.discrepancy.Diagnosis` or its ``to_dict()``;
+    ``labels`` are the measured mode labels (default 1..n). A mode the chosen
+    model sets aside as spurious has no "after" bar and is marked.
+    """
+    d = _as_dict(d)
+    before = np.array([np.nan if e is None else e for e in d["base"]["errors_pct"]], float)
+    n = before.size
+    labels = list(labels) if labels is not None else list(range(1, n + 1))
+    excluded = set(d["chosen"]["excluded_modes"])
+    kept = [lab for lab in labels if lab not in excluded]
+    after = np.full(n, np.nan)
+    for lab, e in zip(kept, d["chosen"]["errors_pct"]):
+        after[labels.index(lab)] = np.nan if e is None else e
+    x = np.arange(n)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.bar(x - 0.2, before, 0.4, color="tab:gray", label=f"before: {d['base_model']} "
+           f"(mean |e| {d['error_before_pct']:.2f} %)")
+    ax.bar(x + 0.2, after, 0.4, color="tab:blue", label=_after_label(d)
+           + (f" (mean |e| {d['chosen']['mean_abs_error_pct']:.2f} %)" if d["chosen"]["causes"] else ""))
+    for i, lab in enumerate(labels):
+        if lab in excluded:
+            ax.annotate("set aside", (x[i] + 0.2, 0.0), ha="center", va="bottom", fontsize=7, color="tab:red",
+                        rotation=90)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xticks(x, [f"mode {lab}" for lab in labels], fontsize=8)
+    ax.set_ylabel("error (model - measured) %", fontsize=8)
+    ax.tick_params(labelsize=7)
+    p = d["base_p_value"]
+    ptxt = "n/a" if p is None else ("< 1e-300" if p == 0.0 else f"= {p:.3g}")
+    ax.set_title(f"{d['rotor']}: {d['verdict']} (base model's noise test: p {ptxt}, alpha {d['alpha']:g})", fontsize=9)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.09), frameon=False)
+    fig.tight_layout()
+    return figure_png(fig)
+
+
+def per_mode_values_png(d, unit: str, labels: Sequence[int] | None = None, name: str | None = None) -> bytes:
+    """Each measured mode's own parameter value(s) (reproducing that mode alone) against the fitted value.
+
+    Log y axis for parameters in N/m or Pa (``Kc``, ``E_core``). A mode no
+    value within the bounds reproduces is marked at the bottom.
+    """
+    d = _as_dict(d)
+    vals = d["per_mode_values"]
+    n = len(vals)
+    labels = list(labels) if labels is not None else list(range(1, n + 1))
+    name = name or next(iter(d["base"]["estimates"]))
+    fitted = d["base"]["estimates"][name]
+    log = unit in ("N/m", "Pa")
+    fig, ax = plt.subplots(figsize=(6.0, 3.8))
+    if fitted is not None:
+        ax.axhline(fitted, color="tab:red", lw=1.5, label=f"fitted (base {d['base_model']}): {fitted:.4g} {unit}")
+    after = d["chosen"]["estimates"].get(name)
+    if d["chosen"]["causes"] and after is not None:
+        fails = " (fails the noise test)" if d["causes"] == ["unexplained"] else ""
+        ax.axhline(after, color="tab:blue", ls="--", lw=1.2,
+                   label=f"with {' + '.join(d['chosen']['causes'])}{fails}: {after:.4g} {unit}")
+    shown = False
+    missing = []
+    for i, v in enumerate(vals):
+        v = [x for x in v if x is not None]
+        if v:
+            ax.plot([i] * len(v), v, "o", color="k", ms=6, label=None if shown else "per-mode value")
+            shown = True
+        else:
+            missing.append(i)
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlim(-0.5, n - 0.5)
+    ax.set_xticks(range(n), [f"mode {lab}" + ("\n(none in bounds)" if i in missing else "")
+                             for i, lab in enumerate(labels)], fontsize=8)
+    ax.set_ylabel(f"{name} ({unit})" if unit != "1" else name, fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.set_title(f"{d['rotor']}: per-mode {name} (a spread means one value cannot fit all modes)", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    return figure_png(fig)
+
+
+def mode_shapes_png(comparison, title: str = "", core_m: tuple[float, float] | None = None) -> bytes:
+    """Measured against model mode shapes along the shaft, one panel per mode (as the paper's Fig. 10).
+
+    ``comparison`` is a :class:`~rotor_id.discrepancy.shapes.ShapeComparison`:
+    model curves normalised to max |w| = 1, measured points scaled by their
+    modal scale factor. ``core_m`` = (start, end) shades the core.
+    """
+    c = comparison
+    n = len(c.labels)
+    cols = min(max(n, 1), 2)
+    rows = max(1, int(np.ceil(n / cols)))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 2.8 * rows), squeeze=False, sharex=True)
+    for i, ax in enumerate(axes.ravel()):
+        if i >= n:
+            ax.axis("off")
+            continue
+        if core_m is not None:
+            ax.axvspan(core_m[0], core_m[1], color="0.92", lw=0, label="core")
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.plot(c.curve_x_m, c.curves[i], color="tab:blue", lw=1.5, label=f"model ({c.frequencies_hz[i]:.0f} Hz)")
+        ax.plot(c.positions_m[i], c.measured[i], "o", color="tab:red", ms=5, mfc="none", mew=1.3, label="measured")
+        ax.set_ylim(-1.25, 1.25)
+        ax.set_title(f"mode {c.labels[i]} (model mode {c.model_modes[i] + 1}, {c.frequencies_hz[i]:.0f} Hz): MAC {c.mac[i]:.3f}", fontsize=9)
+        ax.set_ylabel("deflection (max |w| = 1)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("axial position x (m)", fontsize=8)
+    handles, names = axes.ravel()[0].get_legend_handles_labels() if n else ([], [])
+    names = [("model" if nm.startswith("model") else nm) for nm in names]
+    height = fig.get_figheight()
+    top = 1.0 - (0.5 if title else 0.3) / height  # room for the title and the legend, in inches
+    fig.tight_layout()
+    fig.subplots_adjust(top=top - 0.3 / height)  # and for the panels' titles
+    if handles:
+        fig.legend(handles, names, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
+                   bbox_to_anchor=(0.5, top - 0.03 / height))
+    if title:
+        fig.suptitle(title, fontsize=10, y=1.0 - 0.05 / height, va="top")
     return figure_png(fig)

@@ -1,0 +1,166 @@
+"""Measured mode shapes against a model's: MAC per mode and COMAC per station.
+
+Pairing is by order, as in the base fit of a diagnosis: the measured mode with
+the ``i``-th label of ``labels`` (the measured frequencies' labels) is the
+``i``-th elastic model mode. A shape whose label is not in ``labels`` is ignored.
+
+Scaling (the same for the numbers and the figures):
+
+- each model shape ``phi_a,i`` is normalised to max |w| = 1 along the whole
+  shaft (a dense grid of :data:`CURVE_POINTS` points plus the stations);
+- each measured shape ``phi_m,i`` is multiplied by its modal scale factor
+  ``s_i = (phi_a,i . phi_m,i) / (phi_m,i . phi_m,i)`` (the least-squares factor
+  that maps it onto the model shape at its stations; this also fixes the sign).
+
+Then, over the stations ``j`` of mode ``i``::
+
+    MAC_i   = (phi_m,i . phi_a,i)^2 / ((phi_m,i . phi_m,i) (phi_a,i . phi_a,i))
+    COMAC_j = (sum_i |phi_m,ij phi_a,ij|)^2 / (sum_i phi_m,ij^2  sum_i phi_a,ij^2)
+
+the COMAC sum running over the modes measured at station ``j``. Both lie in
+[0, 1] (Cauchy-Schwarz); MAC does not depend on the scaling, COMAC does (hence
+the stated scaling). An undefined value (all-zero shape) is NaN.
+
+>>> a = np.array([1.0, 0.5, -1.0]); b = 2 * a
+>>> round(_mac(a, b), 12)
+1.0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..io.shapes_csv import MeasuredShapes
+from ..models.base import FEModel
+
+__all__ = ["CURVE_POINTS", "STATION_TOLERANCE_M", "ShapeComparison", "compare_shapes", "mac_per_mode", "comac"]
+
+#: Points of the dense model deflection curve along the shaft.
+CURVE_POINTS = 201
+#: Positions closer than this are one station.
+STATION_TOLERANCE_M = 1e-6
+
+
+def _mac(a: np.ndarray, b: np.ndarray) -> float:
+    den = float(a @ a) * float(b @ b)
+    return float((a @ b) ** 2 / den) if den > 0 else float("nan")
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeComparison:
+    """Measured shapes against the model's at one parameter value, scaled as the module states.
+
+    ``labels[i]``: the measured label; ``model_modes[i]``: the paired elastic model mode (0-based);
+    ``positions_m[i]``, ``measured[i]`` (scaled by ``scale[i]``), ``model_at_stations[i]``: per mode;
+    ``curve_x_m`` and ``curves[i]``: the model deflection along the shaft (max |w| = 1);
+    ``stations_m``: distinct positions of all modes, ascending; ``mac[i]``, ``comac[j]``.
+    """
+
+    labels: tuple[int, ...]
+    model_modes: tuple[int, ...]
+    frequencies_hz: tuple[float, ...]
+    positions_m: tuple[np.ndarray, ...]
+    measured: tuple[np.ndarray, ...]
+    model_at_stations: tuple[np.ndarray, ...]
+    scale: tuple[float, ...]
+    curve_x_m: np.ndarray
+    curves: tuple[np.ndarray, ...]
+    stations_m: np.ndarray
+    mac: np.ndarray
+    comac: np.ndarray
+
+    def to_dict(self) -> dict:
+        def num(x):
+            x = float(x)
+            return x if np.isfinite(x) else None
+
+        return {
+            "pairing": "order",
+            "labels": list(self.labels),
+            "mac": [num(v) for v in self.mac],
+            "stations_m": [float(x) for x in self.stations_m],
+            "comac": [num(v) for v in self.comac],
+        }
+
+
+def _stations(positions: Sequence[np.ndarray]) -> np.ndarray:
+    xs = np.sort(np.concatenate([np.asarray(p, float) for p in positions])) if positions else np.empty(0)
+    out: list[float] = []
+    for x in xs:
+        if not out or x - out[-1] > STATION_TOLERANCE_M:
+            out.append(float(x))
+    return np.asarray(out)
+
+
+def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int]) -> ShapeComparison:
+    """Solve ``model`` at ``values`` and compare its mode shapes with ``shapes`` (pairing by order of ``labels``)."""
+    from ..modal.eigen import solve_modes
+
+    labels = [int(v) for v in labels]
+    used = [(lab, labels.index(lab)) for lab in shapes.labels if lab in labels]
+    n_modes = max((k for _, k in used), default=-1) + 1
+    length = float(model.mesh.x_m[-1])
+    x_curve = np.linspace(0.0, length, CURVE_POINTS)
+    if n_modes == 0:
+        empty = np.empty(0)
+        return ShapeComparison((), (), (), (), (), (), (), x_curve, (), empty, empty, empty)
+    modes = solve_modes(model, model.check_values(values), n_modes)
+    out_pos, out_meas, out_model, out_scale, out_curves, out_mac, out_f = [], [], [], [], [], [], []
+    for lab, k in used:
+        x, a = shapes.for_mode(lab)
+        x = np.asarray(x, float)
+        a = np.asarray(a, float)
+        curve = modes.deflection_at(x_curve)[:, k]
+        at = modes.deflection_at(np.clip(x, 0.0, length))[:, k]
+        peak = max(float(np.max(np.abs(curve))), float(np.max(np.abs(at))) if at.size else 0.0)
+        peak = peak if peak > 0 else 1.0
+        curve, at = curve / peak, at / peak
+        aa = float(a @ a)
+        s = float(at @ a) / aa if aa > 0 else float("nan")
+        out_pos.append(x)
+        out_meas.append(s * a)
+        out_model.append(at)
+        out_scale.append(s)
+        out_curves.append(curve)
+        out_mac.append(_mac(a, at))
+        out_f.append(float(modes.frequencies_hz[k]))
+    stations = _stations(out_pos)
+    num = np.zeros(stations.size)
+    sm = np.zeros(stations.size)
+    sa = np.zeros(stations.size)
+    for x, m, a in zip(out_pos, out_meas, out_model):
+        idx = np.searchsorted(stations, x - STATION_TOLERANCE_M)
+        np.add.at(num, idx, np.abs(m * a))
+        np.add.at(sm, idx, m * m)
+        np.add.at(sa, idx, a * a)
+    den = sm * sa
+    with np.errstate(invalid="ignore", divide="ignore"):
+        comac_values = np.where(den > 0, num**2 / np.where(den > 0, den, 1.0), np.nan)
+    return ShapeComparison(
+        labels=tuple(lab for lab, _ in used),
+        model_modes=tuple(k for _, k in used),
+        frequencies_hz=tuple(out_f),
+        positions_m=tuple(out_pos),
+        measured=tuple(out_meas),
+        model_at_stations=tuple(out_model),
+        scale=tuple(out_scale),
+        curve_x_m=x_curve,
+        curves=tuple(out_curves),
+        stations_m=stations,
+        mac=np.asarray(out_mac),
+        comac=comac_values,
+    )
+
+
+def mac_per_mode(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int]) -> np.ndarray:
+    """MAC of each measured shape (in ``shapes``' label order, labels in ``labels`` only) with its paired model mode."""
+    return compare_shapes(model, values, shapes, labels).mac
+
+
+def comac(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """``(stations_m, COMAC per station)`` of the measured shapes against the model's, scaled as the module states."""
+    c = compare_shapes(model, values, shapes, labels)
+    return c.stations_m, c.comac

@@ -1,0 +1,171 @@
+"""Plain-text report of a :class:`~rotor_id.discrepancy.Diagnosis` (``rotor-id diagnose``); formatting only."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+from .report import format_value
+
+__all__ = ["format_diagnosis_text", "parameter_specs", "per_mode_spread"]
+
+
+def parameter_specs(rotor, base_model) -> dict[str, Any]:
+    """Name -> :class:`~rotor_id.models.base.Parameter` of the base model and every extension that applies to it."""
+    from .models.extensions import EXTENSIONS
+
+    specs = {p.name: p for p in base_model.parameters}
+    for ext in EXTENSIONS.values():
+        if base_model.name in ext.applies_to:
+            for p in ext.parameters(rotor):
+                specs.setdefault(p.name, p)
+    return specs
+
+
+def per_mode_spread(per_mode_values: Sequence[Sequence[float | None]]) -> tuple[float, float] | None:
+    """(min, max) over all per-mode values, or ``None`` when fewer than two modes have one."""
+    firsts = [v for vals in per_mode_values for v in vals[:1] if v is not None and math.isfinite(v)]
+    if len(firsts) < 2:
+        return None
+    every = [v for vals in per_mode_values for v in vals if v is not None and math.isfinite(v)]
+    return min(every), max(every)
+
+
+def _p_text(p: float | None) -> str:
+    if p is None:
+        return "p = n/a"
+    return "p < 1e-300" if p == 0.0 else f"p = {p:.3g}"
+
+
+def _pct(v: float | None) -> str:
+    return "n/a" if v is None else f"{v:.2f} %"
+
+
+def _value(name: str, value: float | None, specs: dict[str, Any]) -> str:
+    spec = specs.get(name)
+    unit = spec.unit if spec is not None else "1"
+    text = format_value(float("nan") if value is None else value, unit)
+    if spec is not None and value is not None:
+        span = spec.upper - spec.lower
+        rel = 1e-6
+        if spec.log_scale and spec.lower > 0:
+            near_low = value <= spec.lower * (1 + rel)
+            near_high = value >= spec.upper * (1 - rel)
+        else:
+            near_low = value <= spec.lower + rel * span
+            near_high = value >= spec.upper - rel * span
+        if near_low or near_high:
+            text += f"  ON {'LOWER' if near_low else 'UPPER'} BOUND"
+    return text
+
+
+def format_diagnosis_text(
+    d: dict[str, Any],
+    *,
+    labels: Sequence[int],
+    measured_hz: Sequence[float],
+    specs: dict[str, Any],
+    mechanisms: dict[str, str] | None = None,
+    heldout: bool = True,
+    shapes: dict[str, Any] | None = None,
+) -> str:
+    """The human-readable report of ``rotor-id diagnose`` from ``Diagnosis.to_dict()``.
+
+    ``labels``/``measured_hz``: the measured modes; ``specs``: parameter name ->
+    Parameter (units, bounds); ``mechanisms``: cause -> one sentence;
+    ``shapes``: the CLI's shape comparison (``mac``, ``stations_m``, ``comac``).
+    """
+    mechanisms = mechanisms or {}
+    base, chosen = d["base"], d["chosen"]
+    alpha = d["alpha"]
+    p = d["base_p_value"]
+    base_name = next(iter(base["estimates"]))
+    passed = p is None or p >= alpha
+    lines = [f"[[Diagnosis]] rotor {d['rotor']}, base model {d['base_model']}"]
+    if d["verdict"] == "consistent":
+        lines.append("    verdict: CONSISTENT - the base model fits the frequencies within the measurement noise")
+    else:
+        what = ("no candidate mechanism explains it" if d["causes"] == ["unexplained"]
+                else "missing mechanism: " + " + ".join(d["causes"]))
+        lines.append(f"    verdict: DISCREPANCY - the base model misses the data by more than the noise; {what}")
+    rel = ">=" if passed else "<"
+    lines.append(
+        f"    noise test: chi2 = {base['chi2']:.4g}, dof {base['dof']}, {_p_text(p)} ({rel} alpha = {alpha * 100:g} %)"
+    )
+    lines.append(f"    noise model: {d['noise_model']}")
+    lines.append(f"    base fit: {base_name} = {_value(base_name, base['estimates'][base_name], specs)}")
+
+    # residuals
+    kept = [lab for lab in labels if lab not in set(chosen["excluded_modes"])]
+    after = dict(zip(kept, chosen["errors_pct"]))
+    after_name = ("base + " + " + ".join(chosen["causes"])) if chosen["causes"] else "base"
+    if d["causes"] == ["unexplained"] and chosen["causes"]:
+        after_name = "best candidate " + " + ".join(chosen["causes"]) + " (fails the noise test)"
+    lines.append("[[Residuals per mode]]  (model - measured; sigma = the mode's standard deviation)")
+    lines.append(f"    after = {after_name}")
+    lines.append("    label  measured Hz  before sigma  before %   after %")
+    for lab, f, r, e in zip(labels, measured_hz, d["residuals_sigma"], base["errors_pct"]):
+        a = after.get(lab)
+        a_text = "set aside" if lab in chosen["excluded_modes"] else ("n/a" if a is None else f"{a:+.2f}")
+        r_text = "n/a" if r is None else f"{r:+.2f}"
+        e_text = "n/a" if e is None else f"{e:+.2f}"
+        lines.append(f"    {lab:5d}  {f:11.1f}  {r_text:>12}  {e_text:>8}  {a_text:>8}")
+
+    # per-mode values
+    spec = specs.get(base_name)
+    unit = spec.unit if spec is not None else "1"
+    lines.append(f"[[Per-mode values]]  ({base_name} reproducing each mode alone)")
+    for lab, vals in zip(labels, d["per_mode_values"]):
+        text = ", ".join(format_value(v, unit) for v in vals if v is not None) if vals else "none in bounds"
+        lines.append(f"    mode {lab}: {text}")
+    spread = per_mode_spread(d["per_mode_values"])
+    if spread is None:
+        lines.append("    spread: n/a (fewer than two modes have a value)")
+    else:
+        lo, hi = spread
+        factor = f" (factor {hi / lo:.3g})" if lo > 0 and spec is not None and spec.log_scale else ""
+        lines.append(f"    spread: {format_value(lo, unit)} to {format_value(hi, unit)}{factor}")
+
+    # causes, alternatives, exclusions
+    lines.append("[[Causes]]")
+    if not d["causes"]:
+        lines.append("    none (consistent)")
+    for cause in d["causes"]:
+        sentence = mechanisms.get(cause, "no candidate brings the residuals within the noise"
+                                  if cause == "unexplained" else "")
+        lines.append(f"    {cause}" + (f": {sentence}" if sentence else ""))
+    lines.append("    estimates:" if d["estimates"] else "    estimates: none")
+    for name, v in d["estimates"].items():
+        lines.append(f"      {name:18s} = {_value(name, v, specs)}")
+    lines.append("[[Alternatives]]  (within chi2 2 of the chosen cause, also passing the noise test)")
+    lines.append("    " + (", ".join(d["alternatives"]) if d["alternatives"] else "none"))
+    lines.append("[[Excluded modes]]")
+    lines.append("    " + (", ".join(f"mode {m} (spurious)" for m in d["excluded_modes"]) if d["excluded_modes"] else "none"))
+
+    # gain
+    lines.append("[[Gain]]  (mean |error|; held out: each mode predicted by a fit to the others)")
+    lines.append(f"    errors:   before {_pct(d['error_before_pct'])}, after {_pct(d['error_after_pct'])}")
+    if not heldout:
+        lines.append("    held out: not computed (--no-heldout)")
+    elif d["verdict"] == "consistent":
+        lines.append("    held out: not computed (consistent: nothing to compare)")
+    else:
+        after_h = d["heldout_error_after_pct"]
+        why = " (no chosen model)" if d["causes"] == ["unexplained"] else ""
+        lines.append(f"    held out: before {_pct(d['heldout_error_before_pct'])}, after {_pct(after_h)}{why}")
+
+    if shapes is not None:
+        lines.append(f"[[Mode shapes]]  (base model at {base_name} = {format_value(base['estimates'][base_name], unit)},"
+                     " pairing by order)")
+        if not shapes["labels"]:
+            lines.append("    no measured shape belongs to a measured mode")
+        for lab, mac in zip(shapes["labels"], shapes["mac"]):
+            lines.append(f"    mode {lab}: MAC {'n/a' if mac is None else f'{mac:.4f}'}")
+        lines.append("    COMAC per station:")
+        for x, c in zip(shapes["stations_m"], shapes["comac"]):
+            lines.append(f"      x = {x:.4f} m: {'n/a' if c is None else f'{c:.4f}'}")
+
+    if d["notes"]:
+        lines.append("[[Notes]]")
+        lines.extend(f"    {n}" for n in d["notes"])
+    return "\n".join(lines)
