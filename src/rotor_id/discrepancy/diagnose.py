@@ -206,7 +206,11 @@ def _candidate(model: FEModel, measured: MeasuredModes, causes: tuple[str, ...],
     if len(data) < model.n_parameters:
         return None
     best = None
-    for start in starts:
+    unique: list[dict[str, float]] = []
+    for start in starts:  # identical starts give identical fits (e.g. a spurious-mode candidate's two)
+        if start not in unique:
+            unique.append(start)
+    for start in unique:
         try:
             res = fit_rotor(model, data, initial=start or None, per_mode=False)
         except RotorIdError:
@@ -356,6 +360,14 @@ def diagnose(
 
     names = [n for n in (candidates or EXTENSIONS) if n != SPURIOUS and base_model in EXTENSIONS[n].applies_to]
     ext_models = {n: build_model(rotor, base_model, opts, extensions=(n,)) for n in names}
+    built: dict[tuple[str, ...], FEModel] = {(): base, **{(n,): m for n, m in ext_models.items()}}
+
+    def model_for(exts: tuple[str, ...]) -> FEModel:
+        """Each extended model is built once (pairs and the held-out fits reuse them)."""
+        if exts not in built:
+            built[exts] = build_model(rotor, base_model, opts, extensions=exts)
+        return built[exts]
+
     u_base = to_fit_variable(base.parameters[0], base_fit.value)
     order = _screen(base, ext_models, measured, u_base, sigma)
     allow_spurious = candidates is None or SPURIOUS in candidates
@@ -380,7 +392,7 @@ def diagnose(
         excluded = tuple(int(c.split(":")[1]) for c in cands if c.startswith(SPURIOUS))
         if len(excluded) > 1:
             return None
-        model = base if not exts else (ext_models[exts[0]] if len(exts) == 1 else build_model(rotor, base_model, opts, extensions=exts))
+        model = model_for(exts)
         fit = _candidate(model, measured, tuple(c.split(":")[0] for c in cands), excluded, starts(model, exts))
         return fit
 
@@ -424,7 +436,7 @@ def diagnose(
         h_before = _heldout(lambda: base, measured, lambda m: [{base_name: base_fit.value}], ())
         if causes != ("unexplained",):
             exts = tuple(c for c in causes if c != SPURIOUS)
-            build = (lambda: base) if not exts else (lambda: build_model(rotor, base_model, opts, extensions=exts))
+            build = lambda: model_for(exts)  # noqa: E731
             h_after = _heldout(build, measured, lambda m: [dict(final.estimates)] + starts(m, exts)[:1], excluded)
     error_after = final.mean_abs_error_pct if causes != ("unexplained",) else base_fit.mean_abs_error_pct
     return Diagnosis(verdict="discrepancy", causes=tuple(causes), alternatives=alternatives, estimates=estimates,
