@@ -48,6 +48,11 @@ def test_stability_flips_stable_and_nominal_only():
     assert best["C"]["nominal"] == "shaft_modulus"
 
 
+def test_cause_label_is_order_free():
+    assert ds._cause_label(("shaft_modulus", "core_mass")) == ds._cause_label(("core_mass", "shaft_modulus"))
+    assert ds._cause_label(()) == "none"
+
+
 def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
     rows = [_row("A", "branched", "two_step", "x", "end_mass+core_shear"), _row("B", "branched", "two_step", "x", "end_mass"),
             _row("C", "branched", "two_step", "x", "spurious_mode"), _row("D", "branched", "two_step", "x", "none"),

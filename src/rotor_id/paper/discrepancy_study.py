@@ -69,7 +69,8 @@ _PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "bran
 
 # ====================================================================== diagnoses
 def _cause_label(causes: Sequence[str]) -> str:
-    return "+".join(causes) if causes else "none"
+    """Canonical label: a pair is named in sorted order, so core_mass+shaft_modulus and its reverse are one cause."""
+    return "+".join(sorted(causes)) if causes else "none"
 
 
 def _diagnose_job(job: tuple) -> dict:
