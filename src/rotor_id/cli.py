@@ -11,7 +11,7 @@ Usage::
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json]
-    rotor-id reproduce [--out DIR] [--no-band] [--workers N]
+    rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
 
@@ -703,6 +703,8 @@ def _add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the other shaft-layout reconstructions (no uncertainty band; faster)")
     p.add_argument("--workers", type=_positive_int, default=2, metavar="N",
                    help="processes for the reconstruction band (default 2)")
+    p.add_argument("--discrepancy", action="store_true",
+                   help="also diagnose every rotor (rotor_id.discrepancy) and add it to the summary (minutes more)")
 
 
 def _summary_headline(summary: str) -> str:
@@ -715,7 +717,7 @@ def _summary_headline(summary: str) -> str:
 def _run_reproduce(args: argparse.Namespace) -> int:
     from .paper.reproduce import reproduce
 
-    files = reproduce(args.out, band=not args.no_band, workers=args.workers)
+    files = reproduce(args.out, band=not args.no_band, workers=args.workers, discrepancy=args.discrepancy)
     print(_summary_headline(files["summary.md"].decode()))
     print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
     return EXIT_OK

@@ -285,8 +285,12 @@ def _write_atomically(files: dict[str, bytes], out_dir: Path) -> None:
         raise
 
 
-def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2) -> dict[str, bytes]:
-    """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written."""
+def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discrepancy: bool = False) -> dict[str, bytes]:
+    """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
+
+    ``discrepancy`` adds the diagnosis of every rotor (:mod:`rotor_id.paper.discrepancy_study`)
+    to the summary: several minutes more, so it is off by default.
+    """
     names = paper_rotor_names()
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
     modes_path = modes_table3_path()
@@ -305,5 +309,11 @@ def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2) -> di
         nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT)
         variants = {job[0]: _variant_study(job) for job in jobs}
     files = render_outputs(nominal, variants, inputs)
+    if discrepancy:
+        from .discrepancy_study import diagnose_paper_rotors, summary_section
+
+        rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",), workers=workers)
+        head, sep, tail = files["summary.md"].decode().partition("## Files")
+        files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
     _write_atomically(files, Path(out_dir))
     return files
