@@ -299,7 +299,9 @@ def _heldout(build, measured: MeasuredModes, starts_for, excluded: tuple[int, ..
         # the held-out mode keeps its place: the others pair with the model modes they paired with
         # in the full fit (the kept modes in order; a spurious mode was set aside before)
         places = [keep.index(i) for i in others]
-        for start in starts_for(model):
+        # a one-parameter fit brackets its whole range whatever the start: one start gives the same fit
+        starts = starts_for(model)[:1] if model.n_parameters == 1 else starts_for(model)
+        for start in starts:
             try:
                 res = fit_rotor(model, _subset(measured, others), initial=start or None, per_mode=False,
                                 model_modes=places)
@@ -437,7 +439,8 @@ def diagnose(
         if causes != ("unexplained",):
             exts = tuple(c for c in causes if c != SPURIOUS)
             build = lambda: model_for(exts)  # noqa: E731
-            h_after = _heldout(build, measured, lambda m: [dict(final.estimates)] + starts(m, exts)[:1], excluded)
+            # started at the full-data optimum only: leaving one mode out moves the optimum little
+            h_after = _heldout(build, measured, lambda m: [dict(final.estimates)], excluded)
     error_after = final.mean_abs_error_pct if causes != ("unexplained",) else base_fit.mean_abs_error_pct
     return Diagnosis(verdict="discrepancy", causes=tuple(causes), alternatives=alternatives, estimates=estimates,
                      excluded_modes=tuple(excluded), chosen=final, screening_order=tuple(order),
