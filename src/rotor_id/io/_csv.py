@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import InputError
 
-_LABEL_RE = re.compile(r"[0-9]+")
+_LABEL_RE = re.compile(r"[0-9]{1,18}")  # bounded: int() refuses strings of over 4300 digits
 NOT_MEASURED = ("", "-")
 
 

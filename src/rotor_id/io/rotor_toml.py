@@ -232,7 +232,10 @@ def _number(table: Mapping[str, Any], key: str, prefix: str, *, required: bool =
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"must be a number, got {_type_name(value)} {value!r}", field=field)
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # a TOML integer too large for a float
+        raise InputError(f"must be finite, got an integer of {len(str(abs(value)))} digits", field=field) from None
     if not math.isfinite(value):
         raise InputError(f"must be finite, got {value!r}", field=field)
     return value
@@ -374,6 +377,10 @@ def _parse(text: str, label: str) -> dict[str, Any]:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:  # its message ends "(at line N, column M)"
         raise InputError(f"TOML syntax error: {err}", file=label) from None
+    except ValueError as err:  # tomllib lets int()'s digit limit through (an integer of over 4300 digits)
+        raise InputError(f"TOML value not readable: {err}", file=label) from None
+    except RecursionError:  # arrays or inline tables nested thousands deep
+        raise InputError("TOML syntax error: arrays or inline tables nested too deeply", file=label) from None
     if not data:
         raise InputError("the file holds no keys (only comments or blank lines)", file=label)
     return data
