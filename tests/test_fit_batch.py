@@ -1,0 +1,107 @@
+"""Parallel fitting of many rotors (``rotor_id.fit.batch.fit_many``).
+
+Four small synthetic cases (225IIP and variants with shaft diameters scaled
+by a few per cent), fitted with the branched model. Contract tested:
+the same floats whatever ``workers`` is, results in input order, silence on
+stderr with ``progress=False``, and a failing case makes the whole call raise
+:class:`~rotor_id.fit.batch.FitCaseError` naming the lowest failing index.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_id.errors import InputError, RotorIdError
+from rotor_id.fit import fit_rotor
+from rotor_id.fit.batch import FitCaseError, fit_many
+from rotor_id.io import load_rotor
+from rotor_id.io.modes_csv import MeasuredModes
+from rotor_id.models import build_model
+from rotor_id.synthetic import synthesize
+
+ROTOR_FILE = Path(__file__).resolve().parent.parent / "measurements" / "rotors" / "225IIP.toml"
+MODEL = "branched"
+FIT_KWARGS = {"per_mode": False}
+SCALES = (1.0, 0.97, 1.03, 1.05)
+TRUTH_KC = (3e10, 1e9, 5e10, 2e11)
+
+
+def _scaled(rotor, factor: float, name: str):
+    segments = tuple(dataclasses.replace(s, outer_diameter_m=s.outer_diameter_m * factor) for s in rotor.segments)
+    core = rotor.core
+    if core is not None and core.inner_diameter_m is not None:  # keep the core seated on the shaft
+        core = dataclasses.replace(core, inner_diameter_m=core.inner_diameter_m * factor)
+    return dataclasses.replace(rotor, name=name, segments=segments, core=core)
+
+
+@pytest.fixture(scope="module")
+def cases():
+    base = load_rotor(ROTOR_FILE)
+    out = []
+    for i, (factor, kc) in enumerate(zip(SCALES, TRUTH_KC)):
+        rotor = _scaled(base, factor, f"{base.name}-v{i}")
+        data = synthesize(rotor, MODEL, {"Kc": kc}, n_modes=4, relative_noise=0.005, seed=100 + i)
+        out.append((rotor, data.modes))
+    return out
+
+
+def _key(result):
+    return (result.rotor, result.values.tolist(), result.stderr.tolist(), result.model_hz.tolist(), result.chi2)
+
+
+@pytest.fixture(scope="module")
+def serial(cases):
+    return fit_many(cases, MODEL, workers=1, progress=False, fit_kwargs=FIT_KWARGS)
+
+
+def test_workers_give_identical_floats_in_input_order(cases, serial):
+    parallel = fit_many(cases, MODEL, workers=2, progress=False, fit_kwargs=FIT_KWARGS)
+    assert [r.rotor for r in serial] == [rotor.name for rotor, _ in cases]
+    assert [_key(r) for r in parallel] == [_key(r) for r in serial]  # exact float equality
+    # and the same as fitting each case directly
+    rotor, measured = cases[2]
+    direct = fit_rotor(build_model(rotor, MODEL), measured, **FIT_KWARGS)
+    assert _key(direct) == _key(serial[2])
+    # the cases differ, so input order is actually checked
+    assert len({float(r.values[0]) for r in serial}) == len(cases)
+
+
+def test_progress_false_is_silent(cases, capfd):
+    fit_many(cases[:2], MODEL, workers=2, progress=False, fit_kwargs=FIT_KWARGS)
+    assert capfd.readouterr().err == ""
+
+
+def test_progress_true_writes_the_count(cases, capfd):
+    fit_many(cases[:2], MODEL, workers=1, progress=True, fit_kwargs=FIT_KWARGS)
+    err = capfd.readouterr().err
+    assert "\r fitted 2/2" in err and err.endswith("\n")
+
+
+def _empty(rotor_name: str) -> MeasuredModes:
+    return MeasuredModes(rotor=rotor_name, labels=(), frequencies_hz=np.array([]), source="empty.csv")
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_failing_case_raises_naming_lowest_index(cases, workers):
+    bad = list(cases)
+    bad[1] = (bad[1][0], _empty(bad[1][0].name))
+    bad[3] = (bad[3][0], _empty(bad[3][0].name))
+    with pytest.raises(FitCaseError, match=r"^case 1 \(rotor '225IIP-v1'\): InputError: ") as info:
+        fit_many(bad, MODEL, workers=workers, progress=False, fit_kwargs=FIT_KWARGS)
+    err = info.value
+    assert err.index == 1 and err.rotor == "225IIP-v1"
+    assert isinstance(err.error, InputError) and isinstance(err.__cause__, InputError)
+    assert "no measured frequencies" in str(err)
+    assert isinstance(err, RotorIdError)
+
+
+def test_argument_checks(cases):
+    assert fit_many([], MODEL, progress=False) == []
+    with pytest.raises(ValueError, match="workers"):
+        fit_many(cases, MODEL, workers=0, progress=False)
+    with pytest.raises(TypeError, match="case 0"):
+        fit_many([cases[0][0]], MODEL, progress=False)
