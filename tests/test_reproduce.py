@@ -83,3 +83,12 @@ def test_a_failed_study_writes_nothing(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="simulated"):
         repro.reproduce(tmp_path / "out", band=False)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_two_runs_give_identical_json_and_csv_files(out_dir, tmp_path):
+    again = tmp_path / "again"
+    repro.reproduce(again, band=False)
+    compared = sorted(p.relative_to(out_dir) for p in out_dir.rglob("*") if p.suffix in {".json", ".csv", ".md"})
+    assert len(compared) == 8  # six CSV tables, results.json, summary.md
+    for rel in compared:
+        assert (again / rel).read_bytes() == (out_dir / rel).read_bytes(), rel
