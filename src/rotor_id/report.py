@@ -23,6 +23,7 @@ def format_fit(result) -> str:
         f"    converged: {result.converged} ({result.status}); evaluations: {result.evaluations}"
         + (f" (+{result.per_mode_evaluations} for per-mode values)" if result.per_mode_evaluations else "")
     )
+    lines.append("    status flags: " + (", ".join(result.flags) if result.flags else "none"))
     lines.append(
         f"    chi-square {result.chi2:.4g}, dof {result.dof}, reduced {result.reduced_chi2:.4g}; "
         f"uncertainty basis: {result.uncertainty_basis}"

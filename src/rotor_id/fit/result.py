@@ -9,7 +9,18 @@ import numpy as np
 
 from .pairing import Pairing
 
-__all__ = ["FitResult", "LocalMinimum"]
+__all__ = ["FitResult", "LocalMinimum", "FLAGS"]
+
+#: The fixed vocabulary of :attr:`FitResult.flags`, in the order flags are listed.
+FLAGS: tuple[str, ...] = (
+    "not_converged",
+    "at_bound",
+    "unreachable",
+    "multimodal",
+    "flat",
+    "ill_conditioned",
+    "ambiguous_pairing",
+)
 
 
 @dataclass(frozen=True)
@@ -59,6 +70,43 @@ class FitResult:
         that reproduce it exactly; empty where no value in bounds does.
     per_mode_evaluations: eigen-solves spent finding ``per_mode_values``.
     all_values: the model's full parameter vector at the optimum.
+    warnings: sentences for a reader, one per problem found (including the pairing's).
+    flags: machine-readable status, a tuple of names from :data:`FLAGS` (in that order;
+        empty for a clean fit). A fit never returns a number without its status: read
+        ``flags`` before ``values``.
+
+    Status flags
+    ------------
+    Thresholds are module constants of :mod:`rotor_id.fit.single`.
+
+    ``"not_converged"``
+        the local solver did not report convergence (``converged`` False; ``status`` says why),
+        e.g. it was stopped by ``max_iterations``.
+    ``"at_bound"``
+        a parameter sits on a bound (``at_bound``): the data do not bound it.
+    ``"unreachable"``
+        a parameter sits on a bound, every residual at the optimum has the same sign and the
+        chi-square exceeds the number of modes: no value in range approaches the measured
+        frequencies (e.g. they are 10x too high); the warning says whether they lie above or
+        below the model's and to check the units or the model. Always comes with ``"at_bound"``.
+    ``"multimodal"``
+        a second local minimum competes with the best (``competing``).
+    ``"flat"``
+        the objective hardly changes over the range, so the data do not identify a parameter:
+        the bracketing grid's chi-square varies by at most ``FLAT_RELATIVE_CHANGE`` of its
+        minimum (one-parameter fits), or sweeping a parameter over its whole range at the
+        optimum's sensitivity would move the weighted residuals by less than
+        ``FLAT_SWEEP_SIGMA`` standard uncertainties (``|J_j| x range_j``).
+    ``"ill_conditioned"``
+        multi-parameter fits: cond(J^T J) in the fit variables exceeds ``ILL_CONDITIONED_COND``,
+        the data do not identify the parameters separately; one parameter: J^T J x range^2
+        below ``1 / ILL_CONDITIONED_COND`` (the frequencies do not depend on it).
+    ``"ambiguous_pairing"``
+        the MAC pairing has warnings (``pairing.warnings``).
+
+    Fewer measured modes than varied parameters ("underdetermined") is not a flag:
+    :func:`~rotor_id.fit.single.fit_rotor` raises :class:`~rotor_id.errors.InputError`
+    instead of returning a result.
     """
 
     rotor: str
@@ -90,6 +138,13 @@ class FitResult:
     per_mode_evaluations: int
     all_values: np.ndarray
     warnings: tuple[str, ...] = field(default=())
+    flags: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        unknown = [f for f in self.flags if f not in FLAGS]
+        if unknown:
+            raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
+        object.__setattr__(self, "flags", tuple(self.flags))
 
     # ------------------------------------------------- one-parameter shortcuts
     @property
@@ -169,5 +224,6 @@ class FitResult:
             "per_mode_values": [[num(v) for v in vals] for vals in self.per_mode_values],
             "per_mode_evaluations": self.per_mode_evaluations,
             "warnings": list(self.warnings),
+            "flags": sorted(self.flags),
         }
         return out

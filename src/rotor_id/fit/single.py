@@ -14,6 +14,13 @@ that grid, and reports the others when one competes with the best.
 Two solver paths give the same optimum: ``scipy.optimize.least_squares``
 (trust-region reflective) and a CasADi NLP solved by IPOPT that calls the
 frequencies through :func:`rotor_id.modal.frequency_function`.
+
+Every result carries its status: ``FitResult.flags`` (a fixed vocabulary,
+:data:`rotor_id.fit.result.FLAGS`) and ``warnings`` (sentences) say when the
+solver stopped early, a parameter sits on a bound, the data cannot be reached,
+minima compete, the cost is flat, the parameters are not separately identified
+(thresholds :data:`FLAT_RELATIVE_CHANGE`, :data:`FLAT_SWEEP_SIGMA`,
+:data:`ILL_CONDITIONED_COND`) or the pairing is ambiguous.
 """
 
 from __future__ import annotations
@@ -34,9 +41,19 @@ from ..modal.function import FrequencyCallback
 from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from .noise import standard_uncertainty_hz, uncertainty_basis
 from .pairing import Pairing, mac_matrix, pair_by_mac, pair_by_order
-from .result import FitResult, LocalMinimum
+from .result import FLAGS, FitResult, LocalMinimum
 
-__all__ = ["fit_rotor", "N_BRACKET", "COMPETING_DELTA_CHI2", "BOUND_TOLERANCE", "SOLVERS", "EXTRA_PAIRING_MODES"]
+__all__ = [
+    "fit_rotor",
+    "N_BRACKET",
+    "COMPETING_DELTA_CHI2",
+    "BOUND_TOLERANCE",
+    "SOLVERS",
+    "EXTRA_PAIRING_MODES",
+    "FLAT_RELATIVE_CHANGE",
+    "FLAT_SWEEP_SIGMA",
+    "ILL_CONDITIONED_COND",
+]
 
 #: Grid points that bracket a one-parameter range before local refinement.
 N_BRACKET = 7
@@ -51,6 +68,14 @@ PER_MODE_GRID = 12
 #: Model modes computed beyond the measured ones when pairing by MAC.
 EXTRA_PAIRING_MODES = 2
 SOLVERS = ("scipy", "ipopt")
+#: "flat": the bracketing grid's largest chi-square exceeds its smallest by less than this fraction.
+FLAT_RELATIVE_CHANGE = 0.01
+#: "flat": sweeping a parameter over its whole range at the optimum's sensitivity would move the
+#: weighted residuals (in standard uncertainties, Euclidean norm) by less than this.
+FLAT_SWEEP_SIGMA = 1.0
+#: "ill_conditioned": cond(J^T J) in the fit variables above this (multi-parameter fits); for one
+#: parameter, J^T J x (range of the fit variable)^2 below its inverse.
+ILL_CONDITIONED_COND = 1e10
 #: How the IPOPT path gets the Hessian of its cost (see FrequencyCallback).
 IPOPT_SECOND_DERIVATIVES = "finite-differences"
 _TOL = 1e-10
@@ -94,15 +119,15 @@ class _Problem:
         return float(np.mean(np.abs(f - self.measured_hz) / self.measured_hz) * 100.0)
 
 
-def _refine_scipy(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool, str]:
+def _refine_scipy(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iterations: int | None = None) -> tuple[np.ndarray, bool, str]:
     res = scipy.optimize.least_squares(
         problem.residuals, u0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-        xtol=_TOL, ftol=_TOL, gtol=_TOL, x_scale="jac",
+        xtol=_TOL, ftol=_TOL, gtol=_TOL, x_scale="jac", max_nfev=max_iterations,
     )
     return res.x, bool(res.status > 0), f"least_squares: {res.message}"
 
 
-def _refine_ipopt(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool, str]:
+def _refine_ipopt(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iterations: int | None = None) -> tuple[np.ndarray, bool, str]:
     ev = problem.evaluator
     model = ev.model
     callback = FrequencyCallback(model, ev.n_modes, second_derivatives=IPOPT_SECOND_DERIVATIVES)
@@ -127,7 +152,7 @@ def _refine_ipopt(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndar
         "ipopt.sb": "yes",
         "ipopt.tol": 1e-10,
         "ipopt.bound_relax_factor": 0.0,
-        "ipopt.max_iter": 100,
+        "ipopt.max_iter": 100 if max_iterations is None else int(max_iterations),
     }
     solver = ca.nlpsol("fit", "ipopt", nlp, opts)
     sol = solver(x0=u0, lbx=lo, ubx=hi)
@@ -153,10 +178,10 @@ def _pairing(evaluator: ModalEvaluator, u: np.ndarray, measured: MeasuredModes, 
     return pair_by_mac(mac, measured.labels)
 
 
-def _bracket_starts(problem: _Problem, lo: np.ndarray, hi: np.ndarray, n: int, u_init: np.ndarray | None) -> list[np.ndarray]:
-    """Starting points for local refinement: local minima of a grid (1-D) or the initial point."""
+def _bracket_starts(problem: _Problem, lo: np.ndarray, hi: np.ndarray, n: int, u_init: np.ndarray | None) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """Starting points for local refinement: local minima of a grid (1-D) or the initial point; and the grid's chi-square (1-D)."""
     if lo.size != 1:
-        return [u_init if u_init is not None else 0.5 * (lo + hi)]
+        return [u_init if u_init is not None else 0.5 * (lo + hi)], None
     grid = np.linspace(lo[0], hi[0], n)
     cost = np.array([problem.chi2(np.array([g])) for g in grid])
     starts = []
@@ -165,7 +190,7 @@ def _bracket_starts(problem: _Problem, lo: np.ndarray, hi: np.ndarray, n: int, u
         right = cost[k + 1] if k < n - 1 else np.inf
         if cost[k] <= left and cost[k] <= right:
             starts.append(np.array([grid[k]]))
-    return starts
+    return starts, cost
 
 
 def _per_mode_values(evaluator: ModalEvaluator, measured_hz: np.ndarray, idx: np.ndarray, lo: float, hi: float, n: int) -> tuple[tuple[tuple[float, ...], ...], int]:
@@ -202,6 +227,7 @@ def fit_rotor(
     n_bracket: int = N_BRACKET,
     per_mode: bool = True,
     model_modes: Sequence[int] | None = None,
+    max_iterations: int | None = None,
 ) -> FitResult:
     """Fit ``model``'s parameters (all, or those in ``varied``) to ``measured``.
 
@@ -217,6 +243,13 @@ def fit_rotor(
     per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits).
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
         (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
+    max_iterations: a cap on each local refinement (least_squares' ``max_nfev``, IPOPT's
+        ``max_iter``; default: the solvers' own); a refinement stopped by it is flagged
+        ``"not_converged"``.
+
+    The result's ``flags`` and ``warnings`` say when its numbers should not be trusted
+    (see :class:`~rotor_id.fit.result.FitResult`). Fewer measured modes than varied
+    parameters is an input error (:class:`~rotor_id.errors.InputError`), not a flag.
     """
     varied = tuple(model.parameter_names if varied is None else varied)
     _check_inputs(model, measured, varied, solver)
@@ -243,8 +276,11 @@ def fit_rotor(
     u_pair = u_init if u_init is not None else 0.5 * (lo + hi)
     pairing = Pairing("given", model_modes) if model_modes is not None else _pairing(evaluator, u_pair, measured, shapes)
     problem = _Problem(evaluator, measured_hz, sigma_hz, pairing)
-    starts = _bracket_starts(problem, lo, hi, n_bracket, u_init)
-    refine = _refine_scipy if solver == "scipy" else _refine_ipopt
+    starts, grid_chi2 = _bracket_starts(problem, lo, hi, n_bracket, u_init)
+    local_solver = _refine_scipy if solver == "scipy" else _refine_ipopt
+
+    def refine(problem: _Problem, u0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, bool, str]:
+        return local_solver(problem, u0, lo, hi, max_iterations)
 
     minima: list[tuple[np.ndarray, bool, str]] = []
     for u0 in starts:
@@ -260,7 +296,7 @@ def fit_rotor(
         else:
             pairing = new_pairing
     u_best, converged, status = best
-    return _result(model, measured, evaluator, problem, pairing, minima, u_best, converged, status, solver, basis, per_mode, n_bracket)
+    return _result(model, measured, evaluator, problem, pairing, minima, u_best, converged, status, solver, basis, per_mode, n_bracket, grid_chi2)
 
 
 def _distinct_minima(problem: _Problem, minima, lo, hi) -> list[LocalMinimum]:
@@ -276,7 +312,7 @@ def _distinct_minima(problem: _Problem, minima, lo, hi) -> list[LocalMinimum]:
     return out
 
 
-def _result(model, measured, evaluator, problem, pairing, minima, u, converged, status, solver, basis, per_mode, n_bracket) -> FitResult:
+def _result(model, measured, evaluator, problem, pairing, minima, u, converged, status, solver, basis, per_mode, n_bracket, grid_chi2=None) -> FitResult:
     specs = evaluator.specs
     lo, hi = evaluator.bounds()
     fit_evaluations = evaluator.evaluations
@@ -332,6 +368,10 @@ def _result(model, measured, evaluator, problem, pairing, minima, u, converged, 
             f"{len(local)} local minima; the second ({local[1].values}) is statistically as good as the best ({local[0].values})"
         )
 
+    flags = _status_flags(
+        evaluator, pairing, r, jac, lo, hi, u, at_bound, converged, status, competing, grid_chi2, warnings
+    )
+
     per_mode_values: tuple[tuple[float, ...], ...] = ()
     per_mode_evals = 0
     if per_mode and k == 1:
@@ -369,4 +409,65 @@ def _result(model, measured, evaluator, problem, pairing, minima, u, converged, 
         per_mode_evaluations=per_mode_evals,
         all_values=evaluator.values(u),
         warnings=tuple(warnings),
+        flags=flags,
     )
+
+
+def _status_flags(evaluator, pairing, r, jac, lo, hi, u, at_bound, converged, status, competing, grid_chi2, warnings) -> tuple[str, ...]:
+    """The fit's status flags (vocabulary: :data:`~rotor_id.fit.result.FLAGS`); appends their sentences to ``warnings``."""
+    names = evaluator.varied
+    span = hi - lo
+    found: set[str] = set()
+    if not converged:
+        found.add("not_converged")
+        warnings.append(f"the local solver did not report convergence ({status}): the values are where it stopped, not an optimum")
+    if any(side is not None for side in at_bound):
+        found.add("at_bound")
+    if any(side is not None for side in at_bound) and r.size and float(r @ r) > r.size and (np.all(r < 0) or np.all(r > 0)):
+        found.add("unreachable")
+        where = "above" if np.all(r < 0) else "below"
+        warnings.append(
+            f"all measured frequencies lie {where} every model frequency the parameter range can give: "
+            "check the units or the model"
+        )
+    if competing:
+        found.add("multimodal")
+    col_norm = np.linalg.norm(jac, axis=0)
+    with np.errstate(all="ignore"):
+        sweep = col_norm * span
+    for name, sw in zip(names, sweep):
+        if not np.isfinite(sw) or sw < FLAT_SWEEP_SIGMA:
+            found.add("flat")
+            warnings.append(
+                f"the frequencies hardly depend on {name} at the optimum: sweeping it over its whole range would move "
+                f"them by {sw:.2g} standard uncertainties (< {FLAT_SWEEP_SIGMA:g}); the data do not identify it"
+            )
+    if grid_chi2 is not None and np.all(np.isfinite(grid_chi2)):
+        cmin, cmax = float(grid_chi2.min()), float(grid_chi2.max())
+        if cmax - cmin <= FLAT_RELATIVE_CHANGE * cmin:
+            found.add("flat")
+            warnings.append(
+                f"the chi-square changes by {cmax - cmin:.3g} ({(cmax - cmin) / cmin:.2%}, <= {FLAT_RELATIVE_CHANGE:.0%}) "
+                f"over the whole range of {names[0]}: the data do not identify it"
+            )
+    jtj = jac.T @ jac
+    if len(names) > 1:
+        with np.errstate(all="ignore"):
+            cond = float(np.linalg.cond(jtj)) if np.all(np.isfinite(jtj)) else float("inf")
+        if not np.isfinite(cond) or cond > ILL_CONDITIONED_COND:
+            found.add("ill_conditioned")
+            warnings.append(
+                f"cond(J^T J) = {cond:.3g} in the fit variables exceeds {ILL_CONDITIONED_COND:.0e}: "
+                f"the data do not identify {', '.join(names)} separately; their intervals are not meaningful"
+            )
+    else:
+        scaled = float(jtj[0, 0] * span[0] ** 2)
+        if not np.isfinite(scaled) or scaled < 1.0 / ILL_CONDITIONED_COND:
+            found.add("ill_conditioned")
+            warnings.append(
+                f"the frequencies do not depend on {names[0]} at the optimum (J^T J x range^2 = {scaled:.3g} "
+                f"< {1.0 / ILL_CONDITIONED_COND:.0e}): its standard error is not meaningful"
+            )
+    if pairing.warnings:
+        found.add("ambiguous_pairing")
+    return tuple(f for f in FLAGS if f in found)
