@@ -92,3 +92,13 @@ def test_two_runs_give_identical_json_and_csv_files(out_dir, tmp_path):
     assert len(compared) == 8  # six CSV tables, results.json, summary.md
     for rel in compared:
         assert (again / rel).read_bytes() == (out_dir / rel).read_bytes(), rel
+
+
+def test_the_output_folder_may_not_hold_the_inputs(tmp_path):
+    from rotor_id.errors import InputError
+    from rotor_id.paper.tables import rotors_dir
+
+    for forbidden in (rotors_dir(), rotors_dir().parent):
+        with pytest.raises(InputError, match="would replace the input"):
+            repro.reproduce(forbidden, band=False)
+    assert (rotors_dir() / "225IIP.toml").is_file()

@@ -25,6 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import __version__
+from ..errors import InputError
 from ..io import load_modes, load_rotor
 from ..plots import error_curves_png, min_error_comparison_png
 from .reconstruction import Assumptions, layout_variants, reconstruct_all
@@ -294,6 +295,10 @@ def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discr
     names = paper_rotor_names()
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
     modes_path = modes_table3_path()
+    target = Path(out_dir).resolve()
+    for path in [modes_path, *rotor_paths]:
+        if target == path.resolve() or target in path.resolve().parents:
+            raise InputError(f"the output folder would replace the input {path}: choose another --out", file=str(out_dir))
     root = rotors_dir().parent.parent
     inputs = {str(p.relative_to(root)): _sha256(p) for p in [modes_path, *rotor_paths]}
     modes = load_modes(modes_path)
