@@ -128,6 +128,9 @@ class Diagnosis:
     heldout_error_before_pct, heldout_error_after_pct: mean |error| of each mode predicted
         by a fit to the other modes (NaN where too few modes remain).
     noise_model: how the standard deviations were obtained.
+    notes: sentences on what could not be done or concluded.
+    base_flags: the base fit's status flags (:data:`rotor_id.fit.result.FLAGS`), so no
+        number comes without its status.
     """
 
     rotor: str
@@ -150,6 +153,7 @@ class Diagnosis:
     heldout_error_after_pct: float
     noise_model: str
     notes: tuple[str, ...] = field(default=())
+    base_flags: tuple[str, ...] = field(default=())
 
     def to_dict(self) -> dict:
         def num(x):
@@ -184,6 +188,7 @@ class Diagnosis:
             "heldout_error_after_pct": num(self.heldout_error_after_pct),
             "noise_model": self.noise_model,
             "notes": list(self.notes),
+            "base_flags": sorted(self.base_flags),
         }
 
 
@@ -351,7 +356,7 @@ def diagnose(
     base_name = base.parameter_names[0]
     common = dict(rotor=rotor.name, base_model=base_model, base=base_c, base_p_value=p0, residuals_sigma=residuals,
                   per_mode_values=base_fit.per_mode_values, error_before_pct=base_fit.mean_abs_error_pct,
-                  noise_model=noise_model)
+                  noise_model=noise_model, base_flags=tuple(base_fit.flags))
     if not (p0 < ALPHA):  # consistent (or untestable with dof 0)
         notes = () if np.isfinite(p0) else ("one mode per parameter: no degrees of freedom to test",)
         return Diagnosis(verdict="consistent", causes=(), alternatives=(), estimates=dict(base_c.estimates),
