@@ -93,39 +93,6 @@ class TimoshenkoBeam:
             return 0.0
         return 12.0 * self.bending_stiffness_n_m2 / (self.shear_stiffness_n * self.length_m**2)
 
-    def stiffness_entries(self) -> list[list[Any]]:
-        L, phi = self.length_m, self.shear_parameter
-        c = self.bending_stiffness_n_m2 / (L**3 * (1.0 + phi))
-        a, b = (4.0 + phi) * L**2, (2.0 - phi) * L**2
-        return [
-            [12.0 * c, 6.0 * L * c, -12.0 * c, 6.0 * L * c],
-            [6.0 * L * c, a * c, -6.0 * L * c, b * c],
-            [-12.0 * c, -6.0 * L * c, 12.0 * c, -6.0 * L * c],
-            [6.0 * L * c, b * c, -6.0 * L * c, a * c],
-        ]
-
-    def mass_entries(self) -> list[list[Any]]:
-        L, phi = self.length_m, self.shear_parameter
-        d = (1.0 + phi) ** 2
-        t = self.mass_per_length_kg_m * L / d
-        m1 = (13.0 / 35.0 + 7.0 / 10.0 * phi + phi**2 / 3.0) * t
-        m2 = (11.0 / 210.0 + 11.0 / 120.0 * phi + phi**2 / 24.0) * L * t
-        m3 = (9.0 / 70.0 + 3.0 / 10.0 * phi + phi**2 / 6.0) * t
-        m4 = (13.0 / 420.0 + 3.0 / 40.0 * phi + phi**2 / 24.0) * L * t
-        m5 = (1.0 / 105.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
-        m6 = (1.0 / 140.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
-        r = self.rotary_inertia_per_length_kg_m / (L * d)
-        r1 = 6.0 / 5.0 * r
-        r2 = (1.0 / 10.0 - phi / 2.0) * L * r
-        r3 = (2.0 / 15.0 + phi / 6.0 + phi**2 / 3.0) * L**2 * r
-        r4 = (-1.0 / 30.0 - phi / 6.0 + phi**2 / 6.0) * L**2 * r
-        return [
-            [m1 + r1, m2 + r2, m3 - r1, -m4 + r2],
-            [m2 + r2, m5 + r3, m4 - r2, -m6 + r4],
-            [m3 - r1, m4 - r2, m1 + r1, -m2 - r2],
-            [-m4 + r2, -m6 + r4, -m2 - r2, m5 + r3],
-        ]
-
     def _template_args(self) -> list[Any]:
         return [self.length_m, self.bending_stiffness_n_m2, self.shear_parameter,
                 self.mass_per_length_kg_m, self.rotary_inertia_per_length_kg_m]
@@ -161,6 +128,41 @@ class TimoshenkoBeam:
         return np.stack([n1, n2, n3, n4], axis=-1)
 
 
+def _beam_stiffness_entries(L: Any, ei: Any, phi: Any) -> list[list[Any]]:
+    """Timoshenko stiffness on (w1, theta1, w2, theta2), floats or CasADi expressions."""
+    c = ei / (L**3 * (1.0 + phi))
+    a, b = (4.0 + phi) * L**2, (2.0 - phi) * L**2
+    return [
+        [12.0 * c, 6.0 * L * c, -12.0 * c, 6.0 * L * c],
+        [6.0 * L * c, a * c, -6.0 * L * c, b * c],
+        [-12.0 * c, -6.0 * L * c, 12.0 * c, -6.0 * L * c],
+        [6.0 * L * c, b * c, -6.0 * L * c, a * c],
+    ]
+
+
+def _beam_mass_entries(L: Any, phi: Any, mu: Any, j: Any) -> list[list[Any]]:
+    """Consistent translational (mu = rho A) plus rotary (j = rho I) mass for the same interpolation."""
+    d = (1.0 + phi) ** 2
+    t = mu * L / d
+    m1 = (13.0 / 35.0 + 7.0 / 10.0 * phi + phi**2 / 3.0) * t
+    m2 = (11.0 / 210.0 + 11.0 / 120.0 * phi + phi**2 / 24.0) * L * t
+    m3 = (9.0 / 70.0 + 3.0 / 10.0 * phi + phi**2 / 6.0) * t
+    m4 = (13.0 / 420.0 + 3.0 / 40.0 * phi + phi**2 / 24.0) * L * t
+    m5 = (1.0 / 105.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
+    m6 = (1.0 / 140.0 + phi / 60.0 + phi**2 / 120.0) * L**2 * t
+    r = j / (L * d)
+    r1 = 6.0 / 5.0 * r
+    r2 = (1.0 / 10.0 - phi / 2.0) * L * r
+    r3 = (2.0 / 15.0 + phi / 6.0 + phi**2 / 3.0) * L**2 * r
+    r4 = (-1.0 / 30.0 - phi / 6.0 + phi**2 / 6.0) * L**2 * r
+    return [
+        [m1 + r1, m2 + r2, m3 - r1, -m4 + r2],
+        [m2 + r2, m5 + r3, m4 - r2, -m6 + r4],
+        [m3 - r1, m4 - r2, m1 + r1, -m2 - r2],
+        [-m4 + r2, -m6 + r4, -m2 - r2, m5 + r3],
+    ]
+
+
 @functools.cache
 def _beam_template() -> ca.Function:
     """The beam's matrices as one CasADi Function of (L, EI, phi, rho A, rho I).
@@ -169,23 +171,9 @@ def _beam_template() -> ca.Function:
     composing them from scalar symbolic operations element by element.
     """
     L, ei, phi, mu, j = (ca.SX.sym(n) for n in ("L", "EI", "phi", "mu", "j"))
-    proto = TimoshenkoBeam((0, 1), L, ei, None, mu, j)
-    # the shear parameter enters as an input, so bypass the property:
-    object.__setattr__(proto, "shear_stiffness_n", 12.0 * ei / (phi * L**2))
-    k = as_matrix(_with_phi(proto.stiffness_entries, phi))
-    m = as_matrix(_with_phi(proto.mass_entries, phi))
+    k = as_matrix(_beam_stiffness_entries(L, ei, phi))
+    m = as_matrix(_beam_mass_entries(L, phi, mu, j))
     return ca.Function("timoshenko_beam", [L, ei, phi, mu, j], [k, m])
-
-
-def _with_phi(method, phi):
-    beam = method.__self__
-    cls = type(beam)
-    original = cls.shear_parameter
-    try:
-        cls.shear_parameter = property(lambda self: phi)
-        return method()
-    finally:
-        cls.shear_parameter = original
 
 
 @dataclass(frozen=True)
@@ -205,15 +193,10 @@ class RigidDisc:
     def dofs(self) -> tuple[int, ...]:
         return node_dofs(self.node)
 
-    def mass_entries(self) -> list[list[Any]]:
-        m, e, i_d = self.mass_kg, self.offset_m, self.diametral_inertia_kg_m2
-        return [[m, m * e], [m * e, m * e * e + i_d]]
-
-    def stiffness_entries(self) -> None:
-        return None
-
     def mass_matrix(self) -> np.ndarray | ca.SX:
-        return as_matrix(self.mass_entries())
+        """2x2 mass on (w, theta): kg, kg m, kg m^2."""
+        m, e, i_d = self.mass_kg, self.offset_m, self.diametral_inertia_kg_m2
+        return as_matrix([[m, m * e], [m * e, m * e * e + i_d]])
 
     def matrices(self) -> tuple[None, np.ndarray | ca.SX]:
         return None, self.mass_matrix()
@@ -229,15 +212,9 @@ class _TwoNodeSpring:
     def dofs(self) -> tuple[int, ...]:
         return (node_dofs(self.node_a)[self._component], node_dofs(self.node_b)[self._component])
 
-    def stiffness_entries(self) -> list[list[Any]]:
-        k = self.stiffness
-        return [[k, -k], [-k, k]]
-
-    def mass_entries(self) -> None:
-        return None
-
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
-        return self.stiffness * _SPRING_PATTERN if _is_symbolic(self.stiffness) else float(self.stiffness) * _SPRING_PATTERN
+        k = self.stiffness
+        return k * ca.DM(_SPRING_PATTERN) if _is_symbolic(k) else float(k) * _SPRING_PATTERN
 
     def matrices(self) -> tuple[np.ndarray | ca.SX, None]:
         return self.stiffness_matrix(), None
@@ -279,21 +256,6 @@ class ElasticLayer:
     def dofs(self) -> tuple[int, ...]:
         w = lambda n: node_dofs(n)[0]  # noqa: E731
         return (w(self.nodes_a[0]), w(self.nodes_a[1]), w(self.nodes_b[0]), w(self.nodes_b[1]))
-
-    def stiffness_entries(self) -> list[list[Any]]:
-        c = self.stiffness_per_length_n_m2 * self.length_m / 6.0
-        base = [[2.0, 1.0], [1.0, 2.0]]
-        rows = []
-        for i in range(4):
-            row = []
-            for j in range(4):
-                sign = 1.0 if (i < 2) == (j < 2) else -1.0
-                row.append(sign * base[i % 2][j % 2] * c)
-            rows.append(row)
-        return rows
-
-    def mass_entries(self) -> None:
-        return None
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
         k = self.stiffness_per_length_n_m2
