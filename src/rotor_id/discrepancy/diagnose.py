@@ -36,7 +36,7 @@ The procedure, all of it stated so that its error rates can be measured:
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import cvxpy as cp
@@ -44,7 +44,8 @@ import numpy as np
 import scipy.stats
 
 from ..errors import InputError, RotorIdError
-from ..fit.evaluation import to_fit_variable
+from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
+from ..fit.evaluation import ModalEvaluator, to_fit_variable
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
@@ -52,6 +53,7 @@ from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import FEModel, ModelOptions
 from ..models.extensions import EXTENSIONS
+from ..modal.eigen import solve_modes
 
 __all__ = [
     "ALPHA",
@@ -239,8 +241,6 @@ def _candidate(model: FEModel, measured: MeasuredModes, causes: tuple[str, ...],
 def _screen(base_model: FEModel, ext_models: dict[str, FEModel], measured: MeasuredModes, u_base: float,
             sigma: np.ndarray) -> list[str]:
     """Rank candidates by the L1 path entry of their linearised effect on the weighted residuals."""
-    from ..fit.evaluation import ModalEvaluator
-
     n = len(measured)
     ev = ModalEvaluator(base_model, n)
     f0 = ev.frequencies([u_base])
@@ -253,8 +253,6 @@ def _screen(base_model: FEModel, ext_models: dict[str, FEModel], measured: Measu
         neutral[0] = ev.values([u_base])[0]
         probe = neutral.copy()
         probe[1:] = ext.probe_values(base_model.rotor)
-        from ..modal.eigen import solve_modes
-
         try:
             f_probe = solve_modes(model, probe, n).frequencies_hz
             f_neutral = solve_modes(model, neutral, n).frequencies_hz
@@ -316,8 +314,6 @@ def _heldout(build, measured: MeasuredModes, starts_for, excluded: tuple[int, ..
                 best = res
         if best is None:
             return float("nan")
-        from ..modal.eigen import solve_modes
-
         f = solve_modes(model, best.all_values, len(keep)).frequencies_hz[keep.index(j)]
         errs.append(abs(f - measured.frequencies_hz[j]) / measured.frequencies_hz[j] * 100.0)
     return float(np.mean(errs))
@@ -337,10 +333,6 @@ def diagnose(
         raise InputError("a diagnosis needs at least two measured modes", file=measured.source)
     opts = options or ModelOptions()
     if opts.element_length_m is None:
-        from dataclasses import replace
-
-        from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
-
         h = rotor.shaft_length_m / (MESH_REFINEMENT * DEFAULT_ELEMENTS_ALONG_SHAFT)
         if rotor.core is not None:
             h = min(h, rotor.core.length_m / (MESH_REFINEMENT * DEFAULT_MIN_CORE_ELEMENTS))
