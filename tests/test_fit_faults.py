@@ -19,7 +19,7 @@ from rotor_id.errors import InputError
 from rotor_id.fit import fit_rotor
 from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.fit.result import FLAGS
-from rotor_id.fit.single import ILL_CONDITIONED_COND
+from rotor_id.fit.status import ILL_CONDITIONED_COND
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import MeasuredModes
 from rotor_id.io.shapes_csv import MeasuredShapes
@@ -127,10 +127,10 @@ def test_two_parameters_not_separately_identified_are_ill_conditioned():
 
 def test_competing_minima_are_multimodal():
     # mode 1 from Kc = 10**9.5 and mode 4 from Kc = 10**11.5: inconsistent data whose cost has two
-    # statistically equal minima (found by a fine bracket)
+    # statistically equal minima (the search must find both without being told how finely to look)
     f = np.array([_model_hz(9.5)[0], _model_hz(11.5)[3]])
     measured = _modes(f, labels=(1, 4), std=0.005 * f * np.array([1.0, 3.0]))
-    result = fit_rotor(_branched(), measured, model_modes=(0, 3), n_bracket=61)
+    result = fit_rotor(_branched(), measured, model_modes=(0, 3))
     assert result.competing
     assert "multimodal" in result.flags
     assert any("local minima" in w for w in result.warnings)

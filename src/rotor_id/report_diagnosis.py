@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, Sequence
 
+from .fit.engine import bound_side
+from .fit.result import per_mode_spread
 from .report import format_value
 
 __all__ = ["format_diagnosis_text", "parameter_specs", "per_mode_spread"]
@@ -22,15 +23,6 @@ def parameter_specs(rotor, base_model) -> dict[str, Any]:
     return specs
 
 
-def per_mode_spread(per_mode_values: Sequence[Sequence[float | None]]) -> tuple[float, float] | None:
-    """(min, max) over all per-mode values, or ``None`` when fewer than two modes have one."""
-    firsts = [v for vals in per_mode_values for v in vals[:1] if v is not None and math.isfinite(v)]
-    if len(firsts) < 2:
-        return None
-    every = [v for vals in per_mode_values for v in vals if v is not None and math.isfinite(v)]
-    return min(every), max(every)
-
-
 def _p_text(p: float | None) -> str:
     if p is None:
         return "p = n/a"
@@ -45,17 +37,9 @@ def _value(name: str, value: float | None, specs: dict[str, Any]) -> str:
     spec = specs.get(name)
     unit = spec.unit if spec is not None else "1"
     text = format_value(float("nan") if value is None else value, unit)
-    if spec is not None and value is not None:
-        span = spec.upper - spec.lower
-        rel = 1e-6
-        if spec.log_scale and spec.lower > 0:
-            near_low = value <= spec.lower * (1 + rel)
-            near_high = value >= spec.upper * (1 - rel)
-        else:
-            near_low = value <= spec.lower + rel * span
-            near_high = value >= spec.upper - rel * span
-        if near_low or near_high:
-            text += f"  ON {'LOWER' if near_low else 'UPPER'} BOUND"
+    side = bound_side(spec, value) if spec is not None and value is not None else None
+    if side is not None:
+        text += f"  ON {side.upper()} BOUND"
     return text
 
 

@@ -46,6 +46,7 @@ import scipy.stats
 from ..errors import InputError, RotorIdError
 from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.evaluation import ModalEvaluator, to_fit_variable
+from ..fit.parameters import unknown_names_error
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
@@ -195,6 +196,27 @@ class Diagnosis:
 
 
 # ---------------------------------------------------------------- helpers
+def _check_diagnose_arguments(rotor, measured, base_model, candidates) -> tuple[str, ...] | None:
+    """Checked arguments of :func:`diagnose`; the candidates as a tuple (``None``: all)."""
+    if not isinstance(rotor, Rotor):
+        raise InputError(f"rotor must be a Rotor (rotor_id.io.load_rotor), got {type(rotor).__name__}", field="rotor")
+    if not isinstance(measured, MeasuredModes):
+        raise InputError(f"measured must be MeasuredModes (rotor_id.io.load_modes), got {type(measured).__name__}",
+                         field="measured")
+    bases = tuple(sorted({m for ext in EXTENSIONS.values() for m in ext.applies_to}))
+    if base_model not in bases:
+        raise unknown_names_error("base model", [base_model], bases, argument="base_model")
+    if candidates is None:
+        return None
+    if isinstance(candidates, str):
+        raise InputError(f"candidates must be a sequence of names, got the string {candidates!r}", field="candidates")
+    valid = tuple(n for n, ext in EXTENSIONS.items() if base_model in ext.applies_to) + (SPURIOUS,)
+    unknown = [c for c in candidates if c not in valid]
+    if unknown:
+        raise unknown_names_error("candidate", unknown, valid, argument="candidates")
+    return tuple(candidates)
+
+
 def _subset(measured: MeasuredModes, keep: Sequence[int]) -> MeasuredModes:
     keep = list(keep)
     return MeasuredModes(
@@ -328,7 +350,22 @@ def diagnose(
     candidates: Sequence[str] | None = None,
     heldout: bool = True,
 ) -> Diagnosis:
-    """Test the base model against the data and, on a discrepancy, name the missing mechanism."""
+    """Test the base model against the data and, on a discrepancy, name the missing mechanism.
+
+    ``candidates``: the mechanisms to consider, names of :data:`~rotor_id.models.extensions.EXTENSIONS`
+    that apply to ``base_model`` and/or :data:`SPURIOUS` (``None``: all of them; ``()``: none, so
+    a discrepancy stays ``"unexplained"``).
+
+    Returns
+    -------
+    Diagnosis: the verdict, the causes and the evidence, with the base fit's ``base_flags``.
+
+    Raises
+    ------
+    InputError: a bad argument (an unknown model or candidate name lists the valid ones), or
+        fewer than two measured modes.
+    """
+    candidates = _check_diagnose_arguments(rotor, measured, base_model, candidates)
     if len(measured) < 2:
         raise InputError("a diagnosis needs at least two measured modes", file=measured.source)
     opts = options or ModelOptions()
@@ -357,7 +394,8 @@ def diagnose(
                          heldout_error_before_pct=float("nan"), heldout_error_after_pct=float("nan"),
                          notes=notes, **common)
 
-    names = [n for n in (candidates or EXTENSIONS) if n != SPURIOUS and base_model in EXTENSIONS[n].applies_to]
+    names = [n for n in (EXTENSIONS if candidates is None else candidates)
+             if n != SPURIOUS and base_model in EXTENSIONS[n].applies_to]
     ext_models = {n: build_model(rotor, base_model, opts, extensions=(n,)) for n in names}
     built: dict[tuple[str, ...], FEModel] = {(): base, **{(n,): m for n, m in ext_models.items()}}
 

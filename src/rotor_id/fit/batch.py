@@ -26,6 +26,7 @@ stderr, ended by a newline; ``progress=False`` writes nothing.
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -33,11 +34,12 @@ from typing import Any, Mapping, Sequence
 
 from threadpoolctl import threadpool_limits
 
-from ..errors import RotorIdError
+from ..errors import InputError, RotorIdError
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
-from ..models import build_model
+from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
+from .parameters import unknown_names_error
 from .result import FitResult
 from .single import fit_rotor
 
@@ -102,6 +104,22 @@ def _check_cases(cases: Sequence[tuple[Rotor, MeasuredModes]]) -> list[tuple[Rot
     return out
 
 
+#: fit_rotor keywords fit_many cannot pass (it builds each case's model and data itself).
+_NOT_PASSABLE = ("model", "measured", "shapes")
+
+
+def _check_fit_kwargs(model_name: str, fit_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Checked model name and fit_rotor keywords (InputError listing the valid names)."""
+    if model_name not in MODEL_NAMES:
+        raise unknown_names_error("model", [model_name], MODEL_NAMES, argument="model_name")
+    kwargs = dict(fit_kwargs or {})
+    valid = [n for n in inspect.signature(fit_rotor).parameters if n not in _NOT_PASSABLE]
+    unknown = [k for k in kwargs if k not in valid]
+    if unknown:
+        raise unknown_names_error("fit_rotor keyword", unknown, valid, argument="fit_kwargs")
+    return kwargs
+
+
 def fit_many(
     cases: Sequence[tuple[Rotor, MeasuredModes]],
     model_name: str,
@@ -128,12 +146,12 @@ def fit_many(
     FitCaseError: a case failed; names the lowest failing index, wraps the original error.
     """
     checked = _check_cases(cases)
-    kwargs = dict(fit_kwargs or {})
+    kwargs = _check_fit_kwargs(model_name, fit_kwargs)
     n = len(checked)
     if workers is None:
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        raise InputError(f"workers must be a positive integer, got {workers!r}", field="workers")
     if n == 0:
         return []
     workers = min(workers, n)

@@ -15,6 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..errors import InputError
 from ..models.base import FEModel, Parameter
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
@@ -60,9 +61,9 @@ class ModalEvaluator:
         self.n_modes = int(n_modes)
         names = model.parameter_names
         self.varied = tuple(names if varied is None else varied)
-        unknown = [v for v in self.varied if v not in names]
+        unknown = [v for v in self.varied if v not in names] + [k for k in (fixed_values or {}) if k not in names]
         if unknown:
-            raise ValueError(f"model {model.name!r} has no parameter(s) {unknown}; it has {list(names)}")
+            raise InputError(f"model {model.name!r} has no parameter(s) {unknown}; valid names: {', '.join(names)}")
         self._index = [names.index(v) for v in self.varied]
         base = model.default_values()
         for key, val in (fixed_values or {}).items():
@@ -71,6 +72,15 @@ class ModalEvaluator:
         self.evaluations = 0
         self._cache: OrderedDict[tuple[float, ...], tuple[ModalResult, np.ndarray | None]] = OrderedDict()
         self._cache_size = cache_size
+
+    @property
+    def indices(self) -> tuple[int, ...]:
+        """Model parameter index of each varied parameter."""
+        return tuple(self._index)
+
+    def chain(self, u: Sequence[float]) -> np.ndarray:
+        """d p / d u of each varied parameter at ``u``, shape (n_varied,) (ln 10 x p for log-scale ones)."""
+        return np.array([_LN10 * from_fit_variable(s, float(x)) if s.log_scale else 1.0 for s, x in zip(self.specs, u)])
 
     @property
     def specs(self) -> tuple[Parameter, ...]:
@@ -105,8 +115,7 @@ class ModalEvaluator:
         jac = None
         if with_jacobian:
             dfdp = frequency_sensitivities(modes)[:, self._index]
-            chain = np.array([_LN10 * from_fit_variable(s, float(x)) if s.log_scale else 1.0 for s, x in zip(self.specs, u)])
-            jac = dfdp * chain[None, :]
+            jac = dfdp * self.chain(u)[None, :]
         self._cache[key] = (modes, jac)
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)

@@ -3,8 +3,10 @@
 Three ways to choose the shared value of a one-parameter core model:
 
 ``lsq``
-    weighted least squares over every mode of every rotor (the residuals of
-    :mod:`rotor_id.fit.single`, stacked);
+    weighted least squares over every mode of every rotor: one
+    :class:`~rotor_id.fit.blocks.FrequencyBlock` per rotor, stacked, minimised by
+    the package's one engine (:mod:`rotor_id.fit.engine`), with the same status
+    flags as a single rotor's fit;
 ``minimax``
     the value that minimises the worst relative frequency error over all
     rotors and modes, solved as a sequence of convex subproblems in cvxpy:
@@ -22,26 +24,32 @@ needs to know.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import cvxpy as cp
 import numpy as np
-import scipy.optimize
-import scipy.stats
 
 from ..errors import InputError, ModelError
 from ..io.modes_csv import MeasuredModes
 from ..models.base import FEModel
+from .blocks import FrequencyBlock
+from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
 from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from .noise import standard_uncertainty_hz
-from .single import N_BRACKET, fit_rotor
+from .pairing import pair_by_order
+from .parameters import Parameters, parameters_for
+from .result import FLAGS, _matrix, result_parameters
+from .single import fit_rotor
+from .status import status_flags
 
-__all__ = ["JointResult", "calibrate", "OBJECTIVES", "MINIMAX_MAX_ITERATIONS"]
+__all__ = ["JointResult", "calibrate", "joint_problem", "OBJECTIVES", "MINIMAX_MAX_ITERATIONS", "MINIMAX_GRID"]
 
 OBJECTIVES = ("lsq", "minimax", "paper_rule")
 #: Sequential convex iterations of the minimax solve.
 MINIMAX_MAX_ITERATIONS = 60
+#: Points of the grid whose best point starts the minimax iterations.
+MINIMAX_GRID = 7
 _MINIMAX_RADIUS_TOL = 1e-10
 
 
@@ -65,6 +73,10 @@ class JointResult:
     evaluations: eigen-solves spent (all rotors, not counting leave-one-out or per-rotor fits).
     converged, status: solver outcome.
     at_bound: ``"lower"``/``"upper"``/``None``.
+    warnings, flags: as :class:`~rotor_id.fit.result.FitResult`'s (same vocabulary
+        :data:`~rotor_id.fit.result.FLAGS`, same tests; ``multimodal`` for ``lsq`` only).
+    covariance, correlation: (1, 1) arrays (``lsq``; NaN otherwise), SI units.
+    chi2, dof: the weighted residual sum at ``value`` and its degrees of freedom.
     """
 
     model: str
@@ -83,6 +95,23 @@ class JointResult:
     converged: bool
     status: str
     at_bound: str | None
+    warnings: tuple[str, ...] = field(default=())
+    flags: tuple[str, ...] = field(default=())
+    covariance: np.ndarray | None = None
+    correlation: np.ndarray | None = None
+    chi2: float = float("nan")
+    dof: int = 0
+    specs: tuple = ()
+
+    def __post_init__(self) -> None:
+        unknown = [f for f in self.flags if f not in FLAGS]
+        if unknown:
+            raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
+
+    @property
+    def params(self) -> Parameters:
+        """The shared value by name: ``result.params[name].value``, ``.stderr``, ``.ci95``."""
+        return result_parameters(self.specs, [self.value], [self.stderr], [self.ci95])
 
     def to_dict(self) -> dict:
         def num(x):
@@ -109,43 +138,57 @@ class JointResult:
             "converged": self.converged,
             "status": self.status,
             "at_bound": self.at_bound,
+            "chi2": num(self.chi2),
+            "dof": self.dof,
+            "covariance": _matrix(self.covariance),
+            "correlation": _matrix(self.correlation),
+            "warnings": list(self.warnings),
+            "flags": sorted(self.flags),
         }
 
 
-class _Joint:
-    """Stacked residuals of several rotors over one shared fit variable."""
+def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], params: Parameters) -> FitProblem:
+    """One frequency block per rotor (paired by order) over the shared varied parameters of ``params``.
 
-    def __init__(self, models: Sequence[FEModel], measured: Sequence[MeasuredModes]):
-        self.models, self.measured = list(models), list(measured)
-        name = models[0].parameters[0].name
-        self.spec = models[0].parameters[0]
-        self.evaluators = [ModalEvaluator(m, len(d), (name,)) for m, d in zip(models, measured)]
-        lows, highs = zip(*(ev.bounds() for ev in self.evaluators))
-        self.lo, self.hi = float(max(lo[0] for lo in lows)), float(min(hi[0] for hi in highs))
-        self.f_meas = [np.asarray(d.frequencies_hz, float) for d in measured]
-        self.sigma = [standard_uncertainty_hz(f, d.std_hz) for f, d in zip(self.f_meas, measured)]
-
-    @property
-    def evaluations(self) -> int:
-        return sum(ev.evaluations for ev in self.evaluators)
-
-    def rel_errors(self, u: float) -> list[np.ndarray]:
-        return [(ev.frequencies([u]) - f) / f for ev, f in zip(self.evaluators, self.f_meas)]
-
-    def rel_error_jacobian(self, u: float) -> np.ndarray:
-        return np.concatenate([ev.jacobian([u])[:, 0] / f for ev, f in zip(self.evaluators, self.f_meas)])
-
-    def residuals(self, u: np.ndarray) -> np.ndarray:
-        return np.concatenate([(ev.frequencies(u) - f) / s for ev, f, s in zip(self.evaluators, self.f_meas, self.sigma)])
-
-    def jacobian(self, u: np.ndarray) -> np.ndarray:
-        return np.concatenate([ev.jacobian(u) / s[:, None] for ev, s in zip(self.evaluators, self.sigma)])
-
-    def worst(self, u: float) -> float:
-        return float(max(np.max(np.abs(e)) for e in self.rel_errors(u)))
+    ``params`` holds the models' parameters (the first model's set); fixed ones stay at their
+    values in every rotor. The bounds are the intersection of every rotor's model bounds and
+    ``params``' (a bound may depend on the rotor, e.g. end_mass at 20 % of its mass).
+    """
+    varied = params.varied
+    fixed = {p.name: p.value for p in params.values() if not p.vary}
+    blocks = []
+    for m, d in zip(models, measured):
+        ev = ModalEvaluator(m, len(d), varied, fixed)
+        f = np.asarray(d.frequencies_hz, float)
+        blocks.append(FrequencyBlock(f"frequencies:{m.rotor.name}", ev, f, standard_uncertainty_hz(f, d.std_hz),
+                                     pair_by_order(len(d)).model_modes, tuple(d.labels)))
+    specs = blocks[0].evaluator.specs
+    lows = [[to_fit_variable(s, max(s.lower, params[s.name].min)) for s in b.evaluator.specs] for b in blocks]
+    highs = [[to_fit_variable(s, min(s.upper, params[s.name].max)) for s in b.evaluator.specs] for b in blocks]
+    lower, upper = np.max(lows, axis=0), np.min(highs, axis=0)
+    if np.any(lower >= upper):
+        raise InputError(f"the rotors' bounds of {', '.join(varied)} do not overlap", field="params")
+    return FitProblem(tuple(blocks), specs, lower, upper)
 
 
-def _check(models: Sequence[FEModel], measured: Sequence[MeasuredModes]) -> None:
+def _rel_errors(problem: FitProblem, u: float) -> list[np.ndarray]:
+    return [b.relative_errors(np.array([u])) for b in problem.blocks]
+
+
+def _worst(problem: FitProblem, u: float) -> float:
+    return float(max(np.max(np.abs(e)) for e in _rel_errors(problem, u)))
+
+
+def _check(models: Sequence[FEModel], measured: Sequence[MeasuredModes], objective: str) -> None:
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective must be one of {OBJECTIVES}, got {objective!r}; valid names: {', '.join(OBJECTIVES)}",
+                         field="objective")
+    bad = [i for i, m in enumerate(models) if not isinstance(m, FEModel)]
+    if bad:
+        raise InputError(f"models[{bad[0]}] is not an FEModel (rotor_id.models.build_model)", field="models")
+    bad = [i for i, d in enumerate(measured) if not isinstance(d, MeasuredModes)]
+    if bad:
+        raise InputError(f"measured[{bad[0]}] is not MeasuredModes (rotor_id.io.load_modes)", field="measured")
     if len(models) != len(measured) or not models:
         raise InputError(f"need one measured set per model; got {len(models)} models and {len(measured)} sets")
     names = {tuple(m.parameter_names) for m in models}
@@ -154,59 +197,82 @@ def _check(models: Sequence[FEModel], measured: Sequence[MeasuredModes]) -> None
     for m, d in zip(models, measured):
         if d.rotor is not None and d.rotor != m.rotor.name:
             raise InputError(f"measured set for rotor {d.rotor!r} paired with model of rotor {m.rotor.name!r}", file=d.source)
+        if len(d) == 0:
+            raise InputError(f"no measured frequencies for rotor {m.rotor.name!r}", file=d.source)
 
 
-def _lsq(joint: _Joint, n_bracket: int) -> tuple[float, bool, str]:
-    grid = np.linspace(joint.lo, joint.hi, n_bracket)
-    costs = [float(np.sum(joint.residuals(np.array([g])) ** 2)) for g in grid]
-    best = None
-    for k in range(n_bracket):
-        if costs[k] <= (costs[k - 1] if k else np.inf) and costs[k] <= (costs[k + 1] if k < n_bracket - 1 else np.inf):
-            res = scipy.optimize.least_squares(
-                joint.residuals, [grid[k]], jac=joint.jacobian, bounds=([joint.lo], [joint.hi]),
-                method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, x_scale="jac",
-            )
-            if best is None or res.cost < best.cost:
-                best = res
-    return float(best.x[0]), bool(best.status > 0), f"least_squares: {best.message}"
+def _check_params(models: Sequence[FEModel], params: Parameters | None) -> Parameters:
+    if params is None:
+        return parameters_for(models[0])
+    if not isinstance(params, Parameters):
+        raise InputError(f"params must be a Parameters set, got {type(params).__name__}", field="params")
+    if params.names != models[0].parameter_names:
+        raise InputError(f"params names {list(params.names)} are not the models'; valid names: "
+                         f"{', '.join(models[0].parameter_names)}", field="params")
+    if not params.varied:
+        raise InputError(f"the shared parameter {params.names[0]} must vary (vary=True)", field="params")
+    return params
 
 
-def _minimax(joint: _Joint, n_bracket: int) -> tuple[float, bool, str]:
-    grid = np.linspace(joint.lo, joint.hi, n_bracket)
-    worst = [joint.worst(g) for g in grid]
+def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
+    lo, hi = float(problem.lower[0]), float(problem.upper[0])
+    grid = np.linspace(lo, hi, MINIMAX_GRID)
+    worst = [_worst(problem, g) for g in grid]
     k = int(np.argmin(worst))
     u, current = float(grid[k]), worst[k]
-    radius = (joint.hi - joint.lo) / (n_bracket - 1)
+    radius = (hi - lo) / (MINIMAX_GRID - 1)
     d = cp.Variable()
     t = cp.Variable()
-    e_par = cp.Parameter(sum(len(f) for f in joint.f_meas))
-    g_par = cp.Parameter(e_par.shape[0])
+    e_par = cp.Parameter(problem.size)
+    g_par = cp.Parameter(problem.size)
     r_par = cp.Parameter(nonneg=True)
     lo_par, hi_par = cp.Parameter(), cp.Parameter()
-    problem = cp.Problem(
+    convex = cp.Problem(
         cp.Minimize(t),
         [cp.abs(e_par + g_par * d) <= t, cp.abs(d) <= r_par, d >= lo_par, d <= hi_par],
     )
     for it in range(MINIMAX_MAX_ITERATIONS):
-        e_par.value = np.concatenate(joint.rel_errors(u))
-        g_par.value = joint.rel_error_jacobian(u)
+        x = np.array([u])
+        e_par.value = np.concatenate(_rel_errors(problem, u))
+        g_par.value = np.concatenate([b.relative_error_jacobian(x)[:, 0] for b in problem.blocks])
         r_par.value = radius
-        lo_par.value, hi_par.value = joint.lo - u, joint.hi - u
-        problem.solve(solver=cp.CLARABEL)
+        lo_par.value, hi_par.value = lo - u, hi - u
+        convex.solve(solver=cp.CLARABEL)
         if d.value is None:
-            return u, False, f"minimax: convex subproblem failed ({problem.status})"
+            return u, False, f"minimax: convex subproblem failed ({convex.status})"
         step = float(d.value)
-        trial = min(max(u + step, joint.lo), joint.hi)
-        new = joint.worst(trial)
+        trial = min(max(u + step, lo), hi)
+        new = _worst(problem, trial)
         if new < current - 1e-15:
             u, current = trial, new
             if abs(step) < 0.5 * radius:
                 radius = max(abs(step), _MINIMAX_RADIUS_TOL)
         else:
             radius *= 0.5
-        if radius < _MINIMAX_RADIUS_TOL * max(1.0, abs(joint.hi - joint.lo)):
+        if radius < _MINIMAX_RADIUS_TOL * max(1.0, abs(hi - lo)):
             return u, True, f"minimax: trust radius below tolerance after {it + 1} iterations"
     return u, False, f"minimax: {MINIMAX_MAX_ITERATIONS} iterations without convergence"
+
+
+def _solve(problem: FitProblem, models, measured, objective: str, u_start: float,
+           per_rotor_values) -> tuple[Outcome, Estimate]:
+    if objective == "lsq":
+        outcome = minimise(problem, [np.array([u_start])], basis="residual")
+        return outcome, summarise(problem, outcome, "residual")
+    if objective == "minimax":
+        u, converged, status = _minimax(problem, u_start)
+    else:
+        if per_rotor_values is None:
+            per_rotor_values = [fit_rotor(m, d, per_mode=False).value for m, d in zip(models, measured)]
+        spec = problem.specs[0]
+        mean = float(np.mean(per_rotor_values))
+        lo_v, hi_v = problem.values(problem.lower)[0], problem.values(problem.upper)[0]
+        u = to_fit_variable(spec, min(max(mean, lo_v), hi_v))
+        converged, status = True, f"paper rule: mean of {len(per_rotor_values)} per-rotor optima"
+    x = np.array([u])
+    best = Minimum(x, problem.chi2(x), converged, status)
+    outcome = Outcome(best, (best,), None, problem.evaluations)
+    return outcome, summarise(problem, outcome, "residual", intervals=False)
 
 
 def calibrate(
@@ -214,75 +280,78 @@ def calibrate(
     measured: Sequence[MeasuredModes],
     objective: str = "lsq",
     *,
+    params: Parameters | None = None,
     leave_one_out: bool = True,
     per_rotor_values: Sequence[float] | None = None,
-    n_bracket: int = N_BRACKET,
 ) -> JointResult:
     """One shared value of the models' parameter for all rotors.
 
     ``models[i]`` is rotor ``i``'s model (same core model, one parameter) and
-    ``measured[i]`` its measured frequencies, paired by order. For
-    ``objective="paper_rule"``, ``per_rotor_values`` are the per-rotor optima
-    to average (fitted here by :func:`~rotor_id.fit.single.fit_rotor` if not given).
+    ``measured[i]`` its measured frequencies, paired by order. ``params``
+    (:func:`~rotor_id.fit.parameters.parameters_for` of the first model) narrows the bounds
+    or sets the start of the ``lsq`` search. For ``objective="paper_rule"``,
+    ``per_rotor_values`` are the per-rotor optima to average (fitted here by
+    :func:`~rotor_id.fit.single.fit_rotor` if not given).
+
+    Returns
+    -------
+    JointResult: the shared value with its status ``flags`` and ``warnings`` (read them first).
+
+    Raises
+    ------
+    InputError: bad arguments (an unknown objective or parameter name lists the valid ones).
+    ModelError: the models do not share exactly one parameter.
     """
-    if objective not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-    _check(models, measured)
-    joint = _Joint(models, measured)
-    spec = joint.spec
-    stderr, ci = float("nan"), (float("nan"), float("nan"))
-    if objective == "lsq":
-        u, converged, status = _lsq(joint, n_bracket)
-        r, jac = joint.residuals(np.array([u])), joint.jacobian(np.array([u]))
-        dof = r.size - 1
-        if dof > 0:
-            se_u = float(np.sqrt((r @ r) / dof / float(jac[:, 0] @ jac[:, 0])))
-            q = float(scipy.stats.t.ppf(0.975, dof))
-            value = from_fit_variable(spec, u)
-            stderr = abs(value * np.log(10.0) if spec.log_scale else 1.0) * se_u
-            # cut at the bounds, as for single-rotor fits
-            ci = (max(from_fit_variable(spec, u - q * se_u), from_fit_variable(spec, joint.lo)),
-                  min(from_fit_variable(spec, u + q * se_u), from_fit_variable(spec, joint.hi)))
-    elif objective == "minimax":
-        u, converged, status = _minimax(joint, n_bracket)
-    else:
-        if per_rotor_values is None:
-            per_rotor_values = [fit_rotor(m, d, per_mode=False).value for m, d in zip(models, measured)]
-        mean = float(np.mean(per_rotor_values))
-        u = to_fit_variable(spec, min(max(mean, from_fit_variable(spec, joint.lo)), from_fit_variable(spec, joint.hi)))
-        converged, status = True, f"paper rule: mean of {len(per_rotor_values)} per-rotor optima"
-    errors = joint.rel_errors(u)
+    _check(models, measured, objective)
+    params = _check_params(models, params)
+    if per_rotor_values is not None and len(per_rotor_values) != len(models):
+        raise InputError(f"per_rotor_values has {len(per_rotor_values)} values for {len(models)} rotors",
+                         field="per_rotor_values")
+    problem = joint_problem(models, measured, params)
+    spec = problem.specs[0]
+    u_start = float(np.clip(to_fit_variable(spec, params[spec.name].value), problem.lower[0], problem.upper[0]))
+    outcome, est = _solve(problem, models, measured, objective, u_start, per_rotor_values)
+    flags, warnings = status_flags(problem, est, outcome, converged=outcome.best.converged, status=outcome.best.status)
+    u = float(est.u[0])
+    errors = _rel_errors(problem, u)
     names = tuple(m.rotor.name for m in models)
-    span = joint.hi - joint.lo
-    at_bound = "lower" if u - joint.lo <= 1e-6 * span else "upper" if joint.hi - u <= 1e-6 * span else None
-    loo = None
-    if leave_one_out and len(models) > 1:
-        loo = {}
-        for i, name in enumerate(names):
-            rest_m = [m for j, m in enumerate(models) if j != i]
-            rest_d = [d for j, d in enumerate(measured) if j != i]
-            rest_v = None if per_rotor_values is None else [v for j, v in enumerate(per_rotor_values) if j != i]
-            sub = calibrate(rest_m, rest_d, objective, leave_one_out=False, per_rotor_values=rest_v, n_bracket=n_bracket)
-            err = joint.evaluators[i]
-            u_i = to_fit_variable(spec, min(max(sub.value, spec.lower), spec.upper))
-            u_i = min(max(u_i, err.bounds()[0][0]), err.bounds()[1][0])
-            f = err.frequencies([u_i])
-            loo[name] = (sub.value, float(np.mean(np.abs(f - joint.f_meas[i]) / joint.f_meas[i]) * 100.0))
+    loo = _leave_one_out(models, measured, objective, params, per_rotor_values, problem) if leave_one_out and len(models) > 1 else None
     return JointResult(
         model=models[0].name,
         parameter=spec.name,
         unit=spec.unit,
         objective=objective,
         value=from_fit_variable(spec, u),
-        stderr=stderr,
-        ci95=ci,
+        stderr=float(est.stderr[0]),
+        ci95=(float(est.ci95[0, 0]), float(est.ci95[0, 1])),
         rotors=names,
         errors_pct={n: e * 100.0 for n, e in zip(names, errors)},
         mean_abs_error_pct={n: float(np.mean(np.abs(e)) * 100.0) for n, e in zip(names, errors)},
         worst_abs_error_pct=float(max(np.max(np.abs(e)) for e in errors) * 100.0),
         leave_one_out=loo,
-        evaluations=joint.evaluations,
-        converged=converged,
-        status=status,
-        at_bound=at_bound,
+        evaluations=problem.evaluations,
+        converged=outcome.best.converged,
+        status=outcome.best.status,
+        at_bound=est.at_bound[0],
+        warnings=warnings,
+        flags=flags,
+        covariance=est.covariance,
+        correlation=est.correlation,
+        chi2=est.chi2,
+        dof=est.dof,
+        specs=problem.specs,
     )
+
+
+def _leave_one_out(models, measured, objective, params, per_rotor_values, problem: FitProblem) -> dict[str, tuple[float, float]]:
+    out = {}
+    for i, block in enumerate(problem.blocks):
+        rest_m = [m for j, m in enumerate(models) if j != i]
+        rest_d = [d for j, d in enumerate(measured) if j != i]
+        rest_v = None if per_rotor_values is None else [v for j, v in enumerate(per_rotor_values) if j != i]
+        sub = calibrate(rest_m, rest_d, objective, params=params, leave_one_out=False, per_rotor_values=rest_v)
+        spec = block.evaluator.specs[0]
+        lo, hi = (b[0] for b in block.evaluator.bounds())
+        u_i = min(max(to_fit_variable(spec, min(max(sub.value, spec.lower), spec.upper)), lo), hi)
+        out[models[i].rotor.name] = (sub.value, float(np.mean(np.abs(block.relative_errors(np.array([u_i])))) * 100.0))
+    return out

@@ -9,7 +9,7 @@ import numpy as np
 
 from .pairing import Pairing
 
-__all__ = ["FitResult", "LocalMinimum", "FLAGS"]
+__all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread", "result_parameters"]
 
 #: The fixed vocabulary of :attr:`FitResult.flags`, in the order flags are listed.
 FLAGS: tuple[str, ...] = (
@@ -21,6 +21,33 @@ FLAGS: tuple[str, ...] = (
     "ill_conditioned",
     "ambiguous_pairing",
 )
+
+
+def per_mode_spread(per_mode_values) -> tuple[float, float] | None:
+    """(min, max) over every per-mode value (all roots of every mode); ``None`` when fewer than two modes have one.
+
+    The package's one definition, used by fit and diagnosis reports alike.
+
+    >>> per_mode_spread(((1.0,), (), (3.0, 0.5)))
+    (0.5, 3.0)
+    >>> per_mode_spread(((1.0,), ())) is None
+    True
+    """
+    finite = [[float(v) for v in vals if v is not None and np.isfinite(v)] for vals in per_mode_values]
+    if sum(1 for vals in finite if vals) < 2:
+        return None
+    every = [v for vals in finite for v in vals]
+    return (min(every), max(every))
+
+
+def result_parameters(specs, values, stderr, ci95):
+    """A :class:`~rotor_id.fit.parameters.Parameters` set of fitted values with ``stderr`` and ``ci95`` filled in."""
+    from .parameters import Parameter, Parameters
+
+    return Parameters(tuple(
+        Parameter(spec, float(v), float(spec.lower), float(spec.upper), True, float(se), (float(ci[0]), float(ci[1])))
+        for spec, v, se, ci in zip(specs, values, stderr, ci95)
+    ))
 
 
 @dataclass(frozen=True)
@@ -65,7 +92,7 @@ class FitResult:
         do not bound the parameter and its interval is not meaningful.
     local_minima: every distinct local minimum refined, best first.
     competing: True when a second local minimum is statistically as good
-        (chi-square within :data:`~rotor_id.fit.single.COMPETING_DELTA_CHI2` x scale of the best).
+        (chi-square within :data:`~rotor_id.fit.engine.COMPETING_DELTA_CHI2` x scale of the best).
     per_mode_values: for each measured mode alone, the parameter values (1-parameter fits)
         that reproduce it exactly; empty where no value in bounds does.
     per_mode_evaluations: eigen-solves spent finding ``per_mode_values``.
@@ -74,10 +101,16 @@ class FitResult:
     flags: machine-readable status, a tuple of names from :data:`FLAGS` (in that order;
         empty for a clean fit). A fit never returns a number without its status: read
         ``flags`` before ``values``.
+    covariance: covariance of the fitted values, shape (n_fitted, n_fitted), SI units
+        (delta method through the fit variables; same basis as ``stderr``).
+    correlation: their correlation matrix, shape (n_fitted, n_fitted).
+    specs: the fitted parameters' model :class:`~rotor_id.models.base.Parameter` (unit, bounds, log scale).
+    params: (property) the fitted values by name, a :class:`~rotor_id.fit.parameters.Parameters`
+        set with ``.value``, ``.stderr``, ``.ci95``.
 
     Status flags
     ------------
-    Thresholds are module constants of :mod:`rotor_id.fit.single`.
+    Thresholds are module constants of :mod:`rotor_id.fit.engine` and :mod:`rotor_id.fit.status`.
 
     ``"not_converged"``
         the local solver did not report convergence (``converged`` False; ``status`` says why),
@@ -93,8 +126,8 @@ class FitResult:
         a second local minimum competes with the best (``competing``).
     ``"flat"``
         the objective hardly changes over the range, so the data do not identify a parameter:
-        the bracketing grid's chi-square varies by at most ``FLAT_RELATIVE_CHANGE`` of its
-        minimum (one-parameter fits), or sweeping a parameter over its whole range at the
+        the chi-square at every point the search evaluated (both bounds among them) varies by at
+        most ``FLAT_RELATIVE_CHANGE`` of its minimum (one-parameter fits), or sweeping a parameter over its whole range at the
         optimum's sensitivity would move the weighted residuals by less than
         ``FLAT_SWEEP_SIGMA`` standard uncertainties (``|J_j| x range_j``).
     ``"ill_conditioned"``
@@ -139,6 +172,9 @@ class FitResult:
     all_values: np.ndarray
     warnings: tuple[str, ...] = field(default=())
     flags: tuple[str, ...] = field(default=())
+    covariance: np.ndarray | None = None
+    correlation: np.ndarray | None = None
+    specs: tuple = ()
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
@@ -165,11 +201,13 @@ class FitResult:
 
     @property
     def per_mode_spread(self) -> tuple[float, float] | None:
-        """(min, max) over modes of the values that reproduce each mode alone; None if fewer than two modes have one."""
-        firsts = [v[0] for v in self.per_mode_values if v]
-        if len(firsts) < 2:
-            return None
-        return (min(firsts), max(firsts))
+        """(min, max) over the values that reproduce each mode alone (:func:`per_mode_spread`)."""
+        return per_mode_spread(self.per_mode_values)
+
+    @property
+    def params(self):
+        """The fitted parameters by name: ``result.params["Kc"].value``, ``.stderr``, ``.ci95`` (SI units)."""
+        return result_parameters(self.specs, self.values, self.stderr, self.ci95)
 
     def fit_report(self) -> str:
         """A readable multi-line report."""
@@ -225,5 +263,13 @@ class FitResult:
             "per_mode_evaluations": self.per_mode_evaluations,
             "warnings": list(self.warnings),
             "flags": sorted(self.flags),
+            "covariance": _matrix(self.covariance),
+            "correlation": _matrix(self.correlation),
         }
         return out
+
+
+def _matrix(m: np.ndarray | None) -> list[list[float | None]] | None:
+    if m is None:
+        return None
+    return [[float(x) if np.isfinite(x) else None for x in row] for row in np.asarray(m, float)]

@@ -225,6 +225,12 @@ class FEModel:
         return tuple(p.name for p in self.parameters)
 
     # ---------------------------------------------------------- parameters
+    def make_params(self):
+        """A fresh :class:`rotor_id.fit.Parameters` set of this model (defaults, model bounds, all varied)."""
+        from ..fit.parameters import parameters_for
+
+        return parameters_for(self)
+
     def default_values(self) -> np.ndarray:
         """The parameters' default values, shape (n_parameters,)."""
         return np.array([p.default for p in self.parameters], dtype=float)

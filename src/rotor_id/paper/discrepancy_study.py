@@ -27,13 +27,13 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
-import scipy.optimize
 
 from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import RotorIdError
+from ..fit.engine import minimise
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
-from ..fit.joint import calibrate
-from ..fit.noise import standard_uncertainty_hz
+from ..fit.joint import calibrate, joint_problem
+from ..fit.parameters import Parameters, parameters_for
 from ..geometry import Rotor
 from ..io import load_modes
 from ..io.modes_csv import MeasuredModes
@@ -204,50 +204,27 @@ class JointLOO:
         return float(np.mean(list(self.per_rotor.values())))
 
 
-class _Stack:
-    """Stacked weighted residuals of several rotors over shared fit variables."""
+def _fit_shared(models, data, params: Parameters, starts_ext: Sequence[float | None], n_grid: int) -> np.ndarray:
+    """Shared fit variables of several rotors (the engine's stacked weighted least squares).
 
-    def __init__(self, models, measured, varied, fixed):
-        self.evaluators = [ModalEvaluator(m, len(d), varied, fixed) for m, d in zip(models, measured)]
-        self.f_meas = [np.asarray(d.frequencies_hz, float) for d in measured]
-        self.sigma = [standard_uncertainty_hz(f, d.std_hz) for f, d in zip(self.f_meas, measured)]
-        lows, highs = zip(*(ev.bounds() for ev in self.evaluators))
-        # a bound may depend on the rotor (end_mass: 20 % of its mass): a shared value keeps within all of them
-        self.lo, self.hi = np.max(lows, axis=0), np.min(highs, axis=0)
-
-    def residuals(self, u):
-        return np.concatenate([(ev.frequencies(u) - f) / s for ev, f, s in zip(self.evaluators, self.f_meas, self.sigma)])
-
-    def jacobian(self, u):
-        return np.concatenate([ev.jacobian(u) / s[:, None] for ev, s in zip(self.evaluators, self.sigma)])
-
-    def cost(self, u):
-        try:
-            return float(np.sum(self.residuals(u) ** 2))
-        except RotorIdError:
-            return np.inf
-
-
-def _fit_stack(stack: _Stack, starts_ext: Sequence[float], n_grid: int) -> np.ndarray:
-    """Weighted least squares over the shared fit variables: base-variable grid at each extension start, then trf."""
-    lo, hi = stack.lo, stack.hi
+    Starts: the best point of a ``n_grid`` grid of the base variable at each extension start.
+    """
+    problem = joint_problem(models, data, params)
+    lo, hi = problem.lower, problem.upper
     grid = np.linspace(lo[0], hi[0], n_grid)
-    best = None
+    starts = []
     for e in starts_ext:
         tail = [] if e is None else [float(np.clip(e, lo[1], hi[1]))]
-        costs = [stack.cost(np.array([g, *tail])) for g in grid]
-        k = int(np.argmin(costs))
-        x0 = np.array([grid[k], *tail])
-        try:
-            res = scipy.optimize.least_squares(stack.residuals, x0, jac=stack.jacobian, bounds=(lo, hi), method="trf",
-                                               xtol=1e-10, ftol=1e-10, gtol=1e-10, x_scale="jac")
-        except RotorIdError:
-            continue
-        if best is None or res.cost < best.cost:
-            best = res
-    if best is None:
-        raise RotorIdError("joint extended fit failed from every start")
-    return best.x
+        costs = []
+        for g in grid:
+            try:
+                costs.append(problem.chi2(np.array([g, *tail])))
+            except RotorIdError:
+                costs.append(np.inf)
+        starts.append(np.array([grid[int(np.argmin(costs))], *tail]))
+    if len(starts[0]) == 1:  # one shared variable: the engine searches the whole range itself
+        starts = starts[:1]
+    return minimise(problem, starts, basis="residual").best.u
 
 
 def joint_extended_leave_one_out(
@@ -262,10 +239,10 @@ def joint_extended_leave_one_out(
 ) -> JointLOO:
     """For each rotor, fit the shared (base, extension) values on the others and predict it.
 
-    The fit is stacked weighted least squares (``scipy.optimize.least_squares``, trf, exact
-    sensitivities) over the fit variables of both parameters (log10 for log-scale ones), with
-    each rotor's :class:`~rotor_id.fit.evaluation.ModalEvaluator`; starts: the best point of a
-    base-variable grid at the extension's neutral value and at its probe value. The shared
+    The fit is the package's engine (:func:`rotor_id.fit.joint.joint_problem`, one frequency
+    block per rotor, :func:`rotor_id.fit.engine.minimise`) over the fit variables of both
+    parameters (log10 for log-scale ones); starts: the best point of a base-variable grid at
+    the extension's neutral value and at its probe value. The shared
     extension value is kept within every rotor's bounds. ``extension=None`` or
     ``hold_extension_at`` (extension parameter fixed there) fits the base parameter only.
     """
@@ -291,10 +268,15 @@ def joint_extended_leave_one_out(
             else:  # end mass: a probe as a fraction of each rotor's mass means nothing shared; use a small share of the bound
                 starts.append(0.25 * min(m.parameters[1].upper for m in models))
     per_rotor, values = {}, {}
+    params = parameters_for(models[0])
+    for p in params.values():
+        p.vary = p.name in varied
+    if fixed:
+        for name, v in fixed.items():
+            params[name].set(value=v)
     for i, r in enumerate(rotors):
         train = [j for j in range(len(rotors)) if j != i]
-        stack = _Stack([models[j] for j in train], [data[j] for j in train], varied, fixed)
-        u = _fit_stack(stack, starts, n_grid)
+        u = _fit_shared([models[j] for j in train], [data[j] for j in train], params, starts, n_grid)
         ev = ModalEvaluator(models[i], len(data[i]), varied, fixed)
         lo_i, hi_i = ev.bounds()
         f = ev.frequencies(np.clip(u, lo_i, hi_i))

@@ -26,6 +26,7 @@ import scipy.optimize
 
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from ..fit.joint import JointResult, calibrate
+from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
@@ -124,7 +125,7 @@ def _curve(model: FEModel, measured: MeasuredModes, n_points: int) -> tuple[Erro
     lo, hi = ev.bounds()
     grid = np.linspace(lo[0], hi[0], n_points)
     f_meas = np.asarray(measured.frequencies_hz, float)
-    sigma = np.where(np.isnan(measured.std_hz), 0.01 * f_meas, measured.std_hz)
+    sigma = standard_uncertainty_hz(f_meas, measured.std_hz)
     errs, chi2 = [], []
     for u in grid:
         f = ev.frequencies([u])

@@ -1,0 +1,87 @@
+"""Residual blocks: the pieces a fit's weighted residual vector is stacked from.
+
+A block maps the fit variables ``u`` (shape (k,); log10 for log-scale
+parameters, see :mod:`rotor_id.fit.evaluation`) to weighted residuals
+``residual(u)`` (shape (size,), dimensionless: in standard uncertainties) and
+their Jacobian ``jacobian(u)`` (shape (size, k)). The engine
+(:mod:`rotor_id.fit.engine`) only stacks blocks; it never knows what they
+measure. Every block that needs modes gets them from a
+:class:`~rotor_id.fit.evaluation.ModalEvaluator`, which solves each model
+once per point and caches the solve, so a residual-then-Jacobian request, or
+two blocks on the same model (frequencies and shapes of one rotor), cost one
+eigen-solve per model per point.
+
+Adding a block (e.g. mode-shape residuals): write a frozen dataclass with
+``name``, ``size``, ``evaluator``, ``residual(u)`` and ``jacobian(u)`` that
+takes its modes from ``evaluator.modes(u)`` (the chain factors of the fit
+variables are ``evaluator.chain(u)``, the varied parameters' model indices
+``evaluator.indices``), and pass it to
+:class:`~rotor_id.fit.engine.FitProblem` beside the frequency block.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .evaluation import ModalEvaluator
+
+__all__ = ["ResidualBlock", "FrequencyBlock"]
+
+
+@runtime_checkable
+class ResidualBlock(Protocol):
+    """What the engine needs of a block (see the module docstring)."""
+
+    name: str
+    evaluator: ModalEvaluator
+
+    @property
+    def size(self) -> int: ...
+
+    def residual(self, u: np.ndarray) -> np.ndarray: ...
+
+    def jacobian(self, u: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True, eq=False)
+class FrequencyBlock:
+    """Weighted frequency residuals of one rotor: ``(f_model[model_modes] - measured_hz) / sigma_hz``.
+
+    ``model_modes[i]`` is the 0-based elastic model mode paired with measured mode ``i``;
+    ``measured_hz`` and ``sigma_hz`` have shape (n,), Hz; ``labels`` the measured mode labels.
+    """
+
+    name: str
+    evaluator: ModalEvaluator
+    measured_hz: np.ndarray
+    sigma_hz: np.ndarray
+    model_modes: tuple[int, ...]
+    labels: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_idx", np.asarray(self.model_modes, dtype=int))
+
+    @property
+    def size(self) -> int:
+        return int(self.measured_hz.size)
+
+    def model_hz(self, u: np.ndarray) -> np.ndarray:
+        """Paired model frequencies at ``u``, shape (n,), Hz."""
+        return self.evaluator.frequencies(u)[self._idx]
+
+    def residual(self, u: np.ndarray) -> np.ndarray:
+        return (self.model_hz(u) - self.measured_hz) / self.sigma_hz
+
+    def jacobian(self, u: np.ndarray) -> np.ndarray:
+        return self.evaluator.jacobian(u)[self._idx] / self.sigma_hz[:, None]
+
+    def relative_errors(self, u: np.ndarray) -> np.ndarray:
+        """(model - measured) / measured per mode, shape (n,) (a fraction, not percent)."""
+        return (self.model_hz(u) - self.measured_hz) / self.measured_hz
+
+    def relative_error_jacobian(self, u: np.ndarray) -> np.ndarray:
+        """d relative_errors / d u, shape (n, k)."""
+        return self.evaluator.jacobian(u)[self._idx] / self.measured_hz[:, None]
