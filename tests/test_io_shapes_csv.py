@@ -93,6 +93,7 @@ def test_a_sensor_at_the_shaft_end_is_on_the_shaft(tmp_path):
 
 # --------------------------------------------------------- corruption catalogue
 HEADER = "rotor,mode,position_m,amplitude\n"
+STD_HEADER = "rotor,mode,position_m,amplitude,amplitude_std\n"
 CORRUPTIONS = [
     # id, text, kwargs, field, fragments
     ("position off the shaft end", HEADER + "225IIP,1,0.0,1\n225IIP,1,0.7,0.5\n", {"rotors": _rotor()}, "row 3",
@@ -113,6 +114,13 @@ CORRUPTIONS = [
     ("missing amplitude column", "rotor,mode,position_m\n225IIP,1,0\n", {}, "row 1", ["'amplitude'", "missing"]),
     ("rotor without geometry", HEADER + "225IIP,1,0.0,1\nX,1,0.0,1\n", {"rotors": _rotor()}, "row 3",
      ["no geometry", "'X'"]),
+    ("negative amplitude_std", STD_HEADER + "225IIP,1,0.0,1,0.01\n225IIP,1,0.1,0.5,-0.02\n", {}, "row 3",
+     ["amplitude_std", "non-negative", "-0.02"]),
+    ("text amplitude_std", STD_HEADER + "225IIP,1,0.0,1,small\n", {}, "row 2", ["amplitude_std", "'small'"]),
+    ("NaN amplitude_std", STD_HEADER + "225IIP,1,0.0,1,nan\n", {}, "row 2", ["amplitude_std", "finite"]),
+    ("inf amplitude_std", STD_HEADER + "225IIP,1,0.0,1,inf\n", {}, "row 2", ["amplitude_std", "finite"]),
+    ("amplitude_std on part of a mode", STD_HEADER + "225IIP,1,0.0,1,0.01\n225IIP,1,0.1,0.5,\n225IIP,2,0.1,1,\n",
+     {}, "row 3", ["mode 1", "some rows", "rows 3"]),
 ]
 
 
@@ -134,3 +142,35 @@ def test_measured_shapes_equality():
     assert a == b and len(a) == 1
     with pytest.raises(InputError):
         MeasuredShapes("R", (1,), (np.array([0.0, 1.0]),), (np.array([1.0]),))
+
+
+# ------------------------------------------------------------- amplitude_std
+def test_amplitude_std_is_read_per_mode_in_position_order(tmp_path):
+    text = STD_HEADER + "225IIP,1,0.3,-0.5,0.02\n225IIP,1,0.0,1.0,0.01\n225IIP,2,0.1,1.0,0\n"
+    shapes = load_shapes(_write(tmp_path, text))["225IIP"]
+    assert shapes.std_for_mode(1).tolist() == [0.01, 0.02] and shapes.has_std(1)
+    assert shapes.std_for_mode(2).tolist() == [0.0] and shapes.has_std(2)  # zero is non-negative: allowed here
+    with pytest.raises(ValueError):
+        shapes.amplitude_std[0][0] = 1.0
+
+
+def test_absent_or_empty_amplitude_std_is_stored_as_nan(tmp_path):
+    absent = load_shapes(_write(tmp_path, EXAMPLE))["225IIP"]
+    empty = load_shapes(_write(tmp_path, STD_HEADER + "225IIP,1,0.000,1.000,\n225IIP,1,0.075,0.612, \n", "e.csv"))["225IIP"]
+    mixed = load_shapes(_write(tmp_path, STD_HEADER + "225IIP,1,0.0,1,\n225IIP,2,0.0,1,0.1\n", "m.csv"))["225IIP"]
+    for shapes in (absent, empty):
+        assert np.isnan(shapes.std_for_mode(1)).all() and shapes.std_for_mode(1).shape == (2,)
+        assert not shapes.has_std(1)
+    assert absent == MeasuredShapes("225IIP", (1,), absent.positions_m, absent.amplitudes, source=absent.source,
+                                    amplitude_std=empty.amplitude_std)  # NaN equals NaN here: both "not given"
+    assert not mixed.has_std(1) and mixed.has_std(2)  # one mode with, one without: allowed
+
+
+def test_measured_shapes_checks_amplitude_std():
+    x, a = (np.array([0.0, 1.0]),), (np.array([1.0, -1.0]),)
+    assert np.isnan(MeasuredShapes("R", (1,), x, a).amplitude_std[0]).all()
+    assert MeasuredShapes("R", (1,), x, a, amplitude_std=(np.array([0.1, 0.2]),)).has_std(1)
+    for bad in ([0.1], [-0.1, 0.1], [np.nan, 0.1], [np.inf, 0.1]):
+        with pytest.raises(InputError, match="amplitude_std"):
+            MeasuredShapes("R", (1,), x, a, amplitude_std=(np.array(bad),))
+    assert MeasuredShapes("R", (1,), x, a, amplitude_std=(np.array([0.1, 0.2]),)) != MeasuredShapes("R", (1,), x, a)

@@ -22,7 +22,7 @@ the COMAC sum running over the modes measured at station ``j``. Both lie in
 the stated scaling). An undefined value (all-zero shape) is NaN.
 
 >>> a = np.array([1.0, 0.5, -1.0]); b = 2 * a
->>> round(_mac(a, b), 12)
+>>> round(mac(a, b), 12)
 1.0
 """
 
@@ -34,6 +34,7 @@ from typing import Sequence
 import numpy as np
 
 from ..io.shapes_csv import MeasuredShapes
+from ..modal.mac import mac
 from ..models.base import FEModel
 
 __all__ = ["CURVE_POINTS", "STATION_TOLERANCE_M", "ShapeComparison", "compare_shapes", "mac_per_mode", "comac"]
@@ -42,11 +43,6 @@ __all__ = ["CURVE_POINTS", "STATION_TOLERANCE_M", "ShapeComparison", "compare_sh
 CURVE_POINTS = 201
 #: Positions closer than this are one station.
 STATION_TOLERANCE_M = 1e-6
-
-
-def _mac(a: np.ndarray, b: np.ndarray) -> float:
-    den = float(a @ a) * float(b @ b)
-    return float((a @ b) ** 2 / den) if den > 0 else float("nan")
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,7 +121,7 @@ def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Seque
         out_model.append(at)
         out_scale.append(s)
         out_curves.append(curve)
-        out_mac.append(_mac(a, at))
+        out_mac.append(mac(a, at))
         out_f.append(float(modes.frequencies_hz[k]))
     stations = _stations(out_pos)
     num = np.zeros(stations.size)

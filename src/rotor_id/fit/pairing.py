@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from ..modal.mac import mac_matrix as _mac_matrix
+
 __all__ = ["MAC_MIN", "MAC_MARGIN", "Pairing", "mac_matrix", "pair_by_order", "pair_by_mac"]
 
 #: A paired MAC below this makes the pairing ambiguous.
@@ -52,11 +54,8 @@ class Pairing:
 
 
 def mac_matrix(measured: np.ndarray, model: np.ndarray) -> np.ndarray:
-    """MAC between columns of ``measured`` (n_pos, n_a) and ``model`` (n_pos, n_b): (n_a, n_b)."""
-    a, b = np.asarray(measured, float), np.asarray(model, float)
-    num = (a.T @ b) ** 2
-    den = np.outer(np.einsum("ij,ij->j", a, a), np.einsum("ij,ij->j", b, b))
-    return num / np.where(den > 0, den, np.inf)
+    """MAC between columns of ``measured`` (n_pos, n_a) and ``model`` (n_pos, n_b): (n_a, n_b); an all-zero shape gives 0."""
+    return _mac_matrix(measured, model, undefined=0.0)
 
 
 def pair_by_order(n_measured: int) -> Pairing:

@@ -1,8 +1,13 @@
 """Measured mode shapes as CSV (``shared/formats.md`` section 3).
 
-Columns: ``mode``, ``position_m``, ``amplitude`` (required) and ``rotor``
-(optional). Positions in m from the left shaft end, as in the geometry;
-amplitudes are real planar bending displacements in any scale and sign. A
+Columns: ``mode``, ``position_m``, ``amplitude`` (required), ``rotor`` and
+``amplitude_std`` (optional). Positions in m from the left shaft end, as in
+the geometry; amplitudes are real planar bending displacements in any scale
+and sign. ``amplitude_std`` is the standard uncertainty of the amplitude in
+that mode's own scale: finite and non-negative; an empty cell or no column
+means "not given" and is stored as NaN, for the package's documented
+estimator (:mod:`rotor_id.fit.shape_sigma`) to supply; a mode gives it on
+every one of its rows or on none. A
 UTF-8 byte-order mark is tolerated (stripped) and whitespace around cells is
 ignored. Row numbers in messages are 1-based line numbers (header = row 1).
 
@@ -30,7 +35,7 @@ from . import _csv
 __all__ = ["MeasuredShapes", "load_shapes"]
 
 _REQUIRED = ("mode", "position_m", "amplitude")
-_OPTIONAL = ("rotor",)
+_OPTIONAL = ("rotor", "amplitude_std")
 _END_TOLERANCE = 1e-9  # relative: a sensor written at the shaft end is on the shaft despite rounding
 
 
@@ -40,7 +45,9 @@ class MeasuredShapes:
 
     For the ``i``-th label, ``positions_m[i]`` (m, ascending) and
     ``amplitudes[i]`` (dimensionless, any scale and sign) are read-only arrays
-    of equal length.
+    of equal length; ``amplitude_std[i]`` (same shape, in mode ``i``'s own
+    scale) is the amplitudes' standard uncertainty, NaN throughout where it was
+    not given (``None`` at construction: not given for any mode).
     """
 
     rotor: str | None
@@ -48,6 +55,7 @@ class MeasuredShapes:
     positions_m: tuple[np.ndarray, ...]
     amplitudes: tuple[np.ndarray, ...]
     source: str | None = None
+    amplitude_std: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self) -> None:
         labels = tuple(int(label) for label in self.labels)
@@ -63,6 +71,7 @@ class MeasuredShapes:
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "positions_m", positions)
         object.__setattr__(self, "amplitudes", amplitudes)
+        object.__setattr__(self, "amplitude_std", _checked_std(self.amplitude_std, labels, amplitudes, self.source))
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -74,6 +83,7 @@ class MeasuredShapes:
             (self.rotor, self.labels, self.source) == (other.rotor, other.labels, other.source)
             and all(np.array_equal(a, b) for a, b in zip(self.positions_m, other.positions_m))
             and all(np.array_equal(a, b) for a, b in zip(self.amplitudes, other.amplitudes))
+            and all(np.array_equal(a, b, equal_nan=True) for a, b in zip(self.amplitude_std, other.amplitude_std))
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
@@ -85,6 +95,34 @@ class MeasuredShapes:
         except ValueError:
             raise KeyError(f"no measured shape for mode {label} (measured: {self.labels})") from None
         return self.positions_m[i], self.amplitudes[i]
+
+    def std_for_mode(self, label: int) -> np.ndarray:
+        """``amplitude_std`` of mode ``label`` (NaN throughout if not given); ``KeyError`` if it was not measured."""
+        self.for_mode(label)
+        return self.amplitude_std[self.labels.index(label)]
+
+    def has_std(self, label: int) -> bool:
+        """Whether mode ``label``'s file gave its ``amplitude_std``."""
+        return bool(np.all(np.isfinite(self.std_for_mode(label))))
+
+
+def _checked_std(std, labels, amplitudes, source) -> tuple[np.ndarray, ...]:
+    """Per-mode read-only std arrays: NaN where not given; finite and >= 0, or NaN on the whole mode."""
+    if std is None:
+        return tuple(_csv.read_only(np.full(a.shape, np.nan)) for a in amplitudes)
+    out = tuple(_csv.read_only(s) for s in std)
+    if len(out) != len(amplitudes):
+        raise InputError(f"amplitude_std has {len(out)} modes, amplitudes {len(amplitudes)}", file=source)
+    for label, s, a in zip(labels, out, amplitudes):
+        given = np.isfinite(s)
+        if s.shape != a.shape or np.any(np.isinf(s)) or np.any(s[given] < 0) or 0 < given.sum() < given.size:
+            raise InputError(
+                f"mode {label}: amplitude_std must be finite, non-negative and given on all {a.size} "
+                "amplitudes or none (NaN)",
+                file=source,
+                field="amplitude_std",
+            )
+    return out
 
 
 def _geometries(rotors: Rotor | Sequence[Rotor] | None) -> dict[str, Rotor]:
@@ -132,13 +170,26 @@ def _parse_position(row: _csv.Row, geometry: Rotor | None, label: str) -> float:
     return x
 
 
-def _collect(rows, default_rotor, geometries, wanted, label) -> dict[str, dict[int, list[tuple[float, float, int]]]]:
-    """Validate every row; gather ``{rotor: {mode: [(position, amplitude, line), ...]}}``.
+def _parse_std(row: _csv.Row, label: str) -> float:
+    """``amplitude_std``: a finite, non-negative number, or NaN for an empty cell or no column."""
+    if row.cells.get("amplitude_std", "") == "":
+        return float("nan")
+    std = _csv.parse_number(row, "amplitude_std", label)
+    if std < 0.0:
+        raise InputError(f"column 'amplitude_std': must be non-negative, got {std!r}", file=label, field=row.field)
+    return std
+
+
+_Point = tuple[float, float, int, float]  # position_m, amplitude, line, amplitude_std
+
+
+def _collect(rows, default_rotor, geometries, wanted, label) -> dict[str, dict[int, list[_Point]]]:
+    """Validate every row; gather ``{rotor: {mode: [(position, amplitude, line, std), ...]}}``.
 
     With geometries, rows of the ``wanted`` rotor (or of every rotor when it is
     ``None``) need a geometry and are checked against its shaft.
     """
-    out: dict[str, dict[int, list[tuple[float, float, int]]]] = {}
+    out: dict[str, dict[int, list[_Point]]] = {}
     first_row: dict[tuple[str, int, float], int] = {}
     for row in rows:
         name = _csv.row_rotor(row, default_rotor, label)
@@ -150,6 +201,7 @@ def _collect(rows, default_rotor, geometries, wanted, label) -> dict[str, dict[i
         mode = _csv.parse_label(row, label)
         x = _parse_position(row, geometries.get(name) if checked else None, label)
         amplitude = _csv.parse_number(row, "amplitude", label)
+        std = _parse_std(row, label)
         key = (name, mode, x)
         if key in first_row:
             raise InputError(
@@ -158,17 +210,30 @@ def _collect(rows, default_rotor, geometries, wanted, label) -> dict[str, dict[i
                 field=row.field,
             )
         first_row[key] = row.line
-        out.setdefault(name, {}).setdefault(mode, []).append((x, amplitude, row.line))
+        out.setdefault(name, {}).setdefault(mode, []).append((x, amplitude, row.line, std))
     return out
 
 
-def _build(name: str, modes: dict[int, list[tuple[float, float, int]]], label: str) -> MeasuredShapes:
+def _check_std_complete(name: str, mode: int, points: list[_Point], label: str) -> None:
+    """A mode gives ``amplitude_std`` on every row or on none."""
+    missing = [line for _, _, line, std in points if np.isnan(std)]
+    if 0 < len(missing) < len(points):
+        raise InputError(
+            f"mode {mode} of rotor {name!r} gives amplitude_std on some rows but not on rows "
+            f"{', '.join(map(str, missing))}: give it on every row of the mode or on none",
+            file=label,
+            field=f"row {missing[0]}",
+        )
+
+
+def _build(name: str, modes: dict[int, list[_Point]], label: str) -> MeasuredShapes:
     labels = tuple(sorted(modes))
-    positions, amplitudes = [], []
+    positions, amplitudes, stds = [], [], []
     for mode in labels:
         points = sorted(modes[mode])
-        if all(a == 0.0 for _, a, _ in points):
-            lines = ", ".join(str(line) for _, _, line in points)
+        _check_std_complete(name, mode, points, label)
+        if all(p[1] == 0.0 for p in points):
+            lines = ", ".join(str(p[2]) for p in points)
             raise InputError(
                 f"every amplitude of rotor {name!r} is zero (rows {lines}): a mode shape cannot be all zero",
                 file=label,
@@ -176,7 +241,8 @@ def _build(name: str, modes: dict[int, list[tuple[float, float, int]]], label: s
             )
         positions.append(np.array([p[0] for p in points]))
         amplitudes.append(np.array([p[1] for p in points]))
-    return MeasuredShapes(name, labels, tuple(positions), tuple(amplitudes), source=label)
+        stds.append(np.array([p[3] for p in points]))
+    return MeasuredShapes(name, labels, tuple(positions), tuple(amplitudes), source=label, amplitude_std=tuple(stds))
 
 
 def load_shapes(
@@ -195,8 +261,10 @@ def load_shapes(
     by position. Errors (:class:`InputError`, naming the file and ``row N``):
     unknown or missing columns, a label that is not a positive integer, a
     position or amplitude that is not a finite number, a position off the
-    shaft, a duplicate (rotor, mode, position), and a mode whose amplitudes
-    are all zero (field ``mode N``).
+    shaft, a duplicate (rotor, mode, position), a mode whose amplitudes
+    are all zero (field ``mode N``), an ``amplitude_std`` that is negative or
+    not a finite number, and a mode that gives ``amplitude_std`` on some of its
+    rows only (naming the first row without it).
     """
     label = str(path)
     geometries = _geometries(rotors)
