@@ -26,6 +26,7 @@ from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
+from .stations import station_matrix
 
 __all__ = [
     "ModalResult",
@@ -89,20 +90,15 @@ class ModalResult:
 
         Interpolated with each shaft element's own (Timoshenko) shape functions.
         """
-        x = np.atleast_1d(np.asarray(positions_m, dtype=float))
-        model = self.model
-        mesh_x = model.mesh.x_m
-        if np.any(x < mesh_x[0] - 1e-12) or np.any(x > mesh_x[-1] + 1e-12):
-            raise ValueError(f"positions must lie on the shaft, 0 to {mesh_x[-1]!r} m")
-        phis = model.shaft_shear_parameters(self.parameter_values)
-        elem = np.clip(np.searchsorted(mesh_x, x, side="right") - 1, 0, model.mesh.n_elements - 1)
-        out = np.empty((x.size, self.n_modes))
-        for k, (xk, e) in enumerate(zip(x, elem)):
-            beam = model.shaft_beams[e]
-            xi = (xk - mesh_x[e]) / beam.length_m
-            n = beam.deflection_shape_functions(np.array([xi]), float(phis[e]))[0]
-            out[k] = n @ self.shapes[list(beam.dofs()), :]
-        return out
+        return station_matrix(self.model, positions_m, self.parameter_values, surface="shaft") @ self.shapes
+
+    def surface_deflection_at(self, positions_m: Any) -> np.ndarray:
+        """Deflection where an accelerometer measures it, shape (n_positions, n_modes).
+
+        The core's within its axial span (faces included), the shaft's elsewhere
+        (formats.md section 3; :mod:`rotor_id.modal.stations`).
+        """
+        return station_matrix(self.model, positions_m, self.parameter_values) @ self.shapes
 
 
 def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:

@@ -112,6 +112,7 @@ class ModelAssembly:
     symbols: list[ca.SX] = field(default_factory=list)
     elements: list[Any] = field(default_factory=list)
     shaft_beams: list[TimoshenkoBeam] = field(default_factory=list)
+    core_beams: list[TimoshenkoBeam] = field(default_factory=list)
     node_x_m: list[float] = field(default_factory=list)
     node_groups: dict[str, tuple[int, ...]] = field(default_factory=dict)
     modifiers: dict[str, Any] = field(default_factory=dict)
@@ -159,6 +160,7 @@ class ModelAssembly:
             node_x_m=np.array(self.node_x_m),
             node_groups=dict(self.node_groups),
             shaft_beams=tuple(self.shaft_beams),
+            core_beams=tuple(self.core_beams),
             p_sx=p_sx,
             stiffness_sx=k_sx,
             mass_sx=m_sx,
@@ -180,6 +182,9 @@ class FEModel:
     node_x_m: axial position of every node (shaft first, then e.g. core), m.
     node_groups: node indices per beam, e.g. ``{"shaft": ..., "core": ...}``.
     shaft_beams: the shaft's elements, left to right (for shape interpolation).
+    core_beams: the elements of a core beam with nodes of its own (the branched
+        model's, node group ``"core"``), left to right; empty when the core shares
+        the shaft's nodes or there is none.
     p_sx, stiffness_sx, mass_sx: the CasADi symbols and sparse symbolic matrices,
         for use inside a CasADi NLP.
     expected_mass_kg: the mass the model must carry (the rotor's, or the bare shaft's).
@@ -197,17 +202,18 @@ class FEModel:
     stiffness_sx: ca.SX
     mass_sx: ca.SX
     expected_mass_kg: float
+    core_beams: tuple[TimoshenkoBeam, ...] = ()
 
     def __post_init__(self) -> None:
         p = self.p_sx
         k_nz, m_nz = self.stiffness_sx.nz[:], self.mass_sx.nz[:]
-        phis = [b.shear_parameter for b in self.shaft_beams]
+        phis = [b.shear_parameter for b in self.shaft_beams + self.core_beams]
         phi = ca.vertcat(*[v if isinstance(v, ca.SX) else ca.SX(v) for v in phis]) if phis else ca.SX(0, 1)
         object.__setattr__(self, "_values_fn", ca.Function("km_nz", [p], [k_nz, m_nz]))
         object.__setattr__(
             self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(ca.jacobian(k_nz, p)), ca.densify(ca.jacobian(m_nz, p))])
         )
-        object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi]))
+        object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi, ca.densify(ca.jacobian(phi, p))]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
 
@@ -299,7 +305,17 @@ class FEModel:
 
     def shaft_shear_parameters(self, values: Any = None) -> np.ndarray:
         """Shear parameter phi of each shaft element at the parameter values, shape (n_elements,)."""
-        return np.array(self._phi_fn(self.check_values(values))).ravel()
+        return self.shear_parameters(values, "shaft")[0]
+
+    def shear_parameters(self, values: Any = None, beams: Literal["shaft", "core"] = "shaft") -> tuple[np.ndarray, np.ndarray]:
+        """Shear parameter phi of each element of ``beams`` (:attr:`shaft_beams` or :attr:`core_beams`)
+        and its exact derivative: shapes (n_elements,) and (n_elements, n_parameters)."""
+        phi, dphi = self._phi_fn(self.check_values(values))
+        phi = np.array(phi).ravel()
+        dphi = np.array(dphi).reshape(phi.size, self.n_parameters)
+        n_shaft = len(self.shaft_beams)
+        rows = slice(0, n_shaft) if beams == "shaft" else slice(n_shaft, phi.size)
+        return phi[rows], dphi[rows]
 
     # ------------------------------------------------------------- physics
     def rigid_body_modes(self) -> np.ndarray:

@@ -1,0 +1,120 @@
+"""Model displacement at measurement stations: the matrix from DOFs to station deflections.
+
+``shared/formats.md`` section 3: within the core's axial span (its end faces
+included, so a ring's position, exactly at a core face, is on the core side)
+the accelerometer sits on the laminated stack and measures the **core's**
+deflection; elsewhere the **shaft's**. In a model whose core beam has nodes
+of its own (the branched model, :attr:`FEModel.core_beams`) the core's
+deflection is the core beam's; in the other models the core shares the
+shaft's nodes and the shaft's interpolation is used there too (the two agree
+at the nodes exactly; between nodes the unbranched model's core beam would
+interpolate with its own shear parameter, a difference of the element's
+discretisation order).
+
+Each row of the station matrix ``S`` (n_stations, n_dof) holds the deflection
+shape functions of the element containing the station (the Timoshenko
+element's own, :meth:`TimoshenkoBeam.deflection_shape_functions`), so the
+station deflections of mode shapes ``Phi`` are ``S @ Phi``. ``S`` depends on
+the parameters only through the elements' shear parameters phi and only
+between nodes (at a node the shape functions are 1 and 0);
+:func:`station_matrix_derivatives` gives ``dS/dp`` exactly (dN/dphi by
+complex step, which is exact to rounding for these rational functions, times
+CasADi's dphi/dp).
+
+>>> from rotor_id.geometry import Material, Rotor, ShaftSegment
+>>> from rotor_id.models import build_model
+>>> bar = build_model(Rotor("bar", Material(2.1e11, 0.3, 7800.0), (ShaftSegment(1.0, 0.05),)), "shaft")
+>>> s = station_matrix(bar, [0.0, 1.0])
+>>> s.shape, round(float(s[0, 0]), 12), round(float(s[1, bar.n_dof - 2]), 12)
+((2, 102), 1.0, 1.0)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from ..errors import InputError
+from ..fe.elements import TimoshenkoBeam
+from ..models.base import FEModel
+
+__all__ = ["station_matrix", "station_matrix_derivatives", "surface_beams", "POSITION_TOLERANCE_M"]
+
+#: A station this close outside the shaft's (or the core's) span is taken as on its end, m.
+POSITION_TOLERANCE_M = 1e-9
+_COMPLEX_STEP = 1e-30
+
+Surface = Literal["measured", "shaft"]
+
+
+def surface_beams(model: FEModel, positions_m: np.ndarray, surface: Surface = "measured") -> np.ndarray:
+    """Which beam each station lies on: ``"core"`` or ``"shaft"``, shape (n_stations,).
+
+    ``surface="measured"`` applies the rule of formats.md section 3 (core beam
+    within the closed core span when the model has one); ``"shaft"`` gives the
+    shaft everywhere.
+    """
+    x = np.asarray(positions_m, float)
+    out = np.full(x.shape, "shaft", dtype=object)
+    core = model.rotor.core
+    if surface == "measured" and core is not None and model.core_beams:
+        inside = (x >= core.start_m - POSITION_TOLERANCE_M) & (x <= core.end_m + POSITION_TOLERANCE_M)
+        out[inside] = "core"
+    return out
+
+
+def _locate(model: FEModel, beams: tuple[TimoshenkoBeam, ...], x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Element index and local coordinate xi in [0, 1] of each position among ``beams`` (left to right)."""
+    left = np.array([model.node_x_m[b.nodes[0]] for b in beams])
+    right = np.array([model.node_x_m[b.nodes[1]] for b in beams])
+    elem = np.clip(np.searchsorted(left, x, side="right") - 1, 0, len(beams) - 1)
+    xi = np.clip((x - left[elem]) / (right[elem] - left[elem]), 0.0, 1.0)
+    return elem, xi
+
+
+def _checked_positions(model: FEModel, positions_m: Any) -> np.ndarray:
+    x = np.atleast_1d(np.asarray(positions_m, dtype=float)).ravel()
+    length = float(model.mesh.x_m[-1])
+    bad = ~np.isfinite(x) | (x < -POSITION_TOLERANCE_M) | (x > length + POSITION_TOLERANCE_M)
+    if np.any(bad):
+        raise InputError(
+            f"station position {float(x[bad][0])!r} m lies off the shaft of rotor {model.rotor.name!r} (0 to {length!r} m)",
+            field="position_m",
+        )
+    return x
+
+
+def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, derivative: bool) -> np.ndarray:
+    """S (n_stations, n_dof), or dS/dp (n_parameters, n_stations, n_dof) when ``derivative``."""
+    x = _checked_positions(model, positions_m)
+    on = surface_beams(model, x, surface)
+    out = np.zeros((model.n_parameters, x.size, model.n_dof) if derivative else (x.size, model.n_dof))
+    for group, beams in (("shaft", model.shaft_beams), ("core", model.core_beams)):
+        rows = np.flatnonzero(on == group)
+        if rows.size == 0:
+            continue
+        phis, dphis = model.shear_parameters(values, group)
+        elem, xi = _locate(model, beams, x[rows])
+        for row, e, s in zip(rows, elem, xi):
+            beam, dofs = beams[e], list(beams[e].dofs())
+            if derivative:
+                dn = beam.deflection_shape_functions(np.array([s]), complex(phis[e], _COMPLEX_STEP))[0].imag / _COMPLEX_STEP
+                out[:, row, dofs] = np.outer(dphis[e], dn)
+            else:
+                out[row, dofs] = beam.deflection_shape_functions(np.array([s]), float(phis[e]))[0]
+    return out
+
+
+def station_matrix(model: FEModel, positions_m: Any, values: Any = None, *, surface: Surface = "measured") -> np.ndarray:
+    """The matrix S mapping the DOFs to the deflection at each station, shape (n_stations, n_dof).
+
+    ``values``: the parameters (default: the model's defaults); ``surface`` as
+    in :func:`surface_beams`. Stations off the shaft are an :class:`InputError`.
+    """
+    return _assemble(model, positions_m, values, surface, derivative=False)
+
+
+def station_matrix_derivatives(model: FEModel, positions_m: Any, values: Any = None, *, surface: Surface = "measured") -> np.ndarray:
+    """Exact dS/dp_j of :func:`station_matrix`, shape (n_parameters, n_stations, n_dof); zero at nodes."""
+    return _assemble(model, positions_m, values, surface, derivative=True)
