@@ -1,8 +1,12 @@
-"""Free-free modal analysis, exact sensitivities, and the frequencies as a CasADi Function."""
+"""Free-free modal analysis, exact sensitivities (eigenvalues and mode shapes), station deflections, MAC,
+and the frequencies as a CasADi Function."""
 
 from .eigen import ModalResult, solve_eigenproblem, solve_modes
 from .function import FrequencyCallback, frequency_function
+from .mac import mac, mac_matrix
 from .sensitivity import eigenvalue_sensitivities, frequency_sensitivities
+from .shape_sensitivity import mode_shape_sensitivities
+from .stations import station_matrix, station_matrix_derivatives
 
 __all__ = [
     "ModalResult",
@@ -12,4 +16,9 @@ __all__ = [
     "frequency_sensitivities",
     "frequency_function",
     "FrequencyCallback",
+    "mode_shape_sensitivities",
+    "station_matrix",
+    "station_matrix_derivatives",
+    "mac",
+    "mac_matrix",
 ]

@@ -1,0 +1,96 @@
+"""Nelson's mode-shape derivatives against central finite differences of the eigen-solve.
+
+Every core model with a parameter, and extension parameters. The FD shapes
+are sign-aligned with the nominal ones (sign of phi(p+h)^T M phi(p)) before
+differencing. Run ``pytest -s`` for the measured agreement.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rotor_id.errors import SolverError
+from rotor_id.geometry import Core, Material, Ring, Rotor, ShaftSegment
+from rotor_id.modal import solve_modes
+from rotor_id.modal.shape_sensitivity import mode_shape_sensitivities
+from rotor_id.models import build_model
+
+# An asymmetric rotor (core off centre, one ring), so no two modes cross near the cases.
+ROTOR = Rotor(
+    "asymmetric",
+    Material(youngs_modulus_pa=2.05e11, poisson_ratio=0.29, density_kg_m3=7850.0),
+    (ShaftSegment(0.2, 0.06), ShaftSegment(0.3, 0.085), ShaftSegment(0.35, 0.07)),
+    core=Core(start_m=0.22, length_m=0.24, outer_diameter_m=0.2, mass_kg=40.0, yoke_diameter_m=0.12),
+    rings=(Ring("right", length_m=0.02, outer_diameter_m=0.19, mass_kg=2.0, cg_offset_m=0.01),),
+)
+N_MODES = 4
+# Fourth-order central stencil, relative step 1e-3 (in p itself, log-scale or not).
+# Measured (pytest -s): relative errors 1.6e-10 to 1.8e-7 per mode over these cases; steps
+# of 1e-4 and 1e-5 give larger errors (eigenvector round-off ~1e-12 / step), so the
+# FD is the limiting accuracy. 2e-6 leaves a margin of about 10 over the worst seen.
+FD_STEP = 1e-3
+FD_RTOL = 2e-6
+
+CASES = [
+    pytest.param("equivalent", (), [0.2], id="equivalent-pt"),
+    pytest.param("unbranched", (), [3e10], id="unbranched-E_core"),
+    pytest.param("branched", (), [5.1e10], id="branched-Kc-default"),
+    pytest.param("branched", (), [1e9], id="branched-Kc-low"),
+    pytest.param("branched", ("core_shear",), [5.1e10, 0.3], id="branched+core_shear"),
+    pytest.param("unbranched", ("shaft_modulus",), [3e10, 1.05], id="unbranched+shaft_modulus"),
+    pytest.param("branched", ("interface_rotation",), [5.1e10, 3e7], id="branched+interface_rotation"),
+]
+
+
+def _aligned_shapes(model, values, reference):
+    shapes = solve_modes(model, values, N_MODES).shapes
+    _, m = model.sparse_matrices(values)
+    return shapes * np.sign(np.einsum("ij,ij->j", shapes, m @ reference))
+
+
+@pytest.mark.parametrize("name, extensions, values", CASES)
+def test_nelson_matches_central_finite_differences(name, extensions, values):
+    model = build_model(ROTOR, name, extensions=extensions)
+    values = np.asarray(values, float)
+    modes = solve_modes(model, values, N_MODES)
+    exact = mode_shape_sensitivities(modes)
+    assert exact.shape == (model.n_dof, N_MODES, model.n_parameters)
+    for j, v in enumerate(values):
+        h = FD_STEP * v
+
+        def at(steps):
+            p = values.copy()
+            p[j] += steps * h
+            return _aligned_shapes(model, p, modes.shapes)
+
+        fd = (-at(2) + 8 * at(1) - 8 * at(-1) + at(-2)) / (12 * h)
+        rel = np.linalg.norm(fd - exact[:, :, j], axis=0) / np.linalg.norm(exact[:, :, j], axis=0)
+        size = v * np.linalg.norm(exact[:, :, j], axis=0) / np.linalg.norm(modes.shapes, axis=0)
+        print(f"\n{model.name} {model.parameter_names[j]}={v:g}: p |dphi/dp| / |phi| = {np.array2string(size, precision=2)}; "
+              f"FD rel. error {np.array2string(rel, precision=1)}")
+        assert np.all(rel < FD_RTOL)
+
+
+def test_mass_orthonormality_is_kept_to_first_order():
+    """d/dp (Phi^T M Phi) = Phi^T M dPhi + dPhi^T M Phi + Phi^T M' Phi = 0 (normalisation and orthogonality)."""
+    model = build_model(ROTOR, "branched", extensions=("core_shear",))
+    modes = solve_modes(model, [2e10, 0.5], N_MODES)
+    dphi = mode_shape_sensitivities(modes)
+    _, m = model.sparse_matrices(modes.parameter_values)
+    _, dm = model.sparse_matrix_derivatives(modes.parameter_values)
+    phi = modes.shapes
+    for j, p in enumerate(modes.parameter_values):
+        d_gram = p * (phi.T @ (m @ dphi[:, :, j]) + (m @ dphi[:, :, j]).T @ phi + phi.T @ (dm[j] @ phi))
+        print(f"\n{model.parameter_names[j]}: max |p d(Phi^T M Phi)/dp| = {np.abs(d_gram).max():.2g}")
+        assert np.abs(d_gram).max() < 1e-8  # the Gram matrix is I: its entries are O(1)
+
+
+def test_repeated_eigenvalues_are_refused():
+    modes = solve_modes(build_model(ROTOR, "branched"), None, N_MODES)
+    lam = modes.eigenvalues.copy()
+    lam[2] = lam[1] * (1 + 1e-12)
+    with pytest.raises(SolverError, match="modes 2 and 3 have repeated eigenvalues"):
+        mode_shape_sensitivities(dataclasses.replace(modes, eigenvalues=lam))
