@@ -1,0 +1,169 @@
+"""The mode-shape part of the likelihood: weighted residuals and their exact Jacobian.
+
+Per measured mode with amplitudes ``a_j`` at its stations ``x_j``, standard
+uncertainties ``s_j`` (in the measured mode's own scale) and the paired
+model mode's deflection ``phi_j`` at the same stations (the surface the
+accelerometer sits on, :mod:`rotor_id.modal.stations`), the model shape is
+scaled optimally onto the measured one (weighted least squares)::
+
+    c   = sum_j (a_j phi_j / s_j^2) / sum_j (phi_j^2 / s_j^2)
+    r_j = (a_j - c phi_j) / s_j
+
+so the residual is in the measured shape's own scale and does not depend on
+the model shape's normalisation or sign (``phi -> alpha phi`` gives
+``c -> c / alpha``). Each mode has ``n_stations - 1`` degrees of freedom (the
+scale ``c`` is fitted). The Jacobian is exact (variable projection, the
+scale's own derivative included)::
+
+    dc/dp   = (sum_j a_j dphi_j / s_j^2 - 2 c sum_j phi_j dphi_j / s_j^2) / sum_j (phi_j^2 / s_j^2)
+    dr_j/dp = -(dc/dp phi_j + c dphi_j/dp) / s_j
+
+with ``dphi/dp = S dPhi/dp + dS/dp Phi`` from Nelson's eigenvector
+derivatives (:mod:`rotor_id.modal.shape_sensitivity`) and the station
+matrix's (:func:`rotor_id.modal.stations.station_matrix_derivatives`).
+
+>>> a, s = np.array([2.0, 1.0, -2.0]), np.full(3, 0.1)
+>>> phi = np.array([-1.0, -0.5, 1.0])  # the same shape, other scale and sign
+>>> r = mode_shape_residual(a, s, phi)
+>>> float(r.scale), float(np.abs(r.residual).max()) < 1e-12
+(-2.0, True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.shapes_csv import MeasuredShapes
+from ..modal.eigen import ModalResult
+from ..modal.mac import mac
+from ..modal.shape_sensitivity import mode_shape_sensitivities
+from ..modal.stations import station_matrix, station_matrix_derivatives
+
+__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes"]
+
+
+@dataclass(frozen=True, eq=False)
+class ModeResidual:
+    """One mode's weighted shape residual: ``residual`` (n_stations,), ``jacobian`` (n_stations, n_parameters)
+    or ``None``, the optimal ``scale`` c of the model shape and the unweighted ``mac``."""
+
+    residual: np.ndarray
+    jacobian: np.ndarray | None
+    scale: float
+    mac: float
+
+
+def mode_shape_residual(
+    amplitudes: np.ndarray, sigma: np.ndarray, model_shape: np.ndarray, model_shape_derivative: np.ndarray | None = None
+) -> ModeResidual:
+    """The residual of one mode (module docstring); arrays over its stations.
+
+    ``amplitudes``, ``sigma`` (> 0, same scale as the amplitudes) and
+    ``model_shape`` have shape (n_stations,); ``model_shape_derivative``,
+    d model_shape / dp of shape (n_stations, n_parameters), gives the Jacobian.
+    """
+    a, s, phi = (np.asarray(v, float) for v in (amplitudes, sigma, model_shape))
+    if not (a.shape == s.shape == phi.shape and a.ndim == 1):
+        raise ValueError(f"amplitudes, sigma and model_shape differ in shape: {a.shape}, {s.shape}, {phi.shape}")
+    if not np.all(np.isfinite(s) & (s > 0)):
+        raise InputError(f"amplitude sigma must be positive and finite to weight a residual, got {s.tolist()}", field="amplitude_std")
+    w = 1.0 / s**2
+    norm = float(phi @ (w * phi))
+    if not norm > 0:
+        raise InputError("the model shape is zero at every station of the mode: no scale can be fitted", field="position_m")
+    c = float(a @ (w * phi)) / norm
+    residual = (a - c * phi) / s
+    jacobian = None
+    if model_shape_derivative is not None:
+        dphi = np.asarray(model_shape_derivative, float).reshape(phi.size, -1)
+        dc = ((w * a) @ dphi - 2.0 * c * (w * phi) @ dphi) / norm
+        jacobian = -(np.outer(phi, dc) + c * dphi) / s[:, None]
+    return ModeResidual(residual, jacobian, c, mac(a, phi))
+
+
+def station_shapes(modes: ModalResult, positions_m: np.ndarray, mode: int, dphi: np.ndarray | None = None):
+    """Model mode ``mode``'s deflection at the stations (n_stations,) and, given Nelson's ``dphi``
+    (n_dof, n_modes, n_parameters), its derivative (n_stations, n_parameters); else ``None``."""
+    model, p = modes.model, modes.parameter_values
+    s = station_matrix(model, positions_m, p)
+    shape = s @ modes.shapes[:, mode]
+    if dphi is None:
+        return shape, None
+    ds = station_matrix_derivatives(model, positions_m, p)  # (n_parameters, n_stations, n_dof)
+    return shape, s @ dphi[:, mode, :] + np.einsum("jsd,d->sj", ds, modes.shapes[:, mode])
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeResidual:
+    """The shape residuals of all measured modes used, stacked.
+
+    ``residual`` (n_rows,), dimensionless; ``jacobian`` (n_rows, n_parameters), per SI
+    parameter unit, or ``None``; ``label_of_row`` (n_rows,), the measured mode label of
+    each row; per used mode (in ``labels`` order): ``model_modes`` (0-based elastic
+    index), ``scale`` (c), ``mac``; ``dof`` = rows minus one per mode.
+    """
+
+    residual: np.ndarray
+    jacobian: np.ndarray | None
+    label_of_row: np.ndarray
+    labels: tuple[int, ...]
+    model_modes: tuple[int, ...]
+    scale: np.ndarray
+    mac: np.ndarray
+    dof: int
+
+    @property
+    def chi2(self) -> float:
+        """Sum of squared residuals."""
+        return float(self.residual @ self.residual)
+
+
+def shape_residuals(
+    modes: ModalResult,
+    shapes: MeasuredShapes,
+    pairing: Mapping[int, int],
+    sigma: Mapping[int, np.ndarray],
+    *,
+    jacobian: bool = True,
+    dphi: np.ndarray | None = None,
+) -> ShapeResidual:
+    """Stacked shape residuals of the measured modes in ``pairing``.
+
+    ``pairing``: measured label -> paired elastic model mode (0-based, < modes.n_modes);
+    labels without a measured shape are skipped. ``sigma``: measured label -> the
+    amplitudes' standard uncertainty per station (the file's ``amplitude_std`` or
+    :func:`rotor_id.fit.shape_sigma.amplitude_sigma`). ``jacobian``: also the exact
+    Jacobian; ``dphi``: Nelson's derivatives if already computed
+    (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`).
+    """
+    used = [(label, int(pairing[label])) for label in shapes.labels if label in pairing]
+    if jacobian and dphi is None and used:
+        dphi = mode_shape_sensitivities(modes)
+    rows, jac, label_of_row, scale, macs = [], [], [], [], []
+    for label, k in used:
+        if not 0 <= k < modes.n_modes:
+            raise ValueError(f"measured mode {label} pairs with model mode {k + 1}, but {modes.n_modes} were solved")
+        x, a = shapes.for_mode(label)
+        phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None)
+        one = mode_shape_residual(a, np.asarray(sigma[label], float), phi, dphi_st)
+        rows.append(one.residual)
+        jac.append(one.jacobian)
+        label_of_row.append(np.full(a.size, label))
+        scale.append(one.scale)
+        macs.append(one.mac)
+    n_p = modes.model.n_parameters
+    cat = lambda parts, empty: np.concatenate(parts) if parts else empty  # noqa: E731
+    return ShapeResidual(
+        residual=cat(rows, np.empty(0)),
+        jacobian=cat(jac, np.empty((0, n_p))) if jacobian else None,
+        label_of_row=cat(label_of_row, np.empty(0, int)).astype(int),
+        labels=tuple(label for label, _ in used),
+        model_modes=tuple(k for _, k in used),
+        scale=np.asarray(scale),
+        mac=np.asarray(macs),
+        dof=int(sum(r.size - 1 for r in rows)),
+    )
