@@ -36,6 +36,7 @@ __all__ = [
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
     "DENSE_MAX_DOF",
+    "SIGN_TIE_RTOL",
 ]
 
 #: A mode whose mass-weighted fraction in the rigid-body subspace exceeds this is rigid.
@@ -52,6 +53,10 @@ _THREADPOOLS = ThreadpoolController()
 #: costs 4 ms at 216 DOFs and grows as n^3 (about 0.2 s at 528), sparse costs
 #: 7 to 11 ms at 216 to 528 DOFs and grows about linearly.
 DENSE_MAX_DOF = 400
+#: Shaft deflections within this (relative) of a mode's largest count as equally large
+#: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks
+#: of a symmetric rotor's antisymmetric mode, so "the largest" alone would pick either.
+SIGN_TIE_RTOL = 1e-6
 #: The sparse solve shifts to -SHIFT_FRACTION x a Rayleigh-quotient estimate of the
 #: first elastic eigenvalue: far enough from zero that K - sigma M is well
 #: conditioned (a shift of -1 rad^2/s^2 loses 4e-7 relative accuracy), close
@@ -70,7 +75,9 @@ class ModalResult:
     eigenvalues: lambda = omega^2 of the elastic modes, ascending, shape (n_modes,), rad^2/s^2.
     frequencies_hz: natural frequencies, shape (n_modes,), Hz.
     shapes: mass-normalised eigenvectors (phi^T M phi = 1), shape (n_dof, n_modes);
-        sign fixed so the largest shaft deflection is positive.
+        sign fixed so the largest shaft deflection is positive (of several equal within
+        :data:`SIGN_TIE_RTOL`, e.g. both ends of an antisymmetric mode of a symmetric rotor,
+        the leftmost), the same whichever solver ran.
     rigid_eigenvalues: the two rigid-body eigenvalues found (numerically ~0), rad^2/s^2.
     """
 
@@ -185,7 +192,8 @@ def _modes_from_matrices(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, v
     norms = np.sqrt(np.einsum("ij,ij->j", vec_el, m @ vec_el))
     vec_el = vec_el / norms
     w = vec_el[model.shaft_dofs(), :]
-    signs = np.sign(w[np.argmax(np.abs(w), axis=0), np.arange(w.shape[1])])
+    peak = np.abs(w) >= (1.0 - SIGN_TIE_RTOL) * np.abs(w).max(axis=0)
+    signs = np.sign(w[np.argmax(peak, axis=0), np.arange(w.shape[1])])  # argmax: the first (leftmost) peak
     vec_el = vec_el * np.where(signs == 0, 1.0, signs)
     return ModalResult(
         model=model,
