@@ -20,10 +20,18 @@ sign does not flip.
 
 Repeated eigenvalues: the derivative of an eigenvector of a repeated
 eigenvalue is not defined (it depends on the direction of the change), and
-near a repeat it grows as ``1 / (lambda_i - lambda_j)``. Two solved modes whose
-eigenvalues agree within :data:`REPEATED_RTOL` raise a :class:`SolverError`;
-a repeat with a mode that was not solved makes the reduced system singular,
-which the residual check after the solve catches (also a ``SolverError``).
+near a repeat it is ill-conditioned: the eigen-solver mixes the two modes by
+round-off ~ eps / gap and Nelson's solve amplifies that by 1 / gap again.
+Measured at the exact crossing of a symmetric and an antisymmetric mode of
+the bundled 225IIP rotor (branched, Kc = 1.5638e10 N/m; the exact derivative
+is symmetric there, which gives a reference free of finite differences): the
+derivative's symmetry defect is about 2.4e-13 / gap^2 for relative
+eigenvalue gaps ``gap`` (6.7e-8 at 1.9e-3, 7.3e-4 at 1.9e-5, 0.26 at 1.9e-6).
+Two solved modes closer than :data:`REPEATED_RTOL` (relative) therefore raise
+a :class:`SolverError` (at that gap the error is ~2e-3); a repeat with a mode
+that was not solved makes the reduced system singular, which the residual
+check after the solve catches (also a ``SolverError``), or, if only close,
+goes unflagged: solve one more mode than is used to have it checked.
 """
 
 from __future__ import annotations
@@ -38,8 +46,9 @@ from .sensitivity import eigenvalue_sensitivities
 
 __all__ = ["mode_shape_sensitivities", "REPEATED_RTOL", "RESIDUAL_RTOL"]
 
-#: Eigenvalues closer than this (relative) are treated as repeated: no derivative.
-REPEATED_RTOL = 1e-8
+#: Eigenvalues closer than this (relative) are treated as repeated: no derivative
+#: (the derivative's error would exceed ~2e-3 there; see the module docstring).
+REPEATED_RTOL = 1e-5
 #: The full (unreduced) Nelson system must hold to this relative residual, else the mode is not simple.
 RESIDUAL_RTOL = 1e-6
 
