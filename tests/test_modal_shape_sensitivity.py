@@ -138,3 +138,18 @@ def test_near_a_symmetric_crossing_the_derivative_keeps_its_symmetry_and_at_it_i
     assert np.all(defect < 1e-6)  # measured 7e-8 at most; the defect grows as 1 / gap^2
     with pytest.raises(SolverError, match="modes 3 and 4 have repeated eigenvalues"):
         mode_shape_sensitivities(solve_modes(model, [crossing], 5))
+
+
+def test_only_the_wanted_modes_are_computed_and_checked():
+    model = build_model(ROTOR, "branched")
+    modes = solve_modes(model, [2e10], N_MODES)
+    full = mode_shape_sensitivities(modes)
+    part = mode_shape_sensitivities(modes, only=[0, 2])
+    np.testing.assert_array_equal(part[:, [0, 2]], full[:, [0, 2]])
+    assert np.isnan(part[:, [1, 3]]).all()
+    lam = modes.eigenvalues.copy()
+    lam[3] = lam[2] * (1 + 1e-9)  # a repeat among modes 3 and 4 only
+    close = dataclasses.replace(modes, eigenvalues=lam)
+    assert np.isfinite(mode_shape_sensitivities(close, only=[0])[:, 0]).all()
+    with pytest.raises(SolverError, match="modes 3 and 4"):
+        mode_shape_sensitivities(close, only=[2])

@@ -142,7 +142,7 @@ def shape_residuals(
     """
     used = [(label, int(pairing[label])) for label in shapes.labels if label in pairing]
     if jacobian and dphi is None and used:
-        dphi = mode_shape_sensitivities(modes)
+        dphi = mode_shape_sensitivities(modes, only=[k for _, k in used if 0 <= k < modes.n_modes])
     rows, jac, label_of_row, scale, macs = [], [], [], [], []
     for label, k in used:
         if not 0 <= k < modes.n_modes:

@@ -36,6 +36,8 @@ goes unflagged: solve one more mode than is used to have it checked.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg
@@ -53,9 +55,11 @@ REPEATED_RTOL = 1e-5
 RESIDUAL_RTOL = 1e-6
 
 
-def _check_distinct(eigenvalues: np.ndarray) -> None:
+def _check_distinct(eigenvalues: np.ndarray, wanted: Sequence[int]) -> None:
+    """Each wanted mode's eigenvalue is apart from its solved neighbours by REPEATED_RTOL."""
     lam = np.asarray(eigenvalues)
-    for i in range(lam.size - 1):
+    pairs = sorted({(i - 1, i) for i in wanted if i > 0} | {(i, i + 1) for i in wanted if i + 1 < lam.size})
+    for i, _ in pairs:
         gap = abs(lam[i + 1] - lam[i]) / abs(lam[i + 1])
         if gap < REPEATED_RTOL:
             raise SolverError(
@@ -91,20 +95,26 @@ def _nelson_mode(k, m, dk, dm, lam: float, phi: np.ndarray, dlam: np.ndarray, mo
     return out
 
 
-def mode_shape_sensitivities(modes: ModalResult) -> np.ndarray:
+def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None = None) -> np.ndarray:
     """d phi / d p of the mass-normalised, sign-fixed shapes, shape (n_dof, n_modes, n_parameters).
 
-    Per unit of each parameter (SI), at ``modes.parameter_values``. Raises
-    :class:`SolverError` at a repeated eigenvalue (see the module docstring).
+    Per unit of each parameter (SI), at ``modes.parameter_values``. ``only``: the
+    0-based modes wanted (default: all); the others' columns are NaN and their
+    eigenvalues are not checked among themselves. Raises :class:`SolverError` at a
+    repeated eigenvalue of a wanted mode (see the module docstring).
     """
     model = modes.model
-    out = np.zeros((model.n_dof, modes.n_modes, model.n_parameters))
+    wanted = list(range(modes.n_modes)) if only is None else sorted({int(i) for i in only})
+    if any(not 0 <= i < modes.n_modes for i in wanted):
+        raise ValueError(f"modes {wanted} asked, {modes.n_modes} solved")
+    out = np.full((model.n_dof, modes.n_modes, model.n_parameters), np.nan)
+    out[:, wanted, :] = 0.0
     if model.n_parameters == 0:
         return out
-    _check_distinct(modes.eigenvalues)
+    _check_distinct(modes.eigenvalues, wanted)
     k, m = (sp.csc_matrix(a) for a in model.sparse_matrices(modes.parameter_values))
     dk, dm = model.sparse_matrix_derivatives(modes.parameter_values)
     dlam = eigenvalue_sensitivities(modes)
-    for i in range(modes.n_modes):
+    for i in wanted:
         out[:, i, :] = _nelson_mode(k, m, dk, dm, float(modes.eigenvalues[i]), modes.shapes[:, i], dlam[i], i)
     return out
