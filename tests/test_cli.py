@@ -287,12 +287,36 @@ def test_unexpected_exception_is_an_internal_error(capsys, rotor_file, monkeypat
     def boom(*args, **kwargs):
         raise RuntimeError("simulated bug\nover two lines")
 
-    monkeypatch.setattr(cli, "compute_modes", boom)
+    import rotor_id.modal.table
+
+    monkeypatch.setattr(rotor_id.modal.table, "modes_table", boom)
     code, out, err = run(capsys, "modes", rotor_file, "--model", "branched")
     assert code == 1 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err
     assert lines[0].startswith("rotor-id: internal error: RuntimeError: simulated bug over two lines")
+
+
+def test_cli_choices_match_the_library():
+    """The CLI keeps its choices as constants (so --version needs no CasADi); they must be the library's."""
+    from rotor_id.cli import _common, calibrate as cal_cmd, fit as fit_cmd
+    from rotor_id.fit.joint import OBJECTIVES
+    from rotor_id.fit.single import SOLVERS
+    from rotor_id.models import MODEL_NAMES
+
+    assert _common.MODEL_CHOICES == MODEL_NAMES
+    assert set(_common.FIT_MODEL_CHOICES) == {n for n in MODEL_NAMES if n not in ("shaft", "api684")}
+    assert tuple(fit_cmd.SOLVER_CHOICES) == tuple(SOLVERS)
+    assert tuple(cal_cmd.OBJECTIVE_CHOICES) == tuple(OBJECTIVES)
+
+
+def test_version_imports_no_heavy_library():
+    import subprocess
+
+    code = ("import sys, rotor_id.cli as c; c.build_parser(); "
+            "print(sorted(m for m in ('casadi', 'scipy', 'cvxpy', 'pandas', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
 
 
 def test_exit_codes_are_distinct():

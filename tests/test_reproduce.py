@@ -7,6 +7,8 @@ import json
 
 import pytest
 
+from rotor_id.io.atomic import write_folder
+
 from rotor_id.paper import reproduce as repro
 from rotor_id.paper.tables import paper_rotor_names, table4
 
@@ -70,7 +72,7 @@ def test_a_failed_write_leaves_the_previous_results_untouched(tmp_path):
     # the second file cannot be written (its parent is a file): the set must not land
     broken = {"a.txt": b"1", "a.txt/b.txt": b"2"}
     with pytest.raises(OSError):
-        repro._write_atomically(broken, out)
+        write_folder(broken, out)
     assert (out / "summary.md").read_text() == "previous results"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
@@ -99,6 +101,6 @@ def test_the_output_folder_may_not_hold_the_inputs(tmp_path):
     from rotor_id.paper.tables import rotors_dir
 
     for forbidden in (rotors_dir(), rotors_dir().parent):
-        with pytest.raises(InputError, match="would replace the input"):
+        with pytest.raises(InputError, match="would overwrite the input"):
             repro.reproduce(forbidden, band=False)
     assert (rotors_dir() / "225IIP.toml").is_file()

@@ -324,6 +324,15 @@ class Rotor:
         do, di, length = ring.outer_diameter_m, self.ring_inner_diameter_m(ring), ring.length_m
         return ring.mass_kg * ((do**2 + di**2) / 16.0 + length**2 / 12.0)
 
+    def check_on_shaft(self, positions_m, *, field: str, tolerance: float = 1e-12) -> np.ndarray:
+        """``positions_m`` as a float array, m; any position off the shaft (0 to its length) is an :class:`InputError` naming ``field``."""
+        x = np.atleast_1d(np.asarray(positions_m, dtype=float))
+        length = self.shaft_length_m
+        bad = [float(v) for v in x if not (math.isfinite(v) and -tolerance <= v <= length * (1.0 + tolerance) + tolerance)]
+        if bad:
+            raise InputError(f"position(s) {bad} m lie off the shaft (0 to {length:.6g} m)", field=field)
+        return x
+
     def segment_at(self, x_m: float) -> ShaftSegment:
         """The segment containing ``x_m`` (the left one at a step), m."""
         edges = self.segment_edges_m

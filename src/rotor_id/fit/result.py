@@ -173,7 +173,7 @@ class FitResult:
 
     def fit_report(self) -> str:
         """A readable multi-line report."""
-        from ..report import format_fit
+        from ..report.fit import format_fit
 
         return format_fit(self)
 

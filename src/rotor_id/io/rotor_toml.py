@@ -25,7 +25,6 @@ import datetime
 import difflib
 import math
 import os
-import tempfile
 import tomllib
 import warnings
 from collections.abc import Iterable, Mapping
@@ -33,14 +32,13 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ImplausibleValueWarning, InputError
+from .atomic import write_file
 from ..geometry import Core, Disc, Material, Ring, Rotor, ShaftSegment, plausibility_warnings
 
 __all__ = ["load_rotor", "loads_rotor", "load_rotors", "dumps_rotor", "write_rotor_toml"]
 
 
 # =================================================================== writing
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)  # read once at import: os.umask can only be read by setting it
 
 
 def _toml_string(text: str) -> str:
@@ -131,51 +129,12 @@ def dumps_rotor(rotor: Rotor) -> str:
 
 
 def write_rotor_toml(rotor: Rotor, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-    """Write :func:`dumps_rotor` text to ``path`` atomically; return the path.
+    """Write :func:`dumps_rotor` text to ``path`` atomically (:func:`rotor_id.io.atomic.write_file`); return the path.
 
-    The text goes to a temporary file in the same folder, which then replaces
-    ``path`` in one step, so a reader never sees a half-written file. An
-    existing ``path`` is refused with :class:`InputError` unless ``overwrite=True``.
+    A reader never sees a half-written file. An existing ``path`` is refused
+    with :class:`InputError` unless ``overwrite=True``.
     """
-    path = Path(path)
-    text = dumps_rotor(rotor)
-    if path.exists() and not overwrite:
-        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            os.chmod(tmp_name, _new_file_mode(path))  # mkstemp makes it private (0600)
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        _move_into_place(tmp_name, path, overwrite)
-    finally:
-        if os.path.exists(tmp_name):
-            os.unlink(tmp_name)
-    return path
-
-
-def _new_file_mode(path: Path) -> int:
-    """Permission bits for the written file: those of the file replaced, else 0666 less the umask."""
-    try:
-        return path.stat().st_mode & 0o777
-    except OSError:
-        return 0o666 & ~_UMASK
-
-
-def _move_into_place(tmp_name: str, path: Path, overwrite: bool) -> None:
-    """Rename ``tmp_name`` to ``path``; without ``overwrite`` an existing ``path`` is never replaced."""
-    if overwrite:
-        os.replace(tmp_name, path)
-        return
-    try:
-        os.link(tmp_name, path)  # atomic, and fails if path appeared meanwhile
-    except FileExistsError:
-        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
-    except OSError:  # hard links unsupported here: best effort
-        if path.exists():
-            raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
-        os.replace(tmp_name, path)
+    return write_file(path, dumps_rotor(rotor).encode("utf-8"), overwrite=overwrite)
 
 
 # =================================================================== reading
@@ -441,17 +400,21 @@ def load_rotors(paths: Iterable[str | os.PathLike[str]]) -> tuple[Rotor, ...]:
     """Read several rotor files, in order, refusing a rotor name used twice (the error names both files)."""
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
+    paths = [str(p) for p in paths]
+    return check_unique_names([load_rotor(p) for p in paths], paths)
+
+
+def check_unique_names(rotors: Iterable[Rotor], sources: Iterable[str]) -> tuple[Rotor, ...]:
+    """``rotors`` as a tuple; a name used twice is an :class:`InputError` naming both sources."""
+    rotors = tuple(rotors)
     seen: dict[str, str] = {}
-    rotors = []
-    for path in paths:
-        rotor = load_rotor(path)
+    for rotor, source in zip(rotors, sources):
         if rotor.name in seen:
             raise InputError(
                 f"duplicate rotor name {rotor.name!r}: {seen[rotor.name]} defines it already "
                 "(names must be unique among the rotors of a study)",
-                file=str(path),
+                file=source,
                 field="name",
             )
-        seen[rotor.name] = str(path)
-        rotors.append(rotor)
-    return tuple(rotors)
+        seen[rotor.name] = source
+    return rotors

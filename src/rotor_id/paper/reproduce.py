@@ -15,9 +15,6 @@ import csv
 import hashlib
 import io
 import json
-import os
-import shutil
-import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Sequence
@@ -25,8 +22,9 @@ from typing import Sequence
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
 from ..io import load_modes, load_rotor
+from ..io.atomic import refuse_inputs, write_folder
+from ..io.json_out import dumps_json
 from ..plots import error_curves_png, min_error_comparison_png
 from .reconstruction import Assumptions, layout_variants, reconstruct_all
 from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
@@ -156,21 +154,9 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
         ],
         "joint": [dict(variant=v, **jr.to_dict()) for v, s in sorted(studies.items()) for (_, _), jr in sorted(s.joint.items())],
     }
-    files["results.json"] = (json.dumps(_finite(record), sort_keys=True, indent=1, allow_nan=False) + "\n").encode()
+    files["results.json"] = (dumps_json(record, indent=1) + "\n").encode()
     files["summary.md"] = _summary(nominal, studies, band_mae, inputs).encode()
     return files
-
-
-def _finite(obj):
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return _finite(obj.item())
-    return obj
 
 
 def _fmt_value(v: float, unit: str) -> str:
@@ -264,28 +250,6 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
     return "\n".join(L) + "\n"
 
 
-def _write_atomically(files: dict[str, bytes], out_dir: Path) -> None:
-    out_dir = Path(out_dir)
-    parent = out_dir.parent if str(out_dir.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
-    try:
-        for rel, data in files.items():
-            p = tmp / rel
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(data)
-        if out_dir.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=parent))
-            os.replace(out_dir, old / out_dir.name)
-            os.replace(tmp, out_dir)
-            shutil.rmtree(old)
-        else:
-            os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
 def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discrepancy: bool = False) -> dict[str, bytes]:
     """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
 
@@ -295,10 +259,7 @@ def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discr
     names = paper_rotor_names()
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
     modes_path = modes_table3_path()
-    target = Path(out_dir).resolve()
-    for path in [modes_path, *rotor_paths]:
-        if target == path.resolve() or target in path.resolve().parents:
-            raise InputError(f"the output folder would replace the input {path}: choose another --out", file=str(out_dir))
+    refuse_inputs([out_dir], [modes_path, *rotor_paths], label="the output folder")
     root = rotors_dir().parent.parent
     inputs = {str(p.relative_to(root)): _sha256(p) for p in [modes_path, *rotor_paths]}
     modes = load_modes(modes_path)
@@ -320,5 +281,5 @@ def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discr
         rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",), workers=workers)
         head, sep, tail = files["summary.md"].decode().partition("## Files")
         files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
-    _write_atomically(files, Path(out_dir))
+    write_folder(files, out_dir)
     return files

@@ -5,14 +5,14 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from .report import format_value
+from .values import format_value
 
 __all__ = ["format_diagnosis_text", "parameter_specs", "per_mode_spread"]
 
 
 def parameter_specs(rotor, base_model) -> dict[str, Any]:
     """Name -> :class:`~rotor_id.models.base.Parameter` of the base model and every extension that applies to it."""
-    from .models.extensions import EXTENSIONS
+    from ..models.extensions import EXTENSIONS
 
     specs = {p.name: p for p in base_model.parameters}
     for ext in EXTENSIONS.values():

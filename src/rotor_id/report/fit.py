@@ -1,19 +1,10 @@
-"""Plain-text reports of results (numerics live elsewhere; this only formats)."""
+"""The text report of a single-rotor fit (:meth:`FitResult.fit_report`); formatting only."""
 
 from __future__ import annotations
 
-import numpy as np
+from .values import format_value
 
-__all__ = ["format_fit", "format_value"]
-
-
-def format_value(value: float, unit: str) -> str:
-    """A value with its unit, e.g. ``5.10e+10 N/m`` or ``0.312`` (dimensionless)."""
-    if not np.isfinite(value):
-        return "n/a"
-    if unit == "1":
-        return f"{value:.4g}"
-    return f"{value:.4g} {unit}"
+__all__ = ["format_fit"]
 
 
 def format_fit(result) -> str:

@@ -1,0 +1,183 @@
+"""The ``rotor-id`` command line: parse, call the library, format the result.
+
+Usage::
+
+    rotor-id [--debug] [--version] SUBCOMMAND ...
+    rotor-id modes ROTOR.toml --model {shaft,equivalent,api684,unbranched,branched}
+             [--param VALUE] [--n-modes N] [--positions X [X ...]]
+             [--element-length M] [--json]
+    rotor-id fit ROTOR.toml MODES.csv --model {equivalent,unbranched,branched}
+             [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--json]
+    rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
+             --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
+             [--element-length M] [--json]
+    rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
+    rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
+             [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
+
+``modes`` prints the model's lowest elastic free-free natural frequencies
+(and, with ``--positions``, the mode shapes' deflections there, each mode
+normalised to max |w| = 1 over those positions). ``--param`` is the model's
+one parameter in SI units (``pt`` as a fraction, ``E_core`` in Pa, ``Kc`` in
+N/m); without it the model's default (the paper's Table 5 average) is used.
+``--json`` prints exactly one JSON object on stdout. Warnings (e.g.
+:class:`~rotor_id.errors.ImplausibleValueWarning`) go to stderr, one line
+each, never to stdout.
+
+``fit`` fits the model's parameter to one rotor's measured frequencies (the
+rotor's rows of MODES.csv, selected by the geometry's ``name``; a file without
+a ``rotor`` column is all that rotor's) and prints
+:meth:`~rotor_id.fit.result.FitResult.fit_report`. ``calibrate`` finds one
+value of the parameter for several rotors (:func:`~rotor_id.fit.joint.calibrate`)
+and prints, per rotor, the mean |error| at that value and with the value
+calibrated on the other rotors. With ``--json`` both print one object: the
+result's ``to_dict()`` plus ``rotor_id_version``, ``options`` and ``inputs``
+(each input file's path and the SHA-256 of its bytes), keys sorted, so the
+same inputs give byte-identical output. A result that did not converge, sits
+on a parameter bound, has competing minima or a doubtful mode pairing is still
+a result (exit code 0): its status is in the JSON and, in the human output,
+repeated on stderr as warnings.
+
+``diagnose`` tests the base model (default ``branched``) against one rotor's
+measured frequencies (:func:`~rotor_id.discrepancy.diagnose`): the chi-square
+noise test, and on a discrepancy the missing mechanism with its estimates, the
+alternatives and the errors before and after (also held out). With
+``--shapes`` it adds the MAC per mode and the COMAC per station of the base
+model at its fitted value (:mod:`rotor_id.discrepancy.shapes`). ``--figures
+DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
+``mode_shapes.png``), all rendered before any is written. ``--json`` prints
+``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,
+``options`` and ``inputs``.
+
+``reproduce`` runs the paper's study on the bundled data
+(:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
+``results.json`` and figures to ``--out`` (replaced whole, only on success).
+
+Exit codes
+----------
+====  ===================================================================
+0     success
+1     unexpected internal error (a bug; rerun with ``--debug`` for the traceback)
+2     usage error (bad or missing arguments; argparse's own code)
+3     bad input (:class:`~rotor_id.errors.InputError`): missing, unreadable or
+      malformed rotor, modes or shapes file, a rotor with no rows in the modes
+      file, duplicate rotor names, invalid value, ``--positions`` off the shaft
+4     model or parameter error (:class:`~rotor_id.errors.ModelError`):
+      ``--param`` out of bounds or given to a parameter-free model
+5     solver failure (:class:`~rotor_id.errors.SolverError`)
+====  ===================================================================
+
+An error is one line on stderr, ``rotor-id: error: <message>``; the global
+``--debug`` flag adds the traceback.
+
+Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
+``diagnose``, ``reproduce``), each with ``HELP``, ``add_arguments(parser)``
+and ``run(args) -> exit code``, parsing and formatting only; what they share
+is in :mod:`._common`. A new subcommand is one module and one line in
+:data:`SUBCOMMANDS`. Heavy libraries are imported inside ``run``, so
+``rotor-id --version`` and ``--help`` start fast.
+
+>>> EXIT_CODES["InputError"], EXIT_CODES["ModelError"], EXIT_CODES["SolverError"]
+(3, 4, 5)
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+import warnings
+from typing import Sequence
+
+from .. import __version__
+from ..errors import InputError, ModelError, RotorIdError, SolverError
+from ._common import EXIT_OK, PROG, one_line
+
+__all__ = ["main", "build_parser", "SUBCOMMANDS", "EXIT_CODES", "exit_code_for"]
+
+EXIT_INTERNAL = 1
+EXIT_USAGE = 2
+EXIT_INPUT = 3
+EXIT_MODEL = 4
+EXIT_SOLVER = 5
+
+#: Exit code per error class name (documented in the module docstring and the README).
+EXIT_CODES: dict[str, int] = {"InputError": EXIT_INPUT, "ModelError": EXIT_MODEL, "SolverError": EXIT_SOLVER}
+_ERROR_EXIT: tuple[tuple[type[RotorIdError], int], ...] = (
+    (InputError, EXIT_INPUT),
+    (ModelError, EXIT_MODEL),
+    (SolverError, EXIT_SOLVER),
+)
+
+#: Subcommand name -> its module in this package (``HELP``, ``add_arguments``, ``run``).
+SUBCOMMANDS: dict[str, str] = {
+    "modes": "modes",
+    "fit": "fit",
+    "calibrate": "calibrate",
+    "diagnose": "diagnose",
+    "reproduce": "reproduce",
+}
+
+
+def exit_code_for(err: BaseException) -> int:
+    """The documented exit code for an exception raised by a subcommand."""
+    for cls, code in _ERROR_EXIT:
+        if isinstance(err, cls):
+            return code
+    return EXIT_INTERNAL
+
+
+def _subcommand(name: str):
+    return importlib.import_module(f".{SUBCOMMANDS[name]}", __name__)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Laminated-core rotor models: modal analysis and model updating.",
+        epilog="exit codes: 0 ok, 1 internal error, 2 usage, 3 bad input, 4 model/parameter error, 5 solver failure",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", required=True)
+    for name in SUBCOMMANDS:
+        module = _subcommand(name)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        # --debug is also accepted after the subcommand; SUPPRESS keeps the global value otherwise
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        module.add_arguments(p)
+    return parser
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    print(f"{PROG}: warning: {one_line(message)}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``rotor-id`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # usage error (2), --help or --version (0)
+        return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_USAGE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = _show_warning
+        try:
+            return _subcommand(args.command).run(args)
+        except RotorIdError as err:
+            if args.debug:
+                traceback.print_exc(file=sys.stderr)
+            print(f"{PROG}: error: {one_line(err)}", file=sys.stderr)
+            return exit_code_for(err)
+        except Exception as err:  # noqa: BLE001 - the CLI's last line of defence
+            if args.debug:
+                traceback.print_exc(file=sys.stderr)
+            hint = "" if args.debug else " (rerun with --debug for the traceback)"
+            print(f"{PROG}: internal error: {type(err).__name__}: {one_line(err)}{hint}", file=sys.stderr)
+            return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

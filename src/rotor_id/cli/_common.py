@@ -1,0 +1,203 @@
+"""What every subcommand shares: reading inputs once (bytes + SHA-256), provenance, argument types, stderr lines."""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from .. import __version__
+from ..errors import InputError
+
+__all__ = [
+    "PROG",
+    "EXIT_OK",
+    "ELEMENT_LENGTH_HELP",
+    "MODEL_CHOICES",
+    "FIT_MODEL_CHOICES",
+    "InputFile",
+    "read_input",
+    "rotor_from",
+    "rotors_from",
+    "measured_sets",
+    "shapes_from",
+    "OneRotorInputs",
+    "read_one_rotor",
+    "one_line",
+    "warn",
+    "dumps",
+    "with_provenance",
+    "positive_int",
+    "positive_float",
+]
+
+PROG = "rotor-id"
+EXIT_OK = 0
+ELEMENT_LENGTH_HELP = "target element length, m (default: shaft length / 50, at most core length / 12 along the core)"
+#: The core models, as ``rotor_id.models.MODEL_NAMES`` (kept here so that ``--help`` and
+#: ``--version`` need not import CasADi; tests/test_cli.py checks the two agree).
+MODEL_CHOICES = ("shaft", "equivalent", "api684", "unbranched", "branched")
+#: The models with a core parameter to fit.
+FIT_MODEL_CHOICES = ("equivalent", "unbranched", "branched")
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """An input file's path (as given), its bytes as read once, and their SHA-256."""
+
+    path: str
+    data: bytes
+    sha256: str
+
+    def provenance(self) -> dict[str, str]:
+        return {"path": self.path, "sha256": self.sha256}
+
+    def text(self) -> str:
+        """The bytes as UTF-8 text (a byte-order mark dropped); not UTF-8 is an :class:`InputError`."""
+        try:
+            return self.data.decode("utf-8-sig")
+        except UnicodeDecodeError as err:
+            raise InputError(f"not UTF-8 text (byte {err.start})", file=self.path) from None
+
+
+def read_input(path: str | Path) -> InputFile:
+    """Read ``path``'s bytes once; a missing or unreadable file is an :class:`InputError`."""
+    label = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read the file: {err.strerror or err}", file=label) from None
+    return InputFile(label, data, hashlib.sha256(data).hexdigest())
+
+
+def rotor_from(file: InputFile):
+    """The validated rotor parsed from exactly the bytes that were hashed (rules of ``load_rotor``)."""
+    from ..io import loads_rotor
+
+    return loads_rotor(file.text(), source=file.path)
+
+
+def rotors_from(files: Sequence[InputFile]) -> list:
+    """Rotors of several files, refusing a name used twice (as ``load_rotors`` does)."""
+    from ..io.rotor_toml import check_unique_names
+
+    return list(check_unique_names([rotor_from(f) for f in files], [f.path for f in files]))
+
+
+def measured_sets(modes: InputFile, rotors: Sequence[Any], sources: Sequence[str]) -> list:
+    """Each rotor's measured set from the modes file, in the rotors' order.
+
+    One rotor: its rows (or every row of a file without a ``rotor`` column).
+    Several: the file must have a ``rotor`` column and rows for each of them.
+    The CSV reader takes a path, so it reads the file again after hashing.
+    """
+    from ..io import load_modes
+
+    if len(rotors) == 1:
+        name = rotors[0].name
+        return [load_modes(modes.path, rotor=name)[name]]
+    try:
+        sets = load_modes(modes.path)
+    except InputError as err:
+        if "no 'rotor' column" in err.message:
+            raise InputError(
+                f"the file has no 'rotor' column, which {len(rotors)} rotors need", file=modes.path, field=err.field
+            ) from None
+        raise
+    out = []
+    for rotor, source in zip(rotors, sources):
+        if rotor.name not in sets:
+            found = ", ".join(repr(n) for n in sets)
+            raise InputError(
+                f"rotor {rotor.name!r} (from {source}) has no rows in the file (it holds {found})",
+                file=modes.path,
+                field="rotor",
+            )
+        out.append(sets[rotor.name])
+    return out
+
+
+def shapes_from(path: str | None, rotor, inputs: dict[str, Any]):
+    """The rotor's measured shapes from ``path`` (``None``: no shapes); records the file in ``inputs``."""
+    if path is None:
+        return None
+    from ..io import load_shapes
+
+    shapes_in = read_input(path)
+    inputs["shapes"] = shapes_in.provenance()
+    return load_shapes(shapes_in.path, rotors=rotor, rotor=rotor.name)[rotor.name]
+
+
+@dataclass(frozen=True, eq=False)
+class OneRotorInputs:
+    """What ``fit`` and ``diagnose`` read: the rotor, its measured modes (and shapes), and their provenance."""
+
+    rotor: Any
+    measured: Any
+    shapes: Any
+    inputs: dict[str, Any]
+    paths: tuple[str, ...]
+
+
+def read_one_rotor(rotor_path: str, modes_path: str, shapes_path: str | None) -> OneRotorInputs:
+    """Read a rotor file, its rows of a modes file and (optionally) its shapes, each file once."""
+    rotor_in = read_input(rotor_path)
+    rotor = rotor_from(rotor_in)
+    modes_in = read_input(modes_path)
+    measured = measured_sets(modes_in, [rotor], [rotor_in.path])[0]
+    inputs: dict[str, Any] = {"rotor": rotor_in.provenance(), "modes": modes_in.provenance()}
+    shapes = shapes_from(shapes_path, rotor, inputs)
+    paths = (rotor_in.path, modes_in.path) + (() if shapes_path is None else (shapes_path,))
+    return OneRotorInputs(rotor, measured, shapes, inputs, paths)
+
+
+def one_line(text: object) -> str:
+    """``text`` with its lines joined, so a message is always one line on stderr."""
+    return " ".join(str(text).split())
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr, formatted like the library's warnings."""
+    print(f"{PROG}: warning: {one_line(message)}", file=sys.stderr)
+
+
+def dumps(obj: dict[str, Any]) -> str:
+    """Deterministic JSON (sorted keys), NaN and inf written as ``null``."""
+    from ..io.json_out import dumps_json
+
+    return dumps_json(obj)
+
+
+def with_provenance(result: dict[str, Any], inputs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+    """``result`` plus ``rotor_id_version``, ``inputs`` and ``options``; a key collision is a bug."""
+    extra = {"rotor_id_version": __version__, "inputs": inputs, "options": options}
+    clash = sorted(set(result) & set(extra))
+    if clash:  # a result schema change must not silently overwrite provenance
+        raise RuntimeError(f"result keys {clash} collide with the CLI's provenance keys")
+    return {**result, **extra}
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value

@@ -1,0 +1,86 @@
+"""``rotor-id diagnose``: is the base model consistent with the data, and what is missing (parse and format only)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import InputError
+from ._common import EXIT_OK, FIT_MODEL_CHOICES, dumps, read_one_rotor, with_provenance
+
+HELP = "test the base model against one rotor's data and name the missing mechanism"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("rotor", metavar="ROTOR.toml", help="rotor geometry file")
+    p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
+    p.add_argument("--model", choices=FIT_MODEL_CHOICES, default="branched", help="base core model (default branched)")
+    p.add_argument("--shapes", metavar="SHAPES.csv",
+                   help="measured mode shapes: MAC per mode and COMAC per station of the base model's fit")
+    p.add_argument("--no-heldout", action="store_true",
+                   help="skip the leave-one-mode-out errors (faster)")
+    p.add_argument("--figures", metavar="DIR", help="write residuals.png, per_mode_values.png (and mode_shapes.png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+
+
+def _figures(diagnosis, rotor, base, comparison, values, labels, model_name: str) -> dict[str, bytes]:
+    from .. import plots
+
+    unit = base.parameters[0].unit
+    files = {
+        "residuals.png": plots.diagnosis_residuals_png(diagnosis, labels),
+        "per_mode_values.png": plots.per_mode_values_png(diagnosis, unit, labels),
+    }
+    if comparison is not None:
+        core = None if rotor.core is None else (rotor.core.start_m, rotor.core.end_m)
+        files["mode_shapes.png"] = plots.mode_shapes_png(
+            comparison, f"{rotor.name}: measured vs {model_name} model mode shapes "
+            f"({base.parameter_names[0]} = {values[0]:.4g} {unit})", core_m=core)
+    return files
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..discrepancy import diagnose
+    from ..io.atomic import write_into_folder
+    from ..models import build_model
+    from ..models.extensions import EXTENSIONS
+    from ..report.diagnosis import format_diagnosis_text, parameter_specs
+
+    if args.figures is not None and Path(args.figures).exists() and not Path(args.figures).is_dir():
+        raise InputError("--figures must name a folder, not an existing file", file=args.figures)
+    case = read_one_rotor(args.rotor, args.modes, args.shapes)
+    rotor, measured, shapes, inputs = case.rotor, case.measured, case.shapes, case.inputs
+    diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout)
+    labels = [int(v) for v in measured.labels]
+    base = build_model(rotor, args.model)
+    specs = parameter_specs(rotor, base)
+    values = [diagnosis.base.estimates[n] for n in base.parameter_names]
+    comparison = None
+    if shapes is not None:
+        from ..discrepancy.shapes import compare_shapes
+
+        comparison = compare_shapes(base, values, shapes, labels)
+    shapes_dict = None if comparison is None else comparison.to_dict()
+
+    written: list[Path] = []
+    if args.figures is not None:
+        files = _figures(diagnosis, rotor, base, comparison, values, labels, args.model)
+        written = write_into_folder(files, args.figures, protect=case.paths)
+
+    if args.json:
+        result = diagnosis.to_dict()
+        extra = {"mode_labels": labels, "shapes": shapes_dict, "units": {name: spec.unit for name, spec in specs.items()}}
+        clash = sorted(set(result) & set(extra))
+        if clash:
+            raise RuntimeError(f"diagnosis keys {clash} collide with the CLI's extra keys")
+        options = {"model": args.model, "heldout": not args.no_heldout, "figures": args.figures}
+        print(dumps(with_provenance({**result, **extra}, inputs, options)))
+    else:
+        mechanisms = {name: ext.mechanism for name, ext in EXTENSIONS.items()}
+        mechanisms.setdefault("spurious_mode", "a measured frequency that is no bending mode of the rotor")
+        print(format_diagnosis_text(diagnosis.to_dict(), labels=labels, measured_hz=[float(f) for f in measured.frequencies_hz],
+                                    specs=specs, mechanisms=mechanisms, heldout=not args.no_heldout,
+                                    shapes=shapes_dict))
+        if written:
+            print(f"\n{len(written)} figures written to {args.figures}/ ({', '.join(w.name for w in written)})")
+    return EXIT_OK

@@ -1,0 +1,52 @@
+"""``rotor-id fit``: one rotor's core parameter from its measured frequencies (parse and format only)."""
+
+from __future__ import annotations
+
+import argparse
+from ._common import (
+    ELEMENT_LENGTH_HELP,
+    EXIT_OK,
+    FIT_MODEL_CHOICES,
+    dumps,
+    positive_float,
+    read_one_rotor,
+    warn,
+    with_provenance,
+)
+
+HELP = "fit a core model's parameter to one rotor's measured frequencies"
+#: As ``rotor_id.fit.single.SOLVERS`` (tests/test_cli.py checks they agree).
+SOLVER_CHOICES = ("scipy", "ipopt")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("rotor", metavar="ROTOR.toml", help="rotor geometry file")
+    p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
+    p.add_argument("--model", required=True, choices=FIT_MODEL_CHOICES, help="core model whose parameter is fitted")
+    p.add_argument("--shapes", metavar="SHAPES.csv", help="measured mode shapes: pair modes by MAC instead of by order")
+    p.add_argument("--solver", choices=SOLVER_CHOICES, default="scipy", help="least_squares (default) or IPOPT via CasADi")
+    p.add_argument("--element-length", type=positive_float, metavar="M", help=ELEMENT_LENGTH_HELP)
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+
+
+def status_lines(result) -> list[str]:
+    """Everything about a result's status a reader must not miss (its JSON holds it too)."""
+    out = [] if result.converged else [f"the fit did not converge: {result.status}"]
+    out.extend(result.warnings)  # bounds, competing minima, pairing, no degrees of freedom
+    return list(dict.fromkeys(out))
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..fit import fit_rotor
+    from ..models import build_model
+
+    case = read_one_rotor(args.rotor, args.modes, args.shapes)
+    model = build_model(case.rotor, args.model, element_length_m=args.element_length)
+    result = fit_rotor(model, case.measured, case.shapes, solver=args.solver)
+    if args.json:
+        print(dumps(with_provenance(result.to_dict(), case.inputs, {"element_length_m": args.element_length})))
+    else:
+        print(result.fit_report())
+        for message in status_lines(result):
+            warn(message)
+    return EXIT_OK

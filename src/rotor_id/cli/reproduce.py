@@ -1,0 +1,36 @@
+"""``rotor-id reproduce``: the paper's study on the bundled data (parse and format only)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ._common import EXIT_OK, positive_int
+
+HELP = "the paper's study on the bundled data: Tables 4-6, error curves, reconstruction band"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="reproduce_out", metavar="DIR",
+                   help="output folder, replaced whole when the run succeeds (default: reproduce_out)")
+    p.add_argument("--no-band", action="store_true",
+                   help="skip the other shaft-layout reconstructions (no uncertainty band; faster)")
+    p.add_argument("--workers", type=positive_int, default=2, metavar="N",
+                   help="processes for the reconstruction band (default 2)")
+    p.add_argument("--discrepancy", action="store_true",
+                   help="also diagnose every rotor (rotor_id.discrepancy) and add it to the summary (minutes more)")
+
+
+def summary_headline(summary: str) -> str:
+    """The summary's Table 4 and its findings: what a run should show on the terminal."""
+    sections = summary.split("\n## ")
+    keep = [sec for sec in sections if sec.startswith(("Table 4", "Where our numbers differ"))]
+    return "\n\n".join("## " + sec.strip() for sec in keep)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..paper.reproduce import reproduce
+
+    files = reproduce(args.out, band=not args.no_band, workers=args.workers, discrepancy=args.discrepancy)
+    print(summary_headline(files["summary.md"].decode()))
+    print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
+    return EXIT_OK
