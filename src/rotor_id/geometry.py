@@ -171,12 +171,15 @@ class Rotor:
     discs: tuple[Disc, ...] = ()
     note: str = ""
     source: str | None = field(default=None, compare=False)
+    uncertainty: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         # Tuples keep the dataclass hashable and immutable even if lists were passed.
         object.__setattr__(self, "segments", tuple(self.segments))
         object.__setattr__(self, "rings", tuple(self.rings))
         object.__setattr__(self, "discs", tuple(self.discs))
+        items = self.uncertainty.items() if isinstance(self.uncertainty, dict) else self.uncertainty
+        object.__setattr__(self, "uncertainty", tuple((str(k), v) for k, v in items))
         try:
             self._validate()
         except InputError as err:
@@ -209,6 +212,22 @@ class Rotor:
             _check_positive(disc.mass_kg, f"{key}.mass_kg")
             _check_nonnegative(disc.diametral_inertia_kg_m2, f"{key}.diametral_inertia_kg_m2")
             _check_nonnegative(disc.polar_inertia_kg_m2, f"{key}.polar_inertia_kg_m2")
+        self._validate_uncertainty()
+
+    def _validate_uncertainty(self) -> None:
+        from .value_paths import get_value
+
+        seen = set()
+        for path, std in self.uncertainty:
+            key = f'uncertainty."{path}"'
+            if path in seen:
+                raise InputError("given twice", field=key)
+            seen.add(path)
+            try:
+                get_value(self, path)
+            except InputError as err:
+                raise InputError(err.message, field=key) from None
+            _check_nonnegative(std, key)
 
     def _validate_core(self) -> None:
         core = self.core
@@ -323,6 +342,11 @@ class Rotor:
         """Diametral inertia of the ring about its own CG (hollow cylinder), kg m^2."""
         do, di, length = ring.outer_diameter_m, self.ring_inner_diameter_m(ring), ring.length_m
         return ring.mass_kg * ((do**2 + di**2) / 16.0 + length**2 / 12.0)
+
+    @property
+    def uncertainty_map(self) -> dict[str, float]:
+        """Standard uncertainty (1 sigma, the value's unit) per dotted value path (:mod:`rotor_id.value_paths`)."""
+        return dict(self.uncertainty)
 
     def check_on_shaft(self, positions_m, *, field: str, tolerance: float = 1e-12) -> np.ndarray:
         """``positions_m`` as a float array, m; any position off the shaft (0 to its length) is an :class:`InputError` naming ``field``."""

@@ -21,6 +21,7 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import difflib
 import math
@@ -125,6 +126,8 @@ def dumps_rotor(rotor: Rotor) -> str:
                 ("polar_inertia_kg_m2", disc.polar_inertia_kg_m2),
             ]
         )
+    if rotor.uncertainty:
+        lines += ["", "[uncertainty]"] + [f"{_toml_string(path)} = {_toml_float(std)}" for path, std in rotor.uncertainty]
     return "\n".join(lines) + "\n"
 
 
@@ -150,7 +153,7 @@ _TYPE_NAMES = {
     datetime.time: "a time",
 }
 
-_TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs")
+_TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs", "uncertainty")
 _SHAFT_KEYS = ("material", "segments")
 _MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
 _SEGMENT_KEYS = ("length_m", "outer_diameter_m", "inner_diameter_m")
@@ -317,7 +320,7 @@ def _rotor_from_data(data: Mapping[str, Any], source: str | None) -> Rotor:
     note = _string(data, "note", "", required=False, default="")
     shaft = _table(data, "shaft", "", required=True)
     _reject_unknown(shaft, _SHAFT_KEYS, "shaft")
-    return Rotor(
+    rotor = Rotor(
         name=name,
         material=_read_material(shaft),
         segments=_read_segments(shaft),
@@ -327,6 +330,63 @@ def _rotor_from_data(data: Mapping[str, Any], source: str | None) -> Rotor:
         note=note,
         source=source,
     )
+    uncertainty = _read_uncertainty(data, rotor)
+    return dataclasses.replace(rotor, uncertainty=uncertainty) if uncertainty else rotor
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """``[uncertainty]`` entries as (dotted path, value); quoted and bare dotted keys name the same path."""
+    out = []
+    for key, value in table.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        out.extend(_flatten(value, path) if isinstance(value, dict) else [(path, value)])
+    return out
+
+
+def _raw_value(data: Mapping[str, Any], path: str) -> Any:
+    """The value the file itself writes at ``path`` (``None`` if it writes none); ``path`` is parsed first."""
+    from ..value_paths import parse_path
+
+    p = parse_path(path)
+    shaft = data.get("shaft", {})
+    if p.kind == "material":
+        table = shaft.get("material", {})
+    elif p.kind == "core":
+        table = data.get("core", {})
+    elif p.kind == "rings":
+        tables = [t for t in data.get("rings", []) if t.get("side") == p.item]
+        table = tables[0] if len(tables) == 1 else {}
+    else:
+        tables = shaft.get("segments", []) if p.kind == "segments" else data.get("discs", [])
+        table = tables[p.item - 1] if p.item <= len(tables) else {}
+    return table.get(p.key)
+
+
+def _read_uncertainty(data: Mapping[str, Any], rotor: Rotor) -> tuple[tuple[str, float], ...]:
+    """The optional ``[uncertainty]`` table (formats.md section 4): path -> standard uncertainty.
+
+    Each path must name a numeric value of ``rotor`` (the file's rotor, read
+    already) that the file itself writes (not an optional value left to its default).
+    """
+    from ..value_paths import get_value
+
+    table = _table(data, "uncertainty", "", required=False)
+    if table is None:
+        return ()
+    out = []
+    for path, value in _flatten(table):
+        field = f'uncertainty."{path}"'
+        try:
+            get_value(rotor, path)
+        except InputError as err:
+            raise InputError(err.message, field=field) from None
+        if _raw_value(data, path) is None:
+            raise InputError("names no value of this file (the key it points to is not written in the file)", field=field)
+        std = _number({f'"{path}"': value}, f'"{path}"', "uncertainty")
+        if std < 0.0:
+            raise InputError(f"a standard uncertainty must not be negative, got {value!r}", field=field)
+        out.append((path, std))
+    return tuple(out)
 
 
 def _parse(text: str, label: str) -> dict[str, Any]:
