@@ -21,11 +21,11 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import difflib
 import math
 import os
-import tempfile
 import tomllib
 import warnings
 from collections.abc import Iterable, Mapping
@@ -33,14 +33,13 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ImplausibleValueWarning, InputError
+from .atomic import write_file
 from ..geometry import Core, Disc, Material, Ring, Rotor, ShaftSegment, plausibility_warnings
 
 __all__ = ["load_rotor", "loads_rotor", "load_rotors", "dumps_rotor", "write_rotor_toml"]
 
 
 # =================================================================== writing
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)  # read once at import: os.umask can only be read by setting it
 
 
 def _toml_string(text: str) -> str:
@@ -127,55 +126,18 @@ def dumps_rotor(rotor: Rotor) -> str:
                 ("polar_inertia_kg_m2", disc.polar_inertia_kg_m2),
             ]
         )
+    if rotor.uncertainty:
+        lines += ["", "[uncertainty]"] + [f"{_toml_string(path)} = {_toml_float(std)}" for path, std in rotor.uncertainty]
     return "\n".join(lines) + "\n"
 
 
 def write_rotor_toml(rotor: Rotor, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-    """Write :func:`dumps_rotor` text to ``path`` atomically; return the path.
+    """Write :func:`dumps_rotor` text to ``path`` atomically (:func:`rotor_id.io.atomic.write_file`); return the path.
 
-    The text goes to a temporary file in the same folder, which then replaces
-    ``path`` in one step, so a reader never sees a half-written file. An
-    existing ``path`` is refused with :class:`InputError` unless ``overwrite=True``.
+    A reader never sees a half-written file. An existing ``path`` is refused
+    with :class:`InputError` unless ``overwrite=True``.
     """
-    path = Path(path)
-    text = dumps_rotor(rotor)
-    if path.exists() and not overwrite:
-        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            os.chmod(tmp_name, _new_file_mode(path))  # mkstemp makes it private (0600)
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        _move_into_place(tmp_name, path, overwrite)
-    finally:
-        if os.path.exists(tmp_name):
-            os.unlink(tmp_name)
-    return path
-
-
-def _new_file_mode(path: Path) -> int:
-    """Permission bits for the written file: those of the file replaced, else 0666 less the umask."""
-    try:
-        return path.stat().st_mode & 0o777
-    except OSError:
-        return 0o666 & ~_UMASK
-
-
-def _move_into_place(tmp_name: str, path: Path, overwrite: bool) -> None:
-    """Rename ``tmp_name`` to ``path``; without ``overwrite`` an existing ``path`` is never replaced."""
-    if overwrite:
-        os.replace(tmp_name, path)
-        return
-    try:
-        os.link(tmp_name, path)  # atomic, and fails if path appeared meanwhile
-    except FileExistsError:
-        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
-    except OSError:  # hard links unsupported here: best effort
-        if path.exists():
-            raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path)) from None
-        os.replace(tmp_name, path)
+    return write_file(path, dumps_rotor(rotor).encode("utf-8"), overwrite=overwrite)
 
 
 # =================================================================== reading
@@ -191,7 +153,7 @@ _TYPE_NAMES = {
     datetime.time: "a time",
 }
 
-_TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs")
+_TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs", "uncertainty")
 _SHAFT_KEYS = ("material", "segments")
 _MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
 _SEGMENT_KEYS = ("length_m", "outer_diameter_m", "inner_diameter_m")
@@ -358,7 +320,7 @@ def _rotor_from_data(data: Mapping[str, Any], source: str | None) -> Rotor:
     note = _string(data, "note", "", required=False, default="")
     shaft = _table(data, "shaft", "", required=True)
     _reject_unknown(shaft, _SHAFT_KEYS, "shaft")
-    return Rotor(
+    rotor = Rotor(
         name=name,
         material=_read_material(shaft),
         segments=_read_segments(shaft),
@@ -368,6 +330,63 @@ def _rotor_from_data(data: Mapping[str, Any], source: str | None) -> Rotor:
         note=note,
         source=source,
     )
+    uncertainty = _read_uncertainty(data, rotor)
+    return dataclasses.replace(rotor, uncertainty=uncertainty) if uncertainty else rotor
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """``[uncertainty]`` entries as (dotted path, value); quoted and bare dotted keys name the same path."""
+    out = []
+    for key, value in table.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        out.extend(_flatten(value, path) if isinstance(value, dict) else [(path, value)])
+    return out
+
+
+def _raw_value(data: Mapping[str, Any], path: str) -> Any:
+    """The value the file itself writes at ``path`` (``None`` if it writes none); ``path`` is parsed first."""
+    from ..value_paths import parse_path
+
+    p = parse_path(path)
+    shaft = data.get("shaft", {})
+    if p.kind == "material":
+        table = shaft.get("material", {})
+    elif p.kind == "core":
+        table = data.get("core", {})
+    elif p.kind == "rings":
+        tables = [t for t in data.get("rings", []) if t.get("side") == p.item]
+        table = tables[0] if len(tables) == 1 else {}
+    else:
+        tables = shaft.get("segments", []) if p.kind == "segments" else data.get("discs", [])
+        table = tables[p.item - 1] if p.item <= len(tables) else {}
+    return table.get(p.key)
+
+
+def _read_uncertainty(data: Mapping[str, Any], rotor: Rotor) -> tuple[tuple[str, float], ...]:
+    """The optional ``[uncertainty]`` table (formats.md section 4): path -> standard uncertainty.
+
+    Each path must name a numeric value of ``rotor`` (the file's rotor, read
+    already) that the file itself writes (not an optional value left to its default).
+    """
+    from ..value_paths import get_value
+
+    table = _table(data, "uncertainty", "", required=False)
+    if table is None:
+        return ()
+    out = []
+    for path, value in _flatten(table):
+        field = f'uncertainty."{path}"'
+        try:
+            get_value(rotor, path)
+        except InputError as err:
+            raise InputError(err.message, field=field) from None
+        if _raw_value(data, path) is None:
+            raise InputError("names no value of this file (the key it points to is not written in the file)", field=field)
+        std = _number({f'"{path}"': value}, f'"{path}"', "uncertainty")
+        if std < 0.0:
+            raise InputError(f"a standard uncertainty must not be negative, got {value!r}", field=field)
+        out.append((path, std))
+    return tuple(out)
 
 
 def _parse(text: str, label: str) -> dict[str, Any]:
@@ -441,17 +460,21 @@ def load_rotors(paths: Iterable[str | os.PathLike[str]]) -> tuple[Rotor, ...]:
     """Read several rotor files, in order, refusing a rotor name used twice (the error names both files)."""
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
+    paths = [str(p) for p in paths]
+    return check_unique_names([load_rotor(p) for p in paths], paths)
+
+
+def check_unique_names(rotors: Iterable[Rotor], sources: Iterable[str]) -> tuple[Rotor, ...]:
+    """``rotors`` as a tuple; a name used twice is an :class:`InputError` naming both sources."""
+    rotors = tuple(rotors)
     seen: dict[str, str] = {}
-    rotors = []
-    for path in paths:
-        rotor = load_rotor(path)
+    for rotor, source in zip(rotors, sources):
         if rotor.name in seen:
             raise InputError(
                 f"duplicate rotor name {rotor.name!r}: {seen[rotor.name]} defines it already "
                 "(names must be unique among the rotors of a study)",
-                file=str(path),
+                file=source,
                 field="name",
             )
-        seen[rotor.name] = str(path)
-        rotors.append(rotor)
-    return tuple(rotors)
+        seen[rotor.name] = source
+    return rotors
