@@ -27,8 +27,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .evaluation import ModalEvaluator
+from .shape_residual import ShapeResidual, shape_residuals
 
-__all__ = ["ResidualBlock", "FrequencyBlock"]
+__all__ = ["ResidualBlock", "FrequencyBlock", "ShapeBlock"]
 
 
 @runtime_checkable
@@ -85,3 +86,45 @@ class FrequencyBlock:
     def relative_error_jacobian(self, u: np.ndarray) -> np.ndarray:
         """d relative_errors / d u, shape (n, k)."""
         return self.evaluator.jacobian(u)[self._idx] / self.measured_hz[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeBlock:
+    """Weighted mode-shape residuals of one rotor (:func:`rotor_id.fit.shape_residual.shape_residuals`).
+
+    ``shapes``: the measured shapes; ``pairing``: measured label -> 0-based elastic model mode;
+    ``sigma``: measured label -> amplitude standard uncertainties per station. The modes come
+    from ``evaluator`` (shared with the rotor's :class:`FrequencyBlock`: no second eigen-solve);
+    the Jacobian is the exact one (Nelson's eigenvector derivatives) in the fit variables.
+    The last point's residual and Jacobian are cached.
+    """
+
+    name: str
+    evaluator: ModalEvaluator
+    shapes: object
+    pairing: dict
+    sigma: dict
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_cache", {})
+
+    def _at(self, u: np.ndarray, with_jacobian: bool) -> ShapeResidual:
+        key = (tuple(float(x) for x in u), with_jacobian)
+        cache = self._cache
+        hit = cache.get(key) or (cache.get((key[0], True)) if not with_jacobian else None)
+        if hit is None:
+            hit = shape_residuals(self.evaluator.modes(u), self.shapes, self.pairing, self.sigma, jacobian=with_jacobian)
+            cache.clear()
+            cache[key] = hit
+        return hit
+
+    @property
+    def size(self) -> int:
+        return int(sum(len(self.shapes.for_mode(lab)[0]) for lab in self.shapes.labels if lab in self.pairing))
+
+    def residual(self, u: np.ndarray) -> np.ndarray:
+        return self._at(u, False).residual
+
+    def jacobian(self, u: np.ndarray) -> np.ndarray:
+        jac = self._at(u, True).jacobian  # per SI unit of every model parameter
+        return jac[:, list(self.evaluator.indices)] * self.evaluator.chain(u)[None, :]

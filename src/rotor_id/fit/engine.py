@@ -70,8 +70,12 @@ __all__ = [
 #: A one-variable minimum has converged when the surrogate's minimum lies within this fraction
 #: of the range of an evaluated point (1e-9 of 9 decades of Kc: 2e-9 relative in the value).
 XTOL = 1e-9
-#: The coarser tolerance at which the search hands a minimum to another refiner (IPOPT).
-BRACKET_TOL = 1e-2
+#: The coarser tolerance at which the search hands a minimum to another refiner (IPOPT), as a
+#: fraction of the range. IPOPT with its finite-difference Hessian was measured to converge
+#: badly from starts already near the optimum (250IVP, equivalent model: "Solved_To_Acceptable_Level"
+#: after 430 to 725 evaluations from 5 % and 1 % of the range, "Solve_Succeeded" after 73 from
+#: 15 %), so it starts from a bracket about as coarse as the former 7-point grid's.
+BRACKET_TOL = 0.15
 #: Exact evaluations the one-variable search may spend before it reports "not converged".
 MAX_SEARCH_EVALUATIONS = 60
 #: Surrogate samples per interval between evaluated points when looking for its minima.
