@@ -9,6 +9,9 @@ For the nine bundled rotors and the three core models it measures, in one run:
 * the ratios of the two, and whether the sweep's minimum agrees with the optimum;
 * the wall time of ``rotor_id.paper.reproduce.reproduce`` (band included).
 
+The fit against one eigen-solve (the ratio the fit's speed target is stated in) is
+``benchmarks/bench_fit.py``.
+
 Run: ``python benchmarks/bench_calibration.py [--no-reproduce]``.
 """
 
@@ -26,6 +29,7 @@ import numpy as np
 from rotor_id import __version__
 from rotor_id.fit import fit_rotor
 from rotor_id.fit.evaluation import ModalEvaluator
+from rotor_id.fit.noise import standard_uncertainty_hz
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.models import build_model
 from rotor_id.paper.tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir
@@ -39,7 +43,7 @@ def grid_sweep(model, measured) -> tuple[int, float, float]:
     ev = ModalEvaluator(model, len(measured))
     lo, hi = ev.bounds()
     f_meas = measured.frequencies_hz
-    sigma = 0.01 * f_meas
+    sigma = standard_uncertainty_hz(f_meas, measured.std_hz)
     t0 = time.perf_counter()
     grid = np.linspace(lo[0], hi[0], GRID_POINTS)
     cost = [float(np.sum(((ev.frequencies([u]) - f_meas) / sigma) ** 2)) for u in grid]

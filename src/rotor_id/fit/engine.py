@@ -78,8 +78,6 @@ XTOL = 1e-9
 BRACKET_TOL = 0.15
 #: Exact evaluations the one-variable search may spend before it reports "not converged".
 MAX_SEARCH_EVALUATIONS = 60
-#: Surrogate samples per interval between evaluated points when looking for its minima.
-SURROGATE_SAMPLES = 24
 #: An optimum within this fraction of the fit-variable range from a bound sits on it.
 BOUND_TOLERANCE = 1e-6
 #: A second local minimum competes when its chi-square exceeds the best by less than
@@ -185,31 +183,26 @@ def _hermite(t: np.ndarray, h: float, ra, rb, ja, jb) -> tuple[np.ndarray, np.nd
 
 
 def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
-    """Local minima of the Hermite surrogate chi-square strictly inside (a, b), lowest first."""
+    """Local minima of the Hermite surrogate chi-square strictly inside (a, b), lowest first.
+
+    Each residual's Hermite cubic in t = (u - a)/h has coefficients (c0, c1, c2, c3); the
+    surrogate chi-square is then the degree-6 polynomial sum_i (c_i(t))^2, whose minima are
+    the real roots in (0, 1) of its derivative with a positive second derivative (exact).
+    """
     (ra, ja), (rb, jb) = pa, pb
     h = b - a
-    t = np.linspace(0.0, 1.0, SURROGATE_SAMPLES + 1)
-    val, _, _ = _hermite(t, h, ra, rb, ja, jb)
-    c = np.einsum("ij,ij->i", val, val)
-    n = SURROGATE_SAMPLES
-    # a minimum between an end and its neighbouring sample shows as a smallest end sample
-    # whose exact slope points into the interval
-    c_ext = np.concatenate(([np.inf if float(ja @ ra) < 0 else -np.inf], c, [np.inf if float(jb @ rb) > 0 else -np.inf]))
-    out = []
-    for i in range(0, n + 1):
-        if c_ext[i + 1] <= c_ext[i] and c_ext[i + 1] <= c_ext[i + 2]:
-            lo_t, hi_t, x = t[max(i - 1, 0)], t[min(i + 1, n)], t[i]
-            for _ in range(8):  # safeguarded Newton on the surrogate
-                v, d1, d2 = _hermite(np.array([x]), h, ra, rb, ja, jb)
-                g = float(v[0] @ d1[0]) * h
-                hess = float(d1[0] @ d1[0] + v[0] @ d2[0]) * h * h
-                step = -g / hess if hess > 0 else 0.0
-                x_new = min(max(x + step, lo_t), hi_t)
-                if abs(x_new - x) < 1e-14:
-                    break
-                x = x_new
-            v, _, _ = _hermite(np.array([x]), h, ra, rb, ja, jb)
-            out.append((float(v[0] @ v[0]), a + x * h))
+    coef = np.stack([ra, h * ja, -3 * ra - 2 * h * ja + 3 * rb - h * jb, 2 * ra + h * ja - 2 * rb + h * jb])  # (4, n)
+    chi = np.zeros(7)  # ascending powers of t
+    for i in range(4):
+        for j in range(4):
+            chi[i + j] += float(coef[i] @ coef[j])
+    d1 = chi[1:] * np.arange(1, 7)
+    d2 = d1[1:] * np.arange(1, 6)
+    if not np.any(d1):
+        return []
+    roots = np.roots(d1[::-1])
+    t = roots.real[(np.abs(roots.imag) <= 1e-9 * (1.0 + np.abs(roots.real))) & (roots.real > 0.0) & (roots.real < 1.0)]
+    out = [(float(np.polyval(chi[::-1], x)), a + float(x) * h) for x in t if np.polyval(d2[::-1], x) > 0.0]
     return [u for _, u in sorted(out)]
 
 
@@ -268,16 +261,22 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
             minima.append((us[-1], True))
         best = min(_chi2(p) for p in points.values())
         threshold = best + margin(best)
-        for a, b in zip(us[:-1], us[1:]):
+        for k, (a, b) in enumerate(zip(us[:-1], us[1:])):
             if (a, b) in settled:
                 continue
-            found, x = _examine(a, b, points[a], points[b], xtol, min_hidden, threshold, (a, b) in trusted)
+            outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
+            found, x = _examine(a, b, points, xtol, min_hidden, threshold, (a, b) in trusted, outer)
             if found is not None:
                 minima.append((found, True))
             if x is None:
                 settled.add((a, b))
             else:
                 wanted.append((x, (a, b)))
+        # bracketed minima first: once they have converged the best chi-square is lowest, and the
+        # lower bound settles most of the intervals that might hide another one
+        bracketed = [w for w in wanted if _slope(points[w[1][0]]) < 0.0 < _slope(points[w[1][1]])]
+        if bracketed:
+            wanted = bracketed
         if not wanted:
             return _distinct(minima + _settled_minima(us, points, settled, xtol), points, hi - lo), points
         if len(points) + len(wanted) > max_evaluations:
@@ -291,6 +290,9 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
 SAFEGUARD = 0.1
 #: Intervals shorter than this fraction of the range are not searched for hidden minima.
 MIN_HIDDEN_WIDTH = 1e-3
+#: A minimum has converged when the surrogate promises less than this relative decrease of the
+#: chi-square (the evaluations' own noise is near 1e-12 of it: eigenvalues to machine precision).
+FTOL = 1e-10
 #: A step from the best end of an interval goes this fraction past the surrogate's minimum.
 OVERSHOOT = 0.2
 #: A surrogate has proven itself on an interval when it predicted the chi-square at the point
@@ -315,16 +317,66 @@ def _lower_bound(pa, pb) -> float:
     return float(np.sum(np.minimum(ra * ra, rb * rb)[monotone]))
 
 
-def _examine(a: float, b: float, pa, pb, xtol: float, min_hidden: float,
-             threshold: float, trusted: bool) -> tuple[float | None, float | None]:
-    """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b)."""
+def _negligible_gain(a: float, b: float, pa, pb, p: float, x: float) -> bool:
+    """Whether the surrogate on [a, b] predicts at ``x`` a chi-square below that at ``p`` by at most FTOL x (1 + chi2)."""
+    (ra, ja), (rb, jb) = pa, pb
+    v, _, _ = _hermite(np.array([(x - a) / (b - a)]), b - a, ra, rb, ja, jb)
+    c_p = _chi2(points_value(p, a, pa, pb))
+    return c_p - float(v[0] @ v[0]) <= FTOL * (1.0 + c_p)
+
+
+def points_value(p: float, a: float, pa, pb):
+    return pa if p == a else pb
+
+
+def _local_minimum(p: float, q: float, points) -> float | None:
+    """The minimum nearest ``p`` of the Hermite surrogate through the close points ``p`` and ``q``, extrapolated past ``p``."""
+    a, b = (p, q) if p < q else (q, p)
+    (ra, ja), (rb, jb) = points[a], points[b]
+    h = b - a
+    x = (p - a) / h
+    for _ in range(12):  # Newton on the surrogate chi-square
+        v, d1, d2 = _hermite(np.array([x]), h, ra, rb, ja, jb)
+        g = float(v[0] @ d1[0])
+        hess = float(d1[0] @ d1[0] + v[0] @ d2[0])
+        if not hess > 0:
+            return None
+        step = -g / hess / h
+        x += step
+        if abs(step) < 1e-15:
+            break
+    return a + x * h
+
+
+_SURROGATE_CACHE: dict = {}
+
+
+def _cached_surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
+    """:func:`_surrogate_minima`, remembered for the last search's intervals (keyed by the end points' data)."""
+    key = (a, b, id(pa), id(pb))
+    hit = _SURROGATE_CACHE.get(key)
+    if hit is None or hit[0] is not pa or hit[1] is not pb:
+        if len(_SURROGATE_CACHE) > 256:
+            _SURROGATE_CACHE.clear()
+        hit = (pa, pb, _surrogate_minima(a, b, pa, pb))
+        _SURROGATE_CACHE[key] = hit
+    return hit[2]
+
+
+def _examine(a: float, b: float, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
+             outer: dict) -> tuple[float | None, float | None]:
+    """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b).
+
+    ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None).
+    """
+    pa, pb = points[a], points[b]
     if _lower_bound(pa, pb) > threshold:
         return None, None
     ga, gb = _slope(pa), _slope(pb)
     bracket = ga < 0.0 < gb
     if not bracket and b - a < min_hidden:
         return None, None
-    cands = _surrogate_minima(a, b, pa, pb)
+    cands = _cached_surrogate_minima(a, b, pa, pb)
     if not cands:
         if not bracket:
             # the surrogate sees nothing: believed if it has proven itself here, else looked at
@@ -334,13 +386,22 @@ def _examine(a: float, b: float, pa, pb, xtol: float, min_hidden: float,
     # the lowest surrogate minimum is refined; further ones come back once it has been evaluated
     x = cands[0]
     near = a if x - a <= b - x else b
-    if abs(x - near) <= xtol:
+    if abs(x - near) <= xtol or _negligible_gain(a, b, pa, pb, near, x):
         return near, None
     h = b - a
     inward = 1.0 if best_end == a else -1.0
     if abs(x - worse_end) < SAFEGUARD * h:
         x = worse_end - inward * SAFEGUARD * h
     elif abs(x - best_end) < SAFEGUARD * h and h > min_hidden:
+        q = outer[best_end]
+        if q is not None and abs(q - best_end) < SAFEGUARD * h:
+            # the best end has a close neighbour outside: the surrogate through those two is far more accurate
+            local = _local_minimum(best_end, q, points)
+            if local is not None and 0.0 < (local - best_end) * inward < SAFEGUARD * h:
+                lo_q, hi_q = min(best_end, q), max(best_end, q)
+                done = abs(local - best_end) <= xtol or _negligible_gain(lo_q, hi_q, points[lo_q], points[hi_q],
+                                                                          best_end, local)
+                return (best_end, None) if done else (None, local)
         # close to the best end: trusted only where the Gauss-Newton step from it agrees
         r, j = pa if best_end == a else pb
         jj = float(j @ j)

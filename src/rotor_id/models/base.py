@@ -216,6 +216,7 @@ class FEModel:
         object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi, ca.densify(ca.jacobian(phi, p))]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
+        object.__setattr__(self, "_csc_structures", {})
 
     # --------------------------------------------------------------- sizes
     @property
@@ -270,7 +271,16 @@ class FEModel:
         return out
 
     def _sparse(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
-        return sp.csc_matrix((nz, (pattern[0], pattern[1])), shape=(self.n_dof, self.n_dof))
+        # the CSC structure of a pattern is computed once: building from (data, indices, indptr)
+        # skips scipy's per-call COO sort, which cost more than the sensitivities' products
+        structure = self._csc_structures.get(id(pattern))
+        if structure is None:
+            order = np.lexsort((pattern[0], pattern[1]))  # column-major, rows ascending within a column
+            indptr = np.searchsorted(pattern[1][order], np.arange(self.n_dof + 1)).astype(np.int32)
+            structure = (order, pattern[0][order].astype(np.int32), indptr)
+            self._csc_structures[id(pattern)] = structure
+        order, indices, indptr = structure
+        return sp.csc_matrix((np.asarray(nz, dtype=float)[order], indices, indptr), shape=(self.n_dof, self.n_dof))
 
     def sparse_matrices(self, values: Any = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
