@@ -92,7 +92,7 @@ def test_results_by_name_with_stderr_and_interval():
     assert result.covariance.shape == (1, 1) and result.covariance[0, 0] == pytest.approx(kc.stderr**2, rel=1e-12)
     assert "Kc" in result.fit_report()
     d = result.to_dict()
-    assert d["covariance"] == [[pytest.approx(kc.stderr**2, rel=1e-12)]] and d["correlation"] == [[1.0]]
+    assert d["covariance"] == [[pytest.approx(kc.stderr**2, rel=1e-12)]] and d["correlation"] == [[pytest.approx(1.0)]]
 
 
 def test_two_parameter_covariance_matches_finite_differences():
@@ -121,6 +121,7 @@ def test_two_parameter_covariance_matches_finite_differences():
     # std_hz given: basis "data", covariance (J^T J)^-1
     assert result.uncertainty_basis == "data"
     np.testing.assert_allclose(cov, np.linalg.inv(jac.T @ jac), rtol=2e-4)
+    assert f"C(Kc, core_mass_factor) = {result.correlation[0, 1]:+.3f}" in result.fit_report()
 
 
 def _u(model, values):
@@ -203,6 +204,7 @@ def test_calibrate_carries_flags_and_params():
     assert result.params["Kc"].value == result.value
     assert result.covariance.shape == (1, 1)
     assert result.to_dict()["flags"] == sorted(result.flags)
+    assert "status flags: at_bound" in result.fit_report()
 
 
 def test_fit_many_arguments():

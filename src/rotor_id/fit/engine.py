@@ -604,6 +604,7 @@ def summarise(problem: FitProblem, outcome: Outcome, basis: str, *, intervals: b
     with np.errstate(all="ignore"):
         se_u = np.sqrt(np.diag(cov_u))
         corr = cov_u / np.outer(se_u, se_u)
+    corr[np.diag_indices(k)] = np.where(np.isfinite(se_u) & (se_u > 0), 1.0, np.nan)
     stderr = np.abs(dpdu) * se_u
     lo_v, hi_v = problem.values(problem.lower), problem.values(problem.upper)
     ci = np.array([[from_fit_variable(s, x - quantile * e), from_fit_variable(s, x + quantile * e)]

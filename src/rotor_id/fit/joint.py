@@ -108,6 +108,14 @@ class JointResult:
         if unknown:
             raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
 
+    def fit_report(self) -> str:
+        """The readable table (as ``rotor-id calibrate`` prints), then the status flags and warnings."""
+        from ..report.calibration import format_calibration_text
+
+        lines = [format_calibration_text(self), "status flags: " + (", ".join(self.flags) if self.flags else "none")]
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
     @property
     def params(self) -> Parameters:
         """The shared value by name: ``result.params[name].value``, ``.stderr``, ``.ci95``."""

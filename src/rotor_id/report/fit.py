@@ -28,6 +28,12 @@ def format_fit(result) -> str:
             f"    {name:8s} = {format_value(v, unit)} +/- {format_value(se, unit)}  "
             f"95% [{format_value(a, unit)}, {format_value(b, unit)}]{flag}"
         )
+    corr = getattr(result, "correlation", None)
+    if corr is not None and len(result.parameters) > 1:
+        lines.append("[[Correlations]]")
+        for i in range(len(result.parameters)):
+            for j in range(i + 1, len(result.parameters)):
+                lines.append(f"    C({result.parameters[i]}, {result.parameters[j]}) = {corr[i, j]:+.3f}")
     lines.append("[[Modes]]  (pairing by " + result.pairing.method + ")")
     lines.append("    label  model#  measured Hz   model Hz   error %")
     for lab, m, fm, fs, e in zip(result.mode_labels, result.pairing.model_modes, result.measured_hz, result.model_hz, result.errors_pct):
