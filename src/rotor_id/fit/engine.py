@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
+import numpy.polynomial.polynomial as P
 import scipy.optimize
 import scipy.stats
 
@@ -182,12 +183,16 @@ def _hermite(t: np.ndarray, h: float, ra, rb, ja, jb) -> tuple[np.ndarray, np.nd
     return val, d1, d2
 
 
+_T_SAMPLES = np.linspace(0.0, 1.0, 65)
+
+
 def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
     """Local minima of the Hermite surrogate chi-square strictly inside (a, b), lowest first.
 
     Each residual's Hermite cubic in t = (u - a)/h has coefficients (c0, c1, c2, c3); the
     surrogate chi-square is then the degree-6 polynomial sum_i (c_i(t))^2, whose minima are
-    the real roots in (0, 1) of its derivative with a positive second derivative (exact).
+    the sign changes (- to +) of its derivative, found on :data:`_T_SAMPLES` and refined by
+    Newton (a dip narrower than 1/64 of the interval is not resolved).
     """
     (ra, ja), (rb, jb) = pa, pb
     h = b - a
@@ -198,11 +203,15 @@ def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
             chi[i + j] += float(coef[i] @ coef[j])
     d1 = chi[1:] * np.arange(1, 7)
     d2 = d1[1:] * np.arange(1, 6)
-    if not np.any(d1):
-        return []
-    roots = np.roots(d1[::-1])
-    t = roots.real[(np.abs(roots.imag) <= 1e-9 * (1.0 + np.abs(roots.real))) & (roots.real > 0.0) & (roots.real < 1.0)]
-    out = [(float(np.polyval(chi[::-1], x)), a + float(x) * h) for x in t if np.polyval(d2[::-1], x) > 0.0]
+    g = P.polyval(_T_SAMPLES, d1)
+    out = []
+    for i in np.flatnonzero((g[:-1] < 0.0) & (g[1:] >= 0.0)):  # slope - to +: a minimum in between
+        lo_t, hi_t = _T_SAMPLES[i], _T_SAMPLES[i + 1]
+        x = lo_t - g[i] * (hi_t - lo_t) / (g[i + 1] - g[i])
+        for _ in range(4):  # Newton on the derivative, kept in the sample interval
+            x = min(max(x - P.polyval(x, d1) / max(P.polyval(x, d2), 1e-300), lo_t), hi_t)
+        if 0.0 < x < 1.0:
+            out.append((float(P.polyval(x, chi)), a + float(x) * h))
     return [u for _, u in sorted(out)]
 
 
@@ -227,12 +236,14 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
     itself on the interval (:data:`TRUST_FRACTION`), the interval is split at its middle,
     down to :data:`MIN_HIDDEN_WIDTH` of the range. The next point is the surrogate's minimum,
     kept at least :data:`SAFEGUARD` of the interval away from its worse end (so a poor surrogate
-    cannot creep along one end); intervals shorter than :data:`MIN_HIDDEN_WIDTH` of the range are
-    not searched for hidden minima.
+    cannot creep along one end: where it still sees a dip next to such a probe, outside a
+    bracket, the dip is taken for the plateau it is and the interval settled); intervals shorter
+    than :data:`MIN_HIDDEN_WIDTH` of the range are not searched for hidden minima.
     """
     points: dict[float, tuple[np.ndarray, np.ndarray]] = {}
     settled: set[tuple[float, float]] = set()  # intervals known to hold no unconverged minimum
     trusted: set[tuple[float, float]] = set()  # intervals whose parent's surrogate predicted their new end well
+    probed: set[float] = set()  # points placed a safeguard's distance from an interval's worse end
 
     def evaluate(u: float, parent: tuple[float, float] | None = None, tolerance: float = 0.0) -> None:
         u = float(min(max(u, lo), hi))
@@ -265,7 +276,7 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
             if (a, b) in settled:
                 continue
             outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
-            found, x = _examine(a, b, points, xtol, min_hidden, threshold, (a, b) in trusted, outer)
+            found, x = _examine(a, b, points, xtol, min_hidden, threshold, (a, b) in trusted, outer, probed)
             if found is not None:
                 minima.append((found, True))
             if x is None:
@@ -364,7 +375,7 @@ def _cached_surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
 
 
 def _examine(a: float, b: float, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
-             outer: dict) -> tuple[float | None, float | None]:
+             outer: dict, probed: set) -> tuple[float | None, float | None]:
     """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b).
 
     ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None).
@@ -391,7 +402,10 @@ def _examine(a: float, b: float, points, xtol: float, min_hidden: float, thresho
     h = b - a
     inward = 1.0 if best_end == a else -1.0
     if abs(x - worse_end) < SAFEGUARD * h:
+        if worse_end in probed and not bracket:
+            return None, None  # the surrogate keeps seeing a dip at an end already probed: a plateau, not a minimum
         x = worse_end - inward * SAFEGUARD * h
+        probed.add(x)
     elif abs(x - best_end) < SAFEGUARD * h and h > min_hidden:
         q = outer[best_end]
         if q is not None and abs(q - best_end) < SAFEGUARD * h:
