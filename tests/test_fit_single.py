@@ -284,9 +284,10 @@ def test_mac_pairing_follows_shapes_when_labels_are_swapped():
     print(f"\nswapped labels: by MAC {swapped.value:.5g} (reduced chi2 {swapped.reduced_chi2:.3g}), "
           f"by order {by_order.value:.5g} (reduced chi2 {by_order.reduced_chi2:.3g})")
     assert swapped.pairing.model_modes == (0, 2, 1, 3)
-    # the same problem with its residuals in another order: equal to the search's convergence
-    # tolerance (XTOL of the range: 1e-9 x 9 decades x ln 10 = 2e-8 relative in Kc)
-    assert swapped.value == pytest.approx(straight.value, rel=5e-8)
+    # the same problem with its residuals in another order: equal to the search's convergence,
+    # which stops on a promised chi-square decrease below FTOL x (1 + chi2), i.e. to about
+    # sqrt(2 FTOL (1 + chi2)) ~ 1e-5 standard errors (measured here: 1.1e-7 relative in Kc)
+    assert abs(swapped.value - straight.value) <= 1e-3 * straight.stderr[0]
     assert swapped.reduced_chi2 == pytest.approx(straight.reduced_chi2, rel=1e-9)
     # pairing the same data by label order instead is a gross misfit
     assert by_order.reduced_chi2 > 100 * swapped.reduced_chi2

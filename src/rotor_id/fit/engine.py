@@ -302,7 +302,8 @@ SAFEGUARD = 0.1
 #: Intervals shorter than this fraction of the range are not searched for hidden minima.
 MIN_HIDDEN_WIDTH = 1e-3
 #: A minimum has converged when the surrogate promises less than this relative decrease of the
-#: chi-square (the evaluations' own noise is near 1e-12 of it: eigenvalues to machine precision).
+#: chi-square (as the former least_squares ftol): the value is then known to about
+#: sqrt(2 FTOL (1 + chi2)) standard errors, 1e-5 of one for chi2 near 1, far inside its interval.
 FTOL = 1e-10
 #: A step from the best end of an interval goes this fraction past the surrogate's minimum.
 OVERSHOOT = 0.2
