@@ -189,8 +189,9 @@ def fit_rotor(
         parameters vary from their defaults within the model's bounds).
     solver: ``"scipy"`` or ``"ipopt"``.
     varied, fixed_values, initial: the older spelling of ``params`` (names checked): which
-        parameters vary, values of the others, start values (used by every fit, one-parameter
-        fits start their search there too).
+        parameters vary, values of the others, start values. A one-parameter fit searches from
+        both bounds, and from the start value too when one is given (a value other than the
+        model default).
     per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits).
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
         (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
@@ -229,7 +230,10 @@ def fit_rotor(
     # pair at the start, search and refine, re-pair at the optimum (refit once if it moved)
     pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
     problem = fit_problem(model, measured, params, pairing, evaluator)
-    outcome = minimise(problem, [u_start], refiner=refiner, max_iterations=max_iterations, basis=basis)
+    # a one-parameter search starts from both bounds, and from the start value only when one was
+    # given (measured: evaluating the model default as well costs more than it saves)
+    given = len(names) > 1 or any(params[n].value != params[n].spec.default for n in names)
+    outcome = minimise(problem, [u_start] if given else [], refiner=refiner, max_iterations=max_iterations, basis=basis)
     if shapes is not None:
         new_pairing = _pairing(evaluator, outcome.best.u, measured, shapes)
         if new_pairing.model_modes != pairing.model_modes:
