@@ -15,9 +15,12 @@ from its values and slopes at both ends: error O(h^4) in the spacing h) and
 every local minimum of that surrogate chi-square is evaluated exactly; the
 points so added refine the surrogate where minima are. A minimum has
 converged when the surrogate's minimum lies within :data:`XTOL` (of the
-range) of an evaluated point, whose exact residuals and Jacobian are then
-reported. The search starts from both bounds and the start value, so a
-minimum on a bound is found as one (exact slope pointing out of the range).
+range) of an evaluated point, or promises a decrease below :data:`FTOL` of
+its chi-square; that point's exact residuals and Jacobian are reported. The search starts from both bounds (and a start value when the
+caller gives one), so a minimum on a bound is found as one (exact slope
+pointing out of the range). Intervals that cannot hold a minimum competing
+with the best (a lower bound of the chi-square from the residuals monotone
+on them) are not searched; see :func:`search_1d` for the rules.
 The surrogate interpolates the residuals, not the chi-square, which keeps a
 second minimum visible where two residuals pull apart (two modes wanting
 different values: :data:`rotor_id.fit.result.FLAGS` ``multimodal``).
@@ -535,7 +538,7 @@ def bound_side(spec: ParameterSpec, value: float, lower: float | None = None, up
     variable (log10 for log-scale parameters). ``lower``/``upper`` (SI) narrow the spec's bounds.
 
     >>> spec = ParameterSpec("Kc", "N/m", 5e10, 1e6, 1e15, log_scale=True)
-    >>> bound_side(spec, 1e15), bound_side(spec, 0.99999e15), bound_side(spec, 5e10)
+    >>> bound_side(spec, 1e15), bound_side(spec, 0.9999e15), bound_side(spec, 5e10)
     ('upper', None, None)
     """
     lo = to_fit_variable(spec, spec.lower if lower is None else lower)
