@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from rotor_id.fit.blocks import FrequencyBlock, ShapeBlock
-from rotor_id.fit.engine import XTOL, FitProblem, minimise, search_1d
+from rotor_id.fit.engine import FitProblem, minimise
+from rotor_id.fit.search import XTOL, search_1d
 from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.io import load_rotor
 from rotor_id.io.shapes_csv import MeasuredShapes

@@ -6,7 +6,7 @@ paper's joint extended study) is a :class:`FitProblem`: residual blocks
 (:mod:`rotor_id.fit.blocks`) stacked over shared fit variables ``u`` within
 bounds, minimised by :func:`minimise`, summarised by :func:`summarise`.
 
-**One fit variable** (:func:`search_1d`). The cost
+**One fit variable** (:func:`rotor_id.fit.search.search_1d`). The cost
 ``chi2(u) = sum r(u)^2`` can have several local minima, so the whole range is
 searched, with exact values *and slopes* of every residual at every point
 (one eigen-solve per point gives both). The residuals between evaluated
@@ -20,7 +20,7 @@ its chi-square; that point's exact residuals and Jacobian are reported. The sear
 caller gives one), so a minimum on a bound is found as one (exact slope
 pointing out of the range). Intervals that cannot hold a minimum competing
 with the best (a lower bound of the chi-square from the residuals monotone
-on them) are not searched; see :func:`search_1d` for the rules.
+on them) are not searched; see :func:`rotor_id.fit.search.search_1d` for the rules.
 The surrogate interpolates the residuals, not the chi-square, which keeps a
 second minimum visible where two residuals pull apart (two modes wanting
 different values: :data:`rotor_id.fit.result.FLAGS` ``multimodal``).
@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-import numpy.polynomial.polynomial as P
 import scipy.optimize
 import scipy.stats
 
@@ -53,6 +52,7 @@ from ..errors import RotorIdError, SolverError
 from ..models.base import Parameter as ParameterSpec
 from .blocks import ResidualBlock
 from .evaluation import from_fit_variable, to_fit_variable
+from .search import _DISTINCT, COMPETING_DELTA_CHI2, MAX_SEARCH_EVALUATIONS, XTOL, search_1d
 
 __all__ = [
     "FitProblem",
@@ -71,27 +71,16 @@ __all__ = [
     "TRF_TOLERANCE",
 ]
 
-#: A one-variable minimum has converged when the surrogate's minimum lies within this fraction
-#: of the range of an evaluated point (1e-9 of 9 decades of Kc: 2e-9 relative in the value).
-XTOL = 1e-9
 #: The coarser tolerance at which the search hands a minimum to another refiner (IPOPT), as a
 #: fraction of the range. IPOPT with its finite-difference Hessian was measured to converge
 #: badly from starts already near the optimum (250IVP, equivalent model: "Solved_To_Acceptable_Level"
 #: after 430 to 725 evaluations from 5 % and 1 % of the range, "Solve_Succeeded" after 73 from
 #: 15 %), so it starts from a bracket about as coarse as the former 7-point grid's.
 BRACKET_TOL = 0.15
-#: Exact evaluations the one-variable search may spend before it reports "not converged".
-MAX_SEARCH_EVALUATIONS = 60
 #: An optimum within this fraction of the fit-variable range from a bound sits on it.
 BOUND_TOLERANCE = 1e-6
-#: A second local minimum competes when its chi-square exceeds the best by less than
-#: this (the 95 % quantile of chi-square with 1 degree of freedom), times the
-#: reduced chi-square when the uncertainty basis is "residual".
-COMPETING_DELTA_CHI2 = 3.841
 #: xtol, ftol and gtol of scipy's least_squares for several fit variables.
 TRF_TOLERANCE = 1e-10
-#: Two local minima closer than this fraction of the range are one.
-_DISTINCT = 1e-5
 
 
 # =================================================================== the problem
@@ -173,281 +162,6 @@ class Outcome:
 
 
 Refiner = Callable[[FitProblem, np.ndarray, "int | None"], tuple[np.ndarray, bool, str]]
-
-
-# =================================================================== one variable
-def _hermite(t: np.ndarray, h: float, ra, rb, ja, jb) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cubic Hermite values, first and second u-derivatives at ``t`` in [0, 1]: each (len(t), n)."""
-    t = t[:, None]
-    t2, t3 = t * t, t * t * t
-    val = (2 * t3 - 3 * t2 + 1) * ra + (t3 - 2 * t2 + t) * h * ja + (-2 * t3 + 3 * t2) * rb + (t3 - t2) * h * jb
-    d1 = ((6 * t2 - 6 * t) * ra + (3 * t2 - 4 * t + 1) * h * ja + (-6 * t2 + 6 * t) * rb + (3 * t2 - 2 * t) * h * jb) / h
-    d2 = ((12 * t - 6) * ra + (6 * t - 4) * h * ja + (-12 * t + 6) * rb + (6 * t - 2) * h * jb) / (h * h)
-    return val, d1, d2
-
-
-_T_SAMPLES = np.linspace(0.0, 1.0, 65)
-
-
-def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
-    """Local minima of the Hermite surrogate chi-square strictly inside (a, b), lowest first.
-
-    Each residual's Hermite cubic in t = (u - a)/h has coefficients (c0, c1, c2, c3); the
-    surrogate chi-square is then the degree-6 polynomial sum_i (c_i(t))^2, whose minima are
-    the sign changes (- to +) of its derivative, found on :data:`_T_SAMPLES` and refined by
-    Newton (a dip narrower than 1/64 of the interval is not resolved).
-    """
-    (ra, ja), (rb, jb) = pa, pb
-    h = b - a
-    coef = np.stack([ra, h * ja, -3 * ra - 2 * h * ja + 3 * rb - h * jb, 2 * ra + h * ja - 2 * rb + h * jb])  # (4, n)
-    chi = np.zeros(7)  # ascending powers of t
-    for i in range(4):
-        for j in range(4):
-            chi[i + j] += float(coef[i] @ coef[j])
-    d1 = chi[1:] * np.arange(1, 7)
-    d2 = d1[1:] * np.arange(1, 6)
-    g = P.polyval(_T_SAMPLES, d1)
-    out = []
-    for i in np.flatnonzero((g[:-1] < 0.0) & (g[1:] >= 0.0)):  # slope - to +: a minimum in between
-        lo_t, hi_t = _T_SAMPLES[i], _T_SAMPLES[i + 1]
-        x = lo_t - g[i] * (hi_t - lo_t) / (g[i + 1] - g[i])
-        for _ in range(4):  # Newton on the derivative, kept in the sample interval
-            x = min(max(x - P.polyval(x, d1) / max(P.polyval(x, d2), 1e-300), lo_t), hi_t)
-        if 0.0 < x < 1.0:
-            out.append((float(P.polyval(x, chi)), a + float(x) * h))
-    return [u for _, u in sorted(out)]
-
-
-def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, hi: float, start: float | None, *,
-              xtol: float = XTOL, max_evaluations: int = MAX_SEARCH_EVALUATIONS,
-              margin: Callable[[float], float] = lambda best: COMPETING_DELTA_CHI2,
-              ) -> tuple[list[tuple[float, bool]], dict[float, tuple[np.ndarray, np.ndarray]]]:
-    """Every local minimum of ``sum fun(u)[0]**2`` on [lo, hi] (see the module docstring).
-
-    ``fun(u)`` returns the residuals (n,) and their u-derivatives (n,) at ``u``. Returns the
-    minima as ``(u, converged)`` (evaluated points, best first) and every evaluated point's
-    ``(r, dr/du)``. ``xtol`` is absolute (in u). A minimum not converged within
-    ``max_evaluations`` is returned as its best evaluated point with ``converged`` False.
-
-    Each interval between neighbouring evaluated points is examined: first the lower bound
-    of the chi-square on it from the residuals that are monotone there (their slopes at both
-    ends share a sign, so each stays between its end values; one changing sign contributes 0);
-    if that bound exceeds the best chi-square so far plus ``margin(best)``, no minimum that could
-    compete with the best lies inside and the interval is settled. Otherwise the exact slopes
-    of the chi-square at its ends bracket a minimum when they point inwards; else the Hermite
-    surrogate says whether a minimum hides inside; where it sees none and has not proven
-    itself on the interval (:data:`TRUST_FRACTION`), the interval is split at its middle,
-    down to :data:`MIN_HIDDEN_WIDTH` of the range. The next point is the surrogate's minimum,
-    kept at least :data:`SAFEGUARD` of the interval away from its worse end (so a poor surrogate
-    cannot creep along one end: where it still sees a dip next to such a probe, outside a
-    bracket, the dip is taken for the plateau it is and the interval settled); intervals shorter
-    than :data:`MIN_HIDDEN_WIDTH` of the range are not searched for hidden minima.
-    """
-    points: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-    settled: set[tuple[float, float]] = set()  # intervals known to hold no unconverged minimum
-    trusted: set[tuple[float, float]] = set()  # intervals whose parent's surrogate predicted their new end well
-    probed: set[float] = set()  # points placed a safeguard's distance from an interval's worse end
-
-    def evaluate(u: float, parent: tuple[float, float] | None = None, tolerance: float = 0.0) -> None:
-        u = float(min(max(u, lo), hi))
-        if u in points:
-            return
-        points[u] = fun(u)
-        if parent is not None:
-            a, b = parent
-            (ra, ja), (rb, jb) = points[a], points[b]
-            pred, _, _ = _hermite(np.array([(u - a) / (b - a)]), b - a, ra, rb, ja, jb)
-            if abs(float(pred[0] @ pred[0]) - _chi2(points[u])) <= tolerance:
-                trusted.update({(a, u), (u, b)})
-
-    for u in (lo, hi) if start is None else (lo, start, hi):
-        evaluate(u)
-    min_hidden = MIN_HIDDEN_WIDTH * (hi - lo)
-    while True:
-        us = sorted(points)
-        minima: list[tuple[float, bool]] = []
-        wanted: list[float] = []
-        r_lo, j_lo = points[us[0]]
-        if float(j_lo @ r_lo) >= 0.0:  # the exact slope at the lower bound points into the range: a minimum there
-            minima.append((us[0], True))
-        r_hi, j_hi = points[us[-1]]
-        if float(j_hi @ r_hi) <= 0.0:
-            minima.append((us[-1], True))
-        best = min(_chi2(p) for p in points.values())
-        threshold = best + margin(best)
-        for k, (a, b) in enumerate(zip(us[:-1], us[1:])):
-            if (a, b) in settled:
-                continue
-            outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
-            found, x = _examine(a, b, points, xtol, min_hidden, threshold, (a, b) in trusted, outer, probed)
-            if found is not None:
-                minima.append((found, True))
-            if x is None:
-                settled.add((a, b))
-            else:
-                wanted.append((x, (a, b)))
-        # bracketed minima first: once they have converged the best chi-square is lowest, and the
-        # lower bound settles most of the intervals that might hide another one
-        bracketed = [w for w in wanted if _slope(points[w[1][0]]) < 0.0 < _slope(points[w[1][1]])]
-        if bracketed:
-            wanted = bracketed
-        if not wanted:
-            return _distinct(minima + _settled_minima(us, points, settled, xtol), points, hi - lo), points
-        if len(points) + len(wanted) > max_evaluations:
-            unconverged = [(min(points, key=lambda p: abs(p - m)), False) for m, _ in wanted]
-            return _distinct(minima + _settled_minima(us, points, settled, xtol) + unconverged, points, hi - lo), points
-        for m, parent in wanted:
-            evaluate(m, parent, TRUST_FRACTION * margin(best))
-
-
-#: A new point keeps at least this fraction of its interval from the interval's worse end.
-SAFEGUARD = 0.1
-#: Intervals shorter than this fraction of the range are not searched for hidden minima.
-MIN_HIDDEN_WIDTH = 1e-3
-#: A minimum has converged when the surrogate promises less than this relative decrease of the
-#: chi-square (as the former least_squares ftol): the value is then known to about
-#: sqrt(2 FTOL (1 + chi2)) standard errors, 1e-5 of one for chi2 near 1, far inside its interval.
-FTOL = 1e-10
-#: A step from the best end of an interval goes this fraction past the surrogate's minimum.
-OVERSHOOT = 0.2
-#: A surrogate has proven itself on an interval when it predicted the chi-square at the point
-#: added inside it to within this fraction of the competing margin; the two new intervals are
-#: then trusted (no hidden minimum where their surrogate shows none).
-TRUST_FRACTION = 0.25
-
-
-def _slope(p) -> float:
-    r, j = p
-    return float(j @ r)
-
-
-def _chi2(p) -> float:
-    return float(p[0] @ p[0])
-
-
-def _lower_bound(pa, pb) -> float:
-    """A lower bound of the chi-square on [a, b] from the residuals monotone there (the others count 0)."""
-    (ra, ja), (rb, jb) = pa, pb
-    monotone = (ja * jb > 0) & (ra * rb > 0)
-    return float(np.sum(np.minimum(ra * ra, rb * rb)[monotone]))
-
-
-def _negligible_gain(a: float, b: float, pa, pb, p: float, x: float) -> bool:
-    """Whether the surrogate on [a, b] predicts at ``x`` a chi-square below that at ``p`` by at most FTOL x (1 + chi2)."""
-    (ra, ja), (rb, jb) = pa, pb
-    v, _, _ = _hermite(np.array([(x - a) / (b - a)]), b - a, ra, rb, ja, jb)
-    c_p = _chi2(points_value(p, a, pa, pb))
-    return c_p - float(v[0] @ v[0]) <= FTOL * (1.0 + c_p)
-
-
-def points_value(p: float, a: float, pa, pb):
-    return pa if p == a else pb
-
-
-def _local_minimum(p: float, q: float, points) -> float | None:
-    """The minimum nearest ``p`` of the Hermite surrogate through the close points ``p`` and ``q``, extrapolated past ``p``."""
-    a, b = (p, q) if p < q else (q, p)
-    (ra, ja), (rb, jb) = points[a], points[b]
-    h = b - a
-    x = (p - a) / h
-    for _ in range(12):  # Newton on the surrogate chi-square
-        v, d1, d2 = _hermite(np.array([x]), h, ra, rb, ja, jb)
-        g = float(v[0] @ d1[0])
-        hess = float(d1[0] @ d1[0] + v[0] @ d2[0])
-        if not hess > 0:
-            return None
-        step = -g / hess / h
-        x += step
-        if abs(step) < 1e-15:
-            break
-    return a + x * h
-
-
-_SURROGATE_CACHE: dict = {}
-
-
-def _cached_surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
-    """:func:`_surrogate_minima`, remembered for the last search's intervals (keyed by the end points' data)."""
-    key = (a, b, id(pa), id(pb))
-    hit = _SURROGATE_CACHE.get(key)
-    if hit is None or hit[0] is not pa or hit[1] is not pb:
-        if len(_SURROGATE_CACHE) > 256:
-            _SURROGATE_CACHE.clear()
-        hit = (pa, pb, _surrogate_minima(a, b, pa, pb))
-        _SURROGATE_CACHE[key] = hit
-    return hit[2]
-
-
-def _examine(a: float, b: float, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
-             outer: dict, probed: set) -> tuple[float | None, float | None]:
-    """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b).
-
-    ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None).
-    """
-    pa, pb = points[a], points[b]
-    if _lower_bound(pa, pb) > threshold:
-        return None, None
-    ga, gb = _slope(pa), _slope(pb)
-    bracket = ga < 0.0 < gb
-    if not bracket and b - a < min_hidden:
-        return None, None
-    cands = _cached_surrogate_minima(a, b, pa, pb)
-    if not cands:
-        if not bracket:
-            # the surrogate sees nothing: believed if it has proven itself here, else looked at
-            return None, (None if trusted else 0.5 * (a + b))
-        cands = [a if _chi2(pa) <= _chi2(pb) else b]
-    best_end, worse_end = (a, b) if _chi2(pa) <= _chi2(pb) else (b, a)
-    # the lowest surrogate minimum is refined; further ones come back once it has been evaluated
-    x = cands[0]
-    near = a if x - a <= b - x else b
-    if abs(x - near) <= xtol or _negligible_gain(a, b, pa, pb, near, x):
-        return near, None
-    h = b - a
-    inward = 1.0 if best_end == a else -1.0
-    if abs(x - worse_end) < SAFEGUARD * h:
-        if worse_end in probed and not bracket:
-            return None, None  # the surrogate keeps seeing a dip at an end already probed: a plateau, not a minimum
-        x = worse_end - inward * SAFEGUARD * h
-        probed.add(x)
-    elif abs(x - best_end) < SAFEGUARD * h and h > min_hidden:
-        q = outer[best_end]
-        if q is not None and abs(q - best_end) < SAFEGUARD * h:
-            # the best end has a close neighbour outside: the surrogate through those two is far more accurate
-            local = _local_minimum(best_end, q, points)
-            if local is not None and 0.0 < (local - best_end) * inward < SAFEGUARD * h:
-                lo_q, hi_q = min(best_end, q), max(best_end, q)
-                done = abs(local - best_end) <= xtol or _negligible_gain(lo_q, hi_q, points[lo_q], points[hi_q],
-                                                                          best_end, local)
-                return (best_end, None) if done else (None, local)
-        # close to the best end: trusted only where the Gauss-Newton step from it agrees
-        r, j = pa if best_end == a else pb
-        jj = float(j @ j)
-        gn = -float(j @ r) / jj if jj > 0 else math.inf
-        d = (x - best_end) * inward
-        if not (gn * inward > 0 and 1.0 / 3.0 <= d / (gn * inward) <= 3.0):
-            x = best_end + inward * SAFEGUARD * h
-        else:  # step a little past the estimate, so that the next interval brackets the minimum tightly
-            x = best_end + inward * min((1.0 + OVERSHOOT) * d, SAFEGUARD * h)
-    return None, x
-
-
-def _settled_minima(us, points, settled, xtol) -> list[tuple[float, bool]]:
-    """Interior evaluated points where the chi-square is lower than at both neighbours and both intervals settled."""
-    out = []
-    for k in range(1, len(us) - 1):
-        a, p, b = us[k - 1], us[k], us[k + 1]
-        if (a, p) in settled and (p, b) in settled and _chi2(points[p]) <= min(_chi2(points[a]), _chi2(points[b])):
-            out.append((p, True))
-    return out
-
-
-def _distinct(minima, points, span) -> list[tuple[float, bool]]:
-    out: list[tuple[float, bool]] = []
-    for u, ok in sorted(minima, key=lambda m: float(points[m[0]][0] @ points[m[0]][0])):
-        if all(abs(u - v) > _DISTINCT * span for v, _ in out):
-            out.append((u, ok))
-    return out
 
 
 # =================================================================== several variables
