@@ -1,8 +1,11 @@
 """Candidate model extensions: neutral at their defaults, exact sensitivities, and the physics each one names.
 
 References are independent of the extension code: closed forms (a pure stiffness
-scale moves every eigenvalue by the same factor), energies of prescribed motions
-evaluated from the definition, and central finite differences.
+scale moves every eigenvalue by the same factor; the frequency equation of a
+free-free beam carrying a rigid end body, solved here), energies of prescribed
+motions evaluated from the definition, the base model of a rotor rebuilt with
+the changed geometry (another route through the geometry), and central finite
+differences. The modifier object's own checks are in tests/test_models_modifiers.py.
 """
 
 from __future__ import annotations
@@ -30,10 +33,28 @@ ROTOR = Rotor(
 )
 BASE_VALUES = {"equivalent": 0.3, "unbranched": 1.2e10, "branched": 5e10}
 #: A value of each extension parameter away from its default, for sensitivity checks.
-PROBE = {"core_shear_factor": 0.05, "Kr": 1e7, "contact_profile_a": 0.4, "core_mass_factor": 1.15,
-         "shaft_modulus_factor": 0.9, "end_mass_kg": 3.0}
+PROBE = {"core_shear_factor": 0.05, "Kr": 1e7, "contact_profile_a": 0.4, "contact_lost_fraction": 0.3,
+         "contact_lost_centre": 0.4, "core_mass_factor": 1.15, "shaft_modulus_factor": 0.9,
+         "end_mass_left_kg": 3.0, "end_mass_left_inertia_kg_m2": 0.02, "end_mass_left_overhang_m": 0.04,
+         "end_mass_right_kg": 2.0, "end_mass_right_inertia_kg_m2": 0.03, "end_mass_right_overhang_m": 0.02,
+         "shaft_diameter_factor_left": 1.04, "shaft_diameter_factor_right": 0.97, "core_offset_m": 0.02,
+         "core_length_factor": 1.06, "ring_mass_factor": 1.4}
 
 CASES = [(base, ext) for ext, e in EXTENSIONS.items() for base in e.applies_to]
+
+
+def _values(model, base: str, **overrides) -> np.ndarray:
+    """The model's defaults with the base parameter at BASE_VALUES and ``overrides`` by name."""
+    values = model.default_values()
+    values[0] = BASE_VALUES[base]
+    for name, v in overrides.items():
+        values[model.parameter_names.index(name)] = v
+    return values
+
+
+def _frequencies(rotor, base: str, extensions=(), n_modes: int = 4, **values) -> np.ndarray:
+    model = build_model(rotor, base, extensions=tuple(extensions))
+    return solve_modes(model, _values(model, base, **values), n_modes).frequencies_hz
 
 
 @pytest.mark.parametrize("base,ext", CASES, ids=[f"{b}+{e}" for b, e in CASES])
@@ -49,9 +70,7 @@ def test_extension_is_neutral_at_its_defaults(base, ext):
 @pytest.mark.parametrize("base,ext", CASES, ids=[f"{b}+{e}" for b, e in CASES])
 def test_extension_sensitivities_match_central_differences(base, ext):
     model = build_model(ROTOR, base, extensions=(ext,))
-    p = model.default_values()
-    p[0] = BASE_VALUES[base]
-    p[1] = PROBE[model.parameter_names[1]]
+    p = _values(model, base, **{name: PROBE[name] for name in model.parameter_names[1:]})
     exact = frequency_sensitivities(solve_modes(model, p))
     for j, spec in enumerate(model.parameters):
         h = FD_STEP * (abs(p[j]) if p[j] != 0 else spec.upper - spec.lower)
@@ -75,10 +94,12 @@ def test_shaft_modulus_scales_every_eigenvalue_when_the_shaft_carries_all_stiffn
 
 
 @pytest.mark.parametrize("base", ["equivalent", "unbranched", "branched"])
-def test_core_mass_and_end_mass_change_the_carried_mass_by_exactly_their_amount(base):
-    model = build_model(ROTOR, base, extensions=("core_mass", "end_mass"))
-    values = [BASE_VALUES[base], 1.2, 4.0]
-    expected = ROTOR.total_mass_kg + 0.2 * ROTOR.core.mass_kg + 4.0
+def test_core_ring_and_end_masses_change_the_carried_mass_by_exactly_their_amount(base):
+    model = build_model(ROTOR, base, extensions=("core_mass", "end_mass_left", "end_mass_right", "ring_mass"))
+    values = _values(model, base, core_mass_factor=1.2, end_mass_left_kg=4.0, end_mass_left_overhang_m=0.05,
+                     end_mass_right_kg=1.5, ring_mass_factor=1.5)
+    rings = sum(r.mass_kg for r in ROTOR.rings)
+    expected = ROTOR.total_mass_kg + 0.2 * ROTOR.core.mass_kg + 4.0 + 1.5 + 0.5 * rings
     assert model.total_mass_kg(values) == pytest.approx(expected, rel=1e-9)
 
 
@@ -90,14 +111,15 @@ def _relative_motion(model, component: int) -> np.ndarray:
 
 
 def test_contact_profile_keeps_kc_the_total_link_stiffness():
+    # the profile is normalised on the mesh: exact at any mesh, for smooth profiles and lost contact alike
     kc = 5e10
     for h in (None, ROTOR.shaft_length_m / 400):
         model = build_model(ROTOR, "branched", extensions=("contact_profile",), element_length_m=h)
         v = _relative_motion(model, 0)  # the core translated rigidly against the shaft: energy Kc/2
-        for a in (-0.4, 0.0, 0.9):
-            k, _ = model.matrices([kc, a])
-            tol = PROFILE_MESH_RTOL if h is None else PROFILE_MESH_RTOL / 100
-            assert v @ k @ v == pytest.approx(kc, rel=tol)
+        for a, lost, centre in ((-0.4, 0.0, 0.5), (0.0, 0.0, 0.5), (0.9, 0.0, 0.5), (0.0, 0.4, 0.5), (0.3, 0.6, 0.0),
+                                (0.0, 0.25, 0.125)):
+            k, _ = model.matrices([kc, a, lost, centre])
+            assert v @ k @ v == pytest.approx(kc, rel=1e-12)
 
 
 def test_contact_profile_sign_moves_stiffness_to_the_end_plates():
@@ -106,11 +128,59 @@ def test_contact_profile_sign_moves_stiffness_to_the_end_plates():
     core_nodes = np.asarray(model.node_groups["core"])
     x = model.node_x_m[core_nodes]
     ends = np.abs(x - x.mean()) > 0.4 * ROTOR.core.length_m
-    k_uniform, _ = model.matrices([kc, 0.0])
+    k_uniform, _ = model.matrices([kc, 0.0, 0.0, 0.5])
     # the change of the link terms on the core's deflections: positive a stiffens the end plates
-    change = lambda a: np.diag(model.matrices([kc, a])[0] - k_uniform)[2 * core_nodes]  # noqa: E731
+    change = lambda a: np.diag(model.matrices([kc, a, 0.0, 0.5])[0] - k_uniform)[2 * core_nodes]  # noqa: E731
     assert np.all(change(0.8)[ends] > 0) and np.all(change(0.8)[~ends][2:-2] < 0)
     assert np.all(change(-0.4)[ends] < 0) and np.all(change(-0.4)[~ends][2:-2] > 0)
+
+
+def _link_energy(model, values, s_lo: float, s_hi: float) -> float:
+    """Twice the link energy of the core moved by 1 against the shaft at the core nodes with s_lo <= s <= s_hi.
+
+    The layer is linear in Kc: its part of K is K(2 Kc) - K(Kc), free of the core beam's own bending.
+    """
+    core_nodes = np.asarray(model.node_groups["core"])
+    s = (model.node_x_m[core_nodes] - ROTOR.core.start_m) / ROTOR.core.length_m
+    v = np.zeros(model.n_dof)
+    v[2 * core_nodes[(s >= s_lo - 1e-12) & (s <= s_hi + 1e-12)]] = 1.0
+    doubled = np.array(values, dtype=float)
+    doubled[0] *= 2.0
+    return float(v @ (model.matrices(doubled)[0] - model.matrices(values)[0]) @ v)
+
+
+#: (pattern, lost fraction, centre, stretches inside the lost zone, stretches of remaining contact), in s
+LOST_PATTERNS = [
+    ("loose_middle", 0.4, 0.5, [(0.4, 0.6)], [(0.0, 0.2), (0.8, 1.0)]),
+    ("loose_left", 0.3, 0.10, [(0.0, 0.15)], [(0.35, 0.85)]),
+    ("loose_right", 0.3, 0.90, [(0.85, 1.0)], [(0.15, 0.65)]),
+    ("loose_ends", 0.5, 0.0, [(0.0, 0.15), (0.85, 1.0)], [(0.35, 0.65)]),
+]
+
+
+@pytest.mark.parametrize("pattern,lost,centre,lost_zones,contact", LOST_PATTERNS, ids=[p[0] for p in LOST_PATTERNS])
+def test_lost_contact_carries_nothing_in_its_zone_and_kc_over_the_rest(pattern, lost, centre, lost_zones, contact):
+    # reference from the definition: a relative motion inside the lost zone stores nothing; one over a stretch of
+    # remaining contact of length l stores Kc / (1 - lost) * l / L, plus k h / 3 for each ramp element at an
+    # inner end of the stretch. The stretches keep 0.1 L (five edge widths) from the zone's edges.
+    kc, n = 5e10, 240
+    model = build_model(ROTOR, "branched", extensions=("contact_profile",), element_length_m=ROTOR.core.length_m / n)
+    values = [kc, 0.0, lost, centre]
+    for lo, hi in lost_zones:
+        assert _link_energy(model, values, lo, hi) < 2e-2 * kc * (hi - lo)  # edge tails: e^-5 of 1/(1-lost)
+    for lo, hi in contact:
+        ramps = (lo > 0) + (hi < 1)
+        expected = kc / (1.0 - lost) * ((hi - lo) + ramps / (3.0 * n))
+        assert _link_energy(model, values, lo, hi) == pytest.approx(expected, rel=1e-2)
+
+
+def test_lost_contact_changes_smoothly_with_its_length():
+    # a smoothed step integrated exactly over each element: the frequencies have no kink as an edge crosses a node
+    model = build_model(ROTOR, "branched", extensions=("contact_profile",))
+    lengths = np.linspace(0.2, 0.3, 41)
+    f = np.array([solve_modes(model, [5e10, 0.0, lost, 0.5]).frequencies_hz for lost in lengths])
+    second = np.abs(np.diff(f, 2, axis=0))
+    assert np.all(second.max(axis=0) < 5.0 * np.median(second, axis=0) + 1e-9 * f[0])
 
 
 def test_interface_rotation_adds_exactly_kr_to_a_relative_rotation():
@@ -136,12 +206,22 @@ def test_extensions_are_refused_where_they_do_not_apply():
     with pytest.raises(ModelError, match="unknown extension"):
         build_model(ROTOR, "branched", extensions=("no_such_thing",))
     with pytest.raises(ModelError, match="takes no extensions"):
-        build_model(ROTOR, "shaft", extensions=("end_mass",))
+        build_model(ROTOR, "shaft", extensions=("end_mass_left",))
     with pytest.raises(ModelError, match="twice"):
-        build_model(ROTOR, "branched", extensions=("end_mass", "end_mass"))
+        build_model(ROTOR, "branched", extensions=("end_mass_left", "end_mass_left"))
+    ringless = Rotor("bare", STEEL, ROTOR.segments, core=ROTOR.core)
+    with pytest.raises(ModelError, match="no shorting rings"):
+        build_model(ringless, "branched", extensions=("ring_mass",))
 
 
 def test_several_extensions_combine_with_their_parameters_in_order():
-    model = build_model(ROTOR, "branched", extensions=("core_shear", "end_mass"))
-    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_kg")
-    assert model.name == "branched+core_shear+end_mass"
+    model = build_model(ROTOR, "branched", extensions=("core_shear", "end_mass_left"))
+    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_left_kg", "end_mass_left_inertia_kg_m2",
+                                     "end_mass_left_overhang_m")
+    assert model.name == "branched+core_shear+end_mass_left"
+
+
+def test_the_registry_names_are_the_cause_names_of_the_diagnosis():
+    assert set(EXTENSIONS) == {"end_mass_left", "end_mass_right", "contact_profile", "interface_rotation", "core_shear",
+                               "core_mass", "shaft_modulus", "shaft_diameter_left", "shaft_diameter_right",
+                               "core_position", "core_length", "ring_mass"}

@@ -259,7 +259,7 @@ class ElasticLayer:
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
         k = self.stiffness_per_length_n_m2
-        if _is_symbolic(k):
+        if _is_symbolic(k) or _is_symbolic(self.length_m):
             return (k * self.length_m) * ca.DM(_LAYER_PATTERN)
         return float(k) * self.length_m * _LAYER_PATTERN
 

@@ -28,7 +28,8 @@ from .branched import build_branched
 from .equivalent import build_api684, build_equivalent, pt_upper_bound
 from .shaft import build_shaft
 from .unbranched import build_unbranched
-from .extensions import EXTENSIONS, Extension
+from .extensions import EXTENSIONS, Extension, applicable_extensions
+from .modifiers import Modifiers
 
 __all__ = [
     "FEModel",
@@ -41,6 +42,8 @@ __all__ = [
     "pt_upper_bound",
     "EXTENSIONS",
     "Extension",
+    "Modifiers",
+    "applicable_extensions",
 ]
 
 MODEL_BUILDERS: dict[str, Callable[[Rotor, ModelOptions], FEModel]] = {

@@ -22,8 +22,10 @@ from ..fe.elements import DOFS_PER_NODE, TimoshenkoBeam
 from ..fe.mesh import AxialMesh
 from ..fe.sections import SHEAR_FORMULAS, ShearFormula
 from ..geometry import Rotor
+from .layout import shaft_node_positions
+from .modifiers import AppliedExtensions
 
-__all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly"]
+__all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
 
 
 @dataclass(frozen=True)
@@ -96,13 +98,33 @@ class ModelOptions:
             raise ModelError(f"element_length_m must be positive, got {self.element_length_m!r}")
 
 
+@dataclass(frozen=True)
+class LayerPair:
+    """One element of the branched model's core-shaft layer: the nodes it links and where it is.
+
+    ``length_m`` may be a CasADi expression (when the core's faces move);
+    ``s_left``, ``s_right`` are its ends in nominal stack fraction (0 at the
+    core's left face, 1 at its right face).
+    """
+
+    shaft_nodes: tuple[int, int]
+    core_nodes: tuple[int, int]
+    length_m: Any
+    s_left: float
+    s_right: float
+
+
 @dataclass
 class ModelAssembly:
     """Mutable workspace of a model builder: nodes, elements, parameters.
 
-    Builders add nodes and elements, then call :meth:`finish`. Node ``i`` of
-    the shaft is global node ``i``; further beams (the branched model's core)
-    get nodes appended after the shaft's.
+    Builders add nodes and elements, then call :meth:`finish` with the
+    :class:`~rotor_id.models.modifiers.AppliedExtensions` of the build (whose
+    elements it adds). Node ``i`` of the shaft is global node ``i``; further
+    beams (the branched model's core) get nodes appended after the shaft's.
+    ``appended_positions`` are the actual positions of the appended nodes
+    (floats, or CasADi expressions when they move with a parameter); the
+    shaft's come from the modifiers (:func:`~rotor_id.models.layout.shaft_node_positions`).
     """
 
     rotor: Rotor
@@ -114,9 +136,8 @@ class ModelAssembly:
     shaft_beams: list[TimoshenkoBeam] = field(default_factory=list)
     node_x_m: list[float] = field(default_factory=list)
     node_groups: dict[str, tuple[int, ...]] = field(default_factory=dict)
-    modifiers: dict[str, Any] = field(default_factory=dict)
-    layer_pairs: list[tuple[tuple[int, int], tuple[int, int], float, float]] = field(default_factory=list)
-    extensions: tuple[str, ...] = ()
+    layer_pairs: list[LayerPair] = field(default_factory=list)
+    appended_positions: list[Any] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if not self.node_x_m:
@@ -132,24 +153,30 @@ class ModelAssembly:
         self.symbols.append(sym)
         return sym
 
-    def modifier(self, name: str, default: Any = 1.0) -> Any:
-        """A value an extension set for the builder to use (e.g. a stiffness factor), else ``default``."""
-        return self.modifiers.get(name, default)
-
-    def add_nodes(self, group: str, x_m: Sequence[float]) -> tuple[int, ...]:
+    def add_nodes(self, group: str, x_m: Sequence[float], positions: Sequence[Any] | None = None) -> tuple[int, ...]:
+        """Append the nodes of a further beam at nominal positions ``x_m`` (m); ``positions``
+        are their actual positions when they move with a parameter (CasADi expressions)."""
         start = len(self.node_x_m)
+        self.appended_positions.extend([float(x) for x in x_m] if positions is None else list(positions))
         self.node_x_m.extend(float(x) for x in x_m)
         ids = tuple(range(start, start + len(x_m)))
         self.node_groups[group] = ids
         return ids
 
-    def finish(self, name: str, expected_mass_kg: float) -> "FEModel":
-        """Assemble and compile. ``expected_mass_kg`` is the mass carried at the parameters' defaults."""
+    def finish(self, name: str, expected_mass_kg: float, *, extensions: AppliedExtensions) -> "FEModel":
+        """Add the extensions' elements, assemble and compile.
+
+        ``expected_mass_kg`` is the mass carried at the parameters' defaults.
+        """
+        for complete in extensions.completions:
+            self.elements.extend(complete(self))
         n_dof = DOFS_PER_NODE * len(self.node_x_m)
         k_sx, m_sx = assemble(self.elements, n_dof)
         p_sx = ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
-        if self.extensions:
-            name = "+".join((name, *self.extensions))
+        if extensions.names:
+            name = "+".join((name, *extensions.names))
+        positions = shaft_node_positions(self.rotor, self.mesh, extensions.modifiers) + self.appended_positions
+        moving = any(isinstance(v, ca.SX) for v in positions)
         return FEModel(
             name=name,
             rotor=self.rotor,
@@ -163,6 +190,7 @@ class ModelAssembly:
             stiffness_sx=k_sx,
             mass_sx=m_sx,
             expected_mass_kg=float(expected_mass_kg),
+            node_positions_sx=ca.vertcat(*[ca.SX(v) for v in positions]) if moving else None,
         )
 
 
@@ -183,6 +211,9 @@ class FEModel:
     p_sx, stiffness_sx, mass_sx: the CasADi symbols and sparse symbolic matrices,
         for use inside a CasADi NLP.
     expected_mass_kg: the mass the model must carry (the rotor's, or the bare shaft's).
+    node_positions_sx: the nodes' positions as CasADi expressions of ``p_sx`` when they
+        move with a parameter (``core_position``, ``core_length``), else ``None``;
+        ``node_x_m`` and ``mesh`` are then the nominal positions (see :meth:`node_positions_m`).
     """
 
     name: str
@@ -197,6 +228,7 @@ class FEModel:
     stiffness_sx: ca.SX
     mass_sx: ca.SX
     expected_mass_kg: float
+    node_positions_sx: ca.SX | None = None
 
     def __post_init__(self) -> None:
         p = self.p_sx
@@ -208,6 +240,8 @@ class FEModel:
             self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(ca.jacobian(k_nz, p)), ca.densify(ca.jacobian(m_nz, p))])
         )
         object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi]))
+        if self.node_positions_sx is not None:
+            object.__setattr__(self, "_positions_fn", ca.Function("x", [p], [self.node_positions_sx]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
 
@@ -300,6 +334,16 @@ class FEModel:
     def shaft_shear_parameters(self, values: Any = None) -> np.ndarray:
         """Shear parameter phi of each shaft element at the parameter values, shape (n_elements,)."""
         return np.array(self._phi_fn(self.check_values(values))).ravel()
+
+    def node_positions_m(self, values: Any = None) -> np.ndarray:
+        """Axial position of every node at the parameter values, shape (n_nodes,), m.
+
+        Differs from the nominal :attr:`node_x_m` only when the core's faces move.
+        """
+        p = self.check_values(values)
+        if self.node_positions_sx is None:
+            return self.node_x_m.copy()
+        return np.array(self._positions_fn(p)).ravel()
 
     # ------------------------------------------------------------- physics
     def rigid_body_modes(self) -> np.ndarray:

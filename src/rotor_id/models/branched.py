@@ -15,9 +15,10 @@ from __future__ import annotations
 from ..fe.elements import ElasticLayer
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from .base import FEModel, ModelAssembly, ModelOptions, Parameter
-from .extensions import complete_extensions, install_extensions
-from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, require_core
+from .base import FEModel, LayerPair, ModelAssembly, ModelOptions, Parameter
+from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
+from .extensions import apply_extensions
+from .layout import shaft_node_positions
 
 __all__ = ["build_branched", "KC_DEFAULT_N_M"]
 
@@ -39,24 +40,26 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
             description="total stiffness of the core-shaft links, spread evenly along the stack",
         )
     )
-    install_extensions(asm, "branched")
-    add_shaft(asm)
+    applied = apply_extensions(asm, "branched")
+    mods = applied.modifiers
+    add_shaft(asm, mods)
     elems = core_element_indices(asm)
     x = asm.mesh.x_m
     shaft_nodes = list(range(elems[0], elems[-1] + 2))
-    core_nodes = asm.add_nodes("core", [float(x[n]) for n in shaft_nodes])
+    positions = shaft_node_positions(rotor, asm.mesh, mods)
+    core_nodes = asm.add_nodes("core", [float(x[n]) for n in shaft_nodes], [positions[n] for n in shaft_nodes])
     to_core = dict(zip(shaft_nodes, core_nodes))
-    k_per_length = kc / rotor.core.length_m
-    profile = asm.modifier("layer_profile", None)  # the contact_profile extension: k(x) = k * profile(x)
-    for e in elems:
-        length = float(x[e + 1] - x[e])
+    lengths = element_lengths(asm, mods)
+    core = rotor.core
+    s_left = [(float(x[e]) - core.start_m) / core.length_m for e in elems]
+    s_right = [(float(x[e + 1]) - core.start_m) / core.length_m for e in elems]
+    factors = [1.0] * len(elems) if mods.layer_profile is None else mods.layer_profile(s_left, s_right)
+    k_per_length = kc / (core.length_m * mods.core_length_factor)  # Kc the total over the (moved) stack
+    for e, f, s0, s1 in zip(elems, factors, s_left, s_right):
         nodes_core = (to_core[e], to_core[e + 1])
-        x_mid = 0.5 * float(x[e] + x[e + 1])
-        k = k_per_length if profile is None else k_per_length * profile(x_mid)
-        asm.elements.append(core_beam_for(asm, nodes_core, length, rotor.material.youngs_modulus_pa))
-        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, length, k))
-        asm.layer_pairs.append(((e, e + 1), nodes_core, length, x_mid))
-    add_rings(asm, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
+        asm.elements.append(core_beam_for(asm, mods, nodes_core, lengths[e], rotor.material.youngs_modulus_pa))
+        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, lengths[e], k_per_length * f))
+        asm.layer_pairs.append(LayerPair((e, e + 1), nodes_core, lengths[e], s0, s1))
+    add_rings(asm, mods, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
     add_discs(asm)
-    complete_extensions(asm)
-    return asm.finish("branched", rotor.total_mass_kg)
+    return asm.finish("branched", rotor.total_mass_kg, extensions=applied)

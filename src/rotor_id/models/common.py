@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Callable
 
 from ..errors import InputError
 from ..fe.elements import RigidDisc, TimoshenkoBeam
 from ..fe.sections import area_m2, second_moment_m4, shear_coefficient
-from ..geometry import Rotor
+from ..geometry import Rotor, ShaftSegment
 from .base import ModelAssembly, ModelOptions
+from .layout import shaft_node_positions
+from .modifiers import Modifiers
 
 __all__ = [
     "shaft_beam",
     "add_shaft",
     "core_element_indices",
+    "element_lengths",
     "core_beam",
     "core_mass_per_length_kg_m",
     "core_rotary_inertia_per_length_kg_m",
@@ -34,17 +38,22 @@ def shaft_beam(
     options: ModelOptions,
     nodes: tuple[int, int],
     x_left_m: float,
-    length_m: float,
+    length_m: Any,
     outer_diameter_m: Any = None,
     modulus_factor: Any = 1.0,
+    *,
+    segment: ShaftSegment | None = None,
 ) -> TimoshenkoBeam:
     """A shaft element over ``[x_left_m, x_left_m + length_m]``.
 
     ``outer_diameter_m`` overrides the segment's outer diameter (the
-    equivalent-diameter model passes a CasADi expression here);
-    ``modulus_factor`` scales the shaft's E and G (the ``shaft_modulus`` extension).
+    equivalent-diameter model and the ``shaft_diameter_*`` extensions pass
+    CasADi expressions here); ``modulus_factor`` scales the shaft's E and G
+    (the ``shaft_modulus`` extension). ``segment`` is the shaft segment the
+    element lies in (default: the one at its midpoint; give it when
+    ``length_m`` is a CasADi expression).
     """
-    seg = rotor.segment_at(x_left_m + 0.5 * length_m)
+    seg = rotor.segment_at(x_left_m + 0.5 * length_m) if segment is None else segment
     mat = rotor.material
     do = seg.outer_diameter_m if outer_diameter_m is None else outer_diameter_m
     di = seg.inner_diameter_m
@@ -63,52 +72,76 @@ def shaft_beam(
 
 
 def core_element_indices(asm: ModelAssembly) -> list[int]:
-    """Indices of the shaft elements that lie under the core."""
+    """Indices of the shaft elements that lie under the core (at its nominal position)."""
     core = asm.rotor.core
     mids = asm.mesh.element_midpoints_m()
     return [i for i, x in enumerate(mids) if core.start_m < x < core.end_m]
 
 
+def element_lengths(asm: ModelAssembly, modifiers: Modifiers) -> list[Any]:
+    """Length of every shaft element, floats or CasADi expressions when the core's faces move, m."""
+    x = shaft_node_positions(asm.rotor, asm.mesh, modifiers)
+    return [x[e + 1] - x[e] for e in range(asm.mesh.n_elements)]
+
+
+def _outer_diameter_factor(rotor: Rotor, x_mid_m: float, modifiers: Modifiers) -> Any:
+    """The ``shaft_diameter_*`` factor of an element outside the core (1 under it or without a core)."""
+    if rotor.core is None:
+        return 1.0
+    if x_mid_m < rotor.core.start_m:
+        return modifiers.shaft_diameter_factor_left
+    if x_mid_m > rotor.core.end_m:
+        return modifiers.shaft_diameter_factor_right
+    return 1.0
+
+
 def add_shaft(
-    asm: ModelAssembly, outer_diameter_under_core: Callable[[float], Any] | None = None
+    asm: ModelAssembly, modifiers: Modifiers, outer_diameter_under_core: Callable[[float], Any] | None = None
 ) -> None:
-    """Add the shaft's beams; under the core the outer diameter may be overridden.
+    """Add the shaft's beams, with the modifiers' modulus and diameter factors and moved nodes.
 
     ``outer_diameter_under_core(d_shaft)`` maps the segment's outer diameter to
-    the one to use (the equivalent-diameter model's thickening).
+    the one to use under the core (the equivalent-diameter model's thickening).
+    For interpolating deflections, :attr:`ModelAssembly.shaft_beams` keeps each
+    element at its nominal length.
     """
     x = asm.mesh.x_m
     under = set(core_element_indices(asm)) if outer_diameter_under_core is not None else set()
+    lengths = element_lengths(asm, modifiers)
     for e in range(asm.mesh.n_elements):
-        length = float(x[e + 1] - x[e])
-        override = None
+        x_mid = 0.5 * float(x[e] + x[e + 1])
+        seg = asm.rotor.segment_at(x_mid)
         if e in under:
-            d = asm.rotor.segment_at(0.5 * (x[e] + x[e + 1])).outer_diameter_m
-            override = outer_diameter_under_core(d)
-        beam = shaft_beam(asm.rotor, asm.options, (e, e + 1), float(x[e]), length, override, asm.modifier("shaft_modulus_factor"))
+            diameter = outer_diameter_under_core(seg.outer_diameter_m)
+        else:
+            factor = _outer_diameter_factor(asm.rotor, x_mid, modifiers)
+            diameter = None if isinstance(factor, float) and factor == 1.0 else factor * seg.outer_diameter_m
+        beam = shaft_beam(asm.rotor, asm.options, (e, e + 1), float(x[e]), lengths[e], diameter,
+                          modifiers.shaft_modulus_factor, segment=seg)
         asm.elements.append(beam)
-        asm.shaft_beams.append(beam)
+        asm.shaft_beams.append(beam if isinstance(lengths[e], float) else replace(beam, length_m=float(x[e + 1] - x[e])))
 
 
-def core_mass_per_length_kg_m(rotor: Rotor) -> float:
-    """M_CH / L_CH: the stack's mass spread uniformly along its length, kg/m."""
-    return rotor.core.mass_kg / rotor.core.length_m
+def core_mass_per_length_kg_m(rotor: Rotor, length_factor: Any = 1.0) -> Any:
+    """M_CH / L_CH: the stack's mass spread uniformly along its length (``length_factor`` x L_CH), kg/m."""
+    return rotor.core.mass_kg / (rotor.core.length_m * length_factor)
 
 
-def core_rotary_inertia_per_length_kg_m(rotor: Rotor) -> float:
+def core_rotary_inertia_per_length_kg_m(rotor: Rotor, length_factor: Any = 1.0) -> Any:
     """Diametral inertia per length of the core, its mass uniform over bore..phi_CH, kg m."""
     core = rotor.core
-    return core_mass_per_length_kg_m(rotor) * (core.outer_diameter_m**2 + rotor.core_bore_m**2) / 16.0
+    return core_mass_per_length_kg_m(rotor, length_factor) * (core.outer_diameter_m**2 + rotor.core_bore_m**2) / 16.0
 
 
 def core_beam(
     rotor: Rotor,
     options: ModelOptions,
     nodes: tuple[int, int],
-    length_m: float,
+    length_m: Any,
     youngs_modulus_pa: Any,
     shear_factor: Any = 1.0,
     mass_factor: Any = 1.0,
+    length_factor: Any = 1.0,
 ) -> TimoshenkoBeam:
     """An element of the core as a hollow beam (section per ``options.core_section``).
 
@@ -117,7 +150,9 @@ def core_beam(
     spread uniformly over the full annulus (bore to phi_CH), so the core
     carries exactly ``core.mass_kg`` (times ``mass_factor``, the ``core_mass``
     extension). ``shear_factor`` scales the core's shear stiffness alone (the
-    ``core_shear`` extension: a laminated stack is far softer in shear).
+    ``core_shear`` extension: a laminated stack is far softer in shear);
+    ``length_factor`` is the core's length / nominal (``core_length``: the same
+    mass over a longer stack).
     """
     core = rotor.core
     bore = rotor.core_bore_m
@@ -139,34 +174,41 @@ def core_beam(
         length_m=length_m,
         bending_stiffness_n_m2=youngs_modulus_pa * inertia,
         shear_stiffness_n=kappa_ga,
-        mass_per_length_kg_m=mass_factor * core_mass_per_length_kg_m(rotor),
-        rotary_inertia_per_length_kg_m=mass_factor * core_rotary_inertia_per_length_kg_m(rotor) if options.rotary_inertia else 0.0,
+        mass_per_length_kg_m=mass_factor * core_mass_per_length_kg_m(rotor, length_factor),
+        rotary_inertia_per_length_kg_m=(
+            mass_factor * core_rotary_inertia_per_length_kg_m(rotor, length_factor) if options.rotary_inertia else 0.0
+        ),
     )
 
 
-def add_rings(asm: ModelAssembly, plate_node: Callable[[float], int]) -> None:
-    """Shorting rings as rigid bodies held by the node at their end plate.
+def add_rings(asm: ModelAssembly, modifiers: Modifiers, plate_node: Callable[[float], int]) -> None:
+    """Shorting rings as rigid bodies held by the node at their end plate (moving with it).
 
-    ``plate_node(x)`` returns the node that holds a ring whose end plate is at ``x``.
+    ``plate_node(x)`` returns the node that holds a ring whose nominal end plate is
+    at ``x``; mass and inertia are scaled by ``modifiers.ring_mass_factor``.
     """
     rotor = asm.rotor
+    factor = modifiers.ring_mass_factor
     for ring in rotor.rings:
         x_plate = rotor.ring_plate_m(ring)
         asm.elements.append(
             RigidDisc(
                 node=plate_node(x_plate),
-                mass_kg=ring.mass_kg,
-                diametral_inertia_kg_m2=rotor.ring_diametral_inertia_kg_m2(ring),
+                mass_kg=factor * ring.mass_kg,
+                diametral_inertia_kg_m2=factor * rotor.ring_diametral_inertia_kg_m2(ring),
                 offset_m=rotor.ring_cg_m(ring) - x_plate,
             )
         )
 
 
-def core_beam_for(asm: ModelAssembly, nodes: tuple[int, int], length_m: float, youngs_modulus_pa: Any) -> TimoshenkoBeam:
-    """:func:`core_beam` with the assembly's extension modifiers applied."""
+def core_beam_for(
+    asm: ModelAssembly, modifiers: Modifiers, nodes: tuple[int, int], length_m: Any, youngs_modulus_pa: Any
+) -> TimoshenkoBeam:
+    """:func:`core_beam` with the modifiers' core shear, mass and length factors applied."""
     return core_beam(
         asm.rotor, asm.options, nodes, length_m, youngs_modulus_pa,
-        shear_factor=asm.modifier("core_shear_factor"), mass_factor=asm.modifier("core_mass_factor"),
+        shear_factor=modifiers.core_shear_factor, mass_factor=modifiers.core_mass_factor,
+        length_factor=modifiers.core_length_factor,
     )
 
 

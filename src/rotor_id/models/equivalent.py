@@ -24,16 +24,18 @@ from ..fe.elements import RigidDisc
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
 from .base import FEModel, ModelAssembly, ModelOptions, Parameter
-from .extensions import complete_extensions, install_extensions
 from .common import (
     add_discs,
     add_rings,
     add_shaft,
     core_element_indices,
+    element_lengths,
     core_mass_per_length_kg_m,
     core_rotary_inertia_per_length_kg_m,
     require_core,
 )
+from .extensions import apply_extensions
+from .modifiers import NO_EXTENSIONS, Modifiers
 
 __all__ = ["build_equivalent", "build_api684", "pt_upper_bound"]
 
@@ -66,20 +68,21 @@ def pt_upper_bound(rotor: Rotor, formula: str = "eq1") -> float:
     return min([1.0] + limits)
 
 
-def _add_core_remainder(asm: ModelAssembly, thicken: Callable[[float], Any]) -> None:
+def _add_core_remainder(asm: ModelAssembly, modifiers: Modifiers, thicken: Callable[[float], Any]) -> None:
     """Lump the core's mass and inertia not carried by the thickened shaft onto the core nodes."""
     rotor = asm.rotor
     rho = rotor.material.density_kg_m3
-    mass_factor = asm.modifier("core_mass_factor")
-    mu_core = mass_factor * core_mass_per_length_kg_m(rotor)
-    j_core = mass_factor * core_rotary_inertia_per_length_kg_m(rotor) if asm.options.rotary_inertia else 0.0
+    mass_factor, length_factor = modifiers.core_mass_factor, modifiers.core_length_factor
+    mu_core = mass_factor * core_mass_per_length_kg_m(rotor, length_factor)
+    j_core = mass_factor * core_rotary_inertia_per_length_kg_m(rotor, length_factor) if asm.options.rotary_inertia else 0.0
     x = asm.mesh.x_m
+    lengths = element_lengths(asm, modifiers)
     for e in core_element_indices(asm):
         d = rotor.segment_at(0.5 * (x[e] + x[e + 1])).outer_diameter_m
         d_eq = thicken(d)
         mu_rem = mu_core - rho * math.pi / 4.0 * (d_eq**2 - d**2)
         j_rem = j_core - (rho * math.pi / 64.0 * (d_eq**4 - d**4) if asm.options.rotary_inertia else 0.0)
-        half = 0.5 * float(x[e + 1] - x[e])
+        half = 0.5 * lengths[e]
         for node in (e, e + 1):
             asm.elements.append(RigidDisc(node=node, mass_kg=mu_rem * half, diametral_inertia_kg_m2=j_rem * half))
 
@@ -99,14 +102,13 @@ def build_equivalent(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
             description=f"relative increase of the shaft diameter under the core ({options.equivalent_formula})",
         )
     )
-    install_extensions(asm, "equivalent")
+    applied = apply_extensions(asm, "equivalent")
     thicken = _thickened(options.equivalent_formula, rotor.core.outer_diameter_m, pt)
-    add_shaft(asm, thicken)
-    _add_core_remainder(asm, thicken)
-    add_rings(asm, asm.mesh.node_at)
+    add_shaft(asm, applied.modifiers, thicken)
+    _add_core_remainder(asm, applied.modifiers, thicken)
+    add_rings(asm, applied.modifiers, asm.mesh.node_at)
     add_discs(asm)
-    complete_extensions(asm)
-    return asm.finish("equivalent", rotor.total_mass_kg)
+    return asm.finish("equivalent", rotor.total_mass_kg, extensions=applied)
 
 
 def build_api684(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEModel:
@@ -121,8 +123,9 @@ def build_api684(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMode
             "(the core is denser than the shaft material)"
         )
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
-    add_shaft(asm, thicken)
-    _add_core_remainder(asm, thicken)
-    add_rings(asm, asm.mesh.node_at)
+    neutral = NO_EXTENSIONS.modifiers
+    add_shaft(asm, neutral, thicken)
+    _add_core_remainder(asm, neutral, thicken)
+    add_rings(asm, neutral, asm.mesh.node_at)
     add_discs(asm)
-    return asm.finish("api684", rotor.total_mass_kg)
+    return asm.finish("api684", rotor.total_mass_kg, extensions=NO_EXTENSIONS)

@@ -1,12 +1,16 @@
 """Candidate model extensions: named physical mechanisms a base core model lacks.
 
 Each :class:`Extension` brings its own parameters (CasADi symbols, so the
-exact sensitivities come for free) and acts on the model at two points of
-its build: :attr:`Extension.install` sets *modifiers* that the builders read
-while they create elements (a stiffness or mass factor, a layer profile), and
-:attr:`Extension.complete` adds elements once the base model is in place (a
-rotational layer, a lumped mass). Adding a mechanism is one
-:func:`register` call in this module.
+exact sensitivities come for free) and acts on the model in two ways only:
+:attr:`Extension.modifies` returns fields of the typed, frozen
+:class:`~rotor_id.models.modifiers.Modifiers` that the builders receive as an
+argument (a stiffness or mass factor, a layer profile, a moved core face), and
+:attr:`Extension.elements` returns elements of its own (a rotational layer, an
+end mass), which :meth:`~rotor_id.models.base.ModelAssembly.finish` adds.
+:func:`apply_extensions` does both for a build. Adding a mechanism is one
+:func:`register` call in this module; the registry names are the cause names
+of the diagnosis. The catalogue (parameters, units, bounds, physics) is
+``docs/mechanisms.md``.
 
 Every extension's default values leave the base model unchanged, so a base
 model and its extension agree at the defaults:
@@ -27,7 +31,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Sequence
 
 import casadi as ca
 
@@ -35,10 +39,15 @@ from ..errors import ModelError
 from ..fe.elements import RigidDisc, RotationalLayer
 from ..geometry import Rotor
 from .base import ModelAssembly, Parameter
+from .layout import face_room_m
+from .modifiers import AppliedExtensions, Modifiers, modifiers_from
 
-__all__ = ["Extension", "EXTENSIONS", "register", "install_extensions", "complete_extensions", "CORE_MODELS"]
+__all__ = ["Extension", "EXTENSIONS", "register", "apply_extensions", "CORE_MODELS",
+           "contact_profile_factors", "CONTACT_EDGE_WIDTH"]
 
 CORE_MODELS = ("equivalent", "unbranched", "branched")
+
+Symbols = tuple[Any, ...]
 
 
 @dataclass(frozen=True)
@@ -47,29 +56,46 @@ class Extension:
 
     Attributes
     ----------
-    name: registry key, e.g. ``"core_shear"``.
+    name: registry key and cause name, e.g. ``"core_shear"``.
     mechanism: one sentence naming the physics.
     applies_to: base models it can extend.
     parameters: ``rotor -> tuple[Parameter, ...]`` (bounds may depend on the rotor);
         the defaults must leave the base model unchanged.
-    install: ``(assembly, symbols) -> None``, before the base elements are made
-        (sets ``assembly.modifiers``).
-    complete: ``(assembly, symbols) -> None``, after them (adds elements); may be ``None``.
+    modifies: ``(rotor, symbols) -> {Modifiers field: value}``, or ``None``.
+    elements: ``(assembly, symbols) -> list of elements``, called once the base elements are
+        in place (reads the assembly's nodes and layer pairs); or ``None``.
+    probe: ``rotor -> values``: a clearly present but plausible magnitude (default: mid-bounds).
+    starts: ``rotor -> {pattern: values}``: named starting points of a family with several
+        forms (e.g. the contact profile's lost-contact patterns); default ``{"probe": probe}``.
+    unavailable: ``rotor -> reason or None``: why the mechanism cannot exist on this rotor
+        (no rings for ``ring_mass``); building it there is a :class:`ModelError`.
     """
 
     name: str
     mechanism: str
     applies_to: tuple[str, ...]
     parameters: Callable[[Rotor], tuple[Parameter, ...]]
-    install: Callable[[ModelAssembly, tuple[ca.SX, ...]], None] | None = None
-    complete: Callable[[ModelAssembly, tuple[ca.SX, ...]], None] | None = None
+    modifies: Callable[[Rotor, Symbols], Mapping[str, Any]] | None = None
+    elements: Callable[[ModelAssembly, Symbols], list[Any]] | None = None
     probe: Callable[[Rotor], tuple[float, ...]] | None = None
+    starts: Callable[[Rotor], dict[str, tuple[float, ...]]] | None = None
+    unavailable: Callable[[Rotor], str | None] | None = None
 
     def probe_values(self, rotor: Rotor) -> tuple[float, ...]:
         """A clearly-present but plausible magnitude of the mechanism, for screening (default: the midpoint of the bounds)."""
         if self.probe is not None:
             return self.probe(rotor)
         return tuple(0.5 * (p.lower + p.upper) for p in self.parameters(rotor))
+
+    def start_values(self, rotor: Rotor) -> dict[str, tuple[float, ...]]:
+        """Named starting points for a refit, one per form of the family."""
+        if self.starts is not None:
+            return self.starts(rotor)
+        return {"probe": self.probe_values(rotor)}
+
+    def available_on(self, rotor: Rotor) -> bool:
+        """Whether the mechanism can exist on ``rotor`` (e.g. ``ring_mass`` needs rings)."""
+        return self.unavailable is None or self.unavailable(rotor) is None
 
 
 EXTENSIONS: dict[str, Extension] = {}
@@ -83,7 +109,7 @@ def register(extension: Extension) -> Extension:
     return extension
 
 
-def _check(base: str, names: tuple[str, ...]) -> list[Extension]:
+def _check(base: str, names: tuple[str, ...], rotor: Rotor) -> list[Extension]:
     out = []
     for name in names:
         if name not in EXTENSIONS:
@@ -91,42 +117,52 @@ def _check(base: str, names: tuple[str, ...]) -> list[Extension]:
         ext = EXTENSIONS[name]
         if base not in ext.applies_to:
             raise ModelError(f"extension {name!r} does not apply to the {base!r} model (only to {', '.join(ext.applies_to)})")
+        reason = ext.unavailable(rotor) if ext.unavailable is not None else None
+        if reason is not None:
+            raise ModelError(f"extension {name!r} cannot apply to rotor {rotor.name!r}: {reason}")
         out.append(ext)
     if len(set(names)) != len(names):
         raise ModelError(f"an extension is listed twice in {names}")
     return out
 
 
-def install_extensions(asm: ModelAssembly, base: str) -> None:
-    """Register the extensions' parameters and let them set modifiers (call after the base parameter)."""
+def apply_extensions(asm: ModelAssembly, base: str) -> AppliedExtensions:
+    """The extensions of ``asm.options``: their parameters registered, their modifiers and element makers.
+
+    Call once the base model's own parameters are registered (the extensions' come after).
+    Two extensions setting the same modifier are refused.
+    """
     names = tuple(asm.options.extensions)
-    asm.extensions = names
-    symbols: dict[str, tuple[ca.SX, ...]] = {}
-    for ext in _check(base, names):
+    changes: dict[str, Any] = {}
+    setter: dict[str, str] = {}
+    completions = []
+    for ext in _check(base, names, asm.rotor):
         syms = tuple(asm.add_parameter(p) for p in ext.parameters(asm.rotor))
-        symbols[ext.name] = syms
-        if ext.install is not None:
-            ext.install(asm, syms)
-    asm.modifiers["_extension_symbols"] = symbols
+        for key, value in (ext.modifies(asm.rotor, syms) if ext.modifies is not None else {}).items():
+            if key in changes:
+                raise ModelError(f"extensions {setter[key]!r} and {ext.name!r} both set the modifier {key!r}")
+            changes[key], setter[key] = value, ext.name
+        if ext.elements is not None:
+            completions.append(lambda a, make=ext.elements, s=syms: make(a, s))
+    return AppliedExtensions(names=names, modifiers=modifiers_from(changes, source=setter), completions=tuple(completions))
 
 
-def complete_extensions(asm: ModelAssembly) -> None:
-    """Let the extensions add their elements (call before ``finish``)."""
-    symbols = asm.modifiers.get("_extension_symbols", {})
-    for name in asm.extensions:
-        ext = EXTENSIONS[name]
-        if ext.complete is not None:
-            ext.complete(asm, symbols[name])
+def applicable_extensions(rotor: Rotor, base: str) -> tuple[str, ...]:
+    """Names of the registered extensions that apply to ``base`` and can exist on ``rotor``."""
+    return tuple(n for n, e in EXTENSIONS.items() if base in e.applies_to and e.available_on(rotor))
 
 
-# =================================================================== registry
-def _set(key: str) -> Callable[[ModelAssembly, tuple[Any, ...]], None]:
-    def install(asm: ModelAssembly, syms: tuple[Any, ...]) -> None:
-        asm.modifiers[key] = syms[0]
-
-    return install
+__all__.append("applicable_extensions")
 
 
+def _sets(key: str) -> Callable[[Rotor, Symbols], dict[str, Any]]:
+    """``modifies`` for a one-parameter extension that sets one modifier field to its symbol."""
+    if key not in Modifiers.__dataclass_fields__:
+        raise ModelError(f"no modifier {key!r}; valid: {', '.join(Modifiers.__dataclass_fields__)}")
+    return lambda rotor, syms: {key: syms[0]}
+
+
+# ============================================================ material and interface
 register(Extension(
     name="core_shear",
     mechanism="the laminated stack's transverse shear stiffness is far below its bending stiffness "
@@ -134,15 +170,15 @@ register(Extension(
     applies_to=("unbranched", "branched"),
     parameters=lambda rotor: (Parameter("core_shear_factor", "1", 1.0, 1e-4, 1.0, log_scale=True,
                                         description="core shear stiffness / isotropic value"),),
-    install=_set("core_shear_factor"),
+    modifies=_sets("core_shear_factor"),
     probe=lambda rotor: (0.1,),
 ))
 
 
-def _rotational_layer(asm: ModelAssembly, syms: tuple[Any, ...]) -> None:
-    k_r = syms[0] / asm.rotor.core.length_m
-    for shaft_nodes, core_nodes, length, _ in asm.layer_pairs:
-        asm.elements.append(RotationalLayer(shaft_nodes, core_nodes, length, k_r))
+def _rotational_layer(asm: ModelAssembly, syms: Symbols) -> list[Any]:
+    total_length = sum(pair.length_m for pair in asm.layer_pairs)  # the core's length, moved or not
+    k_r = syms[0] / total_length
+    return [RotationalLayer(p.shaft_nodes, p.core_nodes, p.length_m, k_r) for p in asm.layer_pairs]
 
 
 register(Extension(
@@ -152,31 +188,8 @@ register(Extension(
     applies_to=("branched",),
     parameters=lambda rotor: (Parameter("Kr", "N m/rad", 1e-2, 1e-2, 1e12, log_scale=True,
                                         description="total rotational link stiffness (1e-2: negligible)"),),
-    complete=_rotational_layer,
+    elements=_rotational_layer,
     probe=lambda rotor: (1e7,),
-))
-
-
-def _profile(asm: ModelAssembly, syms: tuple[Any, ...]) -> None:
-    core = asm.rotor.core
-    a = syms[0]
-
-    def profile(x_m: float) -> Any:
-        xi = (2.0 * (x_m - core.start_m) / core.length_m) - 1.0  # -1 .. 1 along the stack
-        return 1.0 + a * (3.0 * xi * xi - 1.0)  # mean 1 over the stack: Kc stays the total
-
-    asm.modifiers["layer_profile"] = profile
-
-
-register(Extension(
-    name="contact_profile",
-    mechanism="the core-shaft coupling is not uniform along the stack: k(x) = Kc/L (1 + a (3 xi^2 - 1)), "
-    "a > 0 stiff near the end plates and loose in the middle, a < 0 the reverse",
-    applies_to=("branched",),
-    parameters=lambda rotor: (Parameter("contact_profile_a", "1", 0.0, -0.45, 0.95,
-                                        description="profile amplitude (0: uniform)"),),
-    install=_profile,
-    probe=lambda rotor: (0.5,),
 ))
 
 register(Extension(
@@ -184,7 +197,7 @@ register(Extension(
     mechanism="the core's true mass differs from the nominal one (bars, slot fill, ventilation channels)",
     applies_to=CORE_MODELS,
     parameters=lambda rotor: (Parameter("core_mass_factor", "1", 1.0, 0.6, 1.4, description="core mass / nominal"),),
-    install=_set("core_mass_factor"),
+    modifies=_sets("core_mass_factor"),
     probe=lambda rotor: (1.1,),
 ))
 
@@ -193,21 +206,220 @@ register(Extension(
     mechanism="the shaft's Young's (and shear) modulus differs from the nominal one",
     applies_to=CORE_MODELS,
     parameters=lambda rotor: (Parameter("shaft_modulus_factor", "1", 1.0, 0.7, 1.3, description="shaft E / nominal"),),
-    install=_set("shaft_modulus_factor"),
+    modifies=_sets("shaft_modulus_factor"),
     probe=lambda rotor: (1.05,),
 ))
 
 
-def _end_mass(asm: ModelAssembly, syms: tuple[Any, ...]) -> None:
-    asm.elements.append(RigidDisc(node=0, mass_kg=syms[0]))
+# ================================================================== contact profile
+#: Width of the smoothed edges of a lost-contact zone, as a fraction of the stack length.
+CONTACT_EDGE_WIDTH = 0.02
+_LOST_MAX = 0.8  # at most 80 % of the stack loses contact (the rest carries Kc)
+
+
+def _softplus(z: Any) -> Any:
+    """log(1 + e^z), written to stay finite for large |z| (floats or CasADi)."""
+    return ca.fmax(z, 0.0) + ca.log1p(ca.exp(-ca.fabs(z)))
+
+
+def _lost_average(s0: float, s1: float, lost_fraction: Any, centre: Any) -> Any:
+    """Element average over [s0, s1] of the smoothed indicator of the lost zone, periodic in s.
+
+    The zone is ``[centre - lost/2, centre + lost/2]`` on the stack wrapped into a circle
+    (period 1), so a zone centred at an end plate loses contact at both ends. Its edges
+    are logistic steps of width :data:`CONTACT_EDGE_WIDTH`, integrated exactly
+    (the integral of a logistic is a softplus).
+    """
+    w = CONTACT_EDGE_WIDTH
+    a, b = centre - 0.5 * lost_fraction, centre + 0.5 * lost_fraction
+    total = 0.0
+    for k in (-2.0, -1.0, 0.0, 1.0, 2.0):
+        total = total + (_softplus((s1 - a + k) / w) - _softplus((s0 - a + k) / w)
+                         - _softplus((s1 - b + k) / w) + _softplus((s0 - b + k) / w))
+    return w * total / (s1 - s0)
+
+
+def contact_profile_factors(s_left: Sequence[float], s_right: Sequence[float], *, a: Any, lost_fraction: Any,
+                            centre: Any) -> list[Any]:
+    """Link-stiffness factor of each layer element ``[s_left[i], s_right[i]]`` (stack fraction).
+
+    ``(1 + a (3 xi^2 - 1))`` averaged over the element (xi = 2 s - 1), times the share of
+    the element still in contact (1 - the lost zone's smoothed indicator), normalised so
+    that the factors' length-weighted mean is exactly 1: ``Kc`` stays the total link
+    stiffness, a lost zone moving its share onto the contact that remains.
+    """
+    raw, widths = [], []
+    for s0, s1 in zip(s_left, s_right):
+        x0, x1 = 2.0 * s0 - 1.0, 2.0 * s1 - 1.0
+        parabola = 1.0 + a * (x0 * x0 + x0 * x1 + x1 * x1 - 1.0)  # exact mean of 1 + a (3 xi^2 - 1)
+        raw.append(parabola * (1.0 - _lost_average(s0, s1, lost_fraction, centre)))
+        widths.append(s1 - s0)
+    mean = sum(r * w for r, w in zip(raw, widths)) / sum(widths)
+    return [r / mean for r in raw]
+
+
+def _contact_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+    return (
+        Parameter("contact_profile_a", "1", 0.0, -0.45, 0.95,
+                  description="smooth profile amplitude, k ~ 1 + a (3 xi^2 - 1) (0: uniform)"),
+        Parameter("contact_lost_fraction", "1", 0.0, 0.0, _LOST_MAX,
+                  description="length of the stack without contact / stack length"),
+        Parameter("contact_lost_centre", "1", 0.5, -0.25, 1.25,
+                  description="centre of the lost zone in stack fraction, periodic: 0.5 loose middle, "
+                  "0 or 1 loose ends, lost/2 left end loose, 1 - lost/2 right end loose"),
+    )
+
+
+def _contact_starts(rotor: Rotor) -> dict[str, tuple[float, ...]]:
+    lost = 0.3
+    return {"smooth_stiff_ends": (0.5, 0.0, 0.5), "smooth_stiff_middle": (-0.3, 0.0, 0.5),
+            "loose_middle": (0.0, lost, 0.5), "loose_ends": (0.0, lost, 0.0),
+            "loose_left": (0.0, lost, 0.5 * lost), "loose_right": (0.0, lost, 1.0 - 0.5 * lost)}
 
 
 register(Extension(
-    name="end_mass",
-    mechanism="an unmodelled lumped mass at the left (drive) shaft end: a coupling half, a fan",
+    name="contact_profile",
+    mechanism="the core-shaft coupling is not uniform along the stack: a smooth profile "
+    "k(x) ~ 1 + a (3 xi^2 - 1) times contact lost over a zone of unknown length and place "
+    "(loose middle, loose ends, one end loose), Kc kept the total link stiffness",
+    applies_to=("branched",),
+    parameters=_contact_parameters,
+    modifies=lambda rotor, syms: {"layer_profile": lambda s0, s1: contact_profile_factors(
+        s0, s1, a=syms[0], lost_fraction=syms[1], centre=syms[2])},
+    probe=lambda rotor: (0.5, 0.0, 0.5),
+    starts=_contact_starts,
+))
+
+
+# ======================================================================= end masses
+def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
+    def parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+        m_max = 0.2 * rotor.total_mass_kg
+        d_ref = rotor.core.outer_diameter_m if rotor.core is not None else max(s.outer_diameter_m for s in rotor.segments)
+        l_max = 0.2 * rotor.shaft_length_m
+        return (
+            Parameter(f"end_mass_{side}_kg", "kg", 0.0, 0.0, m_max, description=f"rigid mass at the {side} shaft end"),
+            Parameter(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_max**2 / 12.0),
+                      description="its diametral inertia about its own centre of gravity"),
+            Parameter(f"end_mass_{side}_overhang_m", "m", 0.0, 0.0, l_max,
+                      description="its centre of gravity beyond the shaft end, along the axis"),
+        )
+
+    return parameters
+
+
+def _end_mass_elements(side: str) -> Callable[[ModelAssembly, Symbols], list[Any]]:
+    def elements(asm: ModelAssembly, syms: Symbols) -> list[Any]:
+        mass, inertia, overhang = syms
+        node = 0 if side == "left" else asm.mesh.n_nodes - 1
+        return [RigidDisc(node=node, mass_kg=mass, diametral_inertia_kg_m2=inertia,
+                          offset_m=-overhang if side == "left" else overhang)]
+
+    return elements
+
+
+def _end_mass_probe(side: str) -> Callable[[Rotor], tuple[float, ...]]:
+    def probe(rotor: Rotor) -> tuple[float, ...]:
+        m = 0.03 * rotor.total_mass_kg
+        d_end = rotor.segments[0 if side == "left" else -1].outer_diameter_m
+        return (m, m * (2.0 * d_end) ** 2 / 16.0, 0.0)  # a disc twice the shaft end's diameter
+
+    return probe
+
+
+for _side in ("left", "right"):
+    register(Extension(
+        name=f"end_mass_{_side}",
+        mechanism=f"an unmodelled rigid body at the {_side} shaft end (a coupling half, a fan, a sensor wheel): "
+        "its mass, its diametral inertia and how far its centre of gravity overhangs the end",
+        applies_to=CORE_MODELS,
+        parameters=_end_mass_parameters(_side),
+        elements=_end_mass_elements(_side),
+        probe=_end_mass_probe(_side),
+    ))
+
+
+# ========================================================================= geometry
+def _side_segments(rotor: Rotor, side: str) -> list:
+    edges = rotor.segment_edges_m
+    core = rotor.core
+    if side == "left":
+        return [s for i, s in enumerate(rotor.segments) if edges[i] < core.start_m]
+    return [s for i, s in enumerate(rotor.segments) if edges[i + 1] > core.end_m]
+
+
+def _diameter_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
+    def parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+        ratio = max((s.inner_diameter_m / s.outer_diameter_m for s in _side_segments(rotor, side)), default=0.0)
+        lower = max(0.85, 1.02 * ratio)
+        return (Parameter(f"shaft_diameter_factor_{side}", "1", 1.0, lower, 1.15,
+                          description=f"outer diameter of the shaft {side} of the core / drawing"),)
+
+    return parameters
+
+
+for _side in ("left", "right"):
+    register(Extension(
+        name=f"shaft_diameter_{_side}",
+        mechanism=f"the shaft's outer diameter {_side} of the core differs from the drawing or reconstruction: "
+        "every shaft element there scaled (bending and shear stiffness, mass and rotary inertia with the section)",
+        applies_to=CORE_MODELS,
+        parameters=_diameter_parameters(_side),
+        modifies=_sets(f"shaft_diameter_factor_{_side}"),
+        probe=lambda rotor: (1.02,),
+        unavailable=lambda rotor, side=_side: None if _side_segments(rotor, side) else f"no shaft {side} of the core",
+    ))
+
+
+def _room_m(rotor: Rotor) -> float:
+    """How far either face of the core may move: half the gap to the nearest fixed anchor, m."""
+    return 0.5 * min(face_room_m(rotor))
+
+
+def _no_room(rotor: Rotor) -> str | None:
+    return None if _room_m(rotor) > 0 else "the core reaches a shaft end, a disc or a shaft step, so its faces cannot move"
+
+
+def _offset_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+    b = min(_room_m(rotor), 0.25 * rotor.core.length_m)
+    return (Parameter("core_offset_m", "m", 0.0, -b, b, description="axial shift of the core and its seat (+: to the right)"),)
+
+
+def _length_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+    c = min(0.2, 2.0 * _room_m(rotor) / rotor.core.length_m)
+    return (Parameter("core_length_factor", "1", 1.0, 1.0 - c, 1.0 + c,
+                      description="core length / drawing, faces moving symmetrically, mass kept"),)
+
+
+register(Extension(
+    name="core_position",
+    mechanism="the core (with its rings and the shaft steps at its faces) sits elsewhere along the shaft than "
+    "drawn: the mesh follows, the nodes between each face and the nearest fixed anchor moving linearly",
     applies_to=CORE_MODELS,
-    parameters=lambda rotor: (Parameter("end_mass_kg", "kg", 0.0, 0.0, 0.2 * rotor.total_mass_kg,
-                                        description="lumped mass at x = 0"),),
-    complete=_end_mass,
-    probe=lambda rotor: (0.03 * rotor.total_mass_kg,),
+    parameters=_offset_parameters,
+    modifies=_sets("core_offset_m"),
+    probe=lambda rotor: (0.5 * _offset_parameters(rotor)[0].upper,),
+    unavailable=_no_room,
+))
+
+register(Extension(
+    name="core_length",
+    mechanism="the core is longer or shorter than drawn (its faces and seat steps moving symmetrically about "
+    "its centre, its mass kept, spread over the new length)",
+    applies_to=CORE_MODELS,
+    parameters=_length_parameters,
+    modifies=_sets("core_length_factor"),
+    probe=lambda rotor: (1.0 + 0.5 * (_length_parameters(rotor)[0].upper - 1.0),),
+    unavailable=_no_room,
+))
+
+register(Extension(
+    name="ring_mass",
+    mechanism="the shorting rings' mass differs from the nominal one (both rings by the same factor, "
+    "their diametral inertia with it)",
+    applies_to=CORE_MODELS,
+    parameters=lambda rotor: (Parameter("ring_mass_factor", "1", 1.0, 0.3, 2.5, description="both rings' mass / nominal"),),
+    modifies=_sets("ring_mass_factor"),
+    probe=lambda rotor: (1.3,),
+    unavailable=lambda rotor: None if rotor.rings else "the rotor has no shorting rings",
 ))

@@ -12,8 +12,8 @@ from __future__ import annotations
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
 from .base import FEModel, ModelAssembly, ModelOptions, Parameter
-from .extensions import complete_extensions, install_extensions
-from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, require_core
+from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
+from .extensions import apply_extensions
 
 __all__ = ["build_unbranched", "E_CORE_DEFAULT_PA"]
 
@@ -35,12 +35,12 @@ def build_unbranched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
             description="Young's modulus of the core beam",
         )
     )
-    install_extensions(asm, "unbranched")
-    add_shaft(asm)
-    x = asm.mesh.x_m
+    applied = apply_extensions(asm, "unbranched")
+    mods = applied.modifiers
+    add_shaft(asm, mods)
+    lengths = element_lengths(asm, mods)
     for e in core_element_indices(asm):
-        asm.elements.append(core_beam_for(asm, (e, e + 1), float(x[e + 1] - x[e]), e_core))
-    add_rings(asm, asm.mesh.node_at)
+        asm.elements.append(core_beam_for(asm, mods, (e, e + 1), lengths[e], e_core))
+    add_rings(asm, mods, asm.mesh.node_at)
     add_discs(asm)
-    complete_extensions(asm)
-    return asm.finish("unbranched", rotor.total_mass_kg)
+    return asm.finish("unbranched", rotor.total_mass_kg, extensions=applied)
