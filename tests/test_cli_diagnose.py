@@ -74,8 +74,8 @@ def data(tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("diagnose")
     rotor = load_rotor(R225)
     stations = np.linspace(0.0, rotor.shaft_length_m, 7).round(6)
-    truth = build_model(rotor, "branched", truth_options(rotor), extensions=("end_mass",))
-    hidden = synthesize(rotor, "branched", {"end_mass_kg": 5.0}, relative_noise=0.003, seed=1,
+    truth = build_model(rotor, "branched", truth_options(rotor), extensions=("end_mass_left",))
+    hidden = synthesize(rotor, "branched", {"end_mass_left_kg": 5.0}, relative_noise=0.003, seed=1,
                         truth_model=truth, positions_m=stations)
     clean = synthesize(rotor, "branched", {"Kc": 5e10}, relative_noise=0.003, seed=1, positions_m=stations)
     out = {}
@@ -101,9 +101,14 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     d = json.loads(out)
     _check_schema(d)
     assert d["verdict"] == "discrepancy"
-    assert d["causes"] == ["end_mass"]
-    assert 3.0 < d["estimates"]["end_mass_kg"] < 7.0  # truth 5 kg
-    assert d["units"]["end_mass_kg"] == "kg" and d["units"]["Kc"] == "N/m"
+    # 225IIP is symmetric: its frequencies cannot tell which end carries the mass, so either side may be
+    # named, the other then an alternative (the truth's is the left)
+    sides = {"end_mass_left", "end_mass_right"}
+    assert len(d["causes"]) == 1 and d["causes"][0] in sides
+    assert sides - set(d["causes"]) <= set(d["alternatives"])
+    named = d["causes"][0]
+    assert 3.0 < d["estimates"][f"{named}_kg"] < 7.0  # truth 5 kg
+    assert d["units"][f"{named}_kg"] == "kg" and d["units"]["Kc"] == "N/m"
     assert d["base_p_value"] < 0.05
     assert d["error_after_pct"] < d["error_before_pct"]
     assert d["heldout_error_after_pct"] < d["heldout_error_before_pct"]
@@ -150,7 +155,7 @@ def test_human_report_and_figures(data):
     code, out, err = run("diagnose", R225, data["hidden_modes"], "--shapes", data["hidden_shapes"],
                          "--no-heldout", "--figures", out_dir)
     assert code == 0, err
-    for text in ("verdict: DISCREPANCY", "noise test: chi2", "end_mass", "end_mass_kg", "kg", "N/m",
+    for text in ("verdict: DISCREPANCY", "noise test: chi2", "end_mass_", "_kg", "kg", "N/m",
                  "[[Per-mode values]]", "spread:", "[[Alternatives]]", "[[Excluded modes]]",
                  "held out: not computed (--no-heldout)", "MAC", "COMAC per station", "x = 0.0000 m"):
         assert text in out, text

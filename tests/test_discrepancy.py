@@ -16,12 +16,12 @@ shaft_modulus             shaft E x 1.08 with G kept (nu raised); the core     s
                           beam keeps the nominal E. The candidate scales E
                           *and* G together, so its factor lands near, not at,
                           1.08 (bending dominates; tolerance 4 %)
-end_mass                  a disc of 2 % of the rotor's mass *plus* a diametral end_mass_kg
+end_mass_left             a disc of 2 % of the rotor's mass *plus* a diametral end_mass_left_kg
                           inertia (m r^2/4, r the shaft's), split over the
-                          first element's two nodes (the candidate: a point
-                          mass at x = 0)
-core_shear                the core's kappa G A x 0.05 through the assembly's   core_shear_factor
-                          modifier, the core beam with the *other* shear-
+                          first element's two nodes (the candidate: a rigid
+                          body at x = 0)
+core_shear                the core's kappa G A x 0.05 through the builders'    core_shear_factor
+                          Modifiers, the core beam with the *other* shear-
                           coefficient formula (cowper vs hutchinson)
 contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
                           2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
@@ -53,6 +53,7 @@ from rotor_id.io.modes_csv import MeasuredModes
 from rotor_id.models.base import FEModel, ModelAssembly, ModelOptions, Parameter
 from rotor_id.models.branched import KC_DEFAULT_N_M
 from rotor_id.models.common import add_discs, add_rings, core_beam_for, core_element_indices, shaft_beam
+from rotor_id.models.modifiers import NO_EXTENSIONS, Modifiers
 from rotor_id.paper.tables import rotors_dir
 from rotor_id.synthetic import synthesize, truth_options
 
@@ -74,7 +75,7 @@ KR_TRUE = 1.0e9
 
 #: Relative tolerances on the recovered magnitudes (noise 0.3 %; they include the representation
 #: differences: end_mass's inertia and split, core_shear's other kappa, shaft_modulus's G kept).
-TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass": 0.15, "core_shear": 0.15}
+TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass_left": 0.15, "core_shear": 0.15}
 #: Kr within this many decades.
 KR_DECADES = 0.3
 #: The step profile's L2 projection on the candidate's quadratic is a = 0.8; stiff ends must give a clearly > 0.
@@ -95,7 +96,7 @@ FALSE_ALARM_MAX = 4
 NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"}))}
 
 EXTENSION_PARAMETER = {"core_mass": "core_mass_factor", "shaft_modulus": "shaft_modulus_factor",
-                       "end_mass": "end_mass_kg", "core_shear": "core_shear_factor",
+                       "end_mass_left": "end_mass_left_kg", "core_shear": "core_shear_factor",
                        "contact_profile": "contact_profile_a", "interface_rotation": "Kr"}
 MECHANISMS = tuple(EXTENSION_PARAMETER)
 
@@ -107,17 +108,16 @@ def rotor(name: str):
 
 # ------------------------------------------------------------ truth builders
 def _branched_truth(rot, options: ModelOptions, *, shaft_material: Material | None = None,
-                    layer_factor=None, extra=None, modifiers=None, core_options: ModelOptions | None = None) -> FEModel:
+                    layer_factor=None, extra=None, modifiers: Modifiers = Modifiers(), core_options: ModelOptions | None = None) -> FEModel:
     """The branched model rebuilt test-locally, with hooks for hidden effects.
 
     ``shaft_material`` replaces the material of the shaft beams only (the core beam keeps the
     rotor's); ``layer_factor(xi)`` with xi in -1..1 along the stack scales the translational
-    layer; ``extra(asm, to_core)`` adds elements; ``modifiers`` are set on the assembly;
+    layer; ``extra(asm, to_core)`` adds elements; ``modifiers`` are applied to the core beam;
     ``core_options`` (e.g. another shear formula) are used for the core beam alone.
     """
     asm = ModelAssembly(rot, options, rotor_mesh(rot, options.element_length_m, options.extra_nodes_m))
     kc = asm.add_parameter(Parameter("Kc", "N/m", KC_DEFAULT_N_M, 1.0e6, 1.0e15, log_scale=True))
-    asm.modifiers.update(modifiers or {})
     shaft_rot = rot if shaft_material is None else replace(rot, material=shaft_material)
     x = asm.mesh.x_m
     for e in range(asm.mesh.n_elements):
@@ -135,13 +135,13 @@ def _branched_truth(rot, options: ModelOptions, *, shaft_material: Material | No
         xi = 2.0 * (0.5 * float(x[e] + x[e + 1]) - core.start_m) / core.length_m - 1.0
         k = kc / core.length_m * (1.0 if layer_factor is None else layer_factor(xi))
         core_asm = asm if core_options is None else replace(asm, options=core_options)
-        asm.elements.append(core_beam_for(core_asm, nodes_core, length, rot.material.youngs_modulus_pa))
+        asm.elements.append(core_beam_for(core_asm, modifiers, nodes_core, length, rot.material.youngs_modulus_pa))
         asm.elements.append(ElasticLayer((e, e + 1), nodes_core, length, k))
-    add_rings(asm, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
+    add_rings(asm, modifiers, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
     add_discs(asm)
     if extra is not None:
         extra(asm, to_core)
-    return asm.finish("truth", rot.total_mass_kg)
+    return asm.finish("truth", rot.total_mass_kg, extensions=NO_EXTENSIONS)
 
 
 def _step(xi: float) -> float:
@@ -163,7 +163,7 @@ def truth_model(name: str, mechanism: str | None) -> tuple[FEModel, object]:
         e_new = SHAFT_E_FACTOR * mat.youngs_modulus_pa
         stiff = Material(e_new, e_new / (2.0 * g) - 1.0, mat.density_kg_m3)  # same G
         return _branched_truth(rot, opts, shaft_material=stiff), rot
-    if mechanism == "end_mass":
+    if mechanism == "end_mass_left":
         m = END_MASS_FRACTION * rot.total_mass_kg
 
         def discs(asm, to_core):
@@ -175,7 +175,7 @@ def truth_model(name: str, mechanism: str | None) -> tuple[FEModel, object]:
         return _branched_truth(rot, opts, extra=discs), rot
     if mechanism == "core_shear":
         other = truth_options(rot, other_shear_formula=True)
-        return _branched_truth(rot, opts, modifiers={"core_shear_factor": CORE_SHEAR_FACTOR}, core_options=other), rot
+        return _branched_truth(rot, opts, modifiers=Modifiers(core_shear_factor=CORE_SHEAR_FACTOR), core_options=other), rot
     if mechanism == "contact_profile":
         return _branched_truth(rot, opts, layer_factor=_step), rot
     if mechanism == "interface_rotation":
@@ -241,7 +241,7 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
         assert value == pytest.approx(CORE_MASS_FACTOR, rel=TOL[mechanism])
     elif mechanism == "shaft_modulus":
         assert value == pytest.approx(SHAFT_E_FACTOR, rel=TOL[mechanism])
-    elif mechanism == "end_mass":
+    elif mechanism == "end_mass_left":
         assert value == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL[mechanism])
     elif mechanism == "core_shear":
         assert value == pytest.approx(CORE_SHEAR_FACTOR, rel=TOL[mechanism])
@@ -309,8 +309,8 @@ def test_truths_differ_from_the_candidates():
     truth = solve_modes(_truth_cached(name, "core_mass"), [KC_TRUE], N_MODES).frequencies_hz
     # the heavier core through the geometry and through the factor agree (same physics, other route)
     assert truth == pytest.approx(same_mesh, rel=1e-9)
-    opts = truth_options(rot, ModelOptions(extensions=("end_mass",)))
-    ext = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg],
+    opts = truth_options(rot, ModelOptions(extensions=("end_mass_left",)))
+    ext = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0, 0.0],
                       N_MODES).frequencies_hz
-    truth = solve_modes(_truth_cached(name, "end_mass"), [KC_TRUE], N_MODES).frequencies_hz
+    truth = solve_modes(_truth_cached(name, "end_mass_left"), [KC_TRUE], N_MODES).frequencies_hz
     assert np.max(np.abs(truth / ext - 1)) > 1e-3  # inertia and split: another representation

@@ -35,8 +35,8 @@ BASE_VALUES = {"equivalent": 0.3, "unbranched": 1.2e10, "branched": 5e10}
 #: A value of each extension parameter away from its default, for sensitivity checks.
 PROBE = {"core_shear_factor": 0.05, "Kr": 1e7, "contact_profile_a": 0.4, "contact_lost_fraction": 0.3,
          "contact_lost_centre": 0.4, "core_mass_factor": 1.15, "shaft_modulus_factor": 0.9,
-         "end_mass_left_kg": 3.0, "end_mass_left_inertia_kg_m2": 0.02, "end_mass_left_overhang_m": 0.04,
-         "end_mass_right_kg": 2.0, "end_mass_right_inertia_kg_m2": 0.03, "end_mass_right_overhang_m": 0.02,
+         "end_mass_left_kg": 3.0, "end_mass_left_inertia_kg_m2": 0.02,
+         "end_mass_right_kg": 2.0, "end_mass_right_inertia_kg_m2": 0.03,
          "shaft_diameter_factor_left": 1.04, "shaft_diameter_factor_right": 0.97, "core_offset_m": 0.02,
          "core_length_factor": 1.06, "ring_mass_factor": 1.4}
 
@@ -96,7 +96,7 @@ def test_shaft_modulus_scales_every_eigenvalue_when_the_shaft_carries_all_stiffn
 @pytest.mark.parametrize("base", ["equivalent", "unbranched", "branched"])
 def test_core_ring_and_end_masses_change_the_carried_mass_by_exactly_their_amount(base):
     model = build_model(ROTOR, base, extensions=("core_mass", "end_mass_left", "end_mass_right", "ring_mass"))
-    values = _values(model, base, core_mass_factor=1.2, end_mass_left_kg=4.0, end_mass_left_overhang_m=0.05,
+    values = _values(model, base, core_mass_factor=1.2, end_mass_left_kg=4.0, end_mass_left_inertia_kg_m2=0.05,
                      end_mass_right_kg=1.5, ring_mass_factor=1.5)
     rings = sum(r.mass_kg for r in ROTOR.rings)
     expected = ROTOR.total_mass_kg + 0.2 * ROTOR.core.mass_kg + 4.0 + 1.5 + 0.5 * rings
@@ -216,8 +216,7 @@ def test_extensions_are_refused_where_they_do_not_apply():
 
 def test_several_extensions_combine_with_their_parameters_in_order():
     model = build_model(ROTOR, "branched", extensions=("core_shear", "end_mass_left"))
-    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_left_kg", "end_mass_left_inertia_kg_m2",
-                                     "end_mass_left_overhang_m")
+    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_left_kg", "end_mass_left_inertia_kg_m2")
     assert model.name == "branched+core_shear+end_mass_left"
 
 

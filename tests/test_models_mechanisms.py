@@ -67,7 +67,7 @@ def _tip_body_frequencies_hz(*, length_m, ei, mu, mass, inertia, overhang, n):
 #: A uniform shaft whose "core" has a mass of 1e-9 kg and, at pt = 0, no stiffness: a bare beam.
 BAR = Rotor("bar", STEEL, (ShaftSegment(1.0, 0.05),),
             core=Core(start_m=0.4, length_m=0.2, outer_diameter_m=0.1, mass_kg=1e-9))
-END_BODY = {"kg": 2.0, "inertia_kg_m2": 0.01, "overhang_m": 0.05}
+END_BODY = {"kg": 2.0, "inertia_kg_m2": 0.01}
 END_MASS_RTOL = 1e-7  # Hermite beam elements converge as h^4: about 1e-9 for mode 4 at 250 elements (seen: ~1e-10)
 
 
@@ -77,28 +77,27 @@ def test_an_end_body_matches_the_tip_body_frequency_equation(side):
     ei = STEEL.youngs_modulus_pa * seg.second_moment_m4
     mu = STEEL.density_kg_m3 * seg.area_m2
     exact = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=END_BODY["kg"], inertia=END_BODY["inertia_kg_m2"],
-                                     overhang=END_BODY["overhang_m"], n=4)
+                                     overhang=0.0, n=4)  # the extension's stated overhang: 0
     bare = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=0.0, inertia=0.0, overhang=0.0, n=4)
     model = build_model(BAR, "equivalent", extensions=(f"end_mass_{side}",), shaft_shear=False, rotary_inertia=False,
                         element_length_m=1.0 / 250)
-    values = [0.0] + [END_BODY[k] for k in ("kg", "inertia_kg_m2", "overhang_m")]
+    values = [0.0, END_BODY["kg"], END_BODY["inertia_kg_m2"]]
     fe = solve_modes(model, values).frequencies_hz
     print(side, "FE/closed form - 1:", fe / exact - 1, " end body effect:", exact / bare - 1)
     np.testing.assert_allclose(fe, exact, rtol=END_MASS_RTOL)
     assert np.all(np.abs(exact / bare - 1) > 1e-2)  # the body matters far beyond the tolerance
 
 
-def test_the_overhang_is_the_body_moved_not_a_rule():
-    # an overhung body of inertia I equals one at the end with inertia I + m e^2 and the coupling m e:
-    # against the closed form with the overhang put into the inertia alone, the overhang's coupling shows
+def test_the_inertia_is_free_not_a_rule():
+    # the same mass with two inertias: both match the closed form, and they differ from each other
     seg = BAR.segments[0]
     ei, mu = STEEL.youngs_modulus_pa * seg.second_moment_m4, STEEL.density_kg_m3 * seg.area_m2
-    m, i_d, e = 2.0, 0.01, 0.05
-    wrong = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=m, inertia=i_d + m * e * e, overhang=0.0, n=4)
     model = build_model(BAR, "equivalent", extensions=("end_mass_right",), shaft_shear=False, rotary_inertia=False,
                         element_length_m=1.0 / 250)
-    fe = solve_modes(model, [0.0, m, i_d, e]).frequencies_hz
-    assert np.all(np.abs(fe / wrong - 1) > 1e3 * END_MASS_RTOL)
+    f = [solve_modes(model, [0.0, 2.0, i_d]).frequencies_hz for i_d in (0.0, 0.03)]
+    exact = [_tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=2.0, inertia=i_d, overhang=0.0, n=4) for i_d in (0.0, 0.03)]
+    np.testing.assert_allclose(f, exact, rtol=END_MASS_RTOL)
+    assert np.all(np.abs(exact[1] / exact[0] - 1) > 1e3 * END_MASS_RTOL)
 
 
 # ------------------------------------------------------------- geometry: shaft

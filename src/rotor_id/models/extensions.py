@@ -292,17 +292,22 @@ register(Extension(
 
 
 # ======================================================================= end masses
+#: The end body's centre of gravity sits on the shaft end's node (a fixed, stated overhang of 0 m):
+#: with (mass, inertia) free and four frequencies, a free overhang would leave no degree of freedom
+#: for the noise test. An overhung body (CG e beyond the end, inertia I about its CG) is then
+#: represented by mass m and inertia I + m e^2 about the end, missing only the coupling m e.
+END_MASS_OVERHANG_M = 0.0
+
+
 def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
     def parameters(rotor: Rotor) -> tuple[Parameter, ...]:
         m_max = 0.2 * rotor.total_mass_kg
         d_ref = rotor.core.outer_diameter_m if rotor.core is not None else max(s.outer_diameter_m for s in rotor.segments)
-        l_max = 0.2 * rotor.shaft_length_m
+        l_ref = 0.2 * rotor.shaft_length_m
         return (
             Parameter(f"end_mass_{side}_kg", "kg", 0.0, 0.0, m_max, description=f"rigid mass at the {side} shaft end"),
-            Parameter(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_max**2 / 12.0),
-                      description="its diametral inertia about its own centre of gravity"),
-            Parameter(f"end_mass_{side}_overhang_m", "m", 0.0, 0.0, l_max,
-                      description="its centre of gravity beyond the shaft end, along the axis"),
+            Parameter(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_ref**2 / 3.0),
+                      description="its diametral inertia about the shaft end"),
         )
 
     return parameters
@@ -310,10 +315,10 @@ def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
 
 def _end_mass_elements(side: str) -> Callable[[ModelAssembly, Symbols], list[Any]]:
     def elements(asm: ModelAssembly, syms: Symbols) -> list[Any]:
-        mass, inertia, overhang = syms
+        mass, inertia = syms
         node = 0 if side == "left" else asm.mesh.n_nodes - 1
-        return [RigidDisc(node=node, mass_kg=mass, diametral_inertia_kg_m2=inertia,
-                          offset_m=-overhang if side == "left" else overhang)]
+        offset = -END_MASS_OVERHANG_M if side == "left" else END_MASS_OVERHANG_M  # outward
+        return [RigidDisc(node=node, mass_kg=mass, diametral_inertia_kg_m2=inertia, offset_m=offset)]
 
     return elements
 
@@ -322,7 +327,7 @@ def _end_mass_probe(side: str) -> Callable[[Rotor], tuple[float, ...]]:
     def probe(rotor: Rotor) -> tuple[float, ...]:
         m = 0.03 * rotor.total_mass_kg
         d_end = rotor.segments[0 if side == "left" else -1].outer_diameter_m
-        return (m, m * (2.0 * d_end) ** 2 / 16.0, 0.0)  # a disc twice the shaft end's diameter
+        return (m, m * (2.0 * d_end) ** 2 / 16.0)  # a disc twice the shaft end's diameter
 
     return probe
 
@@ -331,7 +336,7 @@ for _side in ("left", "right"):
     register(Extension(
         name=f"end_mass_{_side}",
         mechanism=f"an unmodelled rigid body at the {_side} shaft end (a coupling half, a fan, a sensor wheel): "
-        "its mass, its diametral inertia and how far its centre of gravity overhangs the end",
+        "its mass and its diametral inertia about the end",
         applies_to=CORE_MODELS,
         parameters=_end_mass_parameters(_side),
         elements=_end_mass_elements(_side),

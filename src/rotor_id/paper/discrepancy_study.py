@@ -212,7 +212,7 @@ class _Stack:
         self.f_meas = [np.asarray(d.frequencies_hz, float) for d in measured]
         self.sigma = [standard_uncertainty_hz(f, d.std_hz) for f, d in zip(self.f_meas, measured)]
         lows, highs = zip(*(ev.bounds() for ev in self.evaluators))
-        # a bound may depend on the rotor (end_mass: 20 % of its mass): a shared value keeps within all of them
+        # a bound may depend on the rotor (end_mass_left/right: 20 % of its mass): a shared value keeps within all of them
         self.lo, self.hi = np.max(lows, axis=0), np.min(highs, axis=0)
 
     def residuals(self, u):
@@ -284,7 +284,7 @@ def joint_extended_leave_one_out(
             starts = [None]
         else:
             spec = models[0].parameters[1]
-            probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if extension != "end_mass" else None
+            probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if not extension.startswith("end_mass") else None
             starts = [to_fit_variable(spec, spec.default)]
             if probe is not None:
                 starts.append(to_fit_variable(spec, probe))
