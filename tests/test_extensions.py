@@ -84,6 +84,45 @@ def test_extension_sensitivities_match_central_differences(base, ext):
         np.testing.assert_allclose(exact[:, j], fd, rtol=0, atol=FD_RTOL * np.abs(fd).max())
 
 
+def _five_point(f, x: float, h: float, direction: int) -> np.ndarray:
+    """df/dx by a 5-point stencil: central (direction 0), or one-sided (4th order) into the bounds (+1 / -1)."""
+    if direction:
+        h = direction * h
+        return (-25 * f(x) + 48 * f(x + h) - 36 * f(x + 2 * h) + 16 * f(x + 3 * h) - 3 * f(x + 4 * h)) / (12 * h)
+    return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)
+
+
+NEUTRAL_FD_STEP = 1e-3  # of the probe magnitude (modes 3 and 4 veer: larger steps see their curvature)
+SOLVER_NOISE = 1e-11  # relative noise of a frequency from the eigen-solver (NEUTRAL_RTOL's note)
+
+
+@pytest.mark.parametrize("base,ext", CASES, ids=[f"{b}+{e}" for b, e in CASES])
+def test_extension_sensitivities_at_the_neutral_point_match_finite_differences(base, ext):
+    # what a screening linearised at the base model sees; a parameter whose default is a bound is differenced
+    # one-sided into the bounds. Kr's default (1e-2 N m/rad, "negligible" by design) moves the frequencies
+    # below the solver's noise and is checked away from it only (the probe test above).
+    model = build_model(ROTOR, base, extensions=(ext,))
+    p = _values(model, base)
+    exact = frequency_sensitivities(solve_modes(model, p))
+    f0 = solve_modes(model, p).frequencies_hz
+    probe = (None, *EXTENSIONS[ext].probe_values(ROTOR))
+    for j, spec in enumerate(model.parameters):
+        if j == 0 or spec.name == "Kr":
+            continue
+        scale = abs(probe[j] - spec.default) or (spec.upper - spec.lower)  # the mechanism's plausible magnitude
+        h = NEUTRAL_FD_STEP * scale
+
+        def f(x):
+            q = p.copy()
+            q[j] = x
+            return solve_modes(model, q).frequencies_hz
+
+        direction = 1 if p[j] == spec.lower else (-1 if p[j] == spec.upper else 0)
+        fd = _five_point(f, p[j], h, direction)
+        noise = 20 * SOLVER_NOISE * f0.max() / h  # what the stencil makes of the solver's noise
+        np.testing.assert_allclose(exact[:, j], fd, rtol=0, atol=FD_RTOL * np.abs(fd).max() + noise)
+
+
 def test_shaft_modulus_scales_every_eigenvalue_when_the_shaft_carries_all_stiffness():
     # equivalent model at pt = 0: all stiffness is the shaft's, so E and G times c give lambda times c
     c = 1.17

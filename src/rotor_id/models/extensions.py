@@ -133,6 +133,8 @@ def apply_extensions(asm: ModelAssembly, base: str) -> AppliedExtensions:
     Two extensions setting the same modifier are refused.
     """
     names = tuple(asm.options.extensions)
+    if names and not asm.parameters:
+        raise ModelError("apply_extensions: register the base model's parameter first (the extensions' come after it)")
     changes: dict[str, Any] = {}
     setter: dict[str, str] = {}
     completions = []
