@@ -240,3 +240,27 @@ def test_two_extensions_setting_one_modifier_are_refused(monkeypatch):
     monkeypatch.setitem(ext.EXTENSIONS, "core_mass_again", clash)
     with pytest.raises(ModelError, match="both set the modifier 'core_mass_factor'"):
         build_model(ROTOR, "branched", extensions=("core_mass", "core_mass_again"))
+
+
+def test_a_shaft_step_under_the_core_stays_put_while_the_core_moves_over_it():
+    # the core spans a fixed shaft step at x = 0.4 (not at a face): only the faces and the seat steps move.
+    # Reference: the rotor rebuilt with the core and its face steps shifted, the inner step kept; h chosen so
+    # that both meshes have the same element counts (20 | 7 | 7 | 20).
+    rotor = Rotor("stepped-seat", STEEL,
+                  (ShaftSegment(0.3, 0.065), ShaftSegment(0.1, 0.081), ShaftSegment(0.1, 0.085), ShaftSegment(0.3, 0.065)),
+                  core=Core(start_m=0.3, length_m=0.2, outer_diameter_m=0.21, mass_kg=35.0, inner_diameter_m=0.081),
+                  rings=ROTOR.rings)
+    d, h = 0.003, 0.2 / 13.0
+    a, b, c, e = rotor.segments
+    moved = replace(rotor, segments=(replace(a, length_m=0.3 + d), replace(b, length_m=0.1 - d),
+                                     replace(c, length_m=0.1 + d), replace(e, length_m=0.3 - d)),
+                    core=replace(rotor.core, start_m=0.3 + d))
+    for base in BASES:
+        model = build_model(rotor, base, extensions=("core_position",), element_length_m=h)
+        rebuilt = build_model(moved, base, element_length_m=h)
+        p = [BASE_VALUES[base], d]
+        np.testing.assert_allclose(model.node_positions_m(p), rebuilt.node_x_m, rtol=0, atol=1e-12)
+        f_ext = solve_modes(model, p).frequencies_hz
+        f_reb = solve_modes(rebuilt, [BASE_VALUES[base]]).frequencies_hz
+        print(base, "stepped seat: ext/rebuilt - 1:", np.abs(f_ext / f_reb - 1).max())
+        np.testing.assert_allclose(f_ext, f_reb, rtol=SAME_MESH_RTOL)
