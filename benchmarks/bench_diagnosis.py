@@ -36,7 +36,7 @@ CONTACT_A_PROJECTION = 0.8
 
 def truth_value(mechanism: str, rot) -> float:
     return {"core_mass": cases.CORE_MASS_FACTOR, "shaft_modulus": cases.SHAFT_E_FACTOR,
-            "end_mass": cases.END_MASS_FRACTION * rot.total_mass_kg, "core_shear": cases.CORE_SHEAR_FACTOR,
+            "end_mass_left": cases.END_MASS_FRACTION * rot.total_mass_kg, "core_shear": cases.CORE_SHEAR_FACTOR,
             "contact_profile": CONTACT_A_PROJECTION, "interface_rotation": cases.KR_TRUE}[mechanism]
 
 

@@ -310,7 +310,7 @@ def test_truths_differ_from_the_candidates():
     # the heavier core through the geometry and through the factor agree (same physics, other route)
     assert truth == pytest.approx(same_mesh, rel=1e-9)
     opts = truth_options(rot, ModelOptions(extensions=("end_mass_left",)))
-    ext = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0, 0.0],
+    ext = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0],
                       N_MODES).frequencies_hz
     truth = solve_modes(_truth_cached(name, "end_mass_left"), [KC_TRUE], N_MODES).frequencies_hz
     assert np.max(np.abs(truth / ext - 1)) > 1e-3  # inertia and split: another representation

@@ -259,6 +259,20 @@ def test_several_extensions_combine_with_their_parameters_in_order():
     assert model.name == "branched+core_shear+end_mass_left"
 
 
+@pytest.mark.parametrize("name", list(EXTENSIONS))
+def test_every_form_of_a_family_names_its_own_parameters_within_bounds(name):
+    ext = EXTENSIONS[name]
+    specs = {p.name: p for p in ext.parameters(ROTOR)}
+    forms = ext.family(ROTOR)
+    assert forms
+    for form in forms.values():
+        assert form.free and set(form.free) <= set(specs) and not set(form.free) & set(form.fixed)
+        for key, v in {**form.fixed, **form.start}.items():
+            assert specs[key].lower <= v <= specs[key].upper, (name, key, v)
+        assert set(form.start) <= set(form.free)
+    assert any(set(f.free) == set(specs) for f in forms.values())  # the whole family is one of its forms
+
+
 def test_the_registry_names_are_the_cause_names_of_the_diagnosis():
     assert set(EXTENSIONS) == {"end_mass_left", "end_mass_right", "contact_profile", "interface_rotation", "core_shear",
                                "core_mass", "shaft_modulus", "shaft_diameter_left", "shaft_diameter_right",

@@ -30,7 +30,7 @@ True
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import casadi as ca
@@ -42,12 +42,27 @@ from .base import ModelAssembly, Parameter
 from .layout import face_room_m
 from .modifiers import AppliedExtensions, Modifiers, modifiers_from
 
-__all__ = ["Extension", "EXTENSIONS", "register", "apply_extensions", "CORE_MODELS",
+__all__ = ["Extension", "Form", "EXTENSIONS", "register", "apply_extensions", "CORE_MODELS",
            "contact_profile_factors", "CONTACT_EDGE_WIDTH"]
 
 CORE_MODELS = ("equivalent", "unbranched", "branched")
 
 Symbols = tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Form:
+    """One form of a mechanism family: which of its parameters are free, the others held.
+
+    ``free`` names the parameters fitted; ``fixed`` holds the others at stated values
+    (a parameter in neither is held at its default); ``start`` gives starting values of
+    free parameters (the rest start at the probe). A form with fewer free parameters
+    leaves frequency-only data degrees of freedom for the noise test.
+    """
+
+    free: tuple[str, ...]
+    fixed: Mapping[str, float] = field(default_factory=dict)
+    start: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -65,8 +80,8 @@ class Extension:
     elements: ``(assembly, symbols) -> list of elements``, called once the base elements are
         in place (reads the assembly's nodes and layer pairs); or ``None``.
     probe: ``rotor -> values``: a clearly present but plausible magnitude (default: mid-bounds).
-    starts: ``rotor -> {pattern: values}``: named starting points of a family with several
-        forms (e.g. the contact profile's lost-contact patterns); default ``{"probe": probe}``.
+    forms: ``rotor -> {name: Form}``: the family's named forms (e.g. the contact profile's
+        smooth, loose-middle, loose-ends and lost-zone forms); default one form, all free.
     unavailable: ``rotor -> reason or None``: why the mechanism cannot exist on this rotor
         (no rings for ``ring_mass``); building it there is a :class:`ModelError`.
     """
@@ -78,7 +93,7 @@ class Extension:
     modifies: Callable[[Rotor, Symbols], Mapping[str, Any]] | None = None
     elements: Callable[[ModelAssembly, Symbols], list[Any]] | None = None
     probe: Callable[[Rotor], tuple[float, ...]] | None = None
-    starts: Callable[[Rotor], dict[str, tuple[float, ...]]] | None = None
+    forms: Callable[[Rotor], dict[str, Form]] | None = None
     unavailable: Callable[[Rotor], str | None] | None = None
 
     def probe_values(self, rotor: Rotor) -> tuple[float, ...]:
@@ -87,11 +102,11 @@ class Extension:
             return self.probe(rotor)
         return tuple(0.5 * (p.lower + p.upper) for p in self.parameters(rotor))
 
-    def start_values(self, rotor: Rotor) -> dict[str, tuple[float, ...]]:
-        """Named starting points for a refit, one per form of the family."""
-        if self.starts is not None:
-            return self.starts(rotor)
-        return {"probe": self.probe_values(rotor)}
+    def family(self, rotor: Rotor) -> dict[str, Form]:
+        """The named forms of the mechanism (one, ``"full"``, with every parameter free, by default)."""
+        if self.forms is not None:
+            return self.forms(rotor)
+        return {"full": Form(free=tuple(p.name for p in self.parameters(rotor)))}
 
     def available_on(self, rotor: Rotor) -> bool:
         """Whether the mechanism can exist on ``rotor`` (e.g. ``ring_mass`` needs rings)."""
@@ -272,11 +287,16 @@ def _contact_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
     )
 
 
-def _contact_starts(rotor: Rotor) -> dict[str, tuple[float, ...]]:
-    lost = 0.3
-    return {"smooth_stiff_ends": (0.5, 0.0, 0.5), "smooth_stiff_middle": (-0.3, 0.0, 0.5),
-            "loose_middle": (0.0, lost, 0.5), "loose_ends": (0.0, lost, 0.0),
-            "loose_left": (0.0, lost, 0.5 * lost), "loose_right": (0.0, lost, 1.0 - 0.5 * lost)}
+def _contact_forms(rotor: Rotor) -> dict[str, Form]:
+    a, lost, centre = "contact_profile_a", "contact_lost_fraction", "contact_lost_centre"
+    start = 0.3
+    return {
+        "smooth": Form(free=(a,), fixed={lost: 0.0, centre: 0.5}, start={a: 0.5}),
+        "loose_middle": Form(free=(lost,), fixed={a: 0.0, centre: 0.5}, start={lost: start}),
+        "loose_ends": Form(free=(lost,), fixed={a: 0.0, centre: 0.0}, start={lost: start}),
+        "lost_zone": Form(free=(lost, centre), fixed={a: 0.0}, start={lost: start, centre: 0.5 * start}),
+        "full": Form(free=(a, lost, centre), start={a: 0.0, lost: start, centre: 0.5}),
+    }
 
 
 register(Extension(
@@ -289,7 +309,7 @@ register(Extension(
     modifies=lambda rotor, syms: {"layer_profile": lambda s0, s1: contact_profile_factors(
         s0, s1, a=syms[0], lost_fraction=syms[1], centre=syms[2])},
     probe=lambda rotor: (0.5, 0.0, 0.5),
-    starts=_contact_starts,
+    forms=_contact_forms,
 ))
 
 
@@ -343,6 +363,10 @@ for _side in ("left", "right"):
         parameters=_end_mass_parameters(_side),
         elements=_end_mass_elements(_side),
         probe=_end_mass_probe(_side),
+        forms=lambda rotor, side=_side: {
+            "point_mass": Form(free=(f"end_mass_{side}_kg",), fixed={f"end_mass_{side}_inertia_kg_m2": 0.0}),
+            "rigid_body": Form(free=(f"end_mass_{side}_kg", f"end_mass_{side}_inertia_kg_m2")),
+        },
     ))
 
 
