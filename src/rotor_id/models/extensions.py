@@ -411,13 +411,20 @@ def _no_room(rotor: Rotor) -> str | None:
     return None if _room_m(rotor) > 0 else "the core reaches a shaft end, a disc or a shaft step, so its faces cannot move"
 
 
+def _require_room(rotor: Rotor) -> float:
+    reason = _no_room(rotor)
+    if reason is not None:
+        raise ModelError(f"rotor {rotor.name!r}: {reason}")
+    return _room_m(rotor)
+
+
 def _offset_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
-    b = min(_room_m(rotor), 0.25 * rotor.core.length_m)
+    b = min(_require_room(rotor), 0.25 * rotor.core.length_m)
     return (Parameter("core_offset_m", "m", 0.0, -b, b, description="axial shift of the core and its seat (+: to the right)"),)
 
 
 def _length_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
-    c = min(0.2, 2.0 * _room_m(rotor) / rotor.core.length_m)
+    c = min(0.2, 2.0 * _require_room(rotor) / rotor.core.length_m)
     return (Parameter("core_length_factor", "1", 1.0, 1.0 - c, 1.0 + c,
                       description="core length / drawing, faces moving symmetrically, mass kept"),)
 
