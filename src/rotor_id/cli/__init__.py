@@ -14,6 +14,9 @@ Usage::
     rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
+    rotor-id modal FRF.uff [--rotor ROTOR.toml] [--model M] [--positions NODE=X ...]
+             [--direction {y,z}] --out MODES.csv [--shapes-out SHAPES.csv]
+             [--band F_LOW F_HIGH] [--figures DIR] [--json] [--quiet]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -49,6 +52,17 @@ DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
 ``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,
 ``options`` and ``inputs``.
 
+``modal`` reads impact-test FRFs from a Universal File (:mod:`rotor_id.io.uff`),
+identifies the bending modes automatically (:mod:`rotor_id.modal.ema`: LSCF
+poles over model orders and a stated stability rule, seeded by the FE model's
+frequencies with ``--rotor``; LSFD shapes) and writes MODES.csv
+(``rotor,mode,frequency_hz,std_hz,damping_ratio``) and, with ``--shapes-out``,
+SHAPES.csv (``rotor,mode,position_m,amplitude,amplitude_std``), replacing
+them; the stable poles left out are listed with their reasons. ``--figures
+DIR`` adds ``stabilisation_chart.png`` and ``frf_fit.png``. All outputs are
+rendered before any is written; nothing is written on an error. A progress
+bar (tqdm, on stderr) only on a terminal and never with ``--quiet``.
+
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
 ``results.json`` and figures to ``--out`` (replaced whole, only on success).
@@ -71,7 +85,7 @@ An error is one line on stderr, ``rotor-id: error: <message>``; the global
 ``--debug`` flag adds the traceback.
 
 Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
-``diagnose``, ``reproduce``), each with ``HELP``, ``add_arguments(parser)``
+``diagnose``, ``reproduce``, ``modal``), each with ``HELP``, ``add_arguments(parser)``
 and ``run(args) -> exit code``, parsing and formatting only; what they share
 is in :mod:`._common`. A new subcommand is one module and one line in
 :data:`SUBCOMMANDS`. Heavy libraries are imported inside ``run``, so
@@ -117,6 +131,7 @@ SUBCOMMANDS: dict[str, str] = {
     "calibrate": "calibrate",
     "diagnose": "diagnose",
     "reproduce": "reproduce",
+    "modal": "modal",
 }
 
 

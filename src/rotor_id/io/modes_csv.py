@@ -1,7 +1,8 @@
 """Measured natural frequencies as CSV (``shared/formats.md`` section 2).
 
-Columns: ``mode`` and ``frequency_hz`` (required), ``rotor`` and ``std_hz``
-(optional); any other column is an error naming it. Frequencies in Hz,
+Columns: ``mode`` and ``frequency_hz`` (required), ``rotor``, ``std_hz`` and
+``damping_ratio`` (optional; the damping ratio is read and carried, not used
+by a stiffness fit); any other column is an error naming it. Frequencies in Hz,
 free-free, non-rotating. A UTF-8 byte-order mark is tolerated (stripped) and
 whitespace around cells is ignored. Row numbers in messages are 1-based line
 numbers of the file (the header is row 1).
@@ -32,7 +33,7 @@ from . import _csv
 __all__ = ["MeasuredModes", "load_modes"]
 
 _REQUIRED = ("mode", "frequency_hz")
-_OPTIONAL = ("rotor", "std_hz")
+_OPTIONAL = ("rotor", "std_hz", "damping_ratio")
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +44,8 @@ class MeasuredModes:
     pairing with the model's mode of that number); ``frequencies_hz`` and
     ``std_hz`` (Hz) are read-only arrays aligned with them. ``std_hz`` is NaN
     where the file gives no uncertainty: the documented default is applied by
-    the fitting code, not here. ``notes`` records rows skipped as not measured.
+    the fitting code, not here. ``damping_ratio`` (fraction, NaN where not
+    given) is carried along. ``notes`` records rows skipped as not measured.
     """
 
     rotor: str | None
@@ -52,11 +54,16 @@ class MeasuredModes:
     std_hz: np.ndarray | None = None
     source: str | None = None
     notes: tuple[str, ...] = ()
+    damping_ratio: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         labels = tuple(int(label) for label in self.labels)
         freqs = _csv.read_only(self.frequencies_hz)
         std = _csv.read_only(np.full(len(labels), np.nan) if self.std_hz is None else self.std_hz)
+        zeta = _csv.read_only(np.full(len(labels), np.nan) if self.damping_ratio is None else self.damping_ratio)
+        if zeta.size != len(labels) or not np.all(np.isnan(zeta) | ((zeta >= 0) & (zeta < 1))):
+            raise InputError("damping_ratio must be NaN (not given) or 0 <= value < 1, one per mode", file=self.source)
+        object.__setattr__(self, "damping_ratio", zeta)
         if not len(labels) == freqs.size == std.size:
             raise InputError(
                 f"labels, frequencies_hz and std_hz differ in length ({len(labels)}, {freqs.size}, {std.size})",
@@ -83,6 +90,7 @@ class MeasuredModes:
             (self.rotor, self.labels, self.source, self.notes) == (other.rotor, other.labels, other.source, other.notes)
             and np.array_equal(self.frequencies_hz, other.frequencies_hz)
             and np.array_equal(self.std_hz, other.std_hz, equal_nan=True)
+            and np.array_equal(self.damping_ratio, other.damping_ratio, equal_nan=True)
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
@@ -96,7 +104,7 @@ class MeasuredModes:
 class _Collected:
     """Rows of one rotor gathered while reading."""
 
-    modes: dict[int, tuple[float, float]] = dataclasses.field(default_factory=dict)
+    modes: dict[int, tuple[float, float, float]] = dataclasses.field(default_factory=dict)
     notes: list[str] = dataclasses.field(default_factory=list)
 
 
@@ -107,6 +115,20 @@ def _parse_std(row: _csv.Row, label: str) -> float:
     value = _csv.parse_number(row, "std_hz", label)
     if value <= 0.0:
         raise InputError(f"column 'std_hz': must be positive, got {row.cells['std_hz']!r}", file=label, field=row.field)
+    return value
+
+
+def _parse_damping(row: _csv.Row, label: str) -> float:
+    """``damping_ratio``: empty or ``-`` -> NaN (not given), else 0 <= value < 1."""
+    if row.cells.get("damping_ratio", "") in _csv.NOT_MEASURED:
+        return math.nan
+    value = _csv.parse_number(row, "damping_ratio", label)
+    if not 0.0 <= value < 1.0:
+        raise InputError(
+            f"column 'damping_ratio': must be a fraction, 0 <= value < 1, got {row.cells['damping_ratio']!r}",
+            file=label,
+            field=row.field,
+        )
     return value
 
 
@@ -133,6 +155,7 @@ def _collect(rows: list[_csv.Row], default_rotor: str | None, label: str) -> dic
         mode = _csv.parse_label(row, label)
         freq = _parse_frequency(row, label)
         std = _parse_std(row, label)
+        zeta = _parse_damping(row, label)
         if (name, mode) in first_row:
             raise InputError(
                 f"duplicate mode {mode} of rotor {name!r}: row {first_row[name, mode]} gives it already",
@@ -145,7 +168,7 @@ def _collect(rows: list[_csv.Row], default_rotor: str | None, label: str) -> dic
             shown = "'-'" if row.cells["frequency_hz"] else "empty"
             got.notes.append(f"row {row.line}: mode {mode} of rotor {name!r} not measured ({shown} frequency), skipped")
         else:
-            got.modes[mode] = (freq, std)
+            got.modes[mode] = (freq, std, zeta)
     return out
 
 
@@ -158,6 +181,7 @@ def _build(name: str, got: _Collected, label: str) -> MeasuredModes:
         std_hz=np.array([got.modes[m][1] for m in labels]),
         source=label,
         notes=tuple(got.notes),
+        damping_ratio=np.array([got.modes[m][2] for m in labels]),
     )
 
 

@@ -1,0 +1,120 @@
+"""``rotor-id modal``: impact-test FRFs (UFF 58/58b) to measured modes and shapes (parse and format only)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+from ._common import EXIT_OK, MODEL_CHOICES, dumps, read_input, rotor_from, with_provenance
+
+HELP = "identify the bending modes of impact-test FRFs (UFF) and write the measured-modes (and shapes) CSV"
+
+
+def node_position(text: str) -> tuple[int, float]:
+    """argparse type: ``NODE=X`` (a UFF node number and its axial position, m)."""
+    node, sep, x = text.partition("=")
+    try:
+        if not sep:
+            raise ValueError
+        return int(node), float(x)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NODE=X (node number = position in m), got {text!r}") from None
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("frf", metavar="FRF.uff", help="Universal File with dataset 58/58b FRFs (shared/formats.md section 5)")
+    p.add_argument("--rotor", metavar="ROTOR.toml", help="rotor geometry: its FE model's frequencies seed the selection")
+    p.add_argument("--model", choices=MODEL_CHOICES, default="branched",
+                   help="core model of the predicted frequencies (with --rotor; default branched)")
+    p.add_argument("--positions", type=node_position, nargs="+", metavar="NODE=X",
+                   help="axial node positions, m (win over the file's datasets 15/2411)")
+    p.add_argument("--direction", choices=("y", "z"), help="bending direction (default: the transverse one most records use)")
+    p.add_argument("--out", required=True, metavar="MODES.csv", help="measured-modes CSV to write (replaced if it exists)")
+    p.add_argument("--shapes-out", metavar="SHAPES.csv", help="mode-shape CSV to write (replaced if it exists)")
+    p.add_argument("--band", type=float, nargs=2, metavar=("F_LOW", "F_HIGH"), help="analysed band, Hz (default: the whole axis)")
+    p.add_argument("--figures", metavar="DIR", help="write stabilisation_chart.png and frf_fit.png into DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _check_targets(args: argparse.Namespace, inputs: list[str]) -> None:
+    from ..io.atomic import refuse_inputs
+
+    targets = [t for t in (args.out, args.shapes_out) if t is not None]
+    if len({str(Path(t).resolve()) for t in targets}) < len(targets):
+        raise InputError("--out and --shapes-out name the same file", file=args.out)
+    refuse_inputs(targets, inputs, label="the output")
+    for t in targets:
+        if Path(t).is_dir():
+            raise InputError("must name a file, not a folder", file=t)
+        if not Path(t).resolve().parent.is_dir():
+            raise InputError("its folder does not exist", file=t)
+    if args.figures is not None and Path(args.figures).exists() and not Path(args.figures).is_dir():
+        raise InputError("--figures must name a folder, not an existing file", file=args.figures)
+
+
+def _outputs(ident, rotor_name: str | None, with_shapes: bool) -> dict[str, bytes]:
+    from ..io.ema_csv import modes_csv_text, shapes_csv_text
+
+    out = {"modes": modes_csv_text([(m.frequency_hz, m.std_hz, m.damping_ratio) for m in ident.modes], rotor=rotor_name).encode()}
+    if with_shapes:
+        rows = [(m.positions_m, m.shape, m.amplitude_std) for m in ident.modes]
+        out["shapes"] = shapes_csv_text(rows, rotor=rotor_name).encode()
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..io.atomic import write_file, write_into_folder
+    from ..io.uff import read_uff
+    from ..modal.ema import identify_modes, predicted_frequencies_hz
+    from ..report.modal import format_modal_text
+
+    frf_in = read_input(args.frf)
+    inputs = {"frf": frf_in.provenance()}
+    paths = [frf_in.path]
+    rotor = None
+    if args.rotor is not None:
+        rotor_in = read_input(args.rotor)
+        rotor = rotor_from(rotor_in)
+        inputs["rotor"] = rotor_in.provenance()
+        paths.append(rotor_in.path)
+    _check_targets(args, paths)
+    positions = None if args.positions is None else dict(args.positions)
+    direction = None if args.direction is None else {"y": 2, "z": 3}[args.direction]
+    frf = read_uff(frf_in.path, positions_m=positions, direction=direction)
+    if rotor is not None:
+        _, x = frf.shape_nodes()
+        rotor.check_on_shaft(x, field=f"node positions of {frf_in.path}")
+    band = None if args.band is None else tuple(args.band)
+    predicted = None
+    if rotor is not None:
+        top = band[1] if band else float(frf.frequencies_hz[-1])
+        predicted = predicted_frequencies_hz(rotor, args.model, up_to_hz=top)
+    progress = sys.stderr.isatty() and not args.quiet
+    ident = identify_modes(frf, band_hz=band, predicted_hz=predicted, progress=progress)
+
+    # everything is rendered before anything is written
+    outputs = _outputs(ident, None if rotor is None else rotor.name, args.shapes_out is not None)
+    figures = {}
+    if args.figures is not None:
+        from ..plots_ema import frf_comparison_png, stabilisation_chart_png
+
+        figures = {"stabilisation_chart.png": stabilisation_chart_png(ident), "frf_fit.png": frf_comparison_png(ident)}
+    write_file(args.out, outputs["modes"], overwrite=True)
+    if args.shapes_out is not None:
+        write_file(args.shapes_out, outputs["shapes"], overwrite=True)
+    if figures:
+        write_into_folder(figures, args.figures, protect=paths)
+
+    if args.json:
+        options = {"model": args.model if rotor is not None else None, "band_hz": band, "direction": frf.direction,
+                   "positions": positions and {str(k): v for k, v in positions.items()}, "out": args.out,
+                   "shapes_out": args.shapes_out, "figures": args.figures}
+        print(dumps(with_provenance({**ident.to_dict(), "kind": frf.kind, "source_kinds": list(frf.source_kinds)}, inputs, options)))
+    else:
+        print(format_modal_text(ident, frf_in.path))
+        written = [args.out] + ([args.shapes_out] if args.shapes_out else []) + [f"{args.figures}/{n}" for n in figures]
+        print("\nwritten: " + ", ".join(written))
+    return EXIT_OK

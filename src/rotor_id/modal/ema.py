@@ -1,0 +1,284 @@
+"""Experimental modal analysis of impact-test FRFs: the bending modes, picked without a person.
+
+Steps (:func:`identify_modes`):
+
+1. LSCF poles over model orders and the stability rule
+   (:mod:`.ema_poles`, sdypy-EMA): candidate modes are chains of stable poles.
+2. Candidates are left out, each with its reason (:class:`LeftOutPole`), in
+   this order: ``outside band`` (frequency outside the analysed band),
+   ``high damping`` (damping ratio above the rule's maximum), ``duplicate``
+   (within ``duplicate_rtol`` of a longer chain), ``not near any predicted
+   mode`` (only when predicted frequencies are given, e.g. from the FE model
+   of the rotor: farther than ``predicted_rtol`` from all of them),
+   ``localised`` (one station holds more than ``localised_fraction`` of the
+   shape's squared amplitude) and ``not a normal mode`` (MAC of the complex
+   shape with its real-normalised one below ``min_real_mac``).
+3. LSFD modal constants of the kept poles and real-normalised shapes
+   (:mod:`.ema_shapes`), refitted after any shape-based exclusion.
+
+Each :class:`IdentifiedMode` carries ``frequency_hz`` and ``damping_ratio``
+(medians over its stable chain), ``std_hz`` (the sample standard deviation of
+the chain's frequencies over the stable orders), the real-normalised shape at
+the roving nodes and, where estimable, its ``amplitude_std``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.uff import FRFSet
+from .ema_poles import PoleChain, StabilityChart, StabilityRule, lscf_chart, stable_chains
+from .ema_shapes import ModalConstants, fit_constants, real_normalise
+
+__all__ = ["IdentifiedMode", "LeftOutPole", "ModalIdentification", "identify_modes", "predicted_frequencies_hz", "StabilityRule"]
+
+
+@dataclass(frozen=True, eq=False)
+class IdentifiedMode:
+    """One identified bending mode.
+
+    ``frequency_hz``, ``std_hz`` (Hz), ``damping_ratio`` (fraction), ``damping_std``
+    (over the chain); ``orders``: the chain's model orders; ``nodes`` and
+    ``positions_m`` (m): where the shape is; ``shape``: real-normalised
+    (max |.| = 1, largest positive); ``amplitude_std``: its standard
+    uncertainty in that scale (NaN where not estimable); ``complexity``: the
+    modal complexity factor of the complex shape (0 real, 1 fully complex);
+    ``predicted_hz``: the nearest predicted frequency (NaN without predictions).
+    """
+
+    frequency_hz: float
+    std_hz: float
+    damping_ratio: float
+    damping_std: float
+    orders: tuple[int, ...]
+    nodes: tuple[int, ...]
+    positions_m: np.ndarray
+    shape: np.ndarray
+    amplitude_std: np.ndarray
+    complexity: float
+    predicted_hz: float = float("nan")
+
+    def to_dict(self) -> dict:
+        return {
+            "frequency_hz": self.frequency_hz, "std_hz": self.std_hz, "damping_ratio": self.damping_ratio,
+            "damping_std": self.damping_std, "orders": list(self.orders), "nodes": list(self.nodes),
+            "positions_m": self.positions_m.tolist(), "shape": self.shape.tolist(),
+            "amplitude_std": self.amplitude_std.tolist(), "complexity": self.complexity,
+            "predicted_hz": self.predicted_hz,
+        }
+
+
+@dataclass(frozen=True)
+class LeftOutPole:
+    """A stable pole (chain) that is not reported as a mode: ``reason`` (a short code) and ``detail`` (a sentence)."""
+
+    frequency_hz: float
+    damping_ratio: float
+    n_orders: int
+    reason: str
+    detail: str
+
+    def to_dict(self) -> dict:
+        return {"frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio, "n_orders": self.n_orders,
+                "reason": self.reason, "detail": self.detail}
+
+
+@dataclass(frozen=True, eq=False)
+class ModalIdentification:
+    """What :func:`identify_modes` found.
+
+    ``modes`` by frequency; ``left_out`` the stable poles not reported and
+    why; ``band_hz`` the analysed band; ``chart`` the stability chart;
+    ``frequencies_hz`` (n_f,), ``measured`` and ``synthesised`` (n_rows, n_f)
+    the FRF rows (accelerance) and their LSFD resynthesis; ``row_labels``
+    each row's "response/reference" nodes; ``predicted_hz``: the seeds used.
+    """
+
+    modes: tuple[IdentifiedMode, ...]
+    left_out: tuple[LeftOutPole, ...]
+    rule: StabilityRule
+    band_hz: tuple[float, float]
+    chart: StabilityChart
+    frequencies_hz: np.ndarray
+    measured: np.ndarray
+    synthesised: np.ndarray
+    row_labels: tuple[str, ...]
+    predicted_hz: tuple[float, ...] = ()
+    notes: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        return {
+            "modes": [m.to_dict() for m in self.modes],
+            "left_out": [p.to_dict() for p in self.left_out],
+            "band_hz": list(self.band_hz),
+            "stability_rule": self.rule.describe(),
+            "predicted_hz": list(self.predicted_hz),
+            "notes": list(self.notes),
+        }
+
+
+def predicted_frequencies_hz(rotor, model_name: str, *, up_to_hz: float, param: float | None = None,
+                             max_modes: int = 12) -> tuple[float, ...]:
+    """The FE model's free-free bending frequencies (Hz) up to just past ``up_to_hz`` (at least one)."""
+    from .table import modes_table
+
+    n = 4
+    while True:
+        f = modes_table(rotor, model_name, param=param, n_modes=n).frequencies_hz
+        if f[-1] > up_to_hz or n >= max_modes:
+            return tuple(float(v) for v in f)
+        n = min(2 * n, max_modes)
+
+
+def _band(frf: FRFSet, band_hz: tuple[float, float] | None) -> tuple[float, float]:
+    f = frf.frequencies_hz
+    lo_axis, hi_axis = float(f[f > 0][0]), float(f[-1])
+    if band_hz is None:
+        return lo_axis, hi_axis
+    lo, hi = float(band_hz[0]), float(band_hz[1])
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi):
+        raise InputError(f"the band must be 0 <= F_LOW < F_HIGH, got {lo!r} to {hi!r} Hz", field="band")
+    if hi <= lo_axis or lo >= hi_axis:
+        raise InputError(f"the band {lo:g} to {hi:g} Hz misses the FRFs' axis ({lo_axis:g} to {hi_axis:g} Hz)",
+                         file=frf.source, field="band")
+    return max(lo, lo_axis), min(hi, hi_axis)
+
+
+def _screen(chains: list[PoleChain], band: tuple[float, float], rule: StabilityRule,
+            predicted: tuple[float, ...]) -> tuple[list[PoleChain], list[LeftOutPole]]:
+    """Steps 2 up to the shape checks: band, damping, duplicates, predictions."""
+    kept: list[PoleChain] = []
+    out: list[LeftOutPole] = []
+
+    def leave(c: PoleChain, reason: str, detail: str) -> None:
+        out.append(LeftOutPole(c.frequency_hz, c.damping_ratio, len(c.orders), reason, detail))
+
+    for c in sorted(chains, key=lambda c: -len(c.orders)):  # longest chains claim a frequency first
+        f = c.frequency_hz
+        if not band[0] <= f <= band[1]:
+            leave(c, "outside band", f"{f:.6g} Hz lies outside the band {band[0]:g} to {band[1]:g} Hz")
+        elif c.damping_ratio > rule.max_damping_ratio:
+            leave(c, "high damping", f"damping ratio {c.damping_ratio:.3g} above {rule.max_damping_ratio:g}")
+        elif any(abs(k.frequency_hz - f) <= rule.duplicate_rtol * f for k in kept):
+            other = min(kept, key=lambda k: abs(k.frequency_hz - f))
+            leave(c, "duplicate", f"within {100 * rule.duplicate_rtol:g} % of the longer chain at {other.frequency_hz:.6g} Hz")
+        elif predicted and min(abs(p - f) / p for p in predicted) > rule.predicted_rtol:
+            near = min(predicted, key=lambda p: abs(p - f))
+            leave(c, "not near any predicted mode",
+                  f"nearest predicted mode {near:.6g} Hz is {100 * abs(near - f) / near:.3g} % away "
+                  f"(more than {100 * rule.predicted_rtol:g} %)")
+        else:
+            kept.append(c)
+    return sorted(kept, key=lambda c: c.frequency_hz), out
+
+
+def _shape_matrix(frf: FRFSet, residues: np.ndarray, r: int) -> np.ndarray:
+    """The complex shape of mode ``r`` along the roving axis (rank-1 of its residue matrix)."""
+    R = residues[:, r].reshape(len(frf.response_nodes), len(frf.reference_nodes))
+    if frf.shape_axis() == "response":
+        return R[:, 0] if R.shape[1] == 1 else _rank_one(R)
+    return R[0, :] if R.shape[0] == 1 else _rank_one(R.T)
+
+
+def _rank_one(R: np.ndarray) -> np.ndarray:
+    u, s, vh = np.linalg.svd(R, full_matrices=False)
+    return u[:, 0] * s[0]
+
+
+def _amplitude_std(frf: FRFSet, constants: ModalConstants, r: int, c: complex) -> np.ndarray:
+    n_shape = len(frf.shape_nodes()[0])
+    if constants.residue_covariance is None or min(len(frf.response_nodes), len(frf.reference_nodes)) != 1:
+        return np.full(n_shape, np.nan)
+    d = np.array([np.cos(np.angle(c)), np.sin(np.angle(c))])
+    cov = constants.residue_covariance[:, r]  # rows are the roving nodes here
+    return np.sqrt(np.einsum("a,jab,b->j", d, cov, d)) / abs(c)
+
+
+def _mcf(shape: np.ndarray) -> float:
+    sxx, syy, sxy = shape.real @ shape.real, shape.imag @ shape.imag, shape.real @ shape.imag
+    return float(1.0 - ((sxx - syy) ** 2 + 4 * sxy**2) / (sxx + syy) ** 2)
+
+
+def _mode(frf: FRFSet, chain: PoleChain, constants: ModalConstants, r: int, predicted: tuple[float, ...]) -> tuple[IdentifiedMode, float]:
+    """The identified mode and the MAC of its complex shape with the real-normalised one."""
+    nodes, positions = frf.shape_nodes()
+    shape_c = _shape_matrix(frf, constants.residues, r)
+    u, c = real_normalise(shape_c)
+    real_mac = float(abs(np.vdot(u, shape_c)) ** 2 / ((u @ u) * np.vdot(shape_c, shape_c).real))
+    near = min(predicted, key=lambda p: abs(p - chain.frequency_hz)) if predicted else float("nan")
+    mode = IdentifiedMode(
+        frequency_hz=chain.frequency_hz, std_hz=chain.std_hz, damping_ratio=chain.damping_ratio,
+        damping_std=float(np.std(chain.damping_ratios, ddof=1)), orders=chain.orders, nodes=tuple(nodes),
+        positions_m=np.asarray(positions, dtype=float), shape=u, amplitude_std=_amplitude_std(frf, constants, r, c),
+        complexity=_mcf(shape_c), predicted_hz=float(near),
+    )
+    return mode, real_mac
+
+
+def _shape_reason(mode: IdentifiedMode, real_mac: float, rule: StabilityRule) -> tuple[str, str] | None:
+    energy = mode.shape**2 / np.sum(mode.shape**2)
+    j = int(np.argmax(energy))
+    if mode.shape.size >= 3 and energy[j] > rule.localised_fraction:
+        return "localised", (f"node {mode.nodes[j]} ({mode.positions_m[j]:.4g} m) holds {100 * energy[j]:.3g} % of the "
+                             f"shape's squared amplitude (more than {100 * rule.localised_fraction:g} %): no bending mode")
+    if real_mac < rule.min_real_mac:
+        return "not a normal mode", f"MAC of the complex shape with its real-normalised one {real_mac:.3g} < {rule.min_real_mac:g}"
+    return None
+
+
+def _band_indices(freq: np.ndarray, band: tuple[float, float]) -> tuple[int, int]:
+    lo = int(np.searchsorted(freq, band[0], side="left"))
+    hi = int(np.searchsorted(freq, band[1], side="right"))
+    return max(lo, 1 if freq[0] == 0 else 0), hi
+
+
+def _check_positions(frf: FRFSet) -> None:
+    nodes, x = frf.shape_nodes()
+    order = np.argsort(x)
+    same = np.nonzero(np.diff(x[order]) <= 1e-9)[0]
+    if same.size:
+        a, b = nodes[order[same[0]]], nodes[order[same[0] + 1]]
+        raise InputError(f"nodes {a} and {b} share the position {x[order[same[0]]]!r} m: a shape needs one node per position",
+                         file=frf.source, field="dataset 15/2411")
+
+
+def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, predicted_hz=None,
+                   rule: StabilityRule | None = None, progress: bool = False) -> ModalIdentification:
+    """The bending modes of ``frf`` (see the module docstring); ``progress``: sdypy-EMA's tqdm bar on stderr.
+
+    ``predicted_hz``: predicted natural frequencies (Hz) that seed the selection, or ``None``.
+    Raises :class:`InputError` when no stable pole is a mode.
+    """
+    rule = rule or StabilityRule()
+    _check_positions(frf)
+    band = _band(frf, band_hz)
+    predicted = tuple(float(p) for p in (predicted_hz or ()))
+    rows, freq = frf.rows(), np.asarray(frf.frequencies_hz, dtype=float)
+    chart = lscf_chart(rows, freq, band_hz=band, rule=rule, progress=progress)
+    kept, left_out = _screen(stable_chains(chart, rule), band, rule, predicted)
+    idx = _band_indices(freq, band)
+    while True:
+        if not kept:
+            raise InputError("no stable pole in the band is a bending mode"
+                             + (" (left out: " + "; ".join(f"{p.frequency_hz:.5g} Hz {p.reason}" for p in left_out) + ")" if left_out else ""),
+                             file=frf.source)
+        constants = fit_constants(np.array([c.pole() for c in kept]), rows, freq, idx, covariance=True)
+        modes, dropped = [], []
+        for r, chain in enumerate(kept):
+            mode, real_mac = _mode(frf, chain, constants, r, predicted)
+            reason = _shape_reason(mode, real_mac, rule)
+            (dropped if reason else modes).append((chain, reason) if reason else mode)
+        if not dropped:
+            break
+        for chain, (code, detail) in dropped:
+            left_out.append(LeftOutPole(chain.frequency_hz, chain.damping_ratio, len(chain.orders), code, detail))
+        kept = [c for c in kept if all(c is not d for d, _ in dropped)]
+    labels = tuple(f"{r}/{q}" for r in frf.response_nodes for q in frf.reference_nodes)
+    return ModalIdentification(
+        modes=tuple(modes), left_out=tuple(sorted(left_out, key=lambda p: p.frequency_hz)), rule=rule, band_hz=band,
+        chart=chart, frequencies_hz=freq, measured=rows, synthesised=constants.synthesised, row_labels=labels,
+        predicted_hz=predicted, notes=frf.notes,
+    )
