@@ -136,7 +136,9 @@ def uff_bytes(datasets: Sequence[dict]) -> bytes:
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "frf.uff"
-        pyuff.UFF(os.fspath(path)).write_sets(list(datasets), mode="overwrite")
+        path.touch()
+        # mode "add" into an empty file: pyuff 2.5's "overwrite" truncates the header of a binary 58 written first
+        pyuff.UFF(os.fspath(path)).write_sets(list(datasets), mode="add")
         return path.read_bytes()
 
 

@@ -188,13 +188,20 @@ def _rank_one(R: np.ndarray) -> np.ndarray:
     return u[:, 0] * s[0]
 
 
-def _amplitude_std(frf: FRFSet, constants: ModalConstants, r: int, c: complex) -> np.ndarray:
+def _amplitude_std(frf: FRFSet, constants: ModalConstants, r: int, c: complex, shape: np.ndarray) -> np.ndarray:
+    """First-order std of the normalised real shape: u_j = Re(A_j e^-i phi) / Re(A_k e^-i phi), k the peak station.
+
+    The FRF rows are independent, so var(u_j) = (var_j + u_j^2 var_k) / s^2 (and 0 at k itself).
+    """
     n_shape = len(frf.shape_nodes()[0])
     if constants.residue_covariance is None or min(len(frf.response_nodes), len(frf.reference_nodes)) != 1:
         return np.full(n_shape, np.nan)
     d = np.array([np.cos(np.angle(c)), np.sin(np.angle(c))])
-    cov = constants.residue_covariance[:, r]  # rows are the roving nodes here
-    return np.sqrt(np.einsum("a,jab,b->j", d, cov, d)) / abs(c)
+    var = np.einsum("a,jab,b->j", d, constants.residue_covariance[:, r], d)  # rows are the roving nodes here
+    k = int(np.argmax(np.abs(shape)))
+    out = (var + shape**2 * var[k]) / abs(c) ** 2
+    out[k] = 0.0
+    return np.sqrt(out)
 
 
 def _mcf(shape: np.ndarray) -> float:
@@ -212,7 +219,7 @@ def _mode(frf: FRFSet, chain: PoleChain, constants: ModalConstants, r: int, pred
     mode = IdentifiedMode(
         frequency_hz=chain.frequency_hz, std_hz=chain.std_hz, damping_ratio=chain.damping_ratio,
         damping_std=float(np.std(chain.damping_ratios, ddof=1)), orders=chain.orders, nodes=tuple(nodes),
-        positions_m=np.asarray(positions, dtype=float), shape=u, amplitude_std=_amplitude_std(frf, constants, r, c),
+        positions_m=np.asarray(positions, dtype=float), shape=u, amplitude_std=_amplitude_std(frf, constants, r, c, u),
         complexity=_mcf(shape_c), predicted_hz=float(near),
     )
     return mode, real_mac

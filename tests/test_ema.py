@@ -1,0 +1,188 @@
+"""Automatic EMA (rotor_id.modal.ema) on synthetic FRFs written as UFF 58 with pyuff.
+
+Truth: an exact free-free Euler-Bernoulli beam (closed-form shapes,
+rotor_id.synthetic_frf; no FE model and no code of the identification),
+mass-normalised for a 10 kg beam of 1 m, plus its two rigid-body modes,
+13 equally spaced stations, hammer at station 1 (x = 0), accelerance on a
+2 Hz grid. Noise: complex Gaussian, 0.5 % of each FRF's RMS magnitude.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_id.errors import InputError
+from rotor_id.io.uff import read_uff
+from rotor_id.modal.ema import StabilityRule, identify_modes
+from rotor_id.synthetic_frf import free_free_beam_shapes, grid_datasets, modal_superposition_accelerance, uff_bytes
+
+MASS_KG = 10.0
+LENGTH_M = 1.0
+F1_HZ = 250.0
+NOISE = 0.005
+N_STATIONS = 13
+
+
+def _mac(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a @ b) ** 2 / ((a @ a) * (b @ b)))
+
+
+def beam_truth(n_modes: int = 4, x: np.ndarray | None = None):
+    """Stations, true frequencies (Hz) and mass-normalised shapes (n_stations, n_modes) of the beam."""
+    x = np.linspace(0.0, LENGTH_M, N_STATIONS) if x is None else x
+    phi, beta_l = free_free_beam_shapes(x, length_m=LENGTH_M, n_modes=n_modes)
+    # the closed-form shape is 2 at a free end and has mean square 1 over the length: mass-normalise
+    return x, F1_HZ * (beta_l / beta_l[0]) ** 2, 2.0 * phi / np.sqrt(MASS_KG)
+
+
+def rigid_shapes(x: np.ndarray) -> np.ndarray:
+    """Mass-normalised rigid translation and rotation of the uniform beam, (n, 2)."""
+    inertia = MASS_KG * LENGTH_M**2 / 12.0
+    return np.column_stack([np.full(x.size, 1.0 / np.sqrt(MASS_KG)), (x - LENGTH_M / 2) / np.sqrt(inertia)])
+
+
+def write_case(path: Path, *, natural_hz, damping, shapes, x, binary: bool, noise: float = NOISE, seed: int = 1,
+               f_max_hz: float = 2600.0, extra=None, reference: int = 0) -> np.ndarray:
+    """Write the accelerance of the modal model to ``path`` (UFF 58/58b); returns H (n_f, n_st, 1)."""
+    freq = np.arange(0.0, f_max_hz, 2.0)
+    rig = rigid_shapes(x)
+    H = modal_superposition_accelerance(
+        freq, natural_hz=natural_hz, damping_ratios=damping, response_shapes=shapes,
+        reference_shapes=shapes[reference:reference + 1], rigid_response=rig, rigid_reference=rig[reference:reference + 1],
+        noise=noise, seed=seed)
+    if extra is not None:
+        H = H + extra(freq)
+    nodes = list(range(1, x.size + 1))
+    sets = grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[reference + 1], binary=binary,
+                         positions_m=dict(zip(nodes, x)))
+    path.write_bytes(uff_bytes(sets))
+    return H
+
+
+@pytest.mark.parametrize("binary", [False, True], ids=["ascii-58", "binary-58b"])
+def test_four_beam_modes_recovered(tmp_path, binary):
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    write_case(tmp_path / "beam.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=binary)
+    ident = identify_modes(read_uff(tmp_path / "beam.uff"))
+    assert len(ident.modes) == 4 and ident.left_out == ()
+    for k, m in enumerate(ident.modes):
+        assert abs(m.frequency_hz / f_true[k] - 1) < 1e-3
+        assert _mac(m.shape, phi[:, k]) >= 0.99
+        assert abs(m.damping_ratio / zeta[k] - 1) < 0.10
+        assert np.max(np.abs(m.shape)) == pytest.approx(1.0) and m.shape[np.argmax(np.abs(m.shape))] > 0
+        peak = int(np.argmax(np.abs(m.shape)))
+        assert m.std_hz > 0 and m.amplitude_std[peak] == 0.0  # the normalising station is 1 by definition
+        assert np.all(np.delete(m.amplitude_std, peak) > 0)
+        assert len(m.orders) >= StabilityRule().min_orders
+    np.testing.assert_allclose(ident.modes[0].positions_m, x, atol=1e-6)
+
+
+def test_two_close_modes(tmp_path):
+    """Modes 2 % apart (damping 0.5 %: half-power bands of 6 Hz, 12 Hz apart) with different shapes."""
+    x, _, phi = beam_truth(3)
+    f_true = np.array([600.0, 612.0, 1400.0])
+    zeta = np.array([0.005, 0.005, 0.008])
+    write_case(tmp_path / "close.uff", natural_hz=f_true, damping=zeta, shapes=phi[:, [0, 1, 2]], x=x, binary=True,
+               f_max_hz=2000.0)
+    ident = identify_modes(read_uff(tmp_path / "close.uff"))
+    assert [round(m.frequency_hz) for m in ident.modes] == [600, 612, 1400]
+    for k, m in enumerate(ident.modes):
+        assert abs(m.frequency_hz / f_true[k] - 1) < 1e-3
+        assert _mac(m.shape, phi[:, k]) >= 0.99
+        assert abs(m.damping_ratio / zeta[k] - 1) < 0.10
+
+
+def _spurious(freq: np.ndarray, *, node_index: int = 6, f_hz: float = 1000.0) -> np.ndarray:
+    """A narrow resonance (a sensor-mount or fixture resonance) in the FRF of one response node only."""
+    w, ws = 2 * np.pi * freq, 2 * np.pi * f_hz
+    out = np.zeros((freq.size, N_STATIONS, 1), dtype=complex)
+    out[:, node_index, 0] = 0.02 * -(w**2) / (ws**2 - w**2 + 2j * 0.003 * ws * w)
+    return out
+
+
+def test_spurious_peak_left_out_as_localised(tmp_path):
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    write_case(tmp_path / "spur.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=True, extra=_spurious)
+    ident = identify_modes(read_uff(tmp_path / "spur.uff"))
+    np.testing.assert_allclose([m.frequency_hz for m in ident.modes], f_true, rtol=1e-3)
+    reasons = {round(p.frequency_hz): p.reason for p in ident.left_out}
+    assert reasons == {1000: "localised"}
+    assert "node 7" in ident.left_out[0].detail
+
+
+def test_spurious_peak_left_out_by_the_predictions(tmp_path):
+    """Predictions 5 % off the truth (a model before updating) seed the selection."""
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    write_case(tmp_path / "spur.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=True, extra=_spurious)
+    ident = identify_modes(read_uff(tmp_path / "spur.uff"), predicted_hz=list(1.05 * f_true))
+    assert len(ident.modes) == 4
+    (spur,) = ident.left_out
+    assert spur.reason == "not near any predicted mode" and abs(spur.frequency_hz - 1000.0) < 1.0
+    np.testing.assert_allclose([m.predicted_hz for m in ident.modes], 1.05 * f_true)
+
+
+def test_band_and_high_damping(tmp_path):
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.08, 0.006])  # mode 3 damped at 8 %: above the 5 % limit
+    write_case(tmp_path / "b.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=True, noise=0.001)
+    ident = identify_modes(read_uff(tmp_path / "b.uff"), band_hz=(100.0, 2000.0))
+    np.testing.assert_allclose([m.frequency_hz for m in ident.modes], f_true[:2], rtol=1e-3)
+    assert ident.band_hz == (100.0, 2000.0)
+    assert [p.reason for p in ident.left_out if abs(p.frequency_hz / f_true[2] - 1) < 0.02] == ["high damping"]
+    with pytest.raises(InputError, match="band"):
+        identify_modes(read_uff(tmp_path / "b.uff"), band_hz=(3000.0, 4000.0))
+
+
+def test_roving_hammer_gives_the_shape_over_the_references(tmp_path):
+    """One accelerometer at station 1, the hammer roving: the shape lies along the references."""
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    freq = np.arange(0.0, 2600.0, 2.0)
+    rig = rigid_shapes(x)
+    H = modal_superposition_accelerance(freq, natural_hz=f_true, damping_ratios=zeta, response_shapes=phi[:1],
+                                        reference_shapes=phi, rigid_response=rig[:1], rigid_reference=rig,
+                                        noise=NOISE, seed=3)
+    nodes = list(range(1, N_STATIONS + 1))
+    (tmp_path / "rh.uff").write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=[1], reference_nodes=nodes,
+                                                              binary=True, positions_m=dict(zip(nodes, x)))))
+    frf = read_uff(tmp_path / "rh.uff")
+    assert frf.shape_axis() == "reference"
+    ident = identify_modes(frf)
+    for k, m in enumerate(ident.modes):
+        assert abs(m.frequency_hz / f_true[k] - 1) < 1e-3 and _mac(m.shape, phi[:, k]) >= 0.99
+        assert m.nodes == tuple(nodes)
+
+
+def test_amplitude_std_against_the_scatter_over_noise_seeds(tmp_path):
+    """The stated LSFD estimate of amplitude_std against the scatter of the shapes over 12 noise draws.
+
+    The stations stop short of the far end (0 to 0.96 m), so that the end
+    x = 0 is the one largest amplitude of every mode: the normalising station
+    is the same in every draw. Tolerance: the mean ratio (estimated /
+    observed) over stations and modes within 0.6 to 1.6; with 12 draws a
+    sample std alone scatters by about 20 %; the estimate leaves out the
+    poles' own scatter (ratio printed).
+    """
+    x, f_true, phi = beam_truth(x=np.linspace(0.0, 0.96 * LENGTH_M, N_STATIONS))
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    shapes, stds = [], []
+    for seed in range(12):
+        write_case(tmp_path / "s.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=True, seed=100 + seed,
+                   noise=0.02)
+        ident = identify_modes(read_uff(tmp_path / "s.uff"))
+        assert len(ident.modes) == 4
+        shapes.append([m.shape for m in ident.modes])
+        stds.append([m.amplitude_std for m in ident.modes])
+    shapes, stds = np.array(shapes), np.array(stds)
+    observed = shapes.std(axis=0, ddof=1)
+    estimated = stds.mean(axis=0)
+    keep = observed > 1e-6  # the normalising station is exactly 1 in every draw
+    ratio = float(np.mean(estimated[keep] / observed[keep]))
+    print(f"amplitude_std: mean(estimated / observed scatter) = {ratio:.3f}")
+    assert 0.6 < ratio < 1.6
