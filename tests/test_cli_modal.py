@@ -143,3 +143,19 @@ def test_positions_off_the_shaft_and_output_over_input(case):
     assert code == 3 and "off the shaft" in err and not (tmp / "m.csv").exists()
     code, _, err = run("modal", frf, "--out", frf)
     assert code == 3 and "overwrite the input" in err
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_progress_bar_only_on_a_terminal_and_never_with_quiet(case, quiet):
+    tmp, frf, _, _, _ = case
+    err = _Terminal()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        code = main(["modal", str(frf), "--out", str(tmp / "m.csv")] + (["--quiet"] if quiet else []))
+    assert code == 0
+    bar = "30/30" in err.getvalue()  # tqdm's count of the LSCF model orders
+    assert bar is not quiet

@@ -17,8 +17,8 @@ Steps (:func:`identify_modes`):
    (:mod:`.ema_shapes`), refitted after any shape-based exclusion.
 
 Each :class:`IdentifiedMode` carries ``frequency_hz`` and ``damping_ratio``
-(medians over its stable chain), ``std_hz`` (the sample standard deviation of
-the chain's frequencies over the stable orders), the real-normalised shape at
+(medians over its stable chain), ``std_hz`` (the robust scatter, 1.4826 x the
+median absolute deviation, of the chain's frequencies over the stable orders), the real-normalised shape at
 the roving nodes and, where estimable, its ``amplitude_std``.
 """
 
@@ -218,7 +218,7 @@ def _mode(frf: FRFSet, chain: PoleChain, constants: ModalConstants, r: int, pred
     near = min(predicted, key=lambda p: abs(p - chain.frequency_hz)) if predicted else float("nan")
     mode = IdentifiedMode(
         frequency_hz=chain.frequency_hz, std_hz=chain.std_hz, damping_ratio=chain.damping_ratio,
-        damping_std=float(np.std(chain.damping_ratios, ddof=1)), orders=chain.orders, nodes=tuple(nodes),
+        damping_std=chain.damping_std, orders=chain.orders, nodes=tuple(nodes),
         positions_m=np.asarray(positions, dtype=float), shape=u, amplitude_std=_amplitude_std(frf, constants, r, c, u),
         complexity=_mcf(shape_c), predicted_hz=float(near),
     )

@@ -12,8 +12,10 @@ frequency and, for that nearest pole, within ``damping_rtol`` (default 10 %,
 relative) in damping ratio. A *stable chain* is a run of poles linked that
 way over consecutive orders; a chain over at least ``min_orders`` (default 6)
 consecutive orders is a candidate mode. Its frequency and damping are the
-medians over the chain; its ``std_hz`` the sample standard deviation of the
-chain's frequencies (the scatter over the stable orders).
+medians over the chain; its ``std_hz`` the scatter of the chain's
+frequencies over the stable orders, as 1.4826 x their median absolute
+deviation (:func:`robust_std`: the sample standard deviation is dominated by
+the chain's first, not yet converged, orders).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StabilityRule", "StabilityChart", "PoleChain", "lscf_chart", "stable_chains"]
+__all__ = ["StabilityRule", "StabilityChart", "PoleChain", "lscf_chart", "stable_chains", "robust_std"]
 
 
 @dataclass(frozen=True)
@@ -95,15 +97,33 @@ class PoleChain:
 
     @property
     def std_hz(self) -> float:
-        """Sample standard deviation over the chain's orders, Hz (NaN for one order)."""
-        f = np.asarray(self.frequencies_hz)
-        return float(np.std(f, ddof=1)) if f.size > 1 else float("nan")
+        """Robust scatter of the frequency over the chain's orders, Hz: see :func:`robust_std`."""
+        return robust_std(self.frequencies_hz)
+
+    @property
+    def damping_std(self) -> float:
+        """Robust scatter of the damping ratio over the chain's orders: see :func:`robust_std`."""
+        return robust_std(self.damping_ratios)
 
     def pole(self) -> complex:
         """The chain's pole, lambda = -zeta omega + i omega sqrt(1 - zeta^2), rad/s."""
         w = 2.0 * np.pi * self.frequency_hz
         z = self.damping_ratio
         return complex(-z * w, w * np.sqrt(1.0 - z * z))
+
+
+def robust_std(values) -> float:
+    """1.4826 x the median absolute deviation (the standard deviation for normal scatter); NaN below 3 values.
+
+    Robust to the chain's first orders, where a pole has not yet converged.
+
+    >>> round(robust_std([10.0, 10.1, 9.9, 10.0, 15.0]), 4)
+    0.1483
+    """
+    v = np.asarray(values, dtype=float)
+    if v.size < 3:
+        return float("nan")
+    return float(1.4826 * np.median(np.abs(v - np.median(v))))
 
 
 def lscf_chart(rows: np.ndarray, frequencies_hz: np.ndarray, *, band_hz: tuple[float, float], rule: StabilityRule,
