@@ -159,3 +159,44 @@ def test_progress_bar_only_on_a_terminal_and_never_with_quiet(case, quiet):
     assert code == 0
     bar = "30/30" in err.getvalue()  # tqdm's count of the LSCF model orders
     assert bar is not quiet
+
+
+def test_model_needs_rotor(case):
+    tmp, frf, _, _, _ = case
+    code, _, err = run("modal", frf, "--model", "shaft", "--out", tmp / "m.csv")
+    assert code == 3 and "--model needs --rotor" in err and not (tmp / "m.csv").exists()
+
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_bundled_rotor_seeded_by_its_branched_model(tmp_path):
+    """225IIP: truth = a branched model meshed 4x finer at Kc = 2e10 N/m (the seeding model uses its default
+    5.1e10 at the default mesh); its modes 3 and 4 lie 2 % apart. Noise 0.5 %, damping 1 %."""
+    from rotor_id.modal import solve_modes
+    from rotor_id.models import build_model
+
+    rotor_path = ROOT / "measurements" / "rotors" / "225IIP.toml"
+    rotor = load_rotor(rotor_path)
+    truth_model = build_model(rotor, "branched", element_length_m=rotor.shaft_length_m / 200)
+    modes = solve_modes(truth_model, [2e10], n_modes=6)
+    x = np.linspace(0.0, rotor.shaft_length_m, 13)
+    phi = modes.deflection_at(x)
+    keep = modes.frequencies_hz < 3900.0
+    freq = np.arange(0.0, 4000.0, 2.0)
+    H = modal_superposition_accelerance(freq, natural_hz=modes.frequencies_hz[keep], damping_ratios=[0.01] * keep.sum(),
+                                        response_shapes=phi[:, keep], reference_shapes=phi[:1, keep], noise=0.005, seed=2)
+    nodes = list(range(1, 14))
+    frf = tmp_path / "r225.uff"
+    frf.write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1], binary=True,
+                                            positions_m=dict(zip(nodes, x)))))
+    code, out, err = run("modal", frf, "--rotor", rotor_path, "--out", tmp_path / "m.csv",
+                         "--shapes-out", tmp_path / "s.csv", "--json")
+    assert code == 0, err
+    assert json.loads(out)["options"]["model"] == "branched"
+    measured = load_modes(tmp_path / "m.csv")["225IIP"]
+    np.testing.assert_allclose(measured.frequencies_hz, modes.frequencies_hz[keep], rtol=1e-3)
+    shapes = load_shapes(tmp_path / "s.csv", rotors=rotor, rotor="225IIP")["225IIP"]
+    for k in range(int(keep.sum())):
+        a = shapes.for_mode(k + 1)[1]
+        assert (a @ phi[:, k]) ** 2 / ((a @ a) * (phi[:, k] @ phi[:, k])) >= 0.99

@@ -186,3 +186,52 @@ def test_amplitude_std_against_the_scatter_over_noise_seeds(tmp_path):
     ratio = float(np.mean(estimated[keep] / observed[keep]))
     print(f"amplitude_std: mean(estimated / observed scatter) = {ratio:.3f}")
     assert 0.6 < ratio < 1.6
+
+
+def test_complex_pole_left_out_as_not_a_normal_mode(tmp_path):
+    """An extra pole at 1000 Hz whose residue phase turns through 180 degrees along the beam: no normal mode."""
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+
+    def complex_pole(freq):
+        w, ws = 2 * np.pi * freq[:, None], 2 * np.pi * 1000.0
+        residues = 0.05 * np.exp(1j * np.linspace(0.0, np.pi, N_STATIONS))[None, :]
+        return (-(w**2) * residues / (ws**2 - w**2 + 2j * 0.004 * ws * w))[:, :, None]
+
+    write_case(tmp_path / "c.uff", natural_hz=f_true, damping=zeta, shapes=phi, x=x, binary=True, extra=complex_pole)
+    ident = identify_modes(read_uff(tmp_path / "c.uff"))
+    np.testing.assert_allclose([m.frequency_hz for m in ident.modes], f_true, rtol=1e-3)
+    assert [(round(p.frequency_hz), p.reason) for p in ident.left_out] == [(1000, "not a normal mode")]
+
+
+def test_two_references_shape_from_the_residue_matrix(tmp_path):
+    """13 responses x 2 references (x = 0 and x = 0.25 m): the shape is the residue matrix's rank-1 part;
+    amplitude_std is not estimated for a grid (NaN)."""
+    x, f_true, phi = beam_truth()
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    freq = np.arange(0.0, 2600.0, 2.0)
+    rig = rigid_shapes(x)
+    refs = [0, 3]
+    H = modal_superposition_accelerance(freq, natural_hz=f_true, damping_ratios=zeta, response_shapes=phi,
+                                        reference_shapes=phi[refs], rigid_response=rig, rigid_reference=rig[refs],
+                                        noise=NOISE, seed=5)
+    nodes = list(range(1, N_STATIONS + 1))
+    (tmp_path / "g.uff").write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1, 4],
+                                                             binary=True, positions_m=dict(zip(nodes, x)))))
+    ident = identify_modes(read_uff(tmp_path / "g.uff"))
+    assert len(ident.modes) == 4
+    for k, m in enumerate(ident.modes):
+        assert abs(m.frequency_hz / f_true[k] - 1) < 1e-3 and _mac(m.shape, phi[:, k]) >= 0.99
+        assert np.all(np.isnan(m.amplitude_std))
+
+
+def test_predictions_25_percent_low_still_pair_every_mode(tmp_path):
+    """An FE model before updating may be far off (the paper's rotors: 10 to 30 %): predictions at 0.75 x
+    the truth (five of them, the fifth above the band) pair one to one with the four measured modes."""
+    x, f_true, phi = beam_truth(5)
+    zeta = np.array([0.010, 0.008, 0.012, 0.006])
+    write_case(tmp_path / "p.uff", natural_hz=f_true[:4], damping=zeta, shapes=phi[:, :4], x=x, binary=True)
+    ident = identify_modes(read_uff(tmp_path / "p.uff"), predicted_hz=list(0.75 * f_true))
+    assert ident.left_out == ()
+    np.testing.assert_allclose([m.frequency_hz for m in ident.modes], f_true[:4], rtol=1e-3)
+    np.testing.assert_allclose([m.predicted_hz for m in ident.modes], 0.75 * f_true[:4])

@@ -9,6 +9,8 @@ from pathlib import Path
 from ..errors import InputError
 from ._common import EXIT_OK, MODEL_CHOICES, dumps, read_input, rotor_from, with_provenance
 
+#: The core model whose frequencies seed the selection when --rotor is given without --model.
+DEFAULT_SEED_MODEL = "branched"
 HELP = "identify the bending modes of impact-test FRFs (UFF) and write the measured-modes (and shapes) CSV"
 
 
@@ -26,8 +28,8 @@ def node_position(text: str) -> tuple[int, float]:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("frf", metavar="FRF.uff", help="Universal File with dataset 58/58b FRFs (shared/formats.md section 5)")
     p.add_argument("--rotor", metavar="ROTOR.toml", help="rotor geometry: its FE model's frequencies seed the selection")
-    p.add_argument("--model", choices=MODEL_CHOICES, default="branched",
-                   help="core model of the predicted frequencies (with --rotor; default branched)")
+    p.add_argument("--model", choices=MODEL_CHOICES,
+                   help="core model of the predicted frequencies, at its default parameter (with --rotor; default branched)")
     p.add_argument("--positions", type=node_position, nargs="+", metavar="NODE=X",
                    help="axial node positions, m (win over the file's datasets 15/2411)")
     p.add_argument("--direction", choices=("y", "z"), help="bending direction (default: the transverse one most records use)")
@@ -68,13 +70,16 @@ def _outputs(ident, rotor_name: str | None, with_shapes: bool) -> dict[str, byte
 def run(args: argparse.Namespace) -> int:
     from ..io.atomic import write_file, write_into_folder
     from ..io.uff import read_uff
-    from ..modal.ema import identify_modes, predicted_frequencies_hz
+    from ..modal.ema import StabilityRule, identify_modes, predicted_frequencies_hz
     from ..report.modal import format_modal_text
 
     frf_in = read_input(args.frf)
     inputs = {"frf": frf_in.provenance()}
     paths = [frf_in.path]
     rotor = None
+    if args.model is not None and args.rotor is None:
+        raise InputError("--model needs --rotor (the model predicts that rotor's frequencies)", field="--model")
+    model_name = args.model or DEFAULT_SEED_MODEL
     if args.rotor is not None:
         rotor_in = read_input(args.rotor)
         rotor = rotor_from(rotor_in)
@@ -91,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     predicted = None
     if rotor is not None:
         top = band[1] if band else float(frf.frequencies_hz[-1])
-        predicted = predicted_frequencies_hz(rotor, args.model, up_to_hz=top)
+        predicted = predicted_frequencies_hz(rotor, model_name, up_to_hz=top * StabilityRule().predicted_ratio)
     progress = sys.stderr.isatty() and not args.quiet
     ident = identify_modes(frf, band_hz=band, predicted_hz=predicted, progress=progress)
 
@@ -109,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         write_into_folder(figures, args.figures, protect=paths)
 
     if args.json:
-        options = {"model": args.model if rotor is not None else None, "band_hz": band, "direction": frf.direction,
+        options = {"model": model_name if rotor is not None else None, "band_hz": band, "direction": frf.direction,
                    "positions": positions and {str(k): v for k, v in positions.items()}, "out": args.out,
                    "shapes_out": args.shapes_out, "figures": args.figures}
         print(dumps(with_provenance({**ident.to_dict(), "kind": frf.kind, "source_kinds": list(frf.source_kinds)}, inputs, options)))

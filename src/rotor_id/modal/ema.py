@@ -46,7 +46,7 @@ class IdentifiedMode:
     (max |.| = 1, largest positive); ``amplitude_std``: its standard
     uncertainty in that scale (NaN where not estimable); ``complexity``: the
     modal complexity factor of the complex shape (0 real, 1 fully complex);
-    ``predicted_hz``: the nearest predicted frequency (NaN without predictions).
+    ``predicted_hz``: the predicted frequency it is paired with (NaN without predictions).
     """
 
     frequency_hz: float
@@ -147,32 +147,75 @@ def _band(frf: FRFSet, band_hz: tuple[float, float] | None) -> tuple[float, floa
     return max(lo, lo_axis), min(hi, hi_axis)
 
 
-def _screen(chains: list[PoleChain], band: tuple[float, float], rule: StabilityRule,
-            predicted: tuple[float, ...]) -> tuple[list[PoleChain], list[LeftOutPole]]:
-    """Steps 2 up to the shape checks: band, damping, duplicates, predictions."""
+def _screen(chains: list[PoleChain], band: tuple[float, float], rule: StabilityRule) -> tuple[list[PoleChain], list[LeftOutPole]]:
+    """Step 2 up to the predictions: band, damping, duplicates."""
     kept: list[PoleChain] = []
     out: list[LeftOutPole] = []
-
-    def leave(c: PoleChain, reason: str, detail: str) -> None:
-        out.append(LeftOutPole(c.frequency_hz, c.damping_ratio, len(c.orders), reason, detail))
-
     for c in sorted(chains, key=lambda c: -len(c.orders)):  # longest chains claim a frequency first
         f = c.frequency_hz
         if not band[0] <= f <= band[1]:
-            leave(c, "outside band", f"{f:.6g} Hz lies outside the band {band[0]:g} to {band[1]:g} Hz")
+            out.append(_left_out(c, "outside band", f"{f:.6g} Hz lies outside the band {band[0]:g} to {band[1]:g} Hz"))
         elif c.damping_ratio > rule.max_damping_ratio:
-            leave(c, "high damping", f"damping ratio {c.damping_ratio:.3g} above {rule.max_damping_ratio:g}")
+            out.append(_left_out(c, "high damping", f"damping ratio {c.damping_ratio:.3g} above {rule.max_damping_ratio:g}"))
         elif any(abs(k.frequency_hz - f) <= rule.duplicate_rtol * f for k in kept):
             other = min(kept, key=lambda k: abs(k.frequency_hz - f))
-            leave(c, "duplicate", f"within {100 * rule.duplicate_rtol:g} % of the longer chain at {other.frequency_hz:.6g} Hz")
-        elif predicted and min(abs(p - f) / p for p in predicted) > rule.predicted_rtol:
-            near = min(predicted, key=lambda p: abs(p - f))
-            leave(c, "not near any predicted mode",
-                  f"nearest predicted mode {near:.6g} Hz is {100 * abs(near - f) / near:.3g} % away "
-                  f"(more than {100 * rule.predicted_rtol:g} %)")
+            out.append(_left_out(c, "duplicate",
+                                 f"within {100 * rule.duplicate_rtol:g} % of the longer chain at {other.frequency_hz:.6g} Hz"))
         else:
             kept.append(c)
     return sorted(kept, key=lambda c: c.frequency_hz), out
+
+
+def _left_out(c: PoleChain, reason: str, detail: str) -> LeftOutPole:
+    return LeftOutPole(c.frequency_hz, c.damping_ratio, len(c.orders), reason, detail)
+
+
+_PAIRING_ITERATIONS = 5
+
+
+def _match_predictions(kept: list[PoleChain], predicted: tuple[float, ...], rule: StabilityRule
+                       ) -> tuple[list[PoleChain], list[float], list[LeftOutPole]]:
+    """Pair candidates and predicted modes one to one; unpaired candidates are left out.
+
+    Pairs are allowed within the factor ``rule.predicted_ratio``; among them the
+    pairing of least total |log(f / (b f_predicted))| is taken, with b the median
+    ratio of the previous pairing (b = 1 first; repeated until the pairing
+    stays), so that a model off by a common factor does not shift the pairs.
+    Returns the kept, their predicted frequencies and the left out.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    if not predicted or not kept:
+        return kept, [float("nan")] * len(kept), []
+    f = np.array([c.frequency_hz for c in kept])
+    p = np.array(predicted)
+    log_ratio = np.log(f[:, None] / p[None, :])
+    cost = np.abs(log_ratio)
+    gate = np.log(rule.predicted_ratio)
+    pair: dict[int, int] = {}
+    bias = 0.0  # a model before updating is off by a common factor: pair on the predictions times exp(bias)
+    for _ in range(_PAIRING_ITERATIONS):
+        rows, cols = linear_sum_assignment(np.where(cost <= gate, np.abs(log_ratio - bias), 1e6))
+        new = {int(r): int(c) for r, c in zip(rows, cols) if cost[r, c] <= gate}
+        if new == pair:
+            break
+        pair = new
+        bias = float(np.median([log_ratio[r, c] for r, c in pair.items()])) if pair else 0.0
+    out_kept, out_pred, out = [], [], []
+    for i, c in enumerate(kept):
+        if i in pair:
+            out_kept.append(c)
+            out_pred.append(float(p[pair[i]]))
+            continue
+        j = int(np.argmin(cost[i]))
+        if cost[i, j] > gate:
+            detail = (f"the nearest predicted mode, {p[j]:.6g} Hz, is {100 * abs(f[i] / p[j] - 1):.3g} % away "
+                      f"(more than the factor {rule.predicted_ratio:g})")
+        else:
+            other = next(kept[k].frequency_hz for k, v in pair.items() if v == j)
+            detail = f"the predicted mode {p[j]:.6g} Hz is paired with the closer pole at {other:.6g} Hz"
+        out.append(_left_out(c, "not near any predicted mode", detail))
+    return out_kept, out_pred, out
 
 
 def _shape_matrix(frf: FRFSet, residues: np.ndarray, r: int) -> np.ndarray:
@@ -209,18 +252,17 @@ def _mcf(shape: np.ndarray) -> float:
     return float(1.0 - ((sxx - syy) ** 2 + 4 * sxy**2) / (sxx + syy) ** 2)
 
 
-def _mode(frf: FRFSet, chain: PoleChain, constants: ModalConstants, r: int, predicted: tuple[float, ...]) -> tuple[IdentifiedMode, float]:
+def _mode(frf: FRFSet, chain: PoleChain, constants: ModalConstants, r: int, predicted_hz: float) -> tuple[IdentifiedMode, float]:
     """The identified mode and the MAC of its complex shape with the real-normalised one."""
     nodes, positions = frf.shape_nodes()
     shape_c = _shape_matrix(frf, constants.residues, r)
     u, c = real_normalise(shape_c)
     real_mac = float(abs(np.vdot(u, shape_c)) ** 2 / ((u @ u) * np.vdot(shape_c, shape_c).real))
-    near = min(predicted, key=lambda p: abs(p - chain.frequency_hz)) if predicted else float("nan")
     mode = IdentifiedMode(
         frequency_hz=chain.frequency_hz, std_hz=chain.std_hz, damping_ratio=chain.damping_ratio,
         damping_std=chain.damping_std, orders=chain.orders, nodes=tuple(nodes),
         positions_m=np.asarray(positions, dtype=float), shape=u, amplitude_std=_amplitude_std(frf, constants, r, c, u),
-        complexity=_mcf(shape_c), predicted_hz=float(near),
+        complexity=_mcf(shape_c), predicted_hz=predicted_hz,
     )
     return mode, real_mac
 
@@ -265,7 +307,10 @@ def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, p
     predicted = tuple(float(p) for p in (predicted_hz or ()))
     rows, freq = frf.rows(), np.asarray(frf.frequencies_hz, dtype=float)
     chart = lscf_chart(rows, freq, band_hz=band, rule=rule, progress=progress)
-    kept, left_out = _screen(stable_chains(chart, rule), band, rule, predicted)
+    kept, left_out = _screen(stable_chains(chart, rule), band, rule)
+    kept, paired_hz, unpaired = _match_predictions(kept, predicted, rule)
+    left_out += unpaired
+    seeds = {id(c): f for c, f in zip(kept, paired_hz)}
     idx = _band_indices(freq, band)
     while True:
         if not kept:
@@ -275,7 +320,7 @@ def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, p
         constants = fit_constants(np.array([c.pole() for c in kept]), rows, freq, idx, covariance=True)
         modes, dropped = [], []
         for r, chain in enumerate(kept):
-            mode, real_mac = _mode(frf, chain, constants, r, predicted)
+            mode, real_mac = _mode(frf, chain, constants, r, seeds[id(chain)])
             reason = _shape_reason(mode, real_mac, rule)
             (dropped if reason else modes).append((chain, reason) if reason else mode)
         if not dropped:

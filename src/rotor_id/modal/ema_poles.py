@@ -35,8 +35,8 @@ class StabilityRule:
     ``frequency_rtol``, ``damping_rtol``, ``min_orders``: as the module says.
     ``max_damping_ratio``: a candidate above it is left out as highly damped.
     ``duplicate_rtol``: candidates closer in frequency are one pole (the longest chain kept).
-    ``predicted_rtol``: with predicted frequencies, a candidate farther than this
-    from every prediction is left out.
+    ``predicted_ratio``: with predicted frequencies, a candidate is paired only with a
+    predicted mode within this factor of its frequency (see :mod:`.ema`).
     ``localised_fraction``: a shape with more than this share of its squared
     amplitude at one station is left out as local (a sensor or fixture resonance).
     ``min_real_mac``: the MAC of the complex shape with its real-normalised one
@@ -49,7 +49,7 @@ class StabilityRule:
     max_order: int = 30
     max_damping_ratio: float = 0.05
     duplicate_rtol: float = 0.005
-    predicted_rtol: float = 0.25
+    predicted_ratio: float = 1.5
     localised_fraction: float = 0.9
     min_real_mac: float = 0.9
 
