@@ -235,3 +235,42 @@ def test_predictions_25_percent_low_still_pair_every_mode(tmp_path):
     assert ident.left_out == ()
     np.testing.assert_allclose([m.frequency_hz for m in ident.modes], f_true[:4], rtol=1e-3)
     np.testing.assert_allclose([m.predicted_hz for m in ident.modes], 0.75 * f_true[:4])
+
+
+def _chart(freqs: list[list[float]], damps: list[list[float]]):
+    from rotor_id.modal.ema_poles import StabilityChart
+
+    f = tuple(np.array(v) for v in freqs)
+    z = tuple(np.array(v) for v in damps)
+    return StabilityChart(tuple(range(1, len(f) + 1)), f, z, tuple(np.zeros(v.size, bool) for v in f))
+
+
+def test_stability_rule_as_stated():
+    """0.5 % in frequency and 10 % in damping between consecutive orders; at least 6 orders."""
+    from rotor_id.modal.ema_poles import stable_chains
+
+    rule = StabilityRule()
+    # pole A drifts 0.4 % per order (stable), then jumps 0.6 % at order 8: orders 1-7 are one chain, 8-10 too short
+    fa = [500.0 * 1.004**k for k in range(7)] + [500.0 * 1.004**6 * 1.006 * 1.001**k for k in range(3)]
+    # pole B: frequency steady, damping steps of 8 % (stable) but one of 15 % at order 5: chains 1-4 and 5-10
+    zb = [0.01 * 1.08**k for k in range(4)] + [0.01 * 1.08**3 * 1.15 * 1.02**k for k in range(6)]
+    chart = _chart([[a, 900.0] for a in fa], [[0.01, b] for b in zb])
+    chains = stable_chains(chart, rule)
+    assert [(round(c.frequency_hz), c.orders) for c in chains] == [(506, (1, 2, 3, 4, 5, 6, 7)), (900, (5, 6, 7, 8, 9, 10))]
+    f = np.array(chains[0].frequencies_hz)
+    assert chains[0].frequency_hz == np.median(f)
+    assert chains[0].std_hz == pytest.approx(1.4826 * np.median(np.abs(f - np.median(f))))
+
+
+def test_screening_reasons_band_damping_duplicate():
+    from rotor_id.modal.ema import _screen
+    from rotor_id.modal.ema_poles import PoleChain
+
+    def chain(f, z, n):
+        return PoleChain(tuple(range(1, n + 1)), (f,) * n, (z,) * n)
+
+    kept, out = _screen([chain(500.0, 0.01, 20), chain(501.0, 0.01, 8), chain(800.0, 0.07, 20), chain(3000.0, 0.01, 20)],
+                        (10.0, 2000.0), StabilityRule())
+    assert [c.frequency_hz for c in kept] == [500.0]
+    assert sorted((p.frequency_hz, p.reason) for p in out) == [(501.0, "duplicate"), (800.0, "high damping"),
+                                                                (3000.0, "outside band")]
