@@ -176,3 +176,17 @@ def test_measured_modes_validates_in_memory():
         MeasuredModes("R", (1,), [-10.0])
     with pytest.raises(InputError):
         MeasuredModes("R", (1, 2), [10.0])
+
+
+# ------------------------------------------------------------- damping_ratio
+def test_damping_ratio_column_is_read_and_carried(tmp_path):
+    path = _write(tmp_path, "rotor,mode,frequency_hz,std_hz,damping_ratio\nR,1,688,0.5,0.012\nR,2,1203,,\n")
+    modes = load_modes(path)["R"]
+    assert modes.damping_ratio[0] == 0.012 and math.isnan(modes.damping_ratio[1])
+    assert math.isnan(load_modes(_write(tmp_path, EXAMPLE, "plain.csv"))["225IIP"].damping_ratio[0])
+
+
+@pytest.mark.parametrize("cell", ["1.0", "-0.01", "abc", "nan"])
+def test_bad_damping_ratio_names_the_row(tmp_path, cell):
+    path = _write(tmp_path, f"mode,frequency_hz,damping_ratio\n1,688,0.01\n2,1203,{cell}\n")
+    _expect_error(path, "row 3", "damping_ratio", rotor="R")
