@@ -274,3 +274,15 @@ def test_screening_reasons_band_damping_duplicate():
     assert [c.frequency_hz for c in kept] == [500.0]
     assert sorted((p.frequency_hz, p.reason) for p in out) == [(501.0, "duplicate"), (800.0, "high damping"),
                                                                 (3000.0, "outside band")]
+
+
+def test_unequal_frequency_steps_refused(tmp_path):
+    x, f_true, phi = beam_truth()
+    freq = np.concatenate([np.arange(0.0, 1000.0, 2.0), np.arange(1000.0, 2600.0, 4.0)])
+    H = modal_superposition_accelerance(freq, natural_hz=f_true, damping_ratios=[0.01] * 4, response_shapes=phi,
+                                        reference_shapes=phi[:1])
+    nodes = list(range(1, N_STATIONS + 1))
+    (tmp_path / "u.uff").write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1],
+                                                             binary=True, positions_m=dict(zip(nodes, x)))))
+    with pytest.raises(InputError, match="not equally spaced"):
+        identify_modes(read_uff(tmp_path / "u.uff"))

@@ -111,6 +111,8 @@ def frf_dataset(frequencies_hz, data, *, response: tuple[int, int], reference: t
     """One pyuff dataset-58 dict: ``response``/``reference`` are (node, direction code)."""
     import pyuff
 
+    x = np.asarray(frequencies_hz, dtype=float)
+    even = bool(np.allclose(np.diff(x), x[1] - x[0], rtol=1e-12, atol=0.0))
     return pyuff.prepare_58(
         binary=int(binary),
         func_type=func_type,
@@ -122,8 +124,8 @@ def frf_dataset(frequencies_hz, data, *, response: tuple[int, int], reference: t
         ref_ent_name="rotor",
         id1=f"FRF {response[0]}/{reference[0]}",
         data=np.asarray(data, dtype=complex),
-        x=np.asarray(frequencies_hz, dtype=float),
-        abscissa_spacing=1,
+        x=x,
+        abscissa_spacing=int(even),  # 1: minimum and step only; 0: every abscissa written
         abscissa_spec_data_type=18,
         ordinate_spec_data_type=UFF_ORDINATE_CODES[kind],
         orddenom_spec_data_type=13,

@@ -171,6 +171,7 @@ def _left_out(c: PoleChain, reason: str, detail: str) -> LeftOutPole:
 
 
 _PAIRING_ITERATIONS = 5
+_AXIS_RTOL = 1e-6
 
 
 def _match_predictions(kept: list[PoleChain], predicted: tuple[float, ...], rule: StabilityRule
@@ -284,6 +285,19 @@ def _band_indices(freq: np.ndarray, band: tuple[float, float]) -> tuple[int, int
     return max(lo, 1 if freq[0] == 0 else 0), hi
 
 
+def _check_axis(frf: FRFSet) -> None:
+    """LSCF works on an equally spaced axis that continues down to 0 Hz (sdypy-EMA pads it with zeros)."""
+    f = np.asarray(frf.frequencies_hz, dtype=float)
+    df = np.diff(f)
+    if np.max(np.abs(df - df[0])) > _AXIS_RTOL * df[0]:
+        raise InputError(f"the frequency axis is not equally spaced (steps {df.min():.6g} to {df.max():.6g} Hz): "
+                         "LSCF needs equal steps", file=frf.source, field="dataset 58")
+    steps = f[0] / df[0]
+    if abs(steps - round(steps)) > 1e-6:
+        raise InputError(f"the frequency axis starts at {f[0]:.6g} Hz, not a multiple of its step {df[0]:.6g} Hz",
+                         file=frf.source, field="dataset 58")
+
+
 def _check_positions(frf: FRFSet) -> None:
     nodes, x = frf.shape_nodes()
     order = np.argsort(x)
@@ -302,6 +316,7 @@ def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, p
     Raises :class:`InputError` when no stable pole is a mode.
     """
     rule = rule or StabilityRule()
+    _check_axis(frf)
     _check_positions(frf)
     band = _band(frf, band_hz)
     predicted = tuple(float(p) for p in (predicted_hz or ()))
