@@ -175,17 +175,14 @@ def test_bundled_rotor_seeded_by_its_branched_model(tmp_path):
     5.1e10 at the default mesh); its modes 3 and 4 lie 2 % apart. Noise 0.5 %, damping 1 %."""
     from rotor_id.modal import solve_modes
     from rotor_id.models import build_model
+    from rotor_id.synthetic import truth_options
+    from rotor_id.synthetic_frf import rotor_impact_test
 
     rotor_path = ROOT / "measurements" / "rotors" / "225IIP.toml"
     rotor = load_rotor(rotor_path)
-    truth_model = build_model(rotor, "branched", element_length_m=rotor.shaft_length_m / 200)
-    modes = solve_modes(truth_model, [2e10], n_modes=6)
     x = np.linspace(0.0, rotor.shaft_length_m, 13)
-    phi = modes.deflection_at(x)
-    keep = modes.frequencies_hz < 3900.0
-    freq = np.arange(0.0, 4000.0, 2.0)
-    H = modal_superposition_accelerance(freq, natural_hz=modes.frequencies_hz[keep], damping_ratios=[0.01] * keep.sum(),
-                                        response_shapes=phi[:, keep], reference_shapes=phi[:1, keep], noise=0.005, seed=2)
+    freq, H, true_hz = rotor_impact_test(rotor, "branched", [2e10], positions_m=x, f_max_hz=4000.0, seed=2)
+    phi = solve_modes(build_model(rotor, "branched", truth_options(rotor)), [2e10], n_modes=true_hz.size).deflection_at(x)
     nodes = list(range(1, 14))
     frf = tmp_path / "r225.uff"
     frf.write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1], binary=True,
@@ -195,8 +192,9 @@ def test_bundled_rotor_seeded_by_its_branched_model(tmp_path):
     assert code == 0, err
     assert json.loads(out)["options"]["model"] == "branched"
     measured = load_modes(tmp_path / "m.csv")["225IIP"]
-    np.testing.assert_allclose(measured.frequencies_hz, modes.frequencies_hz[keep], rtol=1e-3)
+    assert true_hz.size == 4 and abs(true_hz[3] / true_hz[2] - 1) < 0.03  # two close modes
+    np.testing.assert_allclose(measured.frequencies_hz, true_hz, rtol=1e-3)
     shapes = load_shapes(tmp_path / "s.csv", rotors=rotor, rotor="225IIP")["225IIP"]
-    for k in range(int(keep.sum())):
+    for k in range(true_hz.size):
         a = shapes.for_mode(k + 1)[1]
         assert (a @ phi[:, k]) ** 2 / ((a @ a) * (phi[:, k] @ phi[:, k])) >= 0.99

@@ -32,7 +32,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["free_free_beam_shapes", "modal_superposition_accelerance", "frf_dataset", "grid_datasets", "uff_bytes", "UFF_ORDINATE_CODES"]
+__all__ = [
+    "free_free_beam_shapes",
+    "modal_superposition_accelerance",
+    "rotor_impact_test",
+    "frf_dataset",
+    "grid_datasets",
+    "uff_bytes",
+    "UFF_ORDINATE_CODES",
+]
 
 #: Roots of cos(bL) cosh(bL) = 1, the free-free Euler-Bernoulli beam's elastic modes.
 _BETA_L = (4.730040744862704, 7.853204624095838, 10.995607838001671, 14.137165491257464, 17.27875965739948)
@@ -89,6 +97,51 @@ def modal_superposition_accelerance(
         e = rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)
         H = H + noise * rms * e / np.sqrt(2.0)
     return H
+
+
+def rotor_impact_test(
+    rotor,
+    model_name: str,
+    values=None,
+    *,
+    positions_m,
+    f_max_hz: float,
+    df_hz: float = 2.0,
+    reference_index: int = 0,
+    damping_ratio: float = 0.01,
+    noise: float = 0.005,
+    seed: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Synthetic impact test of a rotor: ``(frequencies_hz, H, true_hz)``.
+
+    The truth is the core model ``model_name`` at parameter ``values`` on a
+    mesh :data:`rotor_id.synthetic.TRUTH_REFINEMENT` times finer than a fit's
+    default (:func:`rotor_id.synthetic.truth_options`); its elastic modes below
+    ``f_max_hz`` (``true_hz``), mass-normalised and sampled at ``positions_m``,
+    each with ``damping_ratio``, give the accelerance H (n_f, n_positions, 1)
+    for the hammer at ``positions_m[reference_index]``, on 0, df, ... < f_max
+    Hz, with ``noise`` as in :func:`modal_superposition_accelerance`. The
+    rigid-body modes are left out (their constant mass line is absorbed by
+    the identification's lower residual).
+    """
+    from .modal.eigen import solve_modes
+    from .models import build_model
+    from .synthetic import truth_options
+
+    model = build_model(rotor, model_name, truth_options(rotor))
+    n = 4
+    while True:
+        modes = solve_modes(model, values, n_modes=n)
+        if modes.frequencies_hz[-1] > f_max_hz or n >= 24:
+            break
+        n *= 2
+    keep = modes.frequencies_hz < f_max_hz
+    phi = modes.deflection_at(np.asarray(positions_m, dtype=float))[:, keep]
+    freq = np.arange(0.0, f_max_hz, df_hz)
+    H = modal_superposition_accelerance(freq, natural_hz=modes.frequencies_hz[keep],
+                                        damping_ratios=np.full(int(keep.sum()), damping_ratio), response_shapes=phi,
+                                        reference_shapes=phi[reference_index:reference_index + 1], noise=noise, seed=seed)
+    return freq, H, np.asarray(modes.frequencies_hz[keep], dtype=float)
 
 
 def _node_dataset(positions_m: Mapping[int, float]) -> dict:
