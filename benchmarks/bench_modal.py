@@ -73,6 +73,17 @@ def timing(tmp: Path, noise: float) -> None:
         times.append(time.perf_counter() - t0)
     print(f"rotor-id modal, in process (first run includes imports): {', '.join(f'{t:.2f}' for t in times)} s; "
           f"load average {os.getloadavg()}")
+    from rotor_id.plots_ema import frf_comparison_png, stabilisation_chart_png
+
+    t0 = time.perf_counter()
+    frf_set = read_uff(frf)
+    t1 = time.perf_counter()
+    ident = identify_modes(frf_set)
+    t2 = time.perf_counter()
+    stabilisation_chart_png(ident), frf_comparison_png(ident)
+    t3 = time.perf_counter()
+    print(f"warm stages: read_uff {t1 - t0:.3f} s, identify_modes {t2 - t1:.3f} s, two figures {t3 - t2:.3f} s; "
+          f"load average {os.getloadavg()}")
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "rotor_id.cli", *argv, "--figures", str(tmp / "figs")], check=True,
                    stdout=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})

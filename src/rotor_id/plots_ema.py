@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from matplotlib.ticker import NullLocator
+
 from .plots import figure_png, plt
 
 __all__ = ["stabilisation_chart_png", "frf_comparison_png"]
@@ -16,9 +18,11 @@ def stabilisation_chart_png(ident) -> bytes:
     over the sum of |accelerance| of all FRFs (log scale, right axis)."""
     chart = ident.chart
     fig, ax = plt.subplots(figsize=(9.0, 5.0))
-    for order, f, stable in zip(chart.orders, chart.frequencies_hz, chart.stable):
-        ax.plot(f[~stable], np.full((~stable).sum(), order), "o", ms=2.5, mfc="none", color="0.6")
-        ax.plot(f[stable], np.full(stable.sum(), order), "+", ms=5, color="tab:blue")
+    f = np.concatenate(chart.frequencies_hz)
+    order = np.concatenate([np.full(v.size, n) for n, v in zip(chart.orders, chart.frequencies_hz)])
+    stable = np.concatenate(chart.stable)
+    ax.plot(f[~stable], order[~stable], "o", ms=2.5, mfc="none", color="0.6", ls="none")
+    ax.plot(f[stable], order[stable], "+", ms=5, color="tab:blue", ls="none")
     for i, m in enumerate(ident.modes):
         ax.axvline(m.frequency_hz, color="tab:green", lw=1.0, label="identified mode" if i == 0 else None)
     for i, p in enumerate(ident.left_out):
@@ -32,6 +36,7 @@ def stabilisation_chart_png(ident) -> bytes:
     band = (ident.frequencies_hz >= ident.band_hz[0]) & (ident.frequencies_hz <= ident.band_hz[1])
     twin.semilogy(ident.frequencies_hz[band], np.sum(np.abs(ident.measured[:, band]), axis=0), color="0.3", lw=0.8)
     twin.set_ylabel("sum of |accelerance|")
+    twin.yaxis.set_minor_locator(NullLocator())
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title("stabilisation chart (LSCF): + stable, o not stable", fontsize=10)
     return figure_png(fig)
@@ -49,6 +54,7 @@ def frf_comparison_png(ident) -> bytes:
         ax.semilogy(f[band], np.abs(ident.synthesised[i, band]), color="tab:orange", lw=0.9, ls="--", label="synthesised")
         ax.set_ylabel(f"FRF {ident.row_labels[i]}", fontsize=8)
         ax.tick_params(labelsize=7)
+        ax.yaxis.set_minor_locator(NullLocator())  # log minor ticks cost most of the rendering time
     axes[0, 0].legend(fontsize=7)
     axes[0, 0].set_title("measured vs synthesised accelerance (response/reference node)", fontsize=10)
     axes[-1, 0].set_xlabel("frequency, Hz")
