@@ -84,10 +84,12 @@ def timing(tmp: Path, noise: float) -> None:
     t3 = time.perf_counter()
     print(f"warm stages: read_uff {t1 - t0:.3f} s, identify_modes {t2 - t1:.3f} s, two figures {t3 - t2:.3f} s; "
           f"load average {os.getloadavg()}")
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "rotor_id.cli", *argv, "--figures", str(tmp / "figs")], check=True,
-                   stdout=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})
-    print(f"rotor-id modal with --figures, cold subprocess: {time.perf_counter() - t0:.2f} s; load average {os.getloadavg()}")
+    for extra, label in (([], "without figures"), (["--figures", str(tmp / "figs")], "with --figures")):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "rotor_id.cli", *argv, *extra], check=True,
+                       stdout=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})
+        print(f"rotor-id modal {label}, cold subprocess (interpreter start and imports included): "
+              f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()}")
 
 
 def recovery(tmp: Path, noise: float, n_seeds: int) -> None:
