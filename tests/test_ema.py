@@ -286,3 +286,15 @@ def test_unequal_frequency_steps_refused(tmp_path):
                                                              binary=True, positions_m=dict(zip(nodes, x)))))
     with pytest.raises(InputError, match="not equally spaced"):
         identify_modes(read_uff(tmp_path / "u.uff"))
+
+
+def test_noise_only_is_an_input_error(tmp_path):
+    x = np.linspace(0.0, LENGTH_M, N_STATIONS)
+    freq = np.arange(0.0, 2600.0, 2.0)
+    rng = np.random.default_rng(0)
+    H = (rng.standard_normal((freq.size, N_STATIONS, 1)) + 1j * rng.standard_normal((freq.size, N_STATIONS, 1)))
+    nodes = list(range(1, N_STATIONS + 1))
+    (tmp_path / "n.uff").write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1],
+                                                             binary=True, positions_m=dict(zip(nodes, x)))))
+    with pytest.raises(InputError, match="no stable pole in the band is a bending mode"):
+        identify_modes(read_uff(tmp_path / "n.uff"))

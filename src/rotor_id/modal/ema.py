@@ -308,6 +308,30 @@ def _check_positions(frf: FRFSet) -> None:
                          file=frf.source, field="dataset 15/2411")
 
 
+def _shapes_and_screen(frf: FRFSet, kept: list[PoleChain], seeds: dict[int, float], rule: StabilityRule,
+                       band: tuple[float, float]) -> tuple[list[IdentifiedMode], ModalConstants, list[LeftOutPole]]:
+    """LSFD of the kept poles, their shapes, and step 2's shape checks; refitted until no pole is dropped."""
+    rows, freq = frf.rows(), np.asarray(frf.frequencies_hz, dtype=float)
+    idx = _band_indices(freq, band)
+    left_out: list[LeftOutPole] = []
+    while kept:
+        constants = fit_constants(np.array([c.pole() for c in kept]), rows, freq, idx, covariance=True)
+        modes, dropped = [], []
+        for r, chain in enumerate(kept):
+            mode, real_mac = _mode(frf, chain, constants, r, seeds[id(chain)])
+            reason = _shape_reason(mode, real_mac, rule)
+            if reason is None:
+                modes.append(mode)
+            else:
+                dropped.append(chain)
+                left_out.append(_left_out(chain, *reason))
+        if not dropped:
+            return modes, constants, left_out
+        kept = [c for c in kept if all(c is not d for d in dropped)]
+    shown = "; ".join(f"{p.frequency_hz:.5g} Hz {p.reason}" for p in left_out)
+    raise InputError(f"no stable pole in the band is a bending mode (stable poles left out: {shown})", file=frf.source)
+
+
 def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, predicted_hz=None,
                    rule: StabilityRule | None = None, progress: bool = False) -> ModalIdentification:
     """The bending modes of ``frf`` (see the module docstring); ``progress``: sdypy-EMA's tqdm bar on stderr.
@@ -326,23 +350,11 @@ def identify_modes(frf: FRFSet, *, band_hz: tuple[float, float] | None = None, p
     kept, paired_hz, unpaired = _match_predictions(kept, predicted, rule)
     left_out += unpaired
     seeds = {id(c): f for c, f in zip(kept, paired_hz)}
-    idx = _band_indices(freq, band)
-    while True:
-        if not kept:
-            raise InputError("no stable pole in the band is a bending mode"
-                             + (" (left out: " + "; ".join(f"{p.frequency_hz:.5g} Hz {p.reason}" for p in left_out) + ")" if left_out else ""),
-                             file=frf.source)
-        constants = fit_constants(np.array([c.pole() for c in kept]), rows, freq, idx, covariance=True)
-        modes, dropped = [], []
-        for r, chain in enumerate(kept):
-            mode, real_mac = _mode(frf, chain, constants, r, seeds[id(chain)])
-            reason = _shape_reason(mode, real_mac, rule)
-            (dropped if reason else modes).append((chain, reason) if reason else mode)
-        if not dropped:
-            break
-        for chain, (code, detail) in dropped:
-            left_out.append(LeftOutPole(chain.frequency_hz, chain.damping_ratio, len(chain.orders), code, detail))
-        kept = [c for c in kept if all(c is not d for d, _ in dropped)]
+    if not kept:
+        shown = "; ".join(f"{p.frequency_hz:.5g} Hz {p.reason}" for p in left_out) or "none"
+        raise InputError(f"no stable pole in the band is a bending mode (stable poles left out: {shown})", file=frf.source)
+    modes, constants, dropped = _shapes_and_screen(frf, kept, seeds, rule, band)
+    left_out += dropped
     labels = tuple(f"{r}/{q}" for r in frf.response_nodes for q in frf.reference_nodes)
     return ModalIdentification(
         modes=tuple(modes), left_out=tuple(sorted(left_out, key=lambda p: p.frequency_hz)), rule=rule, band_hz=band,
