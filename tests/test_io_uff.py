@@ -126,3 +126,29 @@ def test_incomplete_grid_and_duplicate_pair(tmp_path):
     sets = [frf_dataset(FREQ, H[:, 0, 0], response=(11, 2), reference=(11, 2))] * 2
     with pytest.raises(InputError, match="second FRF of the same pair"):
         read_uff(_write(tmp_path / "dup.uff", sets), positions_m={11: 0.0})
+
+
+def test_positions_from_dataset_2411(tmp_path):
+    import pyuff
+
+    nodes = pyuff.prepare_2411(node_nums=NODES, def_cs=[0] * 5, disp_cs=[0] * 5, color=[1] * 5,
+                               x=list(X), y=[0.0] * 5, z=[0.0] * 5)
+    sets = [nodes] + grid_datasets(FREQ, _accelerance(), response_nodes=NODES, reference_nodes=[11], binary=True)
+    frf = read_uff(_write(tmp_path / "n2411.uff", sets))
+    np.testing.assert_allclose(frf.response_positions_m, X, atol=1e-12)
+
+
+def test_direction_default_and_chosen(tmp_path):
+    """Y and Z records in one file: the default takes the direction with more records; direction=3 takes Z."""
+    H = _accelerance()
+    sets = grid_datasets(FREQ, H, response_nodes=NODES, reference_nodes=[11], direction=2, binary=True,
+                         positions_m=dict(zip(NODES, X)))
+    sets += grid_datasets(FREQ, 2 * H[:, :3], response_nodes=NODES[:3], reference_nodes=[11], direction=3, binary=True)
+    frf = read_uff(_write(tmp_path / "yz.uff", sets))
+    assert frf.direction == 2 and len(frf.response_nodes) == 5
+    assert any("response direction 3 and reference direction 3 left out" in n for n in frf.notes)
+    z = read_uff(tmp_path / "yz.uff", direction=3)
+    assert z.direction == 3 and z.response_nodes == tuple(NODES[:3])
+    np.testing.assert_allclose(z.H, 2 * H[:, :3])
+    with pytest.raises(InputError, match="direction must be 2"):
+        read_uff(tmp_path / "yz.uff", direction=1)
