@@ -12,6 +12,8 @@ Rings hang off the core beam's end nodes.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..fe.elements import ElasticLayer
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
@@ -57,7 +59,10 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
     k_per_length = kc / (core.length_m * mods.core_length_factor)  # Kc the total over the (moved) stack
     for e, f, s0, s1 in zip(elems, factors, s_left, s_right):
         nodes_core = (to_core[e], to_core[e + 1])
-        asm.elements.append(core_beam_for(asm, mods, nodes_core, lengths[e], rotor.material.youngs_modulus_pa))
+        beam = core_beam_for(asm, mods, nodes_core, lengths[e], rotor.material.youngs_modulus_pa)
+        asm.elements.append(beam)
+        # for interpolating deflections the core beam keeps its nominal length (as the shaft's do)
+        asm.core_beams.append(beam if isinstance(lengths[e], float) else replace(beam, length_m=float(x[e + 1] - x[e])))
         asm.elements.append(ElasticLayer((e, e + 1), nodes_core, lengths[e], k_per_length * f))
         asm.layer_pairs.append(LayerPair((e, e + 1), nodes_core, lengths[e], s0, s1))
     add_rings(asm, mods, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
