@@ -93,7 +93,18 @@ FALSE_ALARM_MAX = 4
 #: ALTERNATIVE_DELTA_CHI2 of each other) for the truths of this file: there the truth may be named
 #: among the alternatives instead of on top. Found by running the cases: on 225IIP a stiffer shaft
 #: (E x 1.08) is matched within the noise by a softer core in shear as well.
-NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"}))}
+#: Both rotors are mirror-symmetric (segments, centred core, equal rings), so their frequencies cannot tell
+#: which end carries a mass (exactly equal chi2).
+#: On 560IIP a 20 % heavier core is matched within the noise by heavier shorting rings (they hang at the
+#: core's faces): a material/geometry pair the diagnosis must report as alternatives (found by running).
+NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"})),
+                 ("225IIP", frozenset({"end_mass_left", "end_mass_right"})),
+                 ("560IIP", frozenset({"end_mass_left", "end_mass_right"})),
+                 ("560IIP", frozenset({"core_mass", "ring_mass"}))}
+#: Needs issue 9 part 3: the contact_profile family has three parameters (smooth amplitude, lost length and
+#: place); with Kc that is four against four frequencies, no degree of freedom left for the noise test, so
+#: the diagnosis must fit the family's forms (Extension.family) or the shapes. Strict: it flips when fixed.
+NEEDS_FORMS = {"contact_profile"}
 
 EXTENSION_PARAMETER = {"core_mass": "core_mass_factor", "shaft_modulus": "shaft_modulus_factor",
                        "end_mass_left": "end_mass_left_kg", "core_shear": "core_shear_factor",
@@ -255,7 +266,10 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
 
 # -------------------------------------------------------------------- tests
 @pytest.mark.parametrize("name", ROTORS)
-@pytest.mark.parametrize("mechanism", MECHANISMS)
+@pytest.mark.parametrize("mechanism", [
+    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="the diagnosis fits the whole 3-parameter family: "
+                                            "0 degrees of freedom with 4 frequencies (issue 9 part 3)"))
+    if m in NEEDS_FORMS else m for m in MECHANISMS])
 def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False)
     fit = _check_named(name, d, mechanism)
