@@ -261,7 +261,7 @@ def joint_extended_leave_one_out(
             starts = [None]
         else:
             spec = models[0].parameters[1]
-            probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if extension != "end_mass" else None
+            probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if not extension.startswith("end_mass") else None
             starts = [to_fit_variable(spec, spec.default)]
             if probe is not None:
                 starts.append(to_fit_variable(spec, probe))
