@@ -54,10 +54,10 @@ def test_cause_label_is_order_free():
 
 
 def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
-    rows = [_row("A", "branched", "two_step", "x", "end_mass+core_shear"), _row("B", "branched", "two_step", "x", "end_mass"),
+    rows = [_row("A", "branched", "two_step", "x", "end_mass_left+core_shear"), _row("B", "branched", "two_step", "x", "end_mass_left"),
             _row("C", "branched", "two_step", "x", "spurious_mode"), _row("D", "branched", "two_step", "x", "none"),
             _row("E", "equivalent", "two_step", "x", "shaft_modulus")]
-    assert ds.named_causes(rows, "branched") == [("end_mass", 2), ("core_shear", 1)]
+    assert ds.named_causes(rows, "branched") == [("end_mass_left", 2), ("core_shear", 1)]
 
 
 def test_joint_extended_at_neutral_equals_one_parameter_joint_lsq(two_rotors, table3):
