@@ -2,14 +2,15 @@
 
 Four small synthetic cases (225IIP and variants with shaft diameters scaled
 by a few per cent), fitted with the branched model. Contract tested:
-the same floats whatever ``workers`` is, results in input order, silence on
-stderr with ``progress=False``, and a failing case makes the whole call raise
+the same floats whatever ``workers`` or executor is, results in input order, silence on
+stderr by default, and a failing case makes the whole call raise
 :class:`~rotor_id.fit.batch.FitCaseError` naming the lowest failing index.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -55,11 +56,11 @@ def _key(result):
 
 @pytest.fixture(scope="module")
 def serial(cases):
-    return fit_many(cases, MODEL, workers=1, progress=False, fit_kwargs=FIT_KWARGS)
+    return fit_many(cases, MODEL, workers=1, fit_kwargs=FIT_KWARGS)
 
 
 def test_workers_give_identical_floats_in_input_order(cases, serial):
-    parallel = fit_many(cases, MODEL, workers=2, progress=False, fit_kwargs=FIT_KWARGS)
+    parallel = fit_many(cases, MODEL, workers=2, fit_kwargs=FIT_KWARGS)
     assert [r.rotor for r in serial] == [rotor.name for rotor, _ in cases]
     assert [_key(r) for r in parallel] == [_key(r) for r in serial]  # exact float equality
     # and the same as fitting each case directly
@@ -70,15 +71,16 @@ def test_workers_give_identical_floats_in_input_order(cases, serial):
     assert len({float(r.values[0]) for r in serial}) == len(cases)
 
 
-def test_progress_false_is_silent(cases, capfd):
-    fit_many(cases[:2], MODEL, workers=2, progress=False, fit_kwargs=FIT_KWARGS)
+def test_silent_by_default(cases, capfd):
+    fit_many(cases[:2], MODEL, workers=2, fit_kwargs=FIT_KWARGS)  # progress not asked for
     assert capfd.readouterr().err == ""
 
 
-def test_progress_true_writes_the_count(cases, capfd):
-    fit_many(cases[:2], MODEL, workers=1, progress=True, fit_kwargs=FIT_KWARGS)
+def test_progress_true_shows_a_bar_that_reaches_the_count(cases, capfd):
+    fit_many(cases[:2], MODEL, progress=True, fit_kwargs=FIT_KWARGS)
     err = capfd.readouterr().err
-    assert "\r fitted 2/2" in err and err.endswith("\n")
+    assert "2/2" in err  # tqdm's counter at the end; "0/2" at the start
+    assert "0/2" in err
 
 
 def _empty(rotor_name: str) -> MeasuredModes:
@@ -91,7 +93,7 @@ def test_failing_case_raises_naming_lowest_index(cases, workers):
     bad[1] = (bad[1][0], _empty(bad[1][0].name))
     bad[3] = (bad[3][0], _empty(bad[3][0].name))
     with pytest.raises(FitCaseError, match=r"^case 1 \(rotor '225IIP-v1'\): InputError: ") as info:
-        fit_many(bad, MODEL, workers=workers, progress=False, fit_kwargs=FIT_KWARGS)
+        fit_many(bad, MODEL, workers=workers, fit_kwargs=FIT_KWARGS)
     err = info.value
     assert err.index == 1 and err.rotor == "225IIP-v1"
     assert isinstance(err.error, InputError) and isinstance(err.__cause__, InputError)
@@ -99,9 +101,18 @@ def test_failing_case_raises_naming_lowest_index(cases, workers):
     assert isinstance(err, RotorIdError)
 
 
+def test_any_executor_gives_the_same_floats(cases, serial):
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        threaded = fit_many(cases, MODEL, executor=pool, fit_kwargs=FIT_KWARGS)
+    assert [_key(r) for r in threaded] == [_key(r) for r in serial]
+
+
 def test_argument_checks(cases):
-    assert fit_many([], MODEL, progress=False) == []
+    assert fit_many([], MODEL) == []
     with pytest.raises(ValueError, match="workers"):
-        fit_many(cases, MODEL, workers=0, progress=False)
+        fit_many(cases, MODEL, workers=0)
+    with pytest.raises(ValueError, match="either executor or workers"):
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            fit_many(cases, MODEL, workers=2, executor=pool)
     with pytest.raises(TypeError, match="case 0"):
-        fit_many([cases[0][0]], MODEL, progress=False)
+        fit_many([cases[0][0]], MODEL)

@@ -2,7 +2,7 @@
 
 Usage::
 
-    rotor-id [--debug] [--version] SUBCOMMAND ...
+    rotor-id [--debug] [--quiet] [--version] SUBCOMMAND ...
     rotor-id modes ROTOR.toml --model {shaft,equivalent,api684,unbranched,branched}
              [--param VALUE] [--n-modes N] [--positions X [X ...]]
              [--element-length M] [--json]
@@ -10,8 +10,8 @@ Usage::
              [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--json]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
-             [--element-length M] [--json]
-    rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
+             [--element-length M] [--json] [--workers N | --scheduler ADDRESS]
+    rotor-id reproduce [--out DIR] [--no-band] [--discrepancy] [--workers N | --scheduler ADDRESS]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
 
@@ -69,6 +69,15 @@ Exit codes
 
 An error is one line on stderr, ``rotor-id: error: <message>``; the global
 ``--debug`` flag adds the traceback.
+
+Loops over independent cases (``calibrate``: the calibration on all rotors and
+each leave-one-out one; ``reproduce``: every rotor, model and joint
+calibration of the study) run in this process by default (``reproduce``: on 2
+processes), on a local pool with ``--workers N``, or on an existing Dask
+distributed cluster with ``--scheduler ADDRESS`` (:mod:`rotor_id.parallel`);
+the results are the same for any of them. Long work shows a progress bar on
+stderr when it is a terminal; ``--quiet`` (before or after the subcommand)
+turns it off.
 
 Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
 ``diagnose``, ``reproduce``), each with ``HELP``, ``add_arguments(parser)``
@@ -140,12 +149,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar (shown only on a terminal anyway)")
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", required=True)
     for name in SUBCOMMANDS:
         module = _subcommand(name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         # --debug is also accepted after the subcommand; SUPPRESS keeps the global value otherwise
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
         module.add_arguments(p)
     return parser
 

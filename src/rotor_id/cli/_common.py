@@ -6,9 +6,10 @@ import argparse
 import hashlib
 import math
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from .. import __version__
 from ..errors import InputError
@@ -33,6 +34,9 @@ __all__ = [
     "with_provenance",
     "positive_int",
     "positive_float",
+    "add_executor_arguments",
+    "executor_from",
+    "show_progress",
 ]
 
 PROG = "rotor-id"
@@ -201,3 +205,39 @@ def positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0.0):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
+
+
+def add_executor_arguments(p: argparse.ArgumentParser, *, default_workers: int | None = None) -> None:
+    """``--workers N`` (a local process pool) and ``--scheduler ADDRESS`` (a Dask cluster), mutually exclusive."""
+    group = p.add_mutually_exclusive_group()
+    default = "in this process" if default_workers is None else f"{default_workers}"
+    group.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                       help=f"processes of a local pool for the independent cases (default: {default})")
+    group.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run the cases on an existing Dask distributed cluster, e.g. tcp://host:8786 "
+                       "(needs rotor_id[dask])")
+    p.set_defaults(default_workers=default_workers)
+
+
+@contextmanager
+def executor_from(args: argparse.Namespace) -> Iterator[dict[str, Any]]:
+    """``{"executor": ..., "workers": ...}`` for the library from ``--scheduler``/``--workers``.
+
+    With ``--scheduler`` a Dask client is opened on the address and closed on exit.
+    """
+    if args.scheduler is None:
+        workers = args.workers if args.workers is not None else args.default_workers
+        yield {"executor": None, "workers": workers}
+        return
+    from ..parallel import dask_executor
+
+    client, executor = dask_executor(args.scheduler)
+    try:
+        yield {"executor": executor, "workers": None}
+    finally:
+        client.close()
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """A progress bar only on a terminal (stderr) and without ``--quiet``."""
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()

@@ -8,11 +8,14 @@ from ._common import (
     ELEMENT_LENGTH_HELP,
     EXIT_OK,
     FIT_MODEL_CHOICES,
+    add_executor_arguments,
     dumps,
+    executor_from,
     measured_sets,
     positive_float,
     read_input,
     rotors_from,
+    show_progress,
     warn,
     with_provenance,
 )
@@ -37,6 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--element-length", type=positive_float, metavar="M", help=ELEMENT_LENGTH_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_executor_arguments(p)
 
 
 def status_lines(result) -> list[str]:
@@ -51,16 +55,18 @@ def status_lines(result) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..fit import calibrate
-    from ..models import build_model
+    from ..fit.batch import calibrate_many
+    from ..models.base import ModelOptions
     from ..report.calibration import format_calibration_text
 
     rotor_ins = [read_input(path) for path in args.rotors]
     rotors = rotors_from(rotor_ins)
     modes_in = read_input(args.modes)
     measured = measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
-    models = [build_model(r, args.model, element_length_m=args.element_length) for r in rotors]
-    result = calibrate(models, measured, args.objective)
+    options = ModelOptions(element_length_m=args.element_length)
+    with executor_from(args) as run:
+        result = calibrate_many(rotors, measured, args.model, (args.objective,), options=options,
+                                progress=show_progress(args), **run)[args.objective]
     if args.json:
         inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
         print(dumps(with_provenance(result.to_dict(), inputs, {"element_length_m": args.element_length})))

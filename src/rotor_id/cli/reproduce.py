@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import EXIT_OK, positive_int
+from ._common import EXIT_OK, add_executor_arguments, executor_from, show_progress
 
 HELP = "the paper's study on the bundled data: Tables 4-6, error curves, reconstruction band"
 
@@ -14,8 +14,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="output folder, replaced whole when the run succeeds (default: reproduce_out)")
     p.add_argument("--no-band", action="store_true",
                    help="skip the other shaft-layout reconstructions (no uncertainty band; faster)")
-    p.add_argument("--workers", type=positive_int, default=2, metavar="N",
-                   help="processes for the reconstruction band (default 2)")
+    add_executor_arguments(p, default_workers=2)
     p.add_argument("--discrepancy", action="store_true",
                    help="also diagnose every rotor (rotor_id.discrepancy) and add it to the summary (minutes more)")
 
@@ -30,7 +29,8 @@ def summary_headline(summary: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..paper.reproduce import reproduce
 
-    files = reproduce(args.out, band=not args.no_band, workers=args.workers, discrepancy=args.discrepancy)
+    with executor_from(args) as run:
+        files = reproduce(args.out, band=not args.no_band, discrepancy=args.discrepancy, progress=show_progress(args), **run)
     print(summary_headline(files["summary.md"].decode()))
     print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
     return EXIT_OK

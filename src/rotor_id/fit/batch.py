@@ -1,47 +1,50 @@
-"""Fitting many rotors in parallel: one (Rotor, MeasuredModes) case per task.
+"""Fitting many rotors: one (Rotor, MeasuredModes) case per task, on any executor.
 
-:func:`fit_many` spreads the cases over worker processes
-(:class:`concurrent.futures.ProcessPoolExecutor`); every worker builds its
-own model of each case (compiled CasADi functions are not shipped between
-processes), fits it with :func:`~rotor_id.fit.single.fit_rotor`, and sends
-back the :class:`~rotor_id.fit.result.FitResult`. Results come back in input
-order.
+:func:`fit_many` runs its cases through :func:`rotor_id.parallel.map_cases`:
+in the calling process (default), on a local process pool (``workers=N``) or
+on any :class:`concurrent.futures.Executor` (``executor=``, e.g. a Dask
+cluster's ``client.get_executor()``). A task ships the rotor and its measured
+modes (plain dataclasses); it builds its own model where it runs (compiled
+CasADi functions are never shipped), fits it with
+:func:`~rotor_id.fit.single.fit_rotor`, and sends back the
+:class:`~rotor_id.fit.result.FitResult`. Results come back in input order.
 
-Determinism: a case's result depends only on that case. Every fit, in a
-worker or in-process (``workers=1`` runs in the calling process, no pool),
-runs with BLAS limited to one thread, so the floats are the same whatever
-``workers`` is. (Models above :data:`~rotor_id.modal.eigen.DENSE_MAX_DOF`
+Determinism: a case's result depends only on that case. Every fit runs with
+BLAS limited to one thread wherever it runs, so the floats are the same for
+any executor. (Models above :data:`~rotor_id.modal.eigen.DENSE_MAX_DOF`
 DOFs use ARPACK, whose random start vector depends on the process's call
 history; there agreement is to the solver's tolerance, not bit for bit.
 Default meshes of the paper's rotors are well below that size.)
 
 Errors: if any case raises, the whole call raises :class:`FitCaseError`
-naming the lowest failing case index (the same index whatever ``workers``),
+naming the lowest failing case index (the same index whatever the executor),
 with the original exception as ``error`` and ``__cause__``. Once a case has
 failed, cases after it that have not started are cancelled.
 
-Progress: with ``progress=True`` a plain-text line ``"\\r fitted k/n"`` on
-stderr, ended by a newline; ``progress=False`` writes nothing.
+Progress: ``progress=True`` shows a tqdm bar on stderr; the default writes nothing.
 """
 
 from __future__ import annotations
 
-import os
-import sys
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+import dataclasses
+import functools
+from concurrent.futures import Executor
 from typing import Any, Mapping, Sequence
 
-from threadpoolctl import threadpool_limits
+import numpy as np
 
 from ..errors import RotorIdError
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import ModelOptions
+from ..parallel import executor_scope, map_cases, run_cases
+from .evaluation import ModalEvaluator, to_fit_variable
+from .joint import OBJECTIVES, JointResult, calibrate
 from .result import FitResult
 from .single import fit_rotor
 
-__all__ = ["fit_many", "FitCaseError"]
+__all__ = ["fit_many", "calibrate_many", "model_for", "FitCaseError"]
 
 
 class FitCaseError(RotorIdError):
@@ -57,34 +60,10 @@ class FitCaseError(RotorIdError):
         return (FitCaseError, (self.index, self.rotor, self.error))
 
 
-def _fit_case(rotor: Rotor, measured: MeasuredModes, model_name: str, options: ModelOptions | None, fit_kwargs: Mapping[str, Any]) -> tuple[bool, Any]:
-    """Build and fit one case; ``(True, FitResult)`` or ``(False, exception)`` (never raises)."""
-    try:
-        with threadpool_limits(limits=1, user_api="blas"):
-            model = build_model(rotor, model_name, options)
-            return True, fit_rotor(model, measured, **fit_kwargs)
-    except Exception as err:  # reported by the caller, with the case index
-        return False, err
-
-
-class _Progress:
-    def __init__(self, n: int, enabled: bool):
-        self.n, self.k, self.enabled = n, 0, enabled
-        self._write()
-
-    def _write(self) -> None:
-        if self.enabled:
-            sys.stderr.write(f"\r fitted {self.k}/{self.n}")
-            sys.stderr.flush()
-
-    def step(self) -> None:
-        self.k += 1
-        self._write()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+def _fit_case(job: tuple[Rotor, MeasuredModes, str, ModelOptions | None, Mapping[str, Any]]) -> FitResult:
+    """Build and fit one case (runs where the task runs)."""
+    rotor, measured, model_name, options, fit_kwargs = job
+    return fit_rotor(build_model(rotor, model_name, options), measured, **fit_kwargs)
 
 
 def _check_cases(cases: Sequence[tuple[Rotor, MeasuredModes]]) -> list[tuple[Rotor, MeasuredModes]]:
@@ -106,76 +85,141 @@ def fit_many(
     cases: Sequence[tuple[Rotor, MeasuredModes]],
     model_name: str,
     *,
+    executor: Executor | None = None,
     workers: int | None = None,
-    progress: bool = True,
+    progress: bool = False,
     options: ModelOptions | None = None,
     fit_kwargs: Mapping[str, Any] | None = None,
 ) -> list[FitResult]:
-    """Fit ``model_name`` to every ``(rotor, measured)`` case, in parallel; results in input order.
+    """Fit ``model_name`` to every ``(rotor, measured)`` case; results in input order.
 
     Parameters
     ----------
     cases: ``(Rotor, MeasuredModes)`` pairs.
     model_name: a :data:`~rotor_id.models.MODEL_NAMES` entry, built per case with ``options``.
-    workers: processes to use (default ``os.cpu_count()``, at most one per case);
-        ``1`` fits in the calling process.
-    progress: write ``"\\r fitted k/n"`` to stderr as cases finish.
+    executor: any :class:`concurrent.futures.Executor` to run the cases on (left open).
+    workers: processes of a local pool made for this call (at most one per case);
+        with neither ``executor`` nor ``workers`` the cases run in the calling process.
+    progress: a tqdm bar on stderr as cases finish (default: nothing written).
     options: :class:`~rotor_id.models.base.ModelOptions` for every case's model (default mesh when ``None``).
     fit_kwargs: keyword arguments of :func:`~rotor_id.fit.single.fit_rotor` (e.g. ``solver``, ``varied``).
+
+    Returns
+    -------
+    list[FitResult]: one per case, in input order; the same floats for any executor.
 
     Raises
     ------
     FitCaseError: a case failed; names the lowest failing index, wraps the original error.
+    ValueError: ``workers`` not a positive integer, or both ``executor`` and ``workers`` given.
     """
     checked = _check_cases(cases)
     kwargs = dict(fit_kwargs or {})
-    n = len(checked)
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    if n == 0:
-        return []
-    workers = min(workers, n)
-    results: list[Any] = [None] * n
-    failures: dict[int, BaseException] = {}
-    bar = _Progress(n, progress)
-    try:
-        if workers == 1:
-            for i, (rotor, measured) in enumerate(checked):
-                ok, value = _fit_case(rotor, measured, model_name, options, kwargs)
-                bar.step()
-                if not ok:
-                    failures[i] = value
-                    break  # later cases cannot change the lowest failing index
-                results[i] = value
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                pending: dict[Future, int] = {
-                    pool.submit(_fit_case, rotor, measured, model_name, options, kwargs): i
-                    for i, (rotor, measured) in enumerate(checked)
-                }
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        i = pending.pop(fut)
-                        if fut.cancelled():
-                            continue
-                        try:
-                            ok, value = fut.result()
-                        except Exception as err:  # e.g. a worker died, or an error that does not unpickle
-                            ok, value = False, err
-                        bar.step()
-                        if ok:
-                            results[i] = value
-                            continue
-                        failures[i] = value
-                        for other, j in list(pending.items()):  # only a lower index can still matter
-                            if j > i and other.cancel():
-                                del pending[other]
-    finally:
-        bar.close()
-    if failures:
-        i = min(failures)
-        raise FitCaseError(i, checked[i][0].name, failures[i]) from failures[i]
-    return results
+    jobs = [(rotor, measured, model_name, options, kwargs) for rotor, measured in checked]
+    outcomes = run_cases(_fit_case, jobs, executor=executor, workers=workers, progress=progress, desc="fit")
+    if outcomes.failures:
+        i = min(outcomes.failures)
+        raise FitCaseError(i, checked[i][0].name, outcomes.failures[i]) from outcomes.failures[i]
+    return outcomes.results
+
+
+@functools.lru_cache(maxsize=128)
+def model_for(rotor: Rotor, model_name: str, options: ModelOptions | None = None):
+    """``build_model(rotor, model_name, options)``, kept per process for the next task of the same rotor.
+
+    Tasks that calibrate on overlapping subsets of the same rotors (leave one out) build each
+    model once per process, as a serial loop over prebuilt models would (a model is immutable).
+    """
+    return build_model(rotor, model_name, options)
+
+
+def _calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
+    """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error."""
+    rotors, measured, model_name, options, objective, per_rotor_values, held_out = job
+    models = [model_for(r, model_name, options) for r in rotors]
+    sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values)
+    if held_out is None:
+        return sub, None
+    rotor, data = held_out
+    return sub, _held_out_error_pct(model_for(rotor, model_name, options), data, sub.value)
+
+
+def _held_out_error_pct(model, measured: MeasuredModes, value: float) -> float:
+    """Mean |error| % of a held-out rotor at ``value`` (clamped to its bounds), as :func:`calibrate` computes it."""
+    spec = model.parameters[0]
+    ev = ModalEvaluator(model, len(measured), (spec.name,))
+    u = to_fit_variable(spec, min(max(value, spec.lower), spec.upper))
+    (lo,), (hi,) = ev.bounds()
+    f = ev.frequencies([min(max(u, lo), hi)])
+    f_meas = np.asarray(measured.frequencies_hz, float)
+    return float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
+
+
+def _without(seq: Sequence | None, i: int) -> list | None:
+    return None if seq is None else [v for j, v in enumerate(seq) if j != i]
+
+
+def calibrate_many(
+    rotors: Sequence[Rotor],
+    measured: Sequence[MeasuredModes],
+    model_name: str,
+    objectives: Sequence[str] = ("lsq",),
+    *,
+    leave_one_out: bool = True,
+    per_rotor_values: Sequence[float] | None = None,
+    options: ModelOptions | None = None,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+) -> dict[str, JointResult]:
+    """:func:`~rotor_id.fit.joint.calibrate` of ``model_name`` for each objective, its loops spread over an executor.
+
+    The independent calibrations - per objective the one on all rotors and, with
+    ``leave_one_out``, one without each rotor - are one task each (a task ships its
+    rotors and measured modes and builds its models where it runs); for ``paper_rule``
+    without ``per_rotor_values`` the per-rotor fits run first, through :func:`fit_many`.
+    ``executor``, ``workers`` and ``progress`` as for :func:`fit_many`.
+
+    Returns
+    -------
+    dict[str, JointResult]: objective -> the result, with ``leave_one_out`` as
+    :func:`calibrate` gives it (rotor -> (value without it, its mean |error| % there)).
+    The values and errors are :func:`calibrate`'s own; ``evaluations`` counts the
+    calibration on all rotors only.
+    """
+    unknown = [o for o in objectives if o not in OBJECTIVES]
+    if unknown:
+        raise ValueError(f"objectives must be among {OBJECTIVES}, got {unknown}")
+    rotors, measured = list(rotors), list(measured)
+    if len(rotors) != len(measured):
+        raise ValueError(f"{len(rotors)} rotors but {len(measured)} measured sets")
+    with executor_scope(executor, workers) as pool:
+        return _calibrate_on(pool, rotors, measured, model_name, objectives, leave_one_out=leave_one_out,
+                             per_rotor_values=per_rotor_values, options=options, progress=progress)
+
+
+def _calibrate_on(pool, rotors, measured, model_name, objectives, *, leave_one_out, per_rotor_values, options, progress):
+    run = dict(executor=pool, progress=progress)
+    if "paper_rule" in objectives and per_rotor_values is None:
+        fits = fit_many(list(zip(rotors, measured)), model_name, options=options, fit_kwargs={"per_mode": False}, **run)
+        per_rotor_values = [r.value for r in fits]
+    n = len(rotors)
+    loo = leave_one_out and n > 1
+    jobs, keys = [], []
+    for objective in objectives:
+        values = per_rotor_values if objective == "paper_rule" else None
+        jobs.append((rotors, measured, model_name, options, objective, values, None))
+        keys.append((objective, None))
+        for i in range(n if loo else 0):
+            jobs.append((_without(rotors, i), _without(measured, i), model_name, options, objective,
+                         _without(values, i), (rotors[i], measured[i])))
+            keys.append((objective, i))
+    done = dict(zip(keys, map_cases(_calibrate_subset, jobs, desc="calibrate", **run)))
+    out = {}
+    for objective in objectives:
+        full = done[(objective, None)][0]
+        if loo:
+            held = {rotors[i].name: (done[(objective, i)][0].value, done[(objective, i)][1]) for i in range(n)}
+            full = dataclasses.replace(full, leave_one_out=held)
+        out[objective] = full
+    return out

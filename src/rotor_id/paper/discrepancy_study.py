@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -40,6 +40,7 @@ from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import ModelOptions
 from ..models.extensions import EXTENSIONS
+from ..parallel import map_cases
 from .reconstruction import Assumptions, layout_variants, reconstruct_all
 from .tables import modes_table3_path, table6
 
@@ -115,7 +116,9 @@ def diagnose_paper_rotors(
     band_models: Sequence[str] | None = None,
     rotors: Sequence[str] | None = None,
     measured: Mapping[str, MeasuredModes] | None = None,
-    workers: int = 1,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
 ) -> list[dict]:
     """One row per (rotor, base model, reconstruction variant): verdict, cause, estimates, errors.
 
@@ -123,7 +126,9 @@ def diagnose_paper_rotors(
     nominal reconstruction, the committed ``measurements/rotors`` files). Non-nominal variants are
     run only for ``band_models`` (default: every model). ``rotors`` restricts the rotors (default:
     the nine of Table 3); ``measured`` defaults to Table 3 (no std_hz: the 1 % default noise model).
-    ``workers > 1`` runs the diagnoses in a process pool. Rows come in a fixed order whatever ``workers``.
+    One diagnosis per task (:func:`rotor_id.parallel.map_cases`): on ``executor``, on a local pool of
+    ``workers`` processes, or, with neither, in this process; ``progress`` shows a tqdm bar on stderr.
+    Rows come in a fixed order, with the same numbers, whatever the executor (``seconds`` is wall time).
     """
     all_variants = layout_variants()
     variants = tuple(all_variants) if variants is None else tuple(variants)
@@ -141,10 +146,7 @@ def diagnose_paper_rotors(
                 continue
             for name in names:
                 jobs.append((variant, all_variants[variant], name, model, data[name], heldout))
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            return list(pool.map(_diagnose_job, jobs))
-    return [_diagnose_job(job) for job in jobs]
+    return map_cases(_diagnose_job, jobs, executor=executor, workers=workers, progress=progress, desc="diagnose")
 
 
 def cause_stability(rows: Sequence[Mapping], *, key: str = "cause") -> list[dict]:

@@ -15,7 +15,7 @@ import csv
 import hashlib
 import io
 import json
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Sequence
 
@@ -25,8 +25,9 @@ from .. import __version__
 from ..io import load_modes, load_rotor
 from ..io.atomic import refuse_inputs, write_folder
 from ..io.json_out import dumps_json
+from ..parallel import executor_scope
 from ..plots import error_curves_png, min_error_comparison_png
-from .reconstruction import Assumptions, layout_variants, reconstruct_all
+from .reconstruction import layout_variants, reconstruct_all
 from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
 from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
 
@@ -37,11 +38,6 @@ NOMINAL_VARIANT = "two_step"
 BAND_CURVE_POINTS = 31
 _PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
 _PAPER_VALUE = {"equivalent": "pt", "unbranched": "e_core_pa", "branched": "kc_n_per_m"}
-
-
-def _variant_study(args: tuple[str, Assumptions, dict]) -> StudyResult:
-    name, assumptions, modes = args
-    return run_study(reconstruct_all(assumptions), modes, variant=name, curve_points=BAND_CURVE_POINTS, leave_one_out=False)
 
 
 def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence]) -> bytes:
@@ -250,11 +246,25 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
     return "\n".join(L) + "\n"
 
 
-def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discrepancy: bool = False) -> dict[str, bytes]:
+def reproduce(
+    out_dir: str | Path,
+    *,
+    band: bool = True,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+    discrepancy: bool = False,
+) -> dict[str, bytes]:
     """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
 
-    ``discrepancy`` adds the diagnosis of every rotor (:mod:`rotor_id.paper.discrepancy_study`)
-    to the summary: several minutes more, so it is off by default.
+    ``band`` adds the other shaft-layout reconstructions. The study's independent cases
+    (:func:`~rotor_id.paper.study.run_study`: per rotor and model, per joint calibration)
+    run on ``executor`` (any :class:`concurrent.futures.Executor`, e.g. a Dask client's
+    ``get_executor()``), on a local pool of ``workers`` processes, or, with neither, in this
+    process; the files are the same, byte for byte, for any of them. ``progress`` shows tqdm
+    bars on stderr (default: nothing written). ``discrepancy`` adds the diagnosis of every
+    rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary: several minutes more, so
+    it is off by default.
     """
     names = paper_rotor_names()
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
@@ -265,21 +275,20 @@ def reproduce(out_dir: str | Path, *, band: bool = True, workers: int = 2, discr
     modes = load_modes(modes_path)
     rotors = [load_rotor(p) for p in rotor_paths]
     others = {k: v for k, v in layout_variants().items() if k != NOMINAL_VARIANT} if band else {}
-    jobs = [(k, v, modes) for k, v in others.items()]
-    if workers > 1 and jobs:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_variant_study, job) for job in jobs]
-            nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT)
-            variants = {job[0]: fut.result() for job, fut in zip(jobs, futures)}
-    else:
-        nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT)
-        variants = {job[0]: _variant_study(job) for job in jobs}
-    files = render_outputs(nominal, variants, inputs)
-    if discrepancy:
-        from .discrepancy_study import diagnose_paper_rotors, summary_section
+    with executor_scope(executor, workers) as pool:
+        run = dict(executor=pool, progress=progress)
+        nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT, **run)
+        variants = {
+            name: run_study(reconstruct_all(assumptions), modes, variant=name, curve_points=BAND_CURVE_POINTS,
+                            leave_one_out=False, **run)
+            for name, assumptions in others.items()
+        }
+        files = render_outputs(nominal, variants, inputs)
+        if discrepancy:
+            from .discrepancy_study import diagnose_paper_rotors, summary_section
 
-        rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",), workers=workers)
-        head, sep, tail = files["summary.md"].decode().partition("## Files")
-        files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
+            rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",), **run)
+            head, sep, tail = files["summary.md"].decode().partition("## Files")
+            files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
     write_folder(files, out_dir)
     return files

@@ -18,6 +18,7 @@ The numbers are numerics only; :mod:`rotor_id.paper.outputs` writes them.
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -25,12 +26,13 @@ import numpy as np
 import scipy.optimize
 
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
-from ..fit.joint import JointResult, calibrate
+from ..fit.batch import calibrate_many, model_for
+from ..fit.joint import JointResult
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
-from ..models import build_model
 from ..models.base import FEModel, ModelOptions
+from ..parallel import executor_scope, map_cases
 from .tables import table5
 
 __all__ = [
@@ -152,6 +154,55 @@ def _min_mae(ev: ModalEvaluator, measured: MeasuredModes, u_start: float, grid_u
     return best
 
 
+def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
+    """One rotor, one model: the least-squares fit, the error curve and the minimum of the criterion."""
+    rotor, d, model_name, options, curve_points = job
+    model = model_for(rotor, model_name, options)
+    res = fit_rotor(model, d)
+    curve, ev = (None, ModalEvaluator(model, len(d)))
+    grid_u = None
+    check = None
+    if curve_points:
+        curve, ev = _curve(model, d, curve_points)
+        spec = model.parameters[0]
+        grid_u = np.array([to_fit_variable(spec, v) for v in curve.values])
+        check = bool(res.chi2 <= curve.chi2.min() * (1.0 + OPTIMUM_CHECK_RTOL) + 1e-12)
+    u_fit = to_fit_variable(model.parameters[0], res.value)
+    u_min, mae_min = _min_mae(ev, d, u_fit, grid_u)
+    fit = RotorFit(
+        rotor=model.rotor.name,
+        model=model_name,
+        parameter=res.parameter,
+        unit=res.units[0],
+        value=res.value,
+        ci95=(float(res.ci95[0, 0]), float(res.ci95[0, 1])),
+        at_bound=res.at_bound[0],
+        lsq_mae_pct=res.mean_abs_error_pct,
+        min_mae_pct=mae_min,
+        value_at_min_mae=from_fit_variable(model.parameters[0], u_min),
+        errors_pct=tuple(float(e) for e in res.errors_pct),
+        per_mode_values=res.per_mode_values,
+        evaluations=res.evaluations,
+        converged=res.converged,
+        optimum_check_ok=check,
+        n_modes=len(d),
+    )
+    return fit, curve
+
+
+def _paper_values(model_name: str, rotors: Sequence[Rotor], data: Sequence[MeasuredModes], options) -> dict[str, float]:
+    """Rotor -> mean |error| % at the paper's Table 5 average (clamped to each rotor's bounds)."""
+    avg = _paper_average(model_name)
+    out = {}
+    for rotor, d in zip(rotors, data):
+        model = model_for(rotor, model_name, options)
+        spec = model.parameters[0]
+        v = min(max(avg, spec.lower), spec.upper)
+        f = ModalEvaluator(model, len(d)).frequencies([to_fit_variable(spec, v)])
+        out[model.rotor.name] = float(np.mean(np.abs(f - d.frequencies_hz) / d.frequencies_hz) * 100.0)
+    return out
+
+
 def run_study(
     rotors: Sequence[Rotor],
     measured: dict[str, MeasuredModes],
@@ -161,61 +212,36 @@ def run_study(
     curve_points: int = CURVE_POINTS,
     leave_one_out: bool = True,
     options: ModelOptions | None = None,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
 ) -> StudyResult:
-    """Fit every rotor with every model, then calibrate one value per model across rotors."""
-    fits: list[RotorFit] = []
-    curves: list[ErrorCurve] = []
+    """Fit every rotor with every model, then calibrate one value per model across rotors.
+
+    The per-rotor fits (one task per rotor and model) and the joint calibrations (one
+    task per objective and left-out rotor, :func:`~rotor_id.fit.batch.calibrate_many`)
+    run through :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and
+    ``progress`` as there; the result is the same, float for float, for any executor.
+    """
+    with executor_scope(executor, workers) as pool:
+        return _study_on(pool, rotors, measured, variant=variant, models=models, curve_points=curve_points,
+                         leave_one_out=leave_one_out, options=options, progress=progress)
+
+
+def _study_on(pool, rotors, measured, *, variant, models, curve_points, leave_one_out, options, progress) -> StudyResult:
+    run = dict(executor=pool, progress=progress)
+    names = tuple(r.name for r in rotors)
+    data = [measured[r.name] for r in rotors]
+    jobs = [(r, d, m, options, curve_points) for m in models for r, d in zip(rotors, data)]
+    per_rotor = map_cases(_rotor_case, jobs, desc=f"study {variant}: rotors", **run)
+    fits = tuple(f for f, _ in per_rotor)
+    curves = tuple(c for _, c in per_rotor if c is not None)
     joint: dict[tuple[str, str], JointResult] = {}
     paper_values: dict[str, dict[str, float]] = {}
-    names = tuple(r.name for r in rotors)
     for model_name in models:
-        built = [build_model(r, model_name, options) for r in rotors]
-        data = [measured[r.name] for r in rotors]
-        per_rotor_values = []
-        for model, d in zip(built, data):
-            res = fit_rotor(model, d)
-            curve, ev = (None, ModalEvaluator(model, len(d)))
-            grid_u = None
-            check = None
-            if curve_points:
-                curve, ev = _curve(model, d, curve_points)
-                curves.append(curve)
-                spec = model.parameters[0]
-                grid_u = np.array([to_fit_variable(spec, v) for v in curve.values])
-                check = bool(res.chi2 <= curve.chi2.min() * (1.0 + OPTIMUM_CHECK_RTOL) + 1e-12)
-            u_fit = to_fit_variable(model.parameters[0], res.value)
-            u_min, mae_min = _min_mae(ev, d, u_fit, grid_u)
-            fits.append(
-                RotorFit(
-                    rotor=model.rotor.name,
-                    model=model_name,
-                    parameter=res.parameter,
-                    unit=res.units[0],
-                    value=res.value,
-                    ci95=(float(res.ci95[0, 0]), float(res.ci95[0, 1])),
-                    at_bound=res.at_bound[0],
-                    lsq_mae_pct=res.mean_abs_error_pct,
-                    min_mae_pct=mae_min,
-                    value_at_min_mae=from_fit_variable(model.parameters[0], u_min),
-                    errors_pct=tuple(float(e) for e in res.errors_pct),
-                    per_mode_values=res.per_mode_values,
-                    evaluations=res.evaluations,
-                    converged=res.converged,
-                    optimum_check_ok=check,
-                    n_modes=len(d),
-                )
-            )
-            per_rotor_values.append(fits[-1].value_at_min_mae)
-        for objective in OBJECTIVES:
-            joint[(model_name, objective)] = calibrate(
-                built, data, objective, leave_one_out=leave_one_out,
-                per_rotor_values=per_rotor_values if objective == "paper_rule" else None,
-            )
-        avg = _paper_average(model_name)
-        paper_values[model_name] = {}
-        for model, d in zip(built, data):
-            spec = model.parameters[0]
-            v = min(max(avg, spec.lower), spec.upper)
-            f = ModalEvaluator(model, len(d)).frequencies([to_fit_variable(spec, v)])
-            paper_values[model_name][model.rotor.name] = float(np.mean(np.abs(f - d.frequencies_hz) / d.frequencies_hz) * 100.0)
-    return StudyResult(variant, names, tuple(fits), tuple(curves), joint, paper_values)
+        per_rotor_values = [f.value_at_min_mae for f in fits if f.model == model_name]
+        results = calibrate_many(rotors, data, model_name, OBJECTIVES, leave_one_out=leave_one_out,
+                                 per_rotor_values=per_rotor_values, options=options, **run)
+        joint.update({(model_name, o): results[o] for o in OBJECTIVES})
+        paper_values[model_name] = _paper_values(model_name, rotors, data, options)
+    return StudyResult(variant, names, fits, curves, joint, paper_values)
