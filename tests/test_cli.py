@@ -311,10 +311,12 @@ def test_cli_choices_match_the_library():
 
 
 def test_version_imports_no_heavy_library():
+    """``rotor-id --version`` and ``--help`` import none of the numerical libraries (not even NumPy)."""
     import subprocess
 
     code = ("import sys, rotor_id.cli as c; c.build_parser(); "
-            "print(sorted(m for m in ('casadi', 'scipy', 'cvxpy', 'pandas', 'matplotlib') if m in sys.modules))")
+            "print(sorted(m for m in ('numpy', 'casadi', 'scipy', 'cvxpy', 'pandas', 'matplotlib', 'tqdm', 'distributed') "
+            "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 

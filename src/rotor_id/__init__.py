@@ -10,9 +10,27 @@ holds the source paper's tables, the rotor reconstructions and the study.
 """
 
 from .errors import ImplausibleValueWarning, InputError, ModelError, RotorIdError, SolverError
-from .geometry import Core, Disc, Material, Ring, Rotor, ShaftSegment
 
 __version__ = "0.1.0"
+
+#: Exports loaded on first use (module ``__getattr__``), so that ``import rotor_id`` and
+#: ``rotor-id --version`` do not import NumPy: name -> its module.
+_LAZY = {name: "geometry" for name in ("Material", "ShaftSegment", "Core", "Ring", "Disc", "Rotor")}
+
+
+def __getattr__(name: str):
+    """``rotor_id.Rotor`` and the other geometry classes, imported on first access."""
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "__version__",
