@@ -321,10 +321,19 @@ def test_version_imports_no_heavy_library():
     assert out.strip() == "[]"
 
 
-def test_exit_codes_are_distinct():
-    codes = [cli.EXIT_OK, cli.EXIT_INTERNAL, cli.EXIT_USAGE, cli.EXIT_INPUT, cli.EXIT_MODEL, cli.EXIT_SOLVER]
-    assert codes == [0, 1, 2, 3, 4, 5]
-    assert cli.exit_code_for(rotor_id.SolverError("x")) == 5
+@pytest.mark.parametrize(
+    ("error", "code"),
+    [
+        (rotor_id.InputError("x", file="r.toml"), 3),
+        (rotor_id.ModelError("x"), 4),
+        (rotor_id.SolverError("x"), 5),
+        (rotor_id.RotorIdError("x"), 1),  # an error outside the three documented kinds is a bug
+        (KeyError("x"), 1),
+    ],
+)
+def test_each_error_kind_maps_to_its_documented_exit_code(error, code):
+    """The codes of the README's table (tests/test_readme.py checks the table lists them)."""
+    assert cli.exit_code_for(error) == code
 
 
 # --------------------------------------------------------------- subprocess

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+import scipy.stats
 
 from rotor_id.io import load_modes
 from rotor_id.io.modes_csv import MeasuredModes
@@ -96,11 +96,15 @@ def test_diagnose_paper_rotors_rows_and_summary(table3):
     assert len(rows) == 1
     row = rows[0]
     assert row["rotor"] == "225IIP" and row["variant"] == ds.NOMINAL_VARIANT
-    assert row["verdict"] in ("consistent", "discrepancy")
-    assert "default 1 %" in row["noise_model"]
-    assert np.isfinite(row["error_before_pct"])
+    # the noise test, recomputed: chi-square upper tail with n_modes - 1 degrees of freedom, verdict at 5 %
+    n_modes = len(table3["225IIP"])
+    assert row["base_p_value"] == pytest.approx(scipy.stats.chi2.sf(row["base_chi2"], n_modes - 1), rel=1e-9)
+    assert (row["verdict"] == "discrepancy") == (row["base_p_value"] < 0.05)
+    assert row["best_candidate_error_pct"] <= row["error_before_pct"]  # a refitted candidate never fits worse
     md = ds.summary_section(rows)
-    assert md.startswith("## Discrepancy diagnosis") and "| 225IIP |" in md
+    cells = next(line for line in md.splitlines() if line.startswith("| 225IIP |")).split("|")[2].strip()
+    assert cells.startswith(row["cause"])
+    assert cells.endswith(f"{row['error_before_pct']:.1f} -> {row['best_candidate_error_pct']:.1f} %")
 
 
 def test_unknown_variant_rejected():

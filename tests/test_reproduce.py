@@ -1,9 +1,14 @@
-"""`rotor-id reproduce` end to end (nominal reconstruction only, to stay quick), and its all-or-nothing writing."""
+"""`rotor-id reproduce` end to end (nominal reconstruction only, to stay quick), and its all-or-nothing writing.
+
+The whole nominal study runs once (module fixture, on two processes); the determinism
+check runs a two-rotor study twice, in this process and on a process pool.
+"""
 
 from __future__ import annotations
 
 import csv
 import json
+import re
 
 import pytest
 
@@ -25,16 +30,18 @@ def out_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "out"
     out.mkdir()
     (out / "stale.txt").write_text("from an earlier run")
-    repro.reproduce(out, band=False)
+    repro.reproduce(out, band=False, workers=2)
     return out
 
 
+@pytest.mark.slow  # the whole nominal study (module fixture)
 def test_reproduce_writes_every_file_and_replaces_the_folder_whole(out_dir):
     written = {str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file()}
     assert written == EXPECTED_FILES  # the stale file went with the old folder
     assert not list(out_dir.parent.glob(".out.*"))  # no temporary folders left behind
 
 
+@pytest.mark.slow  # the whole nominal study (module fixture)
 def test_table4_sits_beside_the_papers_numbers(out_dir):
     rows = list(csv.DictReader((out_dir / "table4_min_error.csv").open()))
     assert len(rows) == 3 * len(paper_rotor_names())
@@ -46,6 +53,7 @@ def test_table4_sits_beside_the_papers_numbers(out_dir):
         assert float(row["ours_min_pct"]) <= float(row["ours_lsq_fit_pct"]) + 1e-9
 
 
+@pytest.mark.slow  # the whole nominal study (module fixture)
 def test_every_least_squares_optimum_sits_at_its_curves_minimum(out_dir):
     record = json.loads((out_dir / "results.json").read_text())
     fits = record["fits"]
@@ -54,15 +62,30 @@ def test_every_least_squares_optimum_sits_at_its_curves_minimum(out_dir):
     assert all(f["converged"] for f in fits)
 
 
+@pytest.mark.slow  # the whole nominal study (module fixture)
 def test_minimax_worst_error_is_never_above_least_squares(out_dir):
     rows = {(r["model"], r["objective"]): r for r in csv.DictReader((out_dir / "shared_values.csv").open())}
     for model in ("equivalent", "unbranched", "branched"):
         assert float(rows[(model, "minimax")]["worst_abs_error_pct"]) <= float(rows[(model, "lsq")]["worst_abs_error_pct"]) + 1e-9
 
 
-def test_summary_states_the_reconstruction_caveat(out_dir):
+@pytest.mark.slow  # the whole nominal study (module fixture)
+def test_summary_table4_agrees_with_the_csv(out_dir):
+    """The Markdown summary and the CSV come from one result: every 'ours [band]' cell matches the CSV row."""
+    csv_rows = {(r["rotor"], r["model"]): r for r in csv.DictReader((out_dir / "table4_min_error.csv").open())}
     text = (out_dir / "summary.md").read_text()
-    assert "reconstructions" in text and "Where our numbers differ" in text
+    table = text.split("## Table 4")[1].split("\n## ")[0]
+    lines = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| rotor")]
+    assert [line.split("|")[1].strip() for line in lines] == list(paper_rotor_names())
+    for line in lines:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        for model, (paper, ours) in zip(("equivalent", "unbranched", "branched"), zip(cells[1::2], cells[2::2])):
+            row = csv_rows[(cells[0], model)]
+            value, low, high = map(float, re.fullmatch(r"([\d.]+) \[([\d.]+), ([\d.]+)\]", ours).groups())
+            assert float(paper) == pytest.approx(float(row["paper_pct"]), abs=0.05)
+            assert value == pytest.approx(float(row["ours_min_pct"]), abs=0.05)
+            assert (low, high) == (pytest.approx(float(row["band_low_pct"]), abs=0.05),
+                                   pytest.approx(float(row["band_high_pct"]), abs=0.05))
 
 
 def test_a_failed_write_leaves_the_previous_results_untouched(tmp_path):
@@ -87,13 +110,25 @@ def test_a_failed_study_writes_nothing(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_two_runs_give_identical_json_and_csv_files(out_dir, tmp_path):
-    again = tmp_path / "again"
-    repro.reproduce(again, band=False)
-    compared = sorted(p.relative_to(out_dir) for p in out_dir.rglob("*") if p.suffix in {".json", ".csv", ".md"})
+def test_two_runs_give_identical_files_in_process_and_on_a_pool(tmp_path):
+    two = ("225IIP", "560IIP")
+    serial, pooled = tmp_path / "serial", tmp_path / "pooled"
+    repro.reproduce(serial, band=False, rotors=two)
+    repro.reproduce(pooled, band=False, rotors=two, workers=2)
+    compared = sorted(p.relative_to(serial) for p in serial.rglob("*") if p.suffix in {".json", ".csv", ".md"})
     assert len(compared) == 8  # six CSV tables, results.json, summary.md
     for rel in compared:
-        assert (again / rel).read_bytes() == (out_dir / rel).read_bytes(), rel
+        assert (pooled / rel).read_bytes() == (serial / rel).read_bytes(), rel
+    fits = json.loads((serial / "results.json").read_text())["fits"]
+    assert sorted({f["rotor"] for f in fits}) == sorted(two) and len(fits) == 6
+
+
+def test_an_unknown_rotor_is_refused(tmp_path):
+    from rotor_id.errors import InputError
+
+    with pytest.raises(InputError, match="unknown rotor.*'999XX'.*225IIP"):
+        repro.reproduce(tmp_path / "out", band=False, rotors=("225IIP", "999XX"))
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_output_folder_may_not_hold_the_inputs(tmp_path):

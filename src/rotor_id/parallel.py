@@ -73,7 +73,7 @@ def executor_scope(executor: Executor | None = None, workers: int | None = None)
 
 def progress_bar(total: int, *, enabled: bool, desc: str | None = None):
     """A tqdm bar on stderr of ``total`` steps; with ``enabled=False`` one that writes nothing."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, disable=not enabled, file=sys.stderr, unit="case", dynamic_ncols=True)
 

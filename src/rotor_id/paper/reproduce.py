@@ -22,12 +22,13 @@ from typing import Sequence
 import numpy as np
 
 from .. import __version__
+from ..errors import InputError
 from ..io import load_modes, load_rotor
 from ..io.atomic import refuse_inputs, write_folder
 from ..io.json_out import dumps_json
 from ..parallel import executor_scope
 from ..plots import error_curves_png, min_error_comparison_png
-from .reconstruction import layout_variants, reconstruct_all
+from .reconstruction import layout_variants, reconstruct
 from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
 from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
 
@@ -246,10 +247,22 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
     return "\n".join(L) + "\n"
 
 
+def _rotor_names(rotors: Sequence[str] | None) -> list[str]:
+    """The paper's rotor names to study, in the paper's order; an unknown name is an :class:`InputError`."""
+    names = paper_rotor_names()
+    if rotors is None:
+        return names
+    unknown = [r for r in rotors if r not in names]
+    if unknown or not rotors:
+        raise InputError(f"unknown rotor(s) {unknown}; the paper's rotors are {', '.join(names)}", field="rotors")
+    return [n for n in names if n in rotors]
+
+
 def reproduce(
     out_dir: str | Path,
     *,
     band: bool = True,
+    rotors: Sequence[str] | None = None,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
@@ -257,7 +270,8 @@ def reproduce(
 ) -> dict[str, bytes]:
     """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
 
-    ``band`` adds the other shaft-layout reconstructions. The study's independent cases
+    ``band`` adds the other shaft-layout reconstructions. ``rotors`` restricts the study to
+    these of the paper's rotors (default: all nine; e.g. for a quick check). The study's independent cases
     (:func:`~rotor_id.paper.study.run_study`: per rotor and model, per joint calibration)
     run on ``executor`` (any :class:`concurrent.futures.Executor`, e.g. a Dask client's
     ``get_executor()``), on a local pool of ``workers`` processes, or, with neither, in this
@@ -266,28 +280,29 @@ def reproduce(
     rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary: several minutes more, so
     it is off by default.
     """
-    names = paper_rotor_names()
+    names = _rotor_names(rotors)
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
     modes_path = modes_table3_path()
     refuse_inputs([out_dir], [modes_path, *rotor_paths], label="the output folder")
     root = rotors_dir().parent.parent
     inputs = {str(p.relative_to(root)): _sha256(p) for p in [modes_path, *rotor_paths]}
     modes = load_modes(modes_path)
-    rotors = [load_rotor(p) for p in rotor_paths]
+    nominal_rotors = [load_rotor(p) for p in rotor_paths]
     others = {k: v for k, v in layout_variants().items() if k != NOMINAL_VARIANT} if band else {}
     with executor_scope(executor, workers) as pool:
         run = dict(executor=pool, progress=progress)
-        nominal = run_study(rotors, modes, variant=NOMINAL_VARIANT, **run)
+        nominal = run_study(nominal_rotors, modes, variant=NOMINAL_VARIANT, **run)
         variants = {
-            name: run_study(reconstruct_all(assumptions), modes, variant=name, curve_points=BAND_CURVE_POINTS,
-                            leave_one_out=False, **run)
+            name: run_study([reconstruct(n, assumptions) for n in names], modes, variant=name,
+                            curve_points=BAND_CURVE_POINTS, leave_one_out=False, **run)
             for name, assumptions in others.items()
         }
         files = render_outputs(nominal, variants, inputs)
         if discrepancy:
             from .discrepancy_study import diagnose_paper_rotors, summary_section
 
-            rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",), **run)
+            rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",),
+                                         rotors=names, **run)
             head, sep, tail = files["summary.md"].decode().partition("## Files")
             files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
     write_folder(files, out_dir)
