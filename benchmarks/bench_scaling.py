@@ -19,15 +19,20 @@ Part 2, batch fitting. 200 reconstructed 560IIP variants (perturbed
 :class:`~rotor_id.paper.reconstruction.Assumptions`: stacking factor, slot
 fraction, ring sizes, shaft layout), each with synthetic data
 (branched truth, random Kc, 0.5 % noise, a seed per variant), fitted with
-:func:`rotor_id.fit.batch.fit_many` at ``workers=1`` and at
-``workers=os.cpu_count()``; the speed-up is measured in the same run and the
-two result lists are checked for identical floats. The CPU time used
+:func:`rotor_id.fit.batch.fit_many` in this process (no executor) and on a
+local pool of ``os.cpu_count()`` processes, and with ``--dask`` also on a Dask
+``LocalCluster`` of as many worker processes (``client.get_executor()``,
+loopback only); the throughput (rotors/s) and speed-up are measured in the same
+run and the result lists are checked for identical floats. The CPU time used
 (this process plus the pool's workers) is printed beside the wall time, so a
 poor speed-up on a machine shared with other load can be told from overhead.
+It also prints what one task ships (the pickled case) and returns (the
+pickled :class:`~rotor_id.fit.result.FitResult`), in bytes: the figures of
+``docs/scaling.md``.
 
 Run from the repository root (about 3 minutes on 2 cores)::
 
-    python benchmarks/bench_scaling.py [--variants 200] [--build-budget 60]
+    python benchmarks/bench_scaling.py [--variants 200] [--build-budget 60] [--skip-scaling] [--dask]
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ import argparse
 import dataclasses
 import inspect
 import os
+import pickle
 import platform
 import resource
 import statistics
@@ -185,7 +191,22 @@ def variant(i: int, base_rotor: str) -> tuple[object, float]:
     raise RuntimeError(f"no valid variant {i}")
 
 
-def part_batch(n_variants: int, base_rotor: str) -> None:
+def _same(a, b) -> bool:
+    return all(np.array_equal(x.values, y.values) and np.array_equal(x.model_hz, y.model_hz) and x.chi2 == y.chi2
+               for x, y in zip(a, b))
+
+
+def _timed_fit(label: str, cases, **run) -> tuple[list, float]:
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    results = fit_many(cases, MODEL, progress=sys.stderr.isatty(), **run)
+    wall = time.perf_counter() - t0
+    cpu = cpu_seconds() - c0
+    print(f"{label:<28} {wall:8.2f} s wall  {len(cases) / wall:6.1f} rotors/s  ({wall / len(cases) * 1e3:.0f} ms per "
+          f"rotor)  {cpu:.2f} s CPU here + pool = {cpu / wall:.2f} cores busy", flush=True)
+    return results, wall
+
+
+def part_batch(n_variants: int, base_rotor: str, use_dask: bool) -> None:
     print()
     print(f"== Part 2: fit_many on {n_variants} {base_rotor} variants ({MODEL}, 4 modes, 0.5 % noise) ==")
     t0 = time.perf_counter()
@@ -199,23 +220,23 @@ def part_batch(n_variants: int, base_rotor: str) -> None:
         layouts[len(rotor.segments)] = layouts.get(len(rotor.segments), 0) + 1
     print(f"synthesized {len(cases)} cases in {time.perf_counter() - t0:.1f} s (segments per shaft: {dict(sorted(layouts.items()))})")
     n_cpu = os.cpu_count() or 1
-    times = {}
-    results = {}
-    for workers in (1, n_cpu):
-        t0, c0 = time.perf_counter(), cpu_seconds()
-        results[workers] = fit_many(cases, MODEL, workers=workers, progress=True)
-        times[workers] = time.perf_counter() - t0
-        cpu = cpu_seconds() - c0
-        print(f"workers={workers}: {times[workers]:.2f} s wall ({times[workers] / len(cases) * 1e3:.0f} ms per case), "
-              f"{cpu:.2f} s CPU (this process + workers) = {cpu / times[workers]:.2f} cores busy on average", flush=True)
-    same = all(
-        np.array_equal(a.values, b.values) and np.array_equal(a.model_hz, b.model_hz) and a.chi2 == b.chi2
-        for a, b in zip(results[1], results[n_cpu])
-    )
-    print(f"speed-up workers={n_cpu} vs workers=1: {times[1] / times[n_cpu]:.2f}x on {n_cpu} CPUs "
-          f"(ideal {n_cpu}x); results identical floats: {same}")
-    kc = np.array([r.values[0] for r in results[1]])
-    conv = sum(r.converged for r in results[1])
+    serial, t_serial = _timed_fit("in this process", cases)
+    pooled, t_pool = _timed_fit(f"local pool, {n_cpu} processes", cases, workers=n_cpu)
+    print(f"speed-up {n_cpu} processes vs in-process: {t_serial / t_pool:.2f}x (ideal {n_cpu}x); "
+          f"identical floats: {_same(serial, pooled)}")
+    if use_dask:
+        from distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=n_cpu, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            client.run(lambda: __import__("rotor_id.fit.batch"))  # workers import the package before timing
+            on_dask, t_dask = _timed_fit(f"Dask LocalCluster, {n_cpu} workers", cases, executor=client.get_executor())
+        print(f"speed-up Dask vs in-process: {t_serial / t_dask:.2f}x; identical floats: {_same(serial, on_dask)}")
+    job = (cases[0][0], cases[0][1], MODEL, None, {})
+    print(f"one task ships {len(pickle.dumps(job))} bytes (pickled Rotor + MeasuredModes + model name) and returns "
+          f"{len(pickle.dumps(serial[0]))} bytes (pickled FitResult)")
+    kc = np.array([r.values[0] for r in serial])
+    conv = sum(r.converged for r in serial)
     print("(a speed-up well below the ideal with 'cores busy' well below the worker count means the machine's cores "
           "were taken by other load; compare the load average printed at the start)")
     print(f"fits converged {conv}/{len(cases)}; fitted Kc range {kc.min():.3g} .. {kc.max():.3g} N/m")
@@ -227,6 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--build-budget", type=float, default=60.0, help="stop the sweep after a build slower than this, s")
     parser.add_argument("--skip-scaling", action="store_true")
     parser.add_argument("--skip-batch", action="store_true")
+    parser.add_argument("--dask", action="store_true", help="also time fit_many on a Dask LocalCluster (needs rotor_id[dask])")
     args = parser.parse_args(argv)
     t_start = time.perf_counter()
     rotor = load_rotor(ROTOR_FILE)
@@ -239,8 +261,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_scaling:
         part_scaling(rotor, args.build_budget)
     if not args.skip_batch:
-        part_batch(args.variants, "560IIP")
-    print(f"\ntotal {time.perf_counter() - t_start:.0f} s")
+        part_batch(args.variants, "560IIP", args.dask)
+    try:
+        load_end = "%.2f" % os.getloadavg()[0]
+    except OSError:
+        load_end = "unavailable"
+    print(f"\ntotal {time.perf_counter() - t_start:.0f} s; load average (1 min) at the end {load_end}")
     return 0
 
 

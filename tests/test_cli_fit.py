@@ -294,9 +294,33 @@ def test_calibrate_json_has_the_documented_keys_and_types(calibrate_run):
     assert out == json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
-def test_calibrate_json_is_byte_identical_across_runs(calibrate_run):
-    again = run("calibrate", *CALIBRATION_ROTORS, "--modes", MODES, "--model", "unbranched", "--json")
+def test_calibrate_json_is_byte_identical_on_a_process_pool(calibrate_run):
+    again = run("calibrate", *CALIBRATION_ROTORS, "--modes", MODES, "--model", "unbranched", "--json", "--workers", "2")
     assert again == calibrate_run
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_calibrate_progress_bar_only_on_a_terminal_and_not_with_quiet():
+    argv = ["calibrate", *CALIBRATION_ROTORS[:2], "--modes", MODES, "--model", "equivalent"]
+
+    def on_terminal(*args):
+        out, err = io.StringIO(), _Terminal()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([str(a) for a in args])
+        return code, out.getvalue(), err.getvalue()
+
+    code, out, err = on_terminal(*argv)
+    assert code == 0
+    assert "3/3" in err  # the calibration on both rotors and one without each
+    piped = run(*argv)  # stderr not a terminal: no bar
+    assert "3/3" not in piped[2] and "0/3" not in piped[2]
+    for quiet in (["--quiet", *argv], [*argv, "--quiet"]):
+        assert on_terminal(*quiet) == piped  # --quiet before or after the subcommand: exactly the piped output
+    assert piped[1] == out
 
 
 def test_calibrate_human_table(calibrate_run):
