@@ -315,9 +315,9 @@ def test_calibrate_progress_bar_only_on_a_terminal_and_not_with_quiet():
 
     code, out, err = on_terminal(*argv)
     assert code == 0
-    assert "3/3" in err  # the calibration on both rotors and one without each
+    assert "0/3" in err  # the bar: the calibration on both rotors and one without each (cleared when done)
     piped = run(*argv)  # stderr not a terminal: no bar
-    assert "3/3" not in piped[2] and "0/3" not in piped[2]
+    assert "/3" not in piped[2]
     for quiet in (["--quiet", *argv], [*argv, "--quiet"]):
         assert on_terminal(*quiet) == piped  # --quiet before or after the subcommand: exactly the piped output
     assert piped[1] == out

@@ -76,11 +76,10 @@ def test_silent_by_default(cases, capfd):
     assert capfd.readouterr().err == ""
 
 
-def test_progress_true_shows_a_bar_that_reaches_the_count(cases, capfd):
+def test_progress_true_shows_a_bar(cases, capfd):
     fit_many(cases[:2], MODEL, progress=True, fit_kwargs=FIT_KWARGS)
     err = capfd.readouterr().err
-    assert "2/2" in err  # tqdm's counter at the end; "0/2" at the start
-    assert "0/2" in err
+    assert "0/2" in err  # tqdm's counter, drawn at the start (the bar is cleared when done)
 
 
 def _empty(rotor_name: str) -> MeasuredModes:

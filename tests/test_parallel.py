@@ -64,7 +64,9 @@ def test_the_library_writes_nothing_to_stderr_unless_asked(capfd):
         map_cases(abs, [-1, 2], executor=pool)
     assert capfd.readouterr().err == ""
     map_cases(abs, [-1, 2], progress=True, desc="cases")
-    assert "2/2" in capfd.readouterr().err
+    err = capfd.readouterr().err
+    assert "cases:" in err and "0/2" in err  # the bar, drawn at the start and cleared at the end
+    assert err.endswith("\r")
 
 
 @pytest.fixture(scope="module")
@@ -120,3 +122,22 @@ def test_calibrate_many_equals_calibrate_on_prebuilt_models():
     assert spread.leave_one_out == direct.leave_one_out
     assert dataclasses.replace(spread, evaluations=0, leave_one_out=None).to_dict() == \
         dataclasses.replace(direct, evaluations=0, leave_one_out=None).to_dict()
+
+
+def test_cli_calibrate_on_a_dask_scheduler_prints_the_serial_json(dask_client, capsys):
+    from rotor_id.cli import main
+
+    argv = [str(ROTORS / "225IIP.toml"), str(ROTORS / "560IIP.toml"), "--modes", str(ROOT / "measurements" / "modes_table3.csv"),
+            "--model", "branched", "--json"]
+    assert main(["calibrate", *argv]) == 0
+    serial = capsys.readouterr().out
+    assert main(["calibrate", *argv, "--scheduler", dask_client.scheduler.address]) == 0
+    assert capsys.readouterr().out == serial
+
+
+def test_cli_workers_and_scheduler_exclude_each_other(capsys):
+    from rotor_id.cli import main
+
+    code = main(["calibrate", str(ROTORS / "225IIP.toml"), "--modes", "m.csv", "--model", "branched",
+                 "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"])
+    assert code == 2  # a usage error, before anything is read

@@ -75,7 +75,7 @@ def progress_bar(total: int, *, enabled: bool, desc: str | None = None):
     """A tqdm bar on stderr of ``total`` steps; with ``enabled=False`` one that writes nothing."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, disable=not enabled, file=sys.stderr, unit="case", dynamic_ncols=True)
+    return tqdm(total=total, desc=desc, disable=not enabled, file=sys.stderr, unit="case", dynamic_ncols=True, leave=False)
 
 
 def _run_one(func: Callable[[Any], Any], item: Any) -> tuple[bool, Any]:
