@@ -196,13 +196,13 @@ def _same(a, b) -> bool:
                for x, y in zip(a, b))
 
 
-def _timed_fit(label: str, cases, **run) -> tuple[list, float]:
+def _timed_fit(label: str, cases, cpu_label: str = "CPU here + pool", **run) -> tuple[list, float]:
     t0, c0 = time.perf_counter(), cpu_seconds()
     results = fit_many(cases, MODEL, progress=sys.stderr.isatty(), **run)
     wall = time.perf_counter() - t0
     cpu = cpu_seconds() - c0
     print(f"{label:<28} {wall:8.2f} s wall  {len(cases) / wall:6.1f} rotors/s  ({wall / len(cases) * 1e3:.0f} ms per "
-          f"rotor)  {cpu:.2f} s CPU here + pool = {cpu / wall:.2f} cores busy", flush=True)
+          f"rotor)  {cpu:.2f} s {cpu_label} = {cpu / wall:.2f} cores busy", flush=True)
     return results, wall
 
 
@@ -230,7 +230,8 @@ def part_batch(n_variants: int, base_rotor: str, use_dask: bool) -> None:
         with LocalCluster(n_workers=n_cpu, threads_per_worker=1, processes=True, host="127.0.0.1",
                           dashboard_address=None) as cluster, Client(cluster) as client:
             client.run(lambda: __import__("rotor_id.fit.batch"))  # workers import the package before timing
-            on_dask, t_dask = _timed_fit(f"Dask LocalCluster, {n_cpu} workers", cases, executor=client.get_executor())
+            on_dask, t_dask = _timed_fit(f"Dask LocalCluster, {n_cpu} workers", cases, executor=client.get_executor(),
+                                         cpu_label="CPU of client + scheduler (this process; workers not counted)")
         print(f"speed-up Dask vs in-process: {t_serial / t_dask:.2f}x; identical floats: {_same(serial, on_dask)}")
     job = (cases[0][0], cases[0][1], MODEL, None, {})
     print(f"one task ships {len(pickle.dumps(job))} bytes (pickled Rotor + MeasuredModes + model name) and returns "
