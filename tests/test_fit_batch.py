@@ -108,9 +108,9 @@ def test_any_executor_gives_the_same_floats(cases, serial):
 
 def test_argument_checks(cases):
     assert fit_many([], MODEL) == []
-    with pytest.raises(ValueError, match="workers"):
+    with pytest.raises(InputError, match="workers"):
         fit_many(cases, MODEL, workers=0)
-    with pytest.raises(ValueError, match="either executor or workers"):
+    with pytest.raises(InputError, match="either executor or workers"):
         with ThreadPoolExecutor(max_workers=1) as pool:
             fit_many(cases, MODEL, workers=2, executor=pool)
     with pytest.raises(TypeError, match="case 0"):

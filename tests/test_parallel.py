@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rotor_id.errors import InputError
 from rotor_id.fit.batch import calibrate_many, fit_many
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.parallel import executor_scope, map_cases, run_cases
@@ -50,11 +51,11 @@ def test_results_in_input_order_on_a_pool():
 
 
 def test_bad_arguments_are_refused():
-    with pytest.raises(ValueError, match="positive integer"):
+    with pytest.raises(InputError, match="^workers: must be a positive integer"):
         map_cases(abs, [1], workers=0)
-    with pytest.raises(TypeError, match="Executor"):
+    with pytest.raises(InputError, match="^executor: must be a concurrent.futures.Executor"):
         map_cases(abs, [1], executor="tcp://nowhere")
-    with ThreadPoolExecutor(max_workers=1) as pool, pytest.raises(ValueError, match="not both"):
+    with ThreadPoolExecutor(max_workers=1) as pool, pytest.raises(InputError, match="not both"):
         map_cases(abs, [1], executor=pool, workers=2)
 
 

@@ -45,13 +45,22 @@ __all__ = ["map_cases", "run_cases", "CaseOutcomes", "executor_scope", "progress
 
 
 def check_workers(executor: Executor | None, workers: int | None) -> None:
-    """Refuse a bad ``workers`` or both ``executor`` and ``workers`` (a :class:`ValueError` / :class:`TypeError`)."""
+    """Refuse a bad ``workers``, an ``executor`` that is none, or both given (an :class:`~rotor_id.errors.InputError`).
+
+    >>> check_workers(None, 0)
+    Traceback (most recent call last):
+    ...
+    rotor_id.errors.InputError: workers: must be a positive integer or None, got 0
+    """
+    from .errors import InputError
+
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
+        raise InputError(f"must be a positive integer or None, got {workers!r}", field="workers")
     if executor is not None and workers is not None:
-        raise ValueError("give either executor or workers, not both")
+        raise InputError("give either executor or workers, not both", field="executor")
     if executor is not None and not isinstance(executor, Executor):
-        raise TypeError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+        raise InputError(f"must be a concurrent.futures.Executor (e.g. a Dask client's get_executor()), "
+                         f"got {type(executor).__name__}", field="executor")
 
 
 @contextmanager

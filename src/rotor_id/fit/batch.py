@@ -111,7 +111,7 @@ def fit_many(
     Raises
     ------
     FitCaseError: a case failed; names the lowest failing index, wraps the original error.
-    ValueError: ``workers`` not a positive integer, or both ``executor`` and ``workers`` given.
+    InputError: ``workers`` not a positive integer, ``executor`` not an executor, or both given.
     """
     checked = _check_cases(cases)
     kwargs = dict(fit_kwargs or {})
