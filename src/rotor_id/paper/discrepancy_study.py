@@ -20,6 +20,7 @@ Numerics only (the notebook ``notebooks/discrepancy_study.ipynb`` tells the stor
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import Counter
 from concurrent.futures import Executor
@@ -31,6 +32,7 @@ import scipy.optimize
 
 from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import RotorIdError
+from ..fit.batch import model_for
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from ..fit.joint import calibrate
 from ..fit.noise import standard_uncertainty_hz
@@ -252,6 +254,21 @@ def _fit_stack(stack: _Stack, starts_ext: Sequence[float], n_grid: int) -> np.nd
     return best.x
 
 
+def _extended_loo_case(job: tuple) -> tuple[dict[str, float], float]:
+    """Rotor ``i`` held out: the shared values fitted on the others, and its mean |error| % with them."""
+    rotors, data, i, base_model, options, varied, fixed, starts, n_grid = job
+    models = [model_for(r, base_model, options) for r in rotors]
+    train = [j for j in range(len(rotors)) if j != i]
+    stack = _Stack([models[j] for j in train], [data[j] for j in train], varied, fixed)
+    u = _fit_stack(stack, starts, n_grid)
+    ev = ModalEvaluator(models[i], len(data[i]), varied, fixed)
+    lo_i, hi_i = ev.bounds()
+    f = ev.frequencies(np.clip(u, lo_i, hi_i))
+    f_meas = np.asarray(data[i].frequencies_hz, float)
+    values = {n: from_fit_variable(s, x) for n, s, x in zip(varied, ev.specs, u)}
+    return values, float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
+
+
 def joint_extended_leave_one_out(
     base_model: str,
     extension: str | None,
@@ -261,6 +278,9 @@ def joint_extended_leave_one_out(
     options: ModelOptions | None = None,
     hold_extension_at: float | None = None,
     n_grid: int = 9,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
 ) -> JointLOO:
     """For each rotor, fit the shared (base, extension) values on the others and predict it.
 
@@ -270,10 +290,13 @@ def joint_extended_leave_one_out(
     base-variable grid at the extension's neutral value and at its probe value. The shared
     extension value is kept within every rotor's bounds. ``extension=None`` or
     ``hold_extension_at`` (extension parameter fixed there) fits the base parameter only.
+    One held-out rotor per task (:func:`rotor_id.parallel.map_cases`: ``executor``,
+    ``workers``, ``progress`` as there); the same numbers for any executor.
     """
     t0 = time.perf_counter()
     exts = () if extension is None else (extension,)
-    models = [build_model(r, base_model, options, extensions=exts) for r in rotors]
+    options = dataclasses.replace(options or ModelOptions(), extensions=exts)
+    models = [model_for(r, base_model, options) for r in rotors]
     data = [measured[r.name] for r in rotors]
     names = models[0].parameter_names
     fixed = None
@@ -292,17 +315,12 @@ def joint_extended_leave_one_out(
                 starts.append(to_fit_variable(spec, probe))
             else:  # end mass: a probe as a fraction of each rotor's mass means nothing shared; use a small share of the bound
                 starts.append(0.25 * min(m.parameters[1].upper for m in models))
-    per_rotor, values = {}, {}
-    for i, r in enumerate(rotors):
-        train = [j for j in range(len(rotors)) if j != i]
-        stack = _Stack([models[j] for j in train], [data[j] for j in train], varied, fixed)
-        u = _fit_stack(stack, starts, n_grid)
-        ev = ModalEvaluator(models[i], len(data[i]), varied, fixed)
-        lo_i, hi_i = ev.bounds()
-        f = ev.frequencies(np.clip(u, lo_i, hi_i))
-        f_meas = np.asarray(data[i].frequencies_hz, float)
-        per_rotor[r.name] = float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
-        values[r.name] = {n: from_fit_variable(s, x) for n, s, x in zip(varied, ev.specs, u)}
+    rotors = list(rotors)
+    jobs = [(rotors, data, i, base_model, options, varied, fixed, starts, n_grid) for i in range(len(rotors))]
+    held = map_cases(_extended_loo_case, jobs, executor=executor, workers=workers, progress=progress,
+                     desc=f"{base_model} + {extension or 'nothing'}")
+    per_rotor = {r.name: err for r, (_, err) in zip(rotors, held)}
+    values = {r.name: vals for r, (vals, _) in zip(rotors, held)}
     return JointLOO(base_model, extension, tuple(varied), per_rotor, values, time.perf_counter() - t0)
 
 
