@@ -1,0 +1,16 @@
+"""An exact, mesh-free reference solver for free-free bending of rotors.
+
+Independent of :mod:`rotor_id.fe` and :mod:`rotor_id.models` by design (it
+imports neither): the rotor is a chain of uniform Timoshenko spans (the core
+as a second beam on an elastic layer where it is one) and rigid bodies, each
+span solved exactly through the matrix exponential of its state-space form,
+assembled as an exact dynamic stiffness, roots counted by Wittrick-Williams.
+It is the truth the finite-element models converge to and the generator of
+synthetic measurements.
+"""
+
+from .description import Beam, RigidBody, ReferenceRotor, Span
+from .from_rotor import DEFAULT_VALUES, PARAMETER_NAMES, REFERENCE_MODELS, from_rotor
+from .solver import ReferenceModes, count_roots, solve_reference
+
+__all__ = ["from_rotor", "REFERENCE_MODELS", "DEFAULT_VALUES", "PARAMETER_NAMES", "Beam", "Span", "RigidBody", "ReferenceRotor", "ReferenceModes", "solve_reference", "count_roots"]

@@ -1,0 +1,213 @@
+"""Free-free natural frequencies and mode shapes of a :class:`ReferenceRotor`, exactly.
+
+Root counting (Wittrick & Williams 1971): the number of natural frequencies
+below ``omega`` is ``J(omega) = J0 + s{D(omega)}``, with ``s`` the number of
+negative eigenvalues of the symmetric exact dynamic stiffness and ``J0`` the
+members' own clamped-clamped frequencies below ``omega``. The members are cut
+short enough that ``J0 = 0`` up to the top of the band (a proven lower bound,
+:func:`~rotor_id.reference.dynamic_stiffness.clamped_lower_bound_rad_s`), so
+``J = s{D}``. A free-free rotor's two rigid-body modes (at 0) are counted too:
+elastic mode ``k`` (1-based) is root ``k + 2`` of ``J``.
+
+Every sorted eigenvalue of ``D`` decreases strictly with ``omega`` (``dD/domega``
+is negative definite for an exact dynamic stiffness) and has no pole in the
+band, so eigenvalue number ``j`` (0-based, ascending) crosses zero exactly at
+root ``j + 1`` of ``J``. Each root is first isolated by bisection on ``J`` and
+then found by Brent's method on that one eigenvalue: it can be neither missed
+nor doubled, and two equal roots (exactly crossing modes) are found as two.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import brentq
+
+from ..errors import SolverError
+from .description import POSITION_TOLERANCE_M, ReferenceRotor
+from .discretise import Discretisation, Piece, discretise
+from .dynamic_stiffness import member_transfer, scaling
+
+__all__ = ["ReferenceModes", "solve_reference", "count_roots", "N_RIGID"]
+
+N_RIGID = 2
+#: Brackets narrower than this (relative) with two or more roots are a multiple root.
+MULTIPLE_ROOT_RTOL = 1e-12
+_MAX_DOUBLINGS = 60
+
+
+def count_roots(disc: Discretisation, omega_rad_s: float) -> int:
+    """J(omega): natural frequencies (rigid modes included) strictly below ``omega_rad_s``."""
+    lam = scipy.linalg.eigvalsh(disc.matrix(omega_rad_s), check_finite=False)
+    return int(np.count_nonzero(lam < 0.0))
+
+
+def _eigenvalue(disc: Discretisation, omega_rad_s: float, index: int) -> float:
+    return float(scipy.linalg.eigvalsh(disc.matrix(omega_rad_s), subset_by_index=[index, index], check_finite=False)[0])
+
+
+def _first_guess_rad_s(rotor: ReferenceRotor, n_roots: int) -> float:
+    """Free-free Euler-Bernoulli estimate of root ``n_roots`` for the rotor's mean shaft (a start only)."""
+    length = rotor.length_m
+    ei = max(s.shaft.bending_stiffness_n_m2 for s in rotor.spans)
+    beta_l = (n_roots - N_RIGID + 0.5) * math.pi
+    return beta_l**2 * math.sqrt(ei / (rotor.mass_kg / length)) / length**2
+
+
+def _band(rotor: ReferenceRotor, n_roots: int) -> tuple[Discretisation, int]:
+    omega = _first_guess_rad_s(rotor, n_roots)
+    for _ in range(_MAX_DOUBLINGS):
+        disc = discretise(rotor, omega)
+        j = count_roots(disc, omega)
+        if j >= n_roots:
+            return disc, j
+        omega *= 2.0
+    raise SolverError(f"reference rotor {rotor.name!r}: fewer than {n_roots} roots below {omega:.3g} rad/s")
+
+
+def _isolate(disc: Discretisation, n_roots: int, j_hi: int) -> list[tuple[float, float, int, int]]:
+    """Brackets ``(lo, hi, J(lo), J(hi))`` holding each root up to ``n_roots``: one root each, or a multiple one."""
+    out = []
+    stack = [(0.0, disc.omega_max_rad_s, N_RIGID, j_hi)]
+    while stack:
+        lo, hi, jl, jh = stack.pop()
+        if jh <= jl or jl >= n_roots:
+            continue
+        if jh - jl == 1 or hi - lo <= MULTIPLE_ROOT_RTOL * hi:
+            out.append((lo, hi, jl, jh))
+            continue
+        mid = 0.5 * (lo + hi)
+        jm = count_roots(disc, mid)
+        stack += [(mid, hi, jm, jh), (lo, mid, jl, jm)]
+    return sorted(out)
+
+
+def _roots(disc: Discretisation, n_roots: int, j_hi: int) -> list[float]:
+    roots: list[float] = []
+    for lo, hi, jl, jh in _isolate(disc, n_roots, j_hi):
+        for index in range(jl, min(jh, n_roots)):
+            if hi - lo <= MULTIPLE_ROOT_RTOL * hi:
+                roots.append(0.5 * (lo + hi))
+                continue
+            roots.append(brentq(lambda w: _eigenvalue(disc, w, index), lo, hi, xtol=1e-14 * hi, rtol=1e-15, maxiter=200))
+    return roots
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceModes:
+    """Elastic free-free modes of a :class:`ReferenceRotor` from the exact solver.
+
+    Attributes
+    ----------
+    rotor: the description solved.
+    frequencies_hz: natural frequencies, ascending, shape (n_modes,), Hz.
+    nodal_shapes: each mode's physical DOFs (w in m, psi in rad, per node: shaft
+        then core), scaled so the largest shaft deflection at a node is +1,
+        shape (n_dof, n_modes).
+    discretisation: the nodes and members used (for evaluating the shapes).
+    """
+
+    rotor: ReferenceRotor
+    frequencies_hz: np.ndarray
+    nodal_shapes: np.ndarray
+    discretisation: Discretisation
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.frequencies_hz.size)
+
+    def deflection_at(self, positions_m, beam: Literal["shaft", "core", "surface"] = "shaft") -> np.ndarray:
+        """Deflection of each mode at axial positions, shape (n_positions, n_modes).
+
+        ``"shaft"``: the shaft's; ``"core"``: the core's (inside the core region
+        only; where the core is not a separate beam it moves with the shaft);
+        ``"surface"``: the core's inside the core region, the shaft's elsewhere
+        (where an accelerometer sits, formats.md section 3).
+        """
+        return self._field(positions_m, beam, component=0)
+
+    def rotation_at(self, positions_m, beam: Literal["shaft", "core", "surface"] = "shaft") -> np.ndarray:
+        """Section rotation psi of each mode at axial positions, shape (n_positions, n_modes), rad."""
+        return self._field(positions_m, beam, component=1)
+
+    def _field(self, positions_m, beam: str, component: int) -> np.ndarray:
+        if beam not in ("shaft", "core", "surface"):
+            raise ValueError(f"beam must be 'shaft', 'core' or 'surface', got {beam!r}")
+        x = np.atleast_1d(np.asarray(positions_m, dtype=float))
+        rotor = self.rotor
+        tol = POSITION_TOLERANCE_M
+        if np.any(x < rotor.x_start_m - tol) or np.any(x > rotor.x_end_m + tol):
+            raise ValueError(f"positions must lie on the rotor, {rotor.x_start_m!r} to {rotor.x_end_m!r} m")
+        region = rotor.core_region_m
+        in_core = np.zeros(x.shape, bool) if region is None else (x >= region[0] - tol) & (x <= region[1] + tol)
+        if beam == "core" and not np.all(in_core):
+            raise ValueError(f"core deflection asked outside the core region {region!r} m")
+        want_core = in_core if beam in ("core", "surface") else np.zeros(x.shape, bool)
+        out = np.empty((x.size, self.n_modes))
+        for k, (xk, core) in enumerate(zip(x, want_core)):
+            piece = _piece_at(self.discretisation, xk, prefer_core=bool(core))
+            y = _state(self, piece, xk)
+            offset = 2 if (core and piece.span.core is not None) else 0
+            out[k] = y[offset + component]
+        return out
+
+
+def _piece_at(disc: Discretisation, x_m: float, prefer_core: bool) -> Piece:
+    tol = POSITION_TOLERANCE_M
+    hits = [p for p in disc.pieces if p.x_start_m - tol <= x_m <= p.x_end_m + tol]
+    if prefer_core:
+        cored = [p for p in hits if p.span.core is not None]
+        hits = cored or hits
+    return hits[0]
+
+
+def _state(modes: ReferenceModes, piece: Piece, x_m: float) -> np.ndarray:
+    """Physical state (w_s, psi_s[, w_c, psi_c], Q_s, M_s[, Q_c, M_c]) of every mode at ``x_m``, shape (n_state, n_modes)."""
+    lp = piece.member_length_m
+    j = min(max(int((x_m - piece.x_start_m) // lp), 0), piece.n_members - 1)
+    xi = (x_m - piece.x_start_m - j * lp) / lp
+    s = scaling(piece.span, lp)
+    n = s.size // 2
+    dofs = piece.dofs[j]
+    out = np.empty((2 * n, modes.n_modes))
+    for m, f_hz in enumerate(modes.frequencies_hz):
+        omega = 2.0 * math.pi * f_hz
+        u = modes.nodal_shapes[dofs, m]
+        z0, zl = u[:n] / s[:n], u[n:] / s[:n]
+        e = member_transfer(piece.span, lp, omega)
+        zf = np.linalg.solve(e[:n, n:], zl - e[:n, :n] @ z0)
+        out[:, m] = s * (member_transfer(piece.span, lp, omega, xi) @ np.concatenate([z0, zf]))
+    return out
+
+
+def _null_vector(disc: Discretisation, omega_rad_s: float, index: int) -> np.ndarray:
+    """Eigenvector ``index`` of the scaled D at a root (its eigenvalue ~0), in physical DOFs, max shaft |w| = +1."""
+    _, vec = scipy.linalg.eigh(disc.matrix(omega_rad_s), subset_by_index=[index, index], check_finite=False)
+    u = vec[:, 0] * disc.physical_factor()
+    w = u[disc.shaft_dofs[:, 0]]
+    return u / w[np.argmax(np.abs(w))]
+
+
+def solve_reference(rotor: ReferenceRotor, n_modes: int = 4) -> ReferenceModes:
+    """The first ``n_modes`` elastic free-free modes of ``rotor``, exact to round-off.
+
+    >>> from rotor_id.reference import Beam, ReferenceRotor, Span
+    >>> bar = Beam(bending_stiffness_n_m2=1.0, shear_stiffness_n=math.inf, mass_per_length_kg_m=1.0)
+    >>> modes = solve_reference(ReferenceRotor("bar", (Span(0.0, 1.0, shaft=bar),)), n_modes=2)
+    >>> (2 * math.pi * modes.frequencies_hz).round(6).tolist()    # (beta L)^2: 4.73004^2, 7.85320^2
+    [22.373285, 61.672823]
+    """
+    if not (isinstance(n_modes, int) and n_modes >= 1):
+        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
+    n_roots = n_modes + N_RIGID
+    disc, j_hi = _band(rotor, n_roots)
+    roots = _roots(disc, n_roots, j_hi)
+    if len(roots) != n_modes:
+        raise SolverError(f"reference rotor {rotor.name!r}: found {len(roots)} elastic roots, expected {n_modes}")
+    omegas = np.array(roots)
+    shapes = np.column_stack([_null_vector(disc, w, N_RIGID + k) for k, w in enumerate(omegas)])
+    return ReferenceModes(rotor=rotor, frequencies_hz=omegas / (2.0 * math.pi), nodal_shapes=shapes, discretisation=disc)
