@@ -150,7 +150,7 @@ register(Extension(
     mechanism="the core-shaft interface also resists relative rotation of the sections: a rotational "
     "layer of total stiffness Kr spread along the stack",
     applies_to=("branched",),
-    parameters=lambda rotor: (Parameter("Kr", "N m/rad", 1e-2, 1e-2, 1e12, log_scale=True,
+    parameters=lambda rotor: (Parameter("Kr", "N m/rad", 1e-2, 1e-2, 1e16, log_scale=True,
                                         description="total rotational link stiffness (1e-2: negligible)"),),
     complete=_rotational_layer,
     probe=lambda rotor: (1e7,),

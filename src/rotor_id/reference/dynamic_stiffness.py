@@ -47,8 +47,9 @@ __all__ = [
     "CONDITIONING_LIMIT",
 ]
 
-#: A member's length times the largest |eigenvalue| of its state matrix stays below this,
-#: so no exponential in its transfer matrix exceeds e^3 (about 20).
+#: A member's length times the largest |real part| of an eigenvalue of its state matrix
+#: stays below this, so no growing exponential in its transfer matrix exceeds e^3 (about 20);
+#: oscillating ones (imaginary eigenvalues) do not harm the conditioning.
 CONDITIONING_LIMIT = 3.0
 
 
@@ -150,12 +151,13 @@ def subdivisions(span: Span, length_m: float, omega_max_rad_s: float) -> int:
     Rule (tested): every member's proven clamped-clamped lower bound exceeds
     ``omega_max_rad_s`` (so ``J0 = 0`` in the Wittrick-Williams count for all
     omega up to it), and its length times the spectral radius of the state
-    matrix at 0 and at ``omega_max_rad_s`` is at most :data:`CONDITIONING_LIMIT`.
+    matrix's growth rate (largest |Re eig|) at 0 and at ``omega_max_rad_s`` is at
+    most :data:`CONDITIONING_LIMIT`.
     """
     n = 1
     for beam in _beams(span):
         n = max(n, math.floor(length_m / _wirtinger_max_length_m(beam, omega_max_rad_s)) + 1)
-    rho = max(np.abs(np.linalg.eigvals(state_matrix(span, w))).max() for w in (0.0, omega_max_rad_s))
+    rho = max(np.abs(np.linalg.eigvals(state_matrix(span, w)).real).max() for w in (0.0, omega_max_rad_s))
     n = max(n, math.ceil(rho * length_m / CONDITIONING_LIMIT))
     while any(clamped_lower_bound_rad_s(b, length_m / n) <= omega_max_rad_s for b in _beams(span)):
         n += 1  # guards the floor above against round-off at the boundary

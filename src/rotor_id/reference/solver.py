@@ -58,10 +58,10 @@ def _first_guess_rad_s(rotor: ReferenceRotor, n_roots: int) -> float:
     return beta_l**2 * math.sqrt(ei / (rotor.mass_kg / length)) / length**2
 
 
-def _band(rotor: ReferenceRotor, n_roots: int) -> tuple[Discretisation, int]:
+def _band(rotor: ReferenceRotor, n_roots: int, refine: int = 1) -> tuple[Discretisation, int]:
     omega = _first_guess_rad_s(rotor, n_roots)
     for _ in range(_MAX_DOUBLINGS):
-        disc = discretise(rotor, omega)
+        disc = discretise(rotor, omega, refine=refine)
         j = count_roots(disc, omega)
         if j >= n_roots:
             return disc, j
@@ -106,7 +106,8 @@ class ReferenceModes:
     rotor: the description solved.
     frequencies_hz: natural frequencies, ascending, shape (n_modes,), Hz.
     nodal_shapes: each mode's physical DOFs (w in m, psi in rad, per node: shaft
-        then core), scaled so the largest shaft deflection at a node is +1,
+        then core), scaled so the largest shaft deflection at a node is +1 (the
+        leftmost of equal extremes, to within 1e-6),
         shape (n_dof, n_modes).
     discretisation: the nodes and members used (for evaluating the shapes).
     """
@@ -185,14 +186,19 @@ def _state(modes: ReferenceModes, piece: Piece, x_m: float) -> np.ndarray:
 
 
 def _null_vector(disc: Discretisation, omega_rad_s: float, index: int) -> np.ndarray:
-    """Eigenvector ``index`` of the scaled D at a root (its eigenvalue ~0), in physical DOFs, max shaft |w| = +1."""
+    """Eigenvector ``index`` of the scaled D at a root (its eigenvalue ~0), in physical DOFs.
+
+    Scaled so that the leftmost shaft node whose |w| is within 1e-6 of the largest has w = +1
+    (a symmetric rotor has equal extremes at both ends: the leftmost decides the sign).
+    """
     _, vec = scipy.linalg.eigh(disc.matrix(omega_rad_s), subset_by_index=[index, index], check_finite=False)
     u = vec[:, 0] * disc.physical_factor()
-    w = u[disc.shaft_dofs[:, 0]]
-    return u / w[np.argmax(np.abs(w))]
+    w = np.abs(u[disc.shaft_dofs[:, 0]])
+    first = int(np.argmax(w >= (1.0 - 1e-6) * w.max()))
+    return u / u[disc.shaft_dofs[first, 0]]
 
 
-def solve_reference(rotor: ReferenceRotor, n_modes: int = 4) -> ReferenceModes:
+def solve_reference(rotor: ReferenceRotor, n_modes: int = 4, *, subdivision_factor: int = 1) -> ReferenceModes:
     """The first ``n_modes`` elastic free-free modes of ``rotor``, exact to round-off.
 
     >>> from rotor_id.reference import Beam, ReferenceRotor, Span
@@ -200,11 +206,14 @@ def solve_reference(rotor: ReferenceRotor, n_modes: int = 4) -> ReferenceModes:
     >>> modes = solve_reference(ReferenceRotor("bar", (Span(0.0, 1.0, shaft=bar),)), n_modes=2)
     >>> (2 * math.pi * modes.frequencies_hz).round(6).tolist()    # (beta L)^2: 4.73004^2, 7.85320^2
     [22.373285, 61.672823]
+
+    ``subdivision_factor`` multiplies every piece's member count (the result must
+    not change but by round-off; a test checks it).
     """
     if not (isinstance(n_modes, int) and n_modes >= 1):
         raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
     n_roots = n_modes + N_RIGID
-    disc, j_hi = _band(rotor, n_roots)
+    disc, j_hi = _band(rotor, n_roots, subdivision_factor)
     roots = _roots(disc, n_roots, j_hi)
     if len(roots) != n_modes:
         raise SolverError(f"reference rotor {rotor.name!r}: found {len(roots)} elastic roots, expected {n_modes}")
