@@ -22,6 +22,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-modes", type=positive_int, default=4, metavar="N", help="elastic modes to report (default 4)")
     p.add_argument("--positions", type=float, nargs="+", metavar="X", help="axial positions for the deflections, m")
     p.add_argument("--element-length", type=positive_float, metavar="M", help=ELEMENT_LENGTH_HELP)
+    p.add_argument(
+        "--method",
+        choices=("fe", "exact"),
+        default="fe",
+        help="fe: the finite-element model (default); exact: the mesh-free reference solver, same physics",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
 
 
@@ -38,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
         n_modes=args.n_modes,
         positions_m=args.positions,
         element_length_m=args.element_length,
+        method=args.method,
     )
     if args.json:
         print(dumps({**modes_to_dict(table), "rotor_file": rotor_in.path, "rotor_id_version": __version__}))
