@@ -1,11 +1,12 @@
 """One rotor's fit (``rotor_id.fit.single.fit_rotor``) on synthetic hammer tests.
 
-Every measured set comes from :func:`rotor_id.synthetic.synthesize`, whose truth
-is meshed ``TRUTH_REFINEMENT`` times finer than the fitted model (no inverse
-crime); the truth's parameter value is used only to judge the fit, never passed
-to it. Truth models are built once per (rotor, model) through
-:func:`rotor_id.synthetic.truth_options` and handed to ``synthesize`` as
-``truth_model`` so that many seeds stay cheap.
+Every measured set comes from :func:`rotor_id.synthetic.synthesize` with its
+default truth, the exact mesh-free reference solver (:mod:`rotor_id.reference`,
+no FE code: no inverse crime); the truth's parameter value is used only to judge
+the fit, never passed to it. The fitted FE model at its default mesh is biased
+against that truth by its discretisation error (0.1 to 0.3 % in frequency, see
+tests/test_reference_convergence.py); the bias in the parameter is measured and
+stated below (noise-free fits), and the coverage test counts it.
 
 Measured figures (noise-free bias, coverages, solver agreement) are printed:
 run with ``-s`` (or ``-rP``) to see them.
@@ -33,7 +34,7 @@ from rotor_id.io.shapes_csv import MeasuredShapes
 from rotor_id.models import build_model
 from rotor_id.models.base import ModelAssembly, ModelOptions, Parameter
 from rotor_id.models.common import add_discs, add_rings, add_shaft, core_beam, core_element_indices
-from rotor_id.synthetic import synthesize, truth_options
+from rotor_id.synthetic import synthesize
 
 ROTOR_DIR = Path(__file__).resolve().parent.parent / "measurements" / "rotors"
 
@@ -52,11 +53,14 @@ SEED = 0
 Z_MAX = 3.0
 #: The reduced chi-square must lie between these quantiles of chi2(dof)/dof (0.1 % each side).
 CHI2_QUANTILES = (0.001, 0.999)
-#: Noise-free bias allowed, relative to the truth: the fitted model's default mesh is 4x coarser
-#: than the truth's (measured at default options: pt +0.4 %, E_core -0.4 %, Kc -2.4 % on 225IIP).
+#: Noise-free bias allowed, relative to the truth: the fitted model's default-mesh discretisation
+#: error against the exact reference (measured: pt +0.41 %, E_core -0.44 %, Kc -2.54 % on 225IIP;
+#: +0.26 %, -0.23 %, -1.93 % on 560IIP). Kc is the most biased: the frequencies depend on it weakly.
 MODEL_FORM_REL_TOL = {"equivalent": 0.02, "unbranched": 0.02, "branched": 0.05}
 
-#: Coverage study: rotor and number of seeds (one built model reused across seeds).
+#: Coverage study: rotor and number of seeds (one built model reused across seeds). Measured on the
+#: exact-reference truths, 40 seeds: coverage of the truth 0.950 (equivalent), 0.925 (unbranched),
+#: 0.875 (branched: its bias is -0.49 sigma, expected coverage 0.922).
 COVERAGE_ROTOR = "560IIP"
 N_SEEDS = 40
 #: With 40 seeds and a true coverage of 0.95, P(at most 33 of 40 covered) = 0.34 %, so
@@ -97,19 +101,11 @@ def _model(rotor_name: str, model_name: str):
     return build_model(_rotor(rotor_name), model_name)
 
 
-@functools.lru_cache(maxsize=None)
-def _truth_model(rotor_name: str, model_name: str):
-    rotor = _rotor(rotor_name)
-    return build_model(rotor, model_name, truth_options(rotor))
-
-
 def _synth(rotor_name: str, model_name: str, value: float, **kwargs):
     name = TRUTH[model_name][0]
     kwargs.setdefault("relative_noise", RELATIVE_NOISE)
     kwargs.setdefault("n_modes", N_MODES)
-    return synthesize(
-        _rotor(rotor_name), model_name, {name: value}, truth_model=_truth_model(rotor_name, model_name), **kwargs
-    )
+    return synthesize(_rotor(rotor_name), model_name, {name: value}, **kwargs)
 
 
 def _scaled(modes: MeasuredModes, factor: float) -> MeasuredModes:
@@ -132,7 +128,7 @@ def test_recovers_truth_within_interval(model_name, rotor_name):
     name, truth = TRUTH[model_name]
     model = _model(rotor_name, model_name)
     data = _synth(rotor_name, model_name, truth, seed=SEED)
-    assert data.truth.n_dof > model.n_dof  # the truth is not the fitted model
+    assert data.method == "exact"  # the truth is the reference solver, not an FE model
     result = fit_rotor(model, data.modes, per_mode=False)
     lo, hi = result.ci95[0]
     z = (result.value - truth) / result.stderr[0]

@@ -1,21 +1,26 @@
-"""Synthetic hammer-test data from a *truth* model unlike the one that will be fitted.
+"""Synthetic hammer-test data from a *truth* that shares no code with the fitted model.
 
-To avoid the inverse crime, the truth differs from any model a fit builds
-with default options: it is meshed :data:`TRUTH_REFINEMENT` times finer
-(optionally it also uses the other shear-coefficient formula, a physics
-difference of 0.2 to 0.4 % in the frequencies, which a one-parameter fit
-absorbs as a bias comparable to 0.5 % noise), and the "measured" values carry
-Gaussian noise of a stated level. Hidden effects go in through ``truth_model``. Callers
-choose the truth's parameter values; the generator never returns them with
-the data, so a test must hand the fit only the measured data.
+By default the truth is the exact, mesh-free reference solver
+(:mod:`rotor_id.reference`) for the same physics as the named core model at
+the caller's parameter value: no FE code, no mesh, so the fitted FE model sees
+its own discretisation bias (0.1 to 0.3 % at the default mesh, see
+tests/test_reference_convergence.py) as a code-to-code difference, as it would
+against any other program. Hidden effects are written in the reference's own
+terms (:mod:`rotor_id.reference.mechanisms`, or a changed geometry through
+:func:`reference_truth`) and passed as ``truth``. The older FE truth (a mesh
+:data:`TRUTH_REFINEMENT` times finer, ``method="fe"`` or ``truth_model``) is
+kept for the tests that need an FE model. The "measured" values carry Gaussian
+noise of a stated level. Callers choose the truth's parameter values; the
+generator never returns them with the data, so a test must hand the fit only
+the measured data.
 
 >>> from rotor_id.geometry import Core, Material, Rotor, ShaftSegment
 >>> rotor = Rotor("demo", Material(2.05e11, 0.29, 7850.0),
 ...               (ShaftSegment(0.3, 0.07), ShaftSegment(0.2, 0.09), ShaftSegment(0.3, 0.07)),
 ...               core=Core(start_m=0.3, length_m=0.2, outer_diameter_m=0.22, mass_kg=40.0))
 >>> data = synthesize(rotor, "branched", {"Kc": 5e10}, n_modes=3, relative_noise=0.005, seed=1)
->>> len(data.modes), data.modes.std_hz.tolist() == (0.005 * data.exact_hz).tolist()
-(3, True)
+>>> len(data.modes), data.modes.std_hz.tolist() == (0.005 * data.exact_hz).tolist(), data.method
+(3, True, 'exact')
 """
 
 from __future__ import annotations
@@ -29,11 +34,13 @@ from .fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT
 from .geometry import Rotor
 from .io.modes_csv import MeasuredModes
 from .io.shapes_csv import MeasuredShapes
+from .errors import ModelError
 from .models import build_model
 from .models.base import FEModel, ModelOptions
 from .modal.eigen import solve_modes
+from .reference import PARAMETER_NAMES, ReferenceRotor, from_rotor, solve_reference
 
-__all__ = ["SyntheticTest", "synthesize", "truth_options", "TRUTH_REFINEMENT"]
+__all__ = ["SyntheticTest", "synthesize", "truth_options", "reference_truth", "TRUTH_REFINEMENT"]
 
 #: The truth's mesh is this many times finer than the fitted models' default.
 TRUTH_REFINEMENT = 4
@@ -44,13 +51,15 @@ class SyntheticTest:
     """A generated hammer test: what a fit may see (``modes``, ``shapes``) and the noise-free truth.
 
     ``exact_hz`` are the truth model's frequencies before noise; tests may use
-    them to check a fit's residuals, never to feed the fit.
+    them to check a fit's residuals, never to feed the fit. ``truth`` is the
+    reference description (``method == "exact"``) or the FE model (``"fe"``).
     """
 
     modes: MeasuredModes
     shapes: MeasuredShapes | None
     exact_hz: np.ndarray
-    truth: FEModel
+    truth: FEModel | ReferenceRotor
+    method: str = "fe"
 
 
 def truth_options(rotor: Rotor, base: ModelOptions | None = None, other_shear_formula: bool = False) -> ModelOptions:
@@ -65,6 +74,54 @@ def truth_options(rotor: Rotor, base: ModelOptions | None = None, other_shear_fo
     return replace(base, element_length_m=h, shear_formula=other)
 
 
+def reference_truth(
+    rotor: Rotor,
+    model: str,
+    values: dict[str, float] | None = None,
+    *,
+    options: ModelOptions | None = None,
+    other_shear_formula: bool = False,
+) -> ReferenceRotor:
+    """The exact reference description of ``rotor`` under ``model`` at ``values``.
+
+    ``values`` names the model's parameter (``pt``, ``E_core``, ``Kc``; for the
+    branched model also ``Kr``, a rotational layer); ``options`` carries the
+    physics switches of :class:`ModelOptions` (shear formula, core section,
+    shear and rotary inertia flags, equivalent formula; its mesh is ignored).
+    """
+    opts = options or ModelOptions()
+    values = dict(values or {})
+    allowed = [n for n in (PARAMETER_NAMES.get(model), "Kr" if model == "branched" else None) if n]
+    unknown = sorted(set(values) - set(allowed))
+    if unknown:
+        raise ModelError(f"the {model!r} truth has no parameter {', '.join(unknown)}; valid: {', '.join(allowed) or 'none'}")
+    formula = opts.shear_formula
+    if other_shear_formula:
+        formula = "cowper" if formula == "hutchinson" else "hutchinson"
+    return from_rotor(
+        rotor, model, values.get(PARAMETER_NAMES.get(model, ""), None),
+        shear_formula=formula, core_section=opts.core_section, equivalent_formula=opts.equivalent_formula,
+        shaft_shear=opts.shaft_shear, core_shear=opts.core_shear, rotary_inertia=opts.rotary_inertia,
+        interface_rotation_n_m_rad=values.get("Kr", 0.0),
+    )
+
+
+def _truth_modes(rotor, model, values, *, n_modes, options, truth, truth_model, other_shear_formula, method, surface):
+    """(frequencies, shape function of positions, truth, method, label) of the chosen truth."""
+    if truth_model is not None or method == "fe":
+        fe = truth_model if truth_model is not None else build_model(rotor, model, truth_options(rotor, options, other_shear_formula))
+        p = fe.default_values()
+        for name, v in (values or {}).items():
+            p[fe.parameter_names.index(name)] = v
+        modes = solve_modes(fe, p, n_modes)
+        return modes.frequencies_hz.copy(), modes.deflection_at, fe, "fe", fe.name
+    if method != "exact":
+        raise ModelError(f"unknown method {method!r}; expected 'exact' or 'fe'")
+    ref = truth if truth is not None else reference_truth(rotor, model, values, options=options, other_shear_formula=other_shear_formula)
+    modes = solve_reference(ref, n_modes)
+    return modes.frequencies_hz.copy(), (lambda x: modes.deflection_at(x, surface)), ref, "exact", f"exact {ref.name}"
+
+
 def synthesize(
     rotor: Rotor,
     model: str,
@@ -76,24 +133,29 @@ def synthesize(
     positions_m: Sequence[float] | None = None,
     shape_noise: float = 0.02,
     options: ModelOptions | None = None,
+    truth: ReferenceRotor | None = None,
+    method: str = "exact",
     truth_model: FEModel | None = None,
     other_shear_formula: bool = False,
 ) -> SyntheticTest:
-    """Measured frequencies (and shapes at ``positions_m``) of ``rotor`` under a truth model.
+    """Measured frequencies (and shapes at ``positions_m``) of ``rotor`` under a truth.
 
-    ``values`` sets the truth's parameters by name (others at their defaults).
-    Frequencies get independent Gaussian noise of standard deviation
-    ``relative_noise`` x f, recorded as ``std_hz``; shapes get noise of
-    ``shape_noise`` x the largest amplitude. ``truth_model`` may be passed
-    (e.g. one with an effect no fitted model contains); it must be of ``rotor``.
+    The truth is, in order: ``truth_model`` (an FE model) if given; else
+    ``truth`` (a :class:`ReferenceRotor`, e.g. with a hidden mechanism) if
+    given; else the exact reference of ``model`` at ``values``
+    (``method="exact"``, the default) or an FE model meshed
+    :data:`TRUTH_REFINEMENT` times finer (``method="fe"``). ``values`` sets the
+    truth's parameters by name (others at their defaults). Frequencies get
+    independent Gaussian noise of standard deviation ``relative_noise`` x f,
+    recorded as ``std_hz``; shapes get noise of ``shape_noise`` x the largest
+    amplitude. The exact truth's shapes are the surface deflection (the core's
+    inside its span, formats.md section 3).
     """
     rng = np.random.default_rng(seed)
-    truth = truth_model if truth_model is not None else build_model(rotor, model, truth_options(rotor, options, other_shear_formula))
-    p = truth.default_values()
-    for name, v in (values or {}).items():
-        p[truth.parameter_names.index(name)] = v
-    modes = solve_modes(truth, p, n_modes)
-    exact = modes.frequencies_hz.copy()
+    exact, shape_of, truth_obj, used, label = _truth_modes(
+        rotor, model, values, n_modes=n_modes, options=options, truth=truth, truth_model=truth_model,
+        other_shear_formula=other_shear_formula, method=method, surface="surface",
+    )
     std = relative_noise * exact
     noisy = exact + std * rng.standard_normal(exact.size)
     measured = MeasuredModes(
@@ -101,12 +163,12 @@ def synthesize(
         labels=tuple(range(1, n_modes + 1)),
         frequencies_hz=noisy,
         std_hz=std if relative_noise > 0 else None,
-        source=f"synthetic ({truth.name} truth, seed {seed})",
+        source=f"synthetic ({label} truth, seed {seed})",
     )
     shapes = None
     if positions_m is not None:
         x = np.asarray(positions_m, dtype=float)
-        w = modes.deflection_at(x)
+        w = shape_of(x)
         amps = []
         for j in range(n_modes):
             a = w[:, j] / np.max(np.abs(w[:, j]))
@@ -118,4 +180,4 @@ def synthesize(
             amplitudes=tuple(amps),
             source=measured.source,
         )
-    return SyntheticTest(modes=measured, shapes=shapes, exact_hz=exact, truth=truth)
+    return SyntheticTest(modes=measured, shapes=shapes, exact_hz=exact, truth=truth_obj, method=used)
