@@ -1,7 +1,7 @@
 """One shared parameter value for several rotors (``rotor_id.fit.joint.calibrate``).
 
-Synthetic sets come only from :func:`rotor_id.synthetic.synthesize` (truth
-meshed ``TRUTH_REFINEMENT`` times finer than the fitted models); the truth's
+Synthetic sets come only from :func:`rotor_id.synthetic.synthesize` with its
+default truth, the exact mesh-free reference solver (no FE code); the truth's
 value only judges the result. The real-data checks use the paper's Table 3
 (``measurements/modes_table3.csv``) on the nine reconstructed rotors.
 Measured figures are printed: run with ``-s`` to see them.
@@ -22,7 +22,7 @@ from rotor_id.fit import calibrate, fit_rotor
 from rotor_id.fit.evaluation import ModalEvaluator, to_fit_variable
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.models import build_model
-from rotor_id.synthetic import synthesize, truth_options
+from rotor_id.synthetic import synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 ROTOR_DIR = ROOT / "measurements" / "rotors"
@@ -41,8 +41,8 @@ RELATIVE_NOISE = 0.005
 #: Seeds of the three rotors' synthetic sets (one per rotor, fixed).
 SEEDS = (0, 1, 2)
 
-#: Noise-free joint bias allowed, relative: the fitted models' default mesh is 4x coarser than
-#: the truth's (measured: pt +0.5 %, E_core -0.2 %, Kc -2.0 %).
+#: Noise-free joint bias allowed, relative: the fitted models' default-mesh error against the
+#: exact reference truth (measured: pt +0.50 %, E_core -0.21 %, Kc -2.08 %).
 MODEL_FORM_REL_TOL = {"equivalent": 0.02, "unbranched": 0.02, "branched": 0.05}
 #: |joint value / truth - 1| allowed with 0.5 % noise: the model-form bound plus ~3 joint
 #: standard errors (measured joint relative stderr: pt 1.0 %, E_core 1.1 %, Kc 1.8 %).
@@ -76,16 +76,10 @@ def _model(rotor_name: str, model_name: str):
     return build_model(_rotor(rotor_name), model_name)
 
 
-@functools.lru_cache(maxsize=None)
-def _truth_model(rotor_name: str, model_name: str):
-    rotor = _rotor(rotor_name)
-    return build_model(rotor, model_name, truth_options(rotor))
-
-
 def _synth(rotor_name: str, model_name: str, value: float, seed: int | None, relative_noise: float = RELATIVE_NOISE):
     return synthesize(
         _rotor(rotor_name), model_name, {TRUTH[model_name][0]: value}, n_modes=N_MODES,
-        relative_noise=relative_noise, seed=seed, truth_model=_truth_model(rotor_name, model_name),
+        relative_noise=relative_noise, seed=seed,
     ).modes
 
 
