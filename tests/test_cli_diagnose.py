@@ -16,7 +16,8 @@ from rotor_id.cli import main
 from rotor_id.discrepancy.shapes import compare_shapes
 from rotor_id.io import load_rotor, load_shapes
 from rotor_id.models import build_model
-from rotor_id.synthetic import synthesize, truth_options
+from rotor_id.reference.mechanisms import with_end_body
+from rotor_id.synthetic import reference_truth, synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 R225 = ROOT / "measurements" / "rotors" / "225IIP.toml"
@@ -74,9 +75,11 @@ def data(tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("diagnose")
     rotor = load_rotor(R225)
     stations = np.linspace(0.0, rotor.shaft_length_m, 7).round(6)
-    truth = build_model(rotor, "branched", truth_options(rotor), extensions=("end_mass",))
-    hidden = synthesize(rotor, "branched", {"end_mass_kg": 5.0}, relative_noise=0.003, seed=1,
-                        truth_model=truth, positions_m=stations)
+    # the hidden end mass in the exact reference's own terms (no FE extension): a 5 kg rigid body
+    # at x = 0. With a hub's inertia, or overhung, it is not named yet (tests/test_discrepancy.py,
+    # xfail for issue 9)
+    truth = with_end_body(reference_truth(rotor, "branched"), side="left", mass_kg=5.0)
+    hidden = synthesize(rotor, "branched", relative_noise=0.003, seed=1, truth=truth, positions_m=stations)
     clean = synthesize(rotor, "branched", {"Kc": 5e10}, relative_noise=0.003, seed=1, positions_m=stations)
     out = {}
     out["hidden_modes"], out["hidden_shapes"] = _write(hidden, "hidden", folder)

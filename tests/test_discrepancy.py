@@ -1,33 +1,27 @@
 """Hidden-effect tests of :func:`rotor_id.discrepancy.diagnose`.
 
-Synthetic "measured" frequencies come from *truth* models that differ from every
-model the diagnosis builds: the truth is meshed 4x finer than the default
-(:func:`rotor_id.synthetic.truth_options`; the diagnosis meshes 2x finer), and each
-hidden mechanism enters through a representation that is **not** the candidate
-extension's own (built here, test-locally, from
-:class:`rotor_id.models.base.ModelAssembly` and the FE elements, or by changing
-the rotor's geometry):
+Synthetic "measured" frequencies come from the exact, mesh-free reference solver
+(:mod:`rotor_id.reference`), which shares no code with any model the diagnosis
+builds (no FE element, no extension modifier), and each hidden mechanism is
+written in the reference's own terms (:mod:`rotor_id.reference.mechanisms`, or a
+changed geometry through :func:`rotor_id.synthetic.reference_truth`):
 
 ========================  ===================================================  =========================
-mechanism (candidate)     truth representation                                 magnitude check
+mechanism (candidate)     truth (reference terms)                              magnitude check
 ========================  ===================================================  =========================
 core_mass                 the Rotor's ``core.mass_kg`` x 1.2 (geometry)        core_mass_factor
-shaft_modulus             shaft E x 1.08 with G kept (nu raised); the core     shaft_modulus_factor
-                          beam keeps the nominal E. The candidate scales E
-                          *and* G together, so its factor lands near, not at,
-                          1.08 (bending dominates; tolerance 4 %)
-end_mass                  a disc of 2 % of the rotor's mass *plus* a diametral end_mass_kg
-                          inertia (m r^2/4, r the shaft's), split over the
-                          first element's two nodes (the candidate: a point
-                          mass at x = 0)
-core_shear                the core's kappa G A x 0.05 through the assembly's   core_shear_factor
-                          modifier, the core beam with the *other* shear-
-                          coefficient formula (cowper vs hutchinson)
+shaft_modulus             shaft EI x 1.08 with kappa G A kept (G kept); the    shaft_modulus_factor
+                          core beam keeps the nominal E. The candidate scales
+                          E *and* G together (tolerance 4 %)
+end_mass                  a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
+                          diametral inertia m r^2/4 (r the shaft's) (the
+                          candidate: a point mass). The same hub with its CG
+                          overhanging the end is not named (xfail, issue 9)
+core_shear                every core span's kappa G A x 0.05                   core_shear_factor
 contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
                           2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
                           quadratic (its L2 projection is a = 0.8)
-interface_rotation        discrete RotationalSprings at every core node        Kr within half a decade
-                          (total Kr = 1e9 N m/rad), not the distributed layer
+interface_rotation        the reference's rotational layer, Kr = 1e9 N m/rad   Kr within half a decade
 spurious_mode             a "torsional" frequency inserted between bending     excluded label, Kc
                           modes 2 and 3
 ========================  ===================================================  =========================
@@ -45,16 +39,12 @@ import numpy as np
 import pytest
 
 from rotor_id.discrepancy.diagnose import ALPHA, diagnose
-from rotor_id.fe.elements import ElasticLayer, RigidDisc, RotationalSpring
-from rotor_id.fe.mesh import rotor_mesh
-from rotor_id.geometry import Material
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import MeasuredModes
-from rotor_id.models.base import FEModel, ModelAssembly, ModelOptions, Parameter
-from rotor_id.models.branched import KC_DEFAULT_N_M
-from rotor_id.models.common import add_discs, add_rings, core_beam_for, core_element_indices, shaft_beam
 from rotor_id.paper.tables import rotors_dir
-from rotor_id.synthetic import synthesize, truth_options
+from rotor_id.reference import ReferenceRotor
+from rotor_id.reference.mechanisms import map_spans, scaled_beam, with_core_beam, with_end_body, with_layer_factor
+from rotor_id.synthetic import reference_truth, synthesize
 
 # ------------------------------------------------------------------ settings
 ROTORS = ("225IIP", "560IIP")  # 70 kg on a 0.8 m shaft vs 1890 kg on 3.2 m
@@ -106,98 +96,50 @@ def rotor(name: str):
 
 
 # ------------------------------------------------------------ truth builders
-def _branched_truth(rot, options: ModelOptions, *, shaft_material: Material | None = None,
-                    layer_factor=None, extra=None, modifiers=None, core_options: ModelOptions | None = None) -> FEModel:
-    """The branched model rebuilt test-locally, with hooks for hidden effects.
-
-    ``shaft_material`` replaces the material of the shaft beams only (the core beam keeps the
-    rotor's); ``layer_factor(xi)`` with xi in -1..1 along the stack scales the translational
-    layer; ``extra(asm, to_core)`` adds elements; ``modifiers`` are set on the assembly;
-    ``core_options`` (e.g. another shear formula) are used for the core beam alone.
-    """
-    asm = ModelAssembly(rot, options, rotor_mesh(rot, options.element_length_m, options.extra_nodes_m))
-    kc = asm.add_parameter(Parameter("Kc", "N/m", KC_DEFAULT_N_M, 1.0e6, 1.0e15, log_scale=True))
-    asm.modifiers.update(modifiers or {})
-    shaft_rot = rot if shaft_material is None else replace(rot, material=shaft_material)
-    x = asm.mesh.x_m
-    for e in range(asm.mesh.n_elements):
-        beam = shaft_beam(shaft_rot, options, (e, e + 1), float(x[e]), float(x[e + 1] - x[e]))
-        asm.elements.append(beam)
-        asm.shaft_beams.append(beam)
-    elems = core_element_indices(asm)
-    shaft_nodes = list(range(elems[0], elems[-1] + 2))
-    core_nodes = asm.add_nodes("core", [float(x[n]) for n in shaft_nodes])
-    to_core = dict(zip(shaft_nodes, core_nodes))
+def _step_zones(rot) -> tuple[tuple[float, float, float], ...]:
+    """(x_start, x_end, factor) of the step contact profile along the stack."""
     core = rot.core
-    for e in elems:
-        length = float(x[e + 1] - x[e])
-        nodes_core = (to_core[e], to_core[e + 1])
-        xi = 2.0 * (0.5 * float(x[e] + x[e + 1]) - core.start_m) / core.length_m - 1.0
-        k = kc / core.length_m * (1.0 if layer_factor is None else layer_factor(xi))
-        core_asm = asm if core_options is None else replace(asm, options=core_options)
-        asm.elements.append(core_beam_for(core_asm, nodes_core, length, rot.material.youngs_modulus_pa))
-        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, length, k))
-    add_rings(asm, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
-    add_discs(asm)
-    if extra is not None:
-        extra(asm, to_core)
-    return asm.finish("truth", rot.total_mass_kg)
+    a, b = core.start_m, core.end_m
+    end = STEP_END_FRACTION * core.length_m
+    return ((a, a + end, STEP_END_FACTOR), (a + end, b - end, STEP_MID_FACTOR), (b - end, b, STEP_END_FACTOR))
 
 
-def _step(xi: float) -> float:
-    return STEP_END_FACTOR if abs(xi) > 1.0 - 2.0 * STEP_END_FRACTION else STEP_MID_FACTOR
-
-
-def truth_model(name: str, mechanism: str | None) -> tuple[FEModel, object]:
-    """The truth model of rotor ``name`` with ``mechanism`` hidden in it, and the rotor it was built for."""
+def truth_reference(name: str, mechanism: str | None) -> ReferenceRotor:
+    """The exact reference of rotor ``name`` (branched, Kc = KC_TRUE) with ``mechanism`` hidden in it."""
     rot = rotor(name)
-    opts = truth_options(rot)
+    base = reference_truth(rot, "branched", {"Kc": KC_TRUE})
     if mechanism is None:
-        return _branched_truth(rot, opts), rot
+        return base
     if mechanism == "core_mass":
         heavy = replace(rot, core=replace(rot.core, mass_kg=CORE_MASS_FACTOR * rot.core.mass_kg))
-        return _branched_truth(heavy, truth_options(heavy)), rot
+        return reference_truth(heavy, "branched", {"Kc": KC_TRUE})
     if mechanism == "shaft_modulus":
-        mat = rot.material
-        g = mat.shear_modulus_pa
-        e_new = SHAFT_E_FACTOR * mat.youngs_modulus_pa
-        stiff = Material(e_new, e_new / (2.0 * g) - 1.0, mat.density_kg_m3)  # same G
-        return _branched_truth(rot, opts, shaft_material=stiff), rot
+        return map_spans(base, base.x_start_m, base.x_end_m,
+                         lambda s: replace(s, shaft=scaled_beam(s.shaft, bending=SHAFT_E_FACTOR)))
     if mechanism == "end_mass":
         m = END_MASS_FRACTION * rot.total_mass_kg
-
-        def discs(asm, to_core):
-            r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
-            i_d = 0.25 * 0.5 * m * r * r
-            asm.elements.append(RigidDisc(node=0, mass_kg=0.5 * m, diametral_inertia_kg_m2=i_d))
-            asm.elements.append(RigidDisc(node=1, mass_kg=0.5 * m, diametral_inertia_kg_m2=i_d))
-
-        return _branched_truth(rot, opts, extra=discs), rot
+        r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
+        return with_end_body(base, side="left", mass_kg=m, diametral_inertia_kg_m2=0.25 * m * r * r)
+    if mechanism == "overhung_end_mass":
+        m = END_MASS_FRACTION * rot.total_mass_kg
+        r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
+        return with_end_body(base, side="left", mass_kg=m, diametral_inertia_kg_m2=0.25 * m * r * r, overhang_m=r)
     if mechanism == "core_shear":
-        other = truth_options(rot, other_shear_formula=True)
-        return _branched_truth(rot, opts, modifiers={"core_shear_factor": CORE_SHEAR_FACTOR}, core_options=other), rot
+        return with_core_beam(base, shear=CORE_SHEAR_FACTOR)
     if mechanism == "contact_profile":
-        return _branched_truth(rot, opts, layer_factor=_step), rot
+        out = base
+        for a, b, factor in _step_zones(rot):
+            out = with_layer_factor(out, a, b, factor)
+        return out
     if mechanism == "interface_rotation":
-        def springs(asm, to_core):
-            share = KR_TRUE / len(to_core)
-            for s, c in to_core.items():
-                asm.elements.append(RotationalSpring(s, c, share))
-
-        return _branched_truth(rot, opts, extra=springs), rot
+        return reference_truth(rot, "branched", {"Kc": KC_TRUE, "Kr": KR_TRUE})
     raise ValueError(mechanism)
-
-
-@functools.lru_cache(maxsize=None)
-def _truth_cached(name: str, mechanism: str | None) -> FEModel:
-    return truth_model(name, mechanism)[0]
 
 
 def measured(name: str, mechanism: str | None, seed: int) -> MeasuredModes:
     """Noisy frequencies of the truth (Kc = KC_TRUE), std_hz given."""
-    truth = _truth_cached(name, mechanism)
-    return synthesize(rotor(name), "branched", {"Kc": KC_TRUE}, n_modes=N_MODES, relative_noise=NOISE,
-                      seed=seed, truth_model=truth).modes
+    return synthesize(rotor(name), "branched", n_modes=N_MODES, relative_noise=NOISE, seed=seed,
+                      truth=truth_reference(name, mechanism)).modes
 
 
 def with_spurious(data: MeasuredModes, after: int, seed: int) -> tuple[MeasuredModes, int]:
@@ -263,6 +205,32 @@ def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     assert fit.estimates["Kc"] == pytest.approx(KC_TRUE, rel=0.25)  # the link stiffness survives (0.25: profile)
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: the hub overhanging the end by its radius is not named - 225IIP 'unexplained' (best candidate "
+    "spurious_mode+end_mass fails the noise test, p = 2.8e-32; at half the overhang p = 2.1e-11), 560IIP "
+    "spurious_mode+end_mass with end_mass_kg 14.7 of 37.8 kg: no candidate has an overhang or an inertia - issue 9"))
+@pytest.mark.parametrize("name", ROTORS)
+def test_overhung_end_body_is_named_and_measured(name):
+    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    fit = _check_named(name, d, "end_mass")
+    _check_magnitude("end_mass", fit.estimates["end_mass_kg"], rotor(name))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: a 5 kg hub with inertia m r^2/4 at the end of 225IIP is 'unexplained' (best candidate "
+    "end_mass+spurious_mode fails the noise test, p = 0.0033; 3 kg: p = 0.0043), while a point mass of "
+    "5 kg is named (4.86 kg): the candidate has no inertia - issue 9"))
+def test_heavy_end_hub_with_inertia_is_named():
+    rot = rotor("225IIP")
+    r = 0.5 * rot.segments[0].outer_diameter_m
+    truth = with_end_body(reference_truth(rot, "branched", {"Kc": KC_TRUE}), side="left", mass_kg=5.0,
+                          diametral_inertia_kg_m2=5.0 * r * r / 4)
+    data = synthesize(rot, "branched", n_modes=N_MODES, relative_noise=NOISE, seed=SEEDS[0], truth=truth).modes
+    d = diagnose(rot, data, heldout=False)
+    assert d.causes == ("end_mass",)
+    assert d.estimates["end_mass_kg"] == pytest.approx(5.0, rel=TOL["end_mass"])
+
+
 @pytest.mark.parametrize("name", ROTORS)
 def test_spurious_frequency_is_set_aside(name):
     seed = SEEDS[1]
@@ -298,19 +266,25 @@ def test_heldout_error_drops_for_a_clear_case():
 
 
 def test_truths_differ_from_the_candidates():
-    """The truth representations are not the candidate's: no extension value reproduces them exactly."""
+    """No inverse crime: the candidate at the truth's own value reproduces the truth only to the FE's mesh error.
+
+    (The former FE truth of core_mass equalled the candidate to 1e-9.) The frequencies differ
+    by more than 1e-5 (the FE's discretisation) and by less than 0.5 % (the same physics).
+    """
     from rotor_id.models import build_model
     from rotor_id.modal.eigen import solve_modes
+    from rotor_id.reference import solve_reference
 
     name = ROTORS[0]
     rot = rotor(name)
-    opts = truth_options(rot, ModelOptions(extensions=("core_mass",)))
-    same_mesh = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, CORE_MASS_FACTOR], N_MODES).frequencies_hz
-    truth = solve_modes(_truth_cached(name, "core_mass"), [KC_TRUE], N_MODES).frequencies_hz
-    # the heavier core through the geometry and through the factor agree (same physics, other route)
-    assert truth == pytest.approx(same_mesh, rel=1e-9)
-    opts = truth_options(rot, ModelOptions(extensions=("end_mass",)))
-    ext = solve_modes(build_model(rot, "branched", opts), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg],
+    truth = solve_reference(truth_reference(name, "core_mass"), N_MODES).frequencies_hz
+    candidate = solve_modes(build_model(rot, "branched", extensions=("core_mass",)), [KC_TRUE, CORE_MASS_FACTOR],
+                            N_MODES).frequencies_hz
+    gap = np.max(np.abs(candidate / truth - 1))
+    print(f"\ncore_mass: candidate at the true values vs the reference truth, max |rel| = {gap:.2e}")
+    assert 1e-5 < gap < 5e-3
+    # the end hub's inertia is another representation than the candidate's point mass
+    truth = solve_reference(truth_reference(name, "end_mass"), N_MODES).frequencies_hz
+    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg],
                       N_MODES).frequencies_hz
-    truth = solve_modes(_truth_cached(name, "end_mass"), [KC_TRUE], N_MODES).frequencies_hz
-    assert np.max(np.abs(truth / ext - 1)) > 1e-3  # inertia and split: another representation
+    assert np.max(np.abs(truth / ext - 1)) > 1e-4
