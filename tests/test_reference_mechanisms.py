@@ -65,6 +65,12 @@ def test_contact_lost_over_part_of_the_stack_softens_the_rotor():
     assert np.all(_hz(lost) < _hz(base))
 
 
+def test_a_core_with_no_contact_anywhere_is_refused():
+    core = R225.core
+    with pytest.raises(ModelError, match="float free"):
+        with_layer_factor(from_rotor(R225, "branched"), core.start_m, core.end_m, 0.0)
+
+
 def test_core_mass_through_the_beam_equals_core_mass_through_the_geometry():
     heavy = replace(R225, core=replace(R225.core, mass_kg=1.2 * R225.core.mass_kg))
     np.testing.assert_allclose(_hz(with_core_beam(from_rotor(R225, "branched"), mass=1.2)),

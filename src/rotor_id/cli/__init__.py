@@ -5,7 +5,7 @@ Usage::
     rotor-id [--debug] [--version] SUBCOMMAND ...
     rotor-id modes ROTOR.toml --model {shaft,equivalent,api684,unbranched,branched}
              [--param VALUE] [--n-modes N] [--positions X [X ...]]
-             [--element-length M] [--json]
+             [--element-length M] [--method {fe,exact}] [--json]
     rotor-id fit ROTOR.toml MODES.csv --model {equivalent,unbranched,branched}
              [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--json]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv

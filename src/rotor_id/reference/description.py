@@ -151,10 +151,24 @@ class ReferenceRotor:
                 raise ModelError(f"bodies[{i}] at x = {body.x_m!r} m lies off the rotor ({self.x_start_m!r} to {self.x_end_m!r} m)")
             if body.beam == "core" and not self.has_core_at(body.x_m):
                 raise ModelError(f"bodies[{i}] is held by the core at x = {body.x_m!r} m, where there is no core beam")
+        self._check_cores_linked()
         if self.core_region_m is None:
             cored = [s for s in self.spans if s.core is not None]
             if cored:
                 object.__setattr__(self, "core_region_m", (cored[0].x_start_m, cored[-1].x_end_m))
+
+    def _check_cores_linked(self) -> None:
+        """Each run of spans with a core beam needs some translational layer: a loose core would add
+        two rigid-body modes, which the solver's count (two, of the whole rotor) does not allow."""
+        run: list[Span] = []
+        for s in list(self.spans) + [None]:
+            if s is not None and s.core is not None:
+                run.append(s)
+                continue
+            if run and not any(r.layer_n_m2 > 0 for r in run):
+                raise ModelError(f"the core beam from {run[0].x_start_m!r} to {run[-1].x_end_m!r} m has no "
+                                 "translational layer anywhere: it would float free of the shaft")
+            run = []
 
     @property
     def x_start_m(self) -> float:
