@@ -225,9 +225,9 @@ def _gap(branched_model, kc: float, unbranched_model) -> float:
 
 def test_kc_above_its_upper_bound_is_refused():
     model = build_model(ROTOR, "branched")
-    assert model.parameters[0].upper == 1e16  # room for the branched -> unbranched limit (test_reference_convergence)
+    assert model.parameters[0].upper == 1e15
     with pytest.raises(ModelError, match="outside its bounds"):
-        model.check_values([1e17])
+        model.check_values([1e16])
 
 
 def test_branched_tends_to_unbranched_only_with_an_euler_bernoulli_core():

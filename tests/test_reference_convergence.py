@@ -93,21 +93,24 @@ def test_interface_rotation_extension_converges_to_the_reference_rotational_laye
 
 @pytest.mark.parametrize("rotor_name", ["225IIP", "560IIP"])
 def test_branched_with_a_rotation_link_tends_to_unbranched_within_the_kc_bound(rotor_name):
-    """Kc and Kr at their upper bounds (1e16): branched -> unbranched with E_core = E (the reference's).
+    """Kc and Kr at their upper bounds (1e15, 1e16): branched -> unbranched with E_core = E (the reference's).
 
-    At the former bounds (Kc 1e15, Kr 1e12) the FE at h/4 stays 0.03 % (225IIP) to 0.3 %
-    (560IIP) away (the core's sections still rotate apart from the shaft's); at the new
-    ones it lies within the FE's own mesh error of the reference (measured: at most 2.5e-5
-    at h/4, where the FE unbranched model itself is 2.8e-5 off).
+    With Kr at its former bound (1e12) the FE at h/4 stays 0.03 % (225IIP) to 0.3 % (560IIP)
+    away (the core's sections still rotate apart from the shaft's); with Kr's bound raised to
+    1e16 it lies within the FE's own mesh error of the reference (measured: 225IIP 1.2e-5,
+    560IIP 2.3e-5 at h/4, where the FE unbranched model itself is 2.8e-5 and 1.8e-5 off).
+    Kc's bound stays 1e15: at 1e16 the FE's round-off (about 1e-9 in frequency) already
+    breaks the paper reproduction's optimum check on a flat plateau (355IIP_B), and the
+    gain, FE branched vs FE unbranched 3.4e-5 -> 3.7e-6 at h/4, is below the mesh error.
     """
     rotor = load_rotor(ROTORS / f"{rotor_name}.toml")
     ref = solve_reference(from_rotor(rotor, "unbranched", rotor.material.youngs_modulus_pa), 4).frequencies_hz
     h = float(np.diff(build_model(rotor, "branched").mesh.x_m).max()) / 4
     fe = build_model(rotor, "branched", element_length_m=h, extensions=("interface_rotation",))
     kc_max, kr_max = (p.upper for p in fe.parameters)
-    assert kc_max >= 1e16 and kr_max >= 1e16
+    assert kc_max >= 1e15 and kr_max >= 1e16
     at_bounds = solve_modes(fe, [kc_max, kr_max]).frequencies_hz / ref - 1
-    old_bounds = solve_modes(fe, [1e15, 1e12]).frequencies_hz / ref - 1
-    print(f"\n{rotor_name}: branched+Kr at (1e16, 1e16) / unbranched reference - 1 = {at_bounds}; at (1e15, 1e12): {old_bounds}")
+    old_bounds = solve_modes(fe, [kc_max, 1e12]).frequencies_hz / ref - 1
+    print(f"\n{rotor_name}: branched+Kr at (1e15, 1e16) / unbranched reference - 1 = {at_bounds}; at (1e15, 1e12): {old_bounds}")
     assert np.all(np.abs(at_bounds) < 5e-5)
     assert np.max(np.abs(old_bounds)) > 5 * np.max(np.abs(at_bounds))

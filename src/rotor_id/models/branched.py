@@ -34,7 +34,7 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
             unit="N/m",
             default=KC_DEFAULT_N_M,
             lower=1.0e6,
-            upper=1.0e16,
+            upper=1.0e15,
             log_scale=True,
             description="total stiffness of the core-shaft links, spread evenly along the stack",
         )
