@@ -365,3 +365,22 @@ def test_bad_descriptions_are_model_errors():
         from_rotor(R225, "equivalent", 5.0)
     with pytest.raises(ValueError, match="core region"):
         solve_reference(from_rotor(R225, "branched"), 1).deflection_at([0.0], "core")
+
+
+# ============================================================ 7. large systems (stiff layers)
+@pytest.mark.parametrize("kc", [1e14, 1e15])
+def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc, monkeypatch):
+    """A stiff layer needs many short members: counts by pivot signs and roots by the determinant
+    must equal the dense eigen-solver's (counts exactly, frequencies to 1e-10: measured 8.5e-11)."""
+    import rotor_id.reference.solver as solver
+
+    ref = from_rotor(R225, "branched", kc)
+    banded = solve_reference(ref, 4)
+    disc = banded.discretisation
+    assert disc.n_dof > solver.BANDED_MIN_DOF
+    w = 2 * math.pi * banded.frequencies_hz
+    for omega in np.concatenate([w * (1 - 1e-7), w * (1 + 1e-7), np.linspace(5.0, disc.omega_max_rad_s, 13)]):
+        assert count_roots(disc, omega, banded=True) == count_roots(disc, omega, banded=False), omega
+    monkeypatch.setattr(solver, "BANDED_MIN_DOF", 10**9)
+    dense = solve_reference(ref, 4)
+    np.testing.assert_allclose(banded.frequencies_hz, dense.frequencies_hz, rtol=1e-10)

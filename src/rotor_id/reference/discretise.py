@@ -62,6 +62,13 @@ class Discretisation:
     def n_dof(self) -> int:
         return int(max(self.shaft_dofs.max(), self.core_dofs.max()) + 1)
 
+    @property
+    def half_bandwidth(self) -> int:
+        """Largest |i - j| of a nonzero entry of :meth:`matrix` (members join neighbouring nodes only)."""
+        widths = [int((p.dofs.max(axis=1) - p.dofs.min(axis=1)).max()) for p in self.pieces]
+        widths += [abs(iw - ip) for _, (iw, ip) in self.body_dofs]
+        return max(widths)
+
     def physical_factor(self) -> np.ndarray:
         """``G`` per global DOF: 1 for deflections, 1/l for rotations (u_physical = G u_scaled)."""
         g = np.ones(self.n_dof)

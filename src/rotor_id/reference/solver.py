@@ -13,8 +13,13 @@ Every sorted eigenvalue of ``D`` decreases strictly with ``omega`` (``dD/domega`
 is negative definite for an exact dynamic stiffness) and has no pole in the
 band, so eigenvalue number ``j`` (0-based, ascending) crosses zero exactly at
 root ``j + 1`` of ``J``. Each root is first isolated by bisection on ``J`` and
-then found by Brent's method on that one eigenvalue: it can be neither missed
-nor doubled, and two equal roots (exactly crossing modes) are found as two.
+then found by Brent's method on that one eigenvalue (on large systems, on the
+determinant, which has no pole in the band and, in a bracket holding one
+simple root, changes sign there only): it can be neither missed nor doubled,
+and two equal roots (exactly crossing modes) are found as two. On large
+systems the count comes from the signs of the pivots of one elimination along
+the band (Sylvester's law of inertia), checked by a dense eigen-solve whenever
+a pivot is too small to trust its sign.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from typing import Literal
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 from scipy.optimize import brentq
 
 from ..errors import SolverError
@@ -40,14 +46,79 @@ MULTIPLE_ROOT_RTOL = 1e-12
 _MAX_DOUBLINGS = 60
 
 
-def count_roots(disc: Discretisation, omega_rad_s: float) -> int:
+#: Above this many DOFs, counts and roots come from one symmetric Gaussian elimination along
+#: the band (half-bandwidth at most 7; O(n) work) instead of a dense eigen-solve (O(n^3)).
+BANDED_MIN_DOF = 160
+#: An elimination pivot smaller than this times the largest diagonal entry is not trusted for
+#: its sign: that count is redone by a dense eigen-solve.
+PIVOT_RTOL = 1e-10
+
+
+def band_pivots(matrix: np.ndarray, half_bandwidth: int) -> np.ndarray:
+    """Pivots of the symmetric Gaussian elimination (no interchanges) of a banded matrix, shape (n,).
+
+    By Sylvester's law of inertia, the number of negative pivots is the number of negative
+    eigenvalues, and their product is the determinant.
+    """
+    a = np.array(matrix, dtype=float)
+    n, kd = a.shape[0], half_bandwidth
+    piv = np.empty(n)
+    for i in range(n):
+        p = a[i, i]
+        piv[i] = p
+        j = min(n, i + kd + 1)
+        if j > i + 1 and p != 0.0:
+            r = a[i, i + 1:j]
+            a[i + 1:j, i + 1:j] -= np.outer(r, r) / p
+    return piv
+
+
+def _pivots_trusted(disc: Discretisation, omega_rad_s: float) -> tuple[np.ndarray, bool]:
+    d = disc.matrix(omega_rad_s)
+    piv = band_pivots(d, disc.half_bandwidth)
+    return piv, bool(np.min(np.abs(piv)) > PIVOT_RTOL * np.max(np.abs(np.diag(d))))
+
+
+def count_roots(disc: Discretisation, omega_rad_s: float, *, banded: bool | None = None) -> int:
     """J(omega): natural frequencies (rigid modes included) strictly below ``omega_rad_s``."""
+    if banded if banded is not None else disc.n_dof > BANDED_MIN_DOF:
+        piv, trusted = _pivots_trusted(disc, omega_rad_s)
+        if trusted:
+            return int(np.count_nonzero(piv < 0.0))
     lam = scipy.linalg.eigvalsh(disc.matrix(omega_rad_s), check_finite=False)
     return int(np.count_nonzero(lam < 0.0))
 
 
 def _eigenvalue(disc: Discretisation, omega_rad_s: float, index: int) -> float:
+    """Eigenvalue number ``index`` (ascending, 0-based) of the scaled D."""
     return float(scipy.linalg.eigvalsh(disc.matrix(omega_rad_s), subset_by_index=[index, index], check_finite=False)[0])
+
+
+def _slogdet(disc: Discretisation, omega_rad_s: float) -> tuple[float, float]:
+    """(sign, log|det|) of the scaled D by banded LU with partial pivoting (LAPACK dgbtrf), O(n)."""
+    d, kd = disc.matrix(omega_rad_s), disc.half_bandwidth
+    n = d.shape[0]
+    ab = np.zeros((3 * kd + 1, n))
+    for k in range(-kd, kd + 1):  # entry (i, j) in row 2 kd + i - j of column j
+        ab[2 * kd - k, max(k, 0):n + min(k, 0)] = np.diagonal(d, k)
+    lu, ipiv, info = scipy.linalg.lapack.dgbtrf(ab, kd, kd)
+    diag = lu[2 * kd]
+    if info > 0 or np.any(diag == 0.0):
+        return 0.0, -np.inf
+    swaps = np.count_nonzero(ipiv != np.arange(n))
+    return float(np.prod(np.sign(diag)) * (-1.0) ** swaps), float(np.sum(np.log(np.abs(diag))))
+
+
+def _det_function(disc: Discretisation, lo: float, hi: float):
+    """det D scaled by its size at the bracket's ends: continuous, no poles in the band, and with one
+    simple root in ``[lo, hi]`` (isolated by the count) it changes sign there only."""
+    c = 0.5 * (_slogdet(disc, lo)[1] + _slogdet(disc, hi)[1])
+
+    def g(omega: float) -> float:
+        sign, logdet = _slogdet(disc, omega)
+        return sign * math.exp(min(max(logdet - c, -700.0), 700.0)) if sign else 0.0
+
+    return g
 
 
 def _first_guess_rad_s(rotor: ReferenceRotor, n_roots: int) -> float:
@@ -93,7 +164,11 @@ def _roots(disc: Discretisation, n_roots: int, j_hi: int) -> list[float]:
             if hi - lo <= MULTIPLE_ROOT_RTOL * hi:
                 roots.append(0.5 * (lo + hi))
                 continue
-            roots.append(brentq(lambda w: _eigenvalue(disc, w, index), lo, hi, xtol=1e-14 * hi, rtol=1e-15, maxiter=200))
+            if disc.n_dof > BANDED_MIN_DOF and jh - jl == 1 and lo > 0.0:  # one simple root, D(lo) regular
+                fn = _det_function(disc, lo, hi)
+            else:
+                fn = lambda w, i=index: _eigenvalue(disc, w, i)  # noqa: E731
+            roots.append(brentq(fn, lo, hi, xtol=1e-14 * hi, rtol=1e-15, maxiter=200))
     return roots
 
 
