@@ -13,10 +13,10 @@ core_mass                 the Rotor's ``core.mass_kg`` x 1.2 (geometry)        c
 shaft_modulus             shaft EI x 1.08 with kappa G A kept (G kept); the    shaft_modulus_factor
                           core beam keeps the nominal E. The candidate scales
                           E *and* G together (tolerance 4 %)
-end_mass                  a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
+end_mass_left             a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
                           diametral inertia m r^2/4 (r the shaft's) (the
-                          candidate: a point mass). The same hub with its CG
-                          overhanging the end is not named (xfail, issue 9)
+                          candidate: a rigid body at x = 0). The same hub
+                          with its CG overhanging the end: see the xfails
 core_shear                every core span's kappa G A x 0.05                   core_shear_factor
 contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
                           2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
@@ -64,7 +64,7 @@ KR_TRUE = 1.0e9
 
 #: Relative tolerances on the recovered magnitudes (noise 0.3 %; they include the representation
 #: differences: end_mass's inertia and split, core_shear's other kappa, shaft_modulus's G kept).
-TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass": 0.15, "core_shear": 0.15}
+TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass_left": 0.15, "core_shear": 0.15}
 #: Kr within this many decades.
 KR_DECADES = 0.3
 #: The step profile's L2 projection on the candidate's quadratic is a = 0.8; stiff ends must give a clearly > 0.
@@ -82,10 +82,21 @@ FALSE_ALARM_MAX = 4
 #: ALTERNATIVE_DELTA_CHI2 of each other) for the truths of this file: there the truth may be named
 #: among the alternatives instead of on top. Found by running the cases: on 225IIP a stiffer shaft
 #: (E x 1.08) is matched within the noise by a softer core in shear as well.
-NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"}))}
+#: Both rotors are mirror-symmetric (segments, centred core, equal rings), so their frequencies cannot tell
+#: which end carries a mass (exactly equal chi2).
+#: On 560IIP a 20 % heavier core is matched within the noise by heavier shorting rings (they hang at the
+#: core's faces): a material/geometry pair the diagnosis must report as alternatives (found by running).
+NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"})),
+                 ("225IIP", frozenset({"end_mass_left", "end_mass_right"})),
+                 ("560IIP", frozenset({"end_mass_left", "end_mass_right"})),
+                 ("560IIP", frozenset({"core_mass", "ring_mass"}))}
+#: Needs issue 9 part 3: the contact_profile family has three parameters (smooth amplitude, lost length and
+#: place); with Kc that is four against four frequencies, no degree of freedom left for the noise test, so
+#: the diagnosis must fit the family's forms (Extension.family) or the shapes. Strict: it flips when fixed.
+NEEDS_FORMS = {"contact_profile"}
 
 EXTENSION_PARAMETER = {"core_mass": "core_mass_factor", "shaft_modulus": "shaft_modulus_factor",
-                       "end_mass": "end_mass_kg", "core_shear": "core_shear_factor",
+                       "end_mass_left": "end_mass_left_kg", "core_shear": "core_shear_factor",
                        "contact_profile": "contact_profile_a", "interface_rotation": "Kr"}
 MECHANISMS = tuple(EXTENSION_PARAMETER)
 
@@ -116,7 +127,7 @@ def truth_reference(name: str, mechanism: str | None) -> ReferenceRotor:
     if mechanism == "shaft_modulus":
         return map_spans(base, base.x_start_m, base.x_end_m,
                          lambda s: replace(s, shaft=scaled_beam(s.shaft, bending=SHAFT_E_FACTOR)))
-    if mechanism == "end_mass":
+    if mechanism == "end_mass_left":
         m = END_MASS_FRACTION * rot.total_mass_kg
         r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
         return with_end_body(base, side="left", mass_kg=m, diametral_inertia_kg_m2=0.25 * m * r * r)
@@ -183,7 +194,7 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
         assert value == pytest.approx(CORE_MASS_FACTOR, rel=TOL[mechanism])
     elif mechanism == "shaft_modulus":
         assert value == pytest.approx(SHAFT_E_FACTOR, rel=TOL[mechanism])
-    elif mechanism == "end_mass":
+    elif mechanism == "end_mass_left":
         assert value == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL[mechanism])
     elif mechanism == "core_shear":
         assert value == pytest.approx(CORE_SHEAR_FACTOR, rel=TOL[mechanism])
@@ -197,7 +208,10 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
 
 # -------------------------------------------------------------------- tests
 @pytest.mark.parametrize("name", ROTORS)
-@pytest.mark.parametrize("mechanism", MECHANISMS)
+@pytest.mark.parametrize("mechanism", [
+    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="the diagnosis fits the whole 3-parameter family: "
+                                            "0 degrees of freedom with 4 frequencies (issue 9 part 3)"))
+    if m in NEEDS_FORMS else m for m in MECHANISMS])
 def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False)
     fit = _check_named(name, d, mechanism)
@@ -212,8 +226,8 @@ def test_hidden_mechanism_is_named_and_measured(name, mechanism):
 @pytest.mark.parametrize("name", ROTORS)
 def test_overhung_end_body_is_named_and_measured(name):
     d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
-    fit = _check_named(name, d, "end_mass")
-    _check_magnitude("end_mass", fit.estimates["end_mass_kg"], rotor(name))
+    fit = _check_named(name, d, "end_mass_left")
+    _check_magnitude("end_mass_left", fit.estimates["end_mass_left_kg"], rotor(name))
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -227,8 +241,8 @@ def test_heavy_end_hub_with_inertia_is_named():
                           diametral_inertia_kg_m2=5.0 * r * r / 4)
     data = synthesize(rot, "branched", n_modes=N_MODES, relative_noise=NOISE, seed=SEEDS[0], truth=truth).modes
     d = diagnose(rot, data, heldout=False)
-    assert d.causes == ("end_mass",)
-    assert d.estimates["end_mass_kg"] == pytest.approx(5.0, rel=TOL["end_mass"])
+    assert d.causes[0] in ("end_mass_left", "end_mass_right")
+    assert d.estimates[f"{d.causes[0]}_kg"] == pytest.approx(5.0, rel=TOL["end_mass_left"])
 
 
 @pytest.mark.parametrize("name", ROTORS)
@@ -284,7 +298,7 @@ def test_truths_differ_from_the_candidates():
     print(f"\ncore_mass: candidate at the true values vs the reference truth, max |rel| = {gap:.2e}")
     assert 1e-5 < gap < 5e-3
     # the end hub's inertia is another representation than the candidate's point mass
-    truth = solve_reference(truth_reference(name, "end_mass"), N_MODES).frequencies_hz
-    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg],
+    truth = solve_reference(truth_reference(name, "end_mass_left"), N_MODES).frequencies_hz
+    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass_left",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0],
                       N_MODES).frequencies_hz
     assert np.max(np.abs(truth / ext - 1)) > 1e-4

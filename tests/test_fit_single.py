@@ -34,6 +34,7 @@ from rotor_id.io.shapes_csv import MeasuredShapes
 from rotor_id.models import build_model
 from rotor_id.models.base import ModelAssembly, ModelOptions, Parameter
 from rotor_id.models.common import add_discs, add_rings, add_shaft, core_beam, core_element_indices
+from rotor_id.models.modifiers import NO_EXTENSIONS
 from rotor_id.synthetic import synthesize
 
 ROTOR_DIR = Path(__file__).resolve().parent.parent / "measurements" / "rotors"
@@ -345,15 +346,15 @@ def _two_parameter_model(rotor):
     syms = [
         asm.add_parameter(Parameter(n, "Pa", 1.2e10, 1e7, 1e12, log_scale=True)) for n in ("E_left", "E_right")
     ]
-    add_shaft(asm)
+    add_shaft(asm, NO_EXTENSIONS.modifiers)
     x = asm.mesh.x_m
     elems = core_element_indices(asm)
     for i, e in enumerate(elems):
         sym = syms[0] if i < len(elems) // 2 else syms[1]
         asm.elements.append(core_beam(rotor, options, (e, e + 1), float(x[e + 1] - x[e]), sym))
-    add_rings(asm, asm.mesh.node_at)
+    add_rings(asm, NO_EXTENSIONS.modifiers, asm.mesh.node_at)
     add_discs(asm)
-    return asm.finish("two-halves", rotor.total_mass_kg)
+    return asm.finish("two-halves", rotor.total_mass_kg, extensions=NO_EXTENSIONS)
 
 
 def test_input_validation():
