@@ -76,8 +76,7 @@ def data(tmp_path_factory) -> dict[str, Path]:
     rotor = load_rotor(R225)
     stations = np.linspace(0.0, rotor.shaft_length_m, 7).round(6)
     # the hidden end mass in the exact reference's own terms (no FE extension): a 5 kg rigid body
-    # at x = 0. With a hub's inertia, or overhung, it is not named yet (tests/test_discrepancy.py,
-    # xfail for issue 9)
+    # at x = 0 (a hub with inertia, and one overhanging the end: tests/test_discrepancy.py)
     truth = with_end_body(reference_truth(rotor, "branched"), side="left", mass_kg=5.0)
     hidden = synthesize(rotor, "branched", relative_noise=0.003, seed=1, truth=truth, positions_m=stations)
     clean = synthesize(rotor, "branched", {"Kc": 5e10}, relative_noise=0.003, seed=1, positions_m=stations)

@@ -16,7 +16,8 @@ shaft_modulus             shaft EI x 1.08 with kappa G A kept (G kept); the    s
 end_mass_left             a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
                           diametral inertia m r^2/4 (r the shaft's) (the
                           candidate: a rigid body at x = 0). The same hub
-                          with its CG overhanging the end: see the xfails
+                          with its CG overhanging the end is named, its mass
+                          not measured (xfail, issue 9)
 core_shear                every core span's kappa G A x 0.05                   core_shear_factor
 contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
                           2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
@@ -219,22 +220,28 @@ def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     assert fit.estimates["Kc"] == pytest.approx(KC_TRUE, rel=0.25)  # the link stiffness survives (0.25: profile)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: the hub overhanging the end by its radius is not named - 225IIP 'unexplained' (best candidate "
-    "spurious_mode+end_mass fails the noise test, p = 2.8e-32; at half the overhang p = 2.1e-11), 560IIP "
-    "spurious_mode+end_mass with end_mass_kg 14.7 of 37.8 kg: no candidate has an overhang or an inertia - issue 9"))
 @pytest.mark.parametrize("name", ROTORS)
-def test_overhung_end_body_is_named_and_measured(name):
+def test_overhung_end_body_is_named(name):
+    """A hub whose CG overhangs the shaft end by its radius: named as an end mass (either side: symmetric rotors)."""
+    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    _check_named(name, d, "end_mass_left")
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: the overhung hub's mass comes out 1.83 of 1.40 kg (225IIP, named on the right side, "
+    "mirror-equivalent) and 45.4 of 37.8 kg (560IIP): the candidate (mass + inertia at x = 0) has no "
+    "overhang, so the overhang's coupling m e shows as extra mass and inertia - issue 9"))
+@pytest.mark.parametrize("name", ROTORS)
+def test_overhung_end_body_mass_is_measured(name):
     d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
     fit = _check_named(name, d, "end_mass_left")
     _check_magnitude("end_mass_left", fit.estimates["end_mass_left_kg"], rotor(name))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: a 5 kg hub with inertia m r^2/4 at the end of 225IIP is 'unexplained' (best candidate "
-    "end_mass+spurious_mode fails the noise test, p = 0.0033; 3 kg: p = 0.0043), while a point mass of "
-    "5 kg is named (4.86 kg): the candidate has no inertia - issue 9"))
 def test_heavy_end_hub_with_inertia_is_named():
+    """A 5 kg hub with inertia m r^2/4 at the end of 225IIP (7 % of the rotor's mass).
+
+    Before the end-mass candidates carried an inertia this was 'unexplained' (p = 0.0033)."""
     rot = rotor("225IIP")
     r = 0.5 * rot.segments[0].outer_diameter_m
     truth = with_end_body(reference_truth(rot, "branched", {"Kc": KC_TRUE}), side="left", mass_kg=5.0,
