@@ -384,3 +384,14 @@ def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path
     monkeypatch.setattr(solver, "BANDED_MIN_DOF", 10**9)
     dense = solve_reference(ref, 4)
     np.testing.assert_allclose(banded.frequencies_hz, dense.frequencies_hz, rtol=1e-10)
+
+
+def test_the_reference_imports_no_fe_code():
+    """Independence by construction: importing the reference loads no module of fe, models or modal."""
+    import subprocess
+    import sys
+
+    code = ("import sys, rotor_id.reference; "
+            "print([m for m in sys.modules if m.startswith(('rotor_id.fe', 'rotor_id.models', 'rotor_id.modal'))])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]", out
