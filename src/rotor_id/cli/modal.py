@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ._common import EXIT_OK, MODEL_CHOICES, dumps, read_input, rotor_from, with_provenance
+from ._common import EXIT_OK, MODEL_CHOICES, dumps, read_input, rotor_from, show_progress, with_provenance
 
 #: The core model whose frequencies seed the selection when --rotor is given without --model.
 DEFAULT_SEED_MODEL = "branched"
@@ -38,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--band", type=float, nargs=2, metavar=("F_LOW", "F_HIGH"), help="analysed band, Hz (default: the whole axis)")
     p.add_argument("--figures", metavar="DIR", help="write stabilisation_chart.png and frf_fit.png into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    # --quiet (no progress bar) is the global flag, accepted before or after the subcommand
 
 
 def _check_targets(args: argparse.Namespace, inputs: list[str]) -> None:
@@ -97,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     if rotor is not None:
         top = band[1] if band else float(frf.frequencies_hz[-1])
         predicted = predicted_frequencies_hz(rotor, model_name, up_to_hz=top * StabilityRule().predicted_ratio)
-    progress = sys.stderr.isatty() and not args.quiet
+    progress = show_progress(args)
     ident = identify_modes(frf, band_hz=band, predicted_hz=predicted, progress=progress)
 
     # everything is rendered before anything is written

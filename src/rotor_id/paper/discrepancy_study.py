@@ -20,9 +20,10 @@ Numerics only (the notebook ``notebooks/discrepancy_study.ipynb`` tells the stor
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -31,6 +32,7 @@ import numpy as np
 from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import RotorIdError
 from ..fit.engine import minimise
+from ..fit.batch import model_for
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from ..fit.joint import calibrate, joint_problem
 from ..fit.parameters import Parameters, parameters_for
@@ -40,6 +42,7 @@ from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import ModelOptions
 from ..models.extensions import EXTENSIONS
+from ..parallel import map_cases
 from .reconstruction import Assumptions, layout_variants, reconstruct_all
 from .tables import modes_table3_path, table6
 
@@ -115,7 +118,9 @@ def diagnose_paper_rotors(
     band_models: Sequence[str] | None = None,
     rotors: Sequence[str] | None = None,
     measured: Mapping[str, MeasuredModes] | None = None,
-    workers: int = 1,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
 ) -> list[dict]:
     """One row per (rotor, base model, reconstruction variant): verdict, cause, estimates, errors.
 
@@ -123,7 +128,9 @@ def diagnose_paper_rotors(
     nominal reconstruction, the committed ``measurements/rotors`` files). Non-nominal variants are
     run only for ``band_models`` (default: every model). ``rotors`` restricts the rotors (default:
     the nine of Table 3); ``measured`` defaults to Table 3 (no std_hz: the 1 % default noise model).
-    ``workers > 1`` runs the diagnoses in a process pool. Rows come in a fixed order whatever ``workers``.
+    One diagnosis per task (:func:`rotor_id.parallel.map_cases`): on ``executor``, on a local pool of
+    ``workers`` processes, or, with neither, in this process; ``progress`` shows a tqdm bar on stderr.
+    Rows come in a fixed order, with the same numbers, whatever the executor (``seconds`` is wall time).
     """
     all_variants = layout_variants()
     variants = tuple(all_variants) if variants is None else tuple(variants)
@@ -141,10 +148,7 @@ def diagnose_paper_rotors(
                 continue
             for name in names:
                 jobs.append((variant, all_variants[variant], name, model, data[name], heldout))
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            return list(pool.map(_diagnose_job, jobs))
-    return [_diagnose_job(job) for job in jobs]
+    return map_cases(_diagnose_job, jobs, executor=executor, workers=workers, progress=progress, desc="diagnose")
 
 
 def cause_stability(rows: Sequence[Mapping], *, key: str = "cause") -> list[dict]:
@@ -227,6 +231,25 @@ def _fit_shared(models, data, params: Parameters, starts_ext: Sequence[float | N
     return minimise(problem, starts, basis="residual").best.u
 
 
+def _extended_loo_case(job: tuple) -> tuple[dict[str, float], float]:
+    """Rotor ``i`` held out: the shared values fitted on the others, and its mean |error| % with them."""
+    rotors, data, i, base_model, options, varied, fixed, starts, n_grid = job
+    models = [model_for(r, base_model, options) for r in rotors]
+    train = [j for j in range(len(rotors)) if j != i]
+    params = parameters_for(models[0])
+    for p in params.values():
+        p.vary = p.name in varied
+    for name, v in (fixed or {}).items():
+        params[name].set(value=v)
+    u = _fit_shared([models[j] for j in train], [data[j] for j in train], params, starts, n_grid)
+    ev = ModalEvaluator(models[i], len(data[i]), varied, fixed)
+    lo_i, hi_i = ev.bounds()
+    f = ev.frequencies(np.clip(u, lo_i, hi_i))
+    f_meas = np.asarray(data[i].frequencies_hz, float)
+    values = {n: from_fit_variable(s, x) for n, s, x in zip(varied, ev.specs, u)}
+    return values, float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
+
+
 def joint_extended_leave_one_out(
     base_model: str,
     extension: str | None,
@@ -236,6 +259,9 @@ def joint_extended_leave_one_out(
     options: ModelOptions | None = None,
     hold_extension_at: float | None = None,
     n_grid: int = 9,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
 ) -> JointLOO:
     """For each rotor, fit the shared (base, extension) values on the others and predict it.
 
@@ -245,10 +271,13 @@ def joint_extended_leave_one_out(
     the extension's neutral value and at its probe value. The shared
     extension value is kept within every rotor's bounds. ``extension=None`` or
     ``hold_extension_at`` (extension parameter fixed there) fits the base parameter only.
+    One held-out rotor per task (:func:`rotor_id.parallel.map_cases`: ``executor``,
+    ``workers``, ``progress`` as there); the same numbers for any executor.
     """
     t0 = time.perf_counter()
     exts = () if extension is None else (extension,)
-    models = [build_model(r, base_model, options, extensions=exts) for r in rotors]
+    options = dataclasses.replace(options or ModelOptions(), extensions=exts)
+    models = [model_for(r, base_model, options) for r in rotors]
     data = [measured[r.name] for r in rotors]
     names = models[0].parameter_names
     fixed = None
@@ -267,22 +296,12 @@ def joint_extended_leave_one_out(
                 starts.append(to_fit_variable(spec, probe))
             else:  # end mass: a probe as a fraction of each rotor's mass means nothing shared; use a small share of the bound
                 starts.append(0.25 * min(m.parameters[1].upper for m in models))
-    per_rotor, values = {}, {}
-    params = parameters_for(models[0])
-    for p in params.values():
-        p.vary = p.name in varied
-    if fixed:
-        for name, v in fixed.items():
-            params[name].set(value=v)
-    for i, r in enumerate(rotors):
-        train = [j for j in range(len(rotors)) if j != i]
-        u = _fit_shared([models[j] for j in train], [data[j] for j in train], params, starts, n_grid)
-        ev = ModalEvaluator(models[i], len(data[i]), varied, fixed)
-        lo_i, hi_i = ev.bounds()
-        f = ev.frequencies(np.clip(u, lo_i, hi_i))
-        f_meas = np.asarray(data[i].frequencies_hz, float)
-        per_rotor[r.name] = float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
-        values[r.name] = {n: from_fit_variable(s, x) for n, s, x in zip(varied, ev.specs, u)}
+    rotors = list(rotors)
+    jobs = [(rotors, data, i, base_model, options, varied, fixed, starts, n_grid) for i in range(len(rotors))]
+    held = map_cases(_extended_loo_case, jobs, executor=executor, workers=workers, progress=progress,
+                     desc=f"{base_model} + {extension or 'nothing'}")
+    per_rotor = {r.name: err for r, (_, err) in zip(rotors, held)}
+    values = {r.name: vals for r, (vals, _) in zip(rotors, held)}
     return JointLOO(base_model, extension, tuple(varied), per_rotor, values, time.perf_counter() - t0)
 
 
