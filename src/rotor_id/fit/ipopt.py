@@ -18,7 +18,7 @@ from .engine import FitProblem
 __all__ = ["refine_ipopt", "IPOPT_SECOND_DERIVATIVES"]
 
 #: How the IPOPT path gets the Hessian of its cost (see FrequencyCallback).
-IPOPT_SECOND_DERIVATIVES = "gauss-newton"
+IPOPT_SECOND_DERIVATIVES = "finite-differences"
 
 
 def refine_ipopt(problem: FitProblem, u0: np.ndarray, max_iterations: int | None = None) -> tuple[np.ndarray, bool, str]:

@@ -231,8 +231,9 @@ def fit_rotor(
     pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
     problem = fit_problem(model, measured, params, pairing, evaluator)
     # a one-parameter search starts from both bounds, and from the start value only when one was
-    # given (measured: evaluating the model default as well costs more than it saves)
-    given = len(names) > 1 or any(params[n].value != params[n].spec.default for n in names)
+    # given (measured: evaluating the model default as well costs more than it saves); the IPOPT
+    # path keeps it (IPOPT was seen to hit its iteration limit from the bracket found without it)
+    given = len(names) > 1 or solver == "ipopt" or any(params[n].value != params[n].spec.default for n in names)
     outcome = minimise(problem, [u_start] if given else [], refiner=refiner, max_iterations=max_iterations, basis=basis)
     if shapes is not None:
         new_pairing = _pairing(evaluator, outcome.best.u, measured, shapes)
