@@ -324,6 +324,11 @@ class Rotor:
         do, di, length = ring.outer_diameter_m, self.ring_inner_diameter_m(ring), ring.length_m
         return ring.mass_kg * ((do**2 + di**2) / 16.0 + length**2 / 12.0)
 
+    def ring_polar_inertia_kg_m2(self, ring: Ring) -> float:
+        """Polar inertia of the ring about the shaft axis (hollow cylinder), kg m^2."""
+        do, di = ring.outer_diameter_m, self.ring_inner_diameter_m(ring)
+        return ring.mass_kg * (do**2 + di**2) / 8.0
+
     def check_on_shaft(self, positions_m, *, field: str, tolerance: float = 1e-12) -> np.ndarray:
         """``positions_m`` as a float array, m; any position off the shaft (0 to its length) is an :class:`InputError` naming ``field``."""
         x = np.atleast_1d(np.asarray(positions_m, dtype=float))

@@ -14,6 +14,8 @@ Usage::
     rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
+    rotor-id export-ross ROTOR.toml --model MODEL [--param VALUE | --fit FIT.json]
+             --out ROTOR_ROSS.toml [--force] [--element-length M]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -48,6 +50,11 @@ DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
 ``mode_shapes.png``), all rendered before any is written. ``--json`` prints
 ``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,
 ``options`` and ``inputs``.
+
+``export-ross`` writes the rotor and core model, at ``--param``, the
+default or the value of a ``fit --json`` output (whose ``model``, ``rotor``
+and ``parameters`` must match), as a ROSS rotor in ROSS's own file format
+(:mod:`rotor_id.export.ross`; needs the extra ``rotor_id[ross]``, else exit 4).
 
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
@@ -117,6 +124,7 @@ SUBCOMMANDS: dict[str, str] = {
     "calibrate": "calibrate",
     "diagnose": "diagnose",
     "reproduce": "reproduce",
+    "export-ross": "export_ross",
 }
 
 

@@ -182,13 +182,16 @@ class RigidDisc:
 
     The body's CG moves by ``w + offset * theta``, so the 2x2 mass matrix on
     (w, theta) is ``[[m, m e], [m e, m e^2 + I_d]]`` with ``I_d`` the
-    diametral inertia about the body's own CG.
+    diametral inertia about the body's own CG. ``polar_inertia_kg_m2`` (about the
+    shaft axis) does not enter the planar, non-rotating matrices; it is carried for
+    exporters to rotating-rotor codes (gyroscopic effects).
     """
 
     node: int
     mass_kg: Any
     diametral_inertia_kg_m2: Any = 0.0
     offset_m: float = 0.0
+    polar_inertia_kg_m2: Any = 0.0
 
     def dofs(self) -> tuple[int, ...]:
         return node_dofs(self.node)

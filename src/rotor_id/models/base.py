@@ -163,6 +163,7 @@ class ModelAssembly:
             stiffness_sx=k_sx,
             mass_sx=m_sx,
             expected_mass_kg=float(expected_mass_kg),
+            elements=tuple(self.elements),
         )
 
 
@@ -183,6 +184,9 @@ class FEModel:
     p_sx, stiffness_sx, mass_sx: the CasADi symbols and sparse symbolic matrices,
         for use inside a CasADi NLP.
     expected_mass_kg: the mass the model must carry (the rotor's, or the bare shaft's).
+    elements: every element the matrices were assembled from (beams, discs, springs,
+        layers), their properties floats or CasADi expressions of ``p_sx``; read by
+        exporters (:mod:`rotor_id.export.ross`), never by the solvers.
     """
 
     name: str
@@ -197,6 +201,7 @@ class FEModel:
     stiffness_sx: ca.SX
     mass_sx: ca.SX
     expected_mass_kg: float
+    elements: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         p = self.p_sx

@@ -158,6 +158,7 @@ def add_rings(asm: ModelAssembly, plate_node: Callable[[float], int]) -> None:
                 mass_kg=ring.mass_kg,
                 diametral_inertia_kg_m2=rotor.ring_diametral_inertia_kg_m2(ring),
                 offset_m=rotor.ring_cg_m(ring) - x_plate,
+                polar_inertia_kg_m2=rotor.ring_polar_inertia_kg_m2(ring),
             )
         )
 
@@ -178,5 +179,6 @@ def add_discs(asm: ModelAssembly) -> None:
                 node=asm.mesh.node_at(disc.position_m),
                 mass_kg=disc.mass_kg,
                 diametral_inertia_kg_m2=disc.diametral_inertia_kg_m2,
+                polar_inertia_kg_m2=disc.polar_inertia_kg_m2,
             )
         )

@@ -81,7 +81,10 @@ def _add_core_remainder(asm: ModelAssembly, thicken: Callable[[float], Any]) -> 
         j_rem = j_core - (rho * math.pi / 64.0 * (d_eq**4 - d**4) if asm.options.rotary_inertia else 0.0)
         half = 0.5 * float(x[e + 1] - x[e])
         for node in (e, e + 1):
-            asm.elements.append(RigidDisc(node=node, mass_kg=mu_rem * half, diametral_inertia_kg_m2=j_rem * half))
+            # an axisymmetric slice's polar inertia is twice its diametral one
+            asm.elements.append(
+                RigidDisc(node=node, mass_kg=mu_rem * half, diametral_inertia_kg_m2=j_rem * half, polar_inertia_kg_m2=2.0 * j_rem * half)
+            )
 
 
 def build_equivalent(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEModel:

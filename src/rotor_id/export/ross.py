@@ -1,0 +1,187 @@
+"""A calibrated rotor as a ROSS rotor (``ross-rotordynamics``), saved in ROSS's own file format.
+
+ROSS is an optional dependency: ``pip install 'rotor_id[ross]'``. It is
+imported only when a function here needs it; without it they raise
+:class:`~rotor_id.errors.ModelError` naming the extra.
+
+What is built (from :func:`~rotor_id.export.plan.rotordynamic_plan`, on the FE
+model's own mesh):
+
+- one ``ShaftElement`` per beam element, with a material of its own
+  (``rotor_id_<beam>_<k>``) so that its ``EI``, ``kappa G A``, ``rho A`` and
+  ``rho I`` are the FE model's (for the shaft, the thickened shaft and the full
+  core section these are the real diameters and materials); the unbranched
+  model's core beam is a second ``ShaftElement`` on the same station (ROSS adds
+  superposed elements that share ``n``);
+- for ``branched``, a ``CoAxialRotor``: the shaft, then the core as a second
+  shaft on nodes at the same positions, joined by ``BearingElement`` links
+  (``n`` on the shaft, ``n_link`` on the core) carrying the lumped layer
+  stiffness in both lateral planes and, as an assumption to keep the core from
+  floating axially, the same stiffness axially (``kzz``);
+- rings, discs and the equivalent model's lumped core remainder as
+  ``DiskElement`` (mass, diametral and polar inertia about their node).
+
+ROSS's ``Rotor.load`` rebuilds every saved rotor as a plain ``Rotor``; the
+two-shaft ``CoAxialRotor`` needs :func:`load_ross`, which reads the same file
+with ROSS's own element readers.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from ..errors import InputError, ModelError
+from ..io.atomic import write_file
+from ..models.base import FEModel
+from .plan import BeamSection, RotordynamicPlan, rotordynamic_plan
+
+__all__ = ["ROSS_EXTRA", "import_ross", "to_ross", "ross_rotor", "save_ross", "export_ross", "load_ross", "ROSS_SUFFIXES"]
+
+ROSS_EXTRA = "ross"
+ROSS_SUFFIXES = (".toml", ".json")
+
+
+@contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """Send file descriptor 1 to stderr meanwhile (ROSS's CoolProp prints on import, from C)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def import_ross() -> Any:
+    """The ``ross`` module; a :class:`ModelError` naming the extra when it is not installed."""
+    loaded = sys.modules.get("ross")
+    if loaded is not None:
+        return loaded
+    try:
+        with _stdout_to_stderr():
+            import ross  # noqa: PLC0415 - optional, heavy
+    except ImportError as err:
+        raise ModelError(
+            f"exporting to ROSS needs the optional dependency ross-rotordynamics ({err}): "
+            f"pip install 'rotor_id[{ROSS_EXTRA}]'"
+        ) from None
+    return ross
+
+
+def _materials(rs: Any, sections: tuple[BeamSection, ...]) -> list[Any]:
+    """One ROSS material per distinct (E, G, rho) of a beam, named ``rotor_id_<group>_<k>``."""
+    made: dict[tuple[float, float, float], Any] = {}
+    out = []
+    for s in sections:
+        key = (round(s.youngs_modulus_pa, 3), round(s.shear_modulus_pa, 3), round(s.density_kg_m3, 9))
+        if key not in made:
+            made[key] = rs.Material(
+                name=f"rotor_id_{s.group}_{len(made)}", rho=s.density_kg_m3, E=s.youngs_modulus_pa, G_s=s.shear_modulus_pa
+            )
+        out.append(made[key])
+    return out
+
+
+def _shaft_elements(rs: Any, sections: tuple[BeamSection, ...], shear_formula: str) -> list[Any]:
+    return [
+        rs.ShaftElement(
+            L=s.length_m,
+            idl=s.inner_diameter_m,
+            odl=s.outer_diameter_m,
+            material=mat,
+            n=s.node,
+            shear_effects=True,
+            rotary_inertia=True,
+            gyroscopic=True,
+            shear_method_calc=shear_formula,
+        )
+        for s, mat in zip(sections, _materials(rs, sections))
+    ]
+
+
+def to_ross(plan: RotordynamicPlan) -> Any:
+    """The plan as a ``ross.Rotor`` (one beam) or ``ross.CoAxialRotor`` (shaft and core)."""
+    rs = import_ross()
+    shafts = [_shaft_elements(rs, sections, plan.shear_formula) for sections in plan.shafts]
+    disks = [rs.DiskElement(n=m.node, m=m.mass_kg, Id=m.diametral_inertia_kg_m2, Ip=m.polar_inertia_kg_m2) for m in plan.masses]
+    links = [
+        rs.BearingElement(n=k.node, n_link=k.linked_node, kxx=k.stiffness_n_m, kyy=k.stiffness_n_m, kzz=k.stiffness_n_m, cxx=0.0)
+        for k in plan.links
+    ]
+    tag = f"{plan.rotor_name} {plan.model_name}"
+    if len(shafts) == 1:
+        if links:
+            raise ModelError("a single-beam model with links has no ROSS counterpart here")
+        return rs.Rotor(shafts[0], disk_elements=disks, bearing_elements=[], tag=tag)
+    return rs.CoAxialRotor(shafts, disk_elements=disks, bearing_elements=links, tag=tag)
+
+
+def ross_rotor(model: FEModel, values: Any = None) -> Any:
+    """The built model at ``values`` (``None``: its defaults) as a ROSS rotor."""
+    return to_ross(rotordynamic_plan(model, values))
+
+
+def _check_suffix(path: Path) -> None:
+    if path.suffix.lower() not in ROSS_SUFFIXES:
+        raise InputError(f"ROSS writes {' or '.join(ROSS_SUFFIXES)} files: name the output so", file=str(path))
+
+
+def save_ross(rotor: Any, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
+    """``rotor.save`` into a temporary folder, then moved into ``path`` whole (:func:`~rotor_id.io.atomic.write_file`)."""
+    path = Path(path)
+    _check_suffix(path)
+    if path.exists() and not overwrite:
+        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
+    with tempfile.TemporaryDirectory(prefix=".ross-export-") as tmp:
+        staged = Path(tmp) / f"rotor{path.suffix.lower()}"
+        rotor.save(staged)
+        data = staged.read_bytes()
+    return write_file(path, data, overwrite=overwrite)
+
+
+def export_ross(model: FEModel, values: Any, path: str | os.PathLike[str], *, overwrite: bool = False) -> RotordynamicPlan:
+    """Build the ROSS rotor of ``model`` at ``values`` and save it at ``path``; returns the plan (its notes say what was approximated)."""
+    _check_suffix(Path(path))
+    plan = rotordynamic_plan(model, values)
+    save_ross(to_ross(plan), path, overwrite=overwrite)
+    return plan
+
+
+def load_ross(path: str | os.PathLike[str]) -> Any:
+    """A saved export as a ROSS rotor: ``ross.Rotor.load`` for one beam, a ``CoAxialRotor`` for shaft and core.
+
+    The file is read with ROSS's own readers (``ross.utils.load_data`` and each
+    element class's ``read_toml_data``); shafts are told apart by a gap in the
+    element numbering (ROSS numbers a second shaft's first node past the first
+    shaft's last).
+    """
+    rs = import_ross()
+    from ross.utils import load_data  # noqa: PLC0415
+
+    path = Path(path)
+    data = load_data(path)
+    shaft_keys = [k for k in data if k.startswith("ShaftElement_")]
+    if not shaft_keys:
+        raise InputError("holds no ROSS shaft element", file=str(path))
+    links = [k for k in data if k.startswith("BearingElement_") and data[k].get("n_link") is not None]
+    if not links:
+        return rs.Rotor.load(path)
+    shaft = sorted((rs.ShaftElement.read_toml_data(dict(data[k])) for k in shaft_keys), key=lambda e: e.n)
+    shafts: list[list[Any]] = [[shaft[0]]]
+    for el in shaft[1:]:
+        if el.n > shafts[-1][-1].n + 1:
+            shafts.append([])
+        shafts[-1].append(el)
+    disks = [rs.DiskElement.read_toml_data(dict(data[k])) for k in data if k.startswith("DiskElement_")]
+    bearings = [rs.BearingElement.read_toml_data(dict(data[k])) for k in data if k.startswith("BearingElement_")]
+    for element in (*disks, *bearings, *shaft):
+        element.tag = None  # CoAxialRotor numbers them afresh
+    return rs.CoAxialRotor(shafts, disk_elements=disks, bearing_elements=bearings, **data.get("parameters", {}))

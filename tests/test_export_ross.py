@@ -1,0 +1,178 @@
+"""The ROSS export against ROSS itself (a peer code): free-free frequencies, file round trip, errors.
+
+ROSS (``ross-rotordynamics``, the extra ``rotor_id[ross]``) solves its own
+6-DOF-per-node model of the exported rotor; its lateral (bending) free-free
+frequencies must match ``rotor-id modes`` within 1 % for the first four
+bending modes, for every core model, on three bundled rotors. ROSS needs no
+bearings for a free-free solve (``run_modal`` takes the state-space
+eigenvalues; the rigid-body modes come out at zero): none are added, and the
+rigid modes are dropped as lateral modes below 1 Hz (every elastic mode here
+is above 15 Hz). At zero speed each bending frequency appears twice (the two
+lateral planes); axial and torsional modes are left out by ROSS's own mode
+classification.
+
+Where the two differ and why (measured, printed by the test): the shaft
+model agrees to 1e-9 (the same Timoshenko element, section by section);
+rings hung off the core's end plate lose their mass-rotation coupling on a
+one-beam ROSS rotor (up to 0.4 %), and the branched model's elastic layer is
+lumped into node-to-node links (up to 0.7 % over Kc = 1e7..1e14 N/m).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_id.errors import InputError, ModelError
+from rotor_id.export import rotordynamic_plan
+from rotor_id.io import load_rotor
+from rotor_id.modal.table import modes_table
+from rotor_id.models import build_model
+
+ROTORS_DIR = Path(__file__).resolve().parents[1] / "measurements" / "rotors"
+ROTORS = ("225IIP", "400IIP", "560IIP")  # smallest, middle and largest of the bundled rotors
+CORE_MODELS = ("equivalent", "unbranched", "branched", "api684")
+#: The issue's acceptance bound for the first four bending modes.
+TOLERANCE_PCT = 1.0
+#: Lateral modes below this are the free-free rigid-body modes (ROSS returns them at ~0).
+RIGID_BELOW_HZ = 1.0
+
+
+def _ross():
+    return pytest.importorskip("ross", reason="ROSS export tests need the optional extra: pip install 'rotor_id[ross]'")
+
+
+def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
+    """The first ``n_modes`` distinct lateral free-free frequencies of a ROSS rotor, by ROSS's own solver (Hz)."""
+    modal = rotor.run_modal(speed=0, num_modes=2 * rotor.ndof, sparse=False)
+    out: list[float] = []
+    for wn, shape in zip(modal.wn, modal.shapes):
+        f = float(wn) / (2.0 * np.pi)
+        if shape.mode_type != "Lateral" or f < RIGID_BELOW_HZ:
+            continue
+        if out and abs(f / out[-1] - 1.0) < 1e-6:  # the same mode in the other lateral plane
+            continue
+        out.append(f)
+    return np.array(out[:n_modes])
+
+
+@pytest.mark.parametrize("model_name", CORE_MODELS + ("shaft",))
+@pytest.mark.parametrize("rotor_name", ROTORS)
+def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name, tmp_path):
+    _ross()
+    from rotor_id.export.ross import export_ross, load_ross
+
+    rotor = load_rotor(ROTORS_DIR / f"{rotor_name}.toml")
+    ours = modes_table(rotor, model_name).frequencies_hz
+    out = tmp_path / "rotor_ross.toml"
+    export_ross(build_model(rotor, model_name), None, out)
+    theirs = ross_bending_hz(load_ross(out))
+    diff_pct = 100.0 * (theirs / ours - 1.0)
+    print(f"\nROSS vs rotor-id modes, {rotor_name} {model_name}: ours {np.round(ours, 2).tolist()} Hz, "
+          f"ROSS {np.round(theirs, 2).tolist()} Hz, diff {np.round(diff_pct, 3).tolist()} %")
+    assert theirs.size == 4
+    bound = 1e-6 if model_name == "shaft" else TOLERANCE_PCT  # shaft: the same element, nothing approximated
+    assert np.all(np.abs(diff_pct) < bound), diff_pct
+
+
+@pytest.mark.parametrize("kc", [1e7, 1e9, 1e13])
+def test_branched_agrees_over_the_kc_range(kc, tmp_path):
+    _ross()
+    from rotor_id.export.ross import ross_rotor
+
+    rotor = load_rotor(ROTORS_DIR / "225IIP.toml")  # the rotor with the largest layer-lumping error
+    ours = modes_table(rotor, "branched", param=kc).frequencies_hz
+    theirs = ross_bending_hz(ross_rotor(build_model(rotor, "branched"), [kc]))
+    diff_pct = 100.0 * (theirs / ours - 1.0)
+    print(f"\nROSS vs rotor-id modes, 225IIP branched Kc={kc:.0e}: diff {np.round(diff_pct, 3).tolist()} %")
+    assert np.all(np.abs(diff_pct) < TOLERANCE_PCT), diff_pct
+
+
+def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_path):
+    rs = _ross()
+    from rotor_id.export.ross import export_ross, ross_rotor
+
+    rotor = load_rotor(ROTORS_DIR / "400IIP.toml")
+    model = build_model(rotor, "unbranched")
+    out = tmp_path / "r.toml"
+    export_ross(model, [2.0e10], out)
+    loaded = rs.Rotor.load(out)
+    built = ross_rotor(model, [2.0e10])
+    assert type(loaded).__name__ == "Rotor"
+    np.testing.assert_allclose(loaded.K(0), built.K(0), rtol=1e-12, atol=1e-6)
+    np.testing.assert_allclose(loaded.M(0), built.M(0), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(loaded.nodes_pos, model.node_x_m[: len(loaded.nodes_pos)], atol=1e-12)
+    assert abs(loaded.m - model.total_mass_kg([2.0e10])) < 1e-9 * loaded.m
+
+
+def test_branched_file_loads_as_a_coaxial_rotor_with_the_core_in_place(tmp_path):
+    _ross()
+    from rotor_id.export.ross import export_ross, load_ross, ross_rotor
+
+    rotor = load_rotor(ROTORS_DIR / "225IIP.toml")
+    model = build_model(rotor, "branched")
+    out = tmp_path / "b.json"
+    plan = export_ross(model, None, out)
+    loaded = load_ross(out)
+    assert type(loaded).__name__ == "CoAxialRotor"
+    np.testing.assert_allclose(loaded.K(0), ross_rotor(model).K(0), rtol=1e-12, atol=1e-3)
+    # every node where the plan puts it, the ring levers' end nodes aside: ROSS's CoAxialRotor
+    # places a shorter-than-its-neighbour end element by its own rule (plots only; the matrices
+    # above do not depend on positions)
+    levers = {m.node for m in plan.masses}
+    keep = [i for i in range(len(plan.node_x_m)) if i not in levers]
+    np.testing.assert_allclose(np.asarray(loaded.nodes_pos)[keep], plan.node_x_m[keep], atol=1e-12)
+    core_x = model.node_x_m[list(model.node_groups["core"])]
+    assert core_x[0] == pytest.approx(rotor.core.start_m) and core_x[-1] == pytest.approx(rotor.core.end_m)
+
+
+def test_sections_recover_the_real_geometry_and_materials():
+    """Independent of ROSS: the section solve gives back the file's diameters and steel (cowper: also its G)."""
+    rotor = load_rotor(ROTORS_DIR / "400IIP.toml")
+    plan = rotordynamic_plan(build_model(rotor, "branched", shear_formula="cowper"))
+    shaft, core = plan.shafts
+    for s in shaft:
+        seg = rotor.segment_at(float(plan.node_x_m[s.node]) + 0.5 * s.length_m)
+        assert s.outer_diameter_m == pytest.approx(seg.outer_diameter_m, rel=1e-9)
+        assert s.inner_diameter_m == pytest.approx(seg.inner_diameter_m, abs=1e-9)
+        assert s.youngs_modulus_pa == pytest.approx(rotor.material.youngs_modulus_pa, rel=1e-9)
+        assert s.shear_modulus_pa == pytest.approx(rotor.material.shear_modulus_pa, rel=1e-9)
+        assert s.density_kg_m3 == pytest.approx(rotor.material.density_kg_m3, rel=1e-9)
+    body = [s for s in core if s.density_kg_m3 > 1.0]  # the core beam, not the ring levers
+    area = np.pi / 4 * (rotor.core.outer_diameter_m**2 - rotor.core_bore_m**2)
+    for s in body:
+        assert s.outer_diameter_m == pytest.approx(rotor.core.outer_diameter_m, rel=1e-9)
+        assert s.inner_diameter_m == pytest.approx(rotor.core_bore_m, rel=1e-9)
+        assert s.density_kg_m3 == pytest.approx(rotor.core.mass_kg / (rotor.core.length_m * area), rel=1e-9)
+    assert len(core) == len(body) + len(rotor.rings)
+
+
+def test_rotational_interface_is_refused():
+    rotor = load_rotor(ROTORS_DIR / "225IIP.toml")
+    model = build_model(rotor, "branched", extensions=("interface_rotation",))
+    with pytest.raises(ModelError, match="rotations"):
+        rotordynamic_plan(model, [5.1e10, 1e6])
+
+
+def test_missing_ross_names_the_extra(monkeypatch):
+    import sys
+
+    from rotor_id.export import ross as export_ross_module
+
+    monkeypatch.setitem(sys.modules, "ross", None)  # import ross now raises ImportError
+    with pytest.raises(ModelError, match=r"rotor_id\[ross\]"):
+        export_ross_module.import_ross()
+
+
+def test_output_suffix_and_existing_file(tmp_path):
+    from rotor_id.export.ross import save_ross
+
+    with pytest.raises(InputError, match=r"\.toml or \.json"):
+        save_ross(object(), tmp_path / "rotor.txt")
+    existing = tmp_path / "r.toml"
+    existing.write_text("keep")
+    with pytest.raises(InputError, match="exists"):
+        save_ross(object(), existing)
+    assert existing.read_text() == "keep"
