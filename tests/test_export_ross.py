@@ -46,7 +46,9 @@ def _ross():
 
 def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
     """The first ``n_modes`` distinct lateral free-free frequencies of a ROSS rotor, by ROSS's own solver (Hz)."""
-    modal = rotor.run_modal(speed=0, num_modes=2 * rotor.ndof, sparse=False)
+    # 30 modes (ROSS's num_modes counts eigenvalues, two per mode) hold the eight lateral ones
+    # sought with the axial and torsional ones among them; asking for all is 20 times slower
+    modal = rotor.run_modal(speed=0, num_modes=60, sparse=False)
     out: list[float] = []
     for wn, shape in zip(modal.wn, modal.shapes):
         f = float(wn) / (2.0 * np.pi)
