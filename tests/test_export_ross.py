@@ -12,7 +12,7 @@ lateral planes); axial and torsional modes are left out by ROSS's own mode
 classification.
 
 Where the two differ and why (measured, printed by the test): the shaft
-model agrees to 1e-9 (the same Timoshenko element, section by section);
+model agrees to 1e-8 relative, asserted (the same Timoshenko element, section by section);
 rings hung off the core's end plate lose their mass-rotation coupling on a
 one-beam ROSS rotor (up to 0.4 %), and the branched model's elastic layer is
 lumped into node-to-node links (up to 0.7 % over Kc = 1e7..1e14 N/m).
@@ -68,7 +68,7 @@ def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name,
 
     rotor = load_rotor(ROTORS_DIR / f"{rotor_name}.toml")
     ours = modes_table(rotor, model_name).frequencies_hz
-    out = tmp_path / "rotor_ross.toml"
+    out = tmp_path / "rotor_ross.json"  # ROSS rewrites the file once per element: JSON is faster than TOML
     export_ross(build_model(rotor, model_name), None, out)
     theirs = ross_bending_hz(load_ross(out))
     diff_pct = 100.0 * (theirs / ours - 1.0)

@@ -19,6 +19,9 @@ def test_there_are_notebooks():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
+    # a notebook that needs an optional extra names it in its metadata: {"rotor_id": {"requires": {"ross": "ross"}}}
+    for module, extra in nb.metadata.get("rotor_id", {}).get("requires", {}).items():
+        pytest.importorskip(module, reason=f"{path.name} needs the optional extra: pip install 'rotor_id[{extra}]'")
     client = NotebookClient(nb, timeout=NOTEBOOK_TIMEOUT_S, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
     client.execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]

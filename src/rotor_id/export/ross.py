@@ -40,7 +40,7 @@ from ..io.atomic import write_file
 from ..models.base import FEModel
 from .plan import BeamSection, RotordynamicPlan, rotordynamic_plan
 
-__all__ = ["ROSS_EXTRA", "import_ross", "to_ross", "ross_rotor", "save_ross", "export_ross", "load_ross", "ROSS_SUFFIXES"]
+__all__ = ["ROSS_EXTRA", "ROSS_SUFFIXES", "import_ross", "to_ross", "ross_rotor", "save_ross", "export_ross", "load_ross", "with_bearings"]
 
 ROSS_EXTRA = "ross"
 ROSS_SUFFIXES = (".toml", ".json")
@@ -185,3 +185,15 @@ def load_ross(path: str | os.PathLike[str]) -> Any:
     for element in (*disks, *bearings, *shaft):
         element.tag = None  # CoAxialRotor numbers them afresh
     return rs.CoAxialRotor(shafts, disk_elements=disks, bearing_elements=bearings, **data.get("parameters", {}))
+
+
+def with_bearings(rotor: Any, bearings: list[Any]) -> Any:
+    """The same ROSS rotor (``Rotor`` or ``CoAxialRotor``) with ``bearings`` added to its elements.
+
+    The export is free-free; bearings are the rotordynamic design's choice.
+    """
+    rs = import_ross()
+    kept = list(rotor.bearing_elements) + list(bearings)
+    if hasattr(rotor, "shafts"):  # a CoAxialRotor keeps its shafts apart
+        return rs.CoAxialRotor([list(s) for s in rotor.shafts], disk_elements=list(rotor.disk_elements), bearing_elements=kept)
+    return rs.Rotor(list(rotor.shaft_elements), disk_elements=list(rotor.disk_elements), bearing_elements=kept)
