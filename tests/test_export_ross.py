@@ -178,3 +178,58 @@ def test_output_suffix_and_existing_file(tmp_path):
     with pytest.raises(InputError, match="exists"):
         save_ross(object(), existing)
     assert existing.read_text() == "keep"
+
+
+# ------------------------------------------------------------------ the command line
+def _fit_json(path, **overrides):
+    import json
+
+    data = {"rotor": "400IIP", "model": "branched", "parameters": [{"name": "Kc", "unit": "N/m"}],
+            "values": [2.0e10], "converged": True, "at_bound": []}
+    data.update(overrides)
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    "overrides, field",
+    [({"model": "unbranched"}, "model"), ({"rotor": "225IIP"}, "rotor"),
+     ({"parameters": [{"name": "pt", "unit": "1"}]}, "parameters"), ({"values": [float("nan")]}, "values")],
+)
+def test_cli_fit_json_must_match_the_model_and_rotor(overrides, field, tmp_path, capsys):
+    from rotor_id.cli import main
+
+    fit = _fit_json(tmp_path / "fit.json", **overrides)
+    out = tmp_path / "r.toml"
+    code = main(["export-ross", str(ROTORS_DIR / "400IIP.toml"), "--model", "branched", "--fit", str(fit), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3 and f"fit.json: {field}" in err, err
+    assert not out.exists()
+
+
+def test_cli_without_ross_names_the_extra_and_writes_nothing(monkeypatch, tmp_path, capsys):
+    import sys
+
+    from rotor_id.cli import main
+
+    monkeypatch.setitem(sys.modules, "ross", None)
+    out = tmp_path / "r.toml"
+    code = main(["export-ross", str(ROTORS_DIR / "400IIP.toml"), "--model", "equivalent", "--out", str(out)])
+    assert code == 4 and "rotor_id[ross]" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_exports_the_fitted_value(tmp_path, capsys):
+    _ross()
+    from rotor_id.cli import main
+    from rotor_id.export.ross import load_ross
+
+    fit = _fit_json(tmp_path / "fit.json")
+    out = tmp_path / "r.toml"
+    args = ["export-ross", str(ROTORS_DIR / "400IIP.toml"), "--model", "branched", "--fit", str(fit), "--out", str(out)]
+    assert main(args) == 0
+    assert "Kc = 2e+10 N/m" in capsys.readouterr().out
+    links = [b for b in load_ross(out).bearing_elements if b.n_link is not None]
+    assert sum(float(b.kxx[0]) for b in links) == pytest.approx(2.0e10, rel=1e-12)  # the layer's total stiffness is Kc
+    assert main(args) == 3 and "exists" in capsys.readouterr().err  # kept without --force
+    assert main(args + ["--force"]) == 0
