@@ -307,14 +307,17 @@ def _levers(model: FEModel, discs: list[RigidDisc]) -> dict[tuple[str, str], tup
 
 
 def _renumber(
-    model: FEModel, shafts: tuple[tuple[BeamSection, ...], ...], levers: dict[tuple[str, str], tuple[int, float]]
+    model: FEModel,
+    shafts: tuple[tuple[BeamSection, ...], ...],
+    levers: dict[tuple[str, str], tuple[int, float]],
+    x_old: np.ndarray,
 ) -> tuple[tuple[tuple[BeamSection, ...], ...], dict[int, int], dict[int, int], np.ndarray]:
     """Give each beam consecutive node numbers after the previous beam's, levers included.
 
-    Returns the sections, the old-to-new node map, the lever end node of each
-    levered disc, and every new node's position (m).
+    ``x_old`` are the model's node positions (m) at the parameter values. Returns the
+    sections, the old-to-new node map, the lever end node of each levered disc, and
+    every new node's position (m).
     """
-    x_old = np.asarray(model.node_x_m, dtype=float)
     node_map: dict[int, int] = {n: n for n in model.node_groups["shaft"]}
     x_new = [float(x_old[n]) for n in model.node_groups["shaft"]]
     lever_node: dict[int, int] = {}
@@ -377,7 +380,7 @@ def rotordynamic_plan(model: FEModel, values: Any = None) -> RotordynamicPlan:
             raise ModelError(f"the model holds a {type(el).__name__}, which has no rotordynamic counterpart")
     discs = [e for e in elements if isinstance(e, RigidDisc)]
     levers = _levers(model, discs)
-    shafts, node_map, lever_node, node_x = _renumber(model, _sections([e for e in elements if isinstance(e, TimoshenkoBeam)], model), levers)
+    shafts, node_map, lever_node, node_x = _renumber(model, _sections([e for e in elements if isinstance(e, TimoshenkoBeam)], model), levers, model.node_positions_m(p))
     masses, mass_notes = _masses([replace(d, node=node_map[d.node]) for d in discs], lever_node)
     links, link_notes = _links(elements)
     links = tuple(replace(k, node=node_map[k.node], linked_node=node_map[k.linked_node]) for k in links)
