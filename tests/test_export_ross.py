@@ -6,10 +6,10 @@ frequencies must match ``rotor-id modes`` within 1 % for the first four
 bending modes, for every core model, on three bundled rotors. ROSS needs no
 bearings for a free-free solve (``run_modal`` takes the state-space
 eigenvalues; the rigid-body modes come out at zero): none are added, and the
-rigid modes are dropped as lateral modes below 1 Hz (every elastic mode here
-is above 15 Hz). At zero speed each bending frequency appears twice (the two
-lateral planes); axial and torsional modes are left out by ROSS's own mode
-classification.
+rigid modes are dropped as modes below 1 Hz (every elastic mode here is above
+15 Hz). At zero speed each bending frequency appears twice (the two lateral
+planes); axial and torsional modes are left out as modes with less than half
+of their eigenvector in the lateral DOFs.
 
 Where the two differ and why (measured, printed by the test): the shaft
 model agrees to 1e-8 relative, asserted (the same Timoshenko element, section by section);
@@ -36,8 +36,6 @@ ROTORS = ("225IIP", "400IIP", "560IIP")  # smallest, middle and largest of the b
 CORE_MODELS = ("equivalent", "unbranched", "branched", "api684")
 #: The issue's acceptance bound for the first four bending modes.
 TOLERANCE_PCT = 1.0
-#: Lateral modes below this are the free-free rigid-body modes (ROSS returns them at ~0).
-RIGID_BELOW_HZ = 1.0
 
 
 def _ross():
@@ -45,19 +43,10 @@ def _ross():
 
 
 def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
-    """The first ``n_modes`` distinct lateral free-free frequencies of a ROSS rotor, by ROSS's own solver (Hz)."""
-    # 30 modes (ROSS's num_modes counts eigenvalues, two per mode) hold the eight lateral ones
-    # sought with the axial and torsional ones among them; asking for all is 20 times slower
-    modal = rotor.run_modal(speed=0, num_modes=60, sparse=False)
-    out: list[float] = []
-    for wn, shape in zip(modal.wn, modal.shapes):
-        f = float(wn) / (2.0 * np.pi)
-        if shape.mode_type != "Lateral" or f < RIGID_BELOW_HZ:
-            continue
-        if out and abs(f / out[-1] - 1.0) < 1e-6:  # the same mode in the other lateral plane
-            continue
-        out.append(f)
-    return np.array(out[:n_modes])
+    """ROSS's own free-free lateral frequencies (its run_modal; see ``lateral_frequencies_hz``), Hz."""
+    from rotor_id.export.ross import lateral_frequencies_hz
+
+    return lateral_frequencies_hz(rotor, n_modes)
 
 
 @pytest.mark.parametrize("model_name", CORE_MODELS + ("shaft",))

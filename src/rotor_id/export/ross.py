@@ -40,7 +40,18 @@ from ..io.atomic import write_file
 from ..models.base import FEModel
 from .plan import BeamSection, RotordynamicPlan, rotordynamic_plan
 
-__all__ = ["ROSS_EXTRA", "ROSS_SUFFIXES", "import_ross", "to_ross", "ross_rotor", "save_ross", "export_ross", "load_ross", "with_bearings"]
+__all__ = [
+    "ROSS_EXTRA",
+    "ROSS_SUFFIXES",
+    "import_ross",
+    "to_ross",
+    "ross_rotor",
+    "save_ross",
+    "export_ross",
+    "load_ross",
+    "with_bearings",
+    "lateral_frequencies_hz",
+]
 
 ROSS_EXTRA = "ross"
 ROSS_SUFFIXES = (".toml", ".json")
@@ -197,3 +208,40 @@ def with_bearings(rotor: Any, bearings: list[Any]) -> Any:
     if hasattr(rotor, "shafts"):  # a CoAxialRotor keeps its shafts apart
         return rs.CoAxialRotor([list(s) for s in rotor.shafts], disk_elements=list(rotor.disk_elements), bearing_elements=kept)
     return rs.Rotor(list(rotor.shaft_elements), disk_elements=list(rotor.disk_elements), bearing_elements=kept)
+
+
+#: Eigenvalues asked of ROSS's ``run_modal`` (two per mode): 30 modes hold the lowest lateral
+#: ones with the axial and torsional ones among them; asking for all is some 20 times slower.
+ROSS_NUM_MODES = 60
+#: Modes below this are rigid-body modes (ROSS returns a free-free rotor's at about zero), Hz.
+RIGID_BELOW_HZ = 1.0
+
+
+def lateral_fraction(vector: Any, n_dof_per_node: int = 6) -> float:
+    """Share of a ROSS eigenvector's squared magnitude in the lateral DOFs (x, y, alpha, beta of each node)."""
+    import numpy as np  # noqa: PLC0415
+
+    v = np.abs(np.asarray(vector)) ** 2
+    return float(v.reshape(-1, n_dof_per_node)[:, [0, 1, 3, 4]].sum() / v.sum())
+
+
+def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float = 0.0) -> Any:
+    """The lowest ``n_modes`` distinct lateral natural frequencies of a ROSS rotor, by ROSS's ``run_modal`` (Hz).
+
+    A mode is lateral when most of its eigenvector lies in the lateral DOFs (ROSS's own
+    ``mode_type`` counts entries above a fixed level and misnames torsional modes on fine
+    meshes); modes below :data:`RIGID_BELOW_HZ` are rigid-body modes; at zero speed each
+    bending mode appears twice (two planes) and is counted once. Shape (<= n_modes,).
+    """
+    import numpy as np  # noqa: PLC0415
+
+    modal = rotor.run_modal(speed=speed_rad_s, num_modes=ROSS_NUM_MODES, sparse=False)
+    out: list[float] = []
+    for k, wn in enumerate(modal.wn):
+        f = float(wn) / (2.0 * np.pi)
+        if f < RIGID_BELOW_HZ or lateral_fraction(modal.evectors[: rotor.ndof, k]) < 0.5:
+            continue
+        if out and abs(f / out[-1] - 1.0) < 1e-6:
+            continue
+        out.append(f)
+    return np.array(out[:n_modes])
