@@ -62,7 +62,8 @@ __all__ = [
 #: A lever (rigid, massless arm to a body's centre of gravity) is this many times stiffer
 #: than the beam element it extends, and this much lighter: stiff enough that the
 #: frequencies move by less than 1e-4 relative, soft enough to keep the eigenproblem well
-#: conditioned (chosen, not tuned: the ROSS test's agreement does not depend on it).
+#: conditioned (chosen, not tuned; measured: the branched ROSS frequencies then differ from
+#: ours by the layer lumping alone, to 1e-5 relative).
 LEVER_STIFFNESS_FACTOR = 1.0e3
 LEVER_DENSITY_FACTOR = 1.0e-6
 #: Thinnest tube a section is solved for (inner/outer diameter ratio).
