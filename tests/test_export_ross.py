@@ -49,6 +49,7 @@ def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
     return lateral_frequencies_hz(rotor, n_modes)
 
 
+@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 @pytest.mark.parametrize("model_name", CORE_MODELS + ("shaft",))
 @pytest.mark.parametrize("rotor_name", ROTORS)
 def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name, tmp_path):
@@ -68,6 +69,7 @@ def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name,
     assert np.all(np.abs(diff_pct) < bound), diff_pct
 
 
+@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 @pytest.mark.parametrize("kc", [1e7, 1e9, 1e13])
 def test_branched_agrees_over_the_kc_range(kc, tmp_path):
     _ross()
@@ -81,6 +83,7 @@ def test_branched_agrees_over_the_kc_range(kc, tmp_path):
     assert np.all(np.abs(diff_pct) < TOLERANCE_PCT), diff_pct
 
 
+@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_path):
     rs = _ross()
     from rotor_id.export.ross import export_ross, ross_rotor
@@ -98,6 +101,7 @@ def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_pat
     assert abs(loaded.m - model.total_mass_kg([2.0e10])) < 1e-9 * loaded.m
 
 
+@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 def test_branched_file_loads_as_a_coaxial_rotor_with_the_core_in_place(tmp_path):
     _ross()
     from rotor_id.export.ross import export_ross, load_ross, ross_rotor
@@ -208,6 +212,7 @@ def test_cli_without_ross_names_the_extra_and_writes_nothing(monkeypatch, tmp_pa
     assert not out.exists()
 
 
+@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 def test_cli_exports_the_fitted_value(tmp_path, capsys):
     _ross()
     from rotor_id.cli import main
