@@ -17,6 +17,8 @@ Usage::
     rotor-id modal FRF.uff [--rotor ROTOR.toml] [--model M] [--positions NODE=X ...]
              [--direction {y,z}] --out MODES.csv [--shapes-out SHAPES.csv]
              [--band F_LOW F_HIGH] [--figures DIR] [--json] [--quiet]
+    rotor-id export-ross ROTOR.toml --model MODEL [--param VALUE | --fit FIT.json]
+             --out ROTOR_ROSS.toml [--force] [--element-length M]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -62,6 +64,11 @@ them; the stable poles left out are listed with their reasons. ``--figures
 DIR`` adds ``stabilisation_chart.png`` and ``frf_fit.png``. All outputs are
 rendered before any is written; nothing is written on an error. A progress
 bar (tqdm, on stderr) only on a terminal and never with ``--quiet``.
+
+``export-ross`` writes the rotor and core model, at ``--param``, the
+default or the value of a ``fit --json`` output (whose ``model``, ``rotor``
+and ``parameters`` must match), as a ROSS rotor in ROSS's own file format
+(:mod:`rotor_id.export.ross`; needs the extra ``rotor_id[ross]``, else exit 4).
 
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
@@ -141,6 +148,7 @@ SUBCOMMANDS: dict[str, str] = {
     "diagnose": "diagnose",
     "reproduce": "reproduce",
     "modal": "modal",
+    "export-ross": "export_ross",
 }
 
 
