@@ -1,0 +1,263 @@
+"""Per-rotor surrogate of the log-frequencies: exact in the core parameter, linear in the geometry.
+
+For one rotor and core model, on a uniform grid of the core coordinate ``z``
+(:mod:`.transforms`):
+
+- ``logf[j, i] = log f_i(z_j)`` and its exact slope ``d log f_i / dz`` from
+  the FE solve and its exact eigenvalue sensitivities; between grid points a
+  cubic Hermite interpolant (values and slopes both exact at the nodes);
+  outside the grid the value at the nearer end (a saturated parameter);
+- ``jac[j, i, k] = d log f_i / d delta_k`` per standard deviation of
+  nuisance ``k``, by central differences of rebuilt rotors at
+  ``delta_k = +-1`` (:meth:`GeometryPrior.rebuild` + ``build_model``), linearly
+  interpolated in ``z``; ``curvature`` is the second difference (for the
+  linearisation check, not used in the likelihood).
+
+So ``log f(z, delta) ~ logf(z) + jac(z) @ delta``. :func:`linearisation_check`
+measures how far that is from exact rebuilds at ``+-k_sigma`` and at joint
+random draws of all nuisances; :func:`interpolation_check` measures the
+Hermite error at grid midpoints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..modal import solve_modes
+from ..modal.sensitivity import frequency_sensitivities
+from ..models import build_model
+from .geometry import GeometryPrior
+from .transforms import CoreTransform, core_transform
+
+__all__ = ["RotorTable", "build_table", "LinearisationCheck", "linearisation_check", "interpolation_check", "Z_STEP", "exact_log_frequencies"]
+
+#: Grid spacing of z: 0.25 decade of E_core / Kc, 0.25 logit unit of pt (interpolation_check measures the error).
+Z_STEP = 0.25
+#: A cell is halved while its midpoint's Hermite value misses the exact solve by more than this
+#: (relative frequency): veering core and shaft modes of the branched model kink the ordered
+#: frequencies, 1.4 % midpoint error on 225IIP at the uniform 0.25 step.
+REFINE_TOLERANCE = 2e-4
+#: Rounds of halving.
+REFINE_ROUNDS = 4
+
+
+@dataclass(frozen=True, eq=False)
+class RotorTable:
+    """The surrogate of one rotor under one core model (see the module docstring).
+
+    Attributes
+    ----------
+    rotor: rotor name.
+    model: core model name.
+    transform: the core parameter's coordinate.
+    z: grid, shape (n_z,), ascending: uniform at :data:`Z_STEP`, halved where the Hermite
+        interpolant missed an exact midpoint solve by more than :data:`REFINE_TOLERANCE`.
+    logf: log of the frequencies (Hz) at the nominal geometry, shape (n_z, n_modes).
+    dlogf_dz: exact slope, shape (n_z, n_modes).
+    jac: d log f / d delta per nuisance sd, shape (n_z, n_modes, n_nuisances).
+    curvature: second central difference per nuisance, shape (n_z, n_modes, n_nuisances).
+    nuisances: names of the nuisances, in the order of the last axis.
+    """
+
+    rotor: str
+    model: str
+    transform: CoreTransform
+    z: np.ndarray
+    logf: np.ndarray
+    dlogf_dz: np.ndarray
+    jac: np.ndarray
+    curvature: np.ndarray
+    nuisances: tuple[str, ...]
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.logf.shape[1])
+
+    def _cell(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zc = np.clip(np.asarray(z, dtype=float), self.z[0], self.z[-1])
+        j = np.clip(np.searchsorted(self.z, zc, side="right") - 1, 0, self.z.size - 2)
+        h = self.z[j + 1] - self.z[j]
+        return j, (zc - self.z[j]) / h, h
+
+    def log_frequencies(self, z) -> np.ndarray:
+        """Hermite-interpolated log f at z, shape (len(z), n_modes); flat outside the grid."""
+        j, t, h = self._cell(np.atleast_1d(z))
+        t, h = t[:, None], h[:, None]
+        h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+        y0, y1, d0, d1 = self.logf[j], self.logf[j + 1], self.dlogf_dz[j], self.dlogf_dz[j + 1]
+        return h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1
+
+    def jacobian(self, z) -> np.ndarray:
+        """d log f / d delta at z, linear in z, shape (len(z), n_modes, n_nuisances)."""
+        j, t, _ = self._cell(np.atleast_1d(z))
+        t = t[:, None, None]
+        return (1.0 - t) * self.jac[j] + t * self.jac[j + 1]
+
+    def frequencies_hz(self, z, delta=None) -> np.ndarray:
+        """Surrogate frequencies at z (and standardised geometry ``delta``), shape (len(z), n_modes), Hz."""
+        lf = self.log_frequencies(z)
+        if delta is not None and self.jac.shape[2]:
+            lf = lf + self.jacobian(z) @ np.asarray(delta, dtype=float)
+        return np.exp(lf)
+
+
+def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(log f, d log f / dz) of ``model`` at each z, shapes (n_z, n_modes); the value clamped to the bounds."""
+    spec = model.parameters[0]
+    logf, slope = [], []
+    for zj in z:
+        value = float(np.clip(transform.to_value(zj), spec.lower, spec.upper))
+        modes = solve_modes(model, [value], n_modes)
+        f = modes.frequencies_hz
+        logf.append(np.log(f))
+        slope.append(frequency_sensitivities(modes)[:, 0] * transform.dvalue_dz(zj) / f)
+    return np.array(logf), np.array(slope)
+
+
+def _z_grid(model, transform: CoreTransform, z_step: float, z_range: tuple[float, float] | None) -> np.ndarray:
+    spec = model.parameters[0]
+    lo, hi = transform.z_bounds(spec.lower, spec.upper) if z_range is None else z_range
+    n = max(2, int(np.ceil((hi - lo) / z_step - 1e-9)) + 1)
+    return np.linspace(lo, hi, n)
+
+
+def _hermite(z, logf, slope, zq):
+    j = np.clip(np.searchsorted(z, zq, side="right") - 1, 0, z.size - 2)
+    h = (z[j + 1] - z[j])[:, None]
+    t = ((zq - z[j]) / (z[j + 1] - z[j]))[:, None]
+    return (2 * t**3 - 3 * t**2 + 1) * logf[j] + (t**3 - 2 * t**2 + t) * h * slope[j] + (-2 * t**3 + 3 * t**2) * logf[j + 1] + (t**3 - t**2) * h * slope[j + 1]
+
+
+def _refined_grid(model, transform, z, n_modes):
+    """The grid with cells halved where the Hermite midpoint misses the exact solve (:data:`REFINE_TOLERANCE`)."""
+    logf, slope = exact_log_frequencies(model, transform, z, n_modes)
+    for _ in range(REFINE_ROUNDS):
+        mid = 0.5 * (z[1:] + z[:-1])
+        lm, sm = exact_log_frequencies(model, transform, mid, n_modes)
+        bad = np.max(np.abs(_hermite(z, logf, slope, mid) - lm), axis=1) > REFINE_TOLERANCE
+        if not bad.any():
+            break
+        z = np.concatenate([z, mid[bad]])
+        order = np.argsort(z)
+        z, logf, slope = z[order], np.concatenate([logf, lm[bad]])[order], np.concatenate([slope, sm[bad]])[order]
+    return z, logf, slope
+
+
+def _shifted(geometry: GeometryPrior, k: int, step: float, model_name: str, transform, z, n_modes, options) -> np.ndarray:
+    delta = np.zeros(geometry.n)
+    delta[k] = step
+    model = build_model(geometry.rebuild(delta), model_name, **options)
+    return exact_log_frequencies(model, transform, z, n_modes)[0]
+
+
+def _pair(args):
+    geometry, k, model_name, transform, z, n_modes, options = args
+    return tuple(_shifted(geometry, k, s, model_name, transform, z, n_modes, options) for s in (1.0, -1.0))
+
+
+def build_table(
+    geometry: GeometryPrior,
+    model_name: str,
+    n_modes: int,
+    *,
+    z_step: float = Z_STEP,
+    z_range: tuple[float, float] | None = None,
+    element_length_m: float | None = None,
+    executor=None,
+) -> RotorTable:
+    """The surrogate of ``geometry.rotor`` under ``model_name`` for its lowest ``n_modes`` modes.
+
+    Cost: ``1 + 2 n_nuisances`` model builds, each solved at every grid point.
+    ``executor`` (anything with ``map``, e.g. a ``concurrent.futures`` executor)
+    spreads the nuisances' rebuilds; default serial.
+    """
+    options = {} if element_length_m is None else {"element_length_m": element_length_m}
+    model = build_model(geometry.rotor, model_name, **options)
+    transform = core_transform(model.parameters[0].name)
+    z, logf, slope = _refined_grid(model, transform, _z_grid(model, transform, z_step, z_range), n_modes)
+    jobs = [(geometry, k, model_name, transform, z, n_modes, options) for k in range(geometry.n)]
+    pairs = list((executor.map if executor is not None else map)(_pair, jobs))
+    shape = (z.size, n_modes, geometry.n)
+    jac, curv = np.zeros(shape), np.zeros(shape)
+    for k, (plus, minus) in enumerate(pairs):
+        jac[:, :, k] = 0.5 * (plus - minus)
+        curv[:, :, k] = plus + minus - 2.0 * logf
+    return RotorTable(geometry.rotor.name, model.name, transform, z, logf, slope, jac, curv, geometry.names)
+
+
+@dataclass(frozen=True)
+class LinearisationCheck:
+    """The surrogate against exact rebuilds (relative frequency errors, fractions).
+
+    Attributes
+    ----------
+    rotor, model: what was checked.
+    k_sigma: the one-at-a-time deviation checked, in sds.
+    per_nuisance_max_error: per nuisance, max |surrogate/exact - 1| over z points, modes and both signs.
+    per_nuisance_max_shift: per nuisance, max |exact/nominal - 1|: how much the nuisance moves the frequencies.
+    joint_max_error: max error over joint draws of all nuisances from their prior (``n_joint`` draws).
+    joint_max_shift: max |exact/nominal - 1| over those draws.
+    n_joint: joint draws checked.
+    """
+
+    rotor: str
+    model: str
+    k_sigma: float
+    per_nuisance_max_error: dict[str, float]
+    per_nuisance_max_shift: dict[str, float]
+    joint_max_error: float
+    joint_max_shift: float
+    n_joint: int
+
+    @property
+    def max_error(self) -> float:
+        return max([self.joint_max_error, *self.per_nuisance_max_error.values()])
+
+
+def _exact_at(geometry, delta, table: RotorTable, z, element_length_m) -> np.ndarray:
+    options = {} if element_length_m is None else {"element_length_m": element_length_m}
+    model = build_model(geometry.rebuild(delta), table.model, **options)
+    return exact_log_frequencies(model, table.transform, z, table.n_modes)[0]
+
+
+def linearisation_check(
+    table: RotorTable,
+    geometry: GeometryPrior,
+    z_points: Sequence[float],
+    *,
+    k_sigma: float = 2.0,
+    n_joint: int = 4,
+    seed: int = 0,
+    element_length_m: float | None = None,
+) -> LinearisationCheck:
+    """Compare the linear surrogate with exact rebuilds at ``+-k_sigma`` (one nuisance at a time) and at joint draws."""
+    z = np.asarray(z_points, dtype=float)
+    nominal = table.log_frequencies(z)
+    err, shift = {}, {}
+    for k, name in enumerate(table.nuisances):
+        e = s = 0.0
+        for sign in (1.0, -1.0):
+            delta = np.zeros(geometry.n)
+            delta[k] = sign * k_sigma
+            exact = _exact_at(geometry, delta, table, z, element_length_m)
+            e = max(e, float(np.max(np.abs(np.expm1(nominal + table.jacobian(z) @ delta - exact)))))
+            s = max(s, float(np.max(np.abs(np.expm1(exact - nominal)))))
+        err[name], shift[name] = e, s
+    rng = np.random.default_rng(seed)
+    je = js = 0.0
+    for _ in range(n_joint if geometry.n else 0):
+        delta = rng.standard_normal(geometry.n)
+        exact = _exact_at(geometry, delta, table, z, element_length_m)
+        je = max(je, float(np.max(np.abs(np.expm1(nominal + table.jacobian(z) @ delta - exact)))))
+        js = max(js, float(np.max(np.abs(np.expm1(exact - nominal)))))
+    return LinearisationCheck(table.rotor, table.model, k_sigma, err, shift, je, js, n_joint if geometry.n else 0)
+
+
+def interpolation_check(table: RotorTable, geometry: GeometryPrior, *, element_length_m: float | None = None) -> float:
+    """Max |Hermite/exact - 1| of the nominal frequencies at the grid midpoints (a fraction)."""
+    mid = 0.5 * (table.z[1:] + table.z[:-1])
+    exact = _exact_at(geometry, np.zeros(geometry.n), table, mid, element_length_m)
+    return float(np.max(np.abs(np.expm1(table.log_frequencies(mid) - exact))))
