@@ -1,0 +1,91 @@
+"""One rotor's likelihood on a fine grid of its core coordinate ``z``, geometry integrated out.
+
+Data: ``y = log f_measured`` (m,) with relative standard uncertainties ``s``
+(m,) (``std_hz / f``, default 1 %, :mod:`rotor_id.fit.noise`). Model: with the
+surrogate ``log f(z, delta) = mu(z) + J(z) delta`` (:mod:`.table`), geometry
+prior ``delta ~ N(0, I)`` and a relative model error ``sigma_model`` per mode,
+
+    y | z ~ Normal(mu(z), J(z) J(z)^T + diag(s^2 + sigma_model^2)),
+
+exact under the linearisation (a Gaussian integral). Evaluated on a fine
+grid ``z_q`` (:data:`QUADRATURE_STEP`) for a batch of ``sigma_model`` values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .table import RotorTable
+
+__all__ = ["RotorData", "rotor_data", "log_likelihood_grid", "QUADRATURE_STEP"]
+
+#: Spacing of the quadrature grid in z (decades of Kc/E_core, logit units of pt): a 1 % frequency
+#: noise pins z to ~0.05 at best on the steep part of the curve.
+QUADRATURE_STEP = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class RotorData:
+    """One rotor's measured data and its surrogate on the quadrature grid.
+
+    Attributes
+    ----------
+    name: rotor name.
+    table: the surrogate.
+    y: log measured frequencies (Hz), shape (m,).
+    s: relative measurement uncertainty, shape (m,).
+    zq: quadrature grid, shape (Q,), covering the table's z range.
+    mu: surrogate log f at zq, shape (Q, m).
+    jjt: J J^T at zq, shape (Q, m, m).
+    covariates: the rotor's covariate values (raw), shape (n_covariates,).
+    eig: eigenvalues of J J^T, shape (Q, m); with ``rho``, the residual in its eigenvectors
+        (Q, m): when every mode has the same relative uncertainty the covariance is
+        ``U (Lambda + s^2 + sigma^2) U^T`` and the likelihood is elementwise (the fast path).
+    uniform_s: whether ``s`` is the same for every mode.
+    """
+
+    name: str
+    table: RotorTable
+    y: np.ndarray
+    s: np.ndarray
+    zq: np.ndarray
+    mu: np.ndarray
+    jjt: np.ndarray
+    covariates: np.ndarray
+    eig: np.ndarray
+    rho: np.ndarray
+    uniform_s: bool
+
+
+def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *, step: float = QUADRATURE_STEP) -> RotorData:
+    """Precompute a rotor's quadrature grid; the first ``len(frequencies_hz)`` model modes pair with them by order."""
+    f = np.asarray(frequencies_hz, dtype=float)
+    m = f.size
+    n = max(2, int(np.ceil((table.z[-1] - table.z[0]) / step)) + 1)
+    zq = np.linspace(table.z[0], table.z[-1], n)
+    mu = table.log_frequencies(zq)[:, :m]
+    jac = table.jacobian(zq)[:, :m, :]
+    jjt = jac @ jac.transpose(0, 2, 1)
+    eig, vec = np.linalg.eigh(jjt)
+    y = np.log(f)
+    rho = np.einsum("qmk,qm->qk", vec, y[None, :] - mu)
+    s = np.asarray(relative_std, float)
+    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0))
+
+
+def log_likelihood_grid(data: RotorData, sigma_model) -> np.ndarray:
+    """log p(y | z_q, sigma_model) for each sigma_model (W,) and grid point, shape (W, Q)."""
+    sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
+    m = data.y.size
+    if data.uniform_s:
+        var = data.eig[None] + (data.s[0] ** 2 + sm**2)[:, None, None]
+        return -0.5 * np.sum(data.rho[None] ** 2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
+    cov = data.jjt[None, :, :, :] + np.eye(m)[None, None] * (data.s**2)[None, None, :, None]
+    cov = cov + np.eye(m)[None, None] * (sm**2)[:, None, None, None]
+    r = np.broadcast_to((data.y[None, :] - data.mu)[None], (sm.size, *data.mu.shape))
+    chol = np.linalg.cholesky(cov)
+    w = np.linalg.solve(chol, r[..., None])[..., 0]
+    logdet = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
+    return -0.5 * (np.sum(w**2, axis=-1) + logdet + m * np.log(2.0 * np.pi))

@@ -1,0 +1,265 @@
+"""The multilevel posterior over a product line's population, its Laplace approximation and its sampler.
+
+Each rotor's core coordinate ``z_i`` (:mod:`.transforms`) is drawn from the population
+
+    z_i ~ Normal(a + b . x_i, tau^2),
+
+``x_i`` up to two covariates (standardised over the calibration rotors). With
+the geometry integrated analytically (:mod:`.likelihood`) and ``z_i``
+integrated by quadrature on its grid (cell weights are exact normal
+probabilities, the two end cells reaching to -+inf where the frequencies are
+saturated), the posterior is over ``phi = (a, b, log tau, log sigma_model)``
+only (:func:`log_posterior`), exact given the surrogate. Priors
+(:class:`Priors`): ``a ~ N(z_default, s_a^2)``, ``b_c ~ N(0, s_a^2)``,
+``tau ~ HalfNormal(s_a)`` with ``s_a`` a quarter of the parameter's z range;
+``sigma_model ~ HalfNormal(0.10)`` (a relative frequency discrepancy of about
+10 % is the scale; a model within 1 % gets little penalty).
+
+:func:`laplace` finds the posterior mode and the Gaussian at it;
+:func:`sample` runs emcee from there and reports R-hat and ESS (ArviZ,
+walkers as chains).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.optimize
+from scipy.special import logsumexp, ndtr
+
+from .likelihood import RotorData, log_likelihood_grid
+
+__all__ = ["Priors", "FleetData", "fleet_data", "log_posterior", "PosteriorDraws", "laplace", "sample", "Diagnostics", "rotor_z_posterior", "SIGMA_MODEL_SCALE"]
+
+#: Scale of the half-normal prior of sigma_model (relative frequency discrepancy).
+SIGMA_MODEL_SCALE = 0.10
+
+
+@dataclass(frozen=True)
+class Priors:
+    """Hyperpriors (z units).
+
+    Attributes
+    ----------
+    a_mean: prior mean of the population mean (z of the model's default, the paper's Table 5 average).
+    a_sd: its sd, also the sd of each covariate slope and the scale of tau's half-normal.
+    sigma_model_scale: scale of sigma_model's half-normal.
+    """
+
+    a_mean: float
+    a_sd: float
+    sigma_model_scale: float = SIGMA_MODEL_SCALE
+
+
+@dataclass(frozen=True, eq=False)
+class FleetData:
+    """The rotors of one calibration.
+
+    Attributes
+    ----------
+    rotors: per-rotor data.
+    covariate_names: names of the covariates (up to two).
+    covariate_centre, covariate_scale: standardisation, shape (n_covariates,).
+    priors: the hyperpriors.
+    """
+
+    rotors: tuple[RotorData, ...]
+    covariate_names: tuple[str, ...]
+    covariate_centre: np.ndarray
+    covariate_scale: np.ndarray
+    priors: Priors
+
+    @property
+    def n_parameters(self) -> int:
+        return 3 + len(self.covariate_names)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return ("a", *(f"b_{c}" for c in self.covariate_names), "log_tau", "log_sigma_model")
+
+    def standardised(self, x) -> np.ndarray:
+        """Covariates (raw) -> standardised, shape (n_covariates,)."""
+        return (np.asarray(x, float) - self.covariate_centre) / self.covariate_scale
+
+
+def fleet_data(rotors: Sequence[RotorData], priors: Priors, covariate_names: Sequence[str] = ()) -> FleetData:
+    """Bundle rotors; covariates standardised by their mean and sd over these rotors."""
+    names = tuple(covariate_names)
+    if len(names) > 2:
+        raise ValueError(f"at most two covariates (nine rotors cannot carry more), got {names}")
+    x = np.array([r.covariates for r in rotors], float).reshape(len(rotors), len(names))
+    centre = x.mean(axis=0) if names else np.zeros(0)
+    scale = x.std(axis=0) if names else np.ones(0)
+    scale = np.where(scale > 0, scale, 1.0)
+    return FleetData(tuple(rotors), names, centre, scale, priors)
+
+
+def _cell_log_weights(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """log P(z in cell q) for z ~ N(mean, tau) (W,), cells around zq with open end cells, shape (W, Q)."""
+    edges = np.concatenate([[-np.inf], 0.5 * (zq[1:] + zq[:-1]), [np.inf]])
+    cdf = ndtr((edges[None, :] - mean[:, None]) / tau[:, None])
+    with np.errstate(divide="ignore"):
+        return np.log(np.maximum(np.diff(cdf, axis=1), 0.0))
+
+
+def _split(fleet: FleetData, phi: np.ndarray):
+    c = len(fleet.covariate_names)
+    return phi[:, 0], phi[:, 1 : 1 + c], np.exp(phi[:, 1 + c]), np.exp(phi[:, 2 + c])
+
+
+def log_prior(fleet: FleetData, phi) -> np.ndarray:
+    """log prior density of phi (W, P), with the Jacobians of log tau and log sigma_model, shape (W,)."""
+    phi = np.atleast_2d(phi)
+    p = fleet.priors
+    a, b, tau, sm = _split(fleet, phi)
+    out = -0.5 * ((a - p.a_mean) / p.a_sd) ** 2 - 0.5 * np.sum((b / p.a_sd) ** 2, axis=1)
+    out += -0.5 * (tau / p.a_sd) ** 2 + np.log(tau)
+    out += -0.5 * (sm / p.sigma_model_scale) ** 2 + np.log(sm)
+    return out
+
+
+def log_posterior(fleet: FleetData, phi, *, exclude: int | None = None) -> np.ndarray:
+    """Unnormalised log posterior of phi (W, P) -> (W,); ``exclude`` leaves one rotor out."""
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    a, b, tau, sm = _split(fleet, phi)
+    out = log_prior(fleet, phi)
+    for i, r in enumerate(fleet.rotors):
+        if i == exclude:
+            continue
+        mean = a + b @ fleet.standardised(r.covariates) if fleet.covariate_names else a
+        out = out + logsumexp(_cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm), axis=1)
+    return np.where(np.isfinite(out), out, -np.inf)
+
+
+def rotor_z_posterior(fleet: FleetData, index: int, phi_draws: np.ndarray) -> np.ndarray:
+    """Posterior probability of rotor ``index``'s z on its quadrature cells, averaged over phi draws (S, P); shape (Q,)."""
+    a, b, tau, sm = _split(fleet, np.atleast_2d(phi_draws))
+    r = fleet.rotors[index]
+    mean = a + b @ fleet.standardised(r.covariates) if fleet.covariate_names else a
+    logw = _cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm)
+    logw -= logsumexp(logw, axis=1, keepdims=True)
+    return np.mean(np.exp(logw), axis=0)
+
+
+@dataclass(frozen=True, eq=False)
+class PosteriorDraws:
+    """Draws of phi and how they were obtained.
+
+    Attributes
+    ----------
+    method: ``"laplace"`` or ``"emcee"``.
+    names: parameter names (``FleetData.parameter_names``).
+    draws: shape (S, P).
+    mode: the posterior mode found, shape (P,).
+    covariance: the Laplace covariance at the mode, shape (P, P).
+    diagnostics: the sampler's diagnostics (``emcee``) or ``None``.
+    """
+
+    method: str
+    names: tuple[str, ...]
+    draws: np.ndarray
+    mode: np.ndarray
+    covariance: np.ndarray
+    diagnostics: "Diagnostics | None" = None
+
+
+def _hessian(f, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
+    n = x.size
+    h = np.zeros((n, n))
+    e = np.eye(n) * step
+    f0 = f(x)
+    for i in range(n):
+        for j in range(i, n):
+            v = (f(x + e[i] + e[j]) - f(x + e[i] - e[j]) - f(x - e[i] + e[j]) + f(x - e[i] - e[j])) / (4 * step**2) if i != j else (f(x + e[i]) - 2 * f0 + f(x - e[i])) / step**2
+            h[i, j] = h[j, i] = v
+    return h
+
+
+def _starts(fleet: FleetData) -> list[np.ndarray]:
+    p = fleet.priors
+    c = len(fleet.covariate_names)
+    out = []
+    for da in (-1.0, 0.0, 1.0):
+        for sm in (0.02, 0.1):
+            out.append(np.array([p.a_mean + da * p.a_sd, *([0.0] * c), np.log(0.5 * p.a_sd), np.log(sm)]))
+    return out
+
+
+def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000, seed: int = 0) -> PosteriorDraws:
+    """Posterior mode of phi (best of a few Nelder-Mead + BFGS starts) and draws from the Gaussian at it."""
+
+    def neg(x):
+        return -float(log_posterior(fleet, x[None], exclude=exclude)[0])
+
+    best = None
+    for x0 in _starts(fleet):
+        res = scipy.optimize.minimize(neg, x0, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 4000})
+        res = scipy.optimize.minimize(neg, res.x, method="BFGS")
+        if best is None or res.fun < best.fun:
+            best = res
+    h = _hessian(neg, best.x)
+    try:
+        cov = np.linalg.inv(h)
+        np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        w, v = np.linalg.eigh(h)
+        cov = (v / np.maximum(w, 1e-8)) @ v.T
+    rng = np.random.default_rng(seed)
+    draws = rng.multivariate_normal(best.x, cov, size=n_draws)
+    return PosteriorDraws("laplace", fleet.parameter_names, draws, best.x, cov)
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Sampler diagnostics (ArviZ, the walkers taken as chains).
+
+    Attributes
+    ----------
+    r_hat: per parameter, the rank-normalised split R-hat.
+    ess_bulk: per parameter, the bulk effective sample size.
+    acceptance: mean acceptance fraction.
+    n_walkers, n_steps, n_burn: the run.
+    """
+
+    r_hat: dict[str, float]
+    ess_bulk: dict[str, float]
+    acceptance: float
+    n_walkers: int
+    n_steps: int
+    n_burn: int
+
+    @property
+    def converged(self) -> bool:
+        """R-hat below 1.05 and bulk ESS above 100 for every parameter."""
+        return all(v < 1.05 for v in self.r_hat.values()) and all(v > 100 for v in self.ess_bulk.values())
+
+
+def sample(fleet: FleetData, *, exclude: int | None = None, n_walkers: int = 16, n_steps: int = 1500, n_burn: int = 500, seed: int = 0, start: PosteriorDraws | None = None) -> PosteriorDraws:
+    """emcee (affine-invariant ensemble, vectorised) from around the Laplace mode; ArviZ R-hat and ESS."""
+    import arviz as az
+    import emcee
+
+    start = laplace(fleet, exclude=exclude, seed=seed) if start is None else start
+    rng = np.random.default_rng(seed)
+    p = fleet.n_parameters
+    sd = np.sqrt(np.clip(np.diag(start.covariance), 1e-6, 1.0))
+    x0 = start.mode[None, :] + 0.5 * sd[None, :] * rng.standard_normal((n_walkers, p))
+    sampler = emcee.EnsembleSampler(n_walkers, p, lambda x: log_posterior(fleet, x, exclude=exclude), vectorize=True)
+    sampler.random_state = np.random.RandomState(seed).get_state()
+    sampler.run_mcmc(x0, n_steps, progress=False)
+    chain = sampler.get_chain()[n_burn:]  # (steps, walkers, P)
+    posterior = {name: chain[:, :, k].T for k, name in enumerate(fleet.parameter_names)}
+    ds = az.convert_to_dataset(posterior)
+    rhat, ess = az.rhat(ds), az.ess(ds, method="bulk")
+    diag = Diagnostics(
+        {n: float(rhat[n]) for n in fleet.parameter_names},
+        {n: float(ess[n]) for n in fleet.parameter_names},
+        float(np.mean(sampler.acceptance_fraction)),
+        n_walkers,
+        n_steps,
+        n_burn,
+    )
+    flat = chain.reshape(-1, p)
+    return PosteriorDraws("emcee", fleet.parameter_names, flat, start.mode, start.covariance, diag)
