@@ -11,6 +11,9 @@ Usage::
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json]
+    rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv --model MODEL --hierarchical
+             --out CAL.json [--method {laplace,emcee}] [--covariate NAME] [--geometry {file,paper}] [--json]
+    rotor-id predict ROTOR.toml --calibration CAL.json [--model MODEL] [--n-modes N] [--json]
     rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
@@ -37,6 +40,14 @@ same inputs give byte-identical output. A result that did not converge, sits
 on a parameter bound, has competing minima or a doubtful mode pairing is still
 a result (exit code 0): its status is in the JSON and, in the human output,
 repeated on stderr as warnings.
+
+``calibrate --hierarchical`` (:func:`rotor_id.fleet.calibrate_fleet`) draws each
+rotor's parameter from a population, treats each file's ``[uncertainty]``
+entries as geometry nuisances, adds a model-error term, and writes CAL.json
+(``--out``) with ``population``, ``per_rotor``, ``leave_one_out`` and
+``leave_one_out_summary``; ``predict`` reads it and prints an untested rotor's
+predicted frequencies with 50 % and 95 % predictive bands (``--json`` keys
+``frequencies_hz``, ``band50_hz``, ``band95_hz``, ``model``, ``calibration``).
 
 ``diagnose`` tests the base model (default ``branched``) against one rotor's
 measured frequencies (:func:`~rotor_id.discrepancy.diagnose`): the chi-square
@@ -71,7 +82,7 @@ An error is one line on stderr, ``rotor-id: error: <message>``; the global
 ``--debug`` flag adds the traceback.
 
 Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
-``diagnose``, ``reproduce``), each with ``HELP``, ``add_arguments(parser)``
+``diagnose``, ``reproduce``, ``predict``), each with ``HELP``, ``add_arguments(parser)``
 and ``run(args) -> exit code``, parsing and formatting only; what they share
 is in :mod:`._common`. A new subcommand is one module and one line in
 :data:`SUBCOMMANDS`. Heavy libraries are imported inside ``run``, so
@@ -117,6 +128,7 @@ SUBCOMMANDS: dict[str, str] = {
     "calibrate": "calibrate",
     "diagnose": "diagnose",
     "reproduce": "reproduce",
+    "predict": "predict",
 }
 
 

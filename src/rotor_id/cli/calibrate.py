@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
 from ._common import (
     ELEMENT_LENGTH_HELP,
     EXIT_OK,
@@ -37,6 +38,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--element-length", type=positive_float, metavar="M", help=ELEMENT_LENGTH_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    h = p.add_argument_group("hierarchical (multilevel) calibration: rotor_id.fleet")
+    h.add_argument(
+        "--hierarchical", action="store_true",
+        help="each rotor's parameter from a population, geometry nuisances from each file's [uncertainty] table, "
+        "a model-error term; leave-one-rotor-out predictions (needs --out)",
+    )  # fmt: skip
+    h.add_argument("--out", metavar="CAL.json", help="write the calibration (for rotor-id predict); replaced whole")
+    h.add_argument("--method", choices=("laplace", "emcee"), default="laplace", help="posterior: Laplace (default) or the emcee sampler")
+    h.add_argument("--covariate", action="append", default=[], metavar="NAME", help="a Table 2 ratio as covariate of the population (at most twice)")
+    h.add_argument(
+        "--geometry", choices=("file", "paper"), default="file",
+        help="nuisances: the files' [uncertainty] tables (default), or the paper reconstruction's free choices "
+        "(rotors named as in the paper; the file then only names the rotor)",
+    )  # fmt: skip
 
 
 def status_lines(result) -> list[str]:
@@ -51,6 +66,11 @@ def status_lines(result) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.hierarchical:
+        return _run_hierarchical(args)
+    for flag in ("out", "covariate"):
+        if getattr(args, flag):
+            raise InputError(f"--{flag} needs --hierarchical", field=f"--{flag}")
     from ..fit import calibrate
     from ..models import build_model
     from ..report.calibration import format_calibration_text
@@ -68,4 +88,34 @@ def run(args: argparse.Namespace) -> int:
         print(format_calibration_text(result))
         for message in status_lines(result):
             warn(message)
+    return EXIT_OK
+
+
+def _run_hierarchical(args: argparse.Namespace) -> int:
+    from ..fleet.calibration import calibrate_fleet
+    from ..fleet.geometry import geometry_for
+    from ..io.atomic import refuse_inputs, write_file
+    from ..report.fleet import format_fleet_text
+
+    if args.out is None:
+        raise InputError("--hierarchical needs --out CAL.json (the calibration that rotor-id predict reads)", field="--out")
+    if args.objective != "lsq":
+        raise InputError("--objective applies to the single-value calibration, not --hierarchical", field="--objective")
+    if len(args.covariate) > 2:
+        raise InputError(f"at most two covariates (nine rotors cannot carry more), got {args.covariate}", field="--covariate")
+    rotor_ins = [read_input(path) for path in args.rotors]
+    modes_in = read_input(args.modes)
+    refuse_inputs([args.out], [f.path for f in rotor_ins] + [modes_in.path], label="--out")
+    rotors = rotors_from(rotor_ins)
+    measured = measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
+    geometries = [geometry_for(r, args.geometry) for r in rotors]
+    cal = calibrate_fleet(geometries, measured, args.model, covariates=args.covariate, method=args.method, element_length_m=args.element_length)
+    inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
+    options = {"element_length_m": args.element_length, "method": args.method, "covariates": args.covariate, "geometry": args.geometry}
+    text = dumps(with_provenance(cal.to_dict(), inputs, options))
+    write_file(args.out, (text + "\n").encode(), overwrite=True)
+    if args.json:
+        print(text)
+    else:
+        print(format_fleet_text(cal))
     return EXIT_OK

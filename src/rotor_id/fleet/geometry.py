@@ -32,7 +32,7 @@ from ..errors import InputError, ModelError
 from ..geometry import Rotor
 from ..value_paths import get_value, replace_value
 
-__all__ = ["NuisancePrior", "GeometryPrior", "PAPER_PRIORS", "PAPER_LAYOUT", "NOT_NUISANCES", "paper_geometry", "uncertainty_geometry", "no_geometry"]
+__all__ = ["NuisancePrior", "GeometryPrior", "PAPER_PRIORS", "PAPER_LAYOUT", "NOT_NUISANCES", "paper_geometry", "uncertainty_geometry", "no_geometry", "geometry_for"]
 
 
 @dataclass(frozen=True)
@@ -190,3 +190,16 @@ def paper_geometry(name: str, assumptions=None) -> GeometryPrior:
     )
     nominal = _paper_assumptions(name, base, {p.name: p.mean for p in priors})
     return GeometryPrior(reconstruct(name, nominal), priors, "paper", paper_name=name, assumptions=base)
+
+
+def geometry_for(rotor: Rotor, source: str) -> GeometryPrior:
+    """``"file"``: the rotor's ``[uncertainty]`` table; ``"paper"``: the paper reconstruction of the rotor's name."""
+    if source == "file":
+        return uncertainty_geometry(rotor)
+    if source == "paper":
+        from ..paper.tables import paper_rotor_names
+
+        if rotor.name not in paper_rotor_names():
+            raise InputError(f"rotor {rotor.name!r} is not one of the paper's ({', '.join(paper_rotor_names())})", file=rotor.source, field="name")
+        return paper_geometry(rotor.name)
+    raise InputError(f"unknown geometry source {source!r}; valid: file, paper", field="geometry")

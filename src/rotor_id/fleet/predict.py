@@ -17,7 +17,7 @@ import numpy as np
 from ..fit.noise import DEFAULT_RELATIVE_STD
 from .table import RotorTable
 
-__all__ = ["Prediction", "predictive_draws", "summarise", "QUANTILES"]
+__all__ = ["Prediction", "predictive_draws", "summarise", "predict_rotor", "QUANTILES"]
 
 #: Quantiles reported: median, 50 % band, 95 % band.
 QUANTILES = (0.025, 0.25, 0.5, 0.75, 0.975)
@@ -77,3 +77,23 @@ def summarise(rotor: str, log_draws: np.ndarray) -> Prediction:
     """Median and 50 % / 95 % bands of draws of log f (S, m)."""
     q = np.exp(np.quantile(log_draws, QUANTILES, axis=0))
     return Prediction(rotor, q[2], (q[1], q[3]), (q[0], q[4]))
+
+
+def predict_rotor(geometry, stored, *, n_modes: int | None = None, relative_std: float = DEFAULT_RELATIVE_STD, seed: int = 0, executor=None) -> Prediction:
+    """Predict ``geometry.rotor`` from a stored calibration (:class:`~.calibration_json.StoredCalibration`).
+
+    The rotor's surrogate is tabulated only over the z range its population
+    draws reach (0.05 % to 99.95 %), which keeps a prediction to a few model builds.
+    """
+    from .covariates import covariate_values
+    from .table import build_table
+
+    m = stored.n_modes if n_modes is None else n_modes
+    c = len(stored.covariate_names)
+    xs = (np.asarray(covariate_values(geometry.rotor, stored.covariate_names)) - stored.covariate_centre) / stored.covariate_scale if c else np.zeros(0)
+    d = stored.draws
+    mean = d[:, 0] + (d[:, 1 : 1 + c] @ xs if c else 0.0)
+    spread = mean[:, None] + np.exp(d[:, 1 + c])[:, None] * np.array([-3.3, 3.3])[None, :]
+    z_range = (float(spread.min()), float(spread.max()))
+    table = build_table(geometry, stored.model, m, z_range=z_range, element_length_m=stored.element_length_m, executor=executor)
+    return summarise(geometry.rotor.name, predictive_draws(table, d, covariates_std=xs, n_modes=m, relative_std=relative_std, seed=seed))

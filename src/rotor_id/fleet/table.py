@@ -119,7 +119,9 @@ def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n
 
 def _z_grid(model, transform: CoreTransform, z_step: float, z_range: tuple[float, float] | None) -> np.ndarray:
     spec = model.parameters[0]
-    lo, hi = transform.z_bounds(spec.lower, spec.upper) if z_range is None else z_range
+    lo, hi = transform.z_bounds(spec.lower, spec.upper)
+    if z_range is not None:  # within the bounds, at least two steps wide
+        lo, hi = max(lo, min(z_range[0], hi - 2 * z_step)), min(hi, max(z_range[1], lo + 2 * z_step))
     n = max(2, int(np.ceil((hi - lo) / z_step - 1e-9)) + 1)
     return np.linspace(lo, hi, n)
 

@@ -1,0 +1,222 @@
+"""Hierarchical calibration of a product line: :func:`calibrate_fleet` and its result.
+
+Steps: a surrogate table per rotor (:mod:`.table`, the costly part, spread by
+``executor``), the multilevel posterior of the population (:mod:`.population`;
+``method="laplace"`` the default, ``"emcee"`` the sampler), per-rotor posteriors
+of the core parameter and of the geometry nuisances, profile intervals, and
+leave-one-rotor-out predictions: each rotor predicted from the population
+calibrated on the others, as an untested rotor would be.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from ..fit.noise import standard_uncertainty_hz
+from ..io.modes_csv import MeasuredModes
+from ..models import build_model
+from .covariates import covariate_values
+from .geometry import GeometryPrior
+from .likelihood import RotorData, rotor_data
+from .population import FleetData, PosteriorDraws, Priors, fleet_data, laplace, rotor_z_posterior, sample
+from .predict import predictive_draws, summarise
+from .profile import profile_interval
+from .table import build_table
+from .transforms import core_transform
+
+__all__ = ["FleetCalibration", "calibrate_fleet", "METHODS", "N_STORED_DRAWS", "population_priors"]
+
+METHODS = ("laplace", "emcee")
+#: Posterior draws of the hyperparameters kept in the result (and CAL.json) for prediction.
+N_STORED_DRAWS = 400
+#: Table 5 averages (the models' defaults): the prior mean of the population.
+_DEFAULTS = {"Kc": 5.1e10, "E_core": 12.0e9, "pt": 0.312}
+
+
+@dataclass(frozen=True, eq=False)
+class FleetCalibration:
+    """The result of :func:`calibrate_fleet` (JSON: :mod:`.calibration_json`).
+
+    Attributes
+    ----------
+    model, parameter, unit: the core model and its parameter.
+    method: ``"laplace"`` or ``"emcee"``.
+    geometry_source: ``"uncertainty"``, ``"paper"`` or ``"none"`` (how nuisances were set up).
+    covariate_names, covariate_centre, covariate_scale: the population's covariates.
+    element_length_m: mesh option used (``None``: the default).
+    n_modes: model modes tabulated per rotor.
+    posterior: the hyperparameter draws (full fit).
+    population: summary dict (see :func:`_population_summary`).
+    per_rotor: per rotor name, a summary dict (core parameter, profile interval, geometry).
+    leave_one_out: per rotor name, predicted / measured / error % / inside 95 % (or ``None``).
+    leave_one_out_summary: ``mean_abs_error_pct``, ``coverage_95``, ``n_frequencies`` (or ``None``).
+    """
+
+    model: str
+    parameter: str
+    unit: str
+    method: str
+    geometry_source: str
+    covariate_names: tuple[str, ...]
+    covariate_centre: np.ndarray
+    covariate_scale: np.ndarray
+    element_length_m: float | None
+    n_modes: int
+    posterior: PosteriorDraws
+    population: dict
+    per_rotor: dict
+    leave_one_out: dict | None
+    leave_one_out_summary: dict | None
+
+    def to_dict(self) -> dict:
+        from .calibration_json import calibration_to_dict
+
+        return calibration_to_dict(self)
+
+
+def population_priors(parameter: str, z_lo: float, z_hi: float) -> Priors:
+    """Hyperpriors: mean at the Table 5 average, sd a quarter of the z range."""
+    return Priors(float(core_transform(parameter).to_z(_DEFAULTS[parameter])), (z_hi - z_lo) / 4.0)
+
+
+def _posterior(fleet: FleetData, method: str, exclude: int | None, seed: int, sampler_steps: int) -> PosteriorDraws:
+    if method == "laplace":
+        return laplace(fleet, exclude=exclude, seed=seed)
+    return sample(fleet, exclude=exclude, seed=seed, n_steps=sampler_steps, n_burn=sampler_steps // 3)
+
+
+def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
+    t = fleet.rotors[0].table.transform
+    d = post.draws
+    c = len(fleet.covariate_names)
+    a, tau, sm = d[:, 0], np.exp(d[:, 1 + c]), np.exp(d[:, 2 + c])
+    rng = np.random.default_rng(1)
+    z_new = a + tau * rng.standard_normal(a.size)  # at the covariates' centre
+    q = lambda x: [float(v) for v in np.quantile(x, [0.025, 0.5, 0.975])]  # noqa: E731
+    return {
+        "z_mean": {"mean": float(a.mean()), "sd": float(a.std()), "q": q(a)},
+        "z_sd": {"mean": float(tau.mean()), "sd": float(tau.std()), "q": q(tau)},
+        "slopes": {name: {"mean": float(d[:, 1 + k].mean()), "sd": float(d[:, 1 + k].std())} for k, name in enumerate(fleet.covariate_names)},
+        "sigma_model": {"mean": float(sm.mean()), "q": q(sm)},
+        "value_median": float(t.to_value(np.median(a))),
+        "value_predictive_95": [float(t.to_value(v)) for v in np.quantile(z_new, [0.025, 0.975])],
+        "transform": t.kind,
+    }
+
+
+def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float) -> dict:
+    """Per nuisance: posterior mean and sd in prior-sd units, mixed over the rotor's z posterior."""
+    names = r.table.nuisances
+    if not names:
+        return {}
+    keep = np.flatnonzero(cell_p > 1e-4 * cell_p.max())
+    w = cell_p[keep] / cell_p[keep].sum()
+    jac = r.table.jacobian(r.zq[keep])[:, : r.y.size, :]
+    dinv = 1.0 / (r.s**2 + sigma_model**2)
+    prec = np.eye(len(names))[None] + np.einsum("qmk,m,qml->qkl", jac, dinv, jac)
+    cov = np.linalg.inv(prec)
+    mean = np.einsum("qkl,qml,m,qm->qk", cov, jac, dinv, r.y[None] - r.mu[keep])
+    m = w @ mean
+    second = np.einsum("q,qkl->kl", w, cov + mean[:, :, None] * mean[:, None, :])
+    sd = np.sqrt(np.maximum(np.diag(second) - m**2, 0.0))
+    return {n: {"posterior_mean_sd_units": float(m[k]), "posterior_sd_ratio": float(sd[k])} for k, n in enumerate(names)}
+
+
+def _per_rotor(fleet: FleetData, post: PosteriorDraws) -> dict:
+    t = fleet.rotors[0].table.transform
+    sm = float(np.median(np.exp(post.draws[:, -1])))
+    sub = post.draws[:: max(1, post.draws.shape[0] // 200)]
+    out = {}
+    for i, r in enumerate(fleet.rotors):
+        p = rotor_z_posterior(fleet, i, sub)
+        cdf = np.cumsum(p)
+        zq = [float(r.zq[min(np.searchsorted(cdf, x), r.zq.size - 1)]) for x in (0.025, 0.5, 0.975)]
+        mean = float(p @ r.zq)
+        out[r.name] = {
+            "z_mean": mean,
+            "z_sd": float(np.sqrt(max(p @ r.zq**2 - mean**2, 0.0))),
+            "value_median": float(t.to_value(zq[1])),
+            "value_ci95": [float(t.to_value(zq[0])), float(t.to_value(zq[2]))],
+            "profile_95": profile_interval(r, sm).to_dict(),
+            "geometry": _geometry_posterior(r, p, sm),
+        }
+    return out
+
+
+def _loo_fold(args) -> dict:
+    fleet, k, method, seed, steps = args
+    post = _posterior(fleet, method, k, seed, steps)
+    r = fleet.rotors[k]
+    xs = fleet.standardised(r.covariates) if fleet.covariate_names else ()
+    pred = summarise(r.name, predictive_draws(r.table, post.draws, covariates_std=xs, n_modes=r.y.size, relative_std=r.s, seed=seed))
+    f = np.exp(r.y)
+    inside = (f >= pred.band95_hz[0]) & (f <= pred.band95_hz[1])
+    return {
+        "predicted_hz": pred.median_hz.tolist(),
+        "band95_hz": [list(x) for x in zip(pred.band95_hz[0].tolist(), pred.band95_hz[1].tolist())],
+        "measured_hz": f.tolist(),
+        "error_pct": ((pred.median_hz - f) / f * 100.0).tolist(),
+        "inside_95": inside.tolist(),
+    }
+
+
+def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor) -> tuple[dict, dict]:
+    jobs = [(fleet, k, method, seed, steps) for k in range(len(fleet.rotors))]
+    folds = list((executor.map if executor is not None else map)(_loo_fold, jobs))
+    per = {r.name: f for r, f in zip(fleet.rotors, folds)}
+    errs = [np.mean(np.abs(f["error_pct"])) for f in folds]
+    inside = [x for f in folds for x in f["inside_95"]]
+    summary = {"mean_abs_error_pct": float(np.mean(errs)), "coverage_95": float(np.mean(inside)), "n_frequencies": len(inside)}
+    return per, summary
+
+
+def _table_job(args):
+    geometry, model, n_modes, element_length_m = args
+    return build_table(geometry, model, n_modes, element_length_m=element_length_m)
+
+
+def calibrate_fleet(
+    geometries: Sequence[GeometryPrior],
+    measured: Sequence[MeasuredModes],
+    model: str,
+    *,
+    covariates: Sequence[str] = (),
+    method: str = "laplace",
+    leave_one_out: bool = True,
+    element_length_m: float | None = None,
+    sampler_steps: int = 1500,
+    seed: int = 0,
+    executor=None,
+) -> FleetCalibration:
+    """Multilevel calibration of ``model``'s core parameter over the rotors ``geometries[i]`` with data ``measured[i]``.
+
+    Measured modes pair with the model's lowest modes by order. ``executor``
+    (anything with ``map``) spreads the per-rotor tables and the leave-one-out folds.
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}", field="method")
+    if len(geometries) != len(measured) or len(geometries) < 2:
+        raise InputError(f"a hierarchical calibration needs at least two rotors with data; got {len(geometries)} rotors, {len(measured)} sets")
+    n_modes = max(len(d) for d in measured)
+    jobs = [(g, model, n_modes, element_length_m) for g in geometries]
+    tables = list((executor.map if executor is not None else map)(_table_job, jobs))
+    rotors = [
+        rotor_data(t, d.frequencies_hz, standard_uncertainty_hz(d.frequencies_hz, d.std_hz) / d.frequencies_hz, covariate_values(g.rotor, covariates))
+        for t, d, g in zip(tables, measured, geometries)
+    ]
+    spec = build_model(geometries[0].rotor, model, element_length_m=element_length_m).parameters[0]
+    fleet = fleet_data(rotors, population_priors(spec.name, tables[0].z[0], tables[0].z[-1]), covariates)
+    post = _posterior(fleet, method, None, seed, sampler_steps)
+    loo, loo_summary = _loo(fleet, method, seed, sampler_steps, executor) if leave_one_out else (None, None)
+    keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]
+    stored = PosteriorDraws(post.method, post.names, keep, post.mode, post.covariance, post.diagnostics)
+    return FleetCalibration(
+        model=model, parameter=spec.name, unit=spec.unit, method=method, geometry_source=geometries[0].source,
+        covariate_names=tuple(covariates), covariate_centre=fleet.covariate_centre, covariate_scale=fleet.covariate_scale,
+        element_length_m=element_length_m, n_modes=n_modes, posterior=stored, population=_population_summary(fleet, post),
+        per_rotor=_per_rotor(fleet, post), leave_one_out=loo, leave_one_out_summary=loo_summary,
+    )  # fmt: skip

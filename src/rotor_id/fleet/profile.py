@@ -1,0 +1,61 @@
+"""Profile-likelihood intervals of one rotor's core parameter, open where the parameter saturates.
+
+For one rotor, ``D(z) = -2 [l(z) - max l]`` with ``l(z) = log p(y | z, sigma_model)``
+(geometry integrated, :mod:`.likelihood`; ``sigma_model`` fixed at the
+calibration's estimate, i.e. profiled). The 95 % interval is ``D <= 3.841``
+(chi-square, 1 dof). When that set reaches an end of the parameter's range
+(``Kc`` running to its bound: the frequencies no longer change) the interval is
+open on that side: ``open_upper`` / ``open_lower`` and the bound as its end.
+A least-squares interval from the curvature at the optimum says nothing there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .likelihood import RotorData, log_likelihood_grid
+
+__all__ = ["ProfileInterval", "profile_interval", "CHI2_95_1DOF"]
+
+CHI2_95_1DOF = 3.841
+
+
+@dataclass(frozen=True)
+class ProfileInterval:
+    """A 95 % profile-likelihood interval, in the parameter's SI units.
+
+    Attributes
+    ----------
+    best: the maximum-likelihood value.
+    lower, upper: the interval's ends (a bound of the range where open).
+    open_lower, open_upper: the data bound the parameter on that side not at all (saturated).
+    disjoint: the set ``D <= 3.841`` has more than one piece (reported as its hull).
+    """
+
+    best: float
+    lower: float
+    upper: float
+    open_lower: bool
+    open_upper: bool
+    disjoint: bool
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("best", "lower", "upper", "open_lower", "open_upper", "disjoint")}
+
+
+def profile_interval(data: RotorData, sigma_model: float) -> ProfileInterval:
+    """The 95 % profile interval of ``data``'s core parameter at ``sigma_model``."""
+    ll = log_likelihood_grid(data, [sigma_model])[0]
+    dev = -2.0 * (ll - ll.max())
+    inside = np.flatnonzero(dev <= CHI2_95_1DOF)
+    z, t = data.zq, data.table.transform
+    return ProfileInterval(
+        best=float(t.to_value(z[int(np.argmax(ll))])),
+        lower=float(t.to_value(z[inside[0]])),
+        upper=float(t.to_value(z[inside[-1]])),
+        open_lower=bool(inside[0] == 0),
+        open_upper=bool(inside[-1] == z.size - 1),
+        disjoint=bool(np.any(np.diff(inside) > 1)),
+    )

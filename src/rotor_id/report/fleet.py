@@ -1,0 +1,53 @@
+"""Text of a hierarchical calibration and of a prediction (``rotor-id calibrate --hierarchical``, ``rotor-id predict``); formatting only."""
+
+from __future__ import annotations
+
+from .values import format_value
+
+__all__ = ["format_fleet_text", "format_prediction_text"]
+
+
+def _profile(p: dict, unit: str) -> str:
+    lo = "open (bound)" if p["open_lower"] else format_value(p["lower"], unit)
+    hi = "open (bound)" if p["open_upper"] else format_value(p["upper"], unit)
+    return f"[{lo}, {hi}]"
+
+
+def format_fleet_text(cal) -> str:
+    """The human-readable summary of a :class:`~rotor_id.fleet.calibration.FleetCalibration`."""
+    pop, unit = cal.population, cal.unit
+    lo, hi = pop["value_predictive_95"]
+    lines = [
+        f"model {cal.model}, hierarchical ({cal.method}), {len(cal.per_rotor)} rotors, geometry nuisances: {cal.geometry_source}"
+        + (f", covariates {', '.join(cal.covariate_names)}" if cal.covariate_names else ""),
+        f"population: median {cal.parameter} = {format_value(pop['value_median'], unit)}, a new rotor's 95 % range "
+        f"[{format_value(lo, unit)}, {format_value(hi, unit)}]; sd of {pop['transform']}({cal.parameter}) {pop['z_sd']['mean']:.3g}",
+        f"model error sigma_model: {pop['sigma_model']['mean'] * 100:.1f} % (95 % {pop['sigma_model']['q'][0] * 100:.1f}-{pop['sigma_model']['q'][2] * 100:.1f} %)",
+        "",
+        f"{'rotor':<12}  {'posterior median':>16}  {'profile 95 % (single rotor)':>36}  {'LOO mean |error| %':>18}  {'LOO inside 95 %':>15}",
+    ]
+    for name, r in cal.per_rotor.items():
+        loo = None if cal.leave_one_out is None else cal.leave_one_out[name]
+        err = "-" if loo is None else f"{sum(abs(e) for e in loo['error_pct']) / len(loo['error_pct']):.2f}"
+        inside = "-" if loo is None else f"{sum(loo['inside_95'])}/{len(loo['inside_95'])}"
+        lines.append(f"{name:<12}  {format_value(r['value_median'], unit):>16}  {_profile(r['profile_95'], unit):>36}  {err:>18}  {inside:>15}")
+    if cal.leave_one_out_summary is not None:
+        s = cal.leave_one_out_summary
+        lines += ["", f"leave-one-rotor-out: mean |error| {s['mean_abs_error_pct']:.2f} %, 95 % band coverage {s['coverage_95']:.2f} ({s['n_frequencies']} frequencies)"]
+    d = cal.posterior.diagnostics
+    if d is not None:
+        rh = ", ".join(f"{k} {v:.3f}" for k, v in d.r_hat.items())
+        es = ", ".join(f"{k} {v:.0f}" for k, v in d.ess_bulk.items())
+        lines.append(f"sampler: R-hat {rh}; bulk ESS {es}; acceptance {d.acceptance:.2f}" + ("" if d.converged else "  NOT CONVERGED"))
+    return "\n".join(lines)
+
+
+def format_prediction_text(pred, model: str) -> str:
+    """The table of a :class:`~rotor_id.fleet.predict.Prediction`."""
+    lines = [f"rotor {pred.rotor}, model {model}: predicted free-free frequencies (predictive median and bands), Hz", "",
+             f"{'mode':>4}  {'median':>10}  {'50 % band':>21}  {'95 % band':>21}"]  # fmt: skip
+    for i, f in enumerate(pred.median_hz):
+        b50 = f"{pred.band50_hz[0][i]:.1f} - {pred.band50_hz[1][i]:.1f}"
+        b95 = f"{pred.band95_hz[0][i]:.1f} - {pred.band95_hz[1][i]:.1f}"
+        lines.append(f"{i + 1:>4}  {f:>10.1f}  {b50:>21}  {b95:>21}")
+    return "\n".join(lines)
