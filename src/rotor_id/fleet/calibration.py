@@ -83,10 +83,12 @@ def population_priors(parameter: str, z_lo: float, z_hi: float) -> Priors:
     return Priors(float(core_transform(parameter).to_z(_DEFAULTS[parameter])), (z_hi - z_lo) / 4.0)
 
 
-def _posterior(fleet: FleetData, method: str, exclude: int | None, seed: int, sampler_steps: int) -> PosteriorDraws:
+def _posterior(fleet: FleetData, method: str, exclude: int | None, seed: int, sampler_steps: int, start: np.ndarray | None = None) -> PosteriorDraws:
+    """The full posterior (``exclude=None``) or a fold's; a fold starts from the full fit's mode."""
+    lap = laplace(fleet, exclude=exclude, seed=seed, starts=None if start is None else [start])
     if method == "laplace":
-        return laplace(fleet, exclude=exclude, seed=seed)
-    return sample(fleet, exclude=exclude, seed=seed, n_steps=sampler_steps, n_burn=sampler_steps // 3)
+        return lap
+    return sample(fleet, exclude=exclude, seed=seed, n_steps=sampler_steps, n_burn=sampler_steps // 3, start=lap)
 
 
 def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
@@ -148,8 +150,8 @@ def _per_rotor(fleet: FleetData, post: PosteriorDraws) -> dict:
 
 
 def _loo_fold(args) -> dict:
-    fleet, k, method, seed, steps = args
-    post = _posterior(fleet, method, k, seed, steps)
+    fleet, k, method, seed, steps, start = args
+    post = _posterior(fleet, method, k, seed, steps, start)
     r = fleet.rotors[k]
     xs = fleet.standardised(r.covariates) if fleet.covariate_names else ()
     pred = summarise(r.name, predictive_draws(r.table, post.draws, covariates_std=xs, n_modes=r.y.size, relative_std=r.s, seed=seed))
@@ -164,8 +166,8 @@ def _loo_fold(args) -> dict:
     }
 
 
-def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor) -> tuple[dict, dict]:
-    jobs = [(fleet, k, method, seed, steps) for k in range(len(fleet.rotors))]
+def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor, start: np.ndarray) -> tuple[dict, dict]:
+    jobs = [(fleet, k, method, seed, steps, start) for k in range(len(fleet.rotors))]
     folds = list((executor.map if executor is not None else map)(_loo_fold, jobs))
     per = {r.name: f for r, f in zip(fleet.rotors, folds)}
     errs = [np.mean(np.abs(f["error_pct"])) for f in folds]
@@ -175,8 +177,8 @@ def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor) -> tupl
 
 
 def _table_job(args):
-    geometry, model, n_modes, element_length_m = args
-    return build_table(geometry, model, n_modes, element_length_m=element_length_m)
+    geometry, model, n_modes, element_length_m, z_range = args
+    return build_table(geometry, model, n_modes, element_length_m=element_length_m, z_range=z_range)
 
 
 def calibrate_fleet(
@@ -190,28 +192,33 @@ def calibrate_fleet(
     element_length_m: float | None = None,
     sampler_steps: int = 1500,
     seed: int = 0,
+    z_range: tuple[float, float] | None = None,
     executor=None,
 ) -> FleetCalibration:
     """Multilevel calibration of ``model``'s core parameter over the rotors ``geometries[i]`` with data ``measured[i]``.
 
     Measured modes pair with the model's lowest modes by order. ``executor``
     (anything with ``map``) spreads the per-rotor tables and the leave-one-out folds.
+    ``z_range`` narrows the tabulated core coordinate (default: the parameter's
+    bounds; beyond a narrowed range the frequencies are held at its ends, so
+    narrow it only where the data say nothing outside). ``sampler_steps`` is the
+    emcee run length per walker (a third burnt).
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}", field="method")
     if len(geometries) != len(measured) or len(geometries) < 2:
         raise InputError(f"a hierarchical calibration needs at least two rotors with data; got {len(geometries)} rotors, {len(measured)} sets")
     n_modes = max(len(d) for d in measured)
-    jobs = [(g, model, n_modes, element_length_m) for g in geometries]
+    jobs = [(g, model, n_modes, element_length_m, z_range) for g in geometries]
     tables = list((executor.map if executor is not None else map)(_table_job, jobs))
     rotors = [
         rotor_data(t, d.frequencies_hz, standard_uncertainty_hz(d.frequencies_hz, d.std_hz) / d.frequencies_hz, covariate_values(g.rotor, covariates))
         for t, d, g in zip(tables, measured, geometries)
     ]
     spec = build_model(geometries[0].rotor, model, element_length_m=element_length_m).parameters[0]
-    fleet = fleet_data(rotors, population_priors(spec.name, tables[0].z[0], tables[0].z[-1]), covariates)
+    fleet = fleet_data(rotors, population_priors(spec.name, *tables[0].transform.z_bounds(spec.lower, spec.upper)), covariates)
     post = _posterior(fleet, method, None, seed, sampler_steps)
-    loo, loo_summary = _loo(fleet, method, seed, sampler_steps, executor) if leave_one_out else (None, None)
+    loo, loo_summary = _loo(fleet, method, seed, sampler_steps, executor, post.mode) if leave_one_out else (None, None)
     keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]
     stored = PosteriorDraws(post.method, post.names, keep, post.mode, post.covariance, post.diagnostics)
     return FleetCalibration(

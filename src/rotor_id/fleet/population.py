@@ -182,19 +182,18 @@ def _starts(fleet: FleetData) -> list[np.ndarray]:
     c = len(fleet.covariate_names)
     out = []
     for da in (-1.0, 0.0, 1.0):
-        for sm in (0.02, 0.1):
-            out.append(np.array([p.a_mean + da * p.a_sd, *([0.0] * c), np.log(0.5 * p.a_sd), np.log(sm)]))
+        out.append(np.array([p.a_mean + da * p.a_sd, *([0.0] * c), np.log(0.5 * p.a_sd), np.log(0.05)]))
     return out
 
 
-def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000, seed: int = 0) -> PosteriorDraws:
-    """Posterior mode of phi (best of a few Nelder-Mead + BFGS starts) and draws from the Gaussian at it."""
+def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000, seed: int = 0, starts: Sequence[np.ndarray] | None = None) -> PosteriorDraws:
+    """Posterior mode of phi (best of Nelder-Mead + BFGS from ``starts``, default a few spread ones) and draws from the Gaussian at it."""
 
     def neg(x):
         return -float(log_posterior(fleet, x[None], exclude=exclude)[0])
 
     best = None
-    for x0 in _starts(fleet):
+    for x0 in _starts(fleet) if starts is None else starts:
         res = scipy.optimize.minimize(neg, x0, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 4000})
         res = scipy.optimize.minimize(neg, res.x, method="BFGS")
         if best is None or res.fun < best.fun:

@@ -19,6 +19,9 @@ from .table import RotorTable
 
 __all__ = ["Prediction", "predictive_draws", "summarise", "predict_rotor", "QUANTILES"]
 
+#: z step of the geometry Jacobian in a prediction (one decade of Kc/E_core): J is smooth in z, and
+#: the rebuilt rotors' solves are most of a prediction's time.
+PREDICT_JAC_STEP = 1.0
 #: Quantiles reported: median, 50 % band, 95 % band.
 QUANTILES = (0.025, 0.25, 0.5, 0.75, 0.975)
 
@@ -95,5 +98,5 @@ def predict_rotor(geometry, stored, *, n_modes: int | None = None, relative_std:
     mean = d[:, 0] + (d[:, 1 : 1 + c] @ xs if c else 0.0)
     spread = mean[:, None] + np.exp(d[:, 1 + c])[:, None] * np.array([-3.3, 3.3])[None, :]
     z_range = (float(spread.min()), float(spread.max()))
-    table = build_table(geometry, stored.model, m, z_range=z_range, element_length_m=stored.element_length_m, executor=executor)
+    table = build_table(geometry, stored.model, m, z_range=z_range, element_length_m=stored.element_length_m, jac_step=PREDICT_JAC_STEP, executor=executor)
     return summarise(geometry.rotor.name, predictive_draws(table, d, covariates_std=xs, n_modes=m, relative_std=relative_std, seed=seed))

@@ -41,7 +41,7 @@ Z_STEP = 0.25
 #: frequencies, 1.4 % midpoint error on 225IIP at the uniform 0.25 step.
 REFINE_TOLERANCE = 2e-4
 #: Rounds of halving.
-REFINE_ROUNDS = 4
+REFINE_ROUNDS = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,6 +160,13 @@ def _pair(args):
     return tuple(_shifted(geometry, k, s, model_name, transform, z, n_modes, options) for s in (1.0, -1.0))
 
 
+def _onto(z_coarse: np.ndarray, values: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Linear interpolation of (n_coarse, m) values onto z (n,)."""
+    if z_coarse.size == z.size and np.array_equal(z_coarse, z):
+        return values
+    return np.stack([np.interp(z, z_coarse, values[:, i]) for i in range(values.shape[1])], axis=1)
+
+
 def build_table(
     geometry: GeometryPrior,
     model_name: str,
@@ -168,25 +175,30 @@ def build_table(
     z_step: float = Z_STEP,
     z_range: tuple[float, float] | None = None,
     element_length_m: float | None = None,
+    jac_step: float | None = None,
     executor=None,
 ) -> RotorTable:
     """The surrogate of ``geometry.rotor`` under ``model_name`` for its lowest ``n_modes`` modes.
 
     Cost: ``1 + 2 n_nuisances`` model builds, each solved at every grid point.
     ``executor`` (anything with ``map``, e.g. a ``concurrent.futures`` executor)
-    spreads the nuisances' rebuilds; default serial.
+    spreads the nuisances' rebuilds; default serial. ``jac_step`` solves the
+    rebuilt rotors on a coarser uniform z grid of that step only, interpolated
+    linearly onto the table's (a prediction's shortcut; default: the table's grid).
     """
     options = {} if element_length_m is None else {"element_length_m": element_length_m}
     model = build_model(geometry.rotor, model_name, **options)
     transform = core_transform(model.parameters[0].name)
     z, logf, slope = _refined_grid(model, transform, _z_grid(model, transform, z_step, z_range), n_modes)
-    jobs = [(geometry, k, model_name, transform, z, n_modes, options) for k in range(geometry.n)]
+    zj = z if jac_step is None else np.linspace(z[0], z[-1], max(2, int(np.ceil((z[-1] - z[0]) / jac_step)) + 1))
+    base = logf if zj is z else exact_log_frequencies(model, transform, zj, n_modes)[0]
+    jobs = [(geometry, k, model_name, transform, zj, n_modes, options) for k in range(geometry.n)]
     pairs = list((executor.map if executor is not None else map)(_pair, jobs))
     shape = (z.size, n_modes, geometry.n)
     jac, curv = np.zeros(shape), np.zeros(shape)
     for k, (plus, minus) in enumerate(pairs):
-        jac[:, :, k] = 0.5 * (plus - minus)
-        curv[:, :, k] = plus + minus - 2.0 * logf
+        jac[:, :, k] = _onto(zj, 0.5 * (plus - minus), z)
+        curv[:, :, k] = _onto(zj, plus + minus - 2.0 * base, z)
     return RotorTable(geometry.rotor.name, model.name, transform, z, logf, slope, jac, curv, geometry.names)
 
 
