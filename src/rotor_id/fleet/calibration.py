@@ -22,7 +22,7 @@ from ..models import build_model
 from .covariates import covariate_values
 from .geometry import GeometryPrior
 from .likelihood import RotorData, rotor_data
-from .population import FleetData, PosteriorDraws, Priors, fleet_data, laplace, rotor_z_posterior, sample
+from .population import FleetData, PosteriorDraws, Priors, fleet_data, laplace, log_posterior, rotor_z_posterior, sample
 from .predict import predictive_draws, summarise
 from .profile import profile_interval
 from .table import build_table
@@ -92,6 +92,7 @@ def _posterior(fleet: FleetData, method: str, exclude: int | None, seed: int, sa
 
 
 def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
+    """Population summary; ``log_posterior_at_mode`` feeds the Laplace evidence."""
     t = fleet.rotors[0].table.transform
     d = post.draws
     c = len(fleet.covariate_names)
@@ -107,6 +108,7 @@ def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
         "value_median": float(t.to_value(np.median(a))),
         "value_predictive_95": [float(t.to_value(v)) for v in np.quantile(z_new, [0.025, 0.975])],
         "transform": t.kind,
+        "log_posterior_at_mode": float(log_posterior(fleet, post.mode[None])[0]),
     }
 
 
