@@ -157,7 +157,7 @@ def _loo_fold(args) -> dict:
     r = fleet.rotors[k]
     xs = fleet.standardised(r.covariates) if fleet.covariate_names else ()
     pred = summarise(r.name, predictive_draws(r.table, post.draws, covariates_std=xs, n_modes=r.y.size, relative_std=r.s, seed=seed))
-    f = np.exp(r.y)
+    f = r.frequencies_hz
     inside = (f >= pred.band95_hz[0]) & (f <= pred.band95_hz[1])
     return {
         "predicted_hz": pred.median_hz.tolist(),

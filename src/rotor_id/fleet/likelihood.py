@@ -44,6 +44,7 @@ class RotorData:
         (Q, m): when every mode has the same relative uncertainty the covariance is
         ``U (Lambda + s^2 + sigma^2) U^T`` and the likelihood is elementwise (the fast path).
     uniform_s: whether ``s`` is the same for every mode.
+    frequencies_hz: the measured frequencies as given, shape (m,).
     """
 
     name: str
@@ -57,6 +58,7 @@ class RotorData:
     eig: np.ndarray
     rho: np.ndarray
     uniform_s: bool
+    frequencies_hz: np.ndarray
 
 
 def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *, step: float = QUADRATURE_STEP) -> RotorData:
@@ -72,7 +74,7 @@ def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *
     y = np.log(f)
     rho = np.einsum("qmk,qm->qk", vec, y[None, :] - mu)
     s = np.asarray(relative_std, float)
-    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0))
+    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0), f)
 
 
 def log_likelihood_grid(data: RotorData, sigma_model) -> np.ndarray:

@@ -237,8 +237,13 @@ class Diagnostics:
 
 def sample(fleet: FleetData, *, exclude: int | None = None, n_walkers: int = 16, n_steps: int = 1500, n_burn: int = 500, seed: int = 0, start: PosteriorDraws | None = None) -> PosteriorDraws:
     """emcee (affine-invariant ensemble, vectorised) from around the Laplace mode; ArviZ R-hat and ESS."""
-    import arviz as az
+    import warnings
+
     import emcee
+
+    with warnings.catch_warnings():  # ArviZ announces its refactor on import
+        warnings.simplefilter("ignore", FutureWarning)
+        import arviz as az
 
     start = laplace(fleet, exclude=exclude, seed=seed) if start is None else start
     rng = np.random.default_rng(seed)
