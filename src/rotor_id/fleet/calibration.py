@@ -54,6 +54,7 @@ class FleetCalibration:
     per_rotor: per rotor name, a summary dict (core parameter, profile interval, geometry).
     leave_one_out: per rotor name, predicted / measured / error % / inside 95 % (or ``None``).
     leave_one_out_summary: ``mean_abs_error_pct``, ``coverage_95``, ``n_frequencies`` (or ``None``).
+    fleet: the data and surrogates the posterior was computed from (not in the JSON).
     """
 
     model: str
@@ -71,6 +72,7 @@ class FleetCalibration:
     per_rotor: dict
     leave_one_out: dict | None
     leave_one_out_summary: dict | None
+    fleet: FleetData | None = None
 
     def to_dict(self) -> dict:
         from .calibration_json import calibration_to_dict
@@ -227,5 +229,5 @@ def calibrate_fleet(
         model=model, parameter=spec.name, unit=spec.unit, method=method, geometry_source=geometries[0].source,
         covariate_names=tuple(covariates), covariate_centre=fleet.covariate_centre, covariate_scale=fleet.covariate_scale,
         element_length_m=element_length_m, n_modes=n_modes, posterior=stored, population=_population_summary(fleet, post),
-        per_rotor=_per_rotor(fleet, post), leave_one_out=loo, leave_one_out_summary=loo_summary,
+        per_rotor=_per_rotor(fleet, post), leave_one_out=loo, leave_one_out_summary=loo_summary, fleet=fleet,
     )  # fmt: skip
