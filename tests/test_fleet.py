@@ -141,7 +141,7 @@ def _cal_obj() -> dict:
     return {
         "kind": "rotor_id.fleet_calibration", "schema": 1, "model": "branched", "parameter": "Kc", "unit": "N/m",
         "method": "laplace", "geometry_source": "uncertainty", "covariates": {"names": [], "centre": [], "scale": []},
-        "element_length_m": None, "n_modes": 4, "posterior": {"draws": [[10.0, -1.0, -3.0]] * 3},
+        "element_length_m": None, "n_modes": 4, "n_mode_bias": 0, "posterior": {"draws": [[10.0, -1.0, -3.0]] * 3},
     }  # fmt: skip
 
 

@@ -107,6 +107,7 @@ def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
         "z_sd": {"mean": float(tau.mean()), "sd": float(tau.std()), "q": q(tau)},
         "slopes": {name: {"mean": float(d[:, 1 + k].mean()), "sd": float(d[:, 1 + k].std())} for k, name in enumerate(fleet.covariate_names)},
         "sigma_model": {"mean": float(sm.mean()), "q": q(sm)},
+        "mode_bias": [{"mean": float(d[:, 3 + c + j].mean()), "sd": float(d[:, 3 + c + j].std())} for j in range(fleet.n_bias)],
         "value_median": float(t.to_value(np.median(a))),
         "value_predictive_95": [float(t.to_value(v)) for v in np.quantile(z_new, [0.025, 0.975])],
         "transform": t.kind,
@@ -114,7 +115,7 @@ def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
     }
 
 
-def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float) -> dict:
+def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float, bias: np.ndarray) -> dict:
     """Per nuisance: posterior mean and sd in prior-sd units, mixed over the rotor's z posterior."""
     names = r.table.nuisances
     if not names:
@@ -125,7 +126,7 @@ def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float) ->
     dinv = 1.0 / (r.s**2 + sigma_model**2)
     prec = np.eye(len(names))[None] + np.einsum("qmk,m,qml->qkl", jac, dinv, jac)
     cov = np.linalg.inv(prec)
-    mean = np.einsum("qkl,qml,m,qm->qk", cov, jac, dinv, r.y[None] - r.mu[keep])
+    mean = np.einsum("qkl,qml,m,qm->qk", cov, jac, dinv, r.y[None] - r.mu[keep] - bias[None, : r.y.size])
     m = w @ mean
     second = np.einsum("q,qkl->kl", w, cov + mean[:, :, None] * mean[:, None, :])
     sd = np.sqrt(np.maximum(np.diag(second) - m**2, 0.0))
@@ -134,7 +135,9 @@ def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float) ->
 
 def _per_rotor(fleet: FleetData, post: PosteriorDraws) -> dict:
     t = fleet.rotors[0].table.transform
-    sm = float(np.median(np.exp(post.draws[:, -1])))
+    c = len(fleet.covariate_names)
+    sm = float(np.median(np.exp(post.draws[:, 2 + c])))
+    bias = np.concatenate([np.median(post.draws[:, 3 + c :], axis=0), np.zeros(max(r.y.size for r in fleet.rotors))])
     sub = post.draws[:: max(1, post.draws.shape[0] // 200)]
     out = {}
     for i, r in enumerate(fleet.rotors):
@@ -147,8 +150,8 @@ def _per_rotor(fleet: FleetData, post: PosteriorDraws) -> dict:
             "z_sd": float(np.sqrt(max(p @ r.zq**2 - mean**2, 0.0))),
             "value_median": float(t.to_value(zq[1])),
             "value_ci95": [float(t.to_value(zq[0])), float(t.to_value(zq[2]))],
-            "profile_95": profile_interval(r, sm).to_dict(),
-            "geometry": _geometry_posterior(r, p, sm),
+            "profile_95": profile_interval(r, sm, bias[: r.y.size]).to_dict(),
+            "geometry": _geometry_posterior(r, p, sm, bias),
         }
     return out
 
@@ -193,6 +196,7 @@ def calibrate_fleet(
     covariates: Sequence[str] = (),
     method: str = "laplace",
     leave_one_out: bool = True,
+    mode_bias: bool = True,
     element_length_m: float | None = None,
     sampler_steps: int = 1500,
     seed: int = 0,
@@ -203,7 +207,9 @@ def calibrate_fleet(
 
     Measured modes pair with the model's lowest modes by order. ``executor``
     (anything with ``map``) spreads the per-rotor tables and the leave-one-out folds.
-    ``z_range`` narrows the tabulated core coordinate (default: the parameter's
+    ``mode_bias`` adds a relative bias per mode index shared by the rotors (a
+    systematic discrepancy of the core model on this product line, learned from
+    the calibration rotors and carried into predictions). ``z_range`` narrows the tabulated core coordinate (default: the parameter's
     bounds; beyond a narrowed range the frequencies are held at its ends, so
     narrow it only where the data say nothing outside). ``sampler_steps`` is the
     emcee run length per walker (a third burnt).
@@ -220,7 +226,7 @@ def calibrate_fleet(
         for t, d, g in zip(tables, measured, geometries)
     ]
     spec = build_model(geometries[0].rotor, model, element_length_m=element_length_m).parameters[0]
-    fleet = fleet_data(rotors, population_priors(spec.name, *tables[0].transform.z_bounds(spec.lower, spec.upper)), covariates)
+    fleet = fleet_data(rotors, population_priors(spec.name, *tables[0].transform.z_bounds(spec.lower, spec.upper)), covariates, mode_bias=mode_bias)
     post = _posterior(fleet, method, None, seed, sampler_steps)
     loo, loo_summary = _loo(fleet, method, seed, sampler_steps, executor, post.mode) if leave_one_out else (None, None)
     keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]

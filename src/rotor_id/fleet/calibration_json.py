@@ -4,7 +4,7 @@
 ``rotor-id predict`` reads it. Keys: ``kind`` (``"rotor_id.fleet_calibration"``),
 ``schema`` (:data:`SCHEMA_VERSION`), ``model``, ``parameter``, ``unit``, ``method``,
 ``geometry_source``, ``covariates`` (``names``, ``centre``, ``scale``),
-``element_length_m``, ``n_modes``, ``posterior`` (``names``, ``draws`` S x P,
+``element_length_m``, ``n_modes``, ``n_mode_bias``, ``posterior`` (``names``, ``draws`` S x P,
 ``mode``, ``covariance``, ``diagnostics``), ``population``, ``per_rotor``,
 ``leave_one_out``, ``leave_one_out_summary``.
 
@@ -44,6 +44,7 @@ def calibration_to_dict(cal) -> dict:
         "covariates": {"names": list(cal.covariate_names), "centre": cal.covariate_centre.tolist(), "scale": cal.covariate_scale.tolist()},
         "element_length_m": cal.element_length_m,
         "n_modes": cal.n_modes,
+        "n_mode_bias": cal.fleet.n_bias if cal.fleet is not None else len(cal.population.get("mode_bias", [])),
         "posterior": {
             "names": list(post.names),
             "draws": post.draws.tolist(),
@@ -72,7 +73,7 @@ class StoredCalibration:
     covariate_names, covariate_centre, covariate_scale: the population's covariates.
     element_length_m: the mesh option of the calibration.
     n_modes: modes the calibration tabulated.
-    draws: hyperparameter draws, shape (S, 3 + n_covariates).
+    draws: hyperparameter draws, shape (S, 3 + n_covariates + n_mode_bias).
     method: how the draws were obtained.
     """
 
@@ -128,7 +129,10 @@ def read_calibration(obj, source: str) -> StoredCalibration:
     scale = _numbers(cov.get("scale"), len(names), source, "covariates.scale")
     post = _need(obj, "posterior", dict, source)
     rows = _need(post, "draws", list, source, "posterior.")
-    width = 3 + len(names)
+    n_bias = _need(obj, "n_mode_bias", int, source)
+    if n_bias < 0:
+        raise InputError("must not be negative", file=source, field="n_mode_bias")
+    width = 3 + len(names) + n_bias
     if not rows:
         raise InputError("no draws", file=source, field="posterior.draws")
     draws = np.array([_numbers(r, width, source, f"posterior.draws[{i}]") for i, r in enumerate(rows)])

@@ -45,6 +45,7 @@ class RotorData:
         ``U (Lambda + s^2 + sigma^2) U^T`` and the likelihood is elementwise (the fast path).
     uniform_s: whether ``s`` is the same for every mode.
     frequencies_hz: the measured frequencies as given, shape (m,).
+    vec: eigenvectors of J J^T, shape (Q, m, m) (to project a mode bias like the residual).
     """
 
     name: str
@@ -59,6 +60,7 @@ class RotorData:
     rho: np.ndarray
     uniform_s: bool
     frequencies_hz: np.ndarray
+    vec: np.ndarray
 
 
 def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *, step: float = QUADRATURE_STEP) -> RotorData:
@@ -74,19 +76,28 @@ def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *
     y = np.log(f)
     rho = np.einsum("qmk,qm->qk", vec, y[None, :] - mu)
     s = np.asarray(relative_std, float)
-    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0), f)
+    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0), f, vec)
 
 
-def log_likelihood_grid(data: RotorData, sigma_model) -> np.ndarray:
-    """log p(y | z_q, sigma_model) for each sigma_model (W,) and grid point, shape (W, Q)."""
+def log_likelihood_grid(data: RotorData, sigma_model, bias=None) -> np.ndarray:
+    """log p(y | z_q, sigma_model, bias) for each sigma_model (W,) and grid point, shape (W, Q).
+
+    ``bias`` (W, >= m): a relative discrepancy per mode shared by the product line
+    (log f_model + bias is compared with y); ``None``: none.
+    """
     sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
     m = data.y.size
     if data.uniform_s:
         var = data.eig[None] + (data.s[0] ** 2 + sm**2)[:, None, None]
-        return -0.5 * np.sum(data.rho[None] ** 2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
+        rho = data.rho[None]
+        if bias is not None:
+            rho = rho - np.einsum("qmk,wm->wqk", data.vec, np.atleast_2d(bias)[:, :m])
+        return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
     cov = data.jjt[None, :, :, :] + np.eye(m)[None, None] * (data.s**2)[None, None, :, None]
     cov = cov + np.eye(m)[None, None] * (sm**2)[:, None, None, None]
     r = np.broadcast_to((data.y[None, :] - data.mu)[None], (sm.size, *data.mu.shape))
+    if bias is not None:
+        r = r - np.atleast_2d(bias)[:, None, :m]
     chol = np.linalg.cholesky(cov)
     w = np.linalg.solve(chol, r[..., None])[..., 0]
     logdet = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)

@@ -35,6 +35,8 @@ __all__ = ["Priors", "FleetData", "fleet_data", "log_posterior", "PosteriorDraws
 
 #: Scale of the half-normal prior of sigma_model (relative frequency discrepancy).
 SIGMA_MODEL_SCALE = 0.10
+#: Prior sd of the mode-wise bias shared by the product line (relative): the same scale as sigma_model.
+MODE_BIAS_SD = 0.10
 
 
 @dataclass(frozen=True)
@@ -46,11 +48,13 @@ class Priors:
     a_mean: prior mean of the population mean (z of the model's default, the paper's Table 5 average).
     a_sd: its sd, also the sd of each covariate slope and the scale of tau's half-normal.
     sigma_model_scale: scale of sigma_model's half-normal.
+    bias_sd: sd of each mode's shared relative bias (normal, mean 0).
     """
 
     a_mean: float
     a_sd: float
     sigma_model_scale: float = SIGMA_MODEL_SCALE
+    bias_sd: float = MODE_BIAS_SD
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +67,8 @@ class FleetData:
     covariate_names: names of the covariates (up to two).
     covariate_centre, covariate_scale: standardisation, shape (n_covariates,).
     priors: the hyperpriors.
+    n_bias: number of mode-wise biases (0: none; else the modes of the calibration,
+        bias_j shared by every rotor's j-th mode paired by order).
     """
 
     rotors: tuple[RotorData, ...]
@@ -70,22 +76,23 @@ class FleetData:
     covariate_centre: np.ndarray
     covariate_scale: np.ndarray
     priors: Priors
+    n_bias: int = 0
 
     @property
     def n_parameters(self) -> int:
-        return 3 + len(self.covariate_names)
+        return 3 + len(self.covariate_names) + self.n_bias
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        return ("a", *(f"b_{c}" for c in self.covariate_names), "log_tau", "log_sigma_model")
+        return ("a", *(f"b_{c}" for c in self.covariate_names), "log_tau", "log_sigma_model", *(f"bias_{j + 1}" for j in range(self.n_bias)))
 
     def standardised(self, x) -> np.ndarray:
         """Covariates (raw) -> standardised, shape (n_covariates,)."""
         return (np.asarray(x, float) - self.covariate_centre) / self.covariate_scale
 
 
-def fleet_data(rotors: Sequence[RotorData], priors: Priors, covariate_names: Sequence[str] = ()) -> FleetData:
-    """Bundle rotors; covariates standardised by their mean and sd over these rotors."""
+def fleet_data(rotors: Sequence[RotorData], priors: Priors, covariate_names: Sequence[str] = (), *, mode_bias: bool = False) -> FleetData:
+    """Bundle rotors; covariates standardised by their mean and sd over these rotors; ``mode_bias`` adds the mode-wise biases."""
     names = tuple(covariate_names)
     if len(names) > 2:
         raise ValueError(f"at most two covariates (nine rotors cannot carry more), got {names}")
@@ -93,7 +100,7 @@ def fleet_data(rotors: Sequence[RotorData], priors: Priors, covariate_names: Seq
     centre = x.mean(axis=0) if names else np.zeros(0)
     scale = x.std(axis=0) if names else np.ones(0)
     scale = np.where(scale > 0, scale, 1.0)
-    return FleetData(tuple(rotors), names, centre, scale, priors)
+    return FleetData(tuple(rotors), names, centre, scale, priors, max(r.y.size for r in rotors) if mode_bias else 0)
 
 
 def _cell_log_weights(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -105,16 +112,20 @@ def _cell_log_weights(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> np.n
 
 
 def _split(fleet: FleetData, phi: np.ndarray):
+    """(a, b, tau, sigma_model, bias or None) of phi (W, P)."""
     c = len(fleet.covariate_names)
-    return phi[:, 0], phi[:, 1 : 1 + c], np.exp(phi[:, 1 + c]), np.exp(phi[:, 2 + c])
+    bias = phi[:, 3 + c :] if fleet.n_bias else None
+    return phi[:, 0], phi[:, 1 : 1 + c], np.exp(phi[:, 1 + c]), np.exp(phi[:, 2 + c]), bias
 
 
 def log_prior(fleet: FleetData, phi) -> np.ndarray:
     """log prior density of phi (W, P), with the Jacobians of log tau and log sigma_model, shape (W,)."""
     phi = np.atleast_2d(phi)
     p = fleet.priors
-    a, b, tau, sm = _split(fleet, phi)
+    a, b, tau, sm, bias = _split(fleet, phi)
     out = -0.5 * ((a - p.a_mean) / p.a_sd) ** 2 - 0.5 * np.sum((b / p.a_sd) ** 2, axis=1)
+    if bias is not None:
+        out = out - 0.5 * np.sum((bias / p.bias_sd) ** 2, axis=1)
     out += -0.5 * (tau / p.a_sd) ** 2 + np.log(tau)
     out += -0.5 * (sm / p.sigma_model_scale) ** 2 + np.log(sm)
     return out
@@ -123,22 +134,22 @@ def log_prior(fleet: FleetData, phi) -> np.ndarray:
 def log_posterior(fleet: FleetData, phi, *, exclude: int | None = None) -> np.ndarray:
     """Unnormalised log posterior of phi (W, P) -> (W,); ``exclude`` leaves one rotor out."""
     phi = np.atleast_2d(np.asarray(phi, dtype=float))
-    a, b, tau, sm = _split(fleet, phi)
+    a, b, tau, sm, bias = _split(fleet, phi)
     out = log_prior(fleet, phi)
     for i, r in enumerate(fleet.rotors):
         if i == exclude:
             continue
         mean = a + b @ fleet.standardised(r.covariates) if fleet.covariate_names else a
-        out = out + logsumexp(_cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm), axis=1)
+        out = out + logsumexp(_cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm, bias), axis=1)
     return np.where(np.isfinite(out), out, -np.inf)
 
 
 def rotor_z_posterior(fleet: FleetData, index: int, phi_draws: np.ndarray) -> np.ndarray:
     """Posterior probability of rotor ``index``'s z on its quadrature cells, averaged over phi draws (S, P); shape (Q,)."""
-    a, b, tau, sm = _split(fleet, np.atleast_2d(phi_draws))
+    a, b, tau, sm, bias = _split(fleet, np.atleast_2d(phi_draws))
     r = fleet.rotors[index]
     mean = a + b @ fleet.standardised(r.covariates) if fleet.covariate_names else a
-    logw = _cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm)
+    logw = _cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm, bias)
     logw -= logsumexp(logw, axis=1, keepdims=True)
     return np.mean(np.exp(logw), axis=0)
 
@@ -182,20 +193,19 @@ def _starts(fleet: FleetData) -> list[np.ndarray]:
     c = len(fleet.covariate_names)
     out = []
     for da in (-1.0, 0.0, 1.0):
-        out.append(np.array([p.a_mean + da * p.a_sd, *([0.0] * c), np.log(0.5 * p.a_sd), np.log(0.05)]))
+        out.append(np.array([p.a_mean + da * p.a_sd, *([0.0] * c), np.log(0.5 * p.a_sd), np.log(0.05), *([0.0] * fleet.n_bias)]))
     return out
 
 
 def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000, seed: int = 0, starts: Sequence[np.ndarray] | None = None) -> PosteriorDraws:
-    """Posterior mode of phi (best of Nelder-Mead + BFGS from ``starts``, default a few spread ones) and draws from the Gaussian at it."""
+    """Posterior mode of phi (best BFGS from ``starts``, default three spread ones) and draws from the Gaussian at it."""
 
     def neg(x):
         return -float(log_posterior(fleet, x[None], exclude=exclude)[0])
 
     best = None
     for x0 in _starts(fleet) if starts is None else starts:
-        res = scipy.optimize.minimize(neg, x0, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 4000})
-        res = scipy.optimize.minimize(neg, res.x, method="BFGS")
+        res = scipy.optimize.minimize(neg, x0, method="BFGS", options={"gtol": 1e-5})
         if best is None or res.fun < best.fun:
             best = res
     h = _hessian(neg, best.x)

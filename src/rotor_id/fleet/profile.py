@@ -45,9 +45,9 @@ class ProfileInterval:
         return {k: getattr(self, k) for k in ("best", "lower", "upper", "open_lower", "open_upper", "disjoint")}
 
 
-def profile_interval(data: RotorData, sigma_model: float) -> ProfileInterval:
-    """The 95 % profile interval of ``data``'s core parameter at ``sigma_model``."""
-    ll = log_likelihood_grid(data, [sigma_model])[0]
+def profile_interval(data: RotorData, sigma_model: float, bias=None) -> ProfileInterval:
+    """The 95 % profile interval of ``data``'s core parameter at ``sigma_model`` (and a mode-wise ``bias`` (m,), default none)."""
+    ll = log_likelihood_grid(data, [sigma_model], None if bias is None else np.asarray(bias, float)[None])[0]
     dev = -2.0 * (ll - ll.max())
     inside = np.flatnonzero(dev <= CHI2_95_1DOF)
     z, t = data.zq, data.table.transform
