@@ -166,3 +166,19 @@ def test_calibration_reader_names_the_field(change, field):
     with pytest.raises(InputError) as err:
         read_calibration(obj, "cal.json")
     assert err.value.field == field and err.value.file == "cal.json"
+
+
+def test_single_rotor_profile_saturates_on_225iip():
+    """225IIP's measured first frequency lies above the bonded-core ceiling of its reconstruction:
+    Kc runs to its bound and the profile interval is open above (no geometry nuisances here)."""
+    from rotor_id.fleet.geometry import no_geometry
+    from rotor_id.fleet.profile import single_rotor_profile
+    from rotor_id.io import load_modes
+    from rotor_id.models.ceiling import core_limits
+    from rotor_id.paper.tables import modes_table3_path
+
+    rotor = load_rotor(rotors_dir() / "225IIP.toml")
+    measured = load_modes(modes_table3_path(), rotor="225IIP")["225IIP"]
+    assert measured.frequencies_hz[0] > core_limits(rotor).ceiling_hz[0]  # the independent reason
+    p = single_rotor_profile(no_geometry(rotor), measured, "branched")
+    assert p.open_upper and p.upper == pytest.approx(1e15)

@@ -9,11 +9,15 @@ the geometry integrated analytically (:mod:`.likelihood`) and ``z_i``
 integrated by quadrature on its grid (cell weights are exact normal
 probabilities, the two end cells reaching to -+inf where the frequencies are
 saturated), the posterior is over ``phi = (a, b, log tau, log sigma_model)``
-only (:func:`log_posterior`), exact given the surrogate. Priors
+only (:func:`log_posterior`), exact given the surrogate; with ``mode_bias``
+also ``bias_j``, a relative discrepancy of the j-th mode shared by every rotor
+(the core model's systematic error on this product line: on the paper rotors the
+first modes come out low and the third high on most rotors, which no core
+parameter can move apart). Priors
 (:class:`Priors`): ``a ~ N(z_default, s_a^2)``, ``b_c ~ N(0, s_a^2)``,
 ``tau ~ HalfNormal(s_a)`` with ``s_a`` a quarter of the parameter's z range;
 ``sigma_model ~ HalfNormal(0.10)`` (a relative frequency discrepancy of about
-10 % is the scale; a model within 1 % gets little penalty).
+10 % is the scale; a model within 1 % gets little penalty); ``bias_j ~ N(0, 0.10^2)``.
 
 :func:`laplace` finds the posterior mode and the Gaussian at it;
 :func:`sample` runs emcee from there and reports R-hat and ESS (ArviZ,

@@ -17,7 +17,7 @@ import numpy as np
 
 from .likelihood import RotorData, log_likelihood_grid
 
-__all__ = ["ProfileInterval", "profile_interval", "CHI2_95_1DOF"]
+__all__ = ["ProfileInterval", "profile_interval", "single_rotor_profile", "CHI2_95_1DOF"]
 
 CHI2_95_1DOF = 3.841
 
@@ -59,3 +59,17 @@ def profile_interval(data: RotorData, sigma_model: float, bias=None) -> ProfileI
         open_upper=bool(inside[-1] == z.size - 1),
         disjoint=bool(np.any(np.diff(inside) > 1)),
     )
+
+
+def single_rotor_profile(geometry, measured, model: str, *, sigma_model: float = 0.0, element_length_m: float | None = None) -> ProfileInterval:
+    """Profile interval of one rotor's own fit: its surrogate, its measured modes (pairing by order), geometry integrated.
+
+    ``sigma_model`` 0 (default): the measurement uncertainty alone, as a least-squares fit would use.
+    """
+    from ..fit.noise import standard_uncertainty_hz
+    from .likelihood import rotor_data
+    from .table import build_table
+
+    f = np.asarray(measured.frequencies_hz, dtype=float)
+    table = build_table(geometry, model, f.size, element_length_m=element_length_m)
+    return profile_interval(rotor_data(table, f, standard_uncertainty_hz(f, measured.std_hz) / f), sigma_model)
