@@ -23,6 +23,12 @@ __all__ = ["Prediction", "predictive_draws", "summarise", "predict_rotor", "QUAN
 #: z step of the geometry Jacobian in a prediction (one decade of Kc/E_core): J is smooth in z, and
 #: the rebuilt rotors' solves are most of a prediction's time.
 PREDICT_JAC_STEP = 1.0
+#: z step and refinement tolerance of a prediction's table: the predictive bands are several per cent
+#: wide, so 0.5 decade and 0.2 % (log f) at the midpoints are ample and halve the solves.
+PREDICT_Z_STEP = 0.5
+PREDICT_REFINE_TOLERANCE = 2e-3
+#: One round of halving only: each round costs a solve per cell.
+PREDICT_REFINE_ROUNDS = 1
 #: Quantiles reported: median, 50 % band, 95 % band.
 QUANTILES = (0.025, 0.25, 0.5, 0.75, 0.975)
 
@@ -102,5 +108,7 @@ def predict_rotor(geometry, stored, *, n_modes: int | None = None, relative_std:
     mean = d[:, 0] + (d[:, 1 : 1 + c] @ xs if c else 0.0)
     spread = mean[:, None] + np.exp(d[:, 1 + c])[:, None] * np.array([-3.3, 3.3])[None, :]
     z_range = (float(spread.min()), float(spread.max()))
-    table = build_table(geometry, stored.model, m, z_range=z_range, element_length_m=stored.element_length_m, jac_step=PREDICT_JAC_STEP, executor=executor)
+    table = build_table(geometry, stored.model, m, z_range=z_range, element_length_m=stored.element_length_m, jac_step=PREDICT_JAC_STEP,
+                        z_step=PREDICT_Z_STEP, refine_tolerance=PREDICT_REFINE_TOLERANCE,
+                        refine_rounds=PREDICT_REFINE_ROUNDS, executor=executor)
     return summarise(geometry.rotor.name, predictive_draws(table, d, covariates_std=xs, n_modes=m, relative_std=relative_std, seed=seed))

@@ -133,13 +133,13 @@ def _hermite(z, logf, slope, zq):
     return (2 * t**3 - 3 * t**2 + 1) * logf[j] + (t**3 - 2 * t**2 + t) * h * slope[j] + (-2 * t**3 + 3 * t**2) * logf[j + 1] + (t**3 - t**2) * h * slope[j + 1]
 
 
-def _refined_grid(model, transform, z, n_modes):
-    """The grid with cells halved where the Hermite midpoint misses the exact solve (:data:`REFINE_TOLERANCE`)."""
+def _refined_grid(model, transform, z, n_modes, tolerance: float = REFINE_TOLERANCE, rounds: int = REFINE_ROUNDS):
+    """The grid with cells halved where the Hermite midpoint misses the exact solve by more than ``tolerance``."""
     logf, slope = exact_log_frequencies(model, transform, z, n_modes)
-    for _ in range(REFINE_ROUNDS):
+    for _ in range(rounds):
         mid = 0.5 * (z[1:] + z[:-1])
         lm, sm = exact_log_frequencies(model, transform, mid, n_modes)
-        bad = np.max(np.abs(_hermite(z, logf, slope, mid) - lm), axis=1) > REFINE_TOLERANCE
+        bad = np.max(np.abs(_hermite(z, logf, slope, mid) - lm), axis=1) > tolerance
         if not bad.any():
             break
         z = np.concatenate([z, mid[bad]])
@@ -176,6 +176,8 @@ def build_table(
     z_range: tuple[float, float] | None = None,
     element_length_m: float | None = None,
     jac_step: float | None = None,
+    refine_tolerance: float = REFINE_TOLERANCE,
+    refine_rounds: int = REFINE_ROUNDS,
     executor=None,
 ) -> RotorTable:
     """The surrogate of ``geometry.rotor`` under ``model_name`` for its lowest ``n_modes`` modes.
@@ -185,11 +187,12 @@ def build_table(
     spreads the nuisances' rebuilds; default serial. ``jac_step`` solves the
     rebuilt rotors on a coarser uniform z grid of that step only, interpolated
     linearly onto the table's (a prediction's shortcut; default: the table's grid).
+    ``refine_tolerance``, ``refine_rounds``: see :data:`REFINE_TOLERANCE`, :data:`REFINE_ROUNDS`.
     """
     options = {} if element_length_m is None else {"element_length_m": element_length_m}
     model = build_model(geometry.rotor, model_name, **options)
     transform = core_transform(model.parameters[0].name)
-    z, logf, slope = _refined_grid(model, transform, _z_grid(model, transform, z_step, z_range), n_modes)
+    z, logf, slope = _refined_grid(model, transform, _z_grid(model, transform, z_step, z_range), n_modes, refine_tolerance, refine_rounds)
     zj = z if jac_step is None else np.linspace(z[0], z[-1], max(2, int(np.ceil((z[-1] - z[0]) / jac_step)) + 1))
     base = logf if zj is z else exact_log_frequencies(model, transform, zj, n_modes)[0]
     jobs = [(geometry, k, model_name, transform, zj, n_modes, options) for k in range(geometry.n)]
