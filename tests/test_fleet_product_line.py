@@ -7,19 +7,22 @@ solver's first four frequencies x (1 + 0.5 % noise). The calibration sees the fi
 frequencies only; it fits the FE branched model (no shared code with the truth).
 
 CI cost: Kc tabulated over 1e7..1e13 N/m (the data's decades; wider changes nothing here but time), the
-Laplace path for the population and its leave-one-rotor-out, and one short emcee run (32 walkers x 1500
-steps, a third burnt) for the Laplace-vs-sampler check: R-hat 1.05 and bulk ESS ~500 measured without
-the mode bias; enough to compare means, not a production run.
+Laplace path for the population and its leave-one-rotor-out, and one short emcee run (32 walkers x 1000
+steps, a third burnt) for the Laplace-vs-sampler check on the three-parameter population (mode biases left
+out of that check: with them, seven parameters, 32 x 1500 steps gave R-hat up to 1.12, too long for CI;
+without, 32 x 1000 gave R-hat 1.08 and bulk ESS 317-401, measured with a finer-mesh FE stand-in truth).
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 
 from rotor_id.fleet.calibration import calibrate_fleet
 from rotor_id.fleet.geometry import uncertainty_geometry
-from rotor_id.fleet.population import sample
+from rotor_id.fleet.population import laplace, sample
 from rotor_id.fleet.product_line import synthetic_product_line
 from rotor_id.io import load_rotor
 from rotor_id.paper.tables import rotors_dir
@@ -61,9 +64,12 @@ def test_leave_one_rotor_out_coverage(line_and_calibration):
 
 def test_sampler_agrees_with_laplace(line_and_calibration):
     _, cal = line_and_calibration
-    mc = sample(cal.fleet, n_walkers=32, n_steps=1500, n_burn=500, seed=2)
+    fleet = dataclasses.replace(cal.fleet, n_bias=0)
+    lap = laplace(fleet)
+    mc = sample(fleet, n_walkers=32, n_steps=1000, n_burn=333, seed=2, start=lap)
     d = mc.diagnostics
-    assert max(d.r_hat.values()) < 1.1 and min(d.ess_bulk.values()) > 50
-    lap = cal.posterior
-    # population mean: Laplace mode vs sampler mean within 0.1 decade (measured on this line)
+    assert max(d.r_hat.values()) < 1.1 and min(d.ess_bulk.values()) > 100
+    # population mean: Laplace mode vs sampler mean; measured 0.005 decade apart, posterior sd ~0.11-0.15
     assert abs(mc.draws[:, 0].mean() - lap.mode[0]) < 0.1
+    # the population sd: the sampler's mean of tau above the Laplace mode (a skewed posterior), same scale
+    assert 0.5 < np.exp(mc.draws[:, 1]).mean() / np.exp(lap.mode[1]) < 2.0

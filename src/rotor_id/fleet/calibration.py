@@ -33,6 +33,8 @@ __all__ = ["FleetCalibration", "calibrate_fleet", "METHODS", "N_STORED_DRAWS", "
 METHODS = ("laplace", "emcee")
 #: Posterior draws of the hyperparameters kept in the result (and CAL.json) for prediction.
 N_STORED_DRAWS = 400
+#: emcee walkers: 32 for the 7 parameters of a population with mode biases (at least 4 per parameter).
+SAMPLER_WALKERS = 32
 #: Table 5 averages (the models' defaults): the prior mean of the population.
 _DEFAULTS = {"Kc": 5.1e10, "E_core": 12.0e9, "pt": 0.312}
 
@@ -90,7 +92,7 @@ def _posterior(fleet: FleetData, method: str, exclude: int | None, seed: int, sa
     lap = laplace(fleet, exclude=exclude, seed=seed, starts=None if start is None else [start])
     if method == "laplace":
         return lap
-    return sample(fleet, exclude=exclude, seed=seed, n_steps=sampler_steps, n_burn=sampler_steps // 3, start=lap)
+    return sample(fleet, exclude=exclude, seed=seed, n_walkers=SAMPLER_WALKERS, n_steps=sampler_steps, n_burn=sampler_steps // 3, start=lap)
 
 
 def _population_summary(fleet: FleetData, post: PosteriorDraws) -> dict:
@@ -198,7 +200,7 @@ def calibrate_fleet(
     leave_one_out: bool = True,
     mode_bias: bool = True,
     element_length_m: float | None = None,
-    sampler_steps: int = 1500,
+    sampler_steps: int = 3000,
     seed: int = 0,
     z_range: tuple[float, float] | None = None,
     executor=None,

@@ -99,7 +99,7 @@ def fleet_paper_study(
     method: str = "laplace",
     covariates: dict[str, Sequence[str]] | None = None,
     lsq: bool = True,
-    sampler_steps: int = 1500,
+    sampler_steps: int = 3000,
     executor=None,
 ) -> FleetPaperStudy:
     """Run the fleet calibration of each core model on the paper rotors (default all nine)."""
