@@ -185,6 +185,12 @@ def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor, start: 
     return per, summary
 
 
+def _source(geometries: Sequence[GeometryPrior]) -> str:
+    """``"paper"`` if any rotor's nuisances are the reconstruction's, else ``"uncertainty"`` if any file's, else ``"none"``."""
+    sources = {g.source for g in geometries}
+    return "paper" if "paper" in sources else "uncertainty" if "uncertainty" in sources else "none"
+
+
 def _table_job(args):
     geometry, model, n_modes, element_length_m, z_range = args
     return build_table(geometry, model, n_modes, element_length_m=element_length_m, z_range=z_range)
@@ -234,7 +240,7 @@ def calibrate_fleet(
     keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]
     stored = PosteriorDraws(post.method, post.names, keep, post.mode, post.covariance, post.diagnostics)
     return FleetCalibration(
-        model=model, parameter=spec.name, unit=spec.unit, method=method, geometry_source=geometries[0].source,
+        model=model, parameter=spec.name, unit=spec.unit, method=method, geometry_source=_source(geometries),
         covariate_names=tuple(covariates), covariate_centre=fleet.covariate_centre, covariate_scale=fleet.covariate_scale,
         element_length_m=element_length_m, n_modes=n_modes, posterior=stored, population=_population_summary(fleet, post),
         per_rotor=_per_rotor(fleet, post), leave_one_out=loo, leave_one_out_summary=loo_summary, fleet=fleet,

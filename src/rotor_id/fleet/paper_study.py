@@ -29,7 +29,7 @@ from ..paper.tables import modes_table3_path, paper_rotor_names, table6
 from .calibration import FleetCalibration, calibrate_fleet
 from .geometry import paper_geometry
 
-__all__ = ["FleetModelRow", "FleetPaperStudy", "fleet_paper_study", "fleet_summary_markdown", "log_evidence", "PAPER_MODELS"]
+__all__ = ["FleetModelRow", "FleetPaperStudy", "fleet_paper_study", "fleet_summary_markdown", "reproduce_section", "log_evidence", "PAPER_MODELS"]
 
 PAPER_MODELS = ("equivalent", "unbranched", "branched")
 _TABLE6_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
@@ -145,3 +145,8 @@ def fleet_summary_markdown(study: FleetPaperStudy) -> str:
     for n in names:
         lines.append(f"| {n} | " + " | ".join(f"{r.pinned.get(n, float('nan')):.2f} / {r.shifted.get(n, float('nan')):+.2f}" for r in study.rows) + " |")
     return "\n".join(lines) + "\n"
+
+
+def reproduce_section(*, executor=None) -> str:
+    """The ``reproduce`` summary's fleet section: the three core models on the nine rotors (Laplace; minutes)."""
+    return "## Fleet calibration (geometry as an unknown)\n\n" + fleet_summary_markdown(fleet_paper_study(executor=executor))
