@@ -85,6 +85,10 @@ NOT_NUISANCES = ("drive_end_fraction",)
 #: Only where Table 1 lists axial channels.
 AXIAL_CHANNEL_PRIOR = ("axial_channel_yoke_fraction", 0.03, "yoke mass removed by axial channels: 0-0.19 at +-3 sd")
 #: Only 315IIP (Table 2 prints 0.00): the alternatives of the reconstruction span 1.29-2.24.
+#: The one nuisance the linear surrogate carries badly: +-2 sd move 315IIP's frequencies by up to 52 % (modes
+#: reorder as the core lengthens) and the linearisation misses by 17 % at +-2 sd, 14 % at joint prior draws
+#: (measured; in log the miss was 20 %). Kept, because the reconstruction's alternatives span it; its
+#: posterior is the least reliable figure of the study.
 L_CH_315IIP_PRIOR = ("l_ch_over_phi_ch_315iip", 0.2, "315IIP's missing L_CH/phi_CH: 1.69 +-0.6 at 3 sd spans the README's alternatives 1.29-2.24")
 
 
