@@ -101,7 +101,9 @@ def test_jacobian_against_small_step_differences(small_table):
 
 
 def test_marginal_likelihood_against_monte_carlo(small_table):
-    """The analytic integral over the geometry prior vs brute force over delta ~ N(0, I)."""
+    """The analytic integral over the geometry prior vs brute force over delta ~ N(0, I) of the
+    diagonal-quadratic surrogate (the analytic one matches its mean and covariance; its curvature is
+    small for these tolerances, so the two agree to Monte Carlo precision)."""
     _, table = small_table
     f = np.exp(table.log_frequencies([10.0])[0]) * np.array([1.01, 0.99, 1.02, 1.0])
     data = rotor_data(table, f, np.full(4, 0.01))
@@ -109,8 +111,8 @@ def test_marginal_likelihood_against_monte_carlo(small_table):
     sigma = 0.005
     rng = np.random.default_rng(3)
     delta = rng.standard_normal((200_000, table.jac.shape[2]))
-    jac = table.jacobian([data.zq[k]])[0]
-    mean = data.mu[k][None, :] + delta @ jac.T
+    jac, curv = table.jacobian([data.zq[k]])[0], table.curvature_at([data.zq[k]])[0]
+    mean = table.log_frequencies([data.zq[k]])[0][None, :] + delta @ jac.T + 0.5 * delta**2 @ curv.T
     var = 0.01**2 + sigma**2
     logp = -0.5 * np.sum((data.y - mean) ** 2 / var + np.log(2 * np.pi * var), axis=1)
     brute = np.log(np.mean(np.exp(logp - logp.max()))) + logp.max()

@@ -128,7 +128,8 @@ def _geometry_posterior(r: RotorData, cell_p: np.ndarray, sigma_model: float, bi
     dinv = 1.0 / (r.s**2 + sigma_model**2)
     prec = np.eye(len(names))[None] + np.einsum("qmk,m,qml->qkl", jac, dinv, jac)
     cov = np.linalg.inv(prec)
-    mean = np.einsum("qkl,qml,m,qm->qk", cov, jac, dinv, r.y[None] - r.mu[keep] - bias[None, : r.y.size])
+    base = r.table.log_frequencies(r.zq[keep])[:, : r.y.size]  # the linear model's mean (no curvature)
+    mean = np.einsum("qkl,qml,m,qm->qk", cov, jac, dinv, r.y[None] - base - bias[None, : r.y.size])
     m = w @ mean
     second = np.einsum("q,qkl->kl", w, cov + mean[:, :, None] * mean[:, None, :])
     sd = np.sqrt(np.maximum(np.diag(second) - m**2, 0.0))

@@ -3,7 +3,7 @@
 For each posterior draw ``phi_s = (a, b, log tau, log sigma_model)``:
 ``z ~ N(a + b . x, tau^2)`` (a new rotor of the population), geometry
 ``delta ~ N(0, I)`` through the rotor's surrogate, then a model error and a
-measurement error, ``log f = mu(z) + J(z) delta + bias + N(0, sigma_model^2 + s^2)``
+measurement error, ``log f = mu(z) + J(z) delta + C(z) delta^2 / 2 + bias + N(0, sigma_model^2 + s^2)``
 (``bias``: the product line's mode-wise discrepancy, where calibrated; modes beyond those calibrated get none):
 what a test of that rotor would measure. ``s`` is the measurement's relative
 uncertainty (default :data:`rotor_id.fit.noise.DEFAULT_RELATIVE_STD`).
@@ -79,6 +79,7 @@ def predictive_draws(
     if table.jac.shape[2]:
         delta = rng.standard_normal((mean.size, table.jac.shape[2]))
         logf = logf + np.einsum("smk,sk->sm", table.jacobian(z)[:, :m, :], delta)
+        logf = logf + 0.5 * np.einsum("smk,sk->sm", table.curvature_at(z)[:, :m, :], delta**2)
     nb = min(phi.shape[1] - 3 - c, m)
     if nb > 0:
         logf[:, :nb] = logf[:, :nb] + phi[:, 3 + c : 3 + c + nb]

@@ -96,6 +96,12 @@ class RotorTable:
         t = t[:, None, None]
         return (1.0 - t) * self.jac[j] + t * self.jac[j + 1]
 
+    def curvature_at(self, z) -> np.ndarray:
+        """Second central difference per nuisance at z, linear in z, shape (len(z), n_modes, n_nuisances)."""
+        j, t, _ = self._cell(np.atleast_1d(z))
+        t = t[:, None, None]
+        return (1.0 - t) * self.curvature[j] + t * self.curvature[j + 1]
+
     def frequencies_hz(self, z, delta=None) -> np.ndarray:
         """Surrogate frequencies at z (and standardised geometry ``delta``), shape (len(z), n_modes), Hz."""
         lf = self.log_frequencies(z)
@@ -215,7 +221,10 @@ class LinearisationCheck:
     k_sigma: the one-at-a-time deviation checked, in sds.
     per_nuisance_max_error: per nuisance, max |surrogate/exact - 1| over z points, modes and both signs.
     per_nuisance_max_shift: per nuisance, max |exact/nominal - 1|: how much the nuisance moves the frequencies.
+    per_nuisance_max_error_quadratic: as ``per_nuisance_max_error`` with the diagonal curvature added
+        (``+ curvature delta^2 / 2``: what the likelihood's moment correction and the predictions use).
     joint_max_error: max error over joint draws of all nuisances from their prior (``n_joint`` draws).
+    joint_max_error_quadratic: the same with the diagonal curvature.
     joint_max_shift: max |exact/nominal - 1| over those draws.
     n_joint: joint draws checked.
     """
@@ -228,6 +237,8 @@ class LinearisationCheck:
     joint_max_error: float
     joint_max_shift: float
     n_joint: int
+    per_nuisance_max_error_quadratic: dict[str, float]
+    joint_max_error_quadratic: float
 
     @property
     def max_error(self) -> float:
@@ -252,25 +263,26 @@ def linearisation_check(
 ) -> LinearisationCheck:
     """Compare the linear surrogate with exact rebuilds at ``+-k_sigma`` (one nuisance at a time) and at joint draws."""
     z = np.asarray(z_points, dtype=float)
-    nominal = table.log_frequencies(z)
-    err, shift = {}, {}
+    nominal, jac, curv = table.log_frequencies(z), table.jacobian(z), table.curvature_at(z)
+
+    def misses(delta):
+        exact = _exact_at(geometry, delta, table, z, element_length_m)
+        linear = nominal + jac @ delta
+        quadratic = linear + 0.5 * curv @ delta**2
+        return tuple(float(np.max(np.abs(np.expm1(x - exact)))) for x in (linear, quadratic, nominal))
+
+    err, quad, shift = {}, {}, {}
     for k, name in enumerate(table.nuisances):
-        e = s = 0.0
+        rows = []
         for sign in (1.0, -1.0):
             delta = np.zeros(geometry.n)
             delta[k] = sign * k_sigma
-            exact = _exact_at(geometry, delta, table, z, element_length_m)
-            e = max(e, float(np.max(np.abs(np.expm1(nominal + table.jacobian(z) @ delta - exact)))))
-            s = max(s, float(np.max(np.abs(np.expm1(exact - nominal)))))
-        err[name], shift[name] = e, s
+            rows.append(misses(delta))
+        err[name], quad[name], shift[name] = (max(r[i] for r in rows) for i in range(3))
     rng = np.random.default_rng(seed)
-    je = js = 0.0
-    for _ in range(n_joint if geometry.n else 0):
-        delta = rng.standard_normal(geometry.n)
-        exact = _exact_at(geometry, delta, table, z, element_length_m)
-        je = max(je, float(np.max(np.abs(np.expm1(nominal + table.jacobian(z) @ delta - exact)))))
-        js = max(js, float(np.max(np.abs(np.expm1(exact - nominal)))))
-    return LinearisationCheck(table.rotor, table.model, k_sigma, err, shift, je, js, n_joint if geometry.n else 0)
+    joint = [misses(rng.standard_normal(geometry.n)) for _ in range(n_joint if geometry.n else 0)] or [(0.0, 0.0, 0.0)]
+    je, jq, js = (max(r[i] for r in joint) for i in range(3))
+    return LinearisationCheck(table.rotor, table.model, k_sigma, err, shift, je, js, n_joint if geometry.n else 0, quad, jq)
 
 
 def interpolation_check(table: RotorTable, geometry: GeometryPrior, *, element_length_m: float | None = None) -> float:
