@@ -23,6 +23,11 @@ def format_fleet_text(cal) -> str:
         f"population: median {cal.parameter} = {format_value(pop['value_median'], unit)}, a new rotor's 95 % range "
         f"[{format_value(lo, unit)}, {format_value(hi, unit)}]; sd of {pop['transform']}({cal.parameter}) {pop['z_sd']['mean']:.3g}",
         f"model error sigma_model: {pop['sigma_model']['mean'] * 100:.1f} % (95 % {pop['sigma_model']['q'][0] * 100:.1f}-{pop['sigma_model']['q'][2] * 100:.1f} %)",
+    ]
+    if pop.get("mode_bias"):
+        lines.append("mode-wise bias shared by the rotors (model - measured): " + ", ".join(
+            f"mode {j + 1} {-100 * b['mean']:+.1f} +- {100 * b['sd']:.1f} %" for j, b in enumerate(pop["mode_bias"])))  # fmt: skip
+    lines += [
         "",
         f"{'rotor':<12}  {'posterior median':>16}  {'profile 95 % (single rotor)':>36}  {'LOO mean |error| %':>18}  {'LOO inside 95 %':>15}",
     ]
