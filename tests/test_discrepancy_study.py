@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+import scipy.stats
 
 from rotor_id.io import load_modes
 from rotor_id.io.modes_csv import MeasuredModes
@@ -54,10 +54,10 @@ def test_cause_label_is_order_free():
 
 
 def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
-    rows = [_row("A", "branched", "two_step", "x", "end_mass+core_shear"), _row("B", "branched", "two_step", "x", "end_mass"),
+    rows = [_row("A", "branched", "two_step", "x", "end_mass_left+core_shear"), _row("B", "branched", "two_step", "x", "end_mass_left"),
             _row("C", "branched", "two_step", "x", "spurious_mode"), _row("D", "branched", "two_step", "x", "none"),
             _row("E", "equivalent", "two_step", "x", "shaft_modulus")]
-    assert ds.named_causes(rows, "branched") == [("end_mass", 2), ("core_shear", 1)]
+    assert ds.named_causes(rows, "branched") == [("end_mass_left", 2), ("core_shear", 1)]
 
 
 def test_joint_extended_at_neutral_equals_one_parameter_joint_lsq(two_rotors, table3):
@@ -96,11 +96,15 @@ def test_diagnose_paper_rotors_rows_and_summary(table3):
     assert len(rows) == 1
     row = rows[0]
     assert row["rotor"] == "225IIP" and row["variant"] == ds.NOMINAL_VARIANT
-    assert row["verdict"] in ("consistent", "discrepancy")
-    assert "default 1 %" in row["noise_model"]
-    assert np.isfinite(row["error_before_pct"])
+    # the noise test, recomputed: chi-square upper tail with n_modes - 1 degrees of freedom, verdict at 5 %
+    n_modes = len(table3["225IIP"])
+    assert row["base_p_value"] == pytest.approx(scipy.stats.chi2.sf(row["base_chi2"], n_modes - 1), rel=1e-9)
+    assert (row["verdict"] == "discrepancy") == (row["base_p_value"] < 0.05)
+    assert row["best_candidate_error_pct"] <= row["error_before_pct"]  # a refitted candidate never fits worse
     md = ds.summary_section(rows)
-    assert md.startswith("## Discrepancy diagnosis") and "| 225IIP |" in md
+    cells = next(line for line in md.splitlines() if line.startswith("| 225IIP |")).split("|")[2].strip()
+    assert cells.startswith(row["cause"])
+    assert cells.endswith(f"{row['error_before_pct']:.1f} -> {row['best_candidate_error_pct']:.1f} %")
 
 
 def test_unknown_variant_rejected():

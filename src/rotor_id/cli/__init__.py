@@ -2,7 +2,7 @@
 
 Usage::
 
-    rotor-id [--debug] [--version] SUBCOMMAND ...
+    rotor-id [--debug] [--quiet] [--version] SUBCOMMAND ...
     rotor-id modes ROTOR.toml --model {shaft,equivalent,api684,unbranched,branched}
              [--param VALUE] [--n-modes N] [--positions X [X ...]]
              [--element-length M] [--json]
@@ -10,13 +10,17 @@ Usage::
              [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--json]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
-             [--element-length M] [--json]
+             [--element-length M] [--json] [--workers N | --scheduler ADDRESS]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv --model MODEL --hierarchical
-             --out CAL.json [--method {laplace,emcee}] [--covariate NAME] [--geometry {file,paper}] [--json]
+             --out CAL.json [--method {laplace,emcee}] [--covariate NAME] [--geometry {file,paper}]
+             [--no-mode-bias] [--json] [--workers N | --scheduler ADDRESS]
     rotor-id predict ROTOR.toml --calibration CAL.json [--model MODEL] [--n-modes N] [--json]
-    rotor-id reproduce [--out DIR] [--no-band] [--workers N] [--discrepancy]
+    rotor-id reproduce [--out DIR] [--no-band] [--discrepancy] [--workers N | --scheduler ADDRESS]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
+    rotor-id modal FRF.uff [--rotor ROTOR.toml] [--model M] [--positions NODE=X ...]
+             [--direction {y,z}] --out MODES.csv [--shapes-out SHAPES.csv]
+             [--band F_LOW F_HIGH] [--figures DIR] [--json] [--quiet]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -60,6 +64,17 @@ DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
 ``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,
 ``options`` and ``inputs``.
 
+``modal`` reads impact-test FRFs from a Universal File (:mod:`rotor_id.io.uff`),
+identifies the bending modes automatically (:mod:`rotor_id.modal.ema`: LSCF
+poles over model orders and a stated stability rule, seeded by the FE model's
+frequencies with ``--rotor``; LSFD shapes) and writes MODES.csv
+(``rotor,mode,frequency_hz,std_hz,damping_ratio``) and, with ``--shapes-out``,
+SHAPES.csv (``rotor,mode,position_m,amplitude,amplitude_std``), replacing
+them; the stable poles left out are listed with their reasons. ``--figures
+DIR`` adds ``stabilisation_chart.png`` and ``frf_fit.png``. All outputs are
+rendered before any is written; nothing is written on an error. A progress
+bar (tqdm, on stderr) only on a terminal and never with ``--quiet``.
+
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
 ``results.json`` and figures to ``--out`` (replaced whole, only on success).
@@ -81,8 +96,17 @@ Exit codes
 An error is one line on stderr, ``rotor-id: error: <message>``; the global
 ``--debug`` flag adds the traceback.
 
+Loops over independent cases (``calibrate``: the calibration on all rotors and
+each leave-one-out one; ``reproduce``: every rotor, model and joint
+calibration of the study) run in this process by default (``reproduce``: on 2
+processes), on a local pool with ``--workers N``, or on an existing Dask
+distributed cluster with ``--scheduler ADDRESS`` (:mod:`rotor_id.parallel`);
+the results are the same for any of them. Long work shows a progress bar on
+stderr when it is a terminal; ``--quiet`` (before or after the subcommand)
+turns it off.
+
 Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
-``diagnose``, ``reproduce``, ``predict``), each with ``HELP``, ``add_arguments(parser)``
+``diagnose``, ``reproduce``, ``modal``, ``predict``), each with ``HELP``, ``add_arguments(parser)``
 and ``run(args) -> exit code``, parsing and formatting only; what they share
 is in :mod:`._common`. A new subcommand is one module and one line in
 :data:`SUBCOMMANDS`. Heavy libraries are imported inside ``run``, so
@@ -128,6 +152,7 @@ SUBCOMMANDS: dict[str, str] = {
     "calibrate": "calibrate",
     "diagnose": "diagnose",
     "reproduce": "reproduce",
+    "modal": "modal",
     "predict": "predict",
 }
 
@@ -152,12 +177,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar (shown only on a terminal anyway)")
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", required=True)
     for name in SUBCOMMANDS:
         module = _subcommand(name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         # --debug is also accepted after the subcommand; SUPPRESS keeps the global value otherwise
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
         module.add_arguments(p)
     return parser
 

@@ -9,11 +9,14 @@ from ._common import (
     ELEMENT_LENGTH_HELP,
     EXIT_OK,
     FIT_MODEL_CHOICES,
+    add_executor_arguments,
     dumps,
+    executor_from,
     measured_sets,
     positive_float,
     read_input,
     rotors_from,
+    show_progress,
     warn,
     with_provenance,
 )
@@ -53,6 +56,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="nuisances: the files' [uncertainty] tables (default), or the paper reconstruction's free choices "
         "(rotors named as in the paper; the file then only names the rotor)",
     )  # fmt: skip
+    add_executor_arguments(p)
 
 
 def status_lines(result) -> list[str]:
@@ -72,16 +76,18 @@ def run(args: argparse.Namespace) -> int:
     for flag in ("out", "covariate"):
         if getattr(args, flag):
             raise InputError(f"--{flag} needs --hierarchical", field=f"--{flag}")
-    from ..fit import calibrate
-    from ..models import build_model
+    from ..fit.batch import calibrate_many
+    from ..models.base import ModelOptions
     from ..report.calibration import format_calibration_text
 
     rotor_ins = [read_input(path) for path in args.rotors]
     rotors = rotors_from(rotor_ins)
     modes_in = read_input(args.modes)
     measured = measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
-    models = [build_model(r, args.model, element_length_m=args.element_length) for r in rotors]
-    result = calibrate(models, measured, args.objective)
+    options = ModelOptions(element_length_m=args.element_length)
+    with executor_from(args) as run:
+        result = calibrate_many(rotors, measured, args.model, (args.objective,), options=options,
+                                progress=show_progress(args), **run)[args.objective]
     if args.json:
         inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
         print(dumps(with_provenance(result.to_dict(), inputs, {"element_length_m": args.element_length})))
@@ -110,10 +116,11 @@ def _run_hierarchical(args: argparse.Namespace) -> int:
     rotors = rotors_from(rotor_ins)
     measured = measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
     geometries = [geometry_for(r, args.geometry) for r in rotors]
-    cal = calibrate_fleet(
-        geometries, measured, args.model, covariates=args.covariate, method=args.method,
-        mode_bias=not args.no_mode_bias, element_length_m=args.element_length,
-    )  # fmt: skip
+    with executor_from(args) as run:
+        cal = calibrate_fleet(
+            geometries, measured, args.model, covariates=args.covariate, method=args.method,
+            mode_bias=not args.no_mode_bias, element_length_m=args.element_length, **run,
+        )  # fmt: skip
     inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
     options = {"element_length_m": args.element_length, "method": args.method, "covariates": args.covariate,
                "geometry": args.geometry, "mode_bias": not args.no_mode_bias}  # fmt: skip

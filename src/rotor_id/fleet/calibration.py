@@ -19,6 +19,7 @@ from ..errors import InputError
 from ..fit.noise import standard_uncertainty_hz
 from ..io.modes_csv import MeasuredModes
 from ..models import build_model
+from ..parallel import map_cases
 from .covariates import covariate_values
 from .geometry import GeometryPrior
 from .likelihood import RotorData, rotor_data
@@ -176,9 +177,9 @@ def _loo_fold(args) -> dict:
     }
 
 
-def _loo(fleet: FleetData, method: str, seed: int, steps: int, executor, start: np.ndarray) -> tuple[dict, dict]:
+def _loo(fleet: FleetData, method: str, seed: int, steps: int, run: dict, start: np.ndarray) -> tuple[dict, dict]:
     jobs = [(fleet, k, method, seed, steps, start) for k in range(len(fleet.rotors))]
-    folds = list((executor.map if executor is not None else map)(_loo_fold, jobs))
+    folds = map_cases(_loo_fold, jobs, **run)
     per = {r.name: f for r, f in zip(fleet.rotors, folds)}
     errs = [np.mean(np.abs(f["error_pct"])) for f in folds]
     inside = [x for f in folds for x in f["inside_95"]]
@@ -211,11 +212,13 @@ def calibrate_fleet(
     seed: int = 0,
     z_range: tuple[float, float] | None = None,
     executor=None,
+    workers: int | None = None,
 ) -> FleetCalibration:
     """Multilevel calibration of ``model``'s core parameter over the rotors ``geometries[i]`` with data ``measured[i]``.
 
-    Measured modes pair with the model's lowest modes by order. ``executor``
-    (anything with ``map``) spreads the per-rotor tables and the leave-one-out folds.
+    Measured modes pair with the model's lowest modes by order. The per-rotor
+    tables and the leave-one-out folds run through :func:`rotor_id.parallel.map_cases`
+    (``executor``: any ``concurrent.futures`` executor; ``workers``: a local pool; default in this process).
     ``mode_bias`` adds a relative bias per mode index shared by the rotors (a
     systematic discrepancy of the core model on this product line, learned from
     the calibration rotors and carried into predictions). ``z_range`` narrows the tabulated core coordinate (default: the parameter's
@@ -229,7 +232,8 @@ def calibrate_fleet(
         raise InputError(f"a hierarchical calibration needs at least two rotors with data; got {len(geometries)} rotors, {len(measured)} sets")
     n_modes = max(len(d) for d in measured)
     jobs = [(g, model, n_modes, element_length_m, z_range) for g in geometries]
-    tables = list((executor.map if executor is not None else map)(_table_job, jobs))
+    run = {"executor": executor, "workers": workers}
+    tables = map_cases(_table_job, jobs, **run)
     rotors = [
         rotor_data(t, d.frequencies_hz, standard_uncertainty_hz(d.frequencies_hz, d.std_hz) / d.frequencies_hz, covariate_values(g.rotor, covariates))
         for t, d, g in zip(tables, measured, geometries)
@@ -237,7 +241,7 @@ def calibrate_fleet(
     spec = build_model(geometries[0].rotor, model, element_length_m=element_length_m).parameters[0]
     fleet = fleet_data(rotors, population_priors(spec.name, *tables[0].transform.z_bounds(spec.lower, spec.upper)), covariates, mode_bias=mode_bias)
     post = _posterior(fleet, method, None, seed, sampler_steps)
-    loo, loo_summary = _loo(fleet, method, seed, sampler_steps, executor, post.mode) if leave_one_out else (None, None)
+    loo, loo_summary = _loo(fleet, method, seed, sampler_steps, run, post.mode) if leave_one_out else (None, None)
     keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]
     stored = PosteriorDraws(post.method, post.names, keep, post.mode, post.covariance, post.diagnostics)
     return FleetCalibration(

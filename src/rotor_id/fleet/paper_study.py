@@ -101,6 +101,7 @@ def fleet_paper_study(
     lsq: bool = True,
     sampler_steps: int = 3000,
     executor=None,
+    workers: int | None = None,
 ) -> FleetPaperStudy:
     """Run the fleet calibration of each core model on the paper rotors (default all nine)."""
     names = tuple(paper_rotor_names() if rotors is None else rotors)
@@ -110,7 +111,7 @@ def fleet_paper_study(
     for model in models:
         cal = calibrate_fleet(
             geometries, [measured[n] for n in names], model, covariates=(covariates or {}).get(model, ()),
-            method=method, sampler_steps=sampler_steps, executor=executor,
+            method=method, sampler_steps=sampler_steps, executor=executor, workers=workers,
         )  # fmt: skip
         t6 = float(np.mean([getattr(table6()[n], _TABLE6_COLUMN[model]) for n in names]))
         rows.append(FleetModelRow(
@@ -147,6 +148,6 @@ def fleet_summary_markdown(study: FleetPaperStudy) -> str:
     return "\n".join(lines) + "\n"
 
 
-def reproduce_section(*, executor=None) -> str:
+def reproduce_section(*, executor=None, workers: int | None = None) -> str:
     """The ``reproduce`` summary's fleet section: the three core models on the nine rotors (Laplace; minutes)."""
-    return "## Fleet calibration (geometry as an unknown)\n\n" + fleet_summary_markdown(fleet_paper_study(executor=executor))
+    return "## Fleet calibration (geometry as an unknown)\n\n" + fleet_summary_markdown(fleet_paper_study(executor=executor, workers=workers))

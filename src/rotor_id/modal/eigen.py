@@ -26,6 +26,7 @@ from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
+from .stations import station_matrix
 
 __all__ = [
     "ModalResult",
@@ -35,6 +36,7 @@ __all__ = [
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
     "DENSE_MAX_DOF",
+    "SIGN_TIE_RTOL",
 ]
 
 #: A mode whose mass-weighted fraction in the rigid-body subspace exceeds this is rigid.
@@ -51,6 +53,10 @@ _THREADPOOLS = ThreadpoolController()
 #: costs 4 ms at 216 DOFs and grows as n^3 (about 0.2 s at 528), sparse costs
 #: 7 to 11 ms at 216 to 528 DOFs and grows about linearly.
 DENSE_MAX_DOF = 400
+#: Shaft deflections within this (relative) of a mode's largest count as equally large
+#: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks
+#: of a symmetric rotor's antisymmetric mode, so "the largest" alone would pick either.
+SIGN_TIE_RTOL = 1e-6
 #: The sparse solve shifts to -SHIFT_FRACTION x a Rayleigh-quotient estimate of the
 #: first elastic eigenvalue: far enough from zero that K - sigma M is well
 #: conditioned (a shift of -1 rad^2/s^2 loses 4e-7 relative accuracy), close
@@ -69,7 +75,9 @@ class ModalResult:
     eigenvalues: lambda = omega^2 of the elastic modes, ascending, shape (n_modes,), rad^2/s^2.
     frequencies_hz: natural frequencies, shape (n_modes,), Hz.
     shapes: mass-normalised eigenvectors (phi^T M phi = 1), shape (n_dof, n_modes);
-        sign fixed so the largest shaft deflection is positive.
+        sign fixed so the largest shaft deflection is positive (of several equal within
+        :data:`SIGN_TIE_RTOL`, e.g. both ends of an antisymmetric mode of a symmetric rotor,
+        the leftmost), the same whichever solver ran.
     rigid_eigenvalues: the two rigid-body eigenvalues found (numerically ~0), rad^2/s^2.
     """
 
@@ -89,20 +97,15 @@ class ModalResult:
 
         Interpolated with each shaft element's own (Timoshenko) shape functions.
         """
-        x = np.atleast_1d(np.asarray(positions_m, dtype=float))
-        model = self.model
-        mesh_x = model.mesh.x_m
-        if np.any(x < mesh_x[0] - 1e-12) or np.any(x > mesh_x[-1] + 1e-12):
-            raise ValueError(f"positions must lie on the shaft, 0 to {mesh_x[-1]!r} m")
-        phis = model.shaft_shear_parameters(self.parameter_values)
-        elem = np.clip(np.searchsorted(mesh_x, x, side="right") - 1, 0, model.mesh.n_elements - 1)
-        out = np.empty((x.size, self.n_modes))
-        for k, (xk, e) in enumerate(zip(x, elem)):
-            beam = model.shaft_beams[e]
-            xi = (xk - mesh_x[e]) / beam.length_m
-            n = beam.deflection_shape_functions(np.array([xi]), float(phis[e]))[0]
-            out[k] = n @ self.shapes[list(beam.dofs()), :]
-        return out
+        return station_matrix(self.model, positions_m, self.parameter_values, surface="shaft") @ self.shapes
+
+    def surface_deflection_at(self, positions_m: Any) -> np.ndarray:
+        """Deflection where an accelerometer measures it, shape (n_positions, n_modes).
+
+        The core's within its axial span (faces included), the shaft's elsewhere
+        (formats.md section 3; :mod:`rotor_id.modal.stations`).
+        """
+        return station_matrix(self.model, positions_m, self.parameter_values) @ self.shapes
 
 
 def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:
@@ -189,7 +192,8 @@ def _modes_from_matrices(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, v
     norms = np.sqrt(np.einsum("ij,ij->j", vec_el, m @ vec_el))
     vec_el = vec_el / norms
     w = vec_el[model.shaft_dofs(), :]
-    signs = np.sign(w[np.argmax(np.abs(w), axis=0), np.arange(w.shape[1])])
+    peak = np.abs(w) >= (1.0 - SIGN_TIE_RTOL) * np.abs(w).max(axis=0)
+    signs = np.sign(w[np.argmax(peak, axis=0), np.arange(w.shape[1])])  # argmax: the first (leftmost) peak
     vec_el = vec_el * np.where(signs == 0, 1.0, signs)
     return ModalResult(
         model=model,
