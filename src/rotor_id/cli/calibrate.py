@@ -49,7 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     h.add_argument("--out", metavar="CAL.json", help="write the calibration (for rotor-id predict); replaced whole")
     h.add_argument("--method", choices=("laplace", "emcee"), default="laplace", help="posterior: Laplace (default) or the emcee sampler")
-    h.add_argument("--no-mode-bias", action="store_true", help="no bias per mode shared by the rotors (sigma_model alone)")
+    h.add_argument("--no-mode-bias", action="store_true", help="no bias per mode shared by the rotors (default: one from 5 rotors on)")
     h.add_argument("--covariate", action="append", default=[], metavar="NAME", help="a Table 2 ratio as covariate of the population (at most twice)")
     h.add_argument(
         "--geometry", choices=("file", "paper"), default="file",
@@ -119,11 +119,11 @@ def _run_hierarchical(args: argparse.Namespace) -> int:
     with executor_from(args) as run:
         cal = calibrate_fleet(
             geometries, measured, args.model, covariates=args.covariate, method=args.method,
-            mode_bias=not args.no_mode_bias, element_length_m=args.element_length, **run,
+            mode_bias=False if args.no_mode_bias else None, element_length_m=args.element_length, **run,
         )  # fmt: skip
     inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}
     options = {"element_length_m": args.element_length, "method": args.method, "covariates": args.covariate,
-               "geometry": args.geometry, "mode_bias": not args.no_mode_bias}  # fmt: skip
+               "geometry": args.geometry, "no_mode_bias": args.no_mode_bias}  # fmt: skip
     text = dumps(with_provenance(cal.to_dict(), inputs, options))
     write_file(args.out, (text + "\n").encode(), overwrite=True)
     if args.json:

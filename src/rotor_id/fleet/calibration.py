@@ -29,11 +29,15 @@ from .profile import profile_interval
 from .table import build_table
 from .transforms import core_transform
 
-__all__ = ["FleetCalibration", "calibrate_fleet", "METHODS", "N_STORED_DRAWS", "population_priors"]
+__all__ = ["FleetCalibration", "calibrate_fleet", "METHODS", "N_STORED_DRAWS", "MODE_BIAS_MIN_ROTORS", "population_priors"]
 
 METHODS = ("laplace", "emcee")
 #: Posterior draws of the hyperparameters kept in the result (and CAL.json) for prediction.
 N_STORED_DRAWS = 400
+#: Fewest rotors for the mode-wise bias by default: each leave-one-out fold then learns it from at least
+#: four. Measured on three paper rotors (no geometry nuisances, branched): with the bias the held-out
+#: error fell from 18.1 % to 8.7 % but the 95 % bands covered 8 of 11 frequencies (0.73; without: 0.91).
+MODE_BIAS_MIN_ROTORS = 5
 #: emcee walkers: 32 for the 7 parameters of a population with mode biases (at least 4 per parameter).
 SAMPLER_WALKERS = 32
 #: Table 5 averages (the models' defaults): the prior mean of the population.
@@ -206,7 +210,7 @@ def calibrate_fleet(
     covariates: Sequence[str] = (),
     method: str = "laplace",
     leave_one_out: bool = True,
-    mode_bias: bool = True,
+    mode_bias: bool | None = None,
     element_length_m: float | None = None,
     sampler_steps: int = 3000,
     seed: int = 0,
@@ -221,7 +225,8 @@ def calibrate_fleet(
     (``executor``: any ``concurrent.futures`` executor; ``workers``: a local pool; default in this process).
     ``mode_bias`` adds a relative bias per mode index shared by the rotors (a
     systematic discrepancy of the core model on this product line, learned from
-    the calibration rotors and carried into predictions). ``z_range`` narrows the tabulated core coordinate (default: the parameter's
+    the calibration rotors and carried into predictions); ``None`` (default): on
+    from :data:`MODE_BIAS_MIN_ROTORS` rotors. ``z_range`` narrows the tabulated core coordinate (default: the parameter's
     bounds; beyond a narrowed range the frequencies are held at its ends, so
     narrow it only where the data say nothing outside). ``sampler_steps`` is the
     emcee run length per walker (a third burnt).
@@ -231,6 +236,8 @@ def calibrate_fleet(
     if len(geometries) != len(measured) or len(geometries) < 2:
         raise InputError(f"a hierarchical calibration needs at least two rotors with data; got {len(geometries)} rotors, {len(measured)} sets")
     n_modes = max(len(d) for d in measured)
+    if mode_bias is None:
+        mode_bias = len(geometries) >= MODE_BIAS_MIN_ROTORS
     jobs = [(g, model, n_modes, element_length_m, z_range) for g in geometries]
     run = {"executor": executor, "workers": workers}
     tables = map_cases(_table_job, jobs, **run)
