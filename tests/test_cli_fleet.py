@@ -16,6 +16,7 @@ from rotor_id.cli import main
 from rotor_id.paper.tables import modes_table3_path, rotors_dir
 
 ROTORS = ("225IIP", "250IVP", "355IIP_A")
+pytestmark = pytest.mark.slow  # the module's calibration: ~10-30 s
 
 
 def run(capsys, *argv):

@@ -28,6 +28,7 @@ from rotor_id.io import load_rotor
 from rotor_id.paper.tables import rotors_dir
 
 Z_MEAN, Z_SD = 10.0, 0.3
+pytestmark = pytest.mark.slow  # about a minute on a quiet machine (3.5 min under load 9)
 
 
 @pytest.fixture(scope="module")
