@@ -66,7 +66,6 @@ def test_covariates_unknown_name_lists_valid():
 
 
 @pytest.fixture(scope="module")
-@pytest.mark.slow
 def small_table():
     """225IIP with three file tolerances, branched, Kc in 1e8..1e12 (the sensitive decades)."""
     import dataclasses
