@@ -20,9 +20,11 @@ from .table import RotorTable
 
 __all__ = ["Prediction", "predictive_draws", "summarise", "predict_rotor", "QUANTILES"]
 
-#: z step of the geometry Jacobian in a prediction (one decade of Kc/E_core): J is smooth in z, and
-#: the rebuilt rotors' solves are most of a prediction's time.
-PREDICT_JAC_STEP = 1.0
+#: z step of the geometry Jacobian in a prediction (two decades of Kc/E_core): J is smooth in z, and
+#: the rebuilt rotors' solves are most of a prediction's time. Measured on 355IIP(B) with the paper
+#: nuisances: against a 1-decade step the medians moved < 0.1 % and the 95 % bands < 0.3 %; 1.5 -> 1.1 s
+#: under load 10.
+PREDICT_JAC_STEP = 2.0
 #: z step and refinement tolerance of a prediction's table: the predictive bands are several per cent
 #: wide, so 0.5 decade and 0.2 % (log f) at the midpoints are ample and halve the solves.
 PREDICT_Z_STEP = 0.5
