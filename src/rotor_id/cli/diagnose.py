@@ -78,9 +78,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         mechanisms = {name: ext.mechanism for name, ext in EXTENSIONS.items()}
         mechanisms.setdefault("spurious_mode", "a measured frequency that is no bending mode of the rotor")
-        print(format_diagnosis_text(diagnosis.to_dict(), labels=labels, measured_hz=[float(f) for f in measured.frequencies_hz],
+        print(format_diagnosis_text(diagnosis, labels=labels, measured_hz=[float(f) for f in measured.frequencies_hz],
                                     specs=specs, mechanisms=mechanisms, heldout=not args.no_heldout,
-                                    shapes=shapes_dict))
+                                    shapes=comparison))
         if written:
             print(f"\n{len(written)} figures written to {args.figures}/ ({', '.join(w.name for w in written)})")
     return EXIT_OK

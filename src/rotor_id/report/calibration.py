@@ -2,34 +2,47 @@
 
 from __future__ import annotations
 
+import math
+
 from .values import format_value
 
 __all__ = ["format_calibration_text"]
 
 
-def format_calibration_text(result) -> str:
-    """The human-readable table of a :class:`~rotor_id.fit.joint.JointResult`."""
-    d = result.to_dict()
+def _finite(x) -> bool:
+    return x is not None and math.isfinite(float(x))
+
+
+def _interval(result) -> str:
+    low, high = result.ci95
     unit = result.unit
-    low, high = d["ci95"]
-    if low is not None and high is not None:
-        interval = f"  95% [{format_value(low, unit)}, {format_value(high, unit)}]"
-    elif result.objective != "lsq":
-        interval = f"  (no interval for objective {result.objective})"
-    else:
-        interval = "  (no interval)"
+    if _finite(low) and _finite(high):
+        return f"  95% [{format_value(float(low), unit)}, {format_value(float(high), unit)}]"
+    if result.objective != "lsq":
+        return f"  (no interval for objective {result.objective})"
+    return "  (no interval)"
+
+
+def format_calibration_text(result) -> str:
+    """The human-readable table of a :class:`~rotor_id.fit.joint.JointResult`.
+
+    One row per rotor: mean |error| (%) at the shared value, with the value calibrated
+    on the other rotors (leave one rotor out, ``-`` when not computed) and that value.
+    """
+    unit = result.unit
     bound = f"  ON {result.at_bound.upper()} BOUND" if result.at_bound else ""
     lines = [
         f"model {result.model}, objective {result.objective}, {len(result.rotors)} rotors",
-        f"{result.parameter} = {format_value(result.value, unit)}{interval}{bound}",
+        f"{result.parameter} = {format_value(result.value, unit)}{_interval(result)}{bound}",
         "",
         f"{'rotor':<12}  {'mean |error| %':>14}  {'leave-one-out %':>15}  {'value without it':>16}",
     ]
-    loo, loo_values = d["leave_one_out"], d["leave_one_out_values"]
+    loo = result.leave_one_out or {}
     for name in result.rotors:
-        mean = d["per_rotor"][name]
-        left_out = "-" if loo is None or loo[name] is None else f"{loo[name]:.2f}"
-        without = "-" if loo_values is None or loo_values[name] is None else format_value(loo_values[name], unit)
+        mean = float(result.mean_abs_error_pct[name])
+        value, error = loo.get(name, (None, None))
+        left_out = f"{float(error):.2f}" if _finite(error) else "-"
+        without = format_value(float(value), unit) if _finite(value) else "-"
         lines.append(f"{name:<12}  {mean:>14.2f}  {left_out:>15}  {without:>16}")
     lines += [
         "",

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
+from ..discrepancy.diagnose import ALPHA
 from ..fit.engine import bound_side
 from ..fit.result import per_mode_spread
 from .values import format_value
@@ -23,6 +25,14 @@ def parameter_specs(rotor, base_model) -> dict[str, Any]:
     return specs
 
 
+def _opt(x) -> float | None:
+    """``x`` as a float, ``None`` where it is not finite (the report writes "n/a" for it)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
 def _p_text(p: float | None) -> str:
     if p is None:
         return "p = n/a"
@@ -33,123 +43,155 @@ def _pct(v: float | None) -> str:
     return "n/a" if v is None else f"{v:.2f} %"
 
 
-def _value(name: str, value: float | None, specs: dict[str, Any]) -> str:
+def _unit(name: str, specs: dict[str, Any]) -> str:
     spec = specs.get(name)
-    unit = spec.unit if spec is not None else "1"
-    text = format_value(float("nan") if value is None else value, unit)
+    return spec.unit if spec is not None else "1"
+
+
+def _value(name: str, value: float | None, specs: dict[str, Any]) -> str:
+    value = _opt(value)
+    spec = specs.get(name)
+    text = format_value(float("nan") if value is None else value, _unit(name, specs))
     side = bound_side(spec, value) if spec is not None and value is not None else None
     if side is not None:
         text += f"  ON {side.upper()} BOUND"
     return text
 
 
-def format_diagnosis_text(
-    d: dict[str, Any],
-    *,
-    labels: Sequence[int],
-    measured_hz: Sequence[float],
-    specs: dict[str, Any],
-    mechanisms: dict[str, str] | None = None,
-    heldout: bool = True,
-    shapes: dict[str, Any] | None = None,
-) -> str:
-    """The human-readable report of ``rotor-id diagnose`` from ``Diagnosis.to_dict()``.
+def _base_name(d) -> str:
+    return next(iter(d.base.estimates))
 
-    ``labels``/``measured_hz``: the measured modes; ``specs``: parameter name ->
-    Parameter (units, bounds); ``mechanisms``: cause -> one sentence;
-    ``shapes``: the CLI's shape comparison (``mac``, ``stations_m``, ``comac``).
-    """
-    mechanisms = mechanisms or {}
-    base, chosen = d["base"], d["chosen"]
-    alpha = d["alpha"]
-    p = d["base_p_value"]
-    base_name = next(iter(base["estimates"]))
-    passed = p is None or p >= alpha
-    lines = [f"[[Diagnosis]] rotor {d['rotor']}, base model {d['base_model']}"]
-    if d["verdict"] == "consistent":
+
+def _verdict_lines(d, specs: dict[str, Any]) -> list[str]:
+    base, p = d.base, _opt(d.base_p_value)
+    base_name = _base_name(d)
+    lines = [f"[[Diagnosis]] rotor {d.rotor}, base model {d.base_model}"]
+    if d.verdict == "consistent":
         lines.append("    verdict: CONSISTENT - the base model fits the frequencies within the measurement noise")
     else:
-        what = ("no candidate mechanism explains it" if d["causes"] == ["unexplained"]
-                else "missing mechanism: " + " + ".join(d["causes"]))
+        what = ("no candidate mechanism explains it" if tuple(d.causes) == ("unexplained",)
+                else "missing mechanism: " + " + ".join(d.causes))
         lines.append(f"    verdict: DISCREPANCY - the base model misses the data by more than the noise; {what}")
-    rel = ">=" if passed else "<"
-    lines.append(
-        f"    noise test: chi2 = {base['chi2']:.4g}, dof {base['dof']}, {_p_text(p)} ({rel} alpha = {alpha * 100:g} %)"
-    )
-    lines.append(f"    noise model: {d['noise_model']}")
-    lines.append(f"    base fit: {base_name} = {_value(base_name, base['estimates'][base_name], specs)}")
+    rel = ">=" if p is None or p >= ALPHA else "<"
+    lines.append(f"    noise test: chi2 = {float(base.chi2):.4g}, dof {base.dof}, {_p_text(p)} "
+                 f"({rel} alpha = {ALPHA * 100:g} %)")
+    lines.append(f"    noise model: {d.noise_model}")
+    lines.append(f"    base fit: {base_name} = {_value(base_name, base.estimates[base_name], specs)}")
+    return lines
 
-    # residuals
-    kept = [lab for lab in labels if lab not in set(chosen["excluded_modes"])]
-    after = dict(zip(kept, chosen["errors_pct"]))
-    after_name = ("base + " + " + ".join(chosen["causes"])) if chosen["causes"] else "base"
-    if d["causes"] == ["unexplained"] and chosen["causes"]:
-        after_name = "best candidate " + " + ".join(chosen["causes"]) + " (fails the noise test)"
-    lines.append("[[Residuals per mode]]  (model - measured; sigma = the mode's standard deviation)")
-    lines.append(f"    after = {after_name}")
-    lines.append("    label  measured Hz  before sigma  before %   after %")
-    for lab, f, r, e in zip(labels, measured_hz, d["residuals_sigma"], base["errors_pct"]):
-        a = after.get(lab)
-        a_text = "set aside" if lab in chosen["excluded_modes"] else ("n/a" if a is None else f"{a:+.2f}")
+
+def _residual_lines(d, labels: Sequence[int], measured_hz: Sequence[float]) -> list[str]:
+    chosen = d.chosen
+    excluded = set(chosen.excluded_modes)
+    kept = [lab for lab in labels if lab not in excluded]
+    after = dict(zip(kept, (_opt(e) for e in chosen.errors_pct)))
+    after_name = ("base + " + " + ".join(chosen.causes)) if chosen.causes else "base"
+    if tuple(d.causes) == ("unexplained",) and chosen.causes:
+        after_name = "best candidate " + " + ".join(chosen.causes) + " (fails the noise test)"
+    lines = ["[[Residuals per mode]]  (model - measured; sigma = the mode's standard deviation)",
+             f"    after = {after_name}",
+             "    label  measured Hz  before sigma  before %   after %"]
+    for lab, f, r, e in zip(labels, measured_hz, d.residuals_sigma, d.base.errors_pct):
+        a, r, e = after.get(lab), _opt(r), _opt(e)
+        a_text = "set aside" if lab in excluded else ("n/a" if a is None else f"{a:+.2f}")
         r_text = "n/a" if r is None else f"{r:+.2f}"
         e_text = "n/a" if e is None else f"{e:+.2f}"
         lines.append(f"    {lab:5d}  {f:11.1f}  {r_text:>12}  {e_text:>8}  {a_text:>8}")
+    return lines
 
-    # per-mode values
-    spec = specs.get(base_name)
-    unit = spec.unit if spec is not None else "1"
-    lines.append(f"[[Per-mode values]]  ({base_name} reproducing each mode alone)")
-    for lab, vals in zip(labels, d["per_mode_values"]):
+
+def _per_mode_lines(d, labels: Sequence[int], specs: dict[str, Any]) -> list[str]:
+    base_name = _base_name(d)
+    spec, unit = specs.get(base_name), _unit(base_name, specs)
+    values = [[_opt(v) for v in vals] for vals in d.per_mode_values]
+    lines = [f"[[Per-mode values]]  ({base_name} reproducing each mode alone)"]
+    for lab, vals in zip(labels, values):
         text = ", ".join(format_value(v, unit) for v in vals if v is not None) if vals else "none in bounds"
         lines.append(f"    mode {lab}: {text}")
-    spread = per_mode_spread(d["per_mode_values"])
+    spread = per_mode_spread(values)
     if spread is None:
         lines.append("    spread: n/a (fewer than two modes have a value)")
     else:
         lo, hi = spread
         factor = f" (factor {hi / lo:.3g})" if lo > 0 and spec is not None and spec.log_scale else ""
         lines.append(f"    spread: {format_value(lo, unit)} to {format_value(hi, unit)}{factor}")
+    return lines
 
-    # causes, alternatives, exclusions
-    lines.append("[[Causes]]")
-    if not d["causes"]:
+
+def _cause_lines(d, specs: dict[str, Any], mechanisms: dict[str, str]) -> list[str]:
+    lines = ["[[Causes]]"]
+    if not d.causes:
         lines.append("    none (consistent)")
-    for cause in d["causes"]:
+    for cause in d.causes:
         sentence = mechanisms.get(cause, "no candidate brings the residuals within the noise"
                                   if cause == "unexplained" else "")
         lines.append(f"    {cause}" + (f": {sentence}" if sentence else ""))
-    lines.append("    estimates:" if d["estimates"] else "    estimates: none")
-    for name, v in d["estimates"].items():
+    lines.append("    estimates:" if d.estimates else "    estimates: none")
+    for name, v in d.estimates.items():
         lines.append(f"      {name:18s} = {_value(name, v, specs)}")
     lines.append("[[Alternatives]]  (within chi2 2 of the chosen cause, also passing the noise test)")
-    lines.append("    " + (", ".join(d["alternatives"]) if d["alternatives"] else "none"))
+    lines.append("    " + (", ".join(d.alternatives) if d.alternatives else "none"))
     lines.append("[[Excluded modes]]")
-    lines.append("    " + (", ".join(f"mode {m} (spurious)" for m in d["excluded_modes"]) if d["excluded_modes"] else "none"))
+    lines.append("    " + (", ".join(f"mode {m} (spurious)" for m in d.excluded_modes) if d.excluded_modes else "none"))
+    return lines
 
-    # gain
-    lines.append("[[Gain]]  (mean |error|; held out: each mode predicted by a fit to the others)")
-    lines.append(f"    errors:   before {_pct(d['error_before_pct'])}, after {_pct(d['error_after_pct'])}")
+
+def _gain_lines(d, heldout: bool) -> list[str]:
+    lines = ["[[Gain]]  (mean |error|; held out: each mode predicted by a fit to the others)",
+             f"    errors:   before {_pct(_opt(d.error_before_pct))}, after {_pct(_opt(d.error_after_pct))}"]
     if not heldout:
         lines.append("    held out: not computed (--no-heldout)")
-    elif d["verdict"] == "consistent":
+    elif d.verdict == "consistent":
         lines.append("    held out: not computed (consistent: nothing to compare)")
     else:
-        after_h = d["heldout_error_after_pct"]
-        why = " (no chosen model)" if d["causes"] == ["unexplained"] else ""
-        lines.append(f"    held out: before {_pct(d['heldout_error_before_pct'])}, after {_pct(after_h)}{why}")
+        why = " (no chosen model)" if tuple(d.causes) == ("unexplained",) else ""
+        lines.append(f"    held out: before {_pct(_opt(d.heldout_error_before_pct))}, "
+                     f"after {_pct(_opt(d.heldout_error_after_pct))}{why}")
+    return lines
 
+
+def _shape_lines(d, shapes, specs: dict[str, Any]) -> list[str]:
+    base_name = _base_name(d)
+    value = format_value(float(d.base.estimates[base_name]), _unit(base_name, specs))
+    lines = [f"[[Mode shapes]]  (base model at {base_name} = {value}, pairing by order)"]
+    if not shapes.labels:
+        lines.append("    no measured shape belongs to a measured mode")
+    for lab, mac in zip(shapes.labels, shapes.mac):
+        mac = _opt(mac)
+        lines.append(f"    mode {lab}: MAC {'n/a' if mac is None else f'{mac:.4f}'}")
+    lines.append("    COMAC per station:")
+    for x, c in zip(shapes.stations_m, shapes.comac):
+        c = _opt(c)
+        lines.append(f"      x = {float(x):.4f} m: {'n/a' if c is None else f'{c:.4f}'}")
+    return lines
+
+
+def format_diagnosis_text(
+    diagnosis,
+    *,
+    labels: Sequence[int],
+    measured_hz: Sequence[float],
+    specs: dict[str, Any],
+    mechanisms: dict[str, str] | None = None,
+    heldout: bool = True,
+    shapes=None,
+) -> str:
+    """The human-readable report of ``rotor-id diagnose`` of a :class:`~rotor_id.discrepancy.Diagnosis`.
+
+    ``labels``/``measured_hz``: the measured modes (Hz); ``specs``: parameter name ->
+    Parameter (units, bounds); ``mechanisms``: cause -> one sentence; ``heldout``: whether
+    the held-out errors were asked for; ``shapes``: the
+    :class:`~rotor_id.discrepancy.shapes.ShapeComparison` of the base fit, or ``None``.
+    Values that are not finite (NaN) are written ``n/a``.
+    """
+    lines = (_verdict_lines(diagnosis, specs)
+             + _residual_lines(diagnosis, labels, measured_hz)
+             + _per_mode_lines(diagnosis, labels, specs)
+             + _cause_lines(diagnosis, specs, mechanisms or {})
+             + _gain_lines(diagnosis, heldout))
     if shapes is not None:
-        lines.append(f"[[Mode shapes]]  (base model at {base_name} = {format_value(base['estimates'][base_name], unit)},"
-                     " pairing by order)")
-        if not shapes["labels"]:
-            lines.append("    no measured shape belongs to a measured mode")
-        for lab, mac in zip(shapes["labels"], shapes["mac"]):
-            lines.append(f"    mode {lab}: MAC {'n/a' if mac is None else f'{mac:.4f}'}")
-        lines.append("    COMAC per station:")
-        for x, c in zip(shapes["stations_m"], shapes["comac"]):
-            lines.append(f"      x = {x:.4f} m: {'n/a' if c is None else f'{c:.4f}'}")
-
-    if d["notes"]:
+        lines += _shape_lines(diagnosis, shapes, specs)
+    if diagnosis.notes:
         lines.append("[[Notes]]")
-        lines.extend(f"    {n}" for n in d["notes"])
+        lines.extend(f"    {n}" for n in diagnosis.notes)
     return "\n".join(lines)
