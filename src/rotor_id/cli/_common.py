@@ -62,10 +62,9 @@ class InputFile:
 
     def text(self) -> str:
         """The bytes as UTF-8 text (a byte-order mark dropped); not UTF-8 is an :class:`InputError`."""
-        try:
-            return self.data.decode("utf-8-sig")
-        except UnicodeDecodeError as err:
-            raise InputError(f"not UTF-8 text (byte {err.start})", file=self.path) from None
+        from ..io._csv import decode
+
+        return decode(self.data, self.path)
 
 
 def read_input(path: str | Path) -> InputFile:
@@ -97,15 +96,15 @@ def measured_sets(modes: InputFile, rotors: Sequence[Any], sources: Sequence[str
 
     One rotor: its rows (or every row of a file without a ``rotor`` column).
     Several: the file must have a ``rotor`` column and rows for each of them.
-    The CSV reader takes a path, so it reads the file again after hashing.
+    The bytes parsed are the bytes hashed (``modes.data``); the file is not read again.
     """
-    from ..io import load_modes
+    from ..io import loads_modes
 
     if len(rotors) == 1:
         name = rotors[0].name
-        return [load_modes(modes.path, rotor=name)[name]]
+        return [loads_modes(modes.data, rotor=name, source=modes.path)[name]]
     try:
-        sets = load_modes(modes.path)
+        sets = loads_modes(modes.data, source=modes.path)
     except InputError as err:
         if "no 'rotor' column" in err.message:
             raise InputError(
@@ -129,11 +128,11 @@ def shapes_from(path: str | None, rotor, inputs: dict[str, Any]):
     """The rotor's measured shapes from ``path`` (``None``: no shapes); records the file in ``inputs``."""
     if path is None:
         return None
-    from ..io import load_shapes
+    from ..io import loads_shapes
 
     shapes_in = read_input(path)
     inputs["shapes"] = shapes_in.provenance()
-    return load_shapes(shapes_in.path, rotors=rotor, rotor=rotor.name)[rotor.name]
+    return loads_shapes(shapes_in.data, rotors=rotor, rotor=rotor.name, source=shapes_in.path)[rotor.name]
 
 
 @dataclass(frozen=True, eq=False)

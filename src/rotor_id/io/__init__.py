@@ -2,16 +2,18 @@
 
 - rotor geometry, TOML: :func:`load_rotor`, :func:`load_rotors`, :func:`dumps_rotor`, :func:`write_rotor_toml`
   (and :func:`loads_rotor` for text);
-- measured natural frequencies, CSV: :func:`load_modes` -> :class:`MeasuredModes`;
-- measured mode shapes, CSV: :func:`load_shapes` -> :class:`MeasuredShapes`.
+- measured natural frequencies, CSV: :func:`load_modes` -> :class:`MeasuredModes`
+  (:func:`loads_modes` for text or bytes);
+- measured mode shapes, CSV: :func:`load_shapes` -> :class:`MeasuredShapes`
+  (:func:`loads_shapes` for text or bytes).
 
 Every malformed input raises :class:`~rotor_id.errors.InputError` naming the
 file and the key or row; input files are never modified.
 """
 
-from .modes_csv import MeasuredModes, load_modes
+from .modes_csv import MeasuredModes, load_modes, loads_modes
 from .rotor_toml import dumps_rotor, load_rotor, load_rotors, loads_rotor, write_rotor_toml
-from .shapes_csv import MeasuredShapes, load_shapes
+from .shapes_csv import MeasuredShapes, load_shapes, loads_shapes
 
 __all__ = [
     "load_rotor",
@@ -20,7 +22,9 @@ __all__ = [
     "dumps_rotor",
     "write_rotor_toml",
     "load_modes",
+    "loads_modes",
     "MeasuredModes",
     "load_shapes",
+    "loads_shapes",
     "MeasuredShapes",
 ]

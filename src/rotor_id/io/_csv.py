@@ -35,6 +35,21 @@ class Row:
         return f"row {self.line}"
 
 
+def decode(data: str | bytes, label: str) -> str:
+    """``data`` as text: bytes are decoded as UTF-8 (a byte-order mark dropped), text loses a leading BOM.
+
+    Bytes that are not UTF-8 are an :class:`InputError` naming ``label``.
+    """
+    if isinstance(data, str):
+        return data.removeprefix("\ufeff")
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise InputError(f"expected CSV text (str or bytes), got {type(data).__name__}", file=label)
+    try:
+        return bytes(data).decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(f"not UTF-8 text (byte {err.start})", file=label) from None
+
+
 def read_text(path: str | os.PathLike[str]) -> str:
     """The file's text, UTF-8 with an optional byte-order mark (stripped); the file is only read."""
     label = str(path)
@@ -42,10 +57,7 @@ def read_text(path: str | os.PathLike[str]) -> str:
         raw = Path(path).read_bytes()
     except OSError as err:
         raise InputError(f"cannot read the file: {err.strerror or err}", file=label) from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise InputError(f"not UTF-8 text (byte {err.start})", file=label) from None
+    return decode(raw, label)
 
 
 def _check_header(header: list[str], required: tuple[str, ...], optional: tuple[str, ...], label: str) -> None:
@@ -66,14 +78,21 @@ def _check_header(header: list[str], required: tuple[str, ...], optional: tuple[
 
 
 def read_rows(path: str | os.PathLike[str], required: tuple[str, ...], optional: tuple[str, ...]) -> tuple[list[str], list[Row]]:
-    """The header and the non-blank data rows of a CSV file, every cell stripped of whitespace.
+    """:func:`parse_rows` of the file's text (read once), messages naming ``path``."""
+    return parse_rows(read_text(path), required, optional, label=str(path))
+
+
+def parse_rows(
+    data: str | bytes, required: tuple[str, ...], optional: tuple[str, ...], *, label: str
+) -> tuple[list[str], list[Row]]:
+    """The header and the non-blank data rows of CSV text (or UTF-8 bytes), every cell stripped of whitespace.
 
     The header must be on line 1 and hold every ``required`` column and no
     column outside ``required + optional``. A row with a different number of
-    cells than the header is an error; blank lines are skipped.
+    cells than the header is an error; blank lines are skipped. ``label``
+    names the source in messages.
     """
-    label = str(path)
-    text = read_text(path)
+    text = decode(data, label)
     if not text.strip():
         raise InputError("the file is empty", file=label)
     reader = csv.reader(io.StringIO(text, newline=""))

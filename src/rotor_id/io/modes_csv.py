@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import InputError
 from . import _csv
 
-__all__ = ["MeasuredModes", "load_modes"]
+__all__ = ["MeasuredModes", "load_modes", "loads_modes"]
 
 _REQUIRED = ("mode", "frequency_hz")
 _OPTIONAL = ("rotor", "std_hz", "damping_ratio")
@@ -203,8 +203,26 @@ def load_modes(path: str | os.PathLike[str], rotor: str | None = None) -> dict[s
     An empty ``std_hz`` (or ``-``) is NaN, to be replaced by the fitting
     code's documented default.
     """
-    label = str(path)
-    header, rows = _csv.read_rows(path, _REQUIRED, _OPTIONAL)
+    return loads_modes(_csv.read_text(path), rotor, source=str(path))
+
+
+def loads_modes(
+    data: str | bytes, rotor: str | None = None, *, source: str | None = None
+) -> dict[str, MeasuredModes]:
+    """:func:`load_modes` of CSV text or its UTF-8 bytes (e.g. the bytes a caller hashed).
+
+    Same rules and errors as :func:`load_modes`; ``source`` names the data in
+    messages and in :attr:`MeasuredModes.source` (default ``"<string>"``).
+
+    >>> loads_modes("mode,frequency_hz\\n1,688\\n2,1203\\n", rotor="R1")["R1"].frequencies_hz.tolist()
+    [688.0, 1203.0]
+    >>> loads_modes(b"mode,frequency_hz\\n1,688\\n", source="m.csv")
+    Traceback (most recent call last):
+    ...
+    rotor_id.errors.InputError: m.csv: row 1: the file has no 'rotor' column: add one, or pass rotor=<the geometry's name>
+    """
+    label = "<string>" if source is None else str(source)
+    header, rows = _csv.parse_rows(data, _REQUIRED, _OPTIONAL, label=label)
     if "rotor" not in header and rotor is None:
         raise InputError(
             "the file has no 'rotor' column: add one, or pass rotor=<the geometry's name>", file=label, field="row 1"

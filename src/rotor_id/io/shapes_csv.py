@@ -32,7 +32,7 @@ from ..errors import InputError
 from ..geometry import Rotor
 from . import _csv
 
-__all__ = ["MeasuredShapes", "load_shapes"]
+__all__ = ["MeasuredShapes", "load_shapes", "loads_shapes"]
 
 _REQUIRED = ("mode", "position_m", "amplitude")
 _OPTIONAL = ("rotor", "amplitude_std")
@@ -266,9 +266,28 @@ def load_shapes(
     not a finite number, and a mode that gives ``amplitude_std`` on some of its
     rows only (naming the first row without it).
     """
-    label = str(path)
+    return loads_shapes(_csv.read_text(path), rotors, rotor, source=str(path))
+
+
+def loads_shapes(
+    data: str | bytes,
+    rotors: Rotor | Sequence[Rotor] | None = None,
+    rotor: str | None = None,
+    *,
+    source: str | None = None,
+) -> dict[str, MeasuredShapes]:
+    """:func:`load_shapes` of CSV text or its UTF-8 bytes (e.g. the bytes a caller hashed).
+
+    Same rules and errors as :func:`load_shapes`; ``source`` names the data in
+    messages and in :attr:`MeasuredShapes.source` (default ``"<string>"``).
+
+    >>> shapes = loads_shapes("mode,position_m,amplitude\\n1,0.0,1.0\\n1,0.5,-0.8\\n", rotor="R1")["R1"]
+    >>> shapes.labels, shapes.amplitudes[0].tolist()
+    ((1,), [1.0, -0.8])
+    """
+    label = "<string>" if source is None else str(source)
     geometries = _geometries(rotors)
-    header, rows = _csv.read_rows(path, _REQUIRED, _OPTIONAL)
+    header, rows = _csv.parse_rows(data, _REQUIRED, _OPTIONAL, label=label)
     default = _default_rotor(header, rotor, geometries, label)
     if rotor is not None and geometries and rotor not in geometries:
         raise InputError(f"no geometry was given for the requested rotor {rotor!r}", file=label, field="rotor")

@@ -23,7 +23,8 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InputError
-from ..io import load_modes, load_rotor
+from ..io import loads_modes, loads_rotor
+from ..io._csv import decode
 from ..io.atomic import refuse_inputs, write_folder
 from ..io.json_out import dumps_json
 from ..parallel import executor_scope
@@ -62,8 +63,13 @@ def _band(values: Sequence[float]) -> tuple[float, float]:
     return (float(min(values)), float(max(values)))
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def _read_hashed(path: Path) -> tuple[bytes, str]:
+    """``path``'s bytes, read once, and their SHA-256: the bytes parsed are the bytes hashed."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read the file: {err.strerror or err}", file=str(path)) from None
+    return data, hashlib.sha256(data).hexdigest()
 
 
 def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str]) -> dict[str, bytes]:
@@ -285,9 +291,10 @@ def reproduce(
     modes_path = modes_table3_path()
     refuse_inputs([out_dir], [modes_path, *rotor_paths], label="the output folder")
     root = rotors_dir().parent.parent
-    inputs = {str(p.relative_to(root)): _sha256(p) for p in [modes_path, *rotor_paths]}
-    modes = load_modes(modes_path)
-    nominal_rotors = [load_rotor(p) for p in rotor_paths]
+    read = {p: _read_hashed(p) for p in [modes_path, *rotor_paths]}
+    inputs = {str(p.relative_to(root)): sha for p, (_, sha) in read.items()}
+    modes = loads_modes(read[modes_path][0], source=str(modes_path))
+    nominal_rotors = [loads_rotor(decode(read[p][0], str(p)), source=str(p)) for p in rotor_paths]
     others = {k: v for k, v in layout_variants().items() if k != NOMINAL_VARIANT} if band else {}
     with executor_scope(executor, workers) as pool:
         run = dict(executor=pool, progress=progress)
