@@ -358,12 +358,42 @@ def diagnose(
 
     Returns
     -------
-    Diagnosis: the verdict, the causes and the evidence, with the base fit's ``base_flags``.
+    Diagnosis
+        ``verdict`` (``"consistent"`` or ``"discrepancy"``), the ``causes`` (mechanism names,
+        ``("unexplained",)`` when no candidate passes the noise test) with their ``estimates``
+        (SI units), the noise test (``base_p_value``), residuals per mode, the mean |error|
+        before and after (also held out), and the base fit's ``base_flags``;
+        :func:`rotor_id.report.diagnosis.format_diagnosis_text` is the readable report.
 
     Raises
     ------
     InputError: a bad argument (an unknown model or candidate name lists the valid ones), or
         fewer than two measured modes.
+
+    Examples
+    --------
+    Frequencies of the bundled 225IIP rotor from the exact reference solver
+    (:mod:`rotor_id.reference`, no FE code) at ``Kc = 8e10`` N/m, perturbed by +0.4, -0.5,
+    +0.3 and -0.2 % with a 0.5 % standard deviation: the branched model is consistent.
+
+    >>> import numpy as np
+    >>> from rotor_id.io import MeasuredModes, load_modes, load_rotor
+    >>> from rotor_id.paper.tables import modes_table3_path, rotors_dir
+    >>> rotor = load_rotor(rotors_dir() / "225IIP.toml")
+    >>> f_hz = np.array([510.8, 934.3, 2614.8, 2794.1])
+    >>> synthetic = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=0.005 * f_hz)
+    >>> d = diagnose(rotor, synthetic, "branched", heldout=False)
+    >>> d.verdict, d.causes, bool(abs(d.estimates["Kc"] / 8e10 - 1) < 0.1)
+    ('consistent', (), True)
+
+    The paper's measured frequencies of the reconstructed 225IIP rotor are not (its first two
+    lie above what any core stiffness can give, see ``rotor_id.models.ceiling``): the
+    base fit sits on the upper bound and the one candidate tried does not explain the data.
+
+    >>> measured = load_modes(modes_table3_path(), rotor=rotor.name)[rotor.name]
+    >>> d = diagnose(rotor, measured, "branched", candidates=("core_shear",), heldout=False)
+    >>> d.verdict, d.causes, "at_bound" in d.base_flags
+    ('discrepancy', ('unexplained',), True)
     """
     candidates = _check_diagnose_arguments(rotor, measured, base_model, candidates)
     if len(measured) < 2:

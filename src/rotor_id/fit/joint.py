@@ -303,12 +303,36 @@ def calibrate(
 
     Returns
     -------
-    JointResult: the shared value with its status ``flags`` and ``warnings`` (read them first).
+    JointResult
+        The shared value (SI units; ``result.params[name]`` with ``.stderr`` and ``.ci95`` for
+        ``lsq``), each rotor's errors (%) and mean |error| at it, the leave-one-rotor-out
+        values and errors, and the status ``flags`` and ``warnings`` (read them first);
+        ``fit_report()`` is the readable table.
 
     Raises
     ------
     InputError: bad arguments (an unknown objective or parameter name lists the valid ones).
     ModelError: the models do not share exactly one parameter.
+
+    Examples
+    --------
+    Two bundled rotors, their frequencies from the exact reference solver
+    (:func:`rotor_id.synthetic.synthesize`, no FE code) at one ``E_core = 2e10`` Pa with 0.5 %
+    Gaussian noise:
+
+    >>> from rotor_id.io import load_rotor
+    >>> from rotor_id.models import build_model
+    >>> from rotor_id.paper.tables import rotors_dir
+    >>> from rotor_id.synthetic import synthesize
+    >>> rotors = [load_rotor(rotors_dir() / f"{name}.toml") for name in ("225IIP", "560IIP")]
+    >>> tests = [synthesize(r, "unbranched", {"E_core": 2e10}, relative_noise=0.005, seed=i)
+    ...          for i, r in enumerate(rotors)]
+    >>> result = calibrate([build_model(r, "unbranched") for r in rotors], [t.modes for t in tests])
+    >>> result.converged, result.flags
+    (True, ())
+    >>> low, high = result.params["E_core"].ci95
+    >>> bool(low < 2e10 < high), sorted(result.leave_one_out)
+    (True, ['225IIP', '560IIP'])
     """
     _check(models, measured, objective)
     params = _check_params(models, params)

@@ -201,15 +201,42 @@ def fit_rotor(
 
     Returns
     -------
-    FitResult: values by name in ``result.params`` (``.value``, ``.stderr``, ``.ci95``), and
-    ``flags``/``warnings`` that say when its numbers should not be trusted (see
-    :class:`~rotor_id.fit.result.FitResult`).
+    FitResult
+        Values by name in ``result.params`` (``.value``, ``.stderr``, ``.ci95``, SI units), the
+        model frequencies (Hz) and errors (%) per measured mode, ``chi2``/``dof``, and
+        ``flags``/``warnings`` that say when its numbers should not be trusted (see
+        :class:`~rotor_id.fit.result.FitResult`); ``fit_report()`` is the readable report.
 
     Raises
     ------
     InputError: a bad argument (unknown parameter names are listed with the valid ones), or
         fewer measured modes than varied parameters.
     ModelError: the model has no parameter.
+
+    Examples
+    --------
+    Four frequencies of the bundled 225IIP rotor from the exact reference solver
+    (:mod:`rotor_id.reference`, no FE code) at ``Kc = 8e10`` N/m, perturbed by +0.4, -0.5,
+    +0.3 and -0.2 % and given a 0.5 % standard deviation:
+
+    >>> import numpy as np
+    >>> from rotor_id.io import MeasuredModes, load_rotor
+    >>> from rotor_id.models import build_model
+    >>> from rotor_id.paper.tables import rotors_dir
+    >>> rotor = load_rotor(rotors_dir() / "225IIP.toml")
+    >>> f_hz = np.array([510.8, 934.3, 2614.8, 2794.1])
+    >>> measured = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=0.005 * f_hz)
+    >>> model = build_model(rotor, "branched")
+    >>> params = model.make_params()
+    >>> params["Kc"].set(min=1e8, max=1e13)
+    >>> result = fit_rotor(model, measured, params=params)
+    >>> result.converged, result.flags
+    (True, ())
+    >>> low, high = result.params["Kc"].ci95
+    >>> bool(low < 8e10 < high), bool(result.params["Kc"].stderr > 0)
+    (True, True)
+    >>> print(result.fit_report().splitlines()[0])
+    [[Fit]] rotor 225IIP, model branched, solver scipy
     """
     _check_arguments(model, measured, shapes, solver, max_iterations)
     params = _resolve_params(model, params, varied, fixed_values, initial)
