@@ -1,14 +1,25 @@
 """rotor_id: model updating and system identification of electrical-machine rotors.
 
-Data flow: ``io`` (file formats, the atomic writer) -> ``geometry`` (a
-validated :class:`Rotor`) -> ``fe`` (elements, mesh, assembly) -> ``models``
-(the laminated-core models, differentiable in CasADi, and their extensions)
--> ``modal`` (free-free eigen-solve, exact sensitivities) -> ``fit`` (least
-squares per rotor and across rotors) -> ``discrepancy`` (what the model
-misses) -> ``report`` (text) -> ``cli`` (the ``rotor-id`` command). ``paper``
-holds the source paper's tables, the rotor reconstructions and the study.
+Data flow, each layer importing only the ones before it: ``geometry`` (a
+validated :class:`Rotor`, SI units) -> ``io`` (the exchange formats into
+rotors and measured modes and shapes; the atomic writer and the JSON
+conversion) -> ``fe`` (elements, mesh, assembly) -> ``models`` (the
+laminated-core FE models, differentiable in CasADi, their extensions and the
+physical ceiling) -> ``modal`` (free-free eigen-solve, exact sensitivities,
+MAC; impact-test FRFs to modes) -> ``fit`` (one engine behind the per-rotor
+fit, the joint calibration and their batches; parameters by name) ->
+``discrepancy`` (what the base model misses) -> ``report`` (text of result
+objects) and ``plots`` (figures) -> ``paper`` (the paper's tables, the rotor
+reconstructions, the study and ``reproduce``) -> ``cli`` (the ``rotor-id``
+command). Beside the chain: ``reference`` (an exact, mesh-free solver built
+from ``geometry`` alone, the FE models' independent check), ``synthetic``
+(test data from it), ``parallel`` (every loop over independent cases, on any
+``concurrent.futures`` executor), ``errors`` (one exception hierarchy) and
+``value_paths`` (one rotor value by its dotted path). Imported on use only,
+against the flow: ``FEModel.make_params`` (``fit.parameters``),
+``models.ceiling`` (``modal``), ``fit_report()`` (``report``) and the
+``modes`` table's exact method (``reference``).
 """
-
 from .errors import ImplausibleValueWarning, InputError, ModelError, RotorIdError, SolverError
 
 __version__ = "0.1.0"

@@ -57,7 +57,8 @@ class ModelOptions:
 
     Attributes
     ----------
-    element_length_m: target element size (``None``: shaft length / 80).
+    element_length_m: target element size, m (``None``: shaft length / 50, and at most core length / 12
+        along the core: :data:`~rotor_id.fe.mesh.DEFAULT_ELEMENTS_ALONG_SHAFT`, :data:`~rotor_id.fe.mesh.DEFAULT_MIN_CORE_ELEMENTS`).
     extra_nodes_m: additional node positions (e.g. accelerometer stations), m.
     shear_formula: Timoshenko shear coefficient, ``"hutchinson"`` (2001) or ``"cowper"`` (1966).
     shaft_shear: shear deformation in the shaft elements.

@@ -13,7 +13,7 @@ For every rotor and each of the three core models (``equivalent`` = Model 01,
   per-rotor optima), joint least squares and minimax, with leave-one-rotor-out
   predictions (Table 6), and evaluates the paper's own average values.
 
-The numbers are numerics only; :mod:`rotor_id.paper.outputs` writes them.
+The numbers are numerics only; :mod:`rotor_id.paper.reproduce` writes them.
 """
 
 from __future__ import annotations
