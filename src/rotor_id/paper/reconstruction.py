@@ -268,6 +268,51 @@ def _masses(desc: RotorDescription, r: GeometricRatios) -> tuple[float, float]:
     return m_shaft, desc.mass_kg - m_shaft
 
 
+def _shaft_segments(
+    a: Assumptions, where: str, *, m_shaft_kg: float, l_shaft_m: float, l_ch_m: float, phi_e_m: float, phi_co_m: float
+) -> tuple[tuple[ShaftSegment, ...], float, tuple[float, ...]]:
+    """The shaft of ``a.shaft_layout`` carrying ``m_shaft_kg`` (kg; lengths and diameters in m).
+
+    Returns the segments from the left end, the core's bore diameter (m) and the diameters
+    outside the core (m). :class:`~rotor_id.errors.ModelError` (prefixed by ``where``)
+    when the layout cannot carry that mass.
+    """
+    rho = a.steel_density_kg_m3
+    l_out = l_shaft_m - l_ch_m
+    l_left, l_right = a.drive_end_fraction * l_out, (1.0 - a.drive_end_fraction) * l_out
+    if a.shaft_layout == "uniform":
+        d_u = math.sqrt(m_shaft_kg / (rho * math.pi / 4.0 * l_shaft_m))
+        if d_u >= phi_co_m:
+            raise ModelError(f"{where}: the uniform diameter {d_u:.4g} m would reach the yoke diameter phi_CO = {phi_co_m:.4g} m")
+        return (ShaftSegment(l_shaft_m, d_u),), d_u, (d_u,)
+    rest = m_shaft_kg - rho * annulus_area_m2(phi_e_m) * l_ch_m
+    if rest <= 0.0:
+        raise ModelError(
+            f"{where}: the core seat alone (phi_E = {phi_e_m:.4g} m over L_CH = {l_ch_m:.4g} m) weighs more than "
+            f"M_SHAFT = {m_shaft_kg:.4g} kg; no shaft outside the core can hold the printed M_T/M_SHAFT"
+        )
+    if a.shaft_layout == "two_step":
+        d_out = math.sqrt(rest / (rho * math.pi / 4.0 * l_out))
+        check, label = d_out, "the outer diameter d_out"
+        left = (ShaftSegment(l_left, d_out),)
+        right = (ShaftSegment(l_right, d_out),)
+        outer = (d_out,)
+    else:  # stepped
+        j, e = a.stepped_journal_fraction, a.stepped_end_diameter_ratio
+        d_j = math.sqrt(rest / (rho * math.pi / 4.0 * l_out * (j + (1.0 - j) * e**2)))
+        d_end = e * d_j
+        check, label = max(d_j, d_end), "the journal/end diameter"
+        left = (ShaftSegment((1.0 - j) * l_left, d_end), ShaftSegment(j * l_left, d_j))
+        right = (ShaftSegment(j * l_right, d_j), ShaftSegment((1.0 - j) * l_right, d_end))
+        outer = (d_j, d_end)
+    if check > phi_e_m:
+        raise ModelError(
+            f"{where}: {label} {check:.4g} m would exceed phi_E = {phi_e_m:.4g} m (shaft outside the core "
+            "thicker than under it): the assumptions do not fit this rotor's M_T/M_SHAFT"
+        )
+    return left + (ShaftSegment(l_ch_m, phi_e_m),) + right, phi_e_m, outer
+
+
 def reconstruct_details(name: str, assumptions: Assumptions | None = None) -> Reconstruction:
     """Reconstruct rotor ``name`` (a paper name, e.g. ``"355IIP(A)"``) and return it with the intermediate numbers.
 
@@ -289,44 +334,10 @@ def reconstruct_details(name: str, assumptions: Assumptions | None = None) -> Re
     phi_ac, l_ac = a.ring_outer_over_phi_ch * phi_ch, a.ring_length_over_phi_ch * phi_ch
     ring_bore = a.ring_inner_over_phi_co * phi_co
 
-    rho = a.steel_density_kg_m3
-    l_out = l_shaft - l_ch
-    l_left, l_right = a.drive_end_fraction * l_out, (1.0 - a.drive_end_fraction) * l_out
     where = f"{name}: shaft_layout={a.shaft_layout!r}"
-    if a.shaft_layout == "uniform":
-        d_u = math.sqrt(m_shaft / (rho * math.pi / 4.0 * l_shaft))
-        if d_u >= phi_co:
-            raise ModelError(f"{where}: the uniform diameter {d_u:.4g} m would reach the yoke diameter phi_CO = {phi_co:.4g} m")
-        segments = (ShaftSegment(l_shaft, d_u),)
-        bore, outer = d_u, (d_u,)
-    else:
-        rest = m_shaft - rho * annulus_area_m2(phi_e) * l_ch
-        if rest <= 0.0:
-            raise ModelError(
-                f"{where}: the core seat alone (phi_E = {phi_e:.4g} m over L_CH = {l_ch:.4g} m) weighs more than "
-                f"M_SHAFT = {m_shaft:.4g} kg; no shaft outside the core can hold the printed M_T/M_SHAFT"
-            )
-        if a.shaft_layout == "two_step":
-            d_out = math.sqrt(rest / (rho * math.pi / 4.0 * l_out))
-            check, label = d_out, "the outer diameter d_out"
-            left = (ShaftSegment(l_left, d_out),)
-            right = (ShaftSegment(l_right, d_out),)
-            outer = (d_out,)
-        else:  # stepped
-            j, e = a.stepped_journal_fraction, a.stepped_end_diameter_ratio
-            d_j = math.sqrt(rest / (rho * math.pi / 4.0 * l_out * (j + (1.0 - j) * e**2)))
-            d_end = e * d_j
-            check, label = max(d_j, d_end), "the journal/end diameter"
-            left = (ShaftSegment((1.0 - j) * l_left, d_end), ShaftSegment(j * l_left, d_j))
-            right = (ShaftSegment(j * l_right, d_j), ShaftSegment((1.0 - j) * l_right, d_end))
-            outer = (d_j, d_end)
-        if check > phi_e:
-            raise ModelError(
-                f"{where}: {label} {check:.4g} m would exceed phi_E = {phi_e:.4g} m (shaft outside the core "
-                "thicker than under it): the assumptions do not fit this rotor's M_T/M_SHAFT"
-            )
-        segments = left + (ShaftSegment(l_ch, phi_e),) + right
-        bore = phi_e
+    segments, bore, outer = _shaft_segments(a, where, m_shaft_kg=m_shaft, l_shaft_m=l_shaft, l_ch_m=l_ch,
+                                            phi_e_m=phi_e, phi_co_m=phi_co)
+    l_left = a.drive_end_fraction * (l_shaft - l_ch)
 
     rings = tuple(
         Ring(side=side, length_m=l_ac, outer_diameter_m=phi_ac, mass_kg=m_ac,
