@@ -72,19 +72,19 @@ def _read_hashed(path: Path) -> tuple[bytes, str]:
     return data, hashlib.sha256(data).hexdigest()
 
 
-def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str]) -> dict[str, bytes]:
-    """All output files as ``{relative path: bytes}``."""
-    t4, t5, t6 = table4(), table5(), table6()
-    rotors, models = nominal.rotors, list(PAPER_MODELS)
-    studies = {NOMINAL_VARIANT: nominal, **variants}
-    files: dict[str, bytes] = {}
-
+def _bands(studies: dict[str, StudyResult], rotors: Sequence[str], models: Sequence[str]) -> tuple[dict, dict]:
+    """Per model and rotor, (low, high) over the studies of the minimum mean |error| (%) and of its value."""
     band_mae = {m: {r: _band([s.fit(r, m).min_mae_pct for s in studies.values()]) for r in rotors} for m in models}
     band_val = {m: {r: _band([s.fit(r, m).value_at_min_mae for s in studies.values()]) for r in rotors} for m in models}
+    return band_mae, band_val
 
+
+def _paper_tables_csv(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, band_val) -> dict[str, bytes]:
+    """``table4_min_error.csv``, ``table5_parameters.csv``, ``table6_fixed_parameter.csv``: ours beside the paper's."""
+    t4, t5, t6 = table4(), table5(), table6()
     rows4, rows5, rows6 = [], [], []
-    for r in rotors:
-        for m in models:
+    for r in nominal.rotors:
+        for m in PAPER_MODELS:
             f = nominal.fit(r, m)
             rows4.append([r, m, PAPER_MODELS[m], getattr(t4[r], _PAPER_COLUMN[m]), f.min_mae_pct, f.lsq_mae_pct, *band_mae[m][r], f.n_modes])
             rows5.append([
@@ -99,17 +99,24 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
                 j["lsq"].leave_one_out[r][1] if j["lsq"].leave_one_out else None,
                 *band6["paper_rule"], *band6["lsq"],
             ])
-    files["table4_min_error.csv"] = _csv_bytes(
-        ["rotor", "model", "paper_model", "paper_pct", "ours_min_pct", "ours_lsq_fit_pct", "band_low_pct", "band_high_pct", "n_modes"], rows4)
-    files["table5_parameters.csv"] = _csv_bytes(
-        ["rotor", "model", "parameter", "unit", "paper_value", "ours_at_min_error", "ours_lsq", "lsq_ci95_low", "lsq_ci95_high",
-         "lsq_at_bound", "band_low", "band_high"], rows5)
-    files["table6_fixed_parameter.csv"] = _csv_bytes(
-        ["rotor", "model", "paper_pct", "paper_average_on_ours_pct", "ours_paper_rule_pct", "ours_joint_lsq_pct",
-         "ours_minimax_pct", "ours_lsq_leave_one_out_pct", "paper_rule_band_low_pct", "paper_rule_band_high_pct",
-         "lsq_band_low_pct", "lsq_band_high_pct"], rows6)
+    return {
+        "table4_min_error.csv": _csv_bytes(
+            ["rotor", "model", "paper_model", "paper_pct", "ours_min_pct", "ours_lsq_fit_pct", "band_low_pct", "band_high_pct", "n_modes"], rows4),
+        "table5_parameters.csv": _csv_bytes(
+            ["rotor", "model", "parameter", "unit", "paper_value", "ours_at_min_error", "ours_lsq", "lsq_ci95_low", "lsq_ci95_high",
+             "lsq_at_bound", "band_low", "band_high"], rows5),
+        "table6_fixed_parameter.csv": _csv_bytes(
+            ["rotor", "model", "paper_pct", "paper_average_on_ours_pct", "ours_paper_rule_pct", "ours_joint_lsq_pct",
+             "ours_minimax_pct", "ours_lsq_leave_one_out_pct", "paper_rule_band_low_pct", "paper_rule_band_high_pct",
+             "lsq_band_low_pct", "lsq_band_high_pct"], rows6),
+    }
+
+
+def _study_csv(nominal: StudyResult, studies: dict[str, StudyResult]) -> dict[str, bytes]:
+    """``shared_values.csv``, ``error_curves.csv`` and ``reconstruction_band.csv``."""
+    t5 = table5()
     shared = []
-    for m in models:
+    for m in PAPER_MODELS:
         for o in OBJECTIVES:
             jr = nominal.joint[(m, o)]
             b = _band([s.joint[(m, o)].value for s in studies.values()])
@@ -118,22 +125,28 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
         avg = getattr(t5["Average"], _PAPER_VALUE[m])
         shared.append([m, "paper_table5_average", nominal.joint[(m, "lsq")].parameter, nominal.joint[(m, "lsq")].unit, avg,
                        None, None, None, float(np.mean(list(nominal.paper_values[m].values()))), None, None])
-    files["shared_values.csv"] = _csv_bytes(
-        ["model", "objective", "parameter", "unit", "value", "ci95_low", "ci95_high", "worst_abs_error_pct",
-         "mean_of_rotor_errors_pct", "band_low", "band_high"], shared)
     curve_rows = []
     for c in nominal.curves:
         for i, v in enumerate(c.values):
             for k in range(c.abs_errors_pct.shape[1]):
                 curve_rows.append([c.rotor, c.model, c.parameter, float(v), k + 1, float(c.abs_errors_pct[i, k]), float(c.mean_abs_error_pct[i])])
-    files["error_curves.csv"] = _csv_bytes(["rotor", "model", "parameter", "value", "mode", "abs_error_pct", "mean_abs_error_pct"], curve_rows)
-    band_rows = []
-    for vname, s in studies.items():
-        for f in s.fits:
-            band_rows.append([vname, f.rotor, f.model, f.min_mae_pct, f.value_at_min_mae, f.lsq_mae_pct, f.value])
-    files["reconstruction_band.csv"] = _csv_bytes(
-        ["variant", "rotor", "model", "min_mae_pct", "value_at_min", "lsq_mae_pct", "lsq_value"], band_rows)
+    band_rows = [[vname, f.rotor, f.model, f.min_mae_pct, f.value_at_min_mae, f.lsq_mae_pct, f.value]
+                 for vname, s in studies.items() for f in s.fits]
+    return {
+        "shared_values.csv": _csv_bytes(
+            ["model", "objective", "parameter", "unit", "value", "ci95_low", "ci95_high", "worst_abs_error_pct",
+             "mean_of_rotor_errors_pct", "band_low", "band_high"], shared),
+        "error_curves.csv": _csv_bytes(["rotor", "model", "parameter", "value", "mode", "abs_error_pct", "mean_abs_error_pct"], curve_rows),
+        "reconstruction_band.csv": _csv_bytes(
+            ["variant", "rotor", "model", "min_mae_pct", "value_at_min", "lsq_mae_pct", "lsq_value"], band_rows),
+    }
 
+
+def _figures(nominal: StudyResult, band_mae) -> dict[str, bytes]:
+    """The error curves of Figs. 7 to 9 and the Table 4 comparison, PNG bytes by relative path."""
+    t4 = table4()
+    rotors, models = nominal.rotors, list(PAPER_MODELS)
+    files = {}
     for m, fig in zip(models, ("fig7", "fig8", "fig9")):
         curves = [c for c in nominal.curves if c.model == m]
         optima = {r: nominal.fit(r, m).value for r in rotors}
@@ -142,7 +155,11 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
     files["figures/table4_comparison.png"] = min_error_comparison_png(
         rotors, models, {m: {r: getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors} for m in models},
         {m: {r: nominal.fit(r, m).min_mae_pct for r in rotors} for m in models}, band_mae)
+    return files
 
+
+def _results_json(studies: dict[str, StudyResult], inputs: dict[str, str]) -> bytes:
+    """``results.json``: every fit and joint calibration of every study, with the inputs' hashes."""
     record = {
         "rotor_id_version": __version__,
         "inputs": inputs,
@@ -157,7 +174,19 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
         ],
         "joint": [dict(variant=v, **jr.to_dict()) for v, s in sorted(studies.items()) for (_, _), jr in sorted(s.joint.items())],
     }
-    files["results.json"] = (dumps_json(record, indent=1) + "\n").encode()
+    return (dumps_json(record, indent=1) + "\n").encode()
+
+
+def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str]) -> dict[str, bytes]:
+    """All output files as ``{relative path: bytes}`` (``inputs``: relative path -> SHA-256 of each input)."""
+    studies = {NOMINAL_VARIANT: nominal, **variants}
+    band_mae, band_val = _bands(studies, nominal.rotors, list(PAPER_MODELS))
+    files: dict[str, bytes] = {
+        **_paper_tables_csv(nominal, studies, band_mae, band_val),
+        **_study_csv(nominal, studies),
+        **_figures(nominal, band_mae),
+    }
+    files["results.json"] = _results_json(studies, inputs)
     files["summary.md"] = _summary(nominal, studies, band_mae, inputs).encode()
     return files
 
@@ -166,42 +195,52 @@ def _fmt_value(v: float, unit: str) -> str:
     return f"{v:.3g}" if unit == "1" else f"{v:.3g} {unit}"
 
 
-def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, inputs) -> str:
-    t4, t5, t6 = table4(), table5(), table6()
-    rotors, models = nominal.rotors, list(PAPER_MODELS)
-    L = ["# The paper's study, reproduced by optimisation", ""]
-    L.append(
-        "Generated by `rotor-id reproduce` (rotor_id " + __version__ + "). Measured frequencies: the paper's Table 3. "
-        "Geometries: **reconstructions** from Tables 1 and 2 (`measurements/README.md`); the paper publishes no drawings, "
-        "so every number below carries the reconstruction's uncertainty. Bands are min-max over the shaft-layout "
-        f"reconstructions {', '.join(sorted(studies))} (nominal: {NOMINAL_VARIANT})."
-    )
-    L += ["", "## Table 4: minimum mean |error| (%)", ""]
+def _summary_head(studies: dict[str, StudyResult]) -> list[str]:
+    return ["# The paper's study, reproduced by optimisation", "",
+            "Generated by `rotor-id reproduce` (rotor_id " + __version__ + "). Measured frequencies: the paper's Table 3. "
+            "Geometries: **reconstructions** from Tables 1 and 2 (`measurements/README.md`); the paper publishes no drawings, "
+            "so every number below carries the reconstruction's uncertainty. Bands are min-max over the shaft-layout "
+            f"reconstructions {', '.join(sorted(studies))} (nominal: {NOMINAL_VARIANT})."]
+
+
+def _summary_table4(nominal: StudyResult, band_mae) -> list[str]:
+    t4, models = table4(), list(PAPER_MODELS)
+    L = ["", "## Table 4: minimum mean |error| (%)", ""]
     L.append("| rotor | " + " | ".join(f"{PAPER_MODELS[m]} paper | ours [band]" for m in models) + " |")
     L.append("|---|" + "---|---|" * len(models))
-    for r in rotors:
+    for r in nominal.rotors:
         cells = []
         for m in models:
             f = nominal.fit(r, m)
             lo, hi = band_mae[m][r]
             cells += [f"{getattr(t4[r], _PAPER_COLUMN[m]):.1f}", f"{f.min_mae_pct:.1f} [{lo:.1f}, {hi:.1f}]"]
         L.append(f"| {r} | " + " | ".join(cells) + " |")
-    L += ["", "## Table 5: parameter at the minimum (ours: at the minimum of the paper's criterion; least-squares fit with 95 % interval)", ""]
+    return L
+
+
+def _summary_table5(nominal: StudyResult) -> list[str]:
+    t5 = table5()
+    L = ["", "## Table 5: parameter at the minimum (ours: at the minimum of the paper's criterion; least-squares fit with 95 % interval)", ""]
     L.append("| rotor | model | paper | ours at min | ours lsq [95 % CI] |")
     L.append("|---|---|---|---|---|")
-    for r in rotors:
-        for m in models:
+    for r in nominal.rotors:
+        for m in PAPER_MODELS:
             f = nominal.fit(r, m)
             pv = getattr(t5[r], _PAPER_VALUE[m])
             flag = f" (on {f.at_bound} bound)" if f.at_bound else ""
             L.append(f"| {r} | {m} | {_fmt_value(pv, f.unit)} | {_fmt_value(f.value_at_min_mae, f.unit)} | "
                      f"{_fmt_value(f.value, f.unit)} [{f.ci95[0]:.3g}, {f.ci95[1]:.3g}]{flag} |")
-    L += ["", "## Table 6: mean |error| (%) with one value for all rotors", ""]
+    return L
+
+
+def _summary_table6(nominal: StudyResult) -> list[str]:
+    t6 = table6()
+    L = ["", "## Table 6: mean |error| (%) with one value for all rotors", ""]
     L.append("Columns: the paper's Table 6; the paper's Table 5 average evaluated on our rotors; our per-rotor optima "
              "averaged (the paper's rule); our joint least squares; our minimax; joint least squares calibrated on the "
              "other eight rotors (leave one out).")
     L.append("")
-    for m in models:
+    for m in PAPER_MODELS:
         vals = {o: nominal.joint[(m, o)] for o in OBJECTIVES}
         unit = vals["lsq"].unit
         L.append(f"**{PAPER_MODELS[m]} ({m})**: shared {vals['lsq'].parameter} = paper rule {_fmt_value(vals['paper_rule'].value, unit)}, "
@@ -210,13 +249,19 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
         L.append("")
         L.append("| rotor | paper | paper avg on ours | paper rule | lsq | minimax | lsq leave-one-out |")
         L.append("|---|---|---|---|---|---|---|")
-        for r in rotors:
+        for r in nominal.rotors:
             loo = vals["lsq"].leave_one_out[r][1] if vals["lsq"].leave_one_out else float("nan")
             L.append(f"| {r} | {getattr(t6[r], _PAPER_COLUMN[m]):.1f} | {nominal.paper_values[m][r]:.1f} | "
                      f"{vals['paper_rule'].mean_abs_error_pct[r]:.1f} | {vals['lsq'].mean_abs_error_pct[r]:.1f} | "
                      f"{vals['minimax'].mean_abs_error_pct[r]:.1f} | {loo:.1f} |")
         L.append("")
-    L += ["## Where our numbers differ from the paper's, and why", ""]
+    return L
+
+
+def _summary_differences(nominal: StudyResult, band_mae) -> list[str]:
+    t4 = table4()
+    rotors, models = nominal.rotors, list(PAPER_MODELS)
+    L = ["## Where our numbers differ from the paper's, and why", ""]
     ours = [nominal.fit(r, m).min_mae_pct for r in rotors for m in models]
     paper = [getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors for m in models]
     lows = [band_mae[m][r][0] for r in rotors for m in models]
@@ -244,6 +289,13 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
     on_bound = [f"{f.rotor}/{f.model}" for f in nominal.fits if f.at_bound]
     if on_bound:
         L.append(f"- Least-squares optimum on a bound (the data do not bound the parameter): {', '.join(on_bound)}.")
+    return L
+
+
+def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, inputs) -> str:
+    """``summary.md``: the paper's Tables 4 to 6 beside ours, where and why they differ, the files and inputs."""
+    L = (_summary_head(studies) + _summary_table4(nominal, band_mae) + _summary_table5(nominal)
+         + _summary_table6(nominal) + _summary_differences(nominal, band_mae))
     L += ["", "## Files", "",
           "`table4_min_error.csv`, `table5_parameters.csv`, `table6_fixed_parameter.csv`, `shared_values.csv`, "
           "`error_curves.csv`, `reconstruction_band.csv`, `results.json`, `figures/fig7..9_error_curves_*.png`, "
