@@ -24,6 +24,9 @@ def test_there_are_notebooks():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
+    # a notebook that needs an optional extra names it in its metadata: {"rotor_id": {"requires": {"ross": "ross"}}}
+    for module, extra in nb.metadata.get("rotor_id", {}).get("requires", {}).items():
+        pytest.importorskip(module, reason=f"{path.name} needs the optional extra: pip install 'rotor_id[{extra}]'")
     first_code = next(c for c in nb.cells if c.cell_type == "code")
     assert "ROTOR_ID_NOTEBOOK_QUICK" in first_code.source  # every notebook has a quick mode for CI
     monkeypatch.setenv("ROTOR_ID_NOTEBOOK_QUICK", "1")  # the kernel inherits this process's environment

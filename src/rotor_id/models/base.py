@@ -194,6 +194,7 @@ class ModelAssembly:
             mass_sx=m_sx,
             expected_mass_kg=float(expected_mass_kg),
             node_positions_sx=ca.vertcat(*[ca.SX(v) for v in positions]) if moving else None,
+            elements=tuple(self.elements),
         )
 
 
@@ -220,6 +221,9 @@ class FEModel:
     node_positions_sx: the nodes' positions as CasADi expressions of ``p_sx`` when they
         move with a parameter (``core_position``, ``core_length``), else ``None``;
         ``node_x_m`` and ``mesh`` are then the nominal positions (see :meth:`node_positions_m`).
+    elements: every element the matrices were assembled from (beams, discs, springs,
+        layers), their properties floats or CasADi expressions of ``p_sx``; read by
+        exporters (:mod:`rotor_id.export.ross`), never by the solvers.
     """
 
     name: str
@@ -236,6 +240,7 @@ class FEModel:
     expected_mass_kg: float
     core_beams: tuple[TimoshenkoBeam, ...] = ()
     node_positions_sx: ca.SX | None = None
+    elements: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         p = self.p_sx
