@@ -10,8 +10,10 @@ MAC; impact-test FRFs to modes) -> ``fit`` (one engine behind the per-rotor
 fit, the joint calibration and their batches; parameters by name) ->
 ``discrepancy`` (what the base model misses) -> ``report`` (text of result
 objects) and ``plots`` (figures) -> ``paper`` (the paper's tables, the rotor
-reconstructions, the study and ``reproduce``) -> ``cli`` (the ``rotor-id``
-command). Beside the chain: ``reference`` (an exact, mesh-free solver built
+reconstructions, the study and ``reproduce``) -> ``fleet`` (calibration
+across a product line, predictions for untested rotors) -> ``export`` (a
+model as plain sections and masses, and as a ROSS rotor) -> ``cli`` (the
+``rotor-id`` command). Beside the chain: ``reference`` (an exact, mesh-free solver built
 from ``geometry`` alone, the FE models' independent check), ``synthetic``
 (test data from it), ``parallel`` (every loop over independent cases, on any
 ``concurrent.futures`` executor), ``errors`` (one exception hierarchy) and
