@@ -246,17 +246,30 @@ def _state(modes: ReferenceModes, piece: Piece, x_m: float) -> np.ndarray:
     lp = piece.member_length_m
     j = min(max(int((x_m - piece.x_start_m) // lp), 0), piece.n_members - 1)
     xi = (x_m - piece.x_start_m - j * lp) / lp
+    return member_states(modes, piece, j, np.array([xi]))[0]
+
+
+def member_states(modes: ReferenceModes, piece: Piece, member: int, xi: np.ndarray) -> np.ndarray:
+    """Physical states of every mode along member ``member`` of ``piece``, shape (n_xi, n_state, n_modes).
+
+    ``xi`` (shape (n_xi,)) are positions over the member's length (0 at its left
+    node, 1 at its right). Exact: the member's end deflections and rotations
+    (the nodal shape) fix its end forces, and its transfer matrix carries them
+    to ``xi``. States as in :func:`_state`.
+    """
+    lp = piece.member_length_m
     s = scaling(piece.span, lp)
     n = s.size // 2
-    dofs = piece.dofs[j]
-    out = np.empty((2 * n, modes.n_modes))
+    dofs = piece.dofs[member]
+    xi = np.asarray(xi, dtype=float)
+    out = np.empty((xi.size, 2 * n, modes.n_modes))
     for m, f_hz in enumerate(modes.frequencies_hz):
         omega = 2.0 * math.pi * f_hz
         u = modes.nodal_shapes[dofs, m]
         z0, zl = u[:n] / s[:n], u[n:] / s[:n]
         e = member_transfer(piece.span, lp, omega)
         zf = np.linalg.solve(e[:n, n:], zl - e[:n, :n] @ z0)
-        out[:, m] = s * (member_transfer(piece.span, lp, omega, xi) @ np.concatenate([z0, zf]))
+        out[:, :, m] = s[None, :] * (member_transfer(piece.span, lp, omega, xi) @ np.concatenate([z0, zf]))
     return out
 
 
