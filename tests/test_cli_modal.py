@@ -171,18 +171,17 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_bundled_rotor_seeded_by_its_branched_model(tmp_path):
-    """225IIP: truth = a branched model meshed 4x finer at Kc = 2e10 N/m (the seeding model uses its default
-    5.1e10 at the default mesh); its modes 3 and 4 lie 2 % apart. Noise 0.5 %, damping 1 %."""
-    from rotor_id.modal import solve_modes
-    from rotor_id.models import build_model
-    from rotor_id.synthetic import truth_options
+    """225IIP: truth = the exact reference solver (no FE code) of the branched rotor at Kc = 2e10 N/m, read on
+    the surface (the core within its span); the seeding FE model uses its default 5.1e10 at the default mesh.
+    Its modes 3 and 4 lie 2 % apart. Noise 0.5 %, damping 1 %."""
+    from rotor_id.reference import from_rotor, solve_reference
     from rotor_id.synthetic_frf import rotor_impact_test
 
     rotor_path = ROOT / "measurements" / "rotors" / "225IIP.toml"
     rotor = load_rotor(rotor_path)
     x = np.linspace(0.0, rotor.shaft_length_m, 13)
-    freq, H, true_hz = rotor_impact_test(rotor, "branched", [2e10], positions_m=x, f_max_hz=4000.0, seed=2)
-    phi = solve_modes(build_model(rotor, "branched", truth_options(rotor)), [2e10], n_modes=true_hz.size).deflection_at(x)
+    freq, H, true_hz = rotor_impact_test(rotor, "branched", {"Kc": 2e10}, positions_m=x, f_max_hz=4000.0, seed=2)
+    phi = solve_reference(from_rotor(rotor, "branched", 2e10), n_modes=true_hz.size).deflection_at(x, "surface")
     nodes = list(range(1, 14))
     frf = tmp_path / "r225.uff"
     frf.write_bytes(uff_bytes(grid_datasets(freq, H, response_nodes=nodes, reference_nodes=[1], binary=True,
@@ -195,6 +194,10 @@ def test_bundled_rotor_seeded_by_its_branched_model(tmp_path):
     assert true_hz.size == 4 and abs(true_hz[3] / true_hz[2] - 1) < 0.03  # two close modes
     np.testing.assert_allclose(measured.frequencies_hz, true_hz, rtol=1e-3)
     shapes = load_shapes(tmp_path / "s.csv", rotors=rotor, rotor="225IIP")["225IIP"]
+    mac = []
     for k in range(true_hz.size):
         a = shapes.for_mode(k + 1)[1]
-        assert (a @ phi[:, k]) ** 2 / ((a @ a) * (phi[:, k] @ phi[:, k])) >= 0.99
+        mac.append((a @ phi[:, k]) ** 2 / ((a @ a) * (phi[:, k] @ phi[:, k])))
+    print(f"\n225IIP exact truth: measured / true - 1 = {' '.join(f'{v:+.1e}' for v in measured.frequencies_hz / true_hz - 1)}, "
+          f"MAC = {' '.join(f'{v:.5f}' for v in mac)}")
+    assert min(mac) >= 0.99

@@ -159,3 +159,25 @@ def test_fe_mass_normalised_shapes_on_a_fine_mesh_agree(model, value):
     rel = np.max(np.abs(fe_phi - ref), axis=0) / np.max(np.abs(ref), axis=0)
     print(f"\n225IIP {model}: max |FE 8x - reference| / max |reference| per mode = {' '.join(f'{v:.1e}' for v in rel)}")
     assert np.all(rel < 1e-3)  # measured 4e-6 to 3e-5: the 8x mesh's own error (its frequencies are within 3e-5)
+
+
+def test_impact_test_receptances_are_the_mass_normalised_closed_form():
+    """End to end: ``rotor_impact_test`` on a uniform Euler-Bernoulli bar (noise 0) against the modal superposition
+    of the closed-form shapes mass-normalised as derived above, phi = 2 Phi / sqrt(rhoA L) with max |Phi| = 1."""
+    from rotor_id.synthetic_frf import free_free_beam_shapes, modal_superposition_accelerance, rotor_impact_test
+
+    length = 1.2
+    beam = _bar(0.04, shear=False, rotary=False)
+    x = np.linspace(0.0, length, 7)
+    eb_hz = EB_BETA_L**2 * math.sqrt(beam.bending_stiffness_n_m2 / beam.mass_per_length_kg_m) / length**2 / (2 * math.pi)
+    f_max = 0.5 * (eb_hz[2] + eb_hz[3])
+    freq, h, true_hz = rotor_impact_test(None, "shaft", positions_m=x, f_max_hz=f_max, df_hz=5.0, reference_index=2,
+                                         noise=0.0, truth=_single(beam, length))
+    shapes, _ = free_free_beam_shapes(x, length_m=length, n_modes=3)
+    phi = 2.0 * shapes / math.sqrt(beam.mass_per_length_kg_m * length)
+    expected = modal_superposition_accelerance(freq, natural_hz=eb_hz[:3], damping_ratios=[0.01] * 3,
+                                               response_shapes=phi, reference_shapes=phi[2:3])
+    np.testing.assert_allclose(true_hz, eb_hz[:3], rtol=1e-8)
+    err = np.max(np.abs(h - expected)) / np.max(np.abs(expected))
+    print(f"\nimpact test on the EB bar: max |H - closed form| / max |H| = {err:.1e}")
+    assert err < 1e-7

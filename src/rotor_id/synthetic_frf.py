@@ -99,6 +99,21 @@ def modal_superposition_accelerance(
     return H
 
 
+def _truth_values(model_name: str, values) -> dict[str, float] | None:
+    """``values`` as a name -> value mapping: None, a mapping, or the model's parameter vector (one entry)."""
+    from .errors import ModelError
+    from .reference import PARAMETER_NAMES
+
+    if values is None or isinstance(values, Mapping):
+        return None if values is None else dict(values)
+    vec = np.atleast_1d(np.asarray(values, dtype=float))
+    name = PARAMETER_NAMES.get(model_name)
+    if name is None or vec.size != 1:
+        raise ModelError(f"the {model_name!r} truth takes {'no parameter' if name is None else 'one parameter, ' + name}; "
+                         f"got values {list(vec)!r} (pass a mapping such as {{'Kc': 2e10}} to name them)")
+    return {name: float(vec[0])}
+
+
 def rotor_impact_test(
     rotor,
     model_name: str,
@@ -111,32 +126,37 @@ def rotor_impact_test(
     damping_ratio: float = 0.01,
     noise: float = 0.005,
     seed: int | None = None,
+    truth=None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Synthetic impact test of a rotor: ``(frequencies_hz, H, true_hz)``.
 
-    The truth is the core model ``model_name`` at parameter ``values`` on a
-    mesh :data:`rotor_id.synthetic.TRUTH_REFINEMENT` times finer than a fit's
-    default (:func:`rotor_id.synthetic.truth_options`); its elastic modes below
-    ``f_max_hz`` (``true_hz``), mass-normalised and sampled at ``positions_m``,
-    each with ``damping_ratio``, give the accelerance H (n_f, n_positions, 1)
-    for the hammer at ``positions_m[reference_index]``, on 0, df, ... < f_max
-    Hz, with ``noise`` as in :func:`modal_superposition_accelerance`. The
-    rigid-body modes are left out (their constant mass line is absorbed by
-    the identification's lower residual).
+    The truth is the exact, mesh-free reference solver (:mod:`rotor_id.reference`,
+    no FE code): ``truth`` (a :class:`~rotor_id.reference.ReferenceRotor`, e.g.
+    with a hidden mechanism) if given, else the core model ``model_name`` at
+    ``values`` (None: the paper's default; a mapping by name, e.g. ``{"Kc": 2e10}``
+    or with ``"Kr"``; or the model's one-entry parameter vector) through
+    :func:`rotor_id.synthetic.reference_truth`. Its elastic modes below
+    ``f_max_hz`` (``true_hz``), mass-normalised by their modal masses
+    (:func:`rotor_id.reference.modal_masses`) and read on the surface at
+    ``positions_m`` (the core's deflection within the core span, formats.md
+    section 3), each with ``damping_ratio``, give the accelerance H
+    (n_f, n_positions, 1) for the hammer at ``positions_m[reference_index]``, on
+    0, df, ... < f_max Hz, with ``noise`` as in
+    :func:`modal_superposition_accelerance`. The rigid-body modes are left out
+    (their constant mass line is absorbed by the identification's lower residual).
     """
-    from .modal.eigen import solve_modes
-    from .models import build_model
-    from .synthetic import truth_options
+    from .reference import mass_normalised_deflection_at, solve_reference
+    from .synthetic import reference_truth
 
-    model = build_model(rotor, model_name, truth_options(rotor))
+    ref = truth if truth is not None else reference_truth(rotor, model_name, _truth_values(model_name, values))
     n = 4
     while True:
-        modes = solve_modes(model, values, n_modes=n)
+        modes = solve_reference(ref, n)
         if modes.frequencies_hz[-1] > f_max_hz or n >= 24:
             break
         n *= 2
     keep = modes.frequencies_hz < f_max_hz
-    phi = modes.deflection_at(np.asarray(positions_m, dtype=float))[:, keep]
+    phi = mass_normalised_deflection_at(modes, np.asarray(positions_m, dtype=float), "surface")[:, keep]
     freq = np.arange(0.0, f_max_hz, df_hz)
     H = modal_superposition_accelerance(freq, natural_hz=modes.frequencies_hz[keep],
                                         damping_ratios=np.full(int(keep.sum()), damping_ratio), response_shapes=phi,
