@@ -7,11 +7,12 @@ import scipy.stats
 
 from rotor_id.io import load_modes
 from rotor_id.io.modes_csv import MeasuredModes
-from rotor_id.modal import solve_modes
-from rotor_id.models import build_model
 from rotor_id.paper import discrepancy_study as ds
 from rotor_id.paper.reconstruction import reconstruct_all
 from rotor_id.paper.tables import modes_table3_path
+from rotor_id.reference import solve_reference
+from rotor_id.reference.mechanisms import with_shaft_modulus
+from rotor_id.synthetic import reference_truth
 
 TWO = ("225IIP", "250IVP")
 
@@ -72,23 +73,27 @@ def test_joint_extended_at_neutral_equals_one_parameter_joint_lsq(two_rotors, ta
 
 
 def test_joint_extended_recovers_shared_values_on_synthetic_data(two_rotors):
-    """Noise-free data made by the extended model with shared values: each held-out rotor is predicted exactly."""
+    """Noise-free data from the exact reference (no FE code, not the extension's modifier): the branched rotor at
+    Kc = 3e10 N/m with the shaft's E and G times 1.12 (shared). Each held-out rotor is predicted to the fitted FE
+    model's mesh bias against the exact truth, and the shared values are recovered to it.
+
+    Tolerances found by running the case (measured: held-out mean |error| 0.036 % and 0.040 %, factor 1.1176 and
+    1.1192, Kc 2.98e10 and 2.94e10): the default mesh's bias (0.1 to 0.3 % in frequency, Kc more sensitive) bounds them.
+    """
     truth = {"Kc": 3e10, "shaft_modulus_factor": 1.12}
     measured = {}
     for r in two_rotors:
-        model = build_model(r, "branched", extensions=("shaft_modulus",))
-        p = model.default_values()
-        for k, v in truth.items():
-            p[model.parameter_names.index(k)] = v
-        f = solve_modes(model, p, 4).frequencies_hz
+        ref = with_shaft_modulus(reference_truth(r, "branched", {"Kc": truth["Kc"]}), truth["shaft_modulus_factor"])
+        f = solve_reference(ref, 4).frequencies_hz
         measured[r.name] = MeasuredModes(rotor=r.name, labels=(1, 2, 3, 4), frequencies_hz=f)
     res = ds.joint_extended_leave_one_out("branched", "shaft_modulus", two_rotors, measured)
+    print(f"\nexact truth: held-out error % {res.per_rotor}; values {res.values}")
     assert res.parameters == ("Kc", "shaft_modulus_factor")
     assert len(res.per_rotor) == 2
     for name in TWO:
-        assert res.per_rotor[name] < 1e-3
-        assert res.values[name]["shaft_modulus_factor"] == pytest.approx(1.12, rel=1e-3)
-        assert res.values[name]["Kc"] == pytest.approx(3e10, rel=1e-2)
+        assert res.per_rotor[name] < 0.1
+        assert res.values[name]["shaft_modulus_factor"] == pytest.approx(1.12, rel=5e-3)
+        assert res.values[name]["Kc"] == pytest.approx(3e10, rel=5e-2)
 
 
 def test_diagnose_paper_rotors_rows_and_summary(table3):
