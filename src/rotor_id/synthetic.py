@@ -9,7 +9,7 @@ against any other program. Hidden effects are written in the reference's own
 terms (:mod:`rotor_id.reference.mechanisms`, or a changed geometry through
 :func:`reference_truth`) and passed as ``truth``. The older FE truth (a mesh
 :data:`TRUTH_REFINEMENT` times finer, ``method="fe"`` or ``truth_model``) is
-kept for the tests that need an FE model. The "measured" values carry Gaussian
+kept as an option only: no identification test or notebook uses it any more. The "measured" values carry Gaussian
 noise of a stated level. Callers choose the truth's parameter values; the
 generator never returns them with the data, so a test must hand the fit only
 the measured data.

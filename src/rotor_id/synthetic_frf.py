@@ -14,7 +14,9 @@ Noise (optional) is complex Gaussian, per FRF, of standard deviation
 between the real and imaginary parts.
 
 :func:`free_free_beam_shapes` gives the exact Euler-Bernoulli free-free
-beam modes (closed form) for a truth with no FE model at all.
+beam modes (closed form) for a truth with no FE model at all;
+:func:`rotor_impact_test` takes a rotor's modes from the exact reference
+solver (:mod:`rotor_id.reference`), mass-normalised by their modal masses.
 
 >>> import numpy as np
 >>> x = np.linspace(0.0, 1.0, 5)
