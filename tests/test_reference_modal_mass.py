@@ -181,3 +181,22 @@ def test_impact_test_receptances_are_the_mass_normalised_closed_form():
     err = np.max(np.abs(h - expected)) / np.max(np.abs(expected))
     print(f"\nimpact test on the EB bar: max |H - closed form| / max |H| = {err:.1e}")
     assert err < 1e-7
+
+
+def test_impact_test_values_by_name_or_vector_and_bad_values():
+    from rotor_id.errors import ModelError
+    from rotor_id.synthetic_frf import rotor_impact_test
+
+    rotor = load_rotor(ROTORS / "225IIP.toml")
+    x = np.linspace(0.0, rotor.shaft_length_m, 5)
+    kw = dict(positions_m=x, f_max_hz=2000.0, df_hz=20.0, noise=0.0)
+    _, h_vec, f_vec = rotor_impact_test(rotor, "branched", [2e10], **kw)
+    _, h_map, f_map = rotor_impact_test(rotor, "branched", {"Kc": 2e10}, **kw)
+    np.testing.assert_array_equal(h_vec, h_map)
+    np.testing.assert_allclose(f_map, solve_reference(from_rotor(rotor, "branched", 2e10), f_map.size).frequencies_hz, rtol=1e-12)
+    with pytest.raises(ModelError, match="one parameter, Kc"):
+        rotor_impact_test(rotor, "branched", [2e10, 1e6], **kw)
+    with pytest.raises(ModelError, match="no parameter"):
+        rotor_impact_test(rotor, "shaft", [1.0], **kw)
+    with pytest.raises(ModelError, match="valid: Kc, Kr"):
+        rotor_impact_test(rotor, "branched", {"kc": 2e10}, **kw)
