@@ -11,12 +11,18 @@ Usage::
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json] [--workers N | --scheduler ADDRESS]
+    rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv --model MODEL --hierarchical
+             --out CAL.json [--method {laplace,emcee}] [--covariate NAME] [--geometry {file,paper}]
+             [--no-mode-bias] [--json] [--workers N | --scheduler ADDRESS]
+    rotor-id predict ROTOR.toml --calibration CAL.json [--model MODEL] [--n-modes N] [--json]
     rotor-id reproduce [--out DIR] [--no-band] [--discrepancy] [--workers N | --scheduler ADDRESS]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--figures DIR] [--json]
     rotor-id modal FRF.uff [--rotor ROTOR.toml] [--model M] [--positions NODE=X ...]
              [--direction {y,z}] --out MODES.csv [--shapes-out SHAPES.csv]
              [--band F_LOW F_HIGH] [--figures DIR] [--json] [--quiet]
+    rotor-id export-ross ROTOR.toml --model MODEL [--param VALUE | --fit FIT.json]
+             --out ROTOR_ROSS.toml [--force] [--element-length M]
 
 ``modes`` prints the model's lowest elastic free-free natural frequencies
 (and, with ``--positions``, the mode shapes' deflections there, each mode
@@ -41,6 +47,14 @@ on a parameter bound, has competing minima or a doubtful mode pairing is still
 a result (exit code 0): its status is in the JSON and, in the human output,
 repeated on stderr as warnings.
 
+``calibrate --hierarchical`` (:func:`rotor_id.fleet.calibrate_fleet`) draws each
+rotor's parameter from a population, treats each file's ``[uncertainty]``
+entries as geometry nuisances, adds a model-error term, and writes CAL.json
+(``--out``) with ``population``, ``per_rotor``, ``leave_one_out`` and
+``leave_one_out_summary``; ``predict`` reads it and prints an untested rotor's
+predicted frequencies with 50 % and 95 % predictive bands (``--json`` keys
+``frequencies_hz``, ``band50_hz``, ``band95_hz``, ``model``, ``calibration``).
+
 ``diagnose`` tests the base model (default ``branched``) against one rotor's
 measured frequencies (:func:`~rotor_id.discrepancy.diagnose`): the chi-square
 noise test, and on a discrepancy the missing mechanism with its estimates, the
@@ -62,6 +76,11 @@ them; the stable poles left out are listed with their reasons. ``--figures
 DIR`` adds ``stabilisation_chart.png`` and ``frf_fit.png``. All outputs are
 rendered before any is written; nothing is written on an error. A progress
 bar (tqdm, on stderr) only on a terminal and never with ``--quiet``.
+
+``export-ross`` writes the rotor and core model, at ``--param``, the
+default or the value of a ``fit --json`` output (whose ``model``, ``rotor``
+and ``parameters`` must match), as a ROSS rotor in ROSS's own file format
+(:mod:`rotor_id.export.ross`; needs the extra ``rotor_id[ross]``, else exit 4).
 
 ``reproduce`` runs the paper's study on the bundled data
 (:mod:`rotor_id.paper.reproduce`) and writes ``summary.md``, CSV tables,
@@ -94,7 +113,7 @@ stderr when it is a terminal; ``--quiet`` (before or after the subcommand)
 turns it off.
 
 Layout: one module per subcommand (``modes``, ``fit``, ``calibrate``,
-``diagnose``, ``reproduce``, ``modal``), each with ``HELP``, ``add_arguments(parser)``
+``diagnose``, ``reproduce``, ``modal``, ``predict``), each with ``HELP``, ``add_arguments(parser)``
 and ``run(args) -> exit code``, parsing and formatting only; what they share
 is in :mod:`._common`. A new subcommand is one module and one line in
 :data:`SUBCOMMANDS`. Heavy libraries are imported inside ``run``, so
@@ -141,6 +160,8 @@ SUBCOMMANDS: dict[str, str] = {
     "diagnose": "diagnose",
     "reproduce": "reproduce",
     "modal": "modal",
+    "export-ross": "export_ross",
+    "predict": "predict",
 }
 
 

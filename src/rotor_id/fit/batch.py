@@ -28,19 +28,21 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 from concurrent.futures import Executor
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import RotorIdError
+from ..errors import InputError, RotorIdError
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
-from ..models import build_model
+from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases
 from .evaluation import ModalEvaluator, to_fit_variable
 from .joint import OBJECTIVES, JointResult, calibrate
+from .parameters import unknown_names_error
 from .result import FitResult
 from .single import fit_rotor
 
@@ -81,6 +83,22 @@ def _check_cases(cases: Sequence[tuple[Rotor, MeasuredModes]]) -> list[tuple[Rot
     return out
 
 
+#: fit_rotor keywords fit_many cannot pass (it builds each case's model and data itself).
+_NOT_PASSABLE = ("model", "measured", "shapes")
+
+
+def _check_fit_kwargs(model_name: str, fit_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Checked model name and fit_rotor keywords (InputError listing the valid names)."""
+    if model_name not in MODEL_NAMES:
+        raise unknown_names_error("model", [model_name], MODEL_NAMES, argument="model_name")
+    kwargs = dict(fit_kwargs or {})
+    valid = [n for n in inspect.signature(fit_rotor).parameters if n not in _NOT_PASSABLE]
+    unknown = [k for k in kwargs if k not in valid]
+    if unknown:
+        raise unknown_names_error("fit_rotor keyword", unknown, valid, argument="fit_kwargs")
+    return kwargs
+
+
 def fit_many(
     cases: Sequence[tuple[Rotor, MeasuredModes]],
     model_name: str,
@@ -114,7 +132,7 @@ def fit_many(
     InputError: ``workers`` not a positive integer, ``executor`` not an executor, or both given.
     """
     checked = _check_cases(cases)
-    kwargs = dict(fit_kwargs or {})
+    kwargs = _check_fit_kwargs(model_name, fit_kwargs)
     jobs = [(rotor, measured, model_name, options, kwargs) for rotor, measured in checked]
     outcomes = run_cases(_fit_case, jobs, executor=executor, workers=workers, progress=progress, desc="fit")
     if outcomes.failures:

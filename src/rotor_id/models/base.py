@@ -193,6 +193,7 @@ class ModelAssembly:
             mass_sx=m_sx,
             expected_mass_kg=float(expected_mass_kg),
             node_positions_sx=ca.vertcat(*[ca.SX(v) for v in positions]) if moving else None,
+            elements=tuple(self.elements),
         )
 
 
@@ -219,6 +220,9 @@ class FEModel:
     node_positions_sx: the nodes' positions as CasADi expressions of ``p_sx`` when they
         move with a parameter (``core_position``, ``core_length``), else ``None``;
         ``node_x_m`` and ``mesh`` are then the nominal positions (see :meth:`node_positions_m`).
+    elements: every element the matrices were assembled from (beams, discs, springs,
+        layers), their properties floats or CasADi expressions of ``p_sx``; read by
+        exporters (:mod:`rotor_id.export.ross`), never by the solvers.
     """
 
     name: str
@@ -235,6 +239,7 @@ class FEModel:
     expected_mass_kg: float
     core_beams: tuple[TimoshenkoBeam, ...] = ()
     node_positions_sx: ca.SX | None = None
+    elements: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         p = self.p_sx
@@ -250,6 +255,7 @@ class FEModel:
             object.__setattr__(self, "_positions_fn", ca.Function("x", [p], [self.node_positions_sx]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
+        object.__setattr__(self, "_csc_structures", {})
 
     # --------------------------------------------------------------- sizes
     @property
@@ -265,6 +271,12 @@ class FEModel:
         return tuple(p.name for p in self.parameters)
 
     # ---------------------------------------------------------- parameters
+    def make_params(self):
+        """A fresh :class:`rotor_id.fit.Parameters` set of this model (defaults, model bounds, all varied)."""
+        from ..fit.parameters import parameters_for
+
+        return parameters_for(self)
+
     def default_values(self) -> np.ndarray:
         """The parameters' default values, shape (n_parameters,)."""
         return np.array([p.default for p in self.parameters], dtype=float)
@@ -298,7 +310,16 @@ class FEModel:
         return out
 
     def _sparse(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
-        return sp.csc_matrix((nz, (pattern[0], pattern[1])), shape=(self.n_dof, self.n_dof))
+        # the CSC structure of a pattern is computed once: building from (data, indices, indptr)
+        # skips scipy's per-call COO sort, which cost more than the sensitivities' products
+        structure = self._csc_structures.get(id(pattern))
+        if structure is None:
+            order = np.lexsort((pattern[0], pattern[1]))  # column-major, rows ascending within a column
+            indptr = np.searchsorted(pattern[1][order], np.arange(self.n_dof + 1)).astype(np.int32)
+            structure = (order, pattern[0][order].astype(np.int32), indptr)
+            self._csc_structures[id(pattern)] = structure
+        order, indices, indptr = structure
+        return sp.csc_matrix((np.asarray(nz, dtype=float)[order], indices, indptr), shape=(self.n_dof, self.n_dof))
 
     def sparse_matrices(self, values: Any = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
