@@ -128,7 +128,7 @@ def test_readme_commands_use_existing_data_and_the_ci_test_command():
             assert (ROOT / token).is_file(), f"README refers to {token}, which does not exist"
     assert "rotor-id reproduce" in main_cmd
     pytest_cmd = test_cmd.split("&&")[-1].strip()
-    assert pytest_cmd == "python -m pytest -q"
+    assert pytest_cmd == "python -m pytest -q -n 2"
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert pytest_cmd in ci, ".ci/run must run exactly the README's test command"
 

@@ -139,3 +139,12 @@ def test_the_output_folder_may_not_hold_the_inputs(tmp_path):
         with pytest.raises(InputError, match="would overwrite the input"):
             repro.reproduce(forbidden, band=False)
     assert (rotors_dir() / "225IIP.toml").is_file()
+
+
+@pytest.mark.slow  # the whole nominal study (module fixture)
+def test_summary_names_the_measured_frequencies_above_the_physical_ceiling(out_dir):
+    """225IIP's first measured mode, 688 Hz, lies above its bonded-steel ceiling (tests/test_core_limits.py)."""
+    text = (out_dir / "summary.md").read_text()
+    section = text.split("## The physical ceiling")[1].split("\n## ")[0]
+    row = next(line for line in section.splitlines() if line.startswith("| 225IIP |"))
+    assert row.split("|")[5].strip().startswith("mode 1")

@@ -17,6 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p, default_workers=2)
     p.add_argument("--discrepancy", action="store_true",
                    help="also diagnose every rotor (rotor_id.discrepancy) and add it to the summary (minutes more)")
+    p.add_argument("--fleet", action="store_true",
+                   help="also calibrate the nine rotors hierarchically with geometry as an unknown (rotor_id.fleet) "
+                        "and add it to the summary (about five minutes more)")
 
 
 def summary_headline(summary: str) -> str:
@@ -30,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from ..paper.reproduce import reproduce
 
     with executor_from(args) as run:
-        files = reproduce(args.out, band=not args.no_band, discrepancy=args.discrepancy, progress=show_progress(args), **run)
+        files = reproduce(args.out, band=not args.no_band, discrepancy=args.discrepancy, fleet=args.fleet, progress=show_progress(args), **run)
     print(summary_headline(files["summary.md"].decode()))
     print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
     return EXIT_OK

@@ -26,6 +26,7 @@ from ..errors import InputError
 from ..io import loads_modes, loads_rotor
 from ..io._csv import decode
 from ..io.atomic import refuse_inputs, write_folder
+from ..models.ceiling import CoreLimits, beyond_ceiling, core_limits
 from ..io.json_out import dumps_json
 from ..parallel import executor_scope
 from ..plots import error_curves_png, min_error_comparison_png
@@ -177,8 +178,13 @@ def _results_json(studies: dict[str, StudyResult], inputs: dict[str, str]) -> by
     return (dumps_json(record, indent=1) + "\n").encode()
 
 
-def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str]) -> dict[str, bytes]:
-    """All output files as ``{relative path: bytes}`` (``inputs``: relative path -> SHA-256 of each input)."""
+def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str],
+                   ceilings: Sequence[tuple[CoreLimits, np.ndarray]] = ()) -> dict[str, bytes]:
+    """All output files as ``{relative path: bytes}`` (``inputs``: relative path -> SHA-256 of each input).
+
+    ``ceilings``: per rotor, its :class:`~rotor_id.models.ceiling.CoreLimits` and measured
+    frequencies (Hz), for the summary's section on the physical ceiling.
+    """
     studies = {NOMINAL_VARIANT: nominal, **variants}
     band_mae, band_val = _bands(studies, nominal.rotors, list(PAPER_MODELS))
     files: dict[str, bytes] = {
@@ -187,7 +193,7 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
         **_figures(nominal, band_mae),
     }
     files["results.json"] = _results_json(studies, inputs)
-    files["summary.md"] = _summary(nominal, studies, band_mae, inputs).encode()
+    files["summary.md"] = _summary(nominal, studies, band_mae, inputs, ceilings).encode()
     return files
 
 
@@ -292,10 +298,32 @@ def _summary_differences(nominal: StudyResult, band_mae) -> list[str]:
     return L
 
 
-def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, inputs) -> str:
+def _summary_ceiling(ceilings: Sequence[tuple[CoreLimits, np.ndarray]]) -> list[str]:
+    """The physical ceiling per rotor: measured frequencies above the bonded-steel-core ones name a geometry problem."""
+    if not ceilings:
+        return []
+    L = ["", "## The physical ceiling: the stiffest admissible core", "",
+         "Frequencies (Hz) of each reconstructed rotor with the full stack bonded to the shaft at the shaft's steel "
+         "modulus (no core model in its admissible range exceeds them, mode by mode), and with the core as bonded dead "
+         "mass (the floor), beside the measured ones paired by order. A measured frequency above the ceiling is a "
+         "geometry or mass problem of the reconstruction, not a core parameter.", "",
+         "| rotor | measured | ceiling | floor | above the ceiling |", "|---|---|---|---|---|"]
+    for lim, measured in ceilings:
+        n = len(measured)
+        above = beyond_ceiling(lim, measured, range(n))
+        text = ", ".join(f"mode {i + 1}" for i in above) if above else "none"
+        L.append(f"| {lim.rotor} | {', '.join(f'{f:.0f}' for f in measured)} | "
+                 f"{', '.join(f'{f:.0f}' for f in lim.ceiling_hz[:n])} | {', '.join(f'{f:.0f}' for f in lim.floor_hz[:n])} | {text} |")
+    n_geo = sum(1 for lim, m in ceilings if beyond_ceiling(lim, m, range(len(m))))
+    L += ["", f"{n_geo} of {len(ceilings)} rotors have a measured frequency above their ceiling: on those, every fitted "
+          "core parameter compensates for the reconstruction's geometry."]
+    return L
+
+
+def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, inputs, ceilings=()) -> str:
     """``summary.md``: the paper's Tables 4 to 6 beside ours, where and why they differ, the files and inputs."""
     L = (_summary_head(studies) + _summary_table4(nominal, band_mae) + _summary_table5(nominal)
-         + _summary_table6(nominal) + _summary_differences(nominal, band_mae))
+         + _summary_table6(nominal) + _summary_differences(nominal, band_mae) + _summary_ceiling(ceilings))
     L += ["", "## Files", "",
           "`table4_min_error.csv`, `table5_parameters.csv`, `table6_fixed_parameter.csv`, `shared_values.csv`, "
           "`error_curves.csv`, `reconstruction_band.csv`, `results.json`, `figures/fig7..9_error_curves_*.png`, "
@@ -303,6 +331,12 @@ def _summary(nominal: StudyResult, studies: dict[str, StudyResult], band_mae, in
     for path, digest in sorted(inputs.items()):
         L.append(f"- `{path}`: `{digest[:16]}...`")
     return "\n".join(L) + "\n"
+
+
+def _insert_section(files: dict[str, bytes], section: str) -> None:
+    """Put a Markdown section into ``summary.md`` before its list of files."""
+    head, sep, tail = files["summary.md"].decode().partition("## Files")
+    files["summary.md"] = (head + section + "\n" + sep + tail).encode()
 
 
 def _rotor_names(rotors: Sequence[str] | None) -> list[str]:
@@ -325,6 +359,7 @@ def reproduce(
     workers: int | None = None,
     progress: bool = False,
     discrepancy: bool = False,
+    fleet: bool = False,
 ) -> dict[str, bytes]:
     """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
 
@@ -336,7 +371,8 @@ def reproduce(
     process; the files are the same, byte for byte, for any of them. ``progress`` shows tqdm
     bars on stderr (default: nothing written). ``discrepancy`` adds the diagnosis of every
     rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary: several minutes more, so
-    it is off by default.
+    it is off by default; ``fleet`` likewise adds the hierarchical calibration with geometry as
+    an unknown (:func:`rotor_id.fleet.paper_study.reproduce_section`, about five minutes).
     """
     names = _rotor_names(rotors)
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
@@ -356,13 +392,17 @@ def reproduce(
                             curve_points=BAND_CURVE_POINTS, leave_one_out=False, **run)
             for name, assumptions in others.items()
         }
-        files = render_outputs(nominal, variants, inputs)
+        ceilings = [(core_limits(r), modes[r.name].frequencies_hz) for r in nominal_rotors]
+        files = render_outputs(nominal, variants, inputs, ceilings)
         if discrepancy:
             from .discrepancy_study import diagnose_paper_rotors, summary_section
 
             rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",),
                                          rotors=names, **run)
-            head, sep, tail = files["summary.md"].decode().partition("## Files")
-            files["summary.md"] = (head + summary_section(rows) + "\n" + sep + tail).encode()
+            _insert_section(files, summary_section(rows))
+        if fleet:
+            from ..fleet.paper_study import reproduce_section
+
+            _insert_section(files, reproduce_section(executor=pool))
     write_folder(files, out_dir)
     return files
