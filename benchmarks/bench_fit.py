@@ -8,12 +8,20 @@ For the nine bundled rotors and the three core models (paper's Table 3 data):
   exact Jacobian (``frequency_sensitivities``), so that every figure is also a ratio to an eigen-solve.
 
 The machine may be shared: the load average is printed before and after; figures under load are not final.
-Run: ``python benchmarks/bench_fit.py [--repeats 5] [--cpu]``.
+
+Old vs new values: ``--write-reference FILE`` stores every fit's values, standard errors,
+chi-square, intervals, flags and minima (JSON); ``--reference FILE`` compares this run's fits with
+such a file and prints the largest relative differences (a speed change must leave them at rounding
+level: :data:`VALUE_RTOL`). ``benchmarks/fit_reference.json`` holds the fits of the code before the
+speed work (commit 9a00dad).
+Run: ``python benchmarks/bench_fit.py [--repeats 5] [--cpu] [--reference benchmarks/fit_reference.json]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import statistics
 import sys
@@ -28,6 +36,45 @@ from rotor_id.models import build_model
 from rotor_id.paper.tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir
 
 MODELS = ("equivalent", "unbranched", "branched")
+#: Old and new fits agree when values, standard errors, intervals and minima differ by less than this
+#: relative amount (the search converges to XTOL = 1e-9 of the range in the fit variable: about 2e-8
+#: relative in a log-scale value over 9 decades) and chi-squares by less than 1e-9 relative.
+VALUE_RTOL = 1e-6
+
+
+def _summary(res) -> dict:
+    """The figures of a fit compared between runs."""
+    return {"values": [float(v) for v in res.values], "stderr": [float(v) for v in res.stderr],
+            "ci95": [float(v) for v in res.ci95.ravel()], "chi2": float(res.chi2), "flags": list(res.flags),
+            "minima": [float(v) for m in res.local_minima for v in m.values] if res.local_minima else [],
+            "evaluations": int(res.evaluations)}
+
+
+def _rel(a, b) -> float:
+    if len(a) != len(b):
+        return math.inf
+    return max((abs(x - y) / max(abs(x), abs(y), 1e-300) for x, y in zip(a, b) if x != y), default=0.0)
+
+
+def _compare(rows_new: dict, path: str) -> None:
+    with open(path, encoding="utf-8") as fh:
+        old = json.load(fh)
+    print(f"\nold vs new fits ({path}): largest relative differences")
+    worst = {"values": 0.0, "stderr": 0.0, "ci95": 0.0, "minima": 0.0, "chi2": 0.0}
+    flag_diff, evals = [], []
+    for key, new in rows_new.items():
+        ref = old[key]
+        for f in ("values", "stderr", "ci95", "minima"):
+            worst[f] = max(worst[f], _rel(ref[f], new[f]))
+        worst["chi2"] = max(worst["chi2"], _rel([ref["chi2"]], [new["chi2"]]))
+        if ref["flags"] != new["flags"]:
+            flag_diff.append(f"{key}: {ref['flags']} -> {new['flags']}")
+        evals.append((ref["evaluations"], new["evaluations"]))
+    print("  " + "; ".join(f"{k} {v:.2e}" for k, v in worst.items())
+          + f" ({'within' if max(worst.values()) <= VALUE_RTOL else 'OUTSIDE'} {VALUE_RTOL:g})")
+    print(f"  flags differ: {flag_diff or 'none'}")
+    print(f"  evaluations old -> new: median {statistics.median(e[0] for e in evals):.0f} -> "
+          f"{statistics.median(e[1] for e in evals):.0f}; total {sum(e[0] for e in evals)} -> {sum(e[1] for e in evals)}")
 
 
 def _best(fn, repeats: int, clock=time.perf_counter) -> float:
@@ -44,19 +91,22 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--cpu", action="store_true",
                     help="time with the process's CPU clock (less sensitive to a loaded machine) instead of wall time")
+    ap.add_argument("--reference", help="compare the fits with this JSON file (from --write-reference)")
+    ap.add_argument("--write-reference", help="write the fits' figures to this JSON file")
     args = ap.parse_args()
     print(f"clock: {'process CPU time' if args.cpu else 'wall time'}; each figure the best of its repeats "
           "(eigen-solves and Jacobians timed 10 at a time)")
     load = os.getloadavg()
     print(f"rotor_id {__version__} | {os.cpu_count()} CPUs | load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     measured = load_modes(modes_table3_path())
-    rows = []
+    rows, summaries = [], {}
     for name in paper_rotor_names():
         rotor = load_rotor(rotors_dir() / f"{rotor_file_stem(name)}.toml")
         for m in MODELS:
             model = build_model(rotor, m)
             data = measured[name]
             res = fit_rotor(model, data, per_mode=False)  # warm-up (CasADi, caches)
+            summaries[f"{name}/{m}"] = _summary(res)
             clock = time.process_time if args.cpu else time.perf_counter
             t_fit = _best(lambda: fit_rotor(model, data, per_mode=False), args.repeats, clock)
             modes = solve_modes(model, None, len(data))
@@ -76,6 +126,11 @@ def main() -> int:
     print(f"one eigen-solve: median {statistics.median(r[5] for r in rows) * 1e3:.2f} ms; one Jacobian: median "
           f"{statistics.median(r[6] for r in rows) * 1e3:.2f} ms = "
           f"{statistics.median(r[6] / r[5] for r in rows):.2f} eigen-solves")
+    if args.reference:
+        _compare(summaries, args.reference)
+    if args.write_reference:
+        with open(args.write_reference, "w", encoding="utf-8") as fh:
+            json.dump(summaries, fh, indent=1)
     load = os.getloadavg()
     print(f"load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     return 0

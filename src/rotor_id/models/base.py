@@ -24,6 +24,7 @@ from ..fe.sections import SHEAR_FORMULAS, ShearFormula
 from ..geometry import Rotor
 from .layout import shaft_node_positions
 from .modifiers import AppliedExtensions
+from .numeric import evaluate
 
 __all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
 
@@ -319,16 +320,15 @@ class FEModel:
     def sparse_matrices(self, values: Any = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
         p = self.check_values(values)
-        k_nz, m_nz = self._values_fn(p)
-        return self._sparse(self._k_pattern, np.array(k_nz).ravel()), self._sparse(self._m_pattern, np.array(m_nz).ravel())
+        k_nz, m_nz = evaluate(self._values_fn, p)
+        return self._sparse(self._k_pattern, k_nz.ravel()), self._sparse(self._m_pattern, m_nz.ravel())
 
     def sparse_matrix_derivatives(self, values: Any = None) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
         """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter."""
         p = self.check_values(values)
         if self.n_parameters == 0:
             return [], []
-        dk, dm = self._jacobian_fn(p)
-        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        dk, dm = evaluate(self._jacobian_fn, p)
         return (
             [self._sparse(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)],
             [self._sparse(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)],
@@ -337,8 +337,8 @@ class FEModel:
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
         p = self.check_values(values)
-        k_nz, m_nz = self._values_fn(p)
-        return self._dense(self._k_pattern, np.array(k_nz).ravel()), self._dense(self._m_pattern, np.array(m_nz).ravel())
+        k_nz, m_nz = evaluate(self._values_fn, p)
+        return self._dense(self._k_pattern, k_nz.ravel()), self._dense(self._m_pattern, m_nz.ravel())
 
     def matrix_derivatives(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``(dK/dp, dM/dp)``, each of shape (n_parameters, n_dof, n_dof)."""
@@ -346,8 +346,7 @@ class FEModel:
         if self.n_parameters == 0:
             empty = np.zeros((0, self.n_dof, self.n_dof))
             return empty, empty.copy()
-        dk, dm = self._jacobian_fn(p)
-        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        dk, dm = evaluate(self._jacobian_fn, p)
         return (
             np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]),
             np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]),
