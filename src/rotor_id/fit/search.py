@@ -10,7 +10,6 @@ import math
 from typing import Callable
 
 import numpy as np
-import numpy.polynomial.polynomial as P
 
 __all__ = ["search_1d", "XTOL", "MAX_SEARCH_EVALUATIONS", "COMPETING_DELTA_CHI2", "SAFEGUARD", "MIN_HIDDEN_WIDTH",
            "FTOL", "OVERSHOOT", "TRUST_FRACTION"]
@@ -39,6 +38,23 @@ def _hermite(t: np.ndarray, h: float, ra, rb, ja, jb) -> tuple[np.ndarray, np.nd
 
 
 _T_SAMPLES = np.linspace(0.0, 1.0, 65)
+_POWER_SUM = (np.arange(4)[:, None] + np.arange(4)[None, :]).ravel()  # power of t of each product coef[i] coef[j]
+_D1 = np.arange(1, 7, dtype=float)
+_D2 = np.arange(1, 6, dtype=float)
+
+
+def _horner(c, x):
+    """sum c[k] x^k by Horner's rule (the operations of ``numpy.polynomial.polynomial.polyval``); ``x`` a float or an array."""
+    v = c[-1] + x * 0.0
+    for a in c[-2::-1]:
+        v = a + v * x
+    return v
+
+
+def _hermite_value(x: float, h: float, ra, rb, ja, jb) -> np.ndarray:
+    """The cubic Hermite values at one ``x`` in [0, 1] (the first output of :func:`_hermite`), shape (n,)."""
+    t2, t3 = x * x, x * x * x
+    return (2 * t3 - 3 * t2 + 1) * ra + (t3 - 2 * t2 + x) * h * ja + (-2 * t3 + 3 * t2) * rb + (t3 - t2) * h * jb
 
 
 def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
@@ -52,21 +68,22 @@ def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
     (ra, ja), (rb, jb) = pa, pb
     h = b - a
     coef = np.stack([ra, h * ja, -3 * ra - 2 * h * ja + 3 * rb - h * jb, 2 * ra + h * ja - 2 * rb + h * jb])  # (4, n)
-    chi = np.zeros(7)  # ascending powers of t
-    for i in range(4):
-        for j in range(4):
-            chi[i + j] += float(coef[i] @ coef[j])
-    d1 = chi[1:] * np.arange(1, 7)
-    d2 = d1[1:] * np.arange(1, 6)
-    g = P.polyval(_T_SAMPLES, d1)
+    chi = np.bincount(_POWER_SUM, weights=(coef @ coef.T).ravel(), minlength=7)  # ascending powers of t
+    d1 = chi[1:] * _D1
+    d2 = d1[1:] * _D2
+    g = _horner(d1, _T_SAMPLES)
+    found = np.flatnonzero((g[:-1] < 0.0) & (g[1:] >= 0.0))  # slope - to +: a minimum in between
+    if not found.size:
+        return []
+    chi_c, d1_c, d2_c = chi.tolist(), d1.tolist(), d2.tolist()
     out = []
-    for i in np.flatnonzero((g[:-1] < 0.0) & (g[1:] >= 0.0)):  # slope - to +: a minimum in between
-        lo_t, hi_t = _T_SAMPLES[i], _T_SAMPLES[i + 1]
-        x = lo_t - g[i] * (hi_t - lo_t) / (g[i + 1] - g[i])
+    for i in found.tolist():
+        lo_t, hi_t = float(_T_SAMPLES[i]), float(_T_SAMPLES[i + 1])
+        x = lo_t - float(g[i]) * (hi_t - lo_t) / float(g[i + 1] - g[i])
         for _ in range(4):  # Newton on the derivative, kept in the sample interval
-            x = min(max(x - P.polyval(x, d1) / max(P.polyval(x, d2), 1e-300), lo_t), hi_t)
+            x = min(max(x - _horner(d1_c, x) / max(_horner(d2_c, x), 1e-300), lo_t), hi_t)
         if 0.0 < x < 1.0:
-            out.append((float(P.polyval(x, chi)), a + float(x) * h))
+            out.append((_horner(chi_c, x), a + x * h))
     return [u for _, u in sorted(out)]
 
 
@@ -108,8 +125,8 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
         if parent is not None:
             a, b = parent
             (ra, ja), (rb, jb) = points[a], points[b]
-            pred, _, _ = _hermite(np.array([(u - a) / (b - a)]), b - a, ra, rb, ja, jb)
-            if abs(float(pred[0] @ pred[0]) - _chi2(points[u])) <= tolerance:
+            pred = _hermite_value((u - a) / (b - a), b - a, ra, rb, ja, jb)
+            if abs(float(pred @ pred) - _chi2(points[u])) <= tolerance:
                 trusted.update({(a, u), (u, b)})
 
     for u in (lo, hi) if start is None else (lo, start, hi):
@@ -187,9 +204,9 @@ def _lower_bound(pa, pb) -> float:
 def _negligible_gain(a: float, b: float, pa, pb, p: float, x: float) -> bool:
     """Whether the surrogate on [a, b] predicts at ``x`` a chi-square below that at ``p`` by at most FTOL x (1 + chi2)."""
     (ra, ja), (rb, jb) = pa, pb
-    v, _, _ = _hermite(np.array([(x - a) / (b - a)]), b - a, ra, rb, ja, jb)
+    v = _hermite_value((x - a) / (b - a), b - a, ra, rb, ja, jb)
     c_p = _chi2(pa if p == a else pb)
-    return c_p - float(v[0] @ v[0]) <= FTOL * (1.0 + c_p)
+    return c_p - float(v @ v) <= FTOL * (1.0 + c_p)
 
 
 def _local_minimum(p: float, q: float, points) -> float | None:
