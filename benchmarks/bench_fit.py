@@ -37,9 +37,12 @@ from rotor_id.paper.tables import modes_table3_path, paper_rotor_names, rotor_fi
 
 MODELS = ("equivalent", "unbranched", "branched")
 #: Old and new fits agree when values, standard errors, intervals and minima differ by less than this
-#: relative amount (the search converges to XTOL = 1e-9 of the range in the fit variable: about 2e-8
-#: relative in a log-scale value over 9 decades) and chi-squares by less than 1e-9 relative.
+#: relative amount and the values by less than :data:`VALUE_STDERR_TOL` of their standard error. The
+#: search stops where the surrogate promises less than FTOL = 1e-10 relative decrease of the chi-square,
+#: which leaves the value known to sqrt(2 FTOL (1 + chi2)) standard errors: 8e-4 at the largest chi-square
+#: of these fits (about 3e3); rounding that moves an evaluated point can move the result that far.
 VALUE_RTOL = 1e-6
+VALUE_STDERR_TOL = 1e-3
 
 
 def _summary(res) -> dict:
@@ -61,17 +64,21 @@ def _compare(rows_new: dict, path: str) -> None:
         old = json.load(fh)
     print(f"\nold vs new fits ({path}): largest relative differences")
     worst = {"values": 0.0, "stderr": 0.0, "ci95": 0.0, "minima": 0.0, "chi2": 0.0}
+    in_stderr = 0.0
     flag_diff, evals = [], []
     for key, new in rows_new.items():
         ref = old[key]
         for f in ("values", "stderr", "ci95", "minima"):
             worst[f] = max(worst[f], _rel(ref[f], new[f]))
         worst["chi2"] = max(worst["chi2"], _rel([ref["chi2"]], [new["chi2"]]))
+        in_stderr = max([in_stderr] + [abs(a - b) / s for a, b, s in zip(ref["values"], new["values"], ref["stderr"]) if s > 0])
         if ref["flags"] != new["flags"]:
             flag_diff.append(f"{key}: {ref['flags']} -> {new['flags']}")
         evals.append((ref["evaluations"], new["evaluations"]))
     print("  " + "; ".join(f"{k} {v:.2e}" for k, v in worst.items())
           + f" ({'within' if max(worst.values()) <= VALUE_RTOL else 'OUTSIDE'} {VALUE_RTOL:g})")
+    print(f"  values: largest difference {in_stderr:.2e} standard errors "
+          f"({'within' if in_stderr <= VALUE_STDERR_TOL else 'OUTSIDE'} {VALUE_STDERR_TOL:g})")
     print(f"  flags differ: {flag_diff or 'none'}")
     print(f"  evaluations old -> new: median {statistics.median(e[0] for e in evals):.0f} -> "
           f"{statistics.median(e[1] for e in evals):.0f}; total {sum(e[0] for e in evals)} -> {sum(e[1] for e in evals)}")

@@ -18,13 +18,8 @@ __all__ = ["eigenvalue_sensitivities", "frequency_sensitivities"]
 
 def eigenvalue_sensitivities(modes: ModalResult) -> np.ndarray:
     """d lambda_i / d p_j at the modes' parameter values, shape (n_modes, n_parameters), rad^2/s^2 per unit."""
-    dk, dm = modes.model.sparse_matrix_derivatives(modes.parameter_values)
-    phi, lam = modes.shapes, modes.eigenvalues
-    out = np.empty((modes.n_modes, modes.model.n_parameters))
-    for j in range(modes.model.n_parameters):
-        kphi, mphi = dk[j] @ phi, dm[j] @ phi
-        out[:, j] = np.einsum("ij,ij->j", phi, kphi) - lam * np.einsum("ij,ij->j", phi, mphi)
-    return out
+    dk, dm = modes.model.derivative_quadratic_forms(modes.parameter_values, modes.shapes)
+    return (dk - dm * modes.eigenvalues[None, :]).T
 
 
 def frequency_sensitivities(modes: ModalResult) -> np.ndarray:

@@ -334,6 +334,20 @@ class FEModel:
             [self._sparse(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)],
         )
 
+    def derivative_quadratic_forms(self, values: Any, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``v^T (dK/dp_j) v`` and ``v^T (dM/dp_j) v`` for each column ``v`` of ``vectors``, each (n_parameters, n_vectors).
+
+        Summed over the nonzeros of the patterns directly (no matrix is built): the products
+        ``dK_rc v_r v_c`` of every listed entry (a pattern lists each entry once).
+        """
+        p = self.check_values(values)
+        v = np.asarray(vectors, dtype=float)
+        if self.n_parameters == 0:
+            return np.zeros((0, v.shape[1])), np.zeros((0, v.shape[1]))
+        dk, dm = evaluate(self._jacobian_fn, p)
+        (kr, kc), (mr, mc) = self._k_pattern, self._m_pattern
+        return dk.T @ (v[kr] * v[kc]), dm.T @ (v[mr] * v[mc])
+
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
         p = self.check_values(values)

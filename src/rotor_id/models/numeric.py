@@ -36,7 +36,8 @@ def _buffers(fn: ca.Function):
         buf.set_arg(0, memoryview(arg))
         for i, r in enumerate(res):
             buf.set_res(i, memoryview(r))
-        entry = cache[id(fn)] = (fn, buf, run, arg, res)
+        shapes = [(fn.size2_out(i), fn.size1_out(i)) for i in range(fn.n_out())]
+        entry = cache[id(fn)] = (fn, buf, run, arg, res, shapes)
     return entry
 
 
@@ -50,7 +51,7 @@ def evaluate(fn: ca.Function, x: np.ndarray) -> tuple[np.ndarray, ...]:
     >>> [a.tolist() for a in evaluate(f, np.array([2.0, 3.0]))]
     [[[6.0], [3.0]], [[3.0, 2.0]]]
     """
-    _, _, run, arg, res = _buffers(fn)
+    _, _, run, arg, res, shapes = _buffers(fn)
     arg[:] = np.asarray(x, dtype=float).ravel()
     run()
-    return tuple(r.reshape(fn.size2_out(i), fn.size1_out(i)).T.copy() for i, r in enumerate(res))
+    return tuple(r.reshape(shape).T.copy() for r, shape in zip(res, shapes))
