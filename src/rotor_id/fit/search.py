@@ -201,6 +201,23 @@ def _lower_bound(pa, pb) -> float:
     return float(np.sum(np.minimum(ra * ra, rb * rb)[monotone]))
 
 
+def _one_signed_slope(pa, pb) -> bool:
+    """Whether the chi-square's slope keeps one sign on [a, b], so that no minimum lies inside.
+
+    So when every residual is monotone there (its slopes at both ends share a sign: the
+    premise of :func:`_lower_bound`), keeps its sign (no mode's own root inside) and pulls
+    the same way as all the others (every r_i r_i' of one sign): then each r_i r_i' keeps
+    that sign on the whole interval, and so does chi2' = 2 sum r_i r_i'. Intervals outside
+    all per-mode roots are settled so; between two modes' roots, where a second minimum can
+    hide, the residuals pull apart and the test does not apply.
+    """
+    (ra, ja), (rb, jb) = pa, pb
+    if not (np.all(ja * jb > 0.0) and np.all(ra * rb > 0.0)):
+        return False
+    pull = ra * ja
+    return bool(np.all(pull > 0.0) or np.all(pull < 0.0))
+
+
 def _negligible_gain(a: float, b: float, pa, pb, p: float, x: float) -> bool:
     """Whether the surrogate on [a, b] predicts at ``x`` a chi-square below that at ``p`` by at most FTOL x (1 + chi2)."""
     (ra, ja), (rb, jb) = pa, pb
@@ -250,7 +267,7 @@ def _examine(a: float, b: float, points, xtol: float, min_hidden: float, thresho
     ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None).
     """
     pa, pb = points[a], points[b]
-    if _lower_bound(pa, pb) > threshold:
+    if _lower_bound(pa, pb) > threshold or _one_signed_slope(pa, pb):
         return None, None
     ga, gb = _slope(pa), _slope(pb)
     bracket = ga < 0.0 < gb
