@@ -20,7 +20,9 @@ its chi-square; that point's exact residuals and Jacobian are reported. The sear
 caller gives one), so a minimum on a bound is found as one (exact slope
 pointing out of the range). Intervals that cannot hold a minimum competing
 with the best (a lower bound of the chi-square from the residuals monotone
-on them) are not searched; see :func:`rotor_id.fit.search.search_1d` for the rules.
+on them) are not searched, nor are intervals outside every mode's own root (each residual
+monotone and of one sign there, all pulling the same way: the slope of the chi-square keeps
+one sign); see :func:`rotor_id.fit.search.search_1d` for the rules.
 The surrogate interpolates the residuals, not the chi-square, which keeps a
 second minimum visible where two residuals pull apart (two modes wanting
 different values: :data:`rotor_id.fit.result.FLAGS` ``multimodal``).

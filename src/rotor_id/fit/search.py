@@ -102,7 +102,9 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
     of the chi-square on it from the residuals that are monotone there (their slopes at both
     ends share a sign, so each stays between its end values; one changing sign contributes 0);
     if that bound exceeds the best chi-square so far plus ``margin(best)``, no minimum that could
-    compete with the best lies inside and the interval is settled. Otherwise the exact slopes
+    compete with the best lies inside and the interval is settled; so is an interval on which
+    every residual is monotone, keeps its sign and pulls the same way (:func:`_one_signed_slope`:
+    outside every mode's own root the chi-square's slope keeps one sign). Otherwise the exact slopes
     of the chi-square at its ends bracket a minimum when they point inwards; else the Hermite
     surrogate says whether a minimum hides inside; where it sees none and has not proven
     itself on the interval (:data:`TRUST_FRACTION`), the interval is split at its middle,
