@@ -82,8 +82,9 @@ def fit_values(text: str, *, model: Any, source: str, rotor_sha256: str | None =
     notes = []
     if data.get("converged") is False:
         notes.append(f"the fit in {source} did not converge ({data.get('status', 'no status')})")
-    if data.get("at_bound"):
-        notes.append(f"the fit in {source} sits on a parameter bound: {data['at_bound']}")
+    sides = [s for s in (data.get("at_bound") or []) if s]  # one entry per parameter: "lower", "upper" or null
+    if sides:
+        notes.append(f"the fit in {source} sits on a parameter bound: {', '.join(map(str, sides))}")
     recorded = ((data.get("inputs") or {}).get("rotor") or {}).get("sha256")
     if rotor_sha256 is not None and recorded is not None and recorded != rotor_sha256:
         notes.append(f"the fit in {source} was made from a rotor file with other contents (SHA-256 differs)")
