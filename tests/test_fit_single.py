@@ -79,8 +79,6 @@ UNREACHABLE_FACTOR = 1.5
 #: MAC pairing: accelerometer stations as fractions of the shaft length, and the least paired MAC.
 STATIONS = tuple(np.linspace(0.02, 0.98, 9))
 MAC_DIAG_MIN = 0.9
-#: Fits paired by MAC and by order (same pairing, 6 vs 4 modes solved) agree to the solvers' termination.
-PAIRING_REL_TOL = 1e-6
 
 #: Per-mode values on nearly noise-free data: noise (fraction) and the frequency error allowed
 #: to the fitted model against the truth (default mesh vs 4x finer; measured at most 0.23 %).
@@ -257,7 +255,9 @@ def test_mac_pairing_with_shapes(rotor_name):
     assert with_shapes.pairing.mac.shape[0] == N_MODES
     assert np.all(diag > MAC_DIAG_MIN)
     assert not with_shapes.pairing.ambiguous
-    assert with_shapes.value == pytest.approx(by_order.value, rel=PAIRING_REL_TOL)
+    # the shapes now enter the residual: they move the value within the frequency-only interval
+    assert with_shapes.uses_shapes and not by_order.uses_shapes
+    assert abs(with_shapes.value - by_order.value) < 2.0 * by_order.stderr[0]
 
 
 def test_mac_pairing_follows_shapes_when_labels_are_swapped():

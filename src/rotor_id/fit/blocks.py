@@ -61,9 +61,15 @@ class FrequencyBlock:
     sigma_hz: np.ndarray
     model_modes: tuple[int, ...]
     labels: tuple[int, ...] = ()
+    pairer: object | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_idx", np.asarray(self.model_modes, dtype=int))
+
+    def index(self, u: np.ndarray) -> np.ndarray:
+        """The paired model modes at ``u``: ``model_modes``, or the ``pairer``'s (``.model_modes(u)``,
+        e.g. :class:`~rotor_id.fit.shape_fit.MacTracker`, re-pairing by MAC at every point)."""
+        return self._idx if self.pairer is None else np.asarray(self.pairer.model_modes(u), dtype=int)
 
     @property
     def size(self) -> int:
@@ -71,13 +77,13 @@ class FrequencyBlock:
 
     def model_hz(self, u: np.ndarray) -> np.ndarray:
         """Paired model frequencies at ``u``, shape (n,), Hz."""
-        return self.evaluator.frequencies(u)[self._idx]
+        return self.evaluator.frequencies(u)[self.index(u)]
 
     def residual(self, u: np.ndarray) -> np.ndarray:
         return (self.model_hz(u) - self.measured_hz) / self.sigma_hz
 
     def jacobian(self, u: np.ndarray) -> np.ndarray:
-        return self.evaluator.jacobian(u)[self._idx] / self.sigma_hz[:, None]
+        return self.evaluator.jacobian(u)[self.index(u)] / self.sigma_hz[:, None]
 
     def relative_errors(self, u: np.ndarray) -> np.ndarray:
         """(model - measured) / measured per mode, shape (n,) (a fraction, not percent)."""
@@ -85,7 +91,7 @@ class FrequencyBlock:
 
     def relative_error_jacobian(self, u: np.ndarray) -> np.ndarray:
         """d relative_errors / d u, shape (n, k)."""
-        return self.evaluator.jacobian(u)[self._idx] / self.measured_hz[:, None]
+        return self.evaluator.jacobian(u)[self.index(u)] / self.measured_hz[:, None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +99,9 @@ class ShapeBlock:
     """Weighted mode-shape residuals of one rotor (:func:`rotor_id.fit.shape_residual.shape_residuals`).
 
     ``shapes``: the measured shapes; ``pairing``: measured label -> 0-based elastic model mode;
-    ``sigma``: measured label -> amplitude standard uncertainties per station. The modes come
+    ``sigma``: measured label -> amplitude standard uncertainties per station; ``pairer``
+    (optional, e.g. :class:`~rotor_id.fit.shape_fit.MacTracker`): re-pairs at every ``u``
+    (``.shape_map(u)``) instead of the fixed ``pairing``. The modes come
     from ``evaluator`` (shared with the rotor's :class:`FrequencyBlock`: no second eigen-solve);
     the Jacobian is the exact one (Nelson's eigenvector derivatives) in the fit variables.
     The last point's residual and Jacobian are cached.
@@ -104,6 +112,7 @@ class ShapeBlock:
     shapes: object
     pairing: dict
     sigma: dict
+    pairer: object | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_cache", {})
@@ -113,7 +122,8 @@ class ShapeBlock:
         cache = self._cache
         hit = cache.get(key) or (cache.get((key[0], True)) if not with_jacobian else None)
         if hit is None:
-            hit = shape_residuals(self.evaluator.modes(u), self.shapes, self.pairing, self.sigma, jacobian=with_jacobian)
+            pairing = self.pairing if self.pairer is None else self.pairer.shape_map(u)
+            hit = shape_residuals(self.evaluator.modes(u), self.shapes, pairing, self.sigma, jacobian=with_jacobian)
             cache.clear()
             cache[key] = hit
         return hit
@@ -121,6 +131,15 @@ class ShapeBlock:
     @property
     def size(self) -> int:
         return int(sum(len(self.shapes.for_mode(lab)[0]) for lab in self.shapes.labels if lab in self.pairing))
+
+    @property
+    def nuisance(self) -> int:
+        """One fitted scale per mode used: off the fit's degrees of freedom."""
+        return sum(1 for lab in self.shapes.labels if lab in self.pairing)
+
+    def at(self, u: np.ndarray) -> ShapeResidual:
+        """The full :class:`~rotor_id.fit.shape_residual.ShapeResidual` at ``u`` (MAC and scale per mode)."""
+        return self._at(u, False)
 
     def residual(self, u: np.ndarray) -> np.ndarray:
         return self._at(u, False).residual

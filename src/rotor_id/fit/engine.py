@@ -106,6 +106,11 @@ class FitProblem:
         return sum(b.size for b in self.blocks)
 
     @property
+    def nuisance(self) -> int:
+        """Quantities the blocks fit internally (a shape block's scale per mode), off the degrees of freedom."""
+        return sum(int(getattr(b, "nuisance", 0)) for b in self.blocks)
+
+    @property
     def evaluations(self) -> int:
         """Eigen-solves so far, each evaluator (model) counted once however many blocks share it."""
         seen = {id(b.evaluator): b.evaluator for b in self.blocks}
@@ -220,7 +225,7 @@ def _minimise_1d(problem: FitProblem, starts, refiner, max_iterations, before, b
     xtol = (BRACKET_TOL if refiner is not None else XTOL) * (hi - lo)
     budget = MAX_SEARCH_EVALUATIONS if max_iterations is None else 3 + int(max_iterations)
     found_1d, points = search_1d(fun, lo, hi, start, xtol=xtol, max_evaluations=budget,
-                                 margin=_competing_margin(problem.size - 1, basis))
+                                 margin=_competing_margin(problem.size - 1 - problem.nuisance, basis))
     found = []
     for u, ok in found_1d:
         x = np.array([u])
@@ -313,7 +318,7 @@ def summarise(problem: FitProblem, outcome: Outcome, basis: str, *, intervals: b
     r, jac = problem.residual(u), problem.jacobian(u)
     chi2 = float(r @ r)
     k = u.size
-    dof = r.size - k
+    dof = r.size - k - problem.nuisance
     reduced = chi2 / dof if dof > 0 else float("nan")
     warnings: list[str] = []
     with np.errstate(all="ignore"):

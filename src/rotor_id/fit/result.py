@@ -105,6 +105,18 @@ class FitResult:
         (delta method through the fit variables; same basis as ``stderr``).
     correlation: their correlation matrix, shape (n_fitted, n_fitted).
     specs: the fitted parameters' model :class:`~rotor_id.models.base.Parameter` (unit, bounds, log scale).
+    uses_shapes: whether measured mode shapes entered the residual (``fit_rotor(..., shapes)``).
+    shape_sigma_basis: where the amplitude sigma came from (``None`` without shapes):
+        ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``
+        (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at a frequency-only base fit, held
+        fixed in the joint fit; the shape chi-square is then about its dof by construction), or
+        ``"mixed"``.
+    chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``
+        without shapes); ``chi2`` is their sum and ``dof`` counts both parts (measured
+        frequencies plus shape stations, minus the fitted parameters and one shape scale per mode).
+    mac: per measured mode (``mode_labels`` order), the MAC of its measured shape with the paired
+        model mode's surface deflection at the optimum; ``None`` where it has no shape (all
+        ``None`` without shapes).
     params: (property) the fitted values by name, a :class:`~rotor_id.fit.parameters.Parameters`
         set with ``.value``, ``.stderr``, ``.ci95``.
 
@@ -175,6 +187,11 @@ class FitResult:
     covariance: np.ndarray | None = None
     correlation: np.ndarray | None = None
     specs: tuple = ()
+    uses_shapes: bool = False
+    shape_sigma_basis: str | None = None
+    chi2_frequencies: float = float("nan")
+    chi2_shapes: float | None = None
+    mac: tuple[float | None, ...] = ()
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
@@ -265,6 +282,11 @@ class FitResult:
             "flags": sorted(self.flags),
             "covariance": _matrix(self.covariance),
             "correlation": _matrix(self.correlation),
+            "uses_shapes": self.uses_shapes,
+            "shape_sigma_basis": self.shape_sigma_basis,
+            "chi2_frequencies": num(self.chi2_frequencies),
+            "chi2_shapes": None if self.chi2_shapes is None else num(self.chi2_shapes),
+            "mac": [None if m is None else num(m) for m in self.mac],
         }
         return out
 

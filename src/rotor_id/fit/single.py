@@ -42,14 +42,15 @@ from ..errors import InputError, ModelError
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..models.base import FEModel
-from .blocks import FrequencyBlock
+from .blocks import FrequencyBlock, ShapeBlock
 from .engine import BOUND_TOLERANCE, COMPETING_DELTA_CHI2, FitProblem, Outcome, minimise, summarise
 from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from .ipopt import IPOPT_SECOND_DERIVATIVES, refine_ipopt
 from .noise import standard_uncertainty_hz, uncertainty_basis
-from .pairing import Pairing, mac_matrix, pair_by_mac, pair_by_order
+from .pairing import Pairing, pair_by_order
 from .parameters import Parameters, from_legacy
 from .result import FitResult, LocalMinimum
+from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_pairing, mac_per_mode, shape_pairing_map
 from .status import FLAT_RELATIVE_CHANGE, FLAT_SWEEP_SIGMA, ILL_CONDITIONED_COND, status_flags
 
 __all__ = [
@@ -136,31 +137,26 @@ def _check_model_modes(model_modes, measured: MeasuredModes) -> tuple[int, ...] 
 def _pairing(evaluator: ModalEvaluator, u: np.ndarray, measured: MeasuredModes, shapes: MeasuredShapes | None) -> Pairing:
     if shapes is None:
         return pair_by_order(len(measured))
-    modes = evaluator.modes(u)
-    mac = np.zeros((len(measured), modes.n_modes))
-    for i, label in enumerate(measured.labels):
-        if label not in shapes.labels:
-            mac[i] = np.nan
-            continue
-        pos, amp = shapes.for_mode(label)
-        mac[i] = mac_matrix(amp[:, None], modes.deflection_at(pos))[0]
-    if np.isnan(mac).any():
-        missing = [measured.labels[i] for i in range(len(measured)) if np.isnan(mac[i]).any()]
-        raise InputError(f"no measured shape for mode(s) {missing}: give shapes for every measured mode or none", file=shapes.source)
-    return pair_by_mac(mac, measured.labels)
+    return mac_pairing(evaluator.modes(u), measured, shapes)
 
 
 # ------------------------------------------------------------------ problem
 def fit_problem(model: FEModel, measured: MeasuredModes, params: Parameters, pairing: Pairing,
-                evaluator: ModalEvaluator) -> FitProblem:
-    """One rotor's frequency block over the varied parameters of ``params``, within their bounds."""
+                evaluator: ModalEvaluator, *, shapes: MeasuredShapes | None = None,
+                shape_sigma: Mapping[int, np.ndarray] | None = None, pairer: MacTracker | None = None) -> FitProblem:
+    """One rotor's frequency block over the varied parameters of ``params``, within their bounds;
+    with ``shapes`` (and ``shape_sigma``, label -> amplitude sigma per station) its shape block beside it.
+    ``pairer``: re-pair by MAC at every evaluation (both blocks) instead of the fixed ``pairing``."""
     sigma = standard_uncertainty_hz(measured.frequencies_hz, measured.std_hz)
-    block = FrequencyBlock(f"frequencies:{model.rotor.name}", evaluator, np.asarray(measured.frequencies_hz, float),
-                           sigma, pairing.model_modes, tuple(measured.labels))
+    blocks: list = [FrequencyBlock(f"frequencies:{model.rotor.name}", evaluator, np.asarray(measured.frequencies_hz, float),
+                                   sigma, pairing.model_modes, tuple(measured.labels), pairer)]
+    if shapes is not None:
+        blocks.append(ShapeBlock(f"shapes:{model.rotor.name}", evaluator, shapes,
+                                 shape_pairing_map(measured, shapes, pairing), dict(shape_sigma), pairer))
     varied = [params[n] for n in evaluator.varied]
     lower = np.array([to_fit_variable(p.spec, p.min) for p in varied])
     upper = np.array([to_fit_variable(p.spec, p.max) for p in varied])
-    return FitProblem((block,), evaluator.specs, lower, upper)
+    return FitProblem(tuple(blocks), evaluator.specs, lower, upper)
 
 
 def fit_rotor(
@@ -177,13 +173,26 @@ def fit_rotor(
     model_modes: Sequence[int] | None = None,
     max_iterations: int | None = None,
 ) -> FitResult:
-    """Fit ``model``'s parameters to ``measured`` (weighted least squares of the frequencies).
+    """Fit ``model``'s parameters to ``measured`` (weighted least squares of the frequencies, and of
+    the mode shapes when ``shapes`` are given).
+
+    With ``shapes`` one weighted residual of frequencies and shapes is minimised
+    (:class:`~rotor_id.fit.blocks.ShapeBlock`: per mode, the measured shape minus the model's
+    surface deflection scaled optimally onto it, over the amplitude sigma). The amplitude sigma is
+    the shapes CSV's ``amplitude_std`` when every used mode gives it (``shape_sigma_basis``
+    ``"amplitude_std"``); else it is estimated once by
+    :func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at the optimum of a frequency-only base fit
+    and held fixed in the joint fit (``"estimated_at_frequency_fit"``, or ``"mixed"`` when some
+    modes give ``amplitude_std``): the shape chi-square at that base then equals its degrees of
+    freedom by construction, so it weights the shapes, it does not test the model against them.
+    ``dof`` counts both parts (one fitted scale per shape mode off).
 
     Parameters
     ----------
     model: the built model of the rotor.
     measured: its measured frequencies (``std_hz`` NaN -> the default noise model).
-    shapes: measured mode shapes; when given, modes are paired by MAC, else by order.
+    shapes: measured mode shapes; when given, they enter the residual and modes are paired by MAC
+        (re-paired at the optimum, refitted once if the pairing moved), else by order.
     params: which parameters vary, their bounds and start values
         (:func:`~rotor_id.fit.parameters.parameters_for` / ``model.make_params()``; default: all
         parameters vary from their defaults within the model's bounds).
@@ -216,8 +225,6 @@ def fit_rotor(
     names = params.varied
     _check_counts(model, measured, names)
     modes_given = _check_model_modes(model_modes, measured)
-    if modes_given is not None:
-        shapes = None
     basis = uncertainty_basis(measured.std_hz)
     n_candidates = len(measured) + (EXTRA_PAIRING_MODES if shapes is not None else 0)
     if modes_given is not None:
@@ -227,21 +234,36 @@ def fit_rotor(
     u_start = np.array([to_fit_variable(params[n].spec, params[n].value) for n in names])
     refiner = refine_ipopt if solver == "ipopt" else None
 
-    # pair at the start, search and refine, re-pair at the optimum (refit once if it moved)
-    pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
-    problem = fit_problem(model, measured, params, pairing, evaluator)
     # a one-parameter search starts from both bounds, and from the start value only when one was
     # given (measured: evaluating the model default as well costs more than it saves); the IPOPT
     # path keeps it (IPOPT was seen to hit its iteration limit from the bracket found without it)
     given = len(names) > 1 or solver == "ipopt" or any(params[n].value != params[n].spec.default for n in names)
-    outcome = minimise(problem, [u_start] if given else [], refiner=refiner, max_iterations=max_iterations, basis=basis)
+    run = dict(refiner=refiner, max_iterations=max_iterations, basis=basis)
+
+    # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
+    tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
+
+    def solve(sigma, starts) -> tuple[FitProblem, Outcome]:
+        problem = fit_problem(model, measured, params, pairing, evaluator, shapes=shapes if sigma is not None else None,
+                              shape_sigma=sigma, pairer=tracker)
+        return problem, minimise(problem, starts, **run)
+
+    pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
+    sigma, sigma_basis = None, None
     if shapes is not None:
-        new_pairing = _pairing(evaluator, outcome.best.u, measured, shapes)
-        if new_pairing.model_modes != pairing.model_modes:
-            problem = fit_problem(model, measured, params, new_pairing, evaluator)
-            outcome = minimise(problem, [outcome.best.u], refiner=refiner, max_iterations=max_iterations, basis=basis)
-        pairing = new_pairing
-    return _result(model, measured, params, problem, outcome, pairing, solver, basis, per_mode)
+        sigma = given_sigma(shapes, list(shape_pairing_map(measured, shapes, pairing)))
+        sigma_basis = "amplitude_std" if sigma is not None else None
+    # without shapes, or with a sigma to estimate: the frequency-only (base) fit first
+    problem, outcome = solve(sigma, [u_start] if given else [])
+    if shapes is not None and sigma is None:
+        # the amplitude sigma, estimated once at the base optimum, then held in every evaluation
+        u_base = outcome.best.u
+        base_map = tracker.shape_map(u_base) if tracker is not None else shape_pairing_map(measured, shapes, pairing)
+        sigma, sigma_basis = estimated_sigma(evaluator.modes(u_base), shapes, base_map)
+        problem, outcome = solve(sigma, [u_base])
+    if tracker is not None:
+        pairing = tracker.pairing(outcome.best.u)
+    return _result(model, measured, params, problem, outcome, pairing, solver, basis, per_mode, sigma_basis)
 
 
 def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple[float, ...], ...], int]:
@@ -271,7 +293,8 @@ def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple
     return tuple(out), problem.evaluations - before
 
 
-def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pairing, solver, basis, per_mode) -> FitResult:
+def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pairing, solver, basis, per_mode,
+            sigma_basis: str | None = None) -> FitResult:
     fit_evaluations = problem.evaluations
     est = summarise(problem, outcome, basis)
     flags, warnings = status_flags(problem, est, outcome, converged=outcome.best.converged, status=outcome.best.status,
@@ -283,6 +306,11 @@ def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pair
     block = problem.blocks[0]
     f_model = block.model_hz(est.u)
     errors = (f_model - block.measured_hz) / block.measured_hz * 100.0
+    shape_block = next((b for b in problem.blocks if isinstance(b, ShapeBlock)), None)
+    chi2_shapes, macs = None, tuple(None for _ in measured.labels)
+    if shape_block is not None:
+        at = shape_block.at(est.u)
+        chi2_shapes, macs = at.chi2, mac_per_mode(measured.labels, at.labels, at.mac)
     local = tuple(LocalMinimum(tuple(float(v) for v in problem.values(m.u)), m.chi2, problem.mean_abs_error_pct(m.u))
                   for m in est.minima)
     return FitResult(
@@ -319,4 +347,9 @@ def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pair
         covariance=est.covariance,
         correlation=est.correlation,
         specs=problem.specs,
+        uses_shapes=shape_block is not None,
+        shape_sigma_basis=sigma_basis,
+        chi2_frequencies=float(np.sum(block.residual(est.u) ** 2)),
+        chi2_shapes=chi2_shapes,
+        mac=macs,
     )
