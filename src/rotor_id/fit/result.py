@@ -20,6 +20,7 @@ FLAGS: tuple[str, ...] = (
     "flat",
     "ill_conditioned",
     "ambiguous_pairing",
+    "close_modes",
 )
 
 
@@ -148,6 +149,11 @@ class FitResult:
         below ``1 / ILL_CONDITIONED_COND`` (the frequencies do not depend on it).
     ``"ambiguous_pairing"``
         the MAC pairing has warnings (``pairing.warnings``).
+    ``"close_modes"``
+        paired by order (no shapes): at the optimum two model modes lie within
+        ``CLOSE_MODES_SIGMA`` (3) standard uncertainties of one measured frequency
+        (:mod:`rotor_id.fit.status`), so the order cannot tell which of them was measured (a
+        crossing of two modes near the optimum); measured shapes would decide.
 
     Fewer measured modes than varied parameters ("underdetermined") is not a flag:
     :func:`~rotor_id.fit.single.fit_rotor` raises :class:`~rotor_id.errors.InputError`

@@ -226,7 +226,8 @@ def fit_rotor(
     _check_counts(model, measured, names)
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
-    n_candidates = len(measured) + (EXTRA_PAIRING_MODES if shapes is not None else 0)
+    # one mode beyond the measured ones even by order: the close_modes check sees the next mode
+    n_candidates = len(measured) + (EXTRA_PAIRING_MODES if shapes is not None else 1)
     if modes_given is not None:
         n_candidates = max(n_candidates, max(modes_given) + 1)
     fixed = {p.name: p.value for p in params.values() if not p.vary}

@@ -14,7 +14,8 @@ import numpy as np
 
 from .engine import Estimate, FitProblem, Outcome
 
-__all__ = ["status_flags", "FLAT_RELATIVE_CHANGE", "FLAT_SWEEP_SIGMA", "ILL_CONDITIONED_COND"]
+__all__ = ["status_flags", "close_modes", "FLAT_RELATIVE_CHANGE", "FLAT_SWEEP_SIGMA", "ILL_CONDITIONED_COND",
+           "CLOSE_MODES_SIGMA"]
 
 #: "flat": the chi-square over every point the search evaluated (both bounds included) varies by
 #: at most this fraction of its minimum.
@@ -25,6 +26,38 @@ FLAT_SWEEP_SIGMA = 1.0
 #: "ill_conditioned": cond(J^T J) in the fit variables above this (several parameters); for one
 #: parameter, J^T J x (range of the fit variable)^2 below its inverse.
 ILL_CONDITIONED_COND = 1e10
+#: "close_modes": two model modes within this many standard uncertainties of one measured frequency.
+CLOSE_MODES_SIGMA = 3.0
+
+
+def close_modes(model_hz: np.ndarray, measured_hz: np.ndarray, sigma_hz: np.ndarray) -> list[tuple[int, tuple[int, ...]]]:
+    """``(i, model modes)`` for each measured mode ``i`` with two or more model modes (0-based, all
+    solved ones ``model_hz``) within :data:`CLOSE_MODES_SIGMA` x ``sigma_hz[i]`` of ``measured_hz[i]``.
+
+    >>> close_modes(np.array([100.0, 200.0, 203.0]), np.array([100.0, 201.0]), np.array([1.0, 1.0]))
+    [(1, (1, 2))]
+    """
+    out = []
+    for i, (f, s) in enumerate(zip(measured_hz, sigma_hz)):
+        near = tuple(int(j) for j in np.flatnonzero(np.abs(model_hz - f) <= CLOSE_MODES_SIGMA * s))
+        if len(near) >= 2:
+            out.append((i, near))
+    return out
+
+
+def _close_modes_status(problem: FitProblem, u: np.ndarray, found: set[str], warnings: list[str]) -> None:
+    """The ``close_modes`` flag of every frequency block paired by order (no MAC ``pairer``)."""
+    for block in problem.blocks:
+        if not hasattr(block, "measured_hz") or getattr(block, "pairer", None) is not None:
+            continue
+        for i, near in close_modes(block.evaluator.frequencies(u), block.measured_hz, block.sigma_hz):
+            found.add("close_modes")
+            label = block.labels[i] if block.labels else i + 1
+            warnings.append(
+                f"{block.name}: model modes {', '.join(str(j + 1) for j in near)} all lie within {CLOSE_MODES_SIGMA:g} "
+                f"standard uncertainties of measured mode {label} ({block.measured_hz[i]:.6g} Hz) at the optimum: "
+                "pairing by order cannot tell which was measured (modes crossing); give mode shapes to pair by MAC"
+            )
 
 
 def status_flags(problem: FitProblem, est: Estimate, outcome: Outcome, *, converged: bool, status: str,
@@ -73,6 +106,7 @@ def status_flags(problem: FitProblem, est: Estimate, outcome: Outcome, *, conver
     _conditioning(names, jac, span, found, warnings)
     if pairing_warnings:
         found.add("ambiguous_pairing")
+    _close_modes_status(problem, est.u, found, warnings)
     return tuple(f for f in FLAGS if f in found), tuple(dict.fromkeys(warnings))
 
 

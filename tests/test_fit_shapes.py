@@ -1,0 +1,143 @@
+"""Mode shapes in the one-rotor likelihood, and pairing that follows the modes through a crossing.
+
+Measured data from :func:`rotor_id.synthetic.synthesize` with its default truth, the exact
+mesh-free reference solver (no FE code: no inverse crime); shapes are the reference's surface
+deflection at 9 stations with Gaussian noise of ``SHAPE_NOISE`` x the largest amplitude (stated),
+frequencies with ``RELATIVE_NOISE`` x f. The truth's value is used only to judge the fit.
+
+The rotor is 225IIP with the branched model (symmetric: its modes 3 and 4 cross at
+Kc ~ ``CROSSING_KC``). Figures are printed: run with ``-s``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from rotor_id.fit import fit_rotor
+from rotor_id.io import load_rotor
+from rotor_id.models import build_model
+from rotor_id.synthetic import synthesize
+
+ROTOR_DIR = Path(__file__).resolve().parent.parent / "measurements" / "rotors"
+ROTOR = "225IIP"
+#: Where the branched model's modes 3 and 4 cross on 225IIP (issue 8: Kc ~ 1.577e10 N/m).
+CROSSING_KC = 1.577e10
+#: A truth well below the crossing, the model default (start, 5.1e10) above it: a pairing decided
+#: at the start swaps modes 3 and 4 (seen: by-MAC-at-the-start landed at Kc = 1.1e9 with chi2 ~ 6800).
+BELOW_KC = 3e9
+RELATIVE_NOISE = 0.005
+SHAPE_NOISE = 0.02
+STATIONS = tuple(np.linspace(0.02, 0.98, 9))
+#: |value - truth| allowed: Z_MAX standard errors plus the default mesh's bias in Kc (noise-free
+#: fits measured -0.33 % at 3e9 with shapes, -0.35 % without; tests/test_fit_single.py states up to
+#: -2.5 % at 3e10, so 5 % as there).
+Z_MAX = 3.0
+BIAS_REL = 0.05
+CHI2_QUANTILES = (0.001, 0.999)
+
+
+@functools.lru_cache(maxsize=None)
+def _rotor():
+    return load_rotor(ROTOR_DIR / f"{ROTOR}.toml")
+
+
+@functools.lru_cache(maxsize=None)
+def _model():
+    return build_model(_rotor(), "branched")
+
+
+def _data(kc: float, seed: int):
+    x = [s * _rotor().shaft_length_m for s in STATIONS]
+    return synthesize(_rotor(), "branched", {"Kc": kc}, n_modes=4, relative_noise=RELATIVE_NOISE, seed=seed,
+                      positions_m=x, shape_noise=SHAPE_NOISE)
+
+
+def _with_std(shapes, std: float):
+    return dataclasses.replace(shapes, amplitude_std=tuple(np.full(a.size, std) for a in shapes.amplitudes))
+
+
+def _recovered(result, truth: float) -> bool:
+    return abs(result.value - truth) <= Z_MAX * result.stderr[0] + BIAS_REL * truth
+
+
+def _show(tag, r, truth):
+    print(f"\n{tag}: Kc/truth = {r.value / truth:.4f}, se/truth = {r.stderr[0] / truth:.4f}, "
+          f"chi2 f/s = {r.chi2_frequencies:.2f}/{r.chi2_shapes}, dof {r.dof}, pairing {r.pairing.model_modes}, "
+          f"basis {r.shape_sigma_basis}, flags {r.flags}")
+
+
+def test_estimated_sigma_fit_recovers_a_truth_below_the_crossing_from_a_start_above_it():
+    data = _data(BELOW_KC, seed=0)
+    freq = fit_rotor(_model(), data.modes, per_mode=False)
+    both = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    _show("frequencies only", freq, BELOW_KC)
+    _show("with shapes (estimated sigma)", both, BELOW_KC)
+    assert both.uses_shapes and not freq.uses_shapes
+    assert both.shape_sigma_basis == "estimated_at_frequency_fit" and freq.shape_sigma_basis is None
+    assert both.pairing.model_modes == (0, 1, 2, 3)  # re-paired by MAC at every point, not at the start
+    assert _recovered(both, BELOW_KC)
+    # the shapes add information: the interval shrinks (the stations see Kc through the core's deflection)
+    assert both.stderr[0] < freq.stderr[0]
+    assert both.chi2 == pytest.approx(both.chi2_frequencies + both.chi2_shapes, rel=1e-12)
+    n_stations = sum(a.size for a in data.shapes.amplitudes)
+    assert both.dof == 4 + n_stations - 1 - 4  # frequencies + stations - Kc - one scale per mode
+    assert all(m is not None and 0.99 < m <= 1.0 for m in both.mac)
+    assert freq.mac == (None,) * 4 and freq.chi2_shapes is None
+    d = both.to_dict()
+    assert d["uses_shapes"] is True and d["chi2_shapes"] == pytest.approx(both.chi2_shapes)
+    assert len(d["mac"]) == 4 and d["shape_sigma_basis"] == "estimated_at_frequency_fit"
+
+
+def test_given_amplitude_std_weights_the_shapes_by_it():
+    """With the stated noise as amplitude_std the shape chi-square is chi2(dof) distributed (a test
+    that a wrong sigma or a wrong model shape, e.g. the shaft's inside the core, would fail)."""
+    truth = BELOW_KC
+    data = _data(truth, seed=1)
+    shapes = _with_std(data.shapes, SHAPE_NOISE)  # the amplitudes are scaled to a largest |a| of 1
+    r = fit_rotor(_model(), data.modes, shapes, per_mode=False)
+    _show("with shapes (amplitude_std given)", r, truth)
+    assert r.shape_sigma_basis == "amplitude_std"
+    assert _recovered(r, truth)
+    dof_shapes = sum(a.size - 1 for a in shapes.amplitudes)
+    lo, hi = scipy.stats.chi2.ppf(CHI2_QUANTILES, dof_shapes)
+    assert lo < r.chi2_shapes < hi
+    # a sigma ten times too large makes the shapes count for nothing: the frequency-only value returns
+    loose = fit_rotor(_model(), data.modes, _with_std(data.shapes, 10 * SHAPE_NOISE), per_mode=False)
+    freq = fit_rotor(_model(), data.modes, per_mode=False)
+    assert abs(loose.value - freq.value) < abs(r.value - freq.value) + 1e-3 * truth
+
+
+@pytest.mark.parametrize("truth", [0.8 * CROSSING_KC, 1.25 * CROSSING_KC])
+def test_mac_pairing_follows_the_crossing(truth):
+    """Truths on both sides of the crossing: with shapes the MAC pairing at the optimum is the
+    frequency order of the reference's modes, and the value is recovered."""
+    data = _data(truth, seed=2)
+    r = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    _show(f"crossing side Kc = {truth:.3e}", r, truth)
+    assert r.pairing.model_modes == (0, 1, 2, 3)
+    assert _recovered(r, truth)
+    assert min(r.mac) > 0.9
+
+
+def test_close_modes_is_flagged_at_the_crossing_without_shapes_only():
+    data = _data(CROSSING_KC, seed=3)
+    by_order = fit_rotor(_model(), data.modes, per_mode=False)
+    _show("at the crossing, by order", by_order, CROSSING_KC)
+    assert "close_modes" in by_order.flags
+    assert any("pairing by order cannot tell" in w for w in by_order.warnings)
+    with_shapes = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    _show("at the crossing, with shapes", with_shapes, CROSSING_KC)
+    assert "close_modes" not in with_shapes.flags
+    assert _recovered(with_shapes, CROSSING_KC)
+
+
+def test_close_modes_is_not_flagged_away_from_the_crossing():
+    data = _data(BELOW_KC, seed=4)
+    r = fit_rotor(_model(), data.modes, per_mode=False)
+    assert "close_modes" not in r.flags
