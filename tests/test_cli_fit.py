@@ -231,11 +231,41 @@ def test_fit_with_shapes_pairs_by_mac_and_hashes_the_shapes_file(tmp_path):
     result = json.loads(out)
     assert result["pairing"]["method"] == "mac"
     assert result["inputs"]["shapes"] == {"path": str(shapes), "sha256": sha256(shapes)}
+    # the shapes enter the residual, with the sigma estimated at a frequency-only base fit
+    assert result["uses_shapes"] is True and result["shape_sigma_basis"] == "estimated_at_frequency_fit"
+    assert result["chi2"] == pytest.approx(result["chi2_frequencies"] + result["chi2_shapes"], rel=1e-9)
+    assert len(result["mac"]) == len(m.labels) and all(0.9 < v <= 1.0 for v in result["mac"])
+    assert result["dof"] == len(m.labels) + len(positions) * len(m.labels) - 1 - len(m.labels)
     code, _, err = run("fit", R225, modes, "--model", "branched", "--shapes", shapes)
     assert code == 0
     # every pairing warning of the result is repeated on stderr, one line each
     for warning in result["pairing"]["warnings"]:
         assert f"rotor-id: warning: {warning}" in err.splitlines()
+
+
+def test_fit_with_amplitude_std_and_without_shapes_json_keys(tmp_path):
+    rotor = load_rotor(R225)
+    positions = [f * rotor.shaft_length_m for f in (0.02, 0.25, 0.5, 0.75, 0.98)]
+    data = synthesize(rotor, "branched", {"Kc": 5e10}, relative_noise=0.005, seed=1, positions_m=positions,
+                      shape_noise=0.02)
+    modes, shapes = tmp_path / "modes.csv", tmp_path / "shapes.csv"
+    m = data.modes
+    modes.write_text("mode,frequency_hz,std_hz\n"
+                     + "".join(f"{k},{float(f)!r},{float(s)!r}\n" for k, f, s in zip(m.labels, m.frequencies_hz, m.std_hz)))
+    shapes.write_text("mode,position_m,amplitude,amplitude_std\n" + "".join(
+        f"{k},{float(x)!r},{float(a)!r},0.02\n"
+        for k, xs, amps in zip(data.shapes.labels, data.shapes.positions_m, data.shapes.amplitudes)
+        for x, a in zip(xs, amps)))
+    code, out, err = run("fit", R225, modes, "--model", "branched", "--shapes", shapes, "--json")
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["uses_shapes"] is True and result["shape_sigma_basis"] == "amplitude_std"
+    assert result["chi2_shapes"] > 0 and len(result["mac"]) == 4
+    code, out, err = run("fit", R225, modes, "--model", "branched", "--json")
+    assert code == 0, err
+    plain = json.loads(out)
+    assert plain["uses_shapes"] is False and plain["chi2_shapes"] is None and plain["mac"] == [None] * 4
+    assert plain["chi2_frequencies"] == pytest.approx(plain["chi2"])
 
 
 # ------------------------------------------------------------ fit errors

@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("rotor", metavar="ROTOR.toml", help="rotor geometry file")
     p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
     p.add_argument("--model", required=True, choices=FIT_MODEL_CHOICES, help="core model whose parameter is fitted")
-    p.add_argument("--shapes", metavar="SHAPES.csv", help="measured mode shapes: pair modes by MAC instead of by order")
+    p.add_argument("--shapes", metavar="SHAPES.csv", help="measured mode shapes: fitted with the frequencies (sigma from amplitude_std, else estimated), modes paired by MAC")
     p.add_argument("--solver", choices=SOLVER_CHOICES, default="scipy", help="least_squares (default) or IPOPT via CasADi")
     p.add_argument("--element-length", type=positive_float, metavar="M", help=ELEMENT_LENGTH_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
