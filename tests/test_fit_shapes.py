@@ -141,3 +141,25 @@ def test_close_modes_is_not_flagged_away_from_the_crossing():
     data = _data(BELOW_KC, seed=4)
     r = fit_rotor(_model(), data.modes, per_mode=False)
     assert "close_modes" not in r.flags
+
+
+def test_calibrate_with_shapes_stacks_each_rotors_blocks():
+    from rotor_id.errors import InputError
+    from rotor_id.fit import calibrate
+
+    other = load_rotor(ROTOR_DIR / "560IIP.toml")
+    rotors, models = [_rotor(), other], [_model(), build_model(other, "branched")]
+    data = [synthesize(r, "branched", {"Kc": BELOW_KC}, n_modes=4, relative_noise=RELATIVE_NOISE, seed=10 + i,
+                       positions_m=[s * r.shaft_length_m for s in STATIONS], shape_noise=SHAPE_NOISE)
+            for i, r in enumerate(rotors)]
+    shapes = [_with_std(data[0].shapes, SHAPE_NOISE), None]  # one rotor with given sigma, one without shapes
+    r = calibrate(models, [d.modes for d in data], shapes=shapes, leave_one_out=False)
+    print(f"\ncalibrate with shapes: Kc/truth {r.value / BELOW_KC:.4f}, se/truth {r.stderr / BELOW_KC:.4f}, "
+          f"chi2 f/s {r.chi2_frequencies:.2f}/{r.chi2_shapes:.2f}, dof {r.dof}")
+    assert r.uses_shapes and r.shape_sigma_basis == {"225IIP": "amplitude_std"}
+    assert set(r.mac) == {"225IIP"} and min(r.mac["225IIP"]) > 0.99
+    assert r.chi2 == pytest.approx(r.chi2_frequencies + r.chi2_shapes, rel=1e-12)
+    assert r.dof == 8 + sum(a.size - 1 for a in data[0].shapes.amplitudes) - 1
+    assert abs(r.value - BELOW_KC) <= Z_MAX * r.stderr + BIAS_REL * BELOW_KC
+    with pytest.raises(InputError, match="lsq"):
+        calibrate(models, [d.modes for d in data], "minimax", shapes=shapes, leave_one_out=False)

@@ -33,14 +33,16 @@ import numpy as np
 from ..errors import InputError, ModelError
 from ..io.modes_csv import MeasuredModes
 from ..models.base import FEModel
-from .blocks import FrequencyBlock
+from ..io.shapes_csv import MeasuredShapes
+from .blocks import FrequencyBlock, ShapeBlock
 from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
 from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
 from .noise import standard_uncertainty_hz
 from .pairing import pair_by_order
 from .parameters import Parameters, parameters_for
 from .result import FLAGS, _matrix, result_parameters
-from .single import fit_rotor
+from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_per_mode
+from .single import EXTRA_PAIRING_MODES, fit_rotor
 from .status import status_flags
 
 __all__ = ["JointResult", "calibrate", "joint_problem", "OBJECTIVES", "MINIMAX_MAX_ITERATIONS", "MINIMAX_GRID"]
@@ -76,7 +78,13 @@ class JointResult:
     warnings, flags: as :class:`~rotor_id.fit.result.FitResult`'s (same vocabulary
         :data:`~rotor_id.fit.result.FLAGS`, same tests; ``multimodal`` for ``lsq`` only).
     covariance, correlation: (1, 1) arrays (``lsq``; NaN otherwise), SI units.
-    chi2, dof: the weighted residual sum at ``value`` and its degrees of freedom.
+    chi2, dof: the weighted residual sum at ``value`` and its degrees of freedom (both parts
+        with shapes, one fitted shape scale per mode off).
+    uses_shapes: whether measured shapes entered the residual (``calibrate(..., shapes=)``);
+    chi2_frequencies, chi2_shapes: the two parts of ``chi2`` (``chi2_shapes`` ``None`` without shapes);
+    shape_sigma_basis: per rotor with shapes, as :attr:`FitResult.shape_sigma_basis` (estimated
+        at the frequency-only joint base fit when the file gives no ``amplitude_std``);
+    mac: per rotor, the MAC of each measured mode with its paired model mode (``None`` where no shape).
     """
 
     model: str
@@ -102,6 +110,11 @@ class JointResult:
     chi2: float = float("nan")
     dof: int = 0
     specs: tuple = ()
+    uses_shapes: bool = False
+    chi2_frequencies: float = float("nan")
+    chi2_shapes: float | None = None
+    shape_sigma_basis: dict[str, str] = field(default_factory=dict)
+    mac: dict[str, tuple[float | None, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
@@ -148,6 +161,11 @@ class JointResult:
             "at_bound": self.at_bound,
             "chi2": num(self.chi2),
             "dof": self.dof,
+            "uses_shapes": self.uses_shapes,
+            "chi2_frequencies": num(self.chi2_frequencies),
+            "chi2_shapes": num(self.chi2_shapes),
+            "shape_sigma_basis": dict(self.shape_sigma_basis),
+            "mac": {r: [num(v) for v in m] for r, m in self.mac.items()},
             "covariance": _matrix(self.covariance),
             "correlation": _matrix(self.correlation),
             "warnings": list(self.warnings),
@@ -155,8 +173,12 @@ class JointResult:
         }
 
 
-def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], params: Parameters) -> FitProblem:
-    """One frequency block per rotor (paired by order) over the shared varied parameters of ``params``.
+def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], params: Parameters, *,
+                  shapes: Sequence[MeasuredShapes | None] | None = None,
+                  shape_sigma: Sequence[dict | None] | None = None) -> FitProblem:
+    """One frequency block per rotor over the shared varied parameters of ``params`` (paired by
+    order; by MAC at every evaluation for a rotor with ``shapes[i]``), then one shape block per
+    rotor whose ``shape_sigma[i]`` (label -> amplitude sigma per station) is given.
 
     ``params`` holds the models' parameters (the first model's set); fixed ones stay at their
     values in every rotor. The bounds are the intersection of every rotor's model bounds and
@@ -164,23 +186,33 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
     """
     varied = params.varied
     fixed = {p.name: p.value for p in params.values() if not p.vary}
-    blocks = []
-    for m, d in zip(models, measured):
-        ev = ModalEvaluator(m, len(d), varied, fixed)
+    shapes = list(shapes) if shapes is not None else [None] * len(models)
+    shape_sigma = list(shape_sigma) if shape_sigma is not None else [None] * len(models)
+    blocks, shape_blocks = [], []
+    for m, d, s, sig in zip(models, measured, shapes, shape_sigma):
+        ev = ModalEvaluator(m, len(d) + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed)
+        tracker = MacTracker(ev, d, s) if s is not None else None
         f = np.asarray(d.frequencies_hz, float)
         blocks.append(FrequencyBlock(f"frequencies:{m.rotor.name}", ev, f, standard_uncertainty_hz(f, d.std_hz),
-                                     pair_by_order(len(d)).model_modes, tuple(d.labels)))
+                                     pair_by_order(len(d)).model_modes, tuple(d.labels), tracker))
+        if s is not None and sig is not None:
+            start = {lab: k for lab, k in zip(d.labels, range(len(d))) if lab in s.labels}
+            shape_blocks.append(ShapeBlock(f"shapes:{m.rotor.name}", ev, s, start, dict(sig), tracker))
     specs = blocks[0].evaluator.specs
     lows = [[to_fit_variable(s, max(s.lower, params[s.name].min)) for s in b.evaluator.specs] for b in blocks]
     highs = [[to_fit_variable(s, min(s.upper, params[s.name].max)) for s in b.evaluator.specs] for b in blocks]
     lower, upper = np.max(lows, axis=0), np.min(highs, axis=0)
     if np.any(lower >= upper):
         raise InputError(f"the rotors' bounds of {', '.join(varied)} do not overlap", field="params")
-    return FitProblem(tuple(blocks), specs, lower, upper)
+    return FitProblem(tuple(blocks + shape_blocks), specs, lower, upper)
+
+
+def _frequency_blocks(problem: FitProblem) -> list[FrequencyBlock]:
+    return [b for b in problem.blocks if isinstance(b, FrequencyBlock)]
 
 
 def _rel_errors(problem: FitProblem, u: float) -> list[np.ndarray]:
-    return [b.relative_errors(np.array([u])) for b in problem.blocks]
+    return [b.relative_errors(np.array([u])) for b in _frequency_blocks(problem)]
 
 
 def _worst(problem: FitProblem, u: float) -> float:
@@ -242,7 +274,7 @@ def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
     for it in range(MINIMAX_MAX_ITERATIONS):
         x = np.array([u])
         e_par.value = np.concatenate(_rel_errors(problem, u))
-        g_par.value = np.concatenate([b.relative_error_jacobian(x)[:, 0] for b in problem.blocks])
+        g_par.value = np.concatenate([b.relative_error_jacobian(x)[:, 0] for b in _frequency_blocks(problem)])
         r_par.value = radius
         lo_par.value, hi_par.value = lo - u, hi - u
         convex.solve(solver=cp.CLARABEL)
@@ -291,8 +323,15 @@ def calibrate(
     params: Parameters | None = None,
     leave_one_out: bool = True,
     per_rotor_values: Sequence[float] | None = None,
+    shapes: Sequence[MeasuredShapes | None] | None = None,
 ) -> JointResult:
     """One shared value of the models' parameter for all rotors.
+
+    ``shapes`` (``lsq`` only): per rotor its measured mode shapes or ``None``. A rotor with
+    shapes adds its shape block (as :func:`~rotor_id.fit.single.fit_rotor`'s, the blocks
+    stacked) and is paired by MAC at every evaluation; its amplitude sigma is the file's
+    ``amplitude_std``, else estimated once (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma`)
+    at the optimum of the frequency-only joint fit and held fixed.
 
     ``models[i]`` is rotor ``i``'s model (same core model, one parameter) and
     ``measured[i]`` its measured frequencies, paired by order. ``params``
@@ -315,15 +354,26 @@ def calibrate(
     if per_rotor_values is not None and len(per_rotor_values) != len(models):
         raise InputError(f"per_rotor_values has {len(per_rotor_values)} values for {len(models)} rotors",
                          field="per_rotor_values")
-    problem = joint_problem(models, measured, params)
+    shapes = _check_shapes(shapes, models, objective)
+    problem = joint_problem(models, measured, params, shapes=shapes)
     spec = problem.specs[0]
     u_start = float(np.clip(to_fit_variable(spec, params[spec.name].value), problem.lower[0], problem.upper[0]))
     outcome, est = _solve(problem, models, measured, objective, u_start, per_rotor_values)
+    bases: dict[str, str] = {}
+    if shapes is not None:
+        sigmas = []
+        for block, d, sh in zip(_frequency_blocks(problem), measured, shapes):
+            sigmas.append(_rotor_sigma(block, d, sh, est.u, bases))
+        problem = joint_problem(models, measured, params, shapes=shapes, shape_sigma=sigmas)
+        outcome, est = _solve(problem, models, measured, objective, float(est.u[0]), per_rotor_values)
     flags, warnings = status_flags(problem, est, outcome, converged=outcome.best.converged, status=outcome.best.status)
     u = float(est.u[0])
     errors = _rel_errors(problem, u)
     names = tuple(m.rotor.name for m in models)
-    loo = _leave_one_out(models, measured, objective, params, per_rotor_values, problem) if leave_one_out and len(models) > 1 else None
+    loo = (_leave_one_out(models, measured, objective, params, per_rotor_values, problem, shapes)
+           if leave_one_out and len(models) > 1 else None)
+    shape_blocks = [b for b in problem.blocks if isinstance(b, ShapeBlock)]
+    macs = {b.name.split(":", 1)[1]: b.at(est.u) for b in shape_blocks}
     return JointResult(
         model=models[0].name,
         parameter=spec.name,
@@ -348,16 +398,53 @@ def calibrate(
         chi2=est.chi2,
         dof=est.dof,
         specs=problem.specs,
+        uses_shapes=bool(shape_blocks),
+        chi2_frequencies=float(sum(np.sum(b.residual(est.u) ** 2) for b in _frequency_blocks(problem))),
+        chi2_shapes=float(sum(m.chi2 for m in macs.values())) if shape_blocks else None,
+        shape_sigma_basis=bases,
+        mac={n: mac_per_mode(d.labels, macs[n].labels, macs[n].mac) for n, d in zip(names, measured) if n in macs},
     )
 
 
-def _leave_one_out(models, measured, objective, params, per_rotor_values, problem: FitProblem) -> dict[str, tuple[float, float]]:
+def _check_shapes(shapes, models, objective: str):
+    """``None`` when no rotor has shapes, else a list (one entry per rotor); lsq only."""
+    if shapes is None or all(s is None for s in shapes):
+        return None
+    if len(shapes) != len(models):
+        raise InputError(f"shapes has {len(shapes)} entries for {len(models)} rotors (None where a rotor has none)",
+                         field="shapes")
+    bad = [i for i, s in enumerate(shapes) if s is not None and not isinstance(s, MeasuredShapes)]
+    if bad:
+        raise InputError(f"shapes[{bad[0]}] is not MeasuredShapes or None", field="shapes")
+    if objective != "lsq":
+        raise InputError(f"shapes enter the lsq objective only, not {objective!r}", field="shapes")
+    return list(shapes)
+
+
+def _rotor_sigma(block: FrequencyBlock, measured: MeasuredModes, shapes, u: np.ndarray, bases: dict) -> dict | None:
+    """One rotor's amplitude sigma: the file's, else estimated at ``u`` (the frequency-only optimum)."""
+    if shapes is None:
+        return None
+    tracker = block.pairer
+    sigma = given_sigma(shapes, list(tracker.shape_map(u)))
+    if sigma is not None:
+        bases[block.name.split(":", 1)[1]] = "amplitude_std"
+        return sigma
+    sigma, basis = estimated_sigma(block.evaluator.modes(u), shapes, tracker.shape_map(u))
+    bases[block.name.split(":", 1)[1]] = basis
+    return sigma
+
+
+def _leave_one_out(models, measured, objective, params, per_rotor_values, problem: FitProblem,
+                   shapes=None) -> dict[str, tuple[float, float]]:
     out = {}
-    for i, block in enumerate(problem.blocks):
+    for i, block in enumerate(_frequency_blocks(problem)):
         rest_m = [m for j, m in enumerate(models) if j != i]
         rest_d = [d for j, d in enumerate(measured) if j != i]
         rest_v = None if per_rotor_values is None else [v for j, v in enumerate(per_rotor_values) if j != i]
-        sub = calibrate(rest_m, rest_d, objective, params=params, leave_one_out=False, per_rotor_values=rest_v)
+        rest_s = None if shapes is None else [s for j, s in enumerate(shapes) if j != i]
+        sub = calibrate(rest_m, rest_d, objective, params=params, leave_one_out=False, per_rotor_values=rest_v,
+                        shapes=rest_s)
         spec = block.evaluator.specs[0]
         lo, hi = (b[0] for b in block.evaluator.bounds())
         u_i = min(max(to_fit_variable(spec, min(max(sub.value, spec.lower), spec.upper)), lo), hi)

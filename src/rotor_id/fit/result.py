@@ -111,7 +111,7 @@ class FitResult:
         ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``
         (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at a frequency-only base fit, held
         fixed in the joint fit; the shape chi-square is then about its dof by construction), or
-        ``"mixed"``.
+        ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``).
     chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``
         without shapes); ``chi2`` is their sum and ``dof`` counts both parts (measured
         frequencies plus shape stations, minus the fitted parameters and one shape scale per mode).

@@ -32,8 +32,9 @@ from .shape_sigma import amplitude_sigma
 __all__ = ["SIGMA_BASES", "mac_pairing", "shape_pairing_map", "given_sigma", "estimated_sigma", "mac_per_mode"]
 
 #: ``shape_sigma_basis`` values: every mode's sigma from the file's ``amplitude_std``; every
-#: mode's estimated at the frequency-only base fit; some of each.
-SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed")
+#: mode's estimated at the frequency-only base fit; some of each; passed in by the caller
+#: (``fit_rotor(..., shape_sigma=)``, e.g. the diagnosis's base estimate).
+SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given")
 
 
 def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:

@@ -172,6 +172,7 @@ def fit_rotor(
     per_mode: bool = True,
     model_modes: Sequence[int] | None = None,
     max_iterations: int | None = None,
+    shape_sigma: Mapping[int, np.ndarray] | None = None,
 ) -> FitResult:
     """Fit ``model``'s parameters to ``measured`` (weighted least squares of the frequencies, and of
     the mode shapes when ``shapes`` are given).
@@ -204,6 +205,10 @@ def fit_rotor(
     per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits).
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
         (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
+    shape_sigma: with ``shapes``, the amplitude sigma to use (measured label -> sigma per
+        station, in that mode's scale), e.g. estimated once at a base fit and passed to every
+        refit (the diagnosis's candidates): ``shape_sigma_basis`` ``"given"``; it overrides
+        ``amplitude_std`` and the estimate.
     max_iterations: a cap on each local refinement (least_squares' ``max_nfev``, IPOPT's
         ``max_iter``, the one-parameter search's refinement evaluations); a refinement stopped
         by it is flagged ``"not_converged"``.
@@ -251,7 +256,9 @@ def fit_rotor(
 
     pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
     sigma, sigma_basis = None, None
-    if shapes is not None:
+    if shapes is not None and shape_sigma is not None:
+        sigma, sigma_basis = _checked_sigma(shape_sigma, shapes, shape_pairing_map(measured, shapes, pairing)), "given"
+    elif shapes is not None:
         sigma = given_sigma(shapes, list(shape_pairing_map(measured, shapes, pairing)))
         sigma_basis = "amplitude_std" if sigma is not None else None
     # without shapes, or with a sigma to estimate: the frequency-only (base) fit first
@@ -265,6 +272,21 @@ def fit_rotor(
     if tracker is not None:
         pairing = tracker.pairing(outcome.best.u)
     return _result(model, measured, params, problem, outcome, pairing, solver, basis, per_mode, sigma_basis)
+
+
+def _checked_sigma(shape_sigma, shapes: MeasuredShapes, used: Mapping[int, int]) -> dict[int, np.ndarray]:
+    """``shape_sigma`` for every used label, each of its mode's station count; else an InputError."""
+    out = {}
+    for label in used:
+        if label not in shape_sigma:
+            raise InputError(f"shape_sigma has no sigma for measured mode {label}; given: {sorted(shape_sigma)}",
+                             field="shape_sigma")
+        value = np.asarray(shape_sigma[label], float)
+        if value.shape != shapes.for_mode(label)[1].shape:
+            raise InputError(f"shape_sigma of mode {label} has shape {value.shape}, its stations "
+                             f"{shapes.for_mode(label)[1].shape}", field="shape_sigma")
+        out[label] = value
+    return out
 
 
 def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple[float, ...], ...], int]:
