@@ -16,7 +16,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("modes", metavar="MODES.csv", help="measured natural frequencies (the rotor's rows are used)")
     p.add_argument("--model", choices=FIT_MODEL_CHOICES, default="branched", help="base core model (default branched)")
     p.add_argument("--shapes", metavar="SHAPES.csv",
-                   help="measured mode shapes: MAC per mode and COMAC per station of the base model's fit")
+                   help="measured mode shapes: fitted with the frequencies in every fit; MAC per mode and COMAC per station at the base fit")
     p.add_argument("--no-heldout", action="store_true",
                    help="skip the leave-one-mode-out errors (faster)")
     p.add_argument("--figures", metavar="DIR", help="write residuals.png, per_mode_values.png (and mode_shapes.png)")
@@ -50,16 +50,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--figures must name a folder, not an existing file", file=args.figures)
     case = read_one_rotor(args.rotor, args.modes, args.shapes)
     rotor, measured, shapes, inputs = case.rotor, case.measured, case.shapes, case.inputs
-    diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout)
+    diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout, shapes=shapes)
     labels = [int(v) for v in measured.labels]
-    base = build_model(rotor, args.model)
+    base = build_model(rotor, args.model)  # names and specs only: the numbers come from the diagnosis's mesh
     specs = parameter_specs(rotor, base)
     values = [diagnosis.base.estimates[n] for n in base.parameter_names]
-    comparison = None
-    if shapes is not None:
-        from ..discrepancy.shapes import compare_shapes
-
-        comparison = compare_shapes(base, values, shapes, labels)
+    comparison = diagnosis.shape_comparison  # MAC/COMAC on the mesh the diagnosis decided on
     shapes_dict = None if comparison is None else comparison.to_dict()
 
     written: list[Path] = []

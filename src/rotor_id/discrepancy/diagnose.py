@@ -31,6 +31,19 @@ The procedure, all of it stated so that its error rates can be measured:
    alternatives the data cannot tell apart.
 6. **Gain**: errors before and after, and held out: each mode predicted by a
    fit to the others (leave one mode out), for the base and the chosen model.
+
+**With measured shapes** (``diagnose(..., shapes=)``) the base fit and every candidate refit
+minimise the joint residual of frequencies and shapes
+(:func:`~rotor_id.fit.fit_rotor` with shapes, MAC pairing at every evaluation), all with one
+amplitude sigma: the file's ``amplitude_std``, else estimated once
+(:func:`~rotor_id.fit.shape_sigma.amplitude_sigma`) at the frequency-only base fit and passed
+to every refit. The noise test and the likelihood-ratio tests count both parts (``chi2`` and
+``dof`` of the joint residual). With an estimated sigma the shape chi-square at the base equals
+its dof by construction, so the shape part then tests only the relative fit between
+candidates, not the base model's absolute fit to the shapes. The screening (step 3) and the
+held-out errors (step 6) stay on the frequencies. MAC and COMAC
+(:func:`~rotor_id.discrepancy.shapes.compare_shapes`) are computed on the model and mesh the
+diagnosis used, at the base fit, and returned in ``Diagnosis.shape_comparison``.
 """
 
 from __future__ import annotations
@@ -48,9 +61,12 @@ from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.evaluation import ModalEvaluator, to_fit_variable
 from ..fit.parameters import unknown_names_error
 from ..fit.noise import standard_uncertainty_hz
-from ..fit.single import fit_rotor
+from ..fit.shape_fit import estimated_sigma, given_sigma, mac_pairing, shape_pairing_map
+from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
+from .shapes import compare_shapes
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
+from ..io.shapes_csv import MeasuredShapes
 from ..models import build_model
 from ..models.base import FEModel, ModelOptions
 from ..models.extensions import EXTENSIONS
@@ -134,6 +150,12 @@ class Diagnosis:
     notes: sentences on what could not be done or concluded.
     base_flags: the base fit's status flags (:data:`rotor_id.fit.result.FLAGS`), so no
         number comes without its status.
+    uses_shapes: whether measured shapes entered every fit (module docstring);
+        ``shape_sigma_basis`` where their sigma came from (as ``FitResult.shape_sigma_basis``:
+        ``"amplitude_std"`` or ``"estimated_at_frequency_fit"``), ``None`` without shapes.
+    shape_comparison: MAC per mode and COMAC per station of the measured shapes against the
+        base model at the base fit, on the mesh the diagnosis used
+        (:class:`~rotor_id.discrepancy.shapes.ShapeComparison`); ``None`` without shapes.
     """
 
     rotor: str
@@ -157,6 +179,9 @@ class Diagnosis:
     noise_model: str
     notes: tuple[str, ...] = field(default=())
     base_flags: tuple[str, ...] = field(default=())
+    uses_shapes: bool = False
+    shape_sigma_basis: str | None = None
+    shape_comparison: object | None = None
 
     def to_dict(self) -> dict:
         def num(x):
@@ -192,6 +217,8 @@ class Diagnosis:
             "noise_model": self.noise_model,
             "notes": list(self.notes),
             "base_flags": sorted(self.base_flags),
+            "uses_shapes": self.uses_shapes,
+            "shape_sigma_basis": self.shape_sigma_basis,
         }
 
 
@@ -229,7 +256,7 @@ def _subset(measured: MeasuredModes, keep: Sequence[int]) -> MeasuredModes:
 
 
 def _candidate(model: FEModel, measured: MeasuredModes, causes: tuple[str, ...], excluded: tuple[int, ...],
-               starts: Sequence[dict[str, float]]) -> CandidateFit | None:
+               starts: Sequence[dict[str, float]], shapes=None, shape_sigma=None) -> CandidateFit | None:
     keep = [i for i, lab in enumerate(measured.labels) if lab not in excluded]
     data = _subset(measured, keep) if excluded else measured
     if len(data) < model.n_parameters:
@@ -241,7 +268,8 @@ def _candidate(model: FEModel, measured: MeasuredModes, causes: tuple[str, ...],
             unique.append(start)
     for start in unique:
         try:
-            res = fit_rotor(model, data, initial=start or None, per_mode=False)
+            res = fit_rotor(model, data, shapes, initial=start or None, per_mode=False,
+                            shape_sigma=shape_sigma if shapes is not None else None)
         except RotorIdError:
             continue
         if best is None or res.chi2 < best.chi2:
@@ -341,6 +369,19 @@ def _heldout(build, measured: MeasuredModes, starts_for, excluded: tuple[int, ..
     return float(np.mean(errs))
 
 
+def _base_shape_sigma(base: FEModel, measured: MeasuredModes, shapes: MeasuredShapes) -> tuple[dict, str]:
+    """The amplitude sigma every fit of the diagnosis uses, and its basis: the file's
+    ``amplitude_std``, else estimated at the frequency-only base fit (paired by MAC there)."""
+    labels = [lab for lab in measured.labels if lab in shapes.labels]
+    sigma = given_sigma(shapes, labels)
+    if sigma is not None:
+        return sigma, "amplitude_std"
+    freq = fit_rotor(base, measured, per_mode=False)
+    modes = solve_modes(base, freq.all_values, len(measured) + EXTRA_PAIRING_MODES)
+    pairing = shape_pairing_map(measured, shapes, mac_pairing(modes, measured, shapes))
+    return estimated_sigma(modes, shapes, pairing)
+
+
 def diagnose(
     rotor: Rotor,
     measured: MeasuredModes,
@@ -349,12 +390,14 @@ def diagnose(
     options: ModelOptions | None = None,
     candidates: Sequence[str] | None = None,
     heldout: bool = True,
+    shapes: MeasuredShapes | None = None,
 ) -> Diagnosis:
     """Test the base model against the data and, on a discrepancy, name the missing mechanism.
 
     ``candidates``: the mechanisms to consider, names of :data:`~rotor_id.models.extensions.EXTENSIONS`
     that apply to ``base_model`` and/or :data:`SPURIOUS` (``None``: all of them; ``()``: none, so
-    a discrepancy stays ``"unexplained"``).
+    a discrepancy stays ``"unexplained"``). ``shapes``: measured mode shapes, fitted with the
+    frequencies in every fit (module docstring), compared (MAC, COMAC) on the diagnosis's mesh.
 
     Returns
     -------
@@ -377,7 +420,10 @@ def diagnose(
     base = build_model(rotor, base_model, opts)
     sigma = standard_uncertainty_hz(measured.frequencies_hz, measured.std_hz)
     noise_model = "std_hz as given" if not np.isnan(measured.std_hz).any() else "default 1 % of the frequency where std_hz is empty"
-    base_fit = fit_rotor(base, measured)
+    if shapes is not None and not isinstance(shapes, MeasuredShapes):
+        raise InputError(f"shapes must be MeasuredShapes or None, got {type(shapes).__name__}", field="shapes")
+    shape_sigma = None if shapes is None else _base_shape_sigma(base, measured, shapes)
+    base_fit = fit_rotor(base, measured, shapes, shape_sigma=None if shape_sigma is None else shape_sigma[0])
     base_c = CandidateFit((), {base_fit.parameter: base_fit.value}, base_fit.chi2, base_fit.dof, 1, (),
                           tuple(float(e) for e in base_fit.errors_pct), base_fit.mean_abs_error_pct)
     p0 = noise_test(base_fit.chi2, base_fit.dof)
@@ -385,7 +431,10 @@ def diagnose(
     base_name = base.parameter_names[0]
     common = dict(rotor=rotor.name, base_model=base_model, base=base_c, base_p_value=p0, residuals_sigma=residuals,
                   per_mode_values=base_fit.per_mode_values, error_before_pct=base_fit.mean_abs_error_pct,
-                  noise_model=noise_model, base_flags=tuple(base_fit.flags))
+                  noise_model=noise_model, base_flags=tuple(base_fit.flags), uses_shapes=shapes is not None,
+                  shape_sigma_basis=None if shape_sigma is None else shape_sigma[1],
+                  shape_comparison=None if shapes is None else compare_shapes(
+                      base, base_fit.all_values, shapes, [int(v) for v in measured.labels]))
     if not (p0 < ALPHA):  # consistent (or untestable with dof 0)
         notes = () if np.isfinite(p0) else ("one mode per parameter: no degrees of freedom to test",)
         return Diagnosis(verdict="consistent", causes=(), alternatives=(), estimates=dict(base_c.estimates),
@@ -430,7 +479,8 @@ def diagnose(
         if len(excluded) > 1:
             return None
         model = model_for(exts)
-        fit = _candidate(model, measured, tuple(c.split(":")[0] for c in cands), excluded, starts(model, exts))
+        fit = _candidate(model, measured, tuple(c.split(":")[0] for c in cands), excluded, starts(model, exts),
+                         shapes, None if shape_sigma is None else shape_sigma[0])
         return fit
 
     fitted: list[CandidateFit] = []

@@ -110,7 +110,7 @@ def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Seque
         x = np.asarray(x, float)
         a = np.asarray(a, float)
         curve = modes.deflection_at(x_curve)[:, k]
-        at = modes.deflection_at(np.clip(x, 0.0, length))[:, k]
+        at = modes.surface_deflection_at(np.clip(x, 0.0, length))[:, k]  # the core's inside its span (formats.md 3)
         peak = max(float(np.max(np.abs(curve))), float(np.max(np.abs(at))) if at.size else 0.0)
         peak = peak if peak > 0 else 1.0
         curve, at = curve / peak, at / peak

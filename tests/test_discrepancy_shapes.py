@@ -1,0 +1,76 @@
+"""The diagnosis with measured mode shapes in every fit: false alarms on clean data, the fields.
+
+Clean data: the exact reference (branched, Kc = KC_TRUE, no hidden mechanism; no FE code), 4
+frequencies with NOISE x f (std_hz given) and shapes at 9 stations with SHAPE_NOISE x the largest
+amplitude (stated). With the amplitude sigma estimated at the base fit the shape chi-square there
+equals its dof by construction, so the noise test's shape part cannot alarm on its own; with the
+stated sigma given as amplitude_std it is a real chi-square test. Rates are printed (``-s``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import os
+
+import numpy as np
+import pytest
+
+from rotor_id.discrepancy.diagnose import diagnose
+from rotor_id.io import load_rotor
+from rotor_id.paper.tables import rotors_dir
+from rotor_id.synthetic import synthesize
+
+ROTOR = "225IIP"
+KC_TRUE = 3.0e10
+N_MODES = 4
+NOISE = 0.003
+SHAPE_NOISE = 0.02
+STATIONS = tuple(np.linspace(0.02, 0.98, 9))
+#: As tests/test_discrepancy.py: Binomial(40, 0.05), P(X >= 5) = 4.8 %: at most 4 of 40 alarms.
+FALSE_ALARM_SEEDS = tuple(range(100, 140))
+FALSE_ALARM_MAX = 4
+
+
+@functools.lru_cache(maxsize=None)
+def _rotor():
+    return load_rotor(rotors_dir() / f"{ROTOR}.toml")
+
+
+def _clean(seed: int):
+    rot = _rotor()
+    return synthesize(rot, "branched", {"Kc": KC_TRUE}, n_modes=N_MODES, relative_noise=NOISE, seed=seed,
+                      positions_m=[s * rot.shaft_length_m for s in STATIONS], shape_noise=SHAPE_NOISE)
+
+
+def _with_std(shapes):
+    return dataclasses.replace(shapes, amplitude_std=tuple(np.full(a.size, SHAPE_NOISE) for a in shapes.amplitudes))
+
+
+def test_diagnosis_with_shapes_reports_them():
+    data = _clean(1)
+    d = diagnose(_rotor(), data.modes, shapes=data.shapes, heldout=False)
+    assert d.uses_shapes and d.shape_sigma_basis == "estimated_at_frequency_fit"
+    n_rows = sum(a.size for a in data.shapes.amplitudes)
+    assert d.base.dof == N_MODES + n_rows - 1 - N_MODES  # both parts counted, one scale per mode off
+    # compare_shapes (discrepancy/shapes.py) pairs by order; seen: MAC 0.999, 0.996, 0.973, 0.925 here
+    assert d.shape_comparison is not None and np.all(d.shape_comparison.mac > 0.9)
+    out = d.to_dict()
+    assert out["uses_shapes"] is True and out["shape_sigma_basis"] == "estimated_at_frequency_fit"
+    plain = diagnose(_rotor(), data.modes, heldout=False)
+    assert not plain.uses_shapes and plain.shape_comparison is None and plain.base.dof == N_MODES - 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("given_std", [False, True], ids=["estimated_sigma", "amplitude_std"])
+def test_false_alarm_rate_with_shapes_on_clean_data(given_std):
+    alarms = []
+    for seed in FALSE_ALARM_SEEDS:
+        data = _clean(seed)
+        shapes = _with_std(data.shapes) if given_std else data.shapes
+        if diagnose(_rotor(), data.modes, shapes=shapes, heldout=False).verdict != "consistent":
+            alarms.append(seed)
+    print(f"\nfalse alarms with shapes ({'amplitude_std given' if given_std else 'estimated sigma'}): "
+          f"{len(alarms)}/{len(FALSE_ALARM_SEEDS)} = {len(alarms) / len(FALSE_ALARM_SEEDS):.1%} "
+          f"(seeds {FALSE_ALARM_SEEDS[0]}-{FALSE_ALARM_SEEDS[-1]}; alarms {alarms}; load {os.getloadavg()[0]:.1f})")
+    assert len(alarms) <= FALSE_ALARM_MAX, alarms
