@@ -116,7 +116,7 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     assert d["heldout_error_after_pct"] < d["heldout_error_before_pct"]
     assert d["inputs"]["modes"]["sha256"] == sha256(data["hidden_modes"])
     assert d["inputs"]["rotor"]["sha256"] == sha256(R225)
-    assert d["shapes"] is None
+    assert d["shapes"] is None and d["uses_shapes"] is False
     assert d["options"] == {"model": "branched", "heldout": True, "figures": None}
 
 
@@ -134,6 +134,9 @@ def test_clean_data_are_consistent_and_shapes_give_mac_and_comac(data):
     for v in s["mac"] + s["comac"]:
         assert 0.0 <= v <= 1.0
     assert min(s["mac"]) > 0.95  # the model is right: its shapes match
+    # the shapes entered every fit, their sigma estimated at the frequency-only base fit
+    assert d["uses_shapes"] is True and d["shape_sigma_basis"] == "estimated_at_frequency_fit"
+    assert d["base"]["dof"] > 3  # both parts counted
 
 
 def test_shape_measures_follow_their_formulas(data):
