@@ -26,10 +26,15 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import SolverError
 from .evaluation import ModalEvaluator
 from .shape_residual import ShapeResidual, shape_residuals
 
-__all__ = ["ResidualBlock", "FrequencyBlock", "ShapeBlock"]
+__all__ = ["ResidualBlock", "FrequencyBlock", "ShapeBlock", "REPEATED_FD_STEP"]
+
+#: Central-difference step in the fit variables (log10 for log-scale parameters) of a shape
+#: block's Jacobian where two modes are repeated (Nelson undefined): 1e-6 decades of Kc.
+REPEATED_FD_STEP = 1e-6
 
 
 @runtime_checkable
@@ -145,5 +150,21 @@ class ShapeBlock:
         return self._at(u, False).residual
 
     def jacobian(self, u: np.ndarray) -> np.ndarray:
-        jac = self._at(u, True).jacobian  # per SI unit of every model parameter
+        """Exact (Nelson); where two solved modes are (nearly) repeated, as at a crossing, the
+        eigenvector derivatives are undefined and central differences of :data:`REPEATED_FD_STEP`
+        in the fit variables are used instead (the residual there follows the MAC pairing)."""
+        try:
+            jac = self._at(u, True).jacobian  # per SI unit of every model parameter
+        except SolverError as err:
+            if "repeated eigenvalues" not in str(err):
+                raise
+            return self._central_differences(np.asarray(u, float))
         return jac[:, list(self.evaluator.indices)] * self.evaluator.chain(u)[None, :]
+
+    def _central_differences(self, u: np.ndarray) -> np.ndarray:
+        cols = []
+        for j in range(u.size):
+            step = np.zeros(u.size)
+            step[j] = REPEATED_FD_STEP
+            cols.append((self.residual(u + step) - self.residual(u - step)) / (2.0 * REPEATED_FD_STEP))
+        return np.column_stack(cols)
