@@ -76,9 +76,11 @@ def status_flags(problem: FitProblem, est: Estimate, outcome: Outcome, *, conver
     on_bound = any(side is not None for side in est.at_bound)
     if on_bound:
         found.add("at_bound")
-    if on_bound and r.size and float(r @ r) > r.size and (np.all(r < 0) or np.all(r > 0)):
+    # the frequency residuals only (shape residuals have no sign to compare)
+    rf = np.concatenate([b.residual(est.u) for b in problem.blocks if hasattr(b, "measured_hz")] or [r])
+    if on_bound and rf.size and float(rf @ rf) > rf.size and (np.all(rf < 0) or np.all(rf > 0)):
         found.add("unreachable")
-        where = "above" if np.all(r < 0) else "below"
+        where = "above" if np.all(rf < 0) else "below"
         warnings.append(
             f"all measured frequencies lie {where} every model frequency the parameter range can give: "
             "check the units or the model"
