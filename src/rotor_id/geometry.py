@@ -348,6 +348,11 @@ class Rotor:
         """Standard uncertainty (1 sigma, the value's unit) per dotted value path (:mod:`rotor_id.value_paths`)."""
         return dict(self.uncertainty)
 
+    def ring_polar_inertia_kg_m2(self, ring: Ring) -> float:
+        """Polar inertia of the ring about the shaft axis (hollow cylinder), kg m^2."""
+        do, di = ring.outer_diameter_m, self.ring_inner_diameter_m(ring)
+        return ring.mass_kg * (do**2 + di**2) / 8.0
+
     def check_on_shaft(self, positions_m, *, field: str, tolerance: float = 1e-12) -> np.ndarray:
         """``positions_m`` as a float array, m; any position off the shaft (0 to its length) is an :class:`InputError` naming ``field``."""
         x = np.atleast_1d(np.asarray(positions_m, dtype=float))

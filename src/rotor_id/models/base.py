@@ -24,6 +24,7 @@ from ..fe.sections import SHEAR_FORMULAS, ShearFormula
 from ..geometry import Rotor
 from .layout import shaft_node_positions
 from .modifiers import AppliedExtensions
+from .numeric import evaluate
 
 __all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
 
@@ -57,7 +58,8 @@ class ModelOptions:
 
     Attributes
     ----------
-    element_length_m: target element size (``None``: shaft length / 80).
+    element_length_m: target element size, m (``None``: shaft length / 50, and at most core length / 12
+        along the core: :data:`~rotor_id.fe.mesh.DEFAULT_ELEMENTS_ALONG_SHAFT`, :data:`~rotor_id.fe.mesh.DEFAULT_MIN_CORE_ELEMENTS`).
     extra_nodes_m: additional node positions (e.g. accelerometer stations), m.
     shear_formula: Timoshenko shear coefficient, ``"hutchinson"`` (2001) or ``"cowper"`` (1966).
     shaft_shear: shear deformation in the shaft elements.
@@ -193,6 +195,7 @@ class ModelAssembly:
             mass_sx=m_sx,
             expected_mass_kg=float(expected_mass_kg),
             node_positions_sx=ca.vertcat(*[ca.SX(v) for v in positions]) if moving else None,
+            elements=tuple(self.elements),
         )
 
 
@@ -219,6 +222,9 @@ class FEModel:
     node_positions_sx: the nodes' positions as CasADi expressions of ``p_sx`` when they
         move with a parameter (``core_position``, ``core_length``), else ``None``;
         ``node_x_m`` and ``mesh`` are then the nominal positions (see :meth:`node_positions_m`).
+    elements: every element the matrices were assembled from (beams, discs, springs,
+        layers), their properties floats or CasADi expressions of ``p_sx``; read by
+        exporters (:mod:`rotor_id.export.ross`), never by the solvers.
     """
 
     name: str
@@ -235,6 +241,7 @@ class FEModel:
     expected_mass_kg: float
     core_beams: tuple[TimoshenkoBeam, ...] = ()
     node_positions_sx: ca.SX | None = None
+    elements: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         p = self.p_sx
@@ -319,26 +326,39 @@ class FEModel:
     def sparse_matrices(self, values: Any = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
         """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
         p = self.check_values(values)
-        k_nz, m_nz = self._values_fn(p)
-        return self._sparse(self._k_pattern, np.array(k_nz).ravel()), self._sparse(self._m_pattern, np.array(m_nz).ravel())
+        k_nz, m_nz = evaluate(self._values_fn, p)
+        return self._sparse(self._k_pattern, k_nz.ravel()), self._sparse(self._m_pattern, m_nz.ravel())
 
     def sparse_matrix_derivatives(self, values: Any = None) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
         """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter."""
         p = self.check_values(values)
         if self.n_parameters == 0:
             return [], []
-        dk, dm = self._jacobian_fn(p)
-        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        dk, dm = evaluate(self._jacobian_fn, p)
         return (
             [self._sparse(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)],
             [self._sparse(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)],
         )
 
+    def derivative_quadratic_forms(self, values: Any, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``v^T (dK/dp_j) v`` and ``v^T (dM/dp_j) v`` for each column ``v`` of ``vectors``, each (n_parameters, n_vectors).
+
+        Summed over the nonzeros of the patterns directly (no matrix is built): the products
+        ``dK_rc v_r v_c`` of every listed entry (a pattern lists each entry once).
+        """
+        p = self.check_values(values)
+        v = np.asarray(vectors, dtype=float)
+        if self.n_parameters == 0:
+            return np.zeros((0, v.shape[1])), np.zeros((0, v.shape[1]))
+        dk, dm = evaluate(self._jacobian_fn, p)
+        (kr, kc), (mr, mc) = self._k_pattern, self._m_pattern
+        return dk.T @ (v[kr] * v[kc]), dm.T @ (v[mr] * v[mc])
+
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
         p = self.check_values(values)
-        k_nz, m_nz = self._values_fn(p)
-        return self._dense(self._k_pattern, np.array(k_nz).ravel()), self._dense(self._m_pattern, np.array(m_nz).ravel())
+        k_nz, m_nz = evaluate(self._values_fn, p)
+        return self._dense(self._k_pattern, k_nz.ravel()), self._dense(self._m_pattern, m_nz.ravel())
 
     def matrix_derivatives(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``(dK/dp, dM/dp)``, each of shape (n_parameters, n_dof, n_dof)."""
@@ -346,8 +366,7 @@ class FEModel:
         if self.n_parameters == 0:
             empty = np.zeros((0, self.n_dof, self.n_dof))
             return empty, empty.copy()
-        dk, dm = self._jacobian_fn(p)
-        dk, dm = np.array(dk).reshape(-1, self.n_parameters), np.array(dm).reshape(-1, self.n_parameters)
+        dk, dm = evaluate(self._jacobian_fn, p)
         return (
             np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]),
             np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]),
