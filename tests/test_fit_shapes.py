@@ -163,3 +163,25 @@ def test_calibrate_with_shapes_stacks_each_rotors_blocks():
     assert abs(r.value - BELOW_KC) <= Z_MAX * r.stderr + BIAS_REL * BELOW_KC
     with pytest.raises(InputError, match="lsq"):
         calibrate(models, [d.modes for d in data], "minimax", shapes=shapes, leave_one_out=False)
+
+
+def test_joint_problem_jacobian_matches_central_differences():
+    """The stacked frequency + shape Jacobian (MAC pairing at every point) against central differences."""
+    from rotor_id.fit.evaluation import ModalEvaluator
+    from rotor_id.fit.parameters import parameters_for
+    from rotor_id.fit.shape_fit import MacTracker
+    from rotor_id.fit.single import EXTRA_PAIRING_MODES, fit_problem
+
+    data = _data(BELOW_KC, seed=5)
+    ev = ModalEvaluator(_model(), 4 + EXTRA_PAIRING_MODES, ("Kc",), {})
+    tracker = MacTracker(ev, data.modes, data.shapes)
+    u = np.array([np.log10(BELOW_KC)])
+    shapes = _with_std(data.shapes, SHAPE_NOISE)
+    problem = fit_problem(_model(), data.modes, parameters_for(_model()), tracker.pairing(u), ev, shapes=shapes,
+                          shape_sigma={lab: np.full(a.size, SHAPE_NOISE) for lab, a in zip(shapes.labels, shapes.amplitudes)},
+                          pairer=tracker)
+    h = 1e-5  # decades; the central difference's truncation error ~h^2, far under the tolerance
+    fd = (problem.residual(u + h) - problem.residual(u - h)) / (2 * h)
+    jac = problem.jacobian(u)[:, 0]
+    assert problem.size == 4 + sum(a.size for a in shapes.amplitudes)
+    np.testing.assert_allclose(jac, fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(fd)))

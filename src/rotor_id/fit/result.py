@@ -84,7 +84,8 @@ class FitResult:
         ``model_hz`` (paired model frequencies at the optimum), all shape (n_modes,).
     errors_pct: (model - measured)/measured x 100 per mode.
     mean_abs_error_pct: the paper's criterion: mean of |errors_pct|.
-    chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted, their ratio.
+    chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted (plus the shape
+        stations minus one scale per shape mode, with shapes), their ratio.
     pairing: the :class:`~rotor_id.fit.pairing.Pairing` used (with the MAC matrix when shapes were given).
     evaluations: eigen-solves spent by the fit (bracketing + refinement).
     converged: the local solver reported convergence; ``status`` says how or why not.
