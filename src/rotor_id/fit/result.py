@@ -20,6 +20,7 @@ FLAGS: tuple[str, ...] = (
     "flat",
     "ill_conditioned",
     "ambiguous_pairing",
+    "close_modes",
 )
 
 
@@ -83,7 +84,8 @@ class FitResult:
         ``model_hz`` (paired model frequencies at the optimum), all shape (n_modes,).
     errors_pct: (model - measured)/measured x 100 per mode.
     mean_abs_error_pct: the paper's criterion: mean of |errors_pct|.
-    chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted, their ratio.
+    chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted (plus the shape
+        stations minus one scale per shape mode, with shapes), their ratio.
     pairing: the :class:`~rotor_id.fit.pairing.Pairing` used (with the MAC matrix when shapes were given).
     evaluations: eigen-solves spent by the fit (bracketing + refinement).
     converged: the local solver reported convergence; ``status`` says how or why not.
@@ -105,6 +107,18 @@ class FitResult:
         (delta method through the fit variables; same basis as ``stderr``).
     correlation: their correlation matrix, shape (n_fitted, n_fitted).
     specs: the fitted parameters' model :class:`~rotor_id.models.base.Parameter` (unit, bounds, log scale).
+    uses_shapes: whether measured mode shapes entered the residual (``fit_rotor(..., shapes)``).
+    shape_sigma_basis: where the amplitude sigma came from (``None`` without shapes):
+        ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``
+        (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at a frequency-only base fit, held
+        fixed in the joint fit; the shape chi-square is then about its dof by construction), or
+        ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``).
+    chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``
+        without shapes); ``chi2`` is their sum and ``dof`` counts both parts (measured
+        frequencies plus shape stations, minus the fitted parameters and one shape scale per mode).
+    mac: per measured mode (``mode_labels`` order), the MAC of its measured shape with the paired
+        model mode's surface deflection at the optimum; ``None`` where it has no shape (all
+        ``None`` without shapes).
     params: (property) the fitted values by name, a :class:`~rotor_id.fit.parameters.Parameters`
         set with ``.value``, ``.stderr``, ``.ci95``.
 
@@ -136,6 +150,11 @@ class FitResult:
         below ``1 / ILL_CONDITIONED_COND`` (the frequencies do not depend on it).
     ``"ambiguous_pairing"``
         the MAC pairing has warnings (``pairing.warnings``).
+    ``"close_modes"``
+        paired by order (no shapes): at the optimum two model modes lie within
+        ``CLOSE_MODES_SIGMA`` (3) standard uncertainties of one measured frequency
+        (:mod:`rotor_id.fit.status`), so the order cannot tell which of them was measured (a
+        crossing of two modes near the optimum); measured shapes would decide.
 
     Fewer measured modes than varied parameters ("underdetermined") is not a flag:
     :func:`~rotor_id.fit.single.fit_rotor` raises :class:`~rotor_id.errors.InputError`
@@ -175,6 +194,11 @@ class FitResult:
     covariance: np.ndarray | None = None
     correlation: np.ndarray | None = None
     specs: tuple = ()
+    uses_shapes: bool = False
+    shape_sigma_basis: str | None = None
+    chi2_frequencies: float = float("nan")
+    chi2_shapes: float | None = None
+    mac: tuple[float | None, ...] = ()
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
@@ -265,6 +289,11 @@ class FitResult:
             "flags": sorted(self.flags),
             "covariance": _matrix(self.covariance),
             "correlation": _matrix(self.correlation),
+            "uses_shapes": self.uses_shapes,
+            "shape_sigma_basis": self.shape_sigma_basis,
+            "chi2_frequencies": num(self.chi2_frequencies),
+            "chi2_shapes": None if self.chi2_shapes is None else num(self.chi2_shapes),
+            "mac": [None if m is None else num(m) for m in self.mac],
         }
         return out
 
