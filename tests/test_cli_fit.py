@@ -139,9 +139,11 @@ def test_fit_human_report():
     assert code == 0, err
     assert out.startswith("[[Fit]] rotor 225IIP, model equivalent")
     assert "mean |error| (paper's criterion)" in out
-    # an interior, converged optimum: the only warning is that the residual-scaled
-    # interval (reduced chi-square in the hundreds on this reconstruction) is cut at the bounds
-    assert all("95 % interval of pt reaches past its bounds" in line for line in err.splitlines()), err
+    # an interior, converged optimum: the warnings are that the residual-scaled interval (reduced
+    # chi-square in the hundreds on this reconstruction) is cut at the bounds, and that modes 1 and 2
+    # lie above the reconstruction's physical ceiling
+    assert all("95 % interval of pt reaches past its bounds" in line or "physical ceiling" in line
+               for line in err.splitlines()), err
 
 
 def test_fit_on_a_bound_is_a_result_with_its_status_on_stderr():
@@ -418,3 +420,24 @@ def test_calibrate_usage_errors_exit_2(argv):
     code, out, err = run(*argv)
     assert code == 2 and out == ""
     assert len([line for line in err.splitlines() if "error:" in line]) == 1
+
+
+def test_fit_reports_the_physical_ceiling_and_the_modes_above_it(fit_run):
+    """225IIP's measured modes 1 and 2 lie above its bonded-steel ceiling (the ceiling itself is checked
+    against every core model in tests/test_core_limits.py); the JSON names them, the report flags them."""
+    code, out, _ = fit_run
+    data = json.loads(out)
+    assert code == 0 and data["beyond_ceiling"] == [1, 2]
+    assert len(data["ceiling_hz"]) >= 4 and all(c > f for c, f in zip(data["ceiling_hz"], data["floor_hz"]))
+    code, out, err = run("fit", ROTORS / "225IIP.toml", MODES, "--model", "unbranched")
+    assert code == 0 and out.count("ABOVE THE CEILING") == 2 and "physical ceiling" in err
+
+
+def test_fit_within_the_ceiling_names_no_mode(tmp_path):
+    rotor = load_rotor(ROTORS / "560IIP.toml")
+    data = synthesize(rotor, "branched", {"Kc": 3e10}, n_modes=4, relative_noise=0.003, seed=2)
+    csv = tmp_path / "m.csv"
+    csv.write_text("mode,frequency_hz,std_hz\n" + "".join(
+        f"{m},{float(f)!r},{float(s)!r}\n" for m, f, s in zip(data.modes.labels, data.modes.frequencies_hz, data.modes.std_hz)))
+    code, out, _ = run("fit", ROTORS / "560IIP.toml", csv, "--model", "branched", "--json")
+    assert code == 0 and json.loads(out)["beyond_ceiling"] == []

@@ -39,14 +39,23 @@ def status_lines(result) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from ..fit import fit_rotor
     from ..models import build_model
+    from ..models.ceiling import beyond_ceiling, core_limits
+    from ..report.fit import ceiling_sentence, format_ceiling
 
     case = read_one_rotor(args.rotor, args.modes, args.shapes)
     model = build_model(case.rotor, args.model, element_length_m=args.element_length)
     result = fit_rotor(model, case.measured, case.shapes, solver=args.solver)
+    limits = core_limits(case.rotor, n_modes=max(result.pairing.model_modes) + 1, element_length_m=args.element_length)
+    above = beyond_ceiling(limits, result.measured_hz, result.pairing.model_modes)
     if args.json:
-        print(dumps(with_provenance(result.to_dict(), case.inputs, {"element_length_m": args.element_length})))
+        ceiling = {"ceiling_hz": limits.ceiling_hz, "floor_hz": limits.floor_hz,
+                   "beyond_ceiling": [int(result.mode_labels[i]) for i in above]}
+        print(dumps(with_provenance({**result.to_dict(), **ceiling}, case.inputs, {"element_length_m": args.element_length})))
     else:
         print(result.fit_report())
+        print(format_ceiling(limits, result, above))
         for message in status_lines(result):
             warn(message)
+        if above:
+            warn(ceiling_sentence(result, above))
     return EXIT_OK

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .values import format_value
 
-__all__ = ["format_fit"]
+__all__ = ["format_fit", "format_ceiling", "ceiling_sentence"]
 
 
 def format_fit(result) -> str:
@@ -51,4 +51,23 @@ def format_fit(result) -> str:
     if result.warnings:
         lines.append("[[Warnings]]")
         lines.extend(f"    {w}" for w in result.warnings)
+    return "\n".join(lines)
+
+
+def ceiling_sentence(result, above) -> str:
+    """What a measured frequency above the physical ceiling means, naming the modes."""
+    labels = ", ".join(str(result.mode_labels[i]) for i in above)
+    return (f"measured mode(s) {labels} lie above the rotor's physical ceiling (the full stack bonded at the shaft's "
+            "steel modulus): a geometry or mass problem of the rotor file, not a core parameter")
+
+
+def format_ceiling(limits, result, above) -> str:
+    """The ``[[Physical ceiling]]`` block of ``rotor-id fit``: bonded steel core and dead-mass core per paired mode."""
+    lines = ["[[Physical ceiling]]  (stiffest admissible core: bonded at the shaft's steel modulus; floor: core as dead mass)",
+             "    label  model#  measured Hz  ceiling Hz   floor Hz"]
+    for i, (lab, m, f) in enumerate(zip(result.mode_labels, result.pairing.model_modes, result.measured_hz)):
+        mark = "  ABOVE THE CEILING" if i in above else ""
+        lines.append(f"    {lab:5d}  {m + 1:6d}  {f:11.1f}  {limits.ceiling_hz[m]:10.1f}  {limits.floor_hz[m]:9.1f}{mark}")
+    if above:
+        lines.append("    " + ceiling_sentence(result, above))
     return "\n".join(lines)
