@@ -238,3 +238,19 @@ def test_diagnose_no_candidates_refits_none():
     assert result.verdict == "discrepancy"
     assert result.causes == ("unexplained",)
     assert result.candidates == () and result.screening_order == ()
+
+
+def test_result_parameters_keep_the_users_bounds():
+    """lmfit users expect ``result.params[name]`` to carry the min/max they set (found by the docs review)."""
+    from rotor_id.io import load_modes, load_rotor
+    from rotor_id.models import build_model
+    from rotor_id.paper.tables import modes_table3_path, rotors_dir
+    from rotor_id.fit import fit_rotor
+
+    model = build_model(load_rotor(rotors_dir() / "225IIP.toml"), "branched")
+    params = model.make_params()
+    params["Kc"].set(min=1e8, max=1e13)
+    result = fit_rotor(model, load_modes(modes_table3_path())["225IIP"], params=params, per_mode=False)
+    p = result.params["Kc"]
+    assert (p.min, p.max) == pytest.approx((1e8, 1e13), rel=1e-12)
+    assert result.at_bound == ("upper",)

@@ -100,6 +100,14 @@ class FitProblem:
     upper: np.ndarray
 
     @property
+    def bounded_specs(self) -> tuple[ParameterSpec, ...]:
+        """``specs`` with the bounds this fit used (a user's ``Parameters`` bounds, within the model's), SI units."""
+        import dataclasses
+
+        return tuple(dataclasses.replace(s, lower=from_fit_variable(s, float(lo)), upper=from_fit_variable(s, float(hi)))
+                     for s, lo, hi in zip(self.specs, self.lower, self.upper))
+
+    @property
     def names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.specs)
 

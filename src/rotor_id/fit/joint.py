@@ -421,7 +421,7 @@ def calibrate(
         correlation=est.correlation,
         chi2=est.chi2,
         dof=est.dof,
-        specs=problem.specs,
+        specs=problem.bounded_specs,
         uses_shapes=bool(shape_blocks),
         chi2_frequencies=float(sum(np.sum(b.residual(est.u) ** 2) for b in _frequency_blocks(problem))),
         chi2_shapes=float(sum(m.chi2 for m in macs.values())) if shape_blocks else None,

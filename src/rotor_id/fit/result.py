@@ -106,7 +106,8 @@ class FitResult:
     covariance: covariance of the fitted values, shape (n_fitted, n_fitted), SI units
         (delta method through the fit variables; same basis as ``stderr``).
     correlation: their correlation matrix, shape (n_fitted, n_fitted).
-    specs: the fitted parameters' model :class:`~rotor_id.models.base.Parameter` (unit, bounds, log scale).
+    specs: the fitted parameters' :class:`~rotor_id.models.base.Parameter` (unit, log scale) with the bounds the
+        fit used: a user's ``Parameters`` bounds where set, else the model's.
     uses_shapes: whether measured mode shapes entered the residual (``fit_rotor(..., shapes)``).
     shape_sigma_basis: where the amplitude sigma came from (``None`` without shapes):
         ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``

@@ -396,7 +396,7 @@ def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pair
         flags=flags,
         covariance=est.covariance,
         correlation=est.correlation,
-        specs=problem.specs,
+        specs=problem.bounded_specs,
         uses_shapes=shape_block is not None,
         shape_sigma_basis=sigma_basis,
         chi2_frequencies=float(np.sum(block.residual(est.u) ** 2)),
