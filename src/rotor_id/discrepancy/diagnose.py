@@ -56,6 +56,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.stats
 
+from ..io.json_out import finite_or_none
 from ..errors import InputError, RotorIdError
 from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.evaluation import ModalEvaluator, to_fit_variable
@@ -184,9 +185,7 @@ class Diagnosis:
     shape_comparison: object | None = None
 
     def to_dict(self) -> dict:
-        def num(x):
-            x = float(x)
-            return x if np.isfinite(x) else None
+        num = finite_or_none
 
         def cand(c: CandidateFit) -> dict:
             return {"causes": list(c.causes), "estimates": {k: num(v) for k, v in c.estimates.items()},

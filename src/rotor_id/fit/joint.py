@@ -30,6 +30,7 @@ from typing import Sequence
 import cvxpy as cp
 import numpy as np
 
+from ..io.json_out import finite_or_none
 from ..errors import InputError, ModelError
 from ..io.modes_csv import MeasuredModes
 from ..models.base import FEModel
@@ -135,8 +136,7 @@ class JointResult:
         return result_parameters(self.specs, [self.value], [self.stderr], [self.ci95])
 
     def to_dict(self) -> dict:
-        def num(x):
-            return None if x is None or not np.isfinite(x) else float(x)
+        num = finite_or_none
 
         return {
             "model": self.model,

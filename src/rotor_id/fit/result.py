@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ..io.json_out import finite_or_none
 from .pairing import Pairing
 
 __all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread", "result_parameters"]
@@ -243,9 +244,7 @@ class FitResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (SI units; NaN as None)."""
 
-        def num(x: float) -> float | None:
-            x = float(x)
-            return None if not np.isfinite(x) else x
+        num = finite_or_none
 
         single = len(self.parameters) == 1
         out: dict[str, Any] = {
@@ -302,4 +301,4 @@ class FitResult:
 def _matrix(m: np.ndarray | None) -> list[list[float | None]] | None:
     if m is None:
         return None
-    return [[float(x) if np.isfinite(x) else None for x in row] for row in np.asarray(m, float)]
+    return [[finite_or_none(x) for x in row] for row in np.asarray(m, float)]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 
-__all__ = ["json_safe", "dumps_json"]
+__all__ = ["json_safe", "dumps_json", "finite_or_none"]
 
 
 def json_safe(obj):
@@ -32,10 +32,22 @@ def json_safe(obj):
     if isinstance(obj, np.ndarray):
         return [json_safe(v) for v in obj.tolist()]
     if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
+        return finite_or_none(obj)
     if isinstance(obj, np.integer):
         return int(obj)
     return obj
+
+
+def finite_or_none(x) -> float | None:
+    """``x`` as a Python float, or ``None`` when it is ``None``, NaN or infinite (JSON's ``null``).
+
+    >>> finite_or_none(2), finite_or_none(float("nan")), finite_or_none(None)
+    (2.0, None, None)
+    """
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def dumps_json(obj, *, indent: int | None = 2) -> str:
