@@ -371,7 +371,9 @@ def test_bad_descriptions_are_model_errors():
 @pytest.mark.parametrize("kc", [1e14, 1e15])
 def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc, monkeypatch):
     """A stiff layer needs many short members: counts by pivot signs and roots by the determinant
-    must equal the dense eigen-solver's (counts exactly, frequencies to 1e-10: measured 8.5e-11)."""
+    must equal the dense eigen-solver's (counts exactly; frequencies to 1e-9: measured 8.5e-11 on one BLAS
+    thread and 1.2e-10 with threaded BLAS in a CI run — round-off of the stiff-layer system at Kc = 1e15 —
+    so the bound sits about 8x above the worst seen)."""
     import rotor_id.reference.solver as solver
 
     ref = from_rotor(R225, "branched", kc)
@@ -383,7 +385,7 @@ def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path
         assert count_roots(disc, omega, banded=True) == count_roots(disc, omega, banded=False), omega
     monkeypatch.setattr(solver, "BANDED_MIN_DOF", 10**9)
     dense = solve_reference(ref, 4)
-    np.testing.assert_allclose(banded.frequencies_hz, dense.frequencies_hz, rtol=1e-10)
+    np.testing.assert_allclose(banded.frequencies_hz, dense.frequencies_hz, rtol=1e-9)
 
 
 def test_the_reference_imports_no_fe_code():
