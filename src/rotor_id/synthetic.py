@@ -7,9 +7,9 @@ its own discretisation bias (0.1 to 0.3 % at the default mesh, see
 tests/test_reference_convergence.py) as a code-to-code difference, as it would
 against any other program. Hidden effects are written in the reference's own
 terms (:mod:`rotor_id.reference.mechanisms`, or a changed geometry through
-:func:`reference_truth`) and passed as ``truth``. The older FE truth (a mesh
-:data:`TRUTH_REFINEMENT` times finer, ``method="fe"`` or ``truth_model``) is
-kept as an option only: no identification test or notebook uses it any more. The "measured" values carry Gaussian
+:func:`reference_truth`) and passed as ``truth``. There is deliberately no FE
+truth: data made by the fitted model's own code would hide what a different code
+exposes (the inverse crime). The "measured" values carry Gaussian
 noise of a stated level. Callers choose the truth's parameter values; the
 generator never returns them with the data, so a test must hand the fit only
 the measured data.
@@ -25,26 +25,19 @@ the measured data.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
-from .fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT
 from .geometry import Rotor
 from .io.modes_csv import MeasuredModes
 from .io.shapes_csv import MeasuredShapes
 from .errors import ModelError
-from .models import build_model
-from .models.base import FEModel, ModelOptions
-from .modal.eigen import solve_modes
+from .models.base import ModelOptions
 from .reference import PARAMETER_NAMES, ReferenceRotor, from_rotor, solve_reference
 
-__all__ = ["SyntheticTest", "synthesize", "truth_options", "reference_truth", "TRUTH_REFINEMENT"]
-
-#: The truth's mesh is this many times finer than the fitted models' default.
-TRUTH_REFINEMENT = 4
-
+__all__ = ["SyntheticTest", "synthesize", "reference_truth"]
 
 @dataclass(frozen=True, eq=False)
 class SyntheticTest:
@@ -52,26 +45,14 @@ class SyntheticTest:
 
     ``exact_hz`` are the truth model's frequencies before noise; tests may use
     them to check a fit's residuals, never to feed the fit. ``truth`` is the
-    reference description (``method == "exact"``) or the FE model (``"fe"``).
+    reference description; ``method`` is always ``"exact"`` (the exact reference solver).
     """
 
     modes: MeasuredModes
     shapes: MeasuredShapes | None
     exact_hz: np.ndarray
-    truth: FEModel | ReferenceRotor
-    method: str = "fe"
-
-
-def truth_options(rotor: Rotor, base: ModelOptions | None = None, other_shear_formula: bool = False) -> ModelOptions:
-    """Options of a truth model: a mesh :data:`TRUTH_REFINEMENT` times finer (and optionally the other shear formula)."""
-    base = base or ModelOptions()
-    h = rotor.shaft_length_m / (DEFAULT_ELEMENTS_ALONG_SHAFT * TRUTH_REFINEMENT)
-    if base.element_length_m is not None:
-        h = min(h, base.element_length_m / TRUTH_REFINEMENT)
-    if not other_shear_formula:
-        return replace(base, element_length_m=h)
-    other = "cowper" if base.shear_formula == "hutchinson" else "hutchinson"
-    return replace(base, element_length_m=h, shear_formula=other)
+    truth: ReferenceRotor
+    method: str = "exact"
 
 
 def reference_truth(
@@ -106,20 +87,11 @@ def reference_truth(
     )
 
 
-def _truth_modes(rotor, model, values, *, n_modes, options, truth, truth_model, other_shear_formula, method, surface):
-    """(frequencies, shape function of positions, truth, method, label) of the chosen truth."""
-    if truth_model is not None or method == "fe":
-        fe = truth_model if truth_model is not None else build_model(rotor, model, truth_options(rotor, options, other_shear_formula))
-        p = fe.default_values()
-        for name, v in (values or {}).items():
-            p[fe.parameter_names.index(name)] = v
-        modes = solve_modes(fe, p, n_modes)
-        return modes.frequencies_hz.copy(), modes.deflection_at, fe, "fe", fe.name
-    if method != "exact":
-        raise ModelError(f"unknown method {method!r}; expected 'exact' or 'fe'")
+def _truth_modes(rotor, model, values, *, n_modes, options, truth, other_shear_formula):
+    """(frequencies, shape function of positions, truth, label) of the exact reference truth."""
     ref = truth if truth is not None else reference_truth(rotor, model, values, options=options, other_shear_formula=other_shear_formula)
     modes = solve_reference(ref, n_modes)
-    return modes.frequencies_hz.copy(), (lambda x: modes.deflection_at(x, surface)), ref, "exact", f"exact {ref.name}"
+    return modes.frequencies_hz.copy(), (lambda x: modes.deflection_at(x, "surface")), ref, f"exact {ref.name}"
 
 
 def synthesize(
@@ -134,17 +106,14 @@ def synthesize(
     shape_noise: float = 0.02,
     options: ModelOptions | None = None,
     truth: ReferenceRotor | None = None,
-    method: str = "exact",
-    truth_model: FEModel | None = None,
     other_shear_formula: bool = False,
 ) -> SyntheticTest:
     """Measured frequencies (and shapes at ``positions_m``) of ``rotor`` under a truth.
 
-    The truth is, in order: ``truth_model`` (an FE model) if given; else
-    ``truth`` (a :class:`ReferenceRotor`, e.g. with a hidden mechanism) if
-    given; else the exact reference of ``model`` at ``values``
-    (``method="exact"``, the default) or an FE model meshed
-    :data:`TRUTH_REFINEMENT` times finer (``method="fe"``). ``values`` sets the
+    The truth is ``truth`` (a :class:`ReferenceRotor`, e.g. with a hidden
+    mechanism) if given, else the exact reference of ``model`` at ``values``
+    (:func:`reference_truth`; ``other_shear_formula`` swaps Hutchinson and
+    Cowper in it). ``values`` sets the
     truth's parameters by name (others at their defaults). Frequencies get
     independent Gaussian noise of standard deviation ``relative_noise`` x f,
     recorded as ``std_hz``; shapes get noise of ``shape_noise`` x the largest
@@ -152,9 +121,8 @@ def synthesize(
     inside its span, formats.md section 3).
     """
     rng = np.random.default_rng(seed)
-    exact, shape_of, truth_obj, used, label = _truth_modes(
-        rotor, model, values, n_modes=n_modes, options=options, truth=truth, truth_model=truth_model,
-        other_shear_formula=other_shear_formula, method=method, surface="surface",
+    exact, shape_of, truth_obj, label = _truth_modes(
+        rotor, model, values, n_modes=n_modes, options=options, truth=truth, other_shear_formula=other_shear_formula,
     )
     std = relative_noise * exact
     noisy = exact + std * rng.standard_normal(exact.size)
@@ -180,4 +148,4 @@ def synthesize(
             amplitudes=tuple(amps),
             source=measured.source,
         )
-    return SyntheticTest(modes=measured, shapes=shapes, exact_hz=exact, truth=truth_obj, method=used)
+    return SyntheticTest(modes=measured, shapes=shapes, exact_hz=exact, truth=truth_obj)
