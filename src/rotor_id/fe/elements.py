@@ -119,13 +119,22 @@ class TimoshenkoBeam:
         ``phi`` is the numeric shear parameter (pass :attr:`shear_parameter`
         evaluated at the model's parameter values).
         """
-        xi = np.asarray(xi, dtype=float)
-        L, s = self.length_m, 1.0 / (1.0 + phi)
-        n1 = s * (1 - 3 * xi**2 + 2 * xi**3 + phi * (1 - xi))
-        n2 = s * L * (xi - 2 * xi**2 + xi**3 + 0.5 * phi * (xi - xi**2))
-        n3 = s * (3 * xi**2 - 2 * xi**3 + phi * xi)
-        n4 = s * L * (-(xi**2) + xi**3 + 0.5 * phi * (-xi + xi**2))
-        return np.stack([n1, n2, n3, n4], axis=-1)
+        return beam_deflection_shape_functions(np.asarray(xi, dtype=float), phi, self.length_m)
+
+
+def beam_deflection_shape_functions(xi: np.ndarray, phi: Any, length_m: Any) -> np.ndarray:
+    """Timoshenko deflection shape functions on (w1, theta1, w2, theta2), shape (..., 4).
+
+    ``xi = (x - x_left)/L`` in [0, 1]; ``phi`` the shear parameter and ``length_m`` the
+    element length, scalars or arrays broadcasting with ``xi`` (one entry per station, so a
+    whole station matrix is one call); ``phi`` may be complex (complex-step derivatives).
+    """
+    L, s = length_m, 1.0 / (1.0 + phi)
+    n1 = s * (1 - 3 * xi**2 + 2 * xi**3 + phi * (1 - xi))
+    n2 = s * L * (xi - 2 * xi**2 + xi**3 + 0.5 * phi * (xi - xi**2))
+    n3 = s * (3 * xi**2 - 2 * xi**3 + phi * xi)
+    n4 = s * L * (-(xi**2) + xi**3 + 0.5 * phi * (-xi + xi**2))
+    return np.stack(np.broadcast_arrays(n1, n2, n3, n4), axis=-1)
 
 
 def _beam_stiffness_entries(L: Any, ei: Any, phi: Any) -> list[list[Any]]:

@@ -31,12 +31,13 @@ CasADi's dphi/dp).
 
 from __future__ import annotations
 
+import weakref
 from typing import Any, Literal
 
 import numpy as np
 
 from ..errors import InputError
-from ..fe.elements import TimoshenkoBeam
+from ..fe.elements import TimoshenkoBeam, beam_deflection_shape_functions
 from ..models.base import FEModel
 
 __all__ = ["station_matrix", "station_matrix_derivatives", "surface_beams", "POSITION_TOLERANCE_M"]
@@ -85,24 +86,47 @@ def _checked_positions(model: FEModel, positions_m: Any) -> np.ndarray:
     return x
 
 
+#: Station matrices kept per model (weakly: they go with the model), the last few
+#: (positions, parameter values, surface, derivative) each: a fit evaluates every mode's
+#: stations at one parameter point, and its Jacobian at the same point again.
+_CACHE: "weakref.WeakKeyDictionary[FEModel, dict]" = weakref.WeakKeyDictionary()
+_CACHE_SIZE = 16
+
+
 def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, derivative: bool) -> np.ndarray:
-    """S (n_stations, n_dof), or dS/dp (n_parameters, n_stations, n_dof) when ``derivative``."""
+    """S (n_stations, n_dof), or dS/dp (n_parameters, n_stations, n_dof) when ``derivative``.
+
+    Cached per model by the positions, values and flags (a read-only array is returned).
+    """
     x = _checked_positions(model, positions_m)
+    p = np.asarray(model.default_values() if values is None else values, dtype=float).ravel()
+    key = (x.tobytes(), p.tobytes(), surface, derivative)
+    per_model = _CACHE.setdefault(model, {})
+    hit = per_model.get(key)
+    if hit is not None:
+        return hit
     on = surface_beams(model, x, surface)
     out = np.zeros((model.n_parameters, x.size, model.n_dof) if derivative else (x.size, model.n_dof))
     for group, beams in (("shaft", model.shaft_beams), ("core", model.core_beams)):
         rows = np.flatnonzero(on == group)
         if rows.size == 0:
             continue
-        phis, dphis = model.shear_parameters(values, group)
+        phis, dphis = model.shear_parameters(p, group)
         elem, xi = _locate(model, beams, x[rows])
-        for row, e, s in zip(rows, elem, xi):
-            beam, dofs = beams[e], list(beams[e].dofs())
-            if derivative:
-                dn = beam.deflection_shape_functions(np.array([s]), complex(phis[e], _COMPLEX_STEP))[0].imag / _COMPLEX_STEP
-                out[:, row, dofs] = np.outer(dphis[e], dn)
-            else:
-                out[row, dofs] = beam.deflection_shape_functions(np.array([s]), float(phis[e]))[0]
+        lengths = np.array([beams[e].length_m for e in elem], float)
+        phi = np.asarray(phis, float)[elem]
+        dofs = np.array([list(beams[e].dofs()) for e in elem])  # (rows, 4)
+        if derivative:
+            dn = beam_deflection_shape_functions(xi, phi + 1j * _COMPLEX_STEP, lengths).imag / _COMPLEX_STEP
+            dphi = np.asarray(dphis, float)[elem]  # (rows, n_parameters)
+            for k, row in enumerate(rows):
+                out[:, row, dofs[k]] = np.outer(dphi[k], dn[k])
+        else:
+            out[rows[:, None], dofs] = beam_deflection_shape_functions(xi, phi, lengths)
+    out.setflags(write=False)
+    if len(per_model) >= _CACHE_SIZE:
+        per_model.pop(next(iter(per_model)))
+    per_model[key] = out
     return out
 
 
