@@ -82,7 +82,7 @@ BRACKET_TOL = 0.15
 #: An optimum within this fraction of the fit-variable range from a bound sits on it.
 BOUND_TOLERANCE = 1e-6
 #: xtol, ftol and gtol of scipy's least_squares for several fit variables.
-TRF_TOLERANCE = 1e-10
+TRF_TOLERANCE = 1e-6
 
 
 # =================================================================== the problem
@@ -180,17 +180,19 @@ Refiner = Callable[[FitProblem, np.ndarray, "int | None"], tuple[np.ndarray, boo
 
 
 # =================================================================== several variables
-def refine_trf(problem: FitProblem, u0: np.ndarray, max_iterations: int | None = None) -> tuple[np.ndarray, bool, str]:
-    """scipy's trust-region reflective least squares from ``u0`` within the problem's bounds."""
+def refine_trf(problem: FitProblem, u0: np.ndarray, max_iterations: int | None = None, *,
+               tolerance: float = TRF_TOLERANCE) -> tuple[np.ndarray, bool, str]:
+    """scipy's trust-region reflective least squares from ``u0`` within the problem's bounds
+    (``tolerance``: its xtol, ftol and gtol)."""
     res = scipy.optimize.least_squares(
         problem.residual, u0, jac=problem.jacobian, bounds=(problem.lower, problem.upper), method="trf",
-        xtol=TRF_TOLERANCE, ftol=TRF_TOLERANCE, gtol=TRF_TOLERANCE, x_scale="jac", max_nfev=max_iterations,
+        xtol=tolerance, ftol=tolerance, gtol=tolerance, x_scale="jac", max_nfev=max_iterations,
     )
     return res.x, bool(res.status > 0), f"least_squares: {res.message}"
 
 
 def minimise(problem: FitProblem, starts: Sequence[np.ndarray], *, refiner: Refiner | None = None,
-             max_iterations: int | None = None, basis: str = "data") -> Outcome:
+             max_iterations: int | None = None, basis: str = "data", tolerance: float | None = None) -> Outcome:
     """All local minima of the problem's chi-square the engine finds, best first.
 
     One fit variable: :func:`search_1d` from the bounds and ``starts[0]`` (then ``refiner``, if given,
@@ -198,7 +200,8 @@ def minimise(problem: FitProblem, starts: Sequence[np.ndarray], *, refiner: Refi
     whose evaluation fails (:class:`~rotor_id.errors.RotorIdError`) is skipped; if all fail, the
     last error is raised. ``max_iterations`` caps each local refinement (the search's refinement
     evaluations for one variable); a minimum stopped by it is not converged. ``basis`` (as
-    :func:`summarise`'s) sets how far above the best a minimum must be looked for.
+    :func:`summarise`'s) sets how far above the best a minimum must be looked for. ``tolerance``:
+    the default refiner's (:data:`TRF_TOLERANCE` if ``None``).
     """
     lo, hi = problem.lower, problem.upper
     before = problem.evaluations
@@ -207,7 +210,11 @@ def minimise(problem: FitProblem, starts: Sequence[np.ndarray], *, refiner: Refi
     found, error = [], None
     for u0 in starts:
         try:
-            u, ok, status = (refiner or refine_trf)(problem, np.clip(np.asarray(u0, float), lo, hi), max_iterations)
+            u0c = np.clip(np.asarray(u0, float), lo, hi)
+            if refiner is None:
+                u, ok, status = refine_trf(problem, u0c, max_iterations, tolerance=tolerance or TRF_TOLERANCE)
+            else:
+                u, ok, status = refiner(problem, u0c, max_iterations)
             found.append(Minimum(np.asarray(u, float), problem.chi2(u), ok, status))
         except RotorIdError as err:
             error = err

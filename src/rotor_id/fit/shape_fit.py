@@ -40,17 +40,24 @@ SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given")
 def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:
     """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
 
-    Raises :class:`InputError` naming the modes without a measured shape (all or none).
+    Measured modes without a shape (while others have one: e.g. a peak whose shape was not
+    measured) take the model modes left over by the MAC assignment, the lowest first, in label
+    order. With no shape at all for any measured mode this is an :class:`InputError`.
     """
-    missing = [label for label in measured.labels if label not in shapes.labels]
-    if missing:
-        raise InputError(f"no measured shape for mode(s) {missing}: give shapes for every measured mode or none",
-                         file=shapes.source)
+    shaped = [label for label in measured.labels if label in shapes.labels]
+    if not shaped:
+        raise InputError(f"no measured shape for any of the modes {list(measured.labels)}", file=shapes.source)
     mac = np.vstack([
         mac_matrix(shapes.for_mode(label)[1][:, None], modes.surface_deflection_at(shapes.for_mode(label)[0]))[0]
-        for label in measured.labels
+        for label in shaped
     ])
-    return pair_by_mac(mac, tuple(measured.labels))
+    by_mac = pair_by_mac(mac, tuple(shaped))
+    if len(shaped) == len(measured.labels):
+        return by_mac
+    taken = dict(zip(shaped, by_mac.model_modes))
+    free = iter(k for k in range(mac.shape[1] + len(measured.labels)) if k not in taken.values())
+    chosen = tuple(taken[label] if label in taken else next(free) for label in measured.labels)
+    return Pairing("mac", chosen, None, by_mac.warnings)
 
 
 def shape_pairing_map(measured: MeasuredModes, shapes: MeasuredShapes, pairing: Pairing) -> dict[int, int]:

@@ -173,6 +173,7 @@ def fit_rotor(
     model_modes: Sequence[int] | None = None,
     max_iterations: int | None = None,
     shape_sigma: Mapping[int, np.ndarray] | None = None,
+    tolerance: float | None = None,
 ) -> FitResult:
     """Fit ``model``'s parameters to ``measured`` (weighted least squares of the frequencies, and of
     the mode shapes when ``shapes`` are given).
@@ -209,6 +210,8 @@ def fit_rotor(
         station, in that mode's scale), e.g. estimated once at a base fit and passed to every
         refit (the diagnosis's candidates): ``shape_sigma_basis`` ``"given"``; it overrides
         ``amplitude_std`` and the estimate.
+    tolerance: the several-parameter refinement's xtol, ftol and gtol (default
+        :data:`~rotor_id.fit.engine.TRF_TOLERANCE`; e.g. looser for the diagnosis's many refits).
     max_iterations: a cap on each local refinement (least_squares' ``max_nfev``, IPOPT's
         ``max_iter``, the one-parameter search's refinement evaluations); a refinement stopped
         by it is flagged ``"not_converged"``.
@@ -253,6 +256,8 @@ def fit_rotor(
     [[Fit]] rotor 225IIP, model branched, solver scipy
     """
     _check_arguments(model, measured, shapes, solver, max_iterations)
+    if tolerance is not None and not (isinstance(tolerance, (int, float)) and 0.0 < tolerance < 1.0):
+        raise InputError(f"tolerance must be a number in (0, 1) or None, got {tolerance!r}", field="tolerance")
     params = _resolve_params(model, params, varied, fixed_values, initial)
     names = params.varied
     _check_counts(model, measured, names)
@@ -271,7 +276,7 @@ def fit_rotor(
     # given (measured: evaluating the model default as well costs more than it saves); the IPOPT
     # path keeps it (IPOPT was seen to hit its iteration limit from the bracket found without it)
     given = len(names) > 1 or solver == "ipopt" or any(params[n].value != params[n].spec.default for n in names)
-    run = dict(refiner=refiner, max_iterations=max_iterations, basis=basis)
+    run = dict(refiner=refiner, max_iterations=max_iterations, basis=basis, tolerance=tolerance)
 
     # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
     tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None

@@ -1,0 +1,209 @@
+"""Refitting one candidate explanation: the extended model, the data it keeps, its fitted values.
+
+Every refit is :func:`~rotor_id.fit.fit_rotor` on the one joint residual of frequencies and
+(when given) shapes, with the diagnosis's amplitude sigma held fixed: the base parameter and the
+form's free parameters vary, the form's held parameters stay at their stated values, every other
+parameter of the extension at its neutral default. A set-aside mode leaves the data (its frequency
+and its shape rows); the others are then paired by MAC where they have shapes, by order where
+none has (:func:`~rotor_id.fit.shape_fit.mac_pairing`).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..errors import RotorIdError
+from ..fit.evaluation import from_fit_variable, to_fit_variable
+from ..fit.single import fit_rotor
+from ..geometry import Rotor
+from ..io.modes_csv import MeasuredModes
+from ..io.shapes_csv import MeasuredShapes
+from ..models import build_model
+from ..models.base import FEModel, ModelOptions
+from .candidates import CandidateSpec, bound_neutral
+
+__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "cached_model", "MODEL_CACHE_SIZE"]
+
+#: Built models kept across diagnoses (a Monte-Carlo study or a benchmark diagnoses one rotor many
+#: times; building the library model of every mechanism costs about 0.3 s).
+MODEL_CACHE_SIZE = 64
+#: xtol, ftol and gtol of every candidate refit: the decisions compare chi-squares at the 0.1 level,
+#: and the fit's relative change of chi-square at its end is below this (halves a diagnosis's time
+#: against the 1e-10 of a user's fit, measured on 225IIP: 3.6 -> 1.9 s).
+REFIT_TOLERANCE = 1e-6
+_MODELS: "OrderedDict[tuple, FEModel]" = OrderedDict()
+
+
+def cached_model(rotor: Rotor, base_model: str, options: ModelOptions, extensions: tuple[str, ...] = ()) -> FEModel:
+    """``build_model(rotor, base_model, options, extensions=...)``, built once per process for the
+    same (hashable, frozen) rotor, options and set of extensions; the last :data:`MODEL_CACHE_SIZE` kept."""
+    key = (rotor, base_model, options, tuple(sorted(extensions)))
+    model = _MODELS.get(key)
+    if model is None:
+        model = build_model(rotor, base_model, options, extensions=key[3])
+        if len(_MODELS) >= MODEL_CACHE_SIZE:
+            _MODELS.popitem(last=False)
+        _MODELS[key] = model
+    else:
+        _MODELS.move_to_end(key)
+    return model
+
+
+@dataclass(frozen=True)
+class CandidateFit:
+    """One candidate explanation refitted.
+
+    ``causes``: cause names; ``key``: the candidate with its forms (``CandidateSpec.key``);
+    ``forms``: mechanism -> form name; ``estimates``: parameter name -> fitted SI value (the base
+    parameter and the free ones); ``chi2``, ``dof`` of the joint residual; ``n_parameters`` fitted;
+    ``excluded_modes``: labels set aside; ``errors_pct``: per kept mode; ``n_bounded``,
+    ``n_interior``: the mechanisms' free parameters whose neutral value is on a bound / inside;
+    ``rho_bounded``: correlation of two bounded ones (0 otherwise); ``all_values``: every model
+    parameter (SI) for predictions; ``flags``: the fit's status flags.
+    """
+
+    causes: tuple[str, ...]
+    estimates: dict[str, float]
+    chi2: float
+    dof: int
+    n_parameters: int
+    excluded_modes: tuple[int, ...]
+    errors_pct: tuple[float, ...]
+    mean_abs_error_pct: float
+    key: str = "base"
+    forms: dict[str, str] = field(default_factory=dict)
+    n_bounded: int = 0
+    n_interior: int = 0
+    rho_bounded: float = 0.0
+    all_values: tuple[float, ...] = ()
+    flags: tuple[str, ...] = ()
+
+    @property
+    def p_value(self) -> float:
+        from .statistics import noise_test
+
+        return noise_test(self.chi2, self.dof)
+
+    @property
+    def aic(self) -> float:
+        """``chi2 + 2 (parameters + set-aside modes)``: the information criterion the alternatives use."""
+        return self.chi2 + 2.0 * (self.n_parameters + len(self.excluded_modes))
+
+
+@dataclass(frozen=True, eq=False)
+class DiagnosisData:
+    """What every refit of one diagnosis shares: the rotor, base model, mesh options, the data and
+    the amplitude sigma (label -> sigma per station, or ``None`` without shapes)."""
+
+    rotor: Rotor
+    base_model: str
+    options: ModelOptions
+    measured: MeasuredModes
+    shapes: MeasuredShapes | None
+    shape_sigma: Mapping[int, np.ndarray] | None
+
+    def model(self, extensions: tuple[str, ...] = ()) -> FEModel:
+        """The base model extended by ``extensions`` (order-independent), built once (:func:`cached_model`)."""
+        return cached_model(self.rotor, self.base_model, self.options, extensions)
+
+    def without(self, label: int | None) -> "DiagnosisData":
+        """The same diagnosis with measured mode ``label`` left out (frequency and shape)."""
+        if label is None:
+            return self
+        modes, shapes = without_mode(self.measured, self.shapes, label)
+        sigma = None if self.shape_sigma is None else {k: v for k, v in self.shape_sigma.items() if k != label}
+        return DiagnosisData(self.rotor, self.base_model, self.options, modes, shapes, sigma)
+
+
+def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: int) -> tuple[MeasuredModes, MeasuredShapes | None]:
+    """``measured`` and ``shapes`` without the mode ``label`` (shapes ``None`` if none remain)."""
+    keep = [i for i, lab in enumerate(measured.labels) if lab != label]
+    modes = MeasuredModes(rotor=measured.rotor, labels=tuple(measured.labels[i] for i in keep),
+                          frequencies_hz=np.asarray(measured.frequencies_hz)[keep], std_hz=np.asarray(measured.std_hz)[keep],
+                          source=measured.source)
+    if shapes is None:
+        return modes, None
+    idx = [i for i, lab in enumerate(shapes.labels) if lab != label and lab in modes.labels]
+    if not idx:
+        return modes, None
+    std = None if shapes.amplitude_std is None else tuple(shapes.amplitude_std[i] for i in idx)
+    return modes, MeasuredShapes(rotor=shapes.rotor, labels=tuple(shapes.labels[i] for i in idx),
+                                 positions_m=tuple(shapes.positions_m[i] for i in idx),
+                                 amplitudes=tuple(shapes.amplitudes[i] for i in idx), source=shapes.source,
+                                 amplitude_std=std)
+
+
+def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str, float]] = (), *,
+          good_below: float | None = None) -> CandidateFit | None:
+    """Fit the candidate ``spec`` from each start (name -> SI value of free parameters; the base
+    fit's values when none): the best fit, or ``None`` when no fit succeeds or no degree of freedom
+    would remain for the noise test. With ``good_below``, the starts after the first fit whose
+    chi-square is below it are not tried."""
+    sub = data.without(spec.excluded)
+    model = sub.model(spec.extensions)
+    params = model.make_params()
+    free: list[str] = [model.parameter_names[0]]
+    for term in spec.terms:
+        form = term.form_of(data.rotor)
+        for name, value in form.fixed.items():
+            params[name].set(value=value)
+        free.extend(p.name for p in model.parameters if p.name in form.free)
+    for name in model.parameter_names:
+        if name not in free:
+            params[name].set(vary=False)
+    n_rows = len(sub.measured) + (0 if sub.shapes is None else sum(a.size - 1 for a in sub.shapes.amplitudes))
+    if n_rows - len(free) < 1:
+        return None
+    best = None
+    for start in (list(starts) or [{}]):
+        trial = params.copy()
+        for name in free:
+            if name in start:
+                spec_p = next(p for p in model.parameters if p.name == name)
+                u = np.clip(to_fit_variable(spec_p, float(start[name])), to_fit_variable(spec_p, spec_p.lower),
+                            to_fit_variable(spec_p, spec_p.upper))
+                trial[name].set(value=from_fit_variable(spec_p, float(u)))
+        try:
+            res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=REFIT_TOLERANCE,
+                            shape_sigma=sub.shape_sigma if sub.shapes is not None else None)
+        except RotorIdError:
+            continue
+        if best is None or res.chi2 < best.chi2:
+            best = res
+        if good_below is not None and best.chi2 < good_below:
+            break
+    if best is None:
+        return None
+    return candidate_fit(model, spec, best, free)
+
+
+def candidate_fit(model: FEModel, spec: CandidateSpec, res, free: Sequence[str]) -> CandidateFit:
+    specs = {p.name: p for p in model.parameters}
+    mech = list(free[1:])
+    bounded = [n for n in mech if bound_neutral(specs[n])]
+    rho = 0.0
+    if len(bounded) == 2 and res.correlation is not None:
+        i, j = (list(res.parameters).index(n) for n in bounded)
+        value = float(np.asarray(res.correlation)[i, j])
+        rho = value if np.isfinite(value) else 0.0
+    return CandidateFit(
+        causes=spec.causes,
+        estimates=dict(zip(res.parameters, (float(v) for v in res.values))),
+        chi2=float(res.chi2),
+        dof=int(res.dof),
+        n_parameters=len(res.parameters),
+        excluded_modes=() if spec.excluded is None else (spec.excluded,),
+        errors_pct=tuple(float(e) for e in res.errors_pct),
+        mean_abs_error_pct=float(res.mean_abs_error_pct),
+        key=spec.key,
+        forms={t.extension: t.form for t in spec.terms},
+        n_bounded=len(bounded),
+        n_interior=len(mech) - len(bounded),
+        rho_bounded=rho,
+        all_values=tuple(float(v) for v in res.all_values),
+        flags=tuple(res.flags),
+    )

@@ -1,0 +1,153 @@
+"""Screening: every candidate's gain predicted from the sensitivities at the base fit.
+
+At the base optimum each mechanism form's effect on the stacked weighted residual ``r`` (the
+frequencies and, with shapes, the shape rows) is linearised: the base parameter by its exact
+Jacobian column, each free parameter of the form by the **secant** from its neutral value to a
+plausible probe magnitude (a secant, not the derivative at the neutral value: at an end mass of
+0 kg, or Kr at its lower bound on a log scale, the derivative says little about a present
+mechanism). The predicted chi-square drop is that of the bounded linear least-squares problem
+``min |r + A d|^2`` (:func:`scipy.optimize.lsq_linear`, each parameter within its range: one whose neutral value is on a
+bound moves only into its range), and its solution is the refit's start.
+
+The columns come from one model holding every candidate mechanism at once (the *library
+model*: at the neutral values of the others it is the one-mechanism model), so screening costs
+one residual evaluation (one eigen-solve) per free parameter of the library.
+
+**Recall.** A prediction can be low for a present mechanism (a large end inertia whose effect
+is far from linear). The diagnosis therefore never drops a mechanism on the prediction alone
+where it matters (:mod:`rotor_id.discrepancy.diagnose`): the best :data:`N_REFIT` families are
+refitted whatever their prediction, every family predicted to lower chi-square by at least
+:data:`RECALL_FRACTION` of the 95 % likelihood-ratio quantile is refitted, and before the verdict
+``unexplained`` every remaining family is refitted too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.optimize
+
+from ..errors import RotorIdError
+from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from ..fit.pairing import pair_by_order
+from ..fit.shape_fit import MacTracker, mac_pairing
+from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
+from ..models.base import FEModel
+from ..models.extensions import EXTENSIONS
+from .candidates import Term
+
+__all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "LinearScreen"]
+
+#: Families refitted whatever their predicted gain (the best this many by prediction).
+N_REFIT = 4
+#: A family predicted to lower chi-square by at least this fraction of the likelihood-ratio
+#: test's 95 % quantile is refitted.
+RECALL_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class Screened:
+    """A linearised prediction: the terms, the predicted chi-square drop, the start (name -> SI value)."""
+
+    terms: tuple[Term, ...]
+    predicted_drop: float
+    start: dict[str, float]
+
+
+class LinearScreen:
+    """The linearisation of one data set at one base value, on the library model.
+
+    ``model``: the library model (base parameter first, every candidate mechanism's parameters
+    after, all neutral at their defaults); ``base_value``: the base parameter's fitted value (SI).
+    Columns are computed on first use and kept.
+    """
+
+    def __init__(self, model: FEModel, measured, shapes, shape_sigma: Mapping | None, base_value: float, rotor) -> None:
+        self.model, self.rotor = model, rotor
+        params = model.make_params()
+        params[model.parameter_names[0]].set(value=base_value)
+        n_modes = len(measured) + EXTRA_PAIRING_MODES
+        self._evaluator = ModalEvaluator(model, n_modes)
+        self._specs = {p.name: p for p in model.parameters}
+        self.u0 = np.array([to_fit_variable(p, params[p.name].value) for p in model.parameters])
+        tracker = MacTracker(self._evaluator, measured, shapes) if shapes is not None else None
+        pairing = mac_pairing(self._evaluator.modes(self.u0), measured, shapes) if shapes is not None else pair_by_order(len(measured))
+        self._problem = fit_problem(model, measured, params, pairing, self._evaluator, shapes=shapes,
+                                    shape_sigma=shape_sigma, pairer=tracker)
+        self.r0 = self._problem.residual(self.u0)
+        self.base_column = self._problem.jacobian(self.u0)[:, 0]
+        self._columns: dict[tuple[str, tuple], np.ndarray | None] = {}
+
+    # ---------------------------------------------------------------- columns
+    def _u_with(self, values: Mapping[str, float]) -> np.ndarray:
+        u = self.u0.copy()
+        names = self.model.parameter_names
+        for name, value in values.items():
+            u[names.index(name)] = to_fit_variable(self._specs[name], float(value))
+        return u
+
+    def column(self, name: str, held: Mapping[str, float], probe: float) -> np.ndarray | None:
+        """Secant of the residual in parameter ``name``'s fit variable from its neutral value to
+        ``probe`` (SI), the form's ``held`` values applied at both ends; ``None`` if a solve fails."""
+        key = (name, tuple(sorted(held.items())), float(probe))
+        if key not in self._columns:
+            neutral = self._u_with(held)
+            moved = self._u_with({**held, name: probe})
+            i = self.model.parameter_names.index(name)
+            step = moved[i] - neutral[i]
+            try:
+                r_neutral = self.r0 if np.array_equal(neutral, self.u0) else self._problem.residual(neutral)
+                self._columns[key] = (self._problem.residual(moved) - r_neutral) / step if step != 0 else None
+            except RotorIdError:
+                self._columns[key] = None
+        return self._columns[key]
+
+    def _probe(self, term: Term, name: str) -> float:
+        form = term.form_of(self.rotor)
+        if name in form.start:
+            return float(form.start[name])
+        ext = EXTENSIONS[term.extension]
+        names = [p.name for p in ext.parameters(self.rotor)]
+        value = float(ext.probe_values(self.rotor)[names.index(name)])
+        if value == self._specs[name].default:  # a probe at the neutral value says nothing: go halfway to the far bound
+            spec = self._specs[name]
+            far = spec.upper if abs(spec.upper - spec.default) >= abs(spec.default - spec.lower) else spec.lower
+            value = from_fit_variable(spec, 0.5 * (to_fit_variable(spec, spec.default) + to_fit_variable(spec, far)))
+        return value
+
+    # ------------------------------------------------------------- prediction
+    def predict(self, terms: Sequence[Term]) -> Screened:
+        """The predicted chi-square drop of refitting the base parameter with ``terms``' free parameters."""
+        b = self.model.parameters[0]
+        cols, names = [self.base_column], []
+        lo, hi = [to_fit_variable(b, b.lower) - self.u0[0]], [to_fit_variable(b, b.upper) - self.u0[0]]
+        held_all: dict[str, float] = {}
+        for term in terms:
+            form = term.form_of(self.rotor)
+            held = {k: float(v) for k, v in form.fixed.items()}
+            held_all.update(held)
+            for name in form.free:
+                c = self.column(name, held, self._probe(term, name))
+                if c is None:
+                    continue
+                spec = self._specs[name]
+                u_n = to_fit_variable(spec, spec.default)
+                u_lo, u_hi = to_fit_variable(spec, spec.lower) - u_n, to_fit_variable(spec, spec.upper) - u_n
+                cols.append(c)
+                names.append(name)
+                lo.append(u_lo)
+                hi.append(u_hi)
+        a = np.column_stack(cols)
+        r0 = self.r0
+        sol = scipy.optimize.lsq_linear(a, -r0, bounds=(np.array(lo), np.array(hi)), method="bvls")
+        res = r0 + a @ sol.x
+        drop = float(r0 @ r0 - res @ res)
+        start = dict(held_all)
+        base_spec = self.model.parameters[0]
+        start[base_spec.name] = from_fit_variable(base_spec, float(self.u0[0] + sol.x[0]))
+        for name, d in zip(names, sol.x[1:]):
+            spec = self._specs[name]
+            start[name] = from_fit_variable(spec, to_fit_variable(spec, spec.default) + float(d))
+        return Screened(tuple(terms), max(drop, 0.0), start)

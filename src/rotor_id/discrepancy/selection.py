@@ -1,0 +1,313 @@
+"""The search and the decision of one diagnosis, on one data set (the whole data or one fold).
+
+1. **Base fit**, noise test: consistent when its upper-tail probability is at least
+   :data:`~rotor_id.discrepancy.statistics.ALPHA`.
+2. **Screening** of every mechanism form (:mod:`rotor_id.discrepancy.screening`); the families
+   it ranks first, or predicts a clear gain for, are **refitted in every form**.
+3. **Spurious modes judged by their shapes**: with shapes, a measured mode whose shape matches
+   a model mode at the base fit (MAC >= :data:`MAC_BENDING`) is a bending mode and is never set
+   aside; a mode without shape rows while others have them is a prime suspect. Without shapes
+   every mode may be set aside. Each allowed mode is refitted set aside alone, and — where that
+   is significant or the mode is a prime suspect — **together with each single mechanism**
+   screened at that optimum (the others re-paired by MAC where they have shapes).
+4. **Decision**: a candidate counts if it beats the base by a likelihood-ratio test
+   (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`, chi-bar-square for parameters whose
+   neutral value is on a bound) and passes the noise test itself. Singles are preferred to
+   pairs (parsimony); among those that count, the lowest ``chi2 + 2 k`` (AIC) is chosen. Pairs
+   of mechanisms and ``spurious + single`` are searched when no single counts; a pair must also
+   beat each of its singles. With nothing counting, every family not yet refitted is refitted
+   before the verdict ``unexplained``, which names the ``closest`` candidate (the best noise-test
+   probability).
+5. **Alternatives**: every other cause set that also counts and whose AIC is within
+   :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
+   support", Burnham & Anderson 2002) — the data cannot tell them apart. Before alternatives are
+   read, any family not refitted whose predicted gain is at least half the chosen one's achieved
+   gain is refitted; when the chosen cause is a material property, the pair of the two best
+   geometry errors is refitted too (a drawing wrong at both shaft ends looks like a stiffer
+   steel). When a geometry error and a material property are both in the answer the notes say
+   so: the data do not choose between them.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
+from ..fit.shape_fit import mac_pairing
+from ..modal.eigen import solve_modes
+from ..modal.mac import mac_matrix
+from ..models.extensions import EXTENSIONS
+from .candidates import CandidateSpec, Term, kind_of
+from .refit import CandidateFit, DiagnosisData, candidate_fit, refit
+from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screened
+from .statistics import ALPHA, lrt_p_value, noise_test
+
+__all__ = ["MAC_BENDING", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "Selection", "select"]
+
+#: A measured shape matching a model mode at least this well (MAC) is a bending mode, never set aside.
+MAC_BENDING = 0.9
+#: Candidates whose AIC lies within this of the chosen one's are alternatives.
+ALTERNATIVE_DELTA_AIC = 2.0
+#: Pairs are formed among this many best single families.
+N_PAIR_FAMILIES = 3
+#: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
+N_SPURIOUS_REFIT = 2
+#: Forms of a family refitted: the best this many by their predicted gain.
+N_FORMS = 2
+
+
+@dataclass(frozen=True, eq=False)
+class Selection:
+    """The outcome of :func:`select` on one data set.
+
+    ``base_fit``: the base :class:`~rotor_id.fit.result.FitResult`; ``base``: it as a
+    :class:`CandidateFit`; ``verdict``; ``chosen`` (``None`` when consistent or unexplained);
+    ``causes``; ``alternatives`` ("+"-joined cause sets); ``closest`` (the best failing candidate
+    when unexplained); ``candidates``: every refit, lowest chi-square first; ``screening``: family
+    -> best predicted chi-square drop, in screening order; ``notes``.
+    """
+
+    base_fit: object
+    base: CandidateFit
+    verdict: str
+    chosen: CandidateFit | None
+    causes: tuple[str, ...]
+    alternatives: tuple[str, ...]
+    closest: str | None
+    candidates: tuple[CandidateFit, ...]
+    screening: tuple[tuple[str, float], ...]
+    spurious_allowed: tuple[int, ...]
+    notes: tuple[str, ...] = field(default=())
+
+
+def lrt_vs(bigger: CandidateFit, smaller: CandidateFit) -> float:
+    """Likelihood-ratio p-value of ``bigger`` against the nested ``smaller`` (added parameters by dof)."""
+    extra = smaller.dof - bigger.dof
+    if extra < 1:
+        return float("nan")
+    n_bounded = max(0, min(bigger.n_bounded - smaller.n_bounded, extra))
+    rho = bigger.rho_bounded if n_bounded == 2 else 0.0
+    return lrt_p_value(smaller.chi2 - bigger.chi2, n_interior=extra - n_bounded, n_bounded=n_bounded, rho=rho)
+
+
+def _counts(c: CandidateFit, base: CandidateFit) -> bool:
+    return lrt_vs(c, base) < ALPHA and c.p_value >= ALPHA
+
+
+class _Search:
+    """The refits of one selection, each candidate fitted once."""
+
+    def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str]) -> None:
+        self.data, self.base, self.families = data, base, tuple(families)
+        self.fits: dict[str, CandidateFit] = {}
+        self.refitted_families: set[str] = set()
+
+    def fit(self, spec: CandidateSpec, starts: Sequence[dict]) -> CandidateFit | None:
+        """Refit ``spec`` once (later starts only if the first does not beat the base)."""
+        if spec.key not in self.fits:
+            got = refit(self.data, spec, starts, good_below=self.base.chi2)
+            if got is None:
+                return None
+            self.fits[spec.key] = got
+        return self.fits[spec.key]
+
+    def family(self, name: str, screen: LinearScreen | None, excluded: int | None = None) -> None:
+        """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen)."""
+        forms = EXTENSIONS[name].family(self.data.rotor)
+        preds = {f: screen.predict((Term(name, f),)) for f in forms} if screen is not None else {}
+        order = sorted(forms, key=lambda f: -preds[f].predicted_drop)[:N_FORMS] if preds else list(forms)
+        for form in order:
+            spec = CandidateSpec((Term(name, form),), excluded)
+            starts = [preds[form].start] if form in preds else []
+            starts.append({k: float(v) for k, v in forms[form].start.items()})
+            self.fit(spec, starts)
+        if excluded is None:
+            self.refitted_families.add(name)
+
+    def best_of(self, causes: tuple[str, ...]) -> CandidateFit | None:
+        same = [c for c in self.fits.values() if c.causes == causes]
+        return min(same, key=lambda c: c.chi2) if same else None
+
+    def all(self) -> list[CandidateFit]:
+        return sorted(self.fits.values(), key=lambda c: c.chi2)
+
+
+def _screen_families(screen: LinearScreen, rotor, families: Sequence[str]) -> list[tuple[str, Screened]]:
+    """Each family's best form prediction, best first."""
+    out = []
+    for name in families:
+        preds = [screen.predict((Term(name, form),)) for form in EXTENSIONS[name].family(rotor)]
+        out.append((name, max(preds, key=lambda s: s.predicted_drop)))
+    return sorted(out, key=lambda item: -item[1].predicted_drop)
+
+
+def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
+    """Families refitted after screening: the best :data:`N_REFIT`, and any predicted to gain at
+    least :data:`RECALL_FRACTION` of the best prediction."""
+    if not ranked:
+        return []
+    best = ranked[0][1].predicted_drop
+    return [name for i, (name, pred) in enumerate(ranked) if i < N_REFIT or pred.predicted_drop >= RECALL_FRACTION * best]
+
+
+def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """(labels that may be set aside, prime suspects) by the shapes at the base fit (module docstring)."""
+    labels = tuple(data.measured.labels)
+    if data.shapes is None:
+        return labels, ()
+    shaped = [lab for lab in labels if lab in data.shapes.labels]
+    prime = tuple(lab for lab in labels if lab not in data.shapes.labels)
+    modes = solve_modes(data.model(), base_values, len(labels) + EXTRA_PAIRING_MODES)
+    allowed = list(prime)
+    for lab in shaped:
+        x, a = data.shapes.for_mode(lab)
+        best = float(np.max(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0]))
+        if best < MAC_BENDING:
+            allowed.append(lab)
+    return tuple(sorted(allowed)), prime
+
+
+def _base(data: DiagnosisData):
+    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True,
+                    shape_sigma=data.shape_sigma if data.shapes is not None else None)
+    return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
+
+
+def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -> Selection:
+    """Search the candidates on ``data`` and decide (module docstring)."""
+    base_fit, base = _base(data)
+    if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
+        notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
+        return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
+    search = _Search(data, base, families)
+    screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
+                          base_fit.value, data.rotor) if families else None
+    ranked = _screen_families(screen, data.rotor, families) if screen is not None else []
+    for name in _refitted(ranked):
+        search.family(name, screen)
+    allowed: tuple[int, ...] = ()
+    if allow_spurious and len(data.measured) >= 3:
+        allowed, prime = _spurious_allowed(data, np.asarray(base.all_values))
+        _spurious(search, allowed, prime, families)
+    chosen = _decide(search)
+    if chosen is None:
+        for name, _ in ranked:
+            if name not in search.refitted_families:
+                search.family(name, screen)
+        chosen = _decide(search)
+    notes: list[str] = []
+    if chosen is None:
+        fits = search.all()
+        closest = max(fits, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if fits else None
+        notes.append("no candidate brings the residuals within the noise" if closest is None else
+                     f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
+        return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
+                         "+".join(closest.causes) if closest is not None else None, tuple(fits),
+                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
+    _widen_for_alternatives(search, chosen, ranked, screen)
+    alternatives = _alternatives(search, chosen)
+    notes.extend(_kind_notes(chosen, alternatives))
+    return Selection(base_fit, base, "discrepancy", chosen, chosen.causes, alternatives, None, tuple(search.all()),
+                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
+
+
+def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
+    """Refit each allowed mode set aside, and with the best single mechanisms where it matters."""
+    data = search.data
+    for label in allowed:
+        alone = search.fit(CandidateSpec((), label), [{}])
+        if alone is None:
+            continue
+        if not (label in prime or lrt_vs(alone, search.base) < ALPHA) or not families:
+            continue
+        sub = data.without(label)
+        screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
+                              alone.estimates[data.model().parameter_names[0]], data.rotor)
+        ranked = _screen_families(screen, data.rotor, families)
+        for name, pred in ranked[:N_SPURIOUS_REFIT]:
+            search.fit(CandidateSpec(pred.terms, label), [pred.start])
+
+
+def _decide(search: _Search) -> CandidateFit | None:
+    """The chosen candidate: the best-AIC counting single, else the best-AIC counting pair."""
+    base = search.base
+    singles = [c for c in search.fits.values() if len(c.causes) == 1 and _counts(c, base)]
+    if singles:
+        return min(singles, key=lambda c: c.aic)
+    _pairs(search)
+    doubles = [c for c in search.fits.values() if len(c.causes) == 2 and _counts(c, base) and _beats_parts(search, c)]
+    return min(doubles, key=lambda c: c.aic) if doubles else None
+
+
+def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
+    for part in pair.causes:
+        single = search.best_of((part,))
+        if single is not None and single.dof > pair.dof and not (lrt_vs(pair, single) < ALPHA):
+            return False
+    return True
+
+
+def _pairs(search: _Search) -> None:
+    """Refit the pairs of the best :data:`N_PAIR_FAMILIES` single mechanisms (their best forms)."""
+    singles = [c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()]
+    best: dict[str, CandidateFit] = {}
+    for c in singles:
+        best.setdefault(c.causes[0], c)
+    top = list(best.values())[:N_PAIR_FAMILIES]
+    for a, b in itertools.combinations(top, 2):
+        _fit_pair(search, a, b)
+
+
+def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
+    terms = tuple(Term(c.causes[0], c.forms[c.causes[0]]) for c in (a, b))
+    start = {**b.estimates, **a.estimates}
+    start.update({k: v for k, v in b.estimates.items() if k not in a.estimates})
+    return search.fit(CandidateSpec(terms), [start])
+
+
+def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, screen) -> None:
+    """Refit what could rival the chosen candidate before alternatives are read (module docstring)."""
+    gain = search.base.chi2 - chosen.chi2
+    for name, pred in ranked:
+        if name not in search.refitted_families and pred.predicted_drop >= 0.5 * gain:
+            search.family(name, screen)
+    if len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material":
+        geometry = [c for c in search.all() if len(c.causes) == 1 and kind_of(c.causes[0]) == "geometry"]
+        best: dict[str, CandidateFit] = {}
+        for c in geometry:
+            best.setdefault(c.causes[0], c)
+        if len(best) >= 2:
+            a, b = list(best.values())[:2]
+            _fit_pair(search, a, b)
+
+
+def _alternatives(search: _Search, chosen: CandidateFit) -> tuple[str, ...]:
+    """Other cause sets of the chosen one's size that count and are within the AIC margin; for a
+    material single, also a pair of geometry errors (module docstring)."""
+    material_single = len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material"
+    out: dict[tuple[str, ...], CandidateFit] = {}
+    for c in search.all():
+        if c.causes == chosen.causes or set(chosen.causes) <= set(c.causes):
+            continue
+        same_size = len(c.causes) == len(chosen.causes)
+        geometry_pair = material_single and len(c.causes) == 2 and all(kind_of(x) == "geometry" for x in c.causes)
+        if not (same_size or geometry_pair):
+            continue
+        if not _counts(c, search.base) or c.aic > chosen.aic + ALTERNATIVE_DELTA_AIC:
+            continue
+        if len(c.causes) == 2 and not _beats_parts(search, c):
+            continue
+        out.setdefault(c.causes, c)
+    return tuple("+".join(k) for k in out)
+
+
+def _kind_notes(chosen: CandidateFit, alternatives: Sequence[str]) -> list[str]:
+    kinds = {kind_of(x) for x in chosen.causes}
+    alt_kinds = {kind_of(x) for a in alternatives for x in a.split("+")}
+    if ("geometry" in kinds and "material" in alt_kinds) or ("material" in kinds and "geometry" in alt_kinds):
+        return ["a geometry error of the drawing and a material property explain the data equally well "
+                f"({'+'.join(chosen.causes)} vs {', '.join(alternatives)}): the data do not choose between them"]
+    return []
