@@ -70,6 +70,9 @@ TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass_left": 0.15, "core_sh
 KR_DECADES = 0.3
 #: The step profile's L2 projection on the candidate's quadratic is a = 0.8; stiff ends must give a clearly > 0.
 CONTACT_A_MIN = 0.4
+#: In a lost-zone form the soft middle (60 % of the stack at a third of the stiffness) must show as contact
+#: lost in the middle: a lost fraction of at least this, centred within CONTACT_CENTRE_TOL of mid-stack.
+CONTACT_LOST_MIN, CONTACT_CENTRE_TOL = 0.1, 0.15
 #: Kc (the base parameter) within this relative error where it is checked.
 KC_TOL = 0.15
 
@@ -80,7 +83,7 @@ FALSE_ALARM_SEEDS = tuple(range(100, 140))
 FALSE_ALARM_MAX = 4
 
 #: Candidate pairs measured not separable on a rotor (both pass the noise test and their chi2 lie within
-#: ALTERNATIVE_DELTA_CHI2 of each other) for the truths of this file: there the truth may be named
+#: ALTERNATIVE_DELTA_AIC of each other) for the truths of this file: there the truth may be named
 #: among the alternatives instead of on top. Found by running the cases: on 225IIP a stiffer shaft
 #: (E x 1.08) is matched within the noise by a softer core in shear as well.
 #: Both rotors are mirror-symmetric (segments, centred core, equal rings), so their frequencies cannot tell
@@ -91,10 +94,6 @@ NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"})),
                  ("225IIP", frozenset({"end_mass_left", "end_mass_right"})),
                  ("560IIP", frozenset({"end_mass_left", "end_mass_right"})),
                  ("560IIP", frozenset({"core_mass", "ring_mass"}))}
-#: Needs issue 9 part 3: the contact_profile family has three parameters (smooth amplitude, lost length and
-#: place); with Kc that is four against four frequencies, no degree of freedom left for the noise test, so
-#: the diagnosis must fit the family's forms (Extension.family) or the shapes. Strict: it flips when fixed.
-NEEDS_FORMS = {"contact_profile"}
 
 EXTENSION_PARAMETER = {"core_mass": "core_mass_factor", "shaft_modulus": "shaft_modulus_factor",
                        "end_mass_left": "end_mass_left_kg", "core_shear": "core_shear_factor",
@@ -190,7 +189,17 @@ def _check_named(name: str, d, mechanism: str):
     return truth_fit
 
 
-def _check_magnitude(mechanism: str, value: float, rot) -> None:
+def _check_magnitude(mechanism: str, fit, rot) -> None:
+    if mechanism == "contact_profile":
+        if fit.forms["contact_profile"] == "smooth":
+            assert fit.estimates["contact_profile_a"] > CONTACT_A_MIN
+        else:
+            assert fit.forms["contact_profile"] in ("loose_middle", "lost_zone"), fit.forms
+            assert fit.estimates["contact_lost_fraction"] > CONTACT_LOST_MIN
+            centre = fit.estimates.get("contact_lost_centre", 0.5)
+            assert abs(centre - 0.5) < CONTACT_CENTRE_TOL
+        return
+    value = fit.estimates[EXTENSION_PARAMETER[mechanism]]
     if mechanism == "core_mass":
         assert value == pytest.approx(CORE_MASS_FACTOR, rel=TOL[mechanism])
     elif mechanism == "shaft_modulus":
@@ -199,8 +208,6 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
         assert value == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL[mechanism])
     elif mechanism == "core_shear":
         assert value == pytest.approx(CORE_SHEAR_FACTOR, rel=TOL[mechanism])
-    elif mechanism == "contact_profile":
-        assert value > CONTACT_A_MIN
     elif mechanism == "interface_rotation":
         assert abs(np.log10(value / KR_TRUE)) < KR_DECADES
     else:  # pragma: no cover
@@ -209,14 +216,11 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
 
 # -------------------------------------------------------------------- tests
 @pytest.mark.parametrize("name", ROTORS)
-@pytest.mark.parametrize("mechanism", [
-    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="the diagnosis fits the whole 3-parameter family: "
-                                            "0 degrees of freedom with 4 frequencies (issue 9 part 3)"))
-    if m in NEEDS_FORMS else m for m in MECHANISMS])
+@pytest.mark.parametrize("mechanism", MECHANISMS)
 def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False)
     fit = _check_named(name, d, mechanism)
-    _check_magnitude(mechanism, fit.estimates[EXTENSION_PARAMETER[mechanism]], rotor(name))
+    _check_magnitude(mechanism, fit, rotor(name))
     assert fit.estimates["Kc"] == pytest.approx(KC_TRUE, rel=0.25)  # the link stiffness survives (0.25: profile)
 
 
@@ -235,7 +239,7 @@ def test_overhung_end_body_is_named(name):
 def test_overhung_end_body_mass_is_measured(name):
     d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
     fit = _check_named(name, d, "end_mass_left")
-    _check_magnitude("end_mass_left", fit.estimates["end_mass_left_kg"], rotor(name))
+    _check_magnitude("end_mass_left", fit, rotor(name))
 
 
 def test_heavy_end_hub_with_inertia_is_named():

@@ -10,6 +10,7 @@ none has (:func:`~rotor_id.fit.shape_fit.mac_pairing`).
 
 from __future__ import annotations
 
+import dataclasses
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -122,19 +123,19 @@ class DiagnosisData:
 def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: int) -> tuple[MeasuredModes, MeasuredShapes | None]:
     """``measured`` and ``shapes`` without the mode ``label`` (shapes ``None`` if none remain)."""
     keep = [i for i, lab in enumerate(measured.labels) if lab != label]
-    modes = MeasuredModes(rotor=measured.rotor, labels=tuple(measured.labels[i] for i in keep),
-                          frequencies_hz=np.asarray(measured.frequencies_hz)[keep], std_hz=np.asarray(measured.std_hz)[keep],
-                          source=measured.source)
+    modes = dataclasses.replace(measured, labels=tuple(measured.labels[i] for i in keep),
+                                frequencies_hz=np.asarray(measured.frequencies_hz)[keep],
+                                std_hz=np.asarray(measured.std_hz)[keep],
+                                damping_ratio=np.asarray(measured.damping_ratio)[keep])
     if shapes is None:
         return modes, None
     idx = [i for i, lab in enumerate(shapes.labels) if lab != label and lab in modes.labels]
     if not idx:
         return modes, None
     std = None if shapes.amplitude_std is None else tuple(shapes.amplitude_std[i] for i in idx)
-    return modes, MeasuredShapes(rotor=shapes.rotor, labels=tuple(shapes.labels[i] for i in idx),
-                                 positions_m=tuple(shapes.positions_m[i] for i in idx),
-                                 amplitudes=tuple(shapes.amplitudes[i] for i in idx), source=shapes.source,
-                                 amplitude_std=std)
+    return modes, dataclasses.replace(shapes, labels=tuple(shapes.labels[i] for i in idx),
+                                      positions_m=tuple(shapes.positions_m[i] for i in idx),
+                                      amplitudes=tuple(shapes.amplitudes[i] for i in idx), amplitude_std=std)
 
 
 def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str, float]] = (), *,

@@ -12,12 +12,12 @@
    screened at that optimum (the others re-paired by MAC where they have shapes).
 4. **Decision**: a candidate counts if it beats the base by a likelihood-ratio test
    (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`, chi-bar-square for parameters whose
-   neutral value is on a bound) and passes the noise test itself. Singles are preferred to
-   pairs (parsimony); among those that count, the lowest ``chi2 + 2 k`` (AIC) is chosen. Pairs
-   of mechanisms and ``spurious + single`` are searched when no single counts; a pair must also
-   beat each of its singles. With nothing counting, every family not yet refitted is refitted
-   before the verdict ``unexplained``, which names the ``closest`` candidate (the best noise-test
-   probability).
+   neutral value is on a bound) and passes the noise test itself; a double must also beat each
+   of its singles. Among those that count the lowest ``chi2 + 2 k`` (AIC) is chosen, searched in
+   stages, each only when nothing counted before (parsimony): singles and the prime suspects set
+   aside (alone and with a mechanism); the other allowed modes set aside; pairs of mechanisms;
+   every family not yet refitted (and their pairs). With nothing counting the verdict is
+   ``unexplained``, naming the ``closest`` candidate (the best noise-test probability).
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
    support", Burnham & Anderson 2002) — the data cannot tell them apart. Before alternatives are
@@ -35,8 +35,9 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from ..errors import RotorIdError
+from ..fit.evaluation import from_fit_variable, to_fit_variable
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
-from ..fit.shape_fit import mac_pairing
 from ..modal.eigen import solve_modes
 from ..modal.mac import mac_matrix
 from ..models.extensions import EXTENSIONS
@@ -45,7 +46,8 @@ from .refit import CandidateFit, DiagnosisData, candidate_fit, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screened
 from .statistics import ALPHA, lrt_p_value, noise_test
 
-__all__ = ["MAC_BENDING", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "Selection", "select"]
+__all__ = ["MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
+           "Selection", "select", "lrt_vs"]
 
 #: A measured shape matching a model mode at least this well (MAC) is a bending mode, never set aside.
 MAC_BENDING = 0.9
@@ -55,6 +57,11 @@ ALTERNATIVE_DELTA_AIC = 2.0
 N_PAIR_FAMILIES = 3
 #: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
 N_SPURIOUS_REFIT = 2
+#: Values of the base parameter, evenly spaced over its fit-variable range, at which measured shapes
+#: are compared with the model's to judge whether they are bending modes.
+MAC_SCAN_POINTS = 7
+#: Set-aside modes (beyond the prime suspects) searched together with mechanisms: the best this many.
+N_SPURIOUS_LABELS = 2
 #: Forms of a family refitted: the best this many by their predicted gain.
 N_FORMS = 2
 
@@ -154,19 +161,31 @@ def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
 
 
 def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(labels that may be set aside, prime suspects) by the shapes at the base fit (module docstring)."""
+    """(labels that may be set aside, prime suspects) by the shapes (module docstring).
+
+    A measured shape is a bending mode's when it matches some model mode (MAC >= :data:`MAC_BENDING`)
+    at the base fit or at any of :data:`MAC_SCAN_POINTS` values of the base parameter across its
+    range: a spurious frequency distorts the base fit, and the shapes must not be judged only there.
+    """
     labels = tuple(data.measured.labels)
     if data.shapes is None:
         return labels, ()
     shaped = [lab for lab in labels if lab in data.shapes.labels]
     prime = tuple(lab for lab in labels if lab not in data.shapes.labels)
-    modes = solve_modes(data.model(), base_values, len(labels) + EXTRA_PAIRING_MODES)
-    allowed = list(prime)
-    for lab in shaped:
-        x, a = data.shapes.for_mode(lab)
-        best = float(np.max(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0]))
-        if best < MAC_BENDING:
-            allowed.append(lab)
+    model = data.model()
+    spec = model.parameters[0]
+    scan = np.linspace(to_fit_variable(spec, spec.lower), to_fit_variable(spec, spec.upper), MAC_SCAN_POINTS)
+    points = [np.asarray(base_values, float)] + [np.array([from_fit_variable(spec, u)]) for u in scan]
+    best = {lab: 0.0 for lab in shaped}
+    for p in points:
+        try:
+            modes = solve_modes(model, p, len(labels) + EXTRA_PAIRING_MODES)
+        except RotorIdError:
+            continue
+        for lab in shaped:
+            x, a = data.shapes.for_mode(lab)
+            best[lab] = max(best[lab], float(np.max(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0])))
+    allowed = list(prime) + [lab for lab in shaped if best[lab] < MAC_BENDING]
     return tuple(sorted(allowed)), prime
 
 
@@ -189,15 +208,23 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
     for name in _refitted(ranked):
         search.family(name, screen)
     allowed: tuple[int, ...] = ()
+    prime: tuple[int, ...] = ()
     if allow_spurious and len(data.measured) >= 3:
         allowed, prime = _spurious_allowed(data, np.asarray(base.all_values))
-        _spurious(search, allowed, prime, families)
-    chosen = _decide(search)
+        _spurious(search, [lab for lab in allowed if lab in prime], prime, families)
+    chosen = _decide(search, pairs=False)
+    if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
+        _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
+        chosen = _decide(search, pairs=False)
+    if chosen is None:
+        _pairs(search)
+        chosen = _decide(search, pairs=True)
     if chosen is None:
         for name, _ in ranked:
             if name not in search.refitted_families:
                 search.family(name, screen)
-        chosen = _decide(search)
+        _pairs(search)
+        chosen = _decide(search, pairs=True)
     notes: list[str] = []
     if chosen is None:
         fits = search.all()
@@ -215,30 +242,32 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
 
 
 def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
-    """Refit each allowed mode set aside, and with the best single mechanisms where it matters."""
+    """Refit each allowed mode set aside; then, for the prime suspects and the
+    :data:`N_SPURIOUS_LABELS` best significant others, with the :data:`N_SPURIOUS_REFIT` mechanisms
+    predicted best at that optimum (in their :data:`N_FORMS` best forms)."""
     data = search.data
-    for label in allowed:
-        alone = search.fit(CandidateSpec((), label), [{}])
-        if alone is None:
-            continue
-        if not (label in prime or lrt_vs(alone, search.base) < ALPHA) or not families:
+    alone = {label: search.fit(CandidateSpec((), label), [{}]) for label in allowed}
+    significant = sorted((lab for lab, c in alone.items() if c is not None and lab not in prime
+                          and lrt_vs(c, search.base) < ALPHA), key=lambda lab: alone[lab].chi2)
+    for label in list(prime) + significant[:N_SPURIOUS_LABELS]:
+        if alone.get(label) is None or not families:
             continue
         sub = data.without(label)
         screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
-                              alone.estimates[data.model().parameter_names[0]], data.rotor)
-        ranked = _screen_families(screen, data.rotor, families)
-        for name, pred in ranked[:N_SPURIOUS_REFIT]:
-            search.fit(CandidateSpec(pred.terms, label), [pred.start])
+                              alone[label].estimates[data.model().parameter_names[0]], data.rotor)
+        for name, _ in _screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
+            search.family(name, screen, excluded=label)
 
 
-def _decide(search: _Search) -> CandidateFit | None:
-    """The chosen candidate: the best-AIC counting single, else the best-AIC counting pair."""
+def _decide(search: _Search, *, pairs: bool) -> CandidateFit | None:
+    """The chosen candidate: the best-AIC counting single, else (a set-aside mode with a mechanism,
+    and with ``pairs`` also two mechanisms) the best-AIC counting double."""
     base = search.base
     singles = [c for c in search.fits.values() if len(c.causes) == 1 and _counts(c, base)]
     if singles:
         return min(singles, key=lambda c: c.aic)
-    _pairs(search)
-    doubles = [c for c in search.fits.values() if len(c.causes) == 2 and _counts(c, base) and _beats_parts(search, c)]
+    doubles = [c for c in search.fits.values() if len(c.causes) == 2 and (pairs or c.excluded_modes)
+               and _counts(c, base) and _beats_parts(search, c)]
     return min(doubles, key=lambda c: c.aic) if doubles else None
 
 

@@ -41,8 +41,8 @@ def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredSha
     """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
 
     Measured modes without a shape (while others have one: e.g. a peak whose shape was not
-    measured) take the model modes left over by the MAC assignment, the lowest first, in label
-    order. With no shape at all for any measured mode this is an :class:`InputError`.
+    measured) take, in label order, the model mode left over by the MAC assignment that is
+    nearest in frequency. With no shape at all for any measured mode this is an :class:`InputError`.
     """
     shaped = [label for label in measured.labels if label in shapes.labels]
     if not shaped:
@@ -55,9 +55,14 @@ def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredSha
     if len(shaped) == len(measured.labels):
         return by_mac
     taken = dict(zip(shaped, by_mac.model_modes))
-    free = iter(k for k in range(mac.shape[1] + len(measured.labels)) if k not in taken.values())
-    chosen = tuple(taken[label] if label in taken else next(free) for label in measured.labels)
-    return Pairing("mac", chosen, None, by_mac.warnings)
+    used = set(taken.values())
+    f_model = modes.frequencies_hz
+    for label, f in zip(measured.labels, measured.frequencies_hz):
+        if label not in taken:
+            free = [k for k in range(f_model.size) if k not in used]
+            taken[label] = min(free, key=lambda k: abs(f_model[k] - f))
+            used.add(taken[label])
+    return Pairing("mac", tuple(taken[label] for label in measured.labels), None, by_mac.warnings)
 
 
 def shape_pairing_map(measured: MeasuredModes, shapes: MeasuredShapes, pairing: Pairing) -> dict[int, int]:
