@@ -125,11 +125,15 @@ def _cause_lines(d, specs: dict[str, Any], mechanisms: dict[str, str]) -> list[s
     for cause in d.causes:
         sentence = mechanisms.get(cause, "no candidate brings the residuals within the noise"
                                   if cause == "unexplained" else "")
-        lines.append(f"    {cause}" + (f": {sentence}" if sentence else ""))
+        form = d.forms.get(cause)
+        lines.append(f"    {cause}" + (f" (form {form})" if form else "") + (f": {sentence}" if sentence else ""))
+    if d.closest:
+        lines.append(f"    closest candidate (fails the noise test): {d.closest}")
     lines.append("    estimates:" if d.estimates else "    estimates: none")
     for name, v in d.estimates.items():
         lines.append(f"      {name:18s} = {_value(name, v, specs)}")
-    lines.append("[[Alternatives]]  (within chi2 2 of the chosen cause, also passing the noise test)")
+    lines.append("[[Alternatives]]  (also passing the noise test, AIC within 2 of the chosen cause: "
+                 "the data cannot tell them apart)")
     lines.append("    " + (", ".join(d.alternatives) if d.alternatives else "none"))
     lines.append("[[Excluded modes]]")
     lines.append("    " + (", ".join(f"mode {m} (spurious)" for m in d.excluded_modes) if d.excluded_modes else "none"))
@@ -137,7 +141,7 @@ def _cause_lines(d, specs: dict[str, Any], mechanisms: dict[str, str]) -> list[s
 
 
 def _gain_lines(d, heldout: bool) -> list[str]:
-    lines = ["[[Gain]]  (mean |error|; held out: each mode predicted by a fit to the others)",
+    lines = ["[[Gain]]  (mean |error|; held out: each mode predicted by a diagnosis of the others, nested)",
              f"    errors:   before {_pct(_opt(d.error_before_pct))}, after {_pct(_opt(d.error_after_pct))}"]
     if not heldout:
         lines.append("    held out: not computed (--no-heldout)")
