@@ -1,9 +1,20 @@
-"""rotor_id.paper.discrepancy_study: stability bookkeeping, the joint extended leave-one-out, the summary."""
+"""rotor_id.paper.discrepancy_study and .band: the band, stability bookkeeping, its table, the joint leave-one-out, the summary."""
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
 import pytest
 import scipy.stats
+
+from rotor_id.errors import InputError
+from rotor_id.fleet.geometry import paper_geometry, uncertainty_geometry
+from rotor_id.io import load_rotor
+from rotor_id.paper.band import band_fields, paper_band, sample_band
+from rotor_id.paper.tables import rotors_dir
+from rotor_id.report.discrepancy_band import BAND_TABLE_HEADER, format_band_stability
+from rotor_id.value_paths import get_value
 
 from rotor_id.io import load_modes
 from rotor_id.io.modes_csv import MeasuredModes
@@ -27,38 +38,180 @@ def table3():
     return load_modes(modes_table3_path())
 
 
-def _row(rotor, model, variant, cause, best=None):
-    return {"rotor": rotor, "base_model": model, "variant": variant, "cause": cause,
-            "best_candidate": best or cause, "error_before_pct": 5.0, "best_candidate_error_pct": 2.0}
+def _row(rotor, model, variant, causes, *, kind=None, closest=None, best=None, alternatives=()):
+    """A hand-made row (the bookkeeping under test never looks at the numbers)."""
+    causes = tuple(causes)
+    kind = kind or ("nominal" if variant == ds.NOMINAL_VARIANT else "layout" if variant in ("stepped", "uniform", "asymmetric") else "sample")
+    return ds.DiagnosisRow(
+        rotor=rotor, base_model=model, variant=variant, kind=kind, verdict="discrepancy" if causes else "consistent",
+        causes=causes, alternatives=tuple(alternatives), closest=closest, best_candidate=best or "+".join(sorted(causes)) or "none",
+        estimates={}, best_candidate_estimates={}, base_p_value=0.0, chosen_p_value=0.0, base_chi2=50.0, chosen_chi2=20.0,
+        error_before_pct=5.0, error_after_pct=2.0, best_candidate_error_pct=2.0, heldout_error_before_pct=None,
+        heldout_error_after_pct=None, candidates_searched=(), noise_model="1 %", notes=(), seconds=1.0,
+    )  # fmt: skip
 
 
-def test_stability_flips_stable_and_nominal_only():
-    rows = [
-        _row("A", "branched", "two_step", "end_mass"), _row("A", "branched", "stepped", "end_mass"),
-        _row("A", "branched", "uniform", "end_mass"),
-        _row("B", "branched", "two_step", "end_mass"), _row("B", "branched", "stepped", "core_shear"),
-        _row("C", "branched", "two_step", "unexplained", "shaft_modulus"),
+U = ("unexplained",)
+
+
+def test_tally_of_a_known_list():
+    assert ds.tally(["b", "a", "c", "a", "b", "a"]) == (("a", 3), ("b", 2), ("c", 1))
+    assert ds.tally(["y", "x"]) == (("x", 1), ("y", 1))  # ties by name
+    assert ds.tally([]) == ()
+
+
+def _band_rows():
+    return [
+        _row("A", "branched", "two_step", ["end_mass_left"]), _row("A", "branched", "stepped", ["end_mass_left"]),
+        _row("A", "branched", "sample_1", ["end_mass_left"]),
+        _row("B", "branched", "two_step", U, closest="shaft_diameter_left"),
+        _row("B", "branched", "stepped", ["core_shear"]), _row("B", "branched", "uniform", U, closest="shaft_diameter_left"),
+        _row("B", "branched", "sample_1", U, closest="shaft_diameter_left"), _row("B", "branched", "sample_2", U, closest="core_length"),
+        _row("C", "branched", "two_step", U, closest="shaft_modulus"),
     ]
-    out = {(s["rotor"], s["base_model"]): s for s in ds.cause_stability(rows)}
-    assert out[("A", "branched")]["status"] == ds.STABLE and out[("A", "branched")]["cause"] == "end_mass"
-    assert out[("B", "branched")]["status"] == ds.FLIPS and out[("B", "branched")]["cause"] is None
-    assert out[("B", "branched")]["per_variant"] == {"two_step": "end_mass", "stepped": "core_shear"}
-    assert out[("C", "branched")]["status"] == "nominal only"
-    # the best candidate is compared on request
-    best = {s["rotor"]: s for s in ds.cause_stability(rows, key="best_candidate")}
-    assert best["C"]["nominal"] == "shaft_modulus"
+
+
+def test_stability_counts_the_band_against_the_nominal():
+    out = {s.rotor: s for s in ds.cause_stability(_band_rows())}
+    a, b, c = out["A"], out["B"], out["C"]
+    assert a.status == ds.STABLE and a.same_cause == 2 and a.n_band == 2 and a.share_same_cause == 1.0
+    assert a.by_kind == (("layout", 1, 1), ("sample", 1, 1))
+    assert b.status == ds.FLIPS and b.n_band == 4
+    assert b.nominal.variant == "two_step" and b.nominal.cause == "unexplained"
+    assert b.same_cause == 3 and b.share_same_cause == 0.75
+    assert b.same_closest == 2  # uniform and sample_1 name shaft_diameter_left; stepped (core_shear) and sample_2 do not
+    assert b.by_kind == (("layout", 1, 2), ("sample", 2, 2))
+    assert b.tally == (("unexplained", 3), ("core_shear", 1))
+    assert b.per_variant[0] == ("two_step", "unexplained") and len(b.per_variant) == 5
+    assert c.status == "nominal only" and c.share_same_cause is None
 
 
 def test_cause_label_is_order_free():
     assert ds._cause_label(("shaft_modulus", "core_mass")) == ds._cause_label(("core_mass", "shaft_modulus"))
     assert ds._cause_label(()) == "none"
+    assert _row("A", "branched", "two_step", ("shaft_modulus", "core_mass")).cause == "core_mass+shaft_modulus"
 
 
 def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
-    rows = [_row("A", "branched", "two_step", "x", "end_mass_left+core_shear"), _row("B", "branched", "two_step", "x", "end_mass_left"),
-            _row("C", "branched", "two_step", "x", "spurious_mode"), _row("D", "branched", "two_step", "x", "none"),
-            _row("E", "equivalent", "two_step", "x", "shaft_modulus")]
+    rows = [_row("A", "branched", "two_step", U, best="end_mass_left+core_shear"), _row("B", "branched", "two_step", U, best="end_mass_left"),
+            _row("C", "branched", "two_step", U, best="spurious_mode"), _row("D", "branched", "two_step", (), best="none"),
+            _row("E", "equivalent", "two_step", U, best="shaft_modulus")]
     assert ds.named_causes(rows, "branched") == [("end_mass_left", 2), ("core_shear", 1)]
+    closest = [_row("A", "branched", "two_step", U, closest="core_length"), _row("B", "branched", "two_step", ["core_mass"])]
+    assert ds.named_causes(closest, key="closest") == [("core_length", 1)]
+
+
+class _Fit:
+    def __init__(self, causes):
+        self.causes = causes
+
+
+class _OldDiagnosis:  # the diagnosis before ``closest``: the best refit is ``chosen``
+    def __init__(self, causes, chosen):
+        self.causes, self.chosen = causes, _Fit(chosen)
+
+
+class _NewDiagnosis(_OldDiagnosis):
+    def __init__(self, causes, chosen, closest):
+        super().__init__(causes, chosen)
+        self.closest = closest
+
+
+def test_closest_label_from_either_diagnosis():
+    assert ds._closest_label(_OldDiagnosis(U, ("spurious_mode", "interface_rotation"))) == "interface_rotation+spurious_mode"
+    assert ds._closest_label(_OldDiagnosis(("core_mass",), ("core_mass",))) is None  # explained: no closest
+    assert ds._closest_label(_NewDiagnosis(U, (), _Fit(("core_length",)))) == "core_length"
+    assert ds._closest_label(_NewDiagnosis(U, (), ("shaft_diameter_left",))) == "shaft_diameter_left"
+    assert ds._closest_label(_NewDiagnosis(U, (), "ring_mass")) == "ring_mass"
+    assert ds._closest_label(_NewDiagnosis(U, ("core_mass",), None)) is None  # the new diagnosis names none
+
+
+def _table(md: str) -> dict[tuple[str, str], list[str]]:
+    lines = [line for line in md.splitlines() if line.startswith("| ")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert tuple(header) == BAND_TABLE_HEADER
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in lines[1:]]
+    return {(r[0], r[1]): r for r in rows}
+
+
+def test_band_table_shows_every_row():
+    table = _table(format_band_stability(ds.cause_stability(_band_rows())))
+    assert set(table) == {("A", "branched"), ("B", "branched"), ("C", "branched")}
+    assert table[("A", "branched")][2:] == ["discrepancy", "end_mass_left", "none", "-",
+                                            "2/2 (100 %) [layout 1/1 (100 %); sample 1/1 (100 %)]", "-", "end_mass_left 2"]
+    assert table[("B", "branched")][2:] == ["discrepancy", "unexplained", "none", "shaft_diameter_left",
+                                            "3/4 (75 %) [layout 1/2 (50 %); sample 2/2 (100 %)]", "2/4 (50 %)",
+                                            "unexplained 3, core_shear 1"]
+    assert table[("C", "branched")][6] == "no band run"
+
+
+# ---------------------------------------------------------------- the band
+def test_paper_band_names_its_fields_and_stays_inside_them():
+    """The fields are the reconstruction's free choices (fleet.geometry.PAPER_PRIORS plus the rows that apply),
+    each within 2 prior sd of the nominal assumption, the journal share one-sided from 0; every member inside."""
+    expected = {"stepped_journal_fraction": (0.26, 0.54), "journal_diameter_share": (0.0, 0.3),
+                "ring_length_over_phi_ch": (0.05, 0.15), "ring_outer_over_phi_ch": (0.92, 0.98),
+                "stacking_factor": (0.94, 0.98), "slot_fraction": (0.33, 0.57), "slot_fill_factor": (0.82, 0.98),
+                "steel_youngs_modulus_pa": (197e9, 213e9)}  # nominal -+ 2 x the sds of PAPER_PRIORS, by hand
+    for name, extra in (("225IIP", {}), ("315IIP", {"axial_channel_yoke_fraction": (0.04, 0.16),
+                                                     "l_ch_over_phi_ch_315iip": (1.29, 2.09)})):
+        want = {**expected, **extra}
+        fields = band_fields(paper_geometry(name))
+        assert [f.name for f in fields] == list(want)
+        for f in fields:
+            assert (f.low, f.high) == pytest.approx(want[f.name], rel=1e-12)
+            assert f.low <= f.nominal <= f.high
+        n = 5
+        band = paper_band(name, n)
+        assert [m.label for m in band] == [f"sample_{i}" for i in range(1, n + 1)]
+        for f in fields:
+            v = np.array([m.values_map[f.name] for m in band])
+            assert np.all((v >= f.low) & (v <= f.high))
+            strata = np.floor((v - f.low) / (f.high - f.low) * n).astype(int)
+            assert sorted(strata) == list(range(n))  # a Latin hypercube: one member per fifth of every range
+
+
+def test_paper_band_members_are_the_reconstruction_at_their_values():
+    """Each member's rotor carries its values (shaft modulus, ring length over phi_CH) and keeps Table 1's mass."""
+    for m in paper_band("225IIP", 3):
+        v = m.values_map
+        assert m.rotor.material.youngs_modulus_pa == pytest.approx(v["steel_youngs_modulus_pa"], rel=1e-12)
+        assert m.rotor.rings[0].length_m / m.rotor.core.outer_diameter_m == pytest.approx(v["ring_length_over_phi_ch"], rel=1e-12)
+        assert m.rotor.total_mass_kg == pytest.approx(70.0, rel=1e-9)  # Table 1
+    assert [m.values for m in paper_band("225IIP", 3)] == [m.values for m in paper_band("225IIP", 3)]  # fixed seed
+    assert paper_band("225IIP", 3)[0].values != paper_band("225IIP", 3, seed=1)[0].values
+    assert paper_band("225IIP", 0) == ()
+
+
+def test_band_nominal_is_the_committed_rotor():
+    """At the fields' nominal values (journal share 0) the reconstruction is the committed two_step file: the exact
+    reference frequencies agree to rounding (the stepped shaft with equal diameters is the same beam)."""
+    g = paper_geometry("250IVP")
+    nominal = {f.name: f.nominal for f in band_fields(g)}
+    rotor = g.rebuild([(nominal[p.name] - p.mean) / p.sd for p in g.priors])
+    committed = load_rotor(rotors_dir() / "250IVP.toml")
+    f_band = solve_reference(reference_truth(rotor, "branched", {"Kc": 5e10}), 4).frequencies_hz
+    f_file = solve_reference(reference_truth(committed, "branched", {"Kc": 5e10}), 4).frequencies_hz
+    assert f_band == pytest.approx(f_file, rel=1e-9)
+
+
+def test_band_of_an_uncertainty_table():
+    rotor = dataclasses.replace(load_rotor(rotors_dir() / "225IIP.toml"),
+                                uncertainty={"core.mass_kg": 0.7, "shaft.segments.1.outer_diameter_m": 0.5e-3})
+    fields = band_fields(uncertainty_geometry(rotor))
+    assert [f.name for f in fields] == ["core.mass_kg", "shaft.segments.1.outer_diameter_m"]
+    band = sample_band(uncertainty_geometry(rotor), 4, seed=3)
+    for f in fields:
+        assert f.nominal == get_value(rotor, f.name) and f.high - f.low == pytest.approx(4 * dict(rotor.uncertainty)[f.name])
+        for m in band:
+            value = get_value(m.rotor, f.name)
+            assert f.low <= value <= f.high and value == pytest.approx(m.values_map[f.name], rel=1e-12)
+    with pytest.raises(InputError, match="no uncertain geometry"):
+        sample_band(uncertainty_geometry(load_rotor(rotors_dir() / "225IIP.toml")), 2)
+    with pytest.raises(InputError, match="non-negative integer"):
+        sample_band(uncertainty_geometry(rotor), -1)
+    with pytest.raises(InputError, match="positive number of sds"):
+        band_fields(uncertainty_geometry(rotor), k_sd=0.0)
 
 
 def test_joint_extended_at_neutral_equals_one_parameter_joint_lsq(two_rotors, table3):
@@ -100,18 +253,32 @@ def test_diagnose_paper_rotors_rows_and_summary(table3):
     rows = ds.diagnose_paper_rotors(models=("equivalent",), variants=("two_step",), rotors=("225IIP",))
     assert len(rows) == 1
     row = rows[0]
-    assert row["rotor"] == "225IIP" and row["variant"] == ds.NOMINAL_VARIANT
+    assert row.rotor == "225IIP" and row.variant == ds.NOMINAL_VARIANT and row.kind == "nominal"
+    # every mechanism that can exist on the rotor is searched, the geometry ones and ring_mass (225IIP has rings) included
+    assert {"shaft_diameter_left", "shaft_diameter_right", "core_position", "core_length", "ring_mass",
+            "spurious_mode"} <= set(row.candidates_searched)
     # the noise test, recomputed: chi-square upper tail with n_modes - 1 degrees of freedom, verdict at 5 %
     n_modes = len(table3["225IIP"])
-    assert row["base_p_value"] == pytest.approx(scipy.stats.chi2.sf(row["base_chi2"], n_modes - 1), rel=1e-9)
-    assert (row["verdict"] == "discrepancy") == (row["base_p_value"] < 0.05)
-    assert row["best_candidate_error_pct"] <= row["error_before_pct"]  # a refitted candidate never fits worse
+    assert row.base_p_value == pytest.approx(scipy.stats.chi2.sf(row.base_chi2, n_modes - 1), rel=1e-9)
+    assert (row.verdict == "discrepancy") == (row.base_p_value < 0.05)
+    assert row.best_candidate_error_pct <= row.error_before_pct  # a refitted candidate never fits worse
     md = ds.summary_section(rows)
     cells = next(line for line in md.splitlines() if line.startswith("| 225IIP |")).split("|")[2].strip()
-    assert cells.startswith(row["cause"])
-    assert cells.endswith(f"{row['error_before_pct']:.1f} -> {row['best_candidate_error_pct']:.1f} %")
+    assert cells.startswith(row.cause)
+    assert cells.endswith(f"{row.error_before_pct:.1f} -> {row.best_candidate_error_pct:.1f} %")
+    assert "Over the reconstruction band" not in md  # no band run, no band table
 
 
 def test_unknown_variant_rejected():
-    with pytest.raises(ValueError, match="unknown variant"):
+    with pytest.raises(InputError, match="unknown variant"):
         ds.diagnose_paper_rotors(variants=("nope",))
+
+
+def test_summary_section_carries_the_band_table():
+    rows = _band_rows()
+    md = ds.summary_section(rows)
+    banded = [s for s in ds.cause_stability(rows) if s.n_band > 0]
+    assert format_band_stability(banded).rstrip("\n") in md
+    assert "other shaft layouts of the reconstruction (stepped, uniform) and 2 members" in md  # what was run
+    nominal_line = next(line for line in md.splitlines() if line.startswith("| B |"))
+    assert nominal_line == "| B | unexplained [shaft_diameter_left]; FLIPS; 5.0 -> 2.0 % |"

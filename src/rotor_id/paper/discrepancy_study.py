@@ -2,16 +2,19 @@
 
 Numerics only (the notebook ``notebooks/discrepancy_study.ipynb`` tells the story).
 
-* :func:`diagnose_paper_rotors` runs :func:`rotor_id.discrepancy.diagnose` on the
+* :func:`diagnose_paper_rotors` runs :func:`rotor_id.discrepancy.diagnose`, every candidate
+  that can exist on the rotor in play (the geometry ones included), on the
   nine rotors of Table 3 (``measurements/modes_table3.csv``) for each base model,
-  on the nominal reconstruction and on the shaft-layout variants of
-  :func:`~rotor_id.paper.reconstruction.layout_variants`. Table 3 gives no
-  ``std_hz``, so every noise test uses the **default noise model, 1 % of each
-  frequency** - a guess, not a measured uncertainty.
+  on the nominal reconstruction, on the shaft-layout variants of
+  :func:`~rotor_id.paper.reconstruction.layout_variants` and on members of the
+  reconstruction band (:mod:`rotor_id.paper.band`), one :class:`DiagnosisRow` each.
+  Table 3 gives no ``std_hz``, so every noise test uses the **default noise model,
+  1 % of each frequency** - a guess, not a measured uncertainty.
 * :func:`cause_stability` says, per rotor and base model, which cause each
-  reconstruction names and whether it is ``STABLE`` (the same on every
-  variant) or ``FLIPS``. A cause that flips depends on geometry the paper does
-  not publish and is not a finding.
+  reconstruction names, how many of the band's members name the nominal's cause
+  (:func:`tally`), and whether it is ``STABLE`` (the same on every
+  reconstruction) or ``FLIPS`` (:class:`CauseStability`). A cause that flips depends
+  on geometry the paper does not publish and is not a finding.
 * :func:`joint_extended_leave_one_out` asks whether a base model plus one
   extension, with **one shared value of each of the two parameters** for all
   rotors, predicts a held-out rotor better than the one-parameter joint fit
@@ -25,12 +28,12 @@ import time
 from collections import Counter
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from ..discrepancy.diagnose import SPURIOUS, diagnose
-from ..errors import RotorIdError
+from ..errors import InputError, RotorIdError
 from ..fit.engine import minimise
 from ..fit.batch import model_for
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
@@ -41,10 +44,13 @@ from ..io import load_modes
 from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import ModelOptions
-from ..models.extensions import EXTENSIONS
+from ..models.extensions import EXTENSIONS, applicable_extensions
 from ..parallel import map_cases
-from .reconstruction import Assumptions, layout_variants, reconstruct_all
-from .tables import modes_table3_path, table6
+from ..fleet.geometry import PAPER_PRIORS
+from ..report.discrepancy_band import format_band_stability
+from .band import BAND_SD, BAND_SEED, paper_band
+from .reconstruction import layout_variants, reconstruct
+from .tables import modes_table3_path, paper_rotor_names, table6
 
 __all__ = [
     "BASE_MODELS",
@@ -52,13 +58,18 @@ __all__ = [
     "NOISE_MODEL_NOTE",
     "STABLE",
     "FLIPS",
+    "UNEXPLAINED",
+    "DiagnosisRow",
+    "CauseStability",
     "diagnose_paper_rotors",
     "cause_stability",
+    "tally",
     "named_causes",
     "JointLOO",
     "joint_extended_leave_one_out",
     "joint_lsq_leave_one_out",
     "table6_errors",
+    "band_description",
     "summary_section",
 ]
 
@@ -67,6 +78,7 @@ NOMINAL_VARIANT = "two_step"
 NOISE_MODEL_NOTE = ("Table 3 gives no standard deviations (std_hz empty): every noise test uses the default "
                     "noise model, 1 % of each frequency, which is a guess")
 STABLE, FLIPS = "STABLE", "FLIPS"
+UNEXPLAINED = "unexplained"
 _PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
 
 
@@ -76,38 +88,87 @@ def _cause_label(causes: Sequence[str]) -> str:
     return "+".join(sorted(causes)) if causes else "none"
 
 
-def _diagnose_job(job: tuple) -> dict:
-    variant, assumptions, rotor_name, model, measured, heldout = job
-    rotor = next(r for r in reconstruct_all(assumptions) if r.name == rotor_name)
+@dataclass(frozen=True)
+class DiagnosisRow:
+    """One diagnosis of one reconstruction of one rotor with one base model (SI units, errors in %).
+
+    ``variant``: the reconstruction (a layout variant's name, or ``sample_<i>`` of the band);
+    ``kind``: ``"nominal"``, ``"layout"`` or ``"sample"``. ``causes``: as
+    :attr:`~rotor_id.discrepancy.Diagnosis.causes`; ``closest``: when the cause is ``unexplained``,
+    the best candidate that fails the noise test (``Diagnosis.closest`` where the diagnosis has it,
+    else the best refit, ``Diagnosis.chosen``), otherwise ``None``. ``best_candidate``: the label of
+    the best refit whether or not it passes. ``seconds``: wall time of the diagnosis.
+    """
+
+    rotor: str
+    base_model: str
+    variant: str
+    kind: str
+    verdict: str
+    causes: tuple[str, ...]
+    alternatives: tuple[str, ...]
+    closest: str | None
+    best_candidate: str
+    estimates: Mapping[str, float | None]
+    best_candidate_estimates: Mapping[str, float | None]
+    base_p_value: float | None
+    chosen_p_value: float | None
+    base_chi2: float
+    chosen_chi2: float
+    error_before_pct: float
+    error_after_pct: float
+    best_candidate_error_pct: float
+    heldout_error_before_pct: float | None
+    heldout_error_after_pct: float | None
+    candidates_searched: tuple[str, ...]
+    noise_model: str
+    notes: tuple[str, ...]
+    seconds: float
+
+    @property
+    def cause(self) -> str:
+        """The causes as one label (:func:`_cause_label`): ``"none"`` when consistent."""
+        return _cause_label(self.causes)
+
+
+def _closest_label(d) -> str | None:
+    """The closest failing candidate's label when ``d`` is ``unexplained`` (see :class:`DiagnosisRow`)."""
+    if tuple(d.causes) != (UNEXPLAINED,):
+        return None
+    closest = d.closest if hasattr(d, "closest") else d.chosen
+    if closest is None:
+        return None
+    causes = getattr(closest, "causes", closest)
+    if isinstance(causes, str):
+        return causes
+    return _cause_label(tuple(causes)) if causes else None
+
+
+def _diagnose_job(job: tuple) -> DiagnosisRow:
+    rotor, variant, kind, model, measured, heldout = job
+    candidates = applicable_extensions(rotor, model) + (SPURIOUS,)
     t0 = time.perf_counter()
-    d = diagnose(rotor, measured, model, heldout=heldout)
+    d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout)
     seconds = time.perf_counter() - t0
     out = d.to_dict()
-    return {
-        "rotor": rotor_name,
-        "base_model": model,
-        "variant": variant,
-        "verdict": d.verdict,
-        "cause": _cause_label(d.causes),
-        # the best refitted candidate, even when it fails the noise test (then the cause is "unexplained")
-        "best_candidate": _cause_label(d.chosen.causes),
-        "alternatives": list(d.alternatives),
-        "estimates": out["estimates"],
-        "best_candidate_estimates": out["chosen"]["estimates"],
-        "base_p_value": out["base_p_value"],
-        "chosen_p_value": out["chosen"]["p_value"],
-        "base_chi2": float(d.base.chi2),
-        "chosen_chi2": float(d.chosen.chi2),
-        "error_before_pct": float(d.error_before_pct),
-        "error_after_pct": float(d.error_after_pct),
-        "best_candidate_error_pct": float(d.chosen.mean_abs_error_pct),
-        "heldout_error_before_pct": out["heldout_error_before_pct"],
-        "heldout_error_after_pct": out["heldout_error_after_pct"],
-        "screening_order": list(d.screening_order),
-        "noise_model": d.noise_model,
-        "notes": list(d.notes),
-        "seconds": seconds,
-    }
+    return DiagnosisRow(
+        rotor=rotor.name, base_model=model, variant=variant, kind=kind, verdict=d.verdict, causes=tuple(d.causes),
+        alternatives=tuple(d.alternatives), closest=_closest_label(d), best_candidate=_cause_label(d.chosen.causes),
+        estimates=out["estimates"], best_candidate_estimates=out["chosen"]["estimates"],
+        base_p_value=out["base_p_value"], chosen_p_value=out["chosen"]["p_value"],
+        base_chi2=float(d.base.chi2), chosen_chi2=float(d.chosen.chi2),
+        error_before_pct=float(d.error_before_pct), error_after_pct=float(d.error_after_pct),
+        best_candidate_error_pct=float(d.chosen.mean_abs_error_pct),
+        heldout_error_before_pct=out["heldout_error_before_pct"], heldout_error_after_pct=out["heldout_error_after_pct"],
+        candidates_searched=candidates, noise_model=d.noise_model, notes=tuple(d.notes), seconds=seconds,
+    )  # fmt: skip
+
+
+def _reconstructions(name: str, variants: Sequence[str], n_samples: int, seed: int) -> list[tuple[Rotor, str, str]]:
+    """(rotor, variant label, kind) of rotor ``name``: the layout ``variants`` and ``n_samples`` band members."""
+    layouts = layout_variants()
+    out = [(reconstruct(name, layouts[v]), v, "nominal" if v == NOMINAL_VARIANT else "layout") for v in variants]
+    return out + [(m.rotor, m.label, m.kind) for m in paper_band(name, n_samples, seed=seed)]
 
 
 def diagnose_paper_rotors(
@@ -116,72 +177,124 @@ def diagnose_paper_rotors(
     heldout: bool = False,
     *,
     band_models: Sequence[str] | None = None,
+    n_samples: int = 0,
+    seed: int = BAND_SEED,
     rotors: Sequence[str] | None = None,
     measured: Mapping[str, MeasuredModes] | None = None,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
-) -> list[dict]:
-    """One row per (rotor, base model, reconstruction variant): verdict, cause, estimates, errors.
+) -> tuple[DiagnosisRow, ...]:
+    """One :class:`DiagnosisRow` per (base model, reconstruction, rotor), every candidate in play.
 
-    ``variants`` are names from :func:`layout_variants` (default: all four; ``"two_step"`` is the
-    nominal reconstruction, the committed ``measurements/rotors`` files). Non-nominal variants are
-    run only for ``band_models`` (default: every model). ``rotors`` restricts the rotors (default:
-    the nine of Table 3); ``measured`` defaults to Table 3 (no std_hz: the 1 % default noise model).
-    One diagnosis per task (:func:`rotor_id.parallel.map_cases`): on ``executor``, on a local pool of
-    ``workers`` processes, or, with neither, in this process; ``progress`` shows a tqdm bar on stderr.
-    Rows come in a fixed order, with the same numbers, whatever the executor (``seconds`` is wall time).
+    Reconstructions: the layout ``variants`` of :func:`layout_variants` (default: all four;
+    ``"two_step"`` is the nominal one, the committed ``measurements/rotors`` files) and
+    ``n_samples`` members of each rotor's reconstruction band (:func:`rotor_id.paper.band.paper_band`,
+    Latin hypercube with ``seed``). Non-nominal reconstructions are run only for ``band_models``
+    (default: every model). Every diagnosis searches every extension that can exist on the rotor
+    (:func:`~rotor_id.models.extensions.applicable_extensions`: the geometry ones included) and
+    spurious modes. ``rotors`` restricts the rotors (default: the nine of Table 3); ``measured``
+    defaults to Table 3 (no std_hz: the 1 % default noise model). One diagnosis per task
+    (:func:`rotor_id.parallel.map_cases`): on ``executor``, on a local pool of ``workers``
+    processes, or, with neither, in this process; ``progress`` shows a tqdm bar on stderr. Rows come
+    in a fixed order, with the same numbers, whatever the executor (``seconds`` is wall time).
     """
     all_variants = layout_variants()
     variants = tuple(all_variants) if variants is None else tuple(variants)
     unknown = [v for v in variants if v not in all_variants]
     if unknown:
-        raise ValueError(f"unknown variant(s) {unknown}; known: {list(all_variants)}")
+        raise InputError(f"unknown variant(s) {unknown}; known: {list(all_variants)}", field="variants")
     band = tuple(models) if band_models is None else tuple(band_models)
     data = dict(measured) if measured is not None else load_modes(modes_table3_path())
-    names = [r.name for r in reconstruct_all(all_variants[NOMINAL_VARIANT])]
-    names = [n for n in names if rotors is None or n in rotors]
+    names = [n for n in paper_rotor_names() if rotors is None or n in rotors]
+    recs = {n: _reconstructions(n, variants, n_samples, seed) for n in names}
     jobs = []
     for model in models:
-        for variant in variants:
-            if variant != NOMINAL_VARIANT and model not in band:
-                continue
-            for name in names:
-                jobs.append((variant, all_variants[variant], name, model, data[name], heldout))
-    return map_cases(_diagnose_job, jobs, executor=executor, workers=workers, progress=progress, desc="diagnose")
+        for name in names:
+            for rotor, label, kind in recs[name]:
+                if kind == "nominal" or model in band:
+                    jobs.append((rotor, label, kind, model, data[name], heldout))
+    return tuple(map_cases(_diagnose_job, jobs, executor=executor, workers=workers, progress=progress, desc="diagnose"))
 
 
-def cause_stability(rows: Sequence[Mapping], *, key: str = "cause") -> list[dict]:
-    """Per (rotor, base model): the cause named on each reconstruction and whether it is STABLE or FLIPS.
+def tally(labels: Iterable[str]) -> tuple[tuple[str, int], ...]:
+    """How often each label occurs, most frequent first, ties by name.
 
-    ``key`` chooses the column compared (``"cause"``, or ``"best_candidate"`` for the best refit even
-    when it fails the noise test). With one reconstruction only, the status is ``"nominal only"``.
+    >>> tally(["a", "b", "a", "c", "b", "a"])
+    (('a', 3), ('b', 2), ('c', 1))
     """
-    groups: dict[tuple[str, str], dict[str, str]] = {}
+    counts = Counter(labels)
+    return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+@dataclass(frozen=True)
+class CauseStability:
+    """Per (rotor, base model): the nominal diagnosis and how the band's reconstructions agree with it.
+
+    ``per_variant``: (variant, cause label) of every reconstruction run, nominal first;
+    ``band``: the non-nominal ones; ``tally``: :func:`tally` of their causes; ``same_cause`` /
+    ``same_closest``: how many band members name the nominal's cause / closest candidate;
+    ``by_kind``: (kind, members naming the nominal's cause, members) per kind of member.
+    """
+
+    rotor: str
+    base_model: str
+    nominal: DiagnosisRow | None
+    per_variant: tuple[tuple[str, str], ...]
+    band: tuple[DiagnosisRow, ...]
+    tally: tuple[tuple[str, int], ...]
+    same_cause: int
+    same_closest: int
+    by_kind: tuple[tuple[str, int, int], ...]
+
+    @property
+    def n_band(self) -> int:
+        return len(self.band)
+
+    @property
+    def status(self) -> str:
+        """``STABLE``: every reconstruction names the same cause; ``FLIPS``; ``"nominal only"``: no band run."""
+        if self.n_band == 0:
+            return "nominal only"
+        return STABLE if len({c for _, c in self.per_variant}) == 1 else FLIPS
+
+    @property
+    def share_same_cause(self) -> float | None:
+        """Share of the band naming the nominal's cause (``None`` without a band or a nominal row)."""
+        return None if self.n_band == 0 or self.nominal is None else self.same_cause / self.n_band
+
+
+def cause_stability(rows: Sequence[DiagnosisRow]) -> tuple[CauseStability, ...]:
+    """Per (rotor, base model), in the rows' order: the nominal's cause against the band's (:class:`CauseStability`)."""
+    groups: dict[tuple[str, str], list[DiagnosisRow]] = {}
     for row in rows:
-        groups.setdefault((row["rotor"], row["base_model"]), {})[row["variant"]] = row[key]
+        groups.setdefault((row.rotor, row.base_model), []).append(row)
     out = []
-    for (rotor, model), per_variant in groups.items():
-        causes = set(per_variant.values())
-        status = "nominal only" if len(per_variant) < 2 else (STABLE if len(causes) == 1 else FLIPS)
-        out.append({
-            "rotor": rotor,
-            "base_model": model,
-            "nominal": per_variant.get(NOMINAL_VARIANT),
-            "per_variant": dict(per_variant),
-            "status": status,
-            "cause": next(iter(causes)) if status == STABLE else None,
-        })
-    return out
+    for (rotor, model), group in groups.items():
+        nominal = next((r for r in group if r.kind == "nominal"), None)
+        band = tuple(r for r in group if r.kind != "nominal")
+        ordered = ([nominal] if nominal is not None else []) + list(band)
+        agree = [nominal is not None and r.cause == nominal.cause for r in band]
+        kinds = tuple(dict.fromkeys(r.kind for r in band))
+        by_kind = tuple((k, sum(a for a, r in zip(agree, band) if r.kind == k), sum(r.kind == k for r in band)) for k in kinds)
+        out.append(CauseStability(
+            rotor=rotor, base_model=model, nominal=nominal, per_variant=tuple((r.variant, r.cause) for r in ordered),
+            band=band, tally=tally(r.cause for r in band), same_cause=sum(agree),
+            same_closest=sum(nominal is not None and r.closest == nominal.closest for r in band), by_kind=by_kind,
+        ))  # fmt: skip
+    return tuple(out)
 
 
-def named_causes(rows: Sequence[Mapping], base_model: str | None = None, *, key: str = "best_candidate") -> list[tuple[str, int]]:
-    """Extensions named most often (one count per mechanism per row), spurious modes and 'none'/'unexplained' left out."""
+def named_causes(rows: Sequence[DiagnosisRow], base_model: str | None = None, *, key: str = "best_candidate") -> list[tuple[str, int]]:
+    """Extensions named most often (one count per mechanism per row), spurious modes and 'none'/'unexplained' left out.
+
+    ``key``: the row attribute counted, ``"best_candidate"`` (default), ``"cause"`` or ``"closest"``.
+    """
     counts: Counter[str] = Counter()
     for row in rows:
-        if base_model is not None and row["base_model"] != base_model:
+        if base_model is not None and row.base_model != base_model:
             continue
-        for c in row[key].split("+"):
+        for c in (getattr(row, key) or "").split("+"):
             if c in EXTENSIONS:
                 counts[c] += 1
     return counts.most_common()
@@ -318,20 +431,25 @@ def table6_errors(base_model: str) -> dict[str, float]:
 
 
 # ====================================================================== summary
-def summary_section(rows: Sequence[Mapping], joint: Sequence[JointLOO] = (), lsq_loo: Mapping[str, Mapping[str, float]] | None = None) -> str:
-    """Markdown section for the reproduce summary: verdicts, causes and their stability, joint leave-one-out."""
-    L = ["## Discrepancy diagnosis (rotor_id.discrepancy)", "",
-         f"{NOISE_MODEL_NOTE}. Cause per rotor and base model on the nominal reconstruction ({NOMINAL_VARIANT}); "
-         "**STABLE**: the same cause on every shaft-layout reconstruction run; **FLIPS**: it changes, so it depends on "
-         "geometry the paper does not publish and is not a finding. In brackets: the best refitted candidate when the "
-         "cause is 'unexplained'.", ""]
-    stab = {(s["rotor"], s["base_model"]): s for s in cause_stability(rows)}
-    best = {(s["rotor"], s["base_model"]): s for s in cause_stability(rows, key="best_candidate")}
-    models = [m for m in BASE_MODELS if any(r["base_model"] == m for r in rows)]
-    rotors = list(dict.fromkeys(r["rotor"] for r in rows))
-    nominal = {(r["rotor"], r["base_model"]): r for r in rows if r["variant"] == NOMINAL_VARIANT}
-    L.append("| rotor | " + " | ".join(models) + " |")
-    L.append("|---|" + "---|" * len(models))
+def band_description(layouts: Sequence[str], n_samples: int, seed: int = BAND_SEED) -> str:
+    """One paragraph saying what the band of :func:`diagnose_paper_rotors` is (for the summary and the notebook).
+
+    ``layouts``: the non-nominal shaft layouts run; ``n_samples``, ``seed``: the band members drawn.
+    """
+    fields = ", ".join(name for name, _, _ in PAPER_PRIORS)
+    shown = ", ".join(layouts) if layouts else "none"
+    return (f"The band of each rotor: the other shaft layouts of the reconstruction ({shown}) and "
+            f"{n_samples} members of a Latin hypercube (seed {seed}) over the reconstruction's free choices within "
+            f"+-{BAND_SD:g} prior sd of the nominal (rotor_id.paper.band: {fields}; plus the axial-channel share where "
+            "Table 1 lists axial channels and 315IIP's L_CH/phi_CH; the journal share one-sided from the nominal two_step "
+            "shaft). The committed rotor files carry no [uncertainty] table, the paper giving no tolerances.")
+
+
+def _nominal_table(rows: Sequence[DiagnosisRow], stab: Mapping[tuple[str, str], CauseStability]) -> list[str]:
+    models = [m for m in BASE_MODELS if any(r.base_model == m for r in rows)]
+    rotors = list(dict.fromkeys(r.rotor for r in rows))
+    nominal = {(r.rotor, r.base_model): r for r in rows if r.kind == "nominal"}
+    L = ["| rotor | " + " | ".join(models) + " |", "|---|" + "---|" * len(models)]
     for rot in rotors:
         cells = []
         for m in models:
@@ -339,11 +457,30 @@ def summary_section(rows: Sequence[Mapping], joint: Sequence[JointLOO] = (), lsq
             if row is None:
                 cells.append("")
                 continue
-            c = row["cause"] + (f" [{row['best_candidate']}]" if row["cause"] == "unexplained" else "")
-            s, b = stab[(rot, m)]["status"], best[(rot, m)]["status"]
-            cells.append(f"{c}; {s}" + (f" (best candidate {b})" if row["cause"] == "unexplained" and s != "nominal only" else "")
-                         + f"; {row['error_before_pct']:.1f} -> {row['best_candidate_error_pct']:.1f} %")
+            c = row.cause + (f" [{row.closest}]" if row.closest else "")
+            cells.append(f"{c}; {stab[(rot, m)].status}; {row.error_before_pct:.1f} -> {row.best_candidate_error_pct:.1f} %")
         L.append(f"| {rot} | " + " | ".join(cells) + " |")
+    return L
+
+
+def summary_section(rows: Sequence[DiagnosisRow], joint: Sequence[JointLOO] = (),
+                    lsq_loo: Mapping[str, Mapping[str, float]] | None = None) -> str:
+    """Markdown section for the reproduce summary: verdicts and causes, their stability over the band, joint leave-one-out."""
+    stabilities = cause_stability(rows)
+    stab = {(s.rotor, s.base_model): s for s in stabilities}
+    n_samples = max((sum(r.kind == "sample" for r in s.band) for s in stabilities), default=0)
+    layouts = list(dict.fromkeys(r.variant for r in rows if r.kind == "layout"))
+    L = ["## Discrepancy diagnosis (rotor_id.discrepancy)", "",
+         f"{NOISE_MODEL_NOTE}. Every diagnosis searches every mechanism that can exist on the rotor, the geometry "
+         "candidates included, and spurious modes. Cause per rotor and base model on the nominal reconstruction "
+         f"({NOMINAL_VARIANT}); in brackets the closest candidate when the cause is 'unexplained'; **STABLE**: the same "
+         "cause on every reconstruction of the band run; **FLIPS**: it changes, so it depends on geometry the paper does "
+         "not publish and is not a finding; then the mean |error| of the base fit -> the best refitted candidate.", ""]
+    L += _nominal_table(rows, stab)
+    banded = [s for s in stabilities if s.n_band > 0]
+    if banded:
+        L += ["", "### Over the reconstruction band", "", band_description(layouts, n_samples), "",
+              format_band_stability(banded).rstrip("\n")]
     if joint:
         L += ["", "Leave one rotor out with shared values (mean over rotors of the held-out rotor's mean |error|, %):", ""]
         for j in joint:

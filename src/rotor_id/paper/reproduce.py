@@ -34,9 +34,12 @@ from .reconstruction import layout_variants, reconstruct
 from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
 from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
 
-__all__ = ["reproduce", "render_outputs", "NOMINAL_VARIANT", "BAND_CURVE_POINTS"]
+__all__ = ["reproduce", "render_outputs", "NOMINAL_VARIANT", "BAND_CURVE_POINTS", "DISCREPANCY_BAND_SAMPLES"]
 
 NOMINAL_VARIANT = "two_step"
+#: Members of each rotor's reconstruction band (:mod:`rotor_id.paper.band`) diagnosed by ``discrepancy=True``
+#: (branched model), besides the shaft layouts: 9 x 4 diagnoses more, at about 3 s each.
+DISCREPANCY_BAND_SAMPLES = 4
 #: Grid points of the (unsaved) curves that seed the minimum-error search for the band's variants.
 BAND_CURVE_POINTS = 31
 _PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
@@ -370,7 +373,9 @@ def reproduce(
     ``get_executor()``), on a local pool of ``workers`` processes, or, with neither, in this
     process; the files are the same, byte for byte, for any of them. ``progress`` shows tqdm
     bars on stderr (default: nothing written). ``discrepancy`` adds the diagnosis of every
-    rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary: several minutes more, so
+    rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary, every base model on the nominal
+    reconstruction and, with ``band``, the branched model over the band (the shaft layouts and
+    :data:`DISCREPANCY_BAND_SAMPLES` members of :mod:`rotor_id.paper.band`): several minutes more, so
     it is off by default; ``fleet`` likewise adds the hierarchical calibration with geometry as
     an unknown (:func:`rotor_id.fleet.paper_study.reproduce_section`, about five minutes).
     """
@@ -398,7 +403,7 @@ def reproduce(
             from .discrepancy_study import diagnose_paper_rotors, summary_section
 
             rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",),
-                                         rotors=names, **run)
+                                         n_samples=DISCREPANCY_BAND_SAMPLES if band else 0, rotors=names, **run)
             _insert_section(files, summary_section(rows))
         if fleet:
             from ..fleet.paper_study import reproduce_section

@@ -1,0 +1,46 @@
+"""Markdown table of the diagnosis over a reconstruction band (:class:`~rotor_id.paper.discrepancy_study.CauseStability`).
+
+Formatting only: one row per (rotor, base model) with the nominal reconstruction's verdict,
+cause, alternatives and closest failing candidate, and how many of the band's reconstructions
+name the same cause (and the same closest candidate), per kind of member and in all.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+__all__ = ["BAND_TABLE_HEADER", "format_band_stability"]
+
+BAND_TABLE_HEADER = ("rotor", "base model", "nominal verdict", "cause", "alternatives", "closest",
+                     "band naming the same cause", "same closest", "causes over the band")
+
+
+def _count(k: int, n: int) -> str:
+    return "n/a" if n == 0 else f"{k}/{n} ({100.0 * k / n:.0f} %)"
+
+
+def _cells(s) -> list[str]:
+    nom = s.nominal
+    if nom is None:
+        head = ["no nominal run", "", "", ""]
+    else:
+        head = [nom.verdict, nom.cause, ", ".join(nom.alternatives) or "none", nom.closest or "-"]
+    if s.n_band == 0:
+        return head + ["no band run", "", ""]
+    parts = "; ".join(f"{kind} {_count(k, n)}" for kind, k, n in s.by_kind)
+    same = _count(s.same_cause, s.n_band) + (f" [{parts}]" if len(s.by_kind) > 1 else "")
+    closest = _count(s.same_closest, s.n_band) if nom is not None and nom.closest else "-"
+    causes = ", ".join(f"{label} {count}" for label, count in s.tally)
+    return head + [same, closest, causes]
+
+
+def format_band_stability(stabilities: Sequence) -> str:
+    """The band table in Markdown (header :data:`BAND_TABLE_HEADER`), one line per stability, in order.
+
+    ``-`` for the closest candidate of a diagnosis that is not ``unexplained``; ``n/a`` where
+    no band member was run.
+    """
+    lines = ["| " + " | ".join(BAND_TABLE_HEADER) + " |", "|" + "---|" * len(BAND_TABLE_HEADER)]
+    for s in stabilities:
+        lines.append("| " + " | ".join([s.rotor, s.base_model, *_cells(s)]) + " |")
+    return "\n".join(lines) + "\n"
