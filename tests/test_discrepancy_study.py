@@ -82,6 +82,7 @@ def test_stability_counts_the_band_against_the_nominal():
     assert b.same_closest == 2  # uniform and sample_1 name shaft_diameter_left; stepped (core_shear) and sample_2 do not
     assert b.by_kind == (("layout", 1, 2), ("sample", 2, 2))
     assert b.tally == (("unexplained", 3), ("core_shear", 1))
+    assert b.closest_tally == (("shaft_diameter_left", 2), ("core_length", 1))  # core_shear is named: no closest
     assert b.per_variant[0] == ("two_step", "unexplained") and len(b.per_variant) == 5
     assert c.status == "nominal only" and c.share_same_cause is None
 
@@ -138,10 +139,10 @@ def test_band_table_shows_every_row():
     table = _table(format_band_stability(ds.cause_stability(_band_rows())))
     assert set(table) == {("A", "branched"), ("B", "branched"), ("C", "branched")}
     assert table[("A", "branched")][2:] == ["discrepancy", "end_mass_left", "none", "-",
-                                            "2/2 (100 %) [layout 1/1 (100 %); sample 1/1 (100 %)]", "-", "end_mass_left 2"]
+                                            "2/2 (100 %) [layout 1/1 (100 %); sample 1/1 (100 %)]", "-", "end_mass_left 2", "-"]
     assert table[("B", "branched")][2:] == ["discrepancy", "unexplained", "none", "shaft_diameter_left",
                                             "3/4 (75 %) [layout 1/2 (50 %); sample 2/2 (100 %)]", "2/4 (50 %)",
-                                            "unexplained 3, core_shear 1"]
+                                            "unexplained 3, core_shear 1", "shaft_diameter_left 2, core_length 1"]
     assert table[("C", "branched")][6] == "no band run"
 
 

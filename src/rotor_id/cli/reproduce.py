@@ -16,7 +16,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the other shaft-layout reconstructions (no uncertainty band; faster)")
     add_executor_arguments(p, default_workers=2)
     p.add_argument("--discrepancy", action="store_true",
-                   help="also diagnose every rotor (rotor_id.discrepancy) and add it to the summary (minutes more)")
+                   help="also diagnose every rotor (rotor_id.discrepancy; with the band: the branched model over the shaft "
+                        "layouts and 4 band members of rotor_id.paper.band) and add it to the summary (minutes more)")
     p.add_argument("--fleet", action="store_true",
                    help="also calibrate the nine rotors hierarchically with geometry as an unknown (rotor_id.fleet) "
                         "and add it to the summary (about five minutes more)")

@@ -232,7 +232,8 @@ class CauseStability:
     """Per (rotor, base model): the nominal diagnosis and how the band's reconstructions agree with it.
 
     ``per_variant``: (variant, cause label) of every reconstruction run, nominal first;
-    ``band``: the non-nominal ones; ``tally``: :func:`tally` of their causes; ``same_cause`` /
+    ``band``: the non-nominal ones; ``tally``: :func:`tally` of their causes; ``closest_tally``: of
+    their closest candidates (members whose cause is not ``unexplained`` left out); ``same_cause`` /
     ``same_closest``: how many band members name the nominal's cause / closest candidate;
     ``by_kind``: (kind, members naming the nominal's cause, members) per kind of member.
     """
@@ -243,6 +244,7 @@ class CauseStability:
     per_variant: tuple[tuple[str, str], ...]
     band: tuple[DiagnosisRow, ...]
     tally: tuple[tuple[str, int], ...]
+    closest_tally: tuple[tuple[str, int], ...]
     same_cause: int
     same_closest: int
     by_kind: tuple[tuple[str, int, int], ...]
@@ -279,7 +281,8 @@ def cause_stability(rows: Sequence[DiagnosisRow]) -> tuple[CauseStability, ...]:
         by_kind = tuple((k, sum(a for a, r in zip(agree, band) if r.kind == k), sum(r.kind == k for r in band)) for k in kinds)
         out.append(CauseStability(
             rotor=rotor, base_model=model, nominal=nominal, per_variant=tuple((r.variant, r.cause) for r in ordered),
-            band=band, tally=tally(r.cause for r in band), same_cause=sum(agree),
+            band=band, tally=tally(r.cause for r in band), closest_tally=tally(r.closest for r in band if r.closest),
+            same_cause=sum(agree),
             same_closest=sum(nominal is not None and r.closest == nominal.closest for r in band), by_kind=by_kind,
         ))  # fmt: skip
     return tuple(out)

@@ -2,7 +2,8 @@
 
 Formatting only: one row per (rotor, base model) with the nominal reconstruction's verdict,
 cause, alternatives and closest failing candidate, and how many of the band's reconstructions
-name the same cause (and the same closest candidate), per kind of member and in all.
+name the same cause (and the same closest candidate), per kind of member and in all, and the
+tallies of the causes and of the closest candidates over the band.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from typing import Sequence
 __all__ = ["BAND_TABLE_HEADER", "format_band_stability"]
 
 BAND_TABLE_HEADER = ("rotor", "base model", "nominal verdict", "cause", "alternatives", "closest",
-                     "band naming the same cause", "same closest", "causes over the band")
+                     "band naming the same cause", "same closest", "causes over the band",
+                     "closest over the band")
 
 
 def _count(k: int, n: int) -> str:
@@ -26,12 +28,13 @@ def _cells(s) -> list[str]:
     else:
         head = [nom.verdict, nom.cause, ", ".join(nom.alternatives) or "none", nom.closest or "-"]
     if s.n_band == 0:
-        return head + ["no band run", "", ""]
+        return head + ["no band run", "", "", ""]
     parts = "; ".join(f"{kind} {_count(k, n)}" for kind, k, n in s.by_kind)
     same = _count(s.same_cause, s.n_band) + (f" [{parts}]" if len(s.by_kind) > 1 else "")
     closest = _count(s.same_closest, s.n_band) if nom is not None and nom.closest else "-"
     causes = ", ".join(f"{label} {count}" for label, count in s.tally)
-    return head + [same, closest, causes]
+    closest_band = ", ".join(f"{label} {count}" for label, count in s.closest_tally) or "-"
+    return head + [same, closest, causes, closest_band]
 
 
 def format_band_stability(stabilities: Sequence) -> str:
