@@ -442,7 +442,7 @@ def band_description(layouts: Sequence[str], n_samples: int, seed: int = BAND_SE
     fields = ", ".join(name for name, _, _ in PAPER_PRIORS)
     shown = ", ".join(layouts) if layouts else "none"
     return (f"The band of each rotor: the other shaft layouts of the reconstruction ({shown}) and "
-            f"{n_samples} members of a Latin hypercube (seed {seed}) over the reconstruction's free choices within "
+            f"{n_samples} member{'' if n_samples == 1 else 's'} of a Latin hypercube (seed {seed}) over the reconstruction's free choices within "
             f"+-{BAND_SD:g} prior sd of the nominal (rotor_id.paper.band: {fields}; plus the axial-channel share where "
             "Table 1 lists axial channels and 315IIP's L_CH/phi_CH; the journal share one-sided from the nominal two_step "
             "shaft). The committed rotor files carry no [uncertainty] table, the paper giving no tolerances.")
