@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -283,3 +284,23 @@ def test_summary_section_carries_the_band_table():
     assert "other shaft layouts of the reconstruction (stepped, uniform) and 2 members" in md  # what was run
     nominal_line = next(line for line in md.splitlines() if line.startswith("| B |"))
     assert nominal_line == "| B | unexplained [shaft_diameter_left]; FLIPS; 5.0 -> 2.0 % |"
+
+
+@pytest.mark.slow  # the study of one rotor on the four layouts, and 3 + 3 + 4 diagnoses
+def test_reproduce_discrepancy_carries_the_band_table(tmp_path):
+    """``reproduce(discrepancy=True)`` diagnoses the branched model over the layouts and DISCREPANCY_BAND_SAMPLES members."""
+    from rotor_id.paper import reproduce as repro
+
+    files = repro.reproduce(tmp_path / "out", rotors=["225IIP"], discrepancy=True, workers=2)
+    md = files["summary.md"].decode()
+    section = md[md.index("## Discrepancy diagnosis"):md.index("## Files")]
+    nominal = [line for line in section.splitlines() if line.startswith("| 225IIP | ") and "| branched |" not in line]
+    assert len(nominal) == 1 and nominal[0].count("|") == 5  # one cell per base model
+    band = _table(section[section.index("| rotor | base model |"):])
+    assert set(band) == {("225IIP", "branched")}
+    m = re.fullmatch(r"(\d+)/(\d+) \(\d+ %\) \[layout (\d+)/(\d+) \(\d+ %\); sample (\d+)/(\d+) \(\d+ %\)\]",
+                     band[("225IIP", "branched")][6])
+    assert m is not None
+    same, n, same_layout, n_layout, same_sample, n_sample = map(int, m.groups())
+    assert (n, n_layout, n_sample) == (3 + repro.DISCREPANCY_BAND_SAMPLES, 3, repro.DISCREPANCY_BAND_SAMPLES)
+    assert same == same_layout + same_sample

@@ -41,6 +41,7 @@ from ..fit.joint import calibrate, joint_problem
 from ..fit.parameters import Parameters, parameters_for
 from ..geometry import Rotor
 from ..io import load_modes
+from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
 from ..models import build_model
 from ..models.base import ModelOptions
@@ -96,7 +97,7 @@ class DiagnosisRow:
     ``kind``: ``"nominal"``, ``"layout"`` or ``"sample"``. ``causes``: as
     :attr:`~rotor_id.discrepancy.Diagnosis.causes`; ``closest``: when the cause is ``unexplained``,
     the best candidate that fails the noise test (``Diagnosis.closest`` where the diagnosis has it,
-    else the best refit, ``Diagnosis.chosen``), otherwise ``None``. ``best_candidate``: the label of
+    else the best refit, :func:`_best_refit`), otherwise ``None``. ``best_candidate``: the label of
     the best refit whether or not it passes. ``seconds``: wall time of the diagnosis.
     """
 
@@ -135,7 +136,7 @@ def _closest_label(d) -> str | None:
     """The closest failing candidate's label when ``d`` is ``unexplained`` (see :class:`DiagnosisRow`)."""
     if tuple(d.causes) != (UNEXPLAINED,):
         return None
-    closest = d.closest if hasattr(d, "closest") else d.chosen
+    closest = d.closest if hasattr(d, "closest") else _best_refit(d)
     if closest is None:
         return None
     causes = getattr(closest, "causes", closest)
@@ -144,22 +145,31 @@ def _closest_label(d) -> str | None:
     return _cause_label(tuple(causes)) if causes else None
 
 
+def _best_refit(d):
+    """The best refitted candidate, passing or not: ``Diagnosis.chosen``, else the best of ``candidates``, else the base."""
+    chosen = getattr(d, "chosen", None)
+    if chosen is not None:
+        return chosen
+    return d.candidates[0] if getattr(d, "candidates", ()) else d.base
+
+
 def _diagnose_job(job: tuple) -> DiagnosisRow:
     rotor, variant, kind, model, measured, heldout = job
     candidates = applicable_extensions(rotor, model) + (SPURIOUS,)
     t0 = time.perf_counter()
     d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout)
     seconds = time.perf_counter() - t0
-    out = d.to_dict()
+    best, num = _best_refit(d), finite_or_none
     return DiagnosisRow(
         rotor=rotor.name, base_model=model, variant=variant, kind=kind, verdict=d.verdict, causes=tuple(d.causes),
-        alternatives=tuple(d.alternatives), closest=_closest_label(d), best_candidate=_cause_label(d.chosen.causes),
-        estimates=out["estimates"], best_candidate_estimates=out["chosen"]["estimates"],
-        base_p_value=out["base_p_value"], chosen_p_value=out["chosen"]["p_value"],
-        base_chi2=float(d.base.chi2), chosen_chi2=float(d.chosen.chi2),
+        alternatives=tuple(d.alternatives), closest=_closest_label(d), best_candidate=_cause_label(best.causes),
+        estimates={k: num(v) for k, v in d.estimates.items()},
+        best_candidate_estimates={k: num(v) for k, v in best.estimates.items()},
+        base_p_value=num(d.base_p_value), chosen_p_value=num(best.p_value),
+        base_chi2=float(d.base.chi2), chosen_chi2=float(best.chi2),
         error_before_pct=float(d.error_before_pct), error_after_pct=float(d.error_after_pct),
-        best_candidate_error_pct=float(d.chosen.mean_abs_error_pct),
-        heldout_error_before_pct=out["heldout_error_before_pct"], heldout_error_after_pct=out["heldout_error_after_pct"],
+        best_candidate_error_pct=float(best.mean_abs_error_pct),
+        heldout_error_before_pct=num(d.heldout_error_before_pct), heldout_error_after_pct=num(d.heldout_error_after_pct),
         candidates_searched=candidates, noise_model=d.noise_model, notes=tuple(d.notes), seconds=seconds,
     )  # fmt: skip
 
@@ -185,7 +195,7 @@ def diagnose_paper_rotors(
     workers: int | None = None,
     progress: bool = False,
 ) -> tuple[DiagnosisRow, ...]:
-    """One :class:`DiagnosisRow` per (base model, reconstruction, rotor), every candidate in play.
+    """One :class:`DiagnosisRow` per base model, rotor and reconstruction (in that order), every candidate in play.
 
     Reconstructions: the layout ``variants`` of :func:`layout_variants` (default: all four;
     ``"two_step"`` is the nominal one, the committed ``measurements/rotors`` files) and
