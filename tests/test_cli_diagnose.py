@@ -37,6 +37,9 @@ REQUIRED = {
     "base_p_value": float,
     "noise_model": str,
     "notes": list,
+    "closest": (str, type(None)),
+    "uses_shapes": bool,
+    "forms": dict,
     "mode_labels": list,
     "rotor_id_version": str,
     "inputs": dict,
@@ -117,6 +120,8 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     assert d["inputs"]["modes"]["sha256"] == sha256(data["hidden_modes"])
     assert d["inputs"]["rotor"]["sha256"] == sha256(R225)
     assert d["shapes"] is None and d["uses_shapes"] is False
+    assert d["closest"] is None  # a cause was named
+    assert d["forms"][named] in ("point_mass", "rigid_body")
     assert d["options"] == {"model": "branched", "heldout": True, "figures": None}
 
 
