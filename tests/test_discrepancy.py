@@ -16,12 +16,13 @@ shaft_modulus             shaft EI x 1.08 with kappa G A kept (G kept); the    s
 end_mass_left             a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
                           diametral inertia m r^2/4 (r the shaft's) (the
                           candidate: a rigid body at x = 0). The same hub
-                          with its CG overhanging the end is named, its mass
-                          not measured (xfail, issue 9)
+                          with its CG overhanging the end: named, the forms
+                          it cannot tell apart noted, the overhung form's
+                          mass and overhang measured
 core_shear                every core span's kappa G A x 0.05                   core_shear_factor
-contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
-                          2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
-                          quadratic (its L2 projection is a = 0.8)
+contact_profile           a step profile: end zones of 20 % of the stack each  smooth form: a > 0.4 (stiff
+                          2x, the middle 1/3x (mean 1), not the candidate's    ends); lost-zone forms: a
+                          quadratic (its L2 projection is a = 0.8)             loose middle
 interface_rotation        the reference's rotational layer, Kr = 1e9 N m/rad   Kr within half a decade
 spurious_mode             a "torsional" frequency inserted between bending     excluded label, Kc
                           modes 2 and 3
@@ -66,6 +67,9 @@ KR_TRUE = 1.0e9
 #: Relative tolerances on the recovered magnitudes (noise 0.3 %; they include the representation
 #: differences: end_mass's inertia and split, core_shear's other kappa, shaft_modulus's G kept).
 TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass_left": 0.15, "core_shear": 0.15}
+#: The overhang of the hub's CG (its radius) from the overhung_point form (inertia about the CG by the rule 0
+#: while the truth's is m r^2/4): measured 8.5 % (225IIP) and 5.3 % (560IIP) off at seed 1.
+OVERHANG_TOL = 0.2
 #: Kr within this many decades.
 KR_DECADES = 0.3
 #: The step profile's L2 projection on the candidate's quadratic is a = 0.8; stiff ends must give a clearly > 0.
@@ -231,15 +235,22 @@ def test_overhung_end_body_is_named(name):
     _check_named(name, d, "end_mass_left")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: the overhung hub's mass comes out 1.83 of 1.40 kg (225IIP, named on the right side, "
-    "mirror-equivalent) and 45.4 of 37.8 kg (560IIP): the candidate (mass + inertia at x = 0) has no "
-    "overhang, so the overhang's coupling m e shows as extra mass and inertia - issue 9"))
 @pytest.mark.parametrize("name", ROTORS)
-def test_overhung_end_body_mass_is_measured(name):
-    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
-    fit = _check_named(name, d, "end_mass_left")
-    _check_magnitude("end_mass_left", fit, rotor(name))
+def test_overhung_end_body_mass_is_measured_by_the_overhung_form(name):
+    """Four frequencies do not tell a body on the end node with inertia (rigid_body) from one overhung
+    (overhung_point): the diagnosis says so in its notes, and the overhung form measures the hub.
+
+    Measured before the overhung forms existed: the rigid_body form gives 1.83 of 1.40 kg (225IIP)
+    and 45.4 of 37.8 kg (560IIP), the overhang's coupling m e showing as extra mass and inertia."""
+    rot = rotor(name)
+    d = diagnose(rot, measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    side = d.causes[0]
+    assert side in ("end_mass_left", "end_mass_right"), d.causes
+    assert any("cannot tell apart" in n and "overhung" in n for n in d.notes) or d.forms[side].startswith("overhung")
+    fit = next(c for c in d.candidates if c.causes == (side,) and c.forms[side] == "overhung_point")
+    assert fit.estimates[f"{side}_kg"] == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL["end_mass_left"])
+    r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
+    assert fit.estimates[f"{side}_overhang_m"] == pytest.approx(r, rel=OVERHANG_TOL)
 
 
 def test_heavy_end_hub_with_inertia_is_named():

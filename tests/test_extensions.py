@@ -35,8 +35,8 @@ BASE_VALUES = {"equivalent": 0.3, "unbranched": 1.2e10, "branched": 5e10}
 #: A value of each extension parameter away from its default, for sensitivity checks.
 PROBE = {"core_shear_factor": 0.05, "Kr": 1e7, "contact_profile_a": 0.4, "contact_lost_fraction": 0.3,
          "contact_lost_centre": 0.4, "core_mass_factor": 1.15, "shaft_modulus_factor": 0.9,
-         "end_mass_left_kg": 3.0, "end_mass_left_inertia_kg_m2": 0.02,
-         "end_mass_right_kg": 2.0, "end_mass_right_inertia_kg_m2": 0.03,
+         "end_mass_left_kg": 3.0, "end_mass_left_inertia_kg_m2": 0.02, "end_mass_left_overhang_m": 0.05,
+         "end_mass_right_kg": 2.0, "end_mass_right_inertia_kg_m2": 0.03, "end_mass_right_overhang_m": 0.04,
          "shaft_diameter_factor_left": 1.04, "shaft_diameter_factor_right": 0.97, "core_offset_m": 0.02,
          "core_length_factor": 1.06, "ring_mass_factor": 1.4}
 
@@ -255,7 +255,8 @@ def test_extensions_are_refused_where_they_do_not_apply():
 
 def test_several_extensions_combine_with_their_parameters_in_order():
     model = build_model(ROTOR, "branched", extensions=("core_shear", "end_mass_left"))
-    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_left_kg", "end_mass_left_inertia_kg_m2")
+    assert model.parameter_names == ("Kc", "core_shear_factor", "end_mass_left_kg", "end_mass_left_inertia_kg_m2",
+                                     "end_mass_left_overhang_m")
     assert model.name == "branched+core_shear+end_mass_left"
 
 

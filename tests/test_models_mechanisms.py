@@ -81,7 +81,7 @@ def test_an_end_body_matches_the_tip_body_frequency_equation(side):
     bare = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=0.0, inertia=0.0, overhang=0.0, n=4)
     model = build_model(BAR, "equivalent", extensions=(f"end_mass_{side}",), shaft_shear=False, rotary_inertia=False,
                         element_length_m=1.0 / 250)
-    values = [0.0, END_BODY["kg"], END_BODY["inertia_kg_m2"]]
+    values = [0.0, END_BODY["kg"], END_BODY["inertia_kg_m2"], 0.0]
     fe = solve_modes(model, values).frequencies_hz
     print(side, "FE/closed form - 1:", fe / exact - 1, " end body effect:", exact / bare - 1)
     np.testing.assert_allclose(fe, exact, rtol=END_MASS_RTOL)
@@ -94,10 +94,28 @@ def test_the_inertia_is_free_not_a_rule():
     ei, mu = STEEL.youngs_modulus_pa * seg.second_moment_m4, STEEL.density_kg_m3 * seg.area_m2
     model = build_model(BAR, "equivalent", extensions=("end_mass_right",), shaft_shear=False, rotary_inertia=False,
                         element_length_m=1.0 / 250)
-    f = [solve_modes(model, [0.0, 2.0, i_d]).frequencies_hz for i_d in (0.0, 0.03)]
+    f = [solve_modes(model, [0.0, 2.0, i_d, 0.0]).frequencies_hz for i_d in (0.0, 0.03)]
     exact = [_tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=2.0, inertia=i_d, overhang=0.0, n=4) for i_d in (0.0, 0.03)]
     np.testing.assert_allclose(f, exact, rtol=END_MASS_RTOL)
     assert np.all(np.abs(exact[1] / exact[0] - 1) > 1e3 * END_MASS_RTOL)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_an_overhung_end_body_matches_the_tip_body_frequency_equation(side):
+    """CG 0.08 m beyond the end, inertia about the CG: the closed form with the overhang."""
+    seg = BAR.segments[0]
+    ei, mu = STEEL.youngs_modulus_pa * seg.second_moment_m4, STEEL.density_kg_m3 * seg.area_m2
+    e = 0.08
+    exact = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=END_BODY["kg"], inertia=END_BODY["inertia_kg_m2"],
+                                     overhang=e, n=4)
+    on_end = _tip_body_frequencies_hz(length_m=1.0, ei=ei, mu=mu, mass=END_BODY["kg"],
+                                      inertia=END_BODY["inertia_kg_m2"] + END_BODY["kg"] * e * e, overhang=0.0, n=4)
+    model = build_model(BAR, "equivalent", extensions=(f"end_mass_{side}",), shaft_shear=False, rotary_inertia=False,
+                        element_length_m=1.0 / 250)
+    fe = solve_modes(model, [0.0, END_BODY["kg"], END_BODY["inertia_kg_m2"], e]).frequencies_hz
+    np.testing.assert_allclose(fe, exact, rtol=END_MASS_RTOL)
+    # the coupling m e matters: the same inertia about the end without it is another rotor
+    assert np.max(np.abs(on_end / exact - 1)) > 1e3 * END_MASS_RTOL
 
 
 # ------------------------------------------------------------- geometry: shaft

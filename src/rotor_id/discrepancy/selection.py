@@ -234,6 +234,8 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
                          tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
+    chosen, form_note = _all_forms(search, chosen)
+    notes.extend(form_note)
     _widen_for_alternatives(search, chosen, ranked, screen)
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
@@ -295,6 +297,24 @@ def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit
     start = {**b.estimates, **a.estimates}
     start.update({k: v for k, v in b.estimates.items() if k not in a.estimates})
     return search.fit(CandidateSpec(terms), [start])
+
+
+def _all_forms(search: _Search, chosen: CandidateFit) -> tuple[CandidateFit, list[str]]:
+    """Refit the chosen mechanisms in every form of their families; the best-AIC form is kept and the
+    forms within :data:`ALTERNATIVE_DELTA_AIC` of it are named in a note (the data cannot tell them apart)."""
+    excluded = chosen.excluded_modes[0] if chosen.excluded_modes else None
+    names = [c for c in chosen.causes if c in EXTENSIONS]
+    families = {n: EXTENSIONS[n].family(search.data.rotor) for n in names}
+    for combo in itertools.product(*(list(f) for f in families.values())):
+        terms = tuple(Term(n, f) for n, f in zip(names, combo))
+        search.fit(CandidateSpec(terms, excluded), [dict(chosen.estimates)])
+    same = [c for c in search.fits.values() if c.causes == chosen.causes and c.excluded_modes == chosen.excluded_modes
+            and _counts(c, search.base)]
+    best = min(same, key=lambda c: c.aic) if same else chosen
+    close = sorted({c.key for c in same if c is not best and c.aic <= best.aic + ALTERNATIVE_DELTA_AIC})
+    if not close:
+        return best, []
+    return best, [f"forms the data cannot tell apart from {best.key}: {', '.join(close)}"]
 
 
 def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, screen) -> None:

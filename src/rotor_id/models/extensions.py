@@ -314,11 +314,9 @@ register(Extension(
 
 
 # ======================================================================= end masses
-#: The end body's centre of gravity sits on the shaft end's node (a fixed, stated overhang of 0 m):
-#: with (mass, inertia) free and four frequencies, a free overhang would leave no degree of freedom
-#: for the noise test. An overhung body (CG e beyond the end, inertia I about its CG) is then
-#: represented by mass m and inertia I + m e^2 about the end, missing only the coupling m e.
-END_MASS_OVERHANG_M = 0.0
+#: Largest overhang of an end body's centre of gravity beyond the shaft end, as a fraction of the
+#: shaft length.
+END_MASS_OVERHANG_MAX = 0.15
 
 
 def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
@@ -329,7 +327,9 @@ def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
         return (
             Parameter(f"end_mass_{side}_kg", "kg", 0.0, 0.0, m_max, description=f"rigid mass at the {side} shaft end"),
             Parameter(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_ref**2 / 3.0),
-                      description="its diametral inertia about the shaft end"),
+                      description="its diametral inertia about its own centre of gravity"),
+            Parameter(f"end_mass_{side}_overhang_m", "m", 0.0, 0.0, END_MASS_OVERHANG_MAX * rotor.shaft_length_m,
+                      description="how far its centre of gravity lies beyond the shaft end"),
         )
 
     return parameters
@@ -337,9 +337,9 @@ def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
 
 def _end_mass_elements(side: str) -> Callable[[ModelAssembly, Symbols], list[Any]]:
     def elements(asm: ModelAssembly, syms: Symbols) -> list[Any]:
-        mass, inertia = syms
+        mass, inertia, overhang = syms
         node = 0 if side == "left" else asm.mesh.n_nodes - 1
-        offset = -END_MASS_OVERHANG_M if side == "left" else END_MASS_OVERHANG_M  # outward
+        offset = -overhang if side == "left" else overhang  # outward
         return [RigidDisc(node=node, mass_kg=mass, diametral_inertia_kg_m2=inertia, offset_m=offset)]
 
     return elements
@@ -349,24 +349,36 @@ def _end_mass_probe(side: str) -> Callable[[Rotor], tuple[float, ...]]:
     def probe(rotor: Rotor) -> tuple[float, ...]:
         m = 0.03 * rotor.total_mass_kg
         d_end = rotor.segments[0 if side == "left" else -1].outer_diameter_m
-        return (m, m * (2.0 * d_end) ** 2 / 16.0)  # a disc twice the shaft end's diameter
+        # a disc twice the shaft end's diameter, overhung by its radius
+        return (m, m * (2.0 * d_end) ** 2 / 16.0, d_end)
 
     return probe
+
+
+def _end_mass_forms(rotor: Rotor, side: str) -> dict[str, Form]:
+    """The body on the end node (a point mass, or with its inertia), or overhung: its centre of
+    gravity ``e`` beyond the end, its own inertia by the stated rule ``I = 0`` (``overhung_point``:
+    a body small against ``e``; ``m e^2`` then carries the inertia about the end) or free
+    (``overhung_body``, four parameters with Kc: for data with shapes)."""
+    m, i, e = (f"end_mass_{side}_kg", f"end_mass_{side}_inertia_kg_m2", f"end_mass_{side}_overhang_m")
+    return {
+        "point_mass": Form(free=(m,), fixed={i: 0.0, e: 0.0}),
+        "rigid_body": Form(free=(m, i), fixed={e: 0.0}),
+        "overhung_point": Form(free=(m, e), fixed={i: 0.0}),
+        "overhung_body": Form(free=(m, i, e)),
+    }
 
 
 for _side in ("left", "right"):
     register(Extension(
         name=f"end_mass_{_side}",
         mechanism=f"an unmodelled rigid body at the {_side} shaft end (a coupling half, a fan, a sensor wheel): "
-        "its mass and its diametral inertia about the end",
+        "its mass, its diametral inertia and the overhang of its centre of gravity beyond the end",
         applies_to=CORE_MODELS,
         parameters=_end_mass_parameters(_side),
         elements=_end_mass_elements(_side),
         probe=_end_mass_probe(_side),
-        forms=lambda rotor, side=_side: {
-            "point_mass": Form(free=(f"end_mass_{side}_kg",), fixed={f"end_mass_{side}_inertia_kg_m2": 0.0}),
-            "rigid_body": Form(free=(f"end_mass_{side}_kg", f"end_mass_{side}_inertia_kg_m2")),
-        },
+        forms=lambda rotor, side=_side: _end_mass_forms(rotor, side),
     ))
 
 
