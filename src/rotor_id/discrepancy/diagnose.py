@@ -87,7 +87,8 @@ class Diagnosis:
     forms: mechanism -> the form of its family that was chosen (e.g. ``contact_profile: loose_ends``).
     estimates: name -> SI value for the base parameter and the causes' parameters.
     excluded_modes: measured mode labels set aside as spurious.
-    base: the base fit as a :class:`CandidateFit`; ``chosen``: the chosen one (the base when consistent).
+    base: the base fit as a :class:`CandidateFit`; ``chosen``: the chosen one (the base when consistent;
+        the closest candidate when unexplained, whose estimates are then not reported as ``estimates``).
     base_p_value: the noise test's upper-tail probability for the base fit.
     residuals_sigma: base weighted residuals per mode, (f_model - f_meas)/sigma.
     per_mode_values: per measured mode, the base parameter values reproducing it alone.
@@ -321,21 +322,24 @@ def diagnose(
 def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_basis: str | None) -> Diagnosis:
     """The :class:`Diagnosis` of a selection (and its held-out gain)."""
     measured, base_fit = data.measured, sel.base_fit
-    final = sel.chosen if sel.chosen is not None else sel.base
+    unexplained = sel.causes == ("unexplained",)
+    # unexplained: the closest candidate's fit is shown (its errors "after"), the estimates stay the base's
+    final = sel.chosen if sel.chosen is not None else (sel.closest_fit if unexplained and sel.closest_fit else sel.base)
+    kept = sel.base if unexplained else final
     noise_model = ("std_hz as given" if not np.isnan(measured.std_hz).any()
                    else "default 1 % of the frequency where std_hz is empty")
     comparison = None if data.shapes is None else compare_shapes(
         data.model(), base_fit.all_values, data.shapes, [int(v) for v in measured.labels])
     return Diagnosis(
         rotor=data.rotor.name, base_model=data.base_model, verdict=sel.verdict, causes=sel.causes,
-        alternatives=sel.alternatives, closest=sel.closest, forms=dict(final.forms),
-        estimates=dict(final.estimates), excluded_modes=tuple(final.excluded_modes), base=sel.base, chosen=final,
+        alternatives=sel.alternatives, closest=sel.closest, forms=dict(kept.forms),
+        estimates=dict(kept.estimates), excluded_modes=tuple(kept.excluded_modes), base=sel.base, chosen=final,
         base_p_value=sel.base.p_value,
         residuals_sigma=tuple(float(r) for r in (base_fit.model_hz - base_fit.measured_hz) / base_fit.std_hz),
         per_mode_values=base_fit.per_mode_values, screening_order=tuple(n for n, _ in sel.screening),
         screening_drops=tuple(float(d) for _, d in sel.screening), spurious_allowed=sel.spurious_allowed,
         candidates=sel.candidates, error_before_pct=base_fit.mean_abs_error_pct,
-        error_after_pct=final.mean_abs_error_pct,
+        error_after_pct=kept.mean_abs_error_pct,
         heldout_error_before_pct=held.mean_before_pct if held is not None else float("nan"),
         heldout_error_after_pct=held.mean_after_pct if held is not None else float("nan"),
         heldout=held, noise_model=noise_model, notes=sel.notes, base_flags=tuple(base_fit.flags),

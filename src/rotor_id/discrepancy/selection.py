@@ -73,7 +73,7 @@ class Selection:
     ``base_fit``: the base :class:`~rotor_id.fit.result.FitResult`; ``base``: it as a
     :class:`CandidateFit`; ``verdict``; ``chosen`` (``None`` when consistent or unexplained);
     ``causes``; ``alternatives`` ("+"-joined cause sets); ``closest`` (the best failing candidate
-    when unexplained); ``candidates``: every refit, lowest chi-square first; ``screening``: family
+    when unexplained; ``closest_fit`` its fit); ``candidates``: every refit, lowest chi-square first; ``screening``: family
     -> best predicted chi-square drop, in screening order; ``notes``.
     """
 
@@ -88,6 +88,7 @@ class Selection:
     screening: tuple[tuple[str, float], ...]
     spurious_allowed: tuple[int, ...]
     notes: tuple[str, ...] = field(default=())
+    closest_fit: CandidateFit | None = None
 
 
 def lrt_vs(bigger: CandidateFit, smaller: CandidateFit) -> float:
@@ -233,7 +234,7 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
                      f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
-                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
+                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest)
     chosen, form_note = _all_forms(search, chosen)
     notes.extend(form_note)
     _widen_for_alternatives(search, chosen, ranked, screen)
