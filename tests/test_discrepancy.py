@@ -321,6 +321,6 @@ def test_truths_differ_from_the_candidates():
     assert 1e-5 < gap < 5e-3
     # the end hub's inertia is another representation than the candidate's point mass
     truth = solve_reference(truth_reference(name, "end_mass_left"), N_MODES).frequencies_hz
-    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass_left",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0],
+    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass_left",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0, 0.0],
                       N_MODES).frequencies_hz
     assert np.max(np.abs(truth / ext - 1)) > 1e-4

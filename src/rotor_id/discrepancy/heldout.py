@@ -6,8 +6,9 @@ noise test, screening, refits, decision) runs on the data without ``j``; mode ``
 predicted by the base fit of that fold (*before*) and by the model the fold chose (*after*; the
 base again where the fold found its data consistent or unexplained). So a held-out mode never
 helped choose the cause that predicts it. The predicted model mode is the one whose shape
-matches ``j``'s measured shape best (MAC) when ``j`` has one, else ``j``'s place in order among
-the modes the fold kept.
+matches ``j``'s measured shape best (MAC) when ``j`` has one, else ``j``'s place in order (the
+fold keeps every mode's place: ``j`` is unseen, not removed; a mode the fold sets aside below
+``j`` moves it down one).
 """
 
 from __future__ import annotations
@@ -49,15 +50,14 @@ def _predict(data: DiagnosisData, fold: DiagnosisData, fit: CandidateFit, label:
     """|error| (%) of mode ``label`` predicted by ``fit`` (a fit to ``fold``, which lacks ``label``)."""
     exts = tuple(c for c in fit.causes if c != SPURIOUS)
     model = data.model(exts)
-    n = len(data.measured) + EXTRA_PAIRING_MODES
+    n = max(len(data.measured), max(data.places) + 1) + EXTRA_PAIRING_MODES
     modes = solve_modes(model, np.asarray(fit.all_values), n)
     f_meas = float(np.asarray(data.measured.frequencies_hz)[list(data.measured.labels).index(label)])
     if data.shapes is not None and label in data.shapes.labels:
         x, a = data.shapes.for_mode(label)
         k = int(np.argmax(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0]))
-    else:
-        kept = [lab for lab in data.measured.labels if lab not in fit.excluded_modes]
-        k = kept.index(label)
+    else:  # its place, the modes the fold set aside below it moving it down
+        k = data.place_of(label) - sum(1 for e in fit.excluded_modes if data.place_of(e) < data.place_of(label))
     return abs(float(modes.frequencies_hz[k]) - f_meas) / f_meas * 100.0
 
 
@@ -68,7 +68,7 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
     for label in data.measured.labels:
         if label in skip:
             continue
-        fold = data.without(label)
+        fold = data.without(label, held_out=True)
         if len(fold.measured) < 2:
             continue
         sel = select(fold, families, allow_spurious)

@@ -98,7 +98,13 @@ class CandidateFit:
 @dataclass(frozen=True, eq=False)
 class DiagnosisData:
     """What every refit of one diagnosis shares: the rotor, base model, mesh options, the data and
-    the amplitude sigma (label -> sigma per station, or ``None`` without shapes)."""
+    the amplitude sigma (label -> sigma per station, or ``None`` without shapes).
+
+    ``places``: the 0-based elastic model mode of each measured mode when pairing by order (no
+    shapes); by default the i-th mode is the i-th. A mode **held out** keeps the places of the
+    others (it is still a bending mode, only unseen); a mode **set aside** as no bending mode moves
+    the modes above it down by one.
+    """
 
     rotor: Rotor
     base_model: str
@@ -106,18 +112,38 @@ class DiagnosisData:
     measured: MeasuredModes
     shapes: MeasuredShapes | None
     shape_sigma: Mapping[int, np.ndarray] | None
+    places: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.places is None:
+            object.__setattr__(self, "places", tuple(range(len(self.measured))))
 
     def model(self, extensions: tuple[str, ...] = ()) -> FEModel:
         """The base model extended by ``extensions`` (order-independent), built once (:func:`cached_model`)."""
         return cached_model(self.rotor, self.base_model, self.options, extensions)
 
-    def without(self, label: int | None) -> "DiagnosisData":
-        """The same diagnosis with measured mode ``label`` left out (frequency and shape)."""
+    @property
+    def model_modes(self) -> tuple[int, ...] | None:
+        """The explicit order pairing to pass to a fit: ``None`` with shapes (MAC pairs) or the default order."""
+        if self.shapes is not None or self.places == tuple(range(len(self.measured))):
+            return None
+        return self.places
+
+    def place_of(self, label: int) -> int:
+        return self.places[list(self.measured.labels).index(label)]
+
+    def without(self, label: int | None, *, held_out: bool = False) -> "DiagnosisData":
+        """The same diagnosis with measured mode ``label`` left out (frequency and shape): set aside
+        (the modes above move down a place), or ``held_out`` (the places are kept)."""
         if label is None:
             return self
+        gone = self.place_of(label)
+        places = [p for lab, p in zip(self.measured.labels, self.places) if lab != label]
+        if not held_out:
+            places = [p - 1 if p > gone else p for p in places]
         modes, shapes = without_mode(self.measured, self.shapes, label)
         sigma = None if self.shape_sigma is None else {k: v for k, v in self.shape_sigma.items() if k != label}
-        return DiagnosisData(self.rotor, self.base_model, self.options, modes, shapes, sigma)
+        return DiagnosisData(self.rotor, self.base_model, self.options, modes, shapes, sigma, tuple(places))
 
 
 def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: int) -> tuple[MeasuredModes, MeasuredShapes | None]:
@@ -170,7 +196,8 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
                 trial[name].set(value=from_fit_variable(spec_p, float(u)))
         try:
             res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=REFIT_TOLERANCE,
-                            shape_sigma=sub.shape_sigma if sub.shapes is not None else None)
+                            shape_sigma=sub.shape_sigma if sub.shapes is not None else None,
+                            model_modes=sub.model_modes)
         except RotorIdError:
             continue
         if best is None or res.chi2 < best.chi2:

@@ -31,7 +31,7 @@ import scipy.optimize
 
 from ..errors import RotorIdError
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
-from ..fit.pairing import pair_by_order
+from ..fit.pairing import Pairing
 from ..fit.shape_fit import MacTracker, mac_pairing
 from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
 from ..models.base import FEModel
@@ -60,20 +60,24 @@ class LinearScreen:
     """The linearisation of one data set at one base value, on the library model.
 
     ``model``: the library model (base parameter first, every candidate mechanism's parameters
-    after, all neutral at their defaults); ``base_value``: the base parameter's fitted value (SI).
+    after, all neutral at their defaults); ``base_value``: the base parameter's fitted value (SI);
+    ``places``: the order pairing without shapes (:attr:`DiagnosisData.places`).
     Columns are computed on first use and kept.
     """
 
-    def __init__(self, model: FEModel, measured, shapes, shape_sigma: Mapping | None, base_value: float, rotor) -> None:
+    def __init__(self, model: FEModel, measured, shapes, shape_sigma: Mapping | None, base_value: float, rotor, *,
+                 places: Sequence[int] | None = None) -> None:
         self.model, self.rotor = model, rotor
         params = model.make_params()
         params[model.parameter_names[0]].set(value=base_value)
-        n_modes = len(measured) + EXTRA_PAIRING_MODES
+        places = tuple(range(len(measured))) if places is None else tuple(places)
+        n_modes = max(len(measured), max(places) + 1) + EXTRA_PAIRING_MODES
         self._evaluator = ModalEvaluator(model, n_modes)
         self._specs = {p.name: p for p in model.parameters}
         self.u0 = np.array([to_fit_variable(p, params[p.name].value) for p in model.parameters])
         tracker = MacTracker(self._evaluator, measured, shapes) if shapes is not None else None
-        pairing = mac_pairing(self._evaluator.modes(self.u0), measured, shapes) if shapes is not None else pair_by_order(len(measured))
+        pairing = (mac_pairing(self._evaluator.modes(self.u0), measured, shapes) if shapes is not None
+                   else Pairing("given", places))
         self._problem = fit_problem(model, measured, params, pairing, self._evaluator, shapes=shapes,
                                     shape_sigma=shape_sigma, pairer=tracker)
         self.r0 = self._problem.residual(self.u0)

@@ -191,7 +191,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
 
 
 def _base(data: DiagnosisData):
-    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True,
+    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True, model_modes=data.model_modes,
                     shape_sigma=data.shape_sigma if data.shapes is not None else None)
     return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
 
@@ -204,7 +204,7 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
     search = _Search(data, base, families)
     screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
-                          base_fit.value, data.rotor) if families else None
+                          base_fit.value, data.rotor, places=data.places) if families else None
     ranked = _screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
@@ -257,7 +257,7 @@ def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], fam
             continue
         sub = data.without(label)
         screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
-                              alone[label].estimates[data.model().parameter_names[0]], data.rotor)
+                              alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places)
         for name, _ in _screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
 
