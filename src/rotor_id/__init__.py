@@ -1,9 +1,10 @@
 """rotor_id: model updating and system identification of electrical-machine rotors.
 
 Data flow, each layer importing only the ones before it: ``geometry`` (a
-validated :class:`Rotor`, SI units) -> ``io`` (the exchange formats into
-rotors and measured modes and shapes; the atomic writer and the JSON
-conversion) -> ``fe`` (elements, mesh, assembly) -> ``models`` (the
+validated :class:`Rotor`, SI units) -> ``measured`` (what was measured on a
+rotor as the fits consume it: frequencies, mode shapes, impact-test FRFs) ->
+``io`` (the exchange formats into rotors and ``measured``'s classes; the
+atomic writer and the JSON conversion) -> ``fe`` (elements, mesh, assembly) -> ``models`` (the
 laminated-core FE models, differentiable in CasADi, their extensions and the
 physical ceiling) -> ``modal`` (free-free eigen-solve, exact sensitivities,
 MAC; impact-test FRFs to modes) -> ``fit`` (one engine behind the per-rotor

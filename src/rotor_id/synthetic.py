@@ -31,8 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from .geometry import Rotor
-from .io.modes_csv import MeasuredModes
-from .io.shapes_csv import MeasuredShapes
+from .measured import MeasuredModes, MeasuredShapes
 from .errors import ModelError
 from .models.base import ModelOptions
 from .reference import PARAMETER_NAMES, ReferenceRotor, from_rotor, solve_reference

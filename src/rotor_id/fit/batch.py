@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import InputError, RotorIdError
 from ..geometry import Rotor
-from ..io.modes_csv import MeasuredModes
+from ..measured import MeasuredModes
 from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases

@@ -32,9 +32,8 @@ import numpy as np
 
 from ..io.json_out import finite_or_none
 from ..errors import InputError, ModelError
-from ..io.modes_csv import MeasuredModes
+from ..measured import MeasuredModes, MeasuredShapes
 from ..models.base import FEModel
-from ..io.shapes_csv import MeasuredShapes
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
 from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable

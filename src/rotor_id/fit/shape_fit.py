@@ -23,8 +23,7 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import InputError
-from ..io.modes_csv import MeasuredModes
-from ..io.shapes_csv import MeasuredShapes
+from ..measured import MeasuredModes, MeasuredShapes
 from ..modal.eigen import ModalResult
 from .pairing import Pairing, mac_matrix, pair_by_mac
 from .shape_sigma import amplitude_sigma

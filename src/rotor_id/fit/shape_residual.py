@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..io.shapes_csv import MeasuredShapes
+from ..measured import MeasuredShapes
 from ..modal.eigen import ModalResult
 from ..modal.mac import mac
 from ..modal.shape_sensitivity import mode_shape_sensitivities

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..io.shapes_csv import MeasuredShapes
+from ..measured import MeasuredShapes
 from ..modal.eigen import ModalResult
 from .shape_residual import station_shapes
 

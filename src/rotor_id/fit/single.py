@@ -39,8 +39,7 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import InputError, ModelError
-from ..io.modes_csv import MeasuredModes
-from ..io.shapes_csv import MeasuredShapes
+from ..measured import MeasuredModes, MeasuredShapes
 from ..models.base import FEModel
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import BOUND_TOLERANCE, COMPETING_DELTA_CHI2, FitProblem, Outcome, minimise, summarise

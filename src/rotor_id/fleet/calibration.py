@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fit.noise import standard_uncertainty_hz
-from ..io.modes_csv import MeasuredModes
+from ..measured import MeasuredModes
 from ..models import build_model
 from ..parallel import map_cases
 from .covariates import covariate_values

@@ -21,7 +21,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..geometry import Rotor
-from ..io.modes_csv import MeasuredModes
+from ..measured import MeasuredModes
 from ..value_paths import get_value, replace_value
 from .transforms import core_transform
 

@@ -15,8 +15,6 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import InputError
 
 _LABEL_RE = re.compile(r"[0-9]{1,18}")  # bounded: int() refuses strings of over 4300 digits
@@ -157,9 +155,3 @@ def check_requested_rotor(names_in_file: list[str], rotor: str | None, label: st
         found = ", ".join(repr(n) for n in dict.fromkeys(names_in_file))
         raise InputError(f"rotor {rotor!r} is not in the file (it holds {found})", file=label, field="rotor")
 
-
-def read_only(values) -> np.ndarray:
-    """A read-only 1-D float copy of ``values``."""
-    arr = np.array(values, dtype=float, copy=True).reshape(-1)
-    arr.setflags(write=False)
-    return arr

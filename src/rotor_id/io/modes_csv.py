@@ -7,6 +7,9 @@ free-free, non-rotating. A UTF-8 byte-order mark is tolerated (stripped) and
 whitespace around cells is ignored. Row numbers in messages are 1-based line
 numbers of the file (the header is row 1).
 
+The result, :class:`~rotor_id.measured.MeasuredModes`, lives in :mod:`rotor_id.measured`
+(re-exported here).
+
 >>> import tempfile, pathlib
 >>> with tempfile.TemporaryDirectory() as tmp:
 ...     path = pathlib.Path(tmp) / "modes.csv"
@@ -28,76 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..measured import MeasuredModes
 from . import _csv
 
 __all__ = ["MeasuredModes", "load_modes", "loads_modes"]
 
 _REQUIRED = ("mode", "frequency_hz")
 _OPTIONAL = ("rotor", "std_hz", "damping_ratio")
-
-
-@dataclass(frozen=True, eq=False)
-class MeasuredModes:
-    """The measured natural frequencies of one rotor.
-
-    ``labels`` are the test's mode labels (positive integers, not a promise of
-    pairing with the model's mode of that number); ``frequencies_hz`` and
-    ``std_hz`` (Hz) are read-only arrays aligned with them. ``std_hz`` is NaN
-    where the file gives no uncertainty: the documented default is applied by
-    the fitting code, not here. ``damping_ratio`` (fraction, NaN where not
-    given) is carried along. ``notes`` records rows skipped as not measured.
-    """
-
-    rotor: str | None
-    labels: tuple[int, ...]
-    frequencies_hz: np.ndarray
-    std_hz: np.ndarray | None = None
-    source: str | None = None
-    notes: tuple[str, ...] = ()
-    damping_ratio: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        labels = tuple(int(label) for label in self.labels)
-        freqs = _csv.read_only(self.frequencies_hz)
-        std = _csv.read_only(np.full(len(labels), np.nan) if self.std_hz is None else self.std_hz)
-        zeta = _csv.read_only(np.full(len(labels), np.nan) if self.damping_ratio is None else self.damping_ratio)
-        if zeta.size != len(labels) or not np.all(np.isnan(zeta) | ((zeta >= 0) & (zeta < 1))):
-            raise InputError("damping_ratio must be NaN (not given) or 0 <= value < 1, one per mode", file=self.source)
-        object.__setattr__(self, "damping_ratio", zeta)
-        if not len(labels) == freqs.size == std.size:
-            raise InputError(
-                f"labels, frequencies_hz and std_hz differ in length ({len(labels)}, {freqs.size}, {std.size})",
-                file=self.source,
-            )
-        if len(set(labels)) != len(labels) or any(label <= 0 for label in labels):
-            raise InputError(f"mode labels must be distinct positive integers, got {labels}", file=self.source)
-        if not np.all(np.isfinite(freqs) & (freqs > 0)):
-            raise InputError("frequencies_hz must be finite and positive", file=self.source)
-        if not np.all(np.isnan(std) | (np.isfinite(std) & (std > 0))):
-            raise InputError("std_hz must be NaN (not given) or finite and positive", file=self.source)
-        object.__setattr__(self, "labels", labels)
-        object.__setattr__(self, "frequencies_hz", freqs)
-        object.__setattr__(self, "std_hz", std)
-        object.__setattr__(self, "notes", tuple(self.notes))
-
-    def __len__(self) -> int:
-        return len(self.labels)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, MeasuredModes):
-            return NotImplemented
-        return (
-            (self.rotor, self.labels, self.source, self.notes) == (other.rotor, other.labels, other.source, other.notes)
-            and np.array_equal(self.frequencies_hz, other.frequencies_hz)
-            and np.array_equal(self.std_hz, other.std_hz, equal_nan=True)
-            and np.array_equal(self.damping_ratio, other.damping_ratio, equal_nan=True)
-        )
-
-    __hash__ = None  # type: ignore[assignment]  # holds arrays
-
-    def with_rotor(self, name: str) -> "MeasuredModes":
-        """The same measurements attributed to rotor ``name``."""
-        return dataclasses.replace(self, rotor=name)
 
 
 @dataclass

@@ -11,6 +11,9 @@ every one of its rows or on none. A
 UTF-8 byte-order mark is tolerated (stripped) and whitespace around cells is
 ignored. Row numbers in messages are 1-based line numbers (header = row 1).
 
+The result, :class:`~rotor_id.measured.MeasuredShapes`, lives in :mod:`rotor_id.measured`
+(re-exported here).
+
 >>> import tempfile, pathlib
 >>> with tempfile.TemporaryDirectory() as tmp:
 ...     path = pathlib.Path(tmp) / "shapes.csv"
@@ -24,12 +27,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
 from ..geometry import Rotor
+from ..measured import MeasuredShapes
 from . import _csv
 
 __all__ = ["MeasuredShapes", "load_shapes", "loads_shapes"]
@@ -37,92 +40,6 @@ __all__ = ["MeasuredShapes", "load_shapes", "loads_shapes"]
 _REQUIRED = ("mode", "position_m", "amplitude")
 _OPTIONAL = ("rotor", "amplitude_std")
 _END_TOLERANCE = 1e-9  # relative: a sensor written at the shaft end is on the shaft despite rounding
-
-
-@dataclass(frozen=True, eq=False)
-class MeasuredShapes:
-    """The measured mode shapes of one rotor.
-
-    For the ``i``-th label, ``positions_m[i]`` (m, ascending) and
-    ``amplitudes[i]`` (dimensionless, any scale and sign) are read-only arrays
-    of equal length; ``amplitude_std[i]`` (same shape, in mode ``i``'s own
-    scale) is the amplitudes' standard uncertainty, NaN throughout where it was
-    not given (``None`` at construction: not given for any mode).
-    """
-
-    rotor: str | None
-    labels: tuple[int, ...]
-    positions_m: tuple[np.ndarray, ...]
-    amplitudes: tuple[np.ndarray, ...]
-    source: str | None = None
-    amplitude_std: tuple[np.ndarray, ...] | None = None
-
-    def __post_init__(self) -> None:
-        labels = tuple(int(label) for label in self.labels)
-        positions = tuple(_csv.read_only(p) for p in self.positions_m)
-        amplitudes = tuple(_csv.read_only(a) for a in self.amplitudes)
-        if not len(labels) == len(positions) == len(amplitudes):
-            raise InputError("labels, positions_m and amplitudes differ in length", file=self.source)
-        if len(set(labels)) != len(labels):
-            raise InputError(f"mode labels must be distinct, got {labels}", file=self.source)
-        for label, x, a in zip(labels, positions, amplitudes):
-            if x.shape != a.shape:
-                raise InputError(f"mode {label}: {x.size} positions but {a.size} amplitudes", file=self.source)
-        object.__setattr__(self, "labels", labels)
-        object.__setattr__(self, "positions_m", positions)
-        object.__setattr__(self, "amplitudes", amplitudes)
-        object.__setattr__(self, "amplitude_std", _checked_std(self.amplitude_std, labels, amplitudes, self.source))
-
-    def __len__(self) -> int:
-        return len(self.labels)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, MeasuredShapes):
-            return NotImplemented
-        return (
-            (self.rotor, self.labels, self.source) == (other.rotor, other.labels, other.source)
-            and all(np.array_equal(a, b) for a, b in zip(self.positions_m, other.positions_m))
-            and all(np.array_equal(a, b) for a, b in zip(self.amplitudes, other.amplitudes))
-            and all(np.array_equal(a, b, equal_nan=True) for a, b in zip(self.amplitude_std, other.amplitude_std))
-        )
-
-    __hash__ = None  # type: ignore[assignment]  # holds arrays
-
-    def for_mode(self, label: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(positions_m, amplitudes)`` of mode ``label``; ``KeyError`` if it was not measured."""
-        try:
-            i = self.labels.index(label)
-        except ValueError:
-            raise KeyError(f"no measured shape for mode {label} (measured: {self.labels})") from None
-        return self.positions_m[i], self.amplitudes[i]
-
-    def std_for_mode(self, label: int) -> np.ndarray:
-        """``amplitude_std`` of mode ``label`` (NaN throughout if not given); ``KeyError`` if it was not measured."""
-        self.for_mode(label)
-        return self.amplitude_std[self.labels.index(label)]
-
-    def has_std(self, label: int) -> bool:
-        """Whether mode ``label``'s file gave its ``amplitude_std``."""
-        return bool(np.all(np.isfinite(self.std_for_mode(label))))
-
-
-def _checked_std(std, labels, amplitudes, source) -> tuple[np.ndarray, ...]:
-    """Per-mode read-only std arrays: NaN where not given; finite and >= 0, or NaN on the whole mode."""
-    if std is None:
-        return tuple(_csv.read_only(np.full(a.shape, np.nan)) for a in amplitudes)
-    out = tuple(_csv.read_only(s) for s in std)
-    if len(out) != len(amplitudes):
-        raise InputError(f"amplitude_std has {len(out)} modes, amplitudes {len(amplitudes)}", file=source)
-    for label, s, a in zip(labels, out, amplitudes):
-        given = np.isfinite(s)
-        if s.shape != a.shape or np.any(np.isinf(s)) or np.any(s[given] < 0) or 0 < given.sum() < given.size:
-            raise InputError(
-                f"mode {label}: amplitude_std must be finite, non-negative and given on all {a.size} "
-                "amplitudes or none (NaN)",
-                file=source,
-                field="amplitude_std",
-            )
-    return out
 
 
 def _geometries(rotors: Rotor | Sequence[Rotor] | None) -> dict[str, Rotor]:

@@ -27,6 +27,9 @@ file pyuff cannot read, no usable FRF, a node of a used record with no
 position, a duplicate response/reference pair, an incomplete
 response x reference grid, frequency axes that differ, an unknown ordinate
 kind.
+
+The result, :class:`~rotor_id.measured.FRFSet`, lives in :mod:`rotor_id.measured`
+(re-exported here).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..measured import FRFSet
 
 __all__ = ["FRFSet", "read_uff", "ORDINATE_KINDS", "BENDING_DIRECTIONS"]
 
@@ -51,53 +55,6 @@ BENDING_DIRECTIONS: dict[int, str] = {2: "Y", 3: "Z"}
 _FRF_FUNCTION = 4
 _POWER_OF_I_OMEGA = {"receptance": 2, "mobility": 1, "accelerance": 0}
 _AXIS_RTOL = 1e-9
-
-
-@dataclass(frozen=True, eq=False)
-class FRFSet:
-    """Measured FRFs on a full response x reference grid, as accelerance.
-
-    Attributes
-    ----------
-    frequencies_hz: frequency axis, shape (n_f,), Hz, ascending.
-    H: accelerance, shape (n_f, n_resp, n_ref), complex, (m/s^2)/N (in the file's units).
-    response_nodes, reference_nodes: UFF node numbers, lengths n_resp and n_ref.
-    response_positions_m, reference_positions_m: their axial positions, m.
-    direction: the bending direction used (2 = Y, 3 = Z).
-    kind: always ``"accelerance"``; ``source_kinds`` the kinds the file held.
-    source: the file; notes: what was left out and why.
-    """
-
-    frequencies_hz: np.ndarray
-    H: np.ndarray
-    response_nodes: tuple[int, ...]
-    reference_nodes: tuple[int, ...]
-    response_positions_m: np.ndarray
-    reference_positions_m: np.ndarray
-    direction: int
-    kind: str = "accelerance"
-    source_kinds: tuple[str, ...] = ()
-    source: str | None = None
-    notes: tuple[str, ...] = ()
-
-    @property
-    def n_frequencies(self) -> int:
-        return int(self.frequencies_hz.size)
-
-    def shape_axis(self) -> str:
-        """``"response"`` when the responses rove (n_resp >= n_ref), else ``"reference"`` (roving hammer)."""
-        return "response" if len(self.response_nodes) >= len(self.reference_nodes) else "reference"
-
-    def shape_nodes(self) -> tuple[tuple[int, ...], np.ndarray]:
-        """The nodes (and positions, m) along the roving axis, where mode shapes are reported."""
-        if self.shape_axis() == "response":
-            return self.response_nodes, self.response_positions_m
-        return self.reference_nodes, self.reference_positions_m
-
-    def rows(self) -> np.ndarray:
-        """Every FRF as a row, shape (n_resp * n_ref, n_f), response-major."""
-        n_f = self.n_frequencies
-        return self.H.reshape(n_f, -1).T
 
 
 @dataclass(frozen=True)

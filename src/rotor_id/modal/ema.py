@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..io.uff import FRFSet
+from ..measured import FRFSet
 from .ema_poles import PoleChain, StabilityChart, StabilityRule, lscf_chart, stable_chains
 from .ema_shapes import ModalConstants, fit_constants, real_normalise
 

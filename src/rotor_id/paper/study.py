@@ -31,7 +31,7 @@ from ..fit.joint import JointResult
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
-from ..io.modes_csv import MeasuredModes
+from ..measured import MeasuredModes
 from ..models.base import FEModel, ModelOptions
 from ..parallel import executor_scope, map_cases
 from .tables import table5
