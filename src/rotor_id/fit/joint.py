@@ -293,8 +293,9 @@ def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
     return u, False, f"minimax: {MINIMAX_MAX_ITERATIONS} iterations without convergence"
 
 
-def _solve(problem: FitProblem, models, measured, objective: str, u_start: float,
+def _solve(problem: FitProblem, models, measured, *, objective: str, u_start: float,
            per_rotor_values) -> tuple[Outcome, Estimate]:
+    """The optimum of ``objective`` on ``problem`` from ``u_start``, and its estimate."""
     if objective == "lsq":
         outcome = minimise(problem, [np.array([u_start])], basis="residual")
         return outcome, summarise(problem, outcome, "residual")
@@ -378,23 +379,47 @@ def calibrate(
         raise InputError(f"per_rotor_values has {len(per_rotor_values)} values for {len(models)} rotors",
                          field="per_rotor_values")
     shapes = _check_shapes(shapes, models, objective)
+    problem, outcome, est, bases = _fit(models, measured, params=params, objective=objective, shapes=shapes,
+                                        per_rotor_values=per_rotor_values)
+    loo = (_leave_one_out(models, measured, objective=objective, params=params, per_rotor_values=per_rotor_values,
+                          problem=problem, shapes=shapes)
+           if leave_one_out and len(models) > 1 else None)
+    return _joint_result(models, measured, problem=problem, outcome=outcome, est=est, objective=objective,
+                         leave_one_out=loo, shape_sigma_basis=bases)
+
+
+# ------------------------------------------------------------------ the steps of calibrate
+def _fit(models: Sequence[FEModel], measured: Sequence[MeasuredModes], *, params: Parameters, objective: str,
+         shapes, per_rotor_values) -> tuple[FitProblem, Outcome, Estimate, dict[str, str]]:
+    """The joint fit from the start value: ``(problem, outcome, estimate, shape_sigma_basis by rotor)``.
+
+    With shapes, the frequency-only joint fit first; each rotor's amplitude sigma (the file's,
+    else estimated at that optimum) is then held in the fit of frequencies and shapes, started there.
+    """
     problem = joint_problem(models, measured, params, shapes=shapes)
     spec = problem.specs[0]
     u_start = float(np.clip(to_fit_variable(spec, params[spec.name].value), problem.lower[0], problem.upper[0]))
-    outcome, est = _solve(problem, models, measured, objective, u_start, per_rotor_values)
+    outcome, est = _solve(problem, models, measured, objective=objective, u_start=u_start,
+                          per_rotor_values=per_rotor_values)
     bases: dict[str, str] = {}
     if shapes is not None:
-        sigmas = []
-        for block, d, sh in zip(_frequency_blocks(problem), measured, shapes):
-            sigmas.append(_rotor_sigma(block, d, sh, est.u, bases))
+        sigmas = [_rotor_sigma(block, d, sh, est.u, bases)
+                  for block, d, sh in zip(_frequency_blocks(problem), measured, shapes)]
         problem = joint_problem(models, measured, params, shapes=shapes, shape_sigma=sigmas)
-        outcome, est = _solve(problem, models, measured, objective, float(est.u[0]), per_rotor_values)
+        outcome, est = _solve(problem, models, measured, objective=objective, u_start=float(est.u[0]),
+                              per_rotor_values=per_rotor_values)
+    return problem, outcome, est, bases
+
+
+def _joint_result(models: Sequence[FEModel], measured: Sequence[MeasuredModes], *, problem: FitProblem,
+                  outcome: Outcome, est: Estimate, objective: str, leave_one_out, shape_sigma_basis: dict[str, str]
+                  ) -> JointResult:
+    """The :class:`JointResult` at the estimate: values, status, each rotor's errors and shape figures."""
     flags, warnings = status_flags(problem, est, outcome, converged=outcome.best.converged, status=outcome.best.status)
+    spec = problem.specs[0]
     u = float(est.u[0])
     errors = _rel_errors(problem, u)
     names = tuple(m.rotor.name for m in models)
-    loo = (_leave_one_out(models, measured, objective, params, per_rotor_values, problem, shapes)
-           if leave_one_out and len(models) > 1 else None)
     shape_blocks = [b for b in problem.blocks if isinstance(b, ShapeBlock)]
     macs = {b.name.split(":", 1)[1]: b.at(est.u) for b in shape_blocks}
     return JointResult(
@@ -409,7 +434,7 @@ def calibrate(
         errors_pct={n: e * 100.0 for n, e in zip(names, errors)},
         mean_abs_error_pct={n: float(np.mean(np.abs(e)) * 100.0) for n, e in zip(names, errors)},
         worst_abs_error_pct=float(max(np.max(np.abs(e)) for e in errors) * 100.0),
-        leave_one_out=loo,
+        leave_one_out=leave_one_out,
         evaluations=problem.evaluations,
         converged=outcome.best.converged,
         status=outcome.best.status,
@@ -424,7 +449,7 @@ def calibrate(
         uses_shapes=bool(shape_blocks),
         chi2_frequencies=float(sum(np.sum(b.residual(est.u) ** 2) for b in _frequency_blocks(problem))),
         chi2_shapes=float(sum(m.chi2 for m in macs.values())) if shape_blocks else None,
-        shape_sigma_basis=bases,
+        shape_sigma_basis=shape_sigma_basis,
         mac={n: mac_per_mode(d.labels, macs[n].labels, macs[n].mac) for n, d in zip(names, measured) if n in macs},
     )
 
@@ -458,8 +483,9 @@ def _rotor_sigma(block: FrequencyBlock, measured: MeasuredModes, shapes, u: np.n
     return sigma
 
 
-def _leave_one_out(models, measured, objective, params, per_rotor_values, problem: FitProblem,
+def _leave_one_out(models, measured, *, objective, params, per_rotor_values, problem: FitProblem,
                    shapes=None) -> dict[str, tuple[float, float]]:
+    """Per rotor: the value calibrated on the others and the rotor's mean |error| (%) at it."""
     out = {}
     for i, block in enumerate(_frequency_blocks(problem)):
         rest_m = [m for j, m in enumerate(models) if j != i]

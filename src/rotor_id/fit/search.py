@@ -7,6 +7,7 @@ method); plain functions over plain arrays: ``fun(u) -> (residuals, d residuals 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -114,61 +115,101 @@ def search_1d(fun: Callable[[float], tuple[np.ndarray, np.ndarray]], lo: float, 
     bracket, the dip is taken for the plateau it is and the interval settled); intervals shorter
     than :data:`MIN_HIDDEN_WIDTH` of the range are not searched for hidden minima.
     """
-    points: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-    settled: set[tuple[float, float]] = set()  # intervals known to hold no unconverged minimum
-    trusted: set[tuple[float, float]] = set()  # intervals whose parent's surrogate predicted their new end well
-    probed: set[float] = set()  # points placed a safeguard's distance from an interval's worse end
-
-    def evaluate(u: float, parent: tuple[float, float] | None = None, tolerance: float = 0.0) -> None:
-        u = float(min(max(u, lo), hi))
-        if u in points:
-            return
-        points[u] = fun(u)
-        if parent is not None:
-            a, b = parent
-            (ra, ja), (rb, jb) = points[a], points[b]
-            pred = _hermite_value((u - a) / (b - a), b - a, ra, rb, ja, jb)
-            if abs(float(pred @ pred) - _chi2(points[u])) <= tolerance:
-                trusted.update({(a, u), (u, b)})
-
+    state = _SearchState(fun=fun, lo=lo, hi=hi)
     for u in (lo, hi) if start is None else (lo, start, hi):
-        evaluate(u)
+        state.evaluate(u)
     min_hidden = MIN_HIDDEN_WIDTH * (hi - lo)
+    points = state.points
     while True:
         us = sorted(points)
-        minima: list[tuple[float, bool]] = []
-        wanted: list[float] = []
-        r_lo, j_lo = points[us[0]]
-        if float(j_lo @ r_lo) >= 0.0:  # the exact slope at the lower bound points into the range: a minimum there
-            minima.append((us[0], True))
-        r_hi, j_hi = points[us[-1]]
-        if float(j_hi @ r_hi) <= 0.0:
-            minima.append((us[-1], True))
         best = min(_chi2(p) for p in points.values())
-        threshold = best + margin(best)
-        for k, (a, b) in enumerate(zip(us[:-1], us[1:])):
-            if (a, b) in settled:
-                continue
-            outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
-            found, x = _examine(a, b, points, xtol, min_hidden, threshold, (a, b) in trusted, outer, probed)
-            if found is not None:
-                minima.append((found, True))
-            if x is None:
-                settled.add((a, b))
-            else:
-                wanted.append((x, (a, b)))
-        # bracketed minima first: once they have converged the best chi-square is lowest, and the
-        # lower bound settles most of the intervals that might hide another one
-        bracketed = [w for w in wanted if _slope(points[w[1][0]]) < 0.0 < _slope(points[w[1][1]])]
-        if bracketed:
-            wanted = bracketed
+        minima, wanted = _scan_intervals(state, us, xtol=xtol, min_hidden=min_hidden, threshold=best + margin(best))
+        wanted = _bracketed_first(wanted, points)
         if not wanted:
-            return _distinct(minima + _settled_minima(us, points, settled, xtol), points, hi - lo), points
+            return _distinct(minima + _settled_minima(us, points, state.settled, xtol), points, hi - lo), points
         if len(points) + len(wanted) > max_evaluations:
             unconverged = [(min(points, key=lambda p: abs(p - m)), False) for m, _ in wanted]
-            return _distinct(minima + _settled_minima(us, points, settled, xtol) + unconverged, points, hi - lo), points
+            found = minima + _settled_minima(us, points, state.settled, xtol) + unconverged
+            return _distinct(found, points, hi - lo), points
         for m, parent in wanted:
-            evaluate(m, parent, TRUST_FRACTION * margin(best))
+            state.evaluate(m, parent=parent, tolerance=TRUST_FRACTION * margin(best))
+
+
+@dataclass
+class _SearchState:
+    """What one search has learnt: the evaluated points and what is known of the intervals between them."""
+
+    fun: Callable[[float], tuple[np.ndarray, np.ndarray]]
+    lo: float
+    hi: float
+    #: every evaluated point: u -> (residuals, d residuals / du)
+    points: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    #: intervals known to hold no unconverged minimum
+    settled: set[tuple[float, float]] = field(default_factory=set)
+    #: intervals whose parent's surrogate predicted their new end well
+    trusted: set[tuple[float, float]] = field(default_factory=set)
+    #: points placed a safeguard's distance from an interval's worse end
+    probed: set[float] = field(default_factory=set)
+
+    def evaluate(self, u: float, *, parent: tuple[float, float] | None = None, tolerance: float = 0.0) -> None:
+        """Evaluate ``fun`` at ``u`` (clipped to the range; once per point); with the ``parent`` interval
+        it was placed in, trust both halves when the parent's surrogate predicted its chi-square within
+        ``tolerance``."""
+        u = float(min(max(u, self.lo), self.hi))
+        if u in self.points:
+            return
+        self.points[u] = self.fun(u)
+        if parent is not None:
+            a, b = parent
+            (ra, ja), (rb, jb) = self.points[a], self.points[b]
+            pred = _hermite_value((u - a) / (b - a), b - a, ra, rb, ja, jb)
+            if abs(float(pred @ pred) - _chi2(self.points[u])) <= tolerance:
+                self.trusted.update({(a, u), (u, b)})
+
+
+def _end_minima(us: list[float], points) -> list[tuple[float, bool]]:
+    """The bounds where the exact slope of the chi-square points into the range: minima there."""
+    out = []
+    if _slope(points[us[0]]) >= 0.0:
+        out.append((us[0], True))
+    if _slope(points[us[-1]]) <= 0.0:
+        out.append((us[-1], True))
+    return out
+
+
+def _scan_intervals(state: _SearchState, us: list[float], *, xtol: float, min_hidden: float, threshold: float
+                    ) -> tuple[list[tuple[float, bool]], list[tuple[float, tuple[float, float]]]]:
+    """One pass over the unsettled intervals between the sorted evaluated points ``us``.
+
+    Returns the converged minima found (the bounds' included) and the points wanted next, each with
+    the interval it lies in; settles (in ``state``) the intervals that need no further point.
+    """
+    points = state.points
+    minima = _end_minima(us, points)
+    wanted: list[tuple[float, tuple[float, float]]] = []
+    for k, (a, b) in enumerate(zip(us[:-1], us[1:])):
+        if (a, b) in state.settled:
+            continue
+        outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
+        found, x = _examine(a, b, points=points, xtol=xtol, min_hidden=min_hidden, threshold=threshold,
+                            trusted=(a, b) in state.trusted, outer=outer, probed=state.probed)
+        if found is not None:
+            minima.append((found, True))
+        if x is None:
+            state.settled.add((a, b))
+        else:
+            wanted.append((x, (a, b)))
+    return minima, wanted
+
+
+def _bracketed_first(wanted, points):
+    """Only the wanted points inside brackets (slopes pointing inwards) when there are any, else all.
+
+    Bracketed minima first: once they have converged the best chi-square is lowest, and the
+    lower bound settles most of the intervals that might hide another one.
+    """
+    bracketed = [w for w in wanted if _slope(points[w[1][0]]) < 0.0 < _slope(points[w[1][1]])]
+    return bracketed or wanted
 
 
 #: A new point keeps at least this fraction of its interval from the interval's worse end.
@@ -262,7 +303,7 @@ def _cached_surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
     return hit[2]
 
 
-def _examine(a: float, b: float, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
+def _examine(a: float, b: float, *, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
              outer: dict, probed: set) -> tuple[float | None, float | None]:
     """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b).
 

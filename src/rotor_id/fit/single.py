@@ -253,51 +253,82 @@ def fit_rotor(
     """
     _check_arguments(model, measured, shapes, solver, max_iterations)
     params = _resolve_params(model, params, varied, fixed_values, initial)
-    names = params.varied
-    _check_counts(model, measured, names)
+    _check_counts(model, measured, params.varied)
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
-    # one mode beyond the measured ones even by order: the close_modes check sees the next mode
-    n_candidates = len(measured) + (EXTRA_PAIRING_MODES if shapes is not None else 1)
+    evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given)
+    u_start = np.array([to_fit_variable(params[n].spec, params[n].value) for n in params.varied])
+    run = dict(refiner=refine_ipopt if solver == "ipopt" else None, max_iterations=max_iterations, basis=basis)
+    # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
+    tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
+    pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
+    problem, outcome, sigma_basis = _solve(
+        model, measured, shapes, params=params, evaluator=evaluator, pairing=pairing, tracker=tracker,
+        shape_sigma=shape_sigma, starts=[u_start] if _start_given(params, solver) else [], run=run)
+    if tracker is not None:
+        pairing = tracker.pairing(outcome.best.u)
+    return _result(model, measured, problem=problem, outcome=outcome, pairing=pairing, solver=solver, basis=basis,
+                   per_mode=per_mode, sigma_basis=sigma_basis)
+
+
+# ------------------------------------------------------------------ the steps of fit_rotor
+def _evaluator(model: FEModel, measured: MeasuredModes, params: Parameters, *, with_shapes: bool,
+               modes_given: tuple[int, ...] | None) -> ModalEvaluator:
+    """The modal evaluator over ``params``' varied parameters (the others held at their values), with
+    the model modes the pairing needs: by order one mode beyond the measured ones (the close_modes
+    check sees the next mode), by MAC :data:`EXTRA_PAIRING_MODES`, and every explicitly paired one."""
+    n_candidates = len(measured) + (EXTRA_PAIRING_MODES if with_shapes else 1)
     if modes_given is not None:
         n_candidates = max(n_candidates, max(modes_given) + 1)
     fixed = {p.name: p.value for p in params.values() if not p.vary}
-    evaluator = ModalEvaluator(model, n_candidates, names, fixed)
-    u_start = np.array([to_fit_variable(params[n].spec, params[n].value) for n in names])
-    refiner = refine_ipopt if solver == "ipopt" else None
+    return ModalEvaluator(model, n_candidates, params.varied, fixed)
 
-    # a one-parameter search starts from both bounds, and from the start value only when one was
-    # given (measured: evaluating the model default as well costs more than it saves); the IPOPT
-    # path keeps it (IPOPT was seen to hit its iteration limit from the bracket found without it)
-    given = len(names) > 1 or solver == "ipopt" or any(params[n].value != params[n].spec.default for n in names)
-    run = dict(refiner=refiner, max_iterations=max_iterations, basis=basis)
 
-    # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
-    tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
+def _start_given(params: Parameters, solver: str) -> bool:
+    """Whether the search starts from the start values too (always with several parameters).
+
+    A one-parameter search starts from both bounds, and from the start value only when one was
+    given (measured: evaluating the model default as well costs more than it saves); the IPOPT
+    path keeps it (IPOPT was seen to hit its iteration limit from the bracket found without it).
+    """
+    names = params.varied
+    return len(names) > 1 or solver == "ipopt" or any(params[n].value != params[n].spec.default for n in names)
+
+
+def _fixed_shape_sigma(measured: MeasuredModes, shapes: MeasuredShapes | None, pairing: Pairing,
+                       shape_sigma) -> tuple[dict | None, str | None]:
+    """The amplitude sigma known before any fit and its basis: the caller's, the file's, or none (to estimate)."""
+    if shapes is None:
+        return None, None
+    if shape_sigma is not None:
+        return _checked_sigma(shape_sigma, shapes, shape_pairing_map(measured, shapes, pairing)), "given"
+    sigma = given_sigma(shapes, list(shape_pairing_map(measured, shapes, pairing)))
+    return sigma, ("amplitude_std" if sigma is not None else None)
+
+
+def _solve(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, *, params: Parameters,
+           evaluator: ModalEvaluator, pairing: Pairing, tracker: MacTracker | None, shape_sigma, starts: list,
+           run: dict) -> tuple[FitProblem, Outcome, str | None]:
+    """The engine's minimisation: ``(problem, outcome, shape_sigma_basis)``.
+
+    Without shapes, or with a sigma to estimate, the frequency-only (base) fit first; an estimated
+    amplitude sigma is computed once at the base optimum, then held in every evaluation of the
+    joint fit of frequencies and shapes, started from the base optimum.
+    """
 
     def solve(sigma, starts) -> tuple[FitProblem, Outcome]:
         problem = fit_problem(model, measured, params, pairing, evaluator, shapes=shapes if sigma is not None else None,
                               shape_sigma=sigma, pairer=tracker)
         return problem, minimise(problem, starts, **run)
 
-    pairing = Pairing("given", modes_given) if modes_given is not None else _pairing(evaluator, u_start, measured, shapes)
-    sigma, sigma_basis = None, None
-    if shapes is not None and shape_sigma is not None:
-        sigma, sigma_basis = _checked_sigma(shape_sigma, shapes, shape_pairing_map(measured, shapes, pairing)), "given"
-    elif shapes is not None:
-        sigma = given_sigma(shapes, list(shape_pairing_map(measured, shapes, pairing)))
-        sigma_basis = "amplitude_std" if sigma is not None else None
-    # without shapes, or with a sigma to estimate: the frequency-only (base) fit first
-    problem, outcome = solve(sigma, [u_start] if given else [])
+    sigma, sigma_basis = _fixed_shape_sigma(measured, shapes, pairing, shape_sigma)
+    problem, outcome = solve(sigma, starts)
     if shapes is not None and sigma is None:
-        # the amplitude sigma, estimated once at the base optimum, then held in every evaluation
         u_base = outcome.best.u
         base_map = tracker.shape_map(u_base) if tracker is not None else shape_pairing_map(measured, shapes, pairing)
         sigma, sigma_basis = estimated_sigma(evaluator.modes(u_base), shapes, base_map)
         problem, outcome = solve(sigma, [u_base])
-    if tracker is not None:
-        pairing = tracker.pairing(outcome.best.u)
-    return _result(model, measured, params, problem, outcome, pairing, solver, basis, per_mode, sigma_basis)
+    return problem, outcome, sigma_basis
 
 
 def _checked_sigma(shape_sigma, shapes: MeasuredShapes, used: Mapping[int, int]) -> dict[int, np.ndarray]:
@@ -342,8 +373,18 @@ def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple
     return tuple(out), problem.evaluations - before
 
 
-def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pairing, solver, basis, per_mode,
-            sigma_basis: str | None = None) -> FitResult:
+def _shape_figures(problem: FitProblem, u: np.ndarray, labels) -> tuple[bool, float | None, tuple]:
+    """``(uses_shapes, chi2_shapes, MAC per measured mode)`` at ``u``; ``(False, None, (None, ...))`` without shapes."""
+    shape_block = next((b for b in problem.blocks if isinstance(b, ShapeBlock)), None)
+    if shape_block is None:
+        return False, None, tuple(None for _ in labels)
+    at = shape_block.at(u)
+    return True, at.chi2, mac_per_mode(labels, at.labels, at.mac)
+
+
+def _result(model: FEModel, measured: MeasuredModes, *, problem: FitProblem, outcome: Outcome, pairing: Pairing,
+            solver: str, basis: str, per_mode: bool, sigma_basis: str | None = None) -> FitResult:
+    """The :class:`FitResult` of the engine's ``outcome`` (the per-mode values computed after the fit's evaluations are counted)."""
     fit_evaluations = problem.evaluations
     est = summarise(problem, outcome, basis)
     flags, warnings = status_flags(problem, est, outcome, converged=outcome.best.converged, status=outcome.best.status,
@@ -355,11 +396,7 @@ def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pair
     block = problem.blocks[0]
     f_model = block.model_hz(est.u)
     errors = (f_model - block.measured_hz) / block.measured_hz * 100.0
-    shape_block = next((b for b in problem.blocks if isinstance(b, ShapeBlock)), None)
-    chi2_shapes, macs = None, tuple(None for _ in measured.labels)
-    if shape_block is not None:
-        at = shape_block.at(est.u)
-        chi2_shapes, macs = at.chi2, mac_per_mode(measured.labels, at.labels, at.mac)
+    uses_shapes, chi2_shapes, macs = _shape_figures(problem, est.u, measured.labels)
     local = tuple(LocalMinimum(tuple(float(v) for v in problem.values(m.u)), m.chi2, problem.mean_abs_error_pct(m.u))
                   for m in est.minima)
     return FitResult(
@@ -396,7 +433,7 @@ def _result(model, measured, params, problem: FitProblem, outcome: Outcome, pair
         covariance=est.covariance,
         correlation=est.correlation,
         specs=problem.bounded_specs,
-        uses_shapes=shape_block is not None,
+        uses_shapes=uses_shapes,
         shape_sigma_basis=sigma_basis,
         chi2_frequencies=float(np.sum(block.residual(est.u) ** 2)),
         chi2_shapes=chi2_shapes,

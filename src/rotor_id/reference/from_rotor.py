@@ -146,6 +146,28 @@ def from_rotor(
     stiffness ``Kr``, spread as ``Kr / L_CH`` per metre (the ``interface_rotation``
     extension's physics). The keyword options mean what :class:`~rotor_id.models.ModelOptions`' do.
     """
+    value = _checked_value(rotor, model, value, equivalent_formula=equivalent_formula,
+                           interface_rotation_n_m_rad=interface_rotation_n_m_rad)
+    kw = dict(shear_formula=shear_formula, shear=shaft_shear, rotary=rotary_inertia)
+    core = rotor.core if model != "shaft" else None
+    under_core = None
+    if core is not None:
+        core_kw = dict(core_section=core_section, shear_formula=shear_formula, shear=core_shear, rotary=rotary_inertia)
+        under_core = _under_core(rotor, model, value, equivalent_formula=equivalent_formula,
+                                 interface_rotation_n_m_rad=interface_rotation_n_m_rad, shaft_kw=kw, core_kw=core_kw)
+    spans = []
+    for a, b in _span_edges(rotor, core):
+        seg = rotor.segment_at(0.5 * (a + b))
+        shaft = _shaft_beam(rotor, seg.outer_diameter_m, seg.inner_diameter_m, **kw)
+        inside = core is not None and core.start_m < 0.5 * (a + b) < core.end_m
+        spans.append(under_core(a, b, seg, shaft) if inside else Span(a, b, shaft=shaft))
+    region = (core.start_m, core.end_m) if core is not None else None
+    return ReferenceRotor(name=rotor.name, spans=tuple(spans), bodies=_bodies(rotor, model), core_region_m=region)
+
+
+def _checked_value(rotor: Rotor, model: str, value: float | None, *, equivalent_formula: str,
+                   interface_rotation_n_m_rad: float) -> float | None:
+    """The model's parameter value (its default when ``None``; ``None`` for a model without one), checked."""
     if model not in REFERENCE_MODELS:
         raise ModelError(f"unknown model {model!r}; expected one of {', '.join(REFERENCE_MODELS)}")
     if model != "shaft" and rotor.core is None:
@@ -160,34 +182,32 @@ def from_rotor(
         raise ModelError(f"the {model!r} model has no parameter, got value={value!r}")
     if interface_rotation_n_m_rad and model != "branched":
         raise ModelError("an interface rotation link needs the branched model")
-    kw = dict(shear_formula=shear_formula, shear=shaft_shear, rotary=rotary_inertia)
-    core_kw = dict(core_section=core_section, shear_formula=shear_formula, shear=core_shear, rotary=rotary_inertia)
+    return value
+
+
+def _span_edges(rotor: Rotor, core) -> list[tuple[float, float]]:
+    """The spans' ``(start, end)``, m: cut at every segment edge and at the core's faces (``core`` not None)."""
     cuts = set(float(x) for x in rotor.segment_edges_m)
-    core = rotor.core if model != "shaft" else None
     if core is not None:
         cuts |= {core.start_m, core.end_m}
-        thicken = _thickening(rotor, model, value, equivalent_formula) if model in ("equivalent", "api684") else None
-        core_beam = None
-        if model in ("unbranched", "branched"):
-            e = value if model == "unbranched" else rotor.material.youngs_modulus_pa
-            core_beam = _core_beam(rotor, e, **core_kw)
     xs = sorted(cuts)
-    spans = []
-    for a, b in zip(xs[:-1], xs[1:]):
-        if b - a <= 1e-12:
-            continue
-        seg = rotor.segment_at(0.5 * (a + b))
-        under = core is not None and core.start_m < 0.5 * (a + b) < core.end_m
-        shaft = _shaft_beam(rotor, seg.outer_diameter_m, seg.inner_diameter_m, **kw)
-        if not under:
-            spans.append(Span(a, b, shaft=shaft))
-        elif model in ("equivalent", "api684"):
-            d_eq = thicken(seg.outer_diameter_m)
-            spans.append(Span(a, b, shaft=_equivalent_beam(rotor, seg.outer_diameter_m, seg.inner_diameter_m, d_eq, **kw)))
-        elif model == "unbranched":
-            spans.append(Span(a, b, shaft=shaft.plus(core_beam)))
-        else:
-            spans.append(Span(a, b, shaft=shaft, core=core_beam, layer_n_m2=value / core.length_m,
-                              layer_rot_n=interface_rotation_n_m_rad / core.length_m))
-    region = (core.start_m, core.end_m) if core is not None else None
-    return ReferenceRotor(name=rotor.name, spans=tuple(spans), bodies=_bodies(rotor, model), core_region_m=region)
+    return [(a, b) for a, b in zip(xs[:-1], xs[1:]) if b - a > 1e-12]
+
+
+def _under_core(rotor: Rotor, model: str, value: float | None, *, equivalent_formula: str,
+                interface_rotation_n_m_rad: float, shaft_kw: dict, core_kw: dict) -> Callable[..., Span]:
+    """How ``model`` builds a span under the core: ``(start, end, segment, its shaft beam) -> Span``.
+
+    The model's checks (the thickening's bound, the core section) run here, once.
+    """
+    core = rotor.core
+    if model in ("equivalent", "api684"):
+        thicken = _thickening(rotor, model, value, equivalent_formula)
+        return lambda a, b, seg, shaft: Span(a, b, shaft=_equivalent_beam(
+            rotor, seg.outer_diameter_m, seg.inner_diameter_m, thicken(seg.outer_diameter_m), **shaft_kw))
+    if model == "unbranched":
+        core_beam = _core_beam(rotor, value, **core_kw)
+        return lambda a, b, seg, shaft: Span(a, b, shaft=shaft.plus(core_beam))
+    core_beam = _core_beam(rotor, rotor.material.youngs_modulus_pa, **core_kw)
+    return lambda a, b, seg, shaft: Span(a, b, shaft=shaft, core=core_beam, layer_n_m2=value / core.length_m,
+                                         layer_rot_n=interface_rotation_n_m_rad / core.length_m)
