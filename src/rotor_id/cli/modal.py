@@ -67,40 +67,66 @@ def _outputs(ident, rotor_name: str | None, with_shapes: bool) -> dict[str, byte
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io.atomic import write_file, write_into_folder
-    from ..io.uff import read_uff
     from ..modal.ema import StabilityRule, identify_modes, predicted_frequencies_hz
-    from ..report.modal import format_modal_text
 
-    frf_in = read_input(args.frf)
-    inputs = {"frf": frf_in.provenance()}
-    paths = [frf_in.path]
-    rotor = None
     if args.model is not None and args.rotor is None:
         raise InputError("--model needs --rotor (the model predicts that rotor's frequencies)", field="--model")
     model_name = args.model or DEFAULT_SEED_MODEL
-    if args.rotor is not None:
-        rotor_in = read_input(args.rotor)
-        rotor = rotor_from(rotor_in)
-        inputs["rotor"] = rotor_in.provenance()
-        paths.append(rotor_in.path)
+    frf_in, rotor, inputs, paths = _read_inputs(args)
     _check_targets(args, paths)
     positions = None if args.positions is None else dict(args.positions)
-    direction = None if args.direction is None else {"y": 2, "z": 3}[args.direction]
-    frf = read_uff(frf_in.path, positions_m=positions, direction=direction)
-    if rotor is not None:
-        _, x = frf.shape_nodes()
-        rotor.check_on_shaft(x, field=f"node positions of {frf_in.path}")
+    frf = _read_frf(frf_in.path, rotor, positions=positions, direction=args.direction)
     band = None if args.band is None else tuple(args.band)
     predicted = None
     if rotor is not None:
         top = band[1] if band else float(frf.frequencies_hz[-1])
         predicted = predicted_frequencies_hz(rotor, model_name, up_to_hz=top * StabilityRule().predicted_ratio)
-    progress = show_progress(args)
-    ident = identify_modes(frf, band_hz=band, predicted_hz=predicted, progress=progress)
+    ident = identify_modes(frf, band_hz=band, predicted_hz=predicted, progress=show_progress(args))
+    figures = _write_outputs(args, ident, rotor_name=None if rotor is None else rotor.name, protect=paths)
+    if args.json:
+        options = {"model": model_name if rotor is not None else None, "band_hz": band, "direction": frf.direction,
+                   "positions": positions and {str(k): v for k, v in positions.items()}, "out": args.out,
+                   "shapes_out": args.shapes_out, "figures": args.figures}
+        print(dumps(with_provenance({**ident.to_dict(), "kind": frf.kind, "source_kinds": list(frf.source_kinds)}, inputs, options)))
+    else:
+        from ..report.modal import format_modal_text
 
-    # everything is rendered before anything is written
-    outputs = _outputs(ident, None if rotor is None else rotor.name, args.shapes_out is not None)
+        print(format_modal_text(ident, frf_in.path))
+        written = [args.out] + ([args.shapes_out] if args.shapes_out else []) + [f"{args.figures}/{n}" for n in figures]
+        print("\nwritten: " + ", ".join(written))
+    return EXIT_OK
+
+
+def _read_inputs(args: argparse.Namespace):
+    """``(the FRF input, the rotor or None, the inputs' provenance by name, the input paths)``."""
+    frf_in = read_input(args.frf)
+    inputs = {"frf": frf_in.provenance()}
+    paths = [frf_in.path]
+    rotor = None
+    if args.rotor is not None:
+        rotor_in = read_input(args.rotor)
+        rotor = rotor_from(rotor_in)
+        inputs["rotor"] = rotor_in.provenance()
+        paths.append(rotor_in.path)
+    return frf_in, rotor, inputs, paths
+
+
+def _read_frf(path: str, rotor, *, positions: dict | None, direction: str | None):
+    """The UFF's FRFs, its shape nodes checked to lie on the rotor's shaft when a rotor is given."""
+    from ..io.uff import read_uff
+
+    frf = read_uff(path, positions_m=positions, direction=None if direction is None else {"y": 2, "z": 3}[direction])
+    if rotor is not None:
+        _, x = frf.shape_nodes()
+        rotor.check_on_shaft(x, field=f"node positions of {path}")
+    return frf
+
+
+def _write_outputs(args: argparse.Namespace, ident, *, rotor_name: str | None, protect: list) -> dict[str, bytes]:
+    """Render the CSVs (and figures) first, then write them; returns the figures written by name."""
+    from ..io.atomic import write_file, write_into_folder
+
+    outputs = _outputs(ident, rotor_name, args.shapes_out is not None)
     figures = {}
     if args.figures is not None:
         from ..plots_ema import frf_comparison_png, stabilisation_chart_png
@@ -110,15 +136,5 @@ def run(args: argparse.Namespace) -> int:
     if args.shapes_out is not None:
         write_file(args.shapes_out, outputs["shapes"], overwrite=True)
     if figures:
-        write_into_folder(figures, args.figures, protect=paths)
-
-    if args.json:
-        options = {"model": model_name if rotor is not None else None, "band_hz": band, "direction": frf.direction,
-                   "positions": positions and {str(k): v for k, v in positions.items()}, "out": args.out,
-                   "shapes_out": args.shapes_out, "figures": args.figures}
-        print(dumps(with_provenance({**ident.to_dict(), "kind": frf.kind, "source_kinds": list(frf.source_kinds)}, inputs, options)))
-    else:
-        print(format_modal_text(ident, frf_in.path))
-        written = [args.out] + ([args.shapes_out] if args.shapes_out else []) + [f"{args.figures}/{n}" for n in figures]
-        print("\nwritten: " + ", ".join(written))
-    return EXIT_OK
+        write_into_folder(figures, args.figures, protect=protect)
+    return figures

@@ -331,20 +331,7 @@ def summarise(problem: FitProblem, outcome: Outcome, basis: str, *, intervals: b
     dof = r.size - k - problem.nuisance
     reduced = chi2 / dof if dof > 0 else float("nan")
     warnings: list[str] = []
-    with np.errstate(all="ignore"):
-        try:
-            cov_u = np.linalg.inv(jac.T @ jac)
-        except np.linalg.LinAlgError:
-            cov_u = np.full((k, k), np.nan)
-    if not intervals:
-        cov_u = np.full((k, k), np.nan)
-    elif basis == "residual":
-        if dof > 0:
-            cov_u = cov_u * reduced
-        else:
-            cov_u = np.full((k, k), np.nan)
-            warnings.append("no residual degrees of freedom: with default uncertainties the interval cannot be estimated")
-    quantile = _quantile(basis, dof)
+    cov_u = _covariance_u(jac, basis=basis, dof=dof, reduced=reduced, intervals=intervals, warnings=warnings)
     values = problem.values(u)
     dpdu = np.array([math.log(10.0) * v if s.log_scale else 1.0 for s, v in zip(problem.specs, values)])
     cov = cov_u * np.outer(dpdu, dpdu)
@@ -353,25 +340,60 @@ def summarise(problem: FitProblem, outcome: Outcome, basis: str, *, intervals: b
         corr = cov_u / np.outer(se_u, se_u)
     corr[np.diag_indices(k)] = np.where(np.isfinite(se_u) & (se_u > 0), 1.0, np.nan)
     stderr = np.abs(dpdu) * se_u
+    ci = _intervals(problem, u, se_u, quantile=_quantile(basis, dof), warnings=warnings)
     lo_v, hi_v = problem.values(problem.lower), problem.values(problem.upper)
-    ci = np.array([[from_fit_variable(s, x - quantile * e), from_fit_variable(s, x + quantile * e)]
-                   for s, x, e in zip(problem.specs, u, se_u)])
-    for i, s in enumerate(problem.specs):  # an interval reaching past a bound is cut at it, and said so
-        if np.isfinite(ci[i]).all() and (ci[i, 0] < lo_v[i] or ci[i, 1] > hi_v[i]):
-            warnings.append(
-                f"the 95 % interval of {s.name} reaches past its bounds and is cut at them: the data barely constrain it"
-            )
-        ci[i] = np.clip(ci[i], lo_v[i], hi_v[i])
     at_bound = tuple(bound_side(s, v, a, b) for s, v, a, b in zip(problem.specs, values, lo_v, hi_v))
     for s, side in zip(problem.specs, at_bound):
         if side is not None:
             warnings.append(f"{s.name} sits on its {side} bound: the data do not bound it; its interval is not meaningful")
     minima = outcome.minima
-    scale = reduced if basis == "residual" and dof > 0 else 1.0
+    competing = _competing(problem, minima, scale=reduced if basis == "residual" and dof > 0 else 1.0,
+                           warnings=warnings)
+    return Estimate(u=u, values=values, stderr=stderr, ci95=ci, covariance=cov, correlation=corr, covariance_u=cov_u,
+                    residual=r, jacobian=jac, chi2=chi2, dof=dof, reduced_chi2=reduced, at_bound=at_bound,
+                    minima=minima, competing=bool(competing), warnings=tuple(warnings))
+
+
+def _covariance_u(jac: np.ndarray, *, basis: str, dof: int, reduced: float, intervals: bool,
+                  warnings: list[str]) -> np.ndarray:
+    """The fit variables' covariance, (k, k): (J^T J)^-1, times the reduced chi-square on the
+    ``"residual"`` basis; NaN where it cannot be estimated (the reason appended to ``warnings``)."""
+    k = jac.shape[1]
+    with np.errstate(all="ignore"):
+        try:
+            cov_u = np.linalg.inv(jac.T @ jac)
+        except np.linalg.LinAlgError:
+            cov_u = np.full((k, k), np.nan)
+    if not intervals:
+        return np.full((k, k), np.nan)
+    if basis == "residual":
+        if dof > 0:
+            return cov_u * reduced
+        warnings.append("no residual degrees of freedom: with default uncertainties the interval cannot be estimated")
+        return np.full((k, k), np.nan)
+    return cov_u
+
+
+def _intervals(problem: FitProblem, u: np.ndarray, se_u: np.ndarray, *, quantile: float,
+               warnings: list[str]) -> np.ndarray:
+    """95 % intervals of the values, (k, 2), from the fit variables' standard errors; an interval
+    reaching past a bound is cut at it, and said so in ``warnings``."""
+    lo_v, hi_v = problem.values(problem.lower), problem.values(problem.upper)
+    ci = np.array([[from_fit_variable(s, x - quantile * e), from_fit_variable(s, x + quantile * e)]
+                   for s, x, e in zip(problem.specs, u, se_u)])
+    for i, s in enumerate(problem.specs):
+        if np.isfinite(ci[i]).all() and (ci[i, 0] < lo_v[i] or ci[i, 1] > hi_v[i]):
+            warnings.append(
+                f"the 95 % interval of {s.name} reaches past its bounds and is cut at them: the data barely constrain it"
+            )
+        ci[i] = np.clip(ci[i], lo_v[i], hi_v[i])
+    return ci
+
+
+def _competing(problem: FitProblem, minima, *, scale: float, warnings: list[str]) -> bool:
+    """Whether the second minimum is statistically as good as the best (said so in ``warnings``)."""
     competing = len(minima) > 1 and (minima[1].chi2 - minima[0].chi2) < COMPETING_DELTA_CHI2 * scale
     if competing:
         first, second = (tuple(float(x) for x in problem.values(m.u)) for m in minima[:2])
         warnings.append(f"{len(minima)} local minima; the second ({second}) is statistically as good as the best ({first})")
-    return Estimate(u=u, values=values, stderr=stderr, ci95=ci, covariance=cov, correlation=corr, covariance_u=cov_u,
-                    residual=r, jacobian=jac, chi2=chi2, dof=dof, reduced_chi2=reduced, at_bound=at_bound,
-                    minima=minima, competing=bool(competing), warnings=tuple(warnings))
+    return bool(competing)
