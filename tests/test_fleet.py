@@ -119,14 +119,26 @@ def test_marginal_likelihood_against_monte_carlo(small_table):
     assert log_likelihood_grid(data, [sigma])[0, k] == pytest.approx(brute, abs=0.02)
 
 
-def test_fast_path_equals_cholesky_path(small_table):
-    import dataclasses
+@pytest.mark.parametrize("relative_std", [np.full(4, 0.01), np.array([0.004, 0.01, 0.007, 0.02])],
+                         ids=["uniform_std", "per_mode_std"])
+def test_elementwise_likelihood_equals_the_multivariate_normal_density(small_table, relative_std):
+    """The likelihood in the eigenbasis of J J^T + C C^T / 2 + diag(s^2) vs scipy's multivariate normal
+    density of y under the mean mu and covariance jjt + diag(s^2 + sigma_model^2), with and without a
+    mode bias, at every grid point."""
+    from scipy.stats import multivariate_normal
 
     _, table = small_table
-    f = np.exp(table.log_frequencies([9.7])[0])
-    data = rotor_data(table, f, np.full(4, 0.01))
-    general = dataclasses.replace(data, uniform_s=False)
-    np.testing.assert_allclose(log_likelihood_grid(data, [0.001, 0.05]), log_likelihood_grid(general, [0.001, 0.05]), rtol=1e-10, atol=1e-8)
+    f = np.exp(table.log_frequencies([9.7])[0]) * np.array([1.01, 0.99, 1.02, 1.0])
+    data = rotor_data(table, f, relative_std)
+    sigmas, bias = np.array([0.001, 0.05]), np.array([[0.01, -0.02, 0.0, 0.005], [0.0, 0.0, 0.0, 0.0]])
+    got = log_likelihood_grid(data, sigmas)
+    got_bias = log_likelihood_grid(data, sigmas, bias)
+    for w, sm in enumerate(sigmas):
+        for q in range(data.zq.size):
+            cov = data.jjt[q] + np.diag(relative_std**2 + sm**2)
+            assert got[w, q] == pytest.approx(multivariate_normal.logpdf(data.y, data.mu[q], cov), rel=1e-10, abs=1e-8)
+            assert got_bias[w, q] == pytest.approx(
+                multivariate_normal.logpdf(data.y, data.mu[q] + bias[w], cov), rel=1e-10, abs=1e-8)
 
 
 def test_profile_interval_closed_where_identified_open_where_saturated(small_table):

@@ -14,6 +14,12 @@ table) enters by its moments under the prior: the mean shifts by
 covariance of the diagonal-quadratic surrogate; cut the surrogate's miss
 against exact rebuilds 3-10 fold, measured). Evaluated on a fine
 grid ``z_q`` (:data:`QUADRATURE_STEP`) for a batch of ``sigma_model`` values.
+
+The model error adds ``sigma_model^2 I``, which commutes with everything: with
+``J J^T + C C^T / 2 + diag(s^2) = U Lambda U^T`` computed once per grid point
+(:func:`rotor_data`), the covariance is ``U (Lambda + sigma_model^2) U^T`` and
+the likelihood is elementwise in ``U``'s basis, whatever the modes' own
+uncertainties ``s``.
 """
 
 from __future__ import annotations
@@ -45,12 +51,11 @@ class RotorData:
     mu: surrogate log f at zq averaged over the geometry prior, shape (Q, m).
     jjt: J J^T + C C^T / 2 at zq (the geometry's covariance of log f), shape (Q, m, m).
     covariates: the rotor's covariate values (raw), shape (n_covariates,).
-    eig: eigenvalues of J J^T, shape (Q, m); with ``rho``, the residual in its eigenvectors
-        (Q, m): when every mode has the same relative uncertainty the covariance is
-        ``U (Lambda + s^2 + sigma^2) U^T`` and the likelihood is elementwise (the fast path).
-    uniform_s: whether ``s`` is the same for every mode.
+    eig: eigenvalues of ``jjt + diag(s^2)`` (the covariance of log f but for the model error),
+        shape (Q, m); with ``rho``, the residual ``y - mu`` in its eigenvectors (Q, m): the
+        covariance is ``U (Lambda + sigma^2) U^T`` and the likelihood is elementwise.
     frequencies_hz: the measured frequencies as given, shape (m,).
-    vec: eigenvectors of J J^T, shape (Q, m, m) (to project a mode bias like the residual).
+    vec: the eigenvectors, shape (Q, m, m) (to project a mode bias like the residual).
     """
 
     name: str
@@ -63,7 +68,6 @@ class RotorData:
     covariates: np.ndarray
     eig: np.ndarray
     rho: np.ndarray
-    uniform_s: bool
     frequencies_hz: np.ndarray
     vec: np.ndarray
 
@@ -78,11 +82,11 @@ def rotor_data(table: RotorTable, frequencies_hz, relative_std, covariates=(), *
     mu = table.log_frequencies(zq)[:, :m] + 0.5 * curv.sum(axis=2)
     jac = table.jacobian(zq)[:, :m, :]
     jjt = jac @ jac.transpose(0, 2, 1) + 0.5 * curv @ curv.transpose(0, 2, 1)
-    eig, vec = np.linalg.eigh(jjt)
+    s = np.asarray(relative_std, float)
+    eig, vec = np.linalg.eigh(jjt + np.diag(s**2)[None])
     y = np.log(f)
     rho = np.einsum("qmk,qm->qk", vec, y[None, :] - mu)
-    s = np.asarray(relative_std, float)
-    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, bool(np.ptp(s) == 0.0), f, vec)
+    return RotorData(table.rotor, table, y, s, zq, mu, jjt, np.asarray(covariates, float), np.maximum(eig, 0.0), rho, f, vec)
 
 
 def log_likelihood_grid(data: RotorData, sigma_model, bias=None) -> np.ndarray:
@@ -93,18 +97,8 @@ def log_likelihood_grid(data: RotorData, sigma_model, bias=None) -> np.ndarray:
     """
     sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
     m = data.y.size
-    if data.uniform_s:
-        var = data.eig[None] + (data.s[0] ** 2 + sm**2)[:, None, None]
-        rho = data.rho[None]
-        if bias is not None:
-            rho = rho - np.einsum("qmk,wm->wqk", data.vec, np.atleast_2d(bias)[:, :m])
-        return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
-    cov = data.jjt[None, :, :, :] + np.eye(m)[None, None] * (data.s**2)[None, None, :, None]
-    cov = cov + np.eye(m)[None, None] * (sm**2)[:, None, None, None]
-    r = np.broadcast_to((data.y[None, :] - data.mu)[None], (sm.size, *data.mu.shape))
+    var = data.eig[None] + (sm**2)[:, None, None]
+    rho = data.rho[None]
     if bias is not None:
-        r = r - np.atleast_2d(bias)[:, None, :m]
-    chol = np.linalg.cholesky(cov)
-    w = np.linalg.solve(chol, r[..., None])[..., 0]
-    logdet = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
-    return -0.5 * (np.sum(w**2, axis=-1) + logdet + m * np.log(2.0 * np.pi))
+        rho = rho - np.einsum("qmk,wm->wqk", data.vec, np.atleast_2d(bias)[:, :m])
+    return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
