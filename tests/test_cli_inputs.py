@@ -102,12 +102,12 @@ def test_reproduce_parses_the_bytes_it_hashed(tmp_path, monkeypatch):
 
     seen = {}
 
-    def capture_study(rotors, modes, **kwargs):
-        seen["rotors"], seen["modes"] = rotors, modes
+    def capture_studies(specs, modes, **kwargs):
+        seen["rotors"], seen["modes"] = specs[0].rotors, modes
         raise _Stop
 
     monkeypatch.setattr(repro, "_read_hashed", hashed_then_changed)
-    monkeypatch.setattr(repro, "run_study", capture_study)
+    monkeypatch.setattr(repro, "run_studies", capture_studies)
     monkeypatch.setattr(csv_module, "read_text", lambda path: pytest.fail(f"{path} read again"))
     with pytest.raises(_Stop):
         repro.reproduce(tmp_path / "out", band=False, rotors=["225IIP"])

@@ -104,7 +104,7 @@ def test_a_failed_study_writes_nothing(tmp_path, monkeypatch):
     def fail(*args, **kwargs):
         raise RuntimeError("simulated failure mid-run")
 
-    monkeypatch.setattr(repro, "run_study", fail)
+    monkeypatch.setattr(repro, "run_studies", fail)
     with pytest.raises(RuntimeError, match="simulated"):
         repro.reproduce(tmp_path / "out", band=False)
     assert list(tmp_path.iterdir()) == []

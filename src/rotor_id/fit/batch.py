@@ -46,7 +46,8 @@ from .parameters import unknown_names_error
 from .result import FitResult
 from .single import fit_rotor
 
-__all__ = ["fit_many", "calibrate_many", "model_for", "FitCaseError"]
+__all__ = ["fit_many", "calibrate_many", "model_for", "FitCaseError", "calibration_jobs", "calibration_results",
+           "calibrate_subset"]
 
 
 class FitCaseError(RotorIdError):
@@ -151,7 +152,7 @@ def model_for(rotor: Rotor, model_name: str, options: ModelOptions | None = None
     return build_model(rotor, model_name, options)
 
 
-def _calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
+def calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
     """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error."""
     rotors, measured, model_name, options, objective, per_rotor_values, held_out = job
     models = [model_for(r, model_name, options) for r in rotors]
@@ -221,6 +222,17 @@ def _calibrate_on(pool, rotors, measured, model_name, objectives, *, leave_one_o
     if "paper_rule" in objectives and per_rotor_values is None:
         fits = fit_many(list(zip(rotors, measured)), model_name, options=options, fit_kwargs={"per_mode": False}, **run)
         per_rotor_values = [r.value for r in fits]
+    jobs, keys = calibration_jobs(rotors, measured, model_name, objectives, leave_one_out=leave_one_out,
+                                  per_rotor_values=per_rotor_values, options=options)
+    done = dict(zip(keys, map_cases(calibrate_subset, jobs, desc="calibrate", **run)))
+    return calibration_results(rotors, objectives, done, leave_one_out=leave_one_out)
+
+
+def calibration_jobs(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes], model_name: str,
+                     objectives: Sequence[str], *, leave_one_out: bool, per_rotor_values: Sequence[float] | None,
+                     options: ModelOptions | None) -> tuple[list[tuple], list[tuple[str, int | None]]]:
+    """The tasks of :func:`calibrate_many` (each for :func:`calibrate_subset`) and their keys
+    ``(objective, left-out index or None)``, for a caller that runs them with other tasks."""
     n = len(rotors)
     loo = leave_one_out and n > 1
     jobs, keys = [], []
@@ -232,7 +244,14 @@ def _calibrate_on(pool, rotors, measured, model_name, objectives, *, leave_one_o
             jobs.append((_without(rotors, i), _without(measured, i), model_name, options, objective,
                          _without(values, i), (rotors[i], measured[i])))
             keys.append((objective, i))
-    done = dict(zip(keys, map_cases(_calibrate_subset, jobs, desc="calibrate", **run)))
+    return jobs, keys
+
+
+def calibration_results(rotors: Sequence[Rotor], objectives: Sequence[str], done: dict, *,
+                        leave_one_out: bool) -> dict[str, JointResult]:
+    """:func:`calibrate_many`'s results from ``done``: key of :func:`calibration_jobs` -> the task's result."""
+    n = len(rotors)
+    loo = leave_one_out and n > 1
     out = {}
     for objective in objectives:
         full = done[(objective, None)][0]

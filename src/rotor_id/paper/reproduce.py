@@ -1,6 +1,6 @@
 """``rotor-id reproduce``: the paper's study on the bundled data, side by side with its numbers.
 
-Runs :func:`~rotor_id.paper.study.run_study` on the nine reconstructed rotors
+Runs :func:`~rotor_id.paper.study.run_studies` on the nine reconstructed rotors
 (``measurements/rotors``, the nominal reconstruction) and, for the uncertainty
 band, on the other shaft-layout reconstructions of
 :func:`~rotor_id.paper.reconstruction.layout_variants`; then writes CSV
@@ -28,10 +28,10 @@ from ..io._csv import decode
 from ..io.atomic import refuse_inputs, write_folder
 from ..models.ceiling import CoreLimits, beyond_ceiling, core_limits
 from ..io.json_out import dumps_json
-from ..parallel import executor_scope
+from ..parallel import executor_scope, map_cases
 from ..plots import error_curves_png, min_error_comparison_png
 from .reconstruction import layout_variants, reconstruct
-from .study import OBJECTIVES, PAPER_MODELS, StudyResult, run_study
+from .study import OBJECTIVES, PAPER_MODELS, StudyResult, StudySpec, run_studies
 from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
 
 __all__ = ["reproduce", "render_outputs", "NOMINAL_VARIANT", "BAND_CURVE_POINTS"]
@@ -143,20 +143,31 @@ def _study_csv(nominal: StudyResult, studies: dict[str, StudyResult]) -> dict[st
     }
 
 
-def _figures(nominal: StudyResult, band_mae) -> dict[str, bytes]:
-    """The error curves of Figs. 7 to 9 and the Table 4 comparison, PNG bytes by relative path."""
+def _figures(nominal: StudyResult, band_mae, executor: Executor | None = None) -> dict[str, bytes]:
+    """The error curves of Figs. 7 to 9 and the Table 4 comparison, PNG bytes by relative path
+    (rendered on ``executor`` when given, one figure per task; the same bytes either way)."""
     t4 = table4()
     rotors, models = nominal.rotors, list(PAPER_MODELS)
-    files = {}
+    paths, jobs = [], []
     for m, fig in zip(models, ("fig7", "fig8", "fig9")):
         curves = [c for c in nominal.curves if c.model == m]
         optima = {r: nominal.fit(r, m).value for r in rotors}
-        files[f"figures/{fig}_error_curves_{m}.png"] = error_curves_png(
-            curves, f"{PAPER_MODELS[m]} ({m}): |error| per mode and mean (red); dotted: least-squares fit", optima, log_x=m != "equivalent")
-    files["figures/table4_comparison.png"] = min_error_comparison_png(
-        rotors, models, {m: {r: getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors} for m in models},
-        {m: {r: nominal.fit(r, m).min_mae_pct for r in rotors} for m in models}, band_mae)
-    return files
+        paths.append(f"figures/{fig}_error_curves_{m}.png")
+        jobs.append(("error_curves", (curves, f"{PAPER_MODELS[m]} ({m}): |error| per mode and mean (red); dotted: "
+                                              "least-squares fit", optima, m != "equivalent")))
+    paths.append("figures/table4_comparison.png")
+    jobs.append(("comparison", (rotors, models, {m: {r: getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors} for m in models},
+                                {m: {r: nominal.fit(r, m).min_mae_pct for r in rotors} for m in models}, band_mae)))
+    return dict(zip(paths, map_cases(_figure_png, jobs, executor=executor)))
+
+
+def _figure_png(job: tuple) -> bytes:
+    """One figure of :func:`_figures`: ``("error_curves", args)`` or ``("comparison", args)`` -> PNG bytes."""
+    kind, args = job
+    if kind == "error_curves":
+        curves, title, optima, log_x = args
+        return error_curves_png(curves, title, optima, log_x=log_x)
+    return min_error_comparison_png(*args)
 
 
 def _results_json(studies: dict[str, StudyResult], inputs: dict[str, str]) -> bytes:
@@ -179,18 +190,20 @@ def _results_json(studies: dict[str, StudyResult], inputs: dict[str, str]) -> by
 
 
 def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], inputs: dict[str, str],
-                   ceilings: Sequence[tuple[CoreLimits, np.ndarray]] = ()) -> dict[str, bytes]:
+                   ceilings: Sequence[tuple[CoreLimits, np.ndarray]] = (), *,
+                   executor: Executor | None = None) -> dict[str, bytes]:
     """All output files as ``{relative path: bytes}`` (``inputs``: relative path -> SHA-256 of each input).
 
     ``ceilings``: per rotor, its :class:`~rotor_id.models.ceiling.CoreLimits` and measured
-    frequencies (Hz), for the summary's section on the physical ceiling.
+    frequencies (Hz), for the summary's section on the physical ceiling. ``executor``: where the
+    figures are rendered (default: in this process).
     """
     studies = {NOMINAL_VARIANT: nominal, **variants}
     band_mae, band_val = _bands(studies, nominal.rotors, list(PAPER_MODELS))
     files: dict[str, bytes] = {
         **_paper_tables_csv(nominal, studies, band_mae, band_val),
         **_study_csv(nominal, studies),
-        **_figures(nominal, band_mae),
+        **_figures(nominal, band_mae, executor),
     }
     files["results.json"] = _results_json(studies, inputs)
     files["summary.md"] = _summary(nominal, studies, band_mae, inputs, ceilings).encode()
@@ -365,7 +378,7 @@ def reproduce(
 
     ``band`` adds the other shaft-layout reconstructions. ``rotors`` restricts the study to
     these of the paper's rotors (default: all nine; e.g. for a quick check). The study's independent cases
-    (:func:`~rotor_id.paper.study.run_study`: per rotor and model, per joint calibration)
+    (:func:`~rotor_id.paper.study.run_studies`: per rotor and model, per joint calibration)
     run on ``executor`` (any :class:`concurrent.futures.Executor`, e.g. a Dask client's
     ``get_executor()``), on a local pool of ``workers`` processes, or, with neither, in this
     process; the files are the same, byte for byte, for any of them. ``progress`` shows tqdm
@@ -384,16 +397,17 @@ def reproduce(
     modes = loads_modes(read[modes_path][0], source=str(modes_path))
     nominal_rotors = [loads_rotor(decode(read[p][0], str(p)), source=str(p)) for p in rotor_paths]
     others = {k: v for k, v in layout_variants().items() if k != NOMINAL_VARIANT} if band else {}
+    specs = [StudySpec(NOMINAL_VARIANT, tuple(nominal_rotors))] + [
+        StudySpec(name, tuple(reconstruct(n, assumptions) for n in names), BAND_CURVE_POINTS, leave_one_out=False)
+        for name, assumptions in others.items()
+    ]
     with executor_scope(executor, workers) as pool:
         run = dict(executor=pool, progress=progress)
-        nominal = run_study(nominal_rotors, modes, variant=NOMINAL_VARIANT, **run)
-        variants = {
-            name: run_study([reconstruct(n, assumptions) for n in names], modes, variant=name,
-                            curve_points=BAND_CURVE_POINTS, leave_one_out=False, **run)
-            for name, assumptions in others.items()
-        }
+        studies = run_studies(specs, modes, **run)
+        nominal = studies[NOMINAL_VARIANT]
+        variants = {name: studies[name] for name in others}
         ceilings = [(core_limits(r), modes[r.name].frequencies_hz) for r in nominal_rotors]
-        files = render_outputs(nominal, variants, inputs, ceilings)
+        files = render_outputs(nominal, variants, inputs, ceilings, executor=pool)
         if discrepancy:
             from .discrepancy_study import diagnose_paper_rotors, summary_section
 

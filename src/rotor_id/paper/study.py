@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 
 from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
-from ..fit.batch import calibrate_many, model_for
+from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results, model_for
 from ..fit.joint import JointResult
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
@@ -42,7 +42,9 @@ __all__ = [
     "RotorFit",
     "ErrorCurve",
     "StudyResult",
+    "StudySpec",
     "run_study",
+    "run_studies",
     "CURVE_POINTS",
     "OPTIMUM_CHECK_RTOL",
 ]
@@ -204,6 +206,16 @@ def _paper_values(model_name: str, rotors: Sequence[Rotor], data: Sequence[Measu
     return out
 
 
+@dataclass(frozen=True)
+class StudySpec:
+    """One study of :func:`run_studies`: a set of rotors (one reconstruction variant) and its options."""
+
+    variant: str
+    rotors: tuple[Rotor, ...]
+    curve_points: int = CURVE_POINTS
+    leave_one_out: bool = True
+
+
 def run_study(
     rotors: Sequence[Rotor],
     measured: dict[str, MeasuredModes],
@@ -220,29 +232,83 @@ def run_study(
     """Fit every rotor with every model, then calibrate one value per model across rotors.
 
     The per-rotor fits (one task per rotor and model) and the joint calibrations (one
-    task per objective and left-out rotor, :func:`~rotor_id.fit.batch.calibrate_many`)
+    task per objective and left-out rotor, as :func:`~rotor_id.fit.batch.calibrate_many`'s)
     run through :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and
     ``progress`` as there; the result is the same, float for float, for any executor.
     """
+    spec = StudySpec(variant, tuple(rotors), curve_points, leave_one_out)
+    return run_studies([spec], measured, models=models, options=options, executor=executor, workers=workers,
+                       progress=progress)[variant]
+
+
+def run_studies(
+    specs: Sequence[StudySpec],
+    measured: dict[str, MeasuredModes],
+    *,
+    models: Sequence[str] = tuple(PAPER_MODELS),
+    options: ModelOptions | None = None,
+    executor: Executor | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+) -> dict[str, StudyResult]:
+    """:func:`run_study` of several studies at once: variant -> its :class:`StudyResult`, the same
+    float for float as one :func:`run_study` each.
+
+    All their tasks go to the executor together, in two rounds: every least-squares and
+    minimax calibration (largest first) with every per-rotor fit, then the paper-rule
+    calibrations (the mean of the per-rotor optima, known after the first round). Two
+    waits for the slowest task instead of four per study keep the workers busy.
+    """
+    variants = [s.variant for s in specs]
+    if len(set(variants)) != len(variants):
+        raise ValueError(f"variant names must be distinct, got {variants}")
     with executor_scope(executor, workers) as pool:
-        return _study_on(pool, rotors, measured, variant=variant, models=models, curve_points=curve_points,
-                         leave_one_out=leave_one_out, options=options, progress=progress)
+        run = dict(executor=pool, progress=progress)
+        data = {s.variant: [measured[r.name] for r in s.rotors] for s in specs}
+        first, first_keys = [], []
+        for objective in ("minimax", "lsq"):
+            for s in specs:
+                for model_name in models:
+                    jobs, keys = calibration_jobs(s.rotors, data[s.variant], model_name, (objective,),
+                                                  leave_one_out=s.leave_one_out, per_rotor_values=None, options=options)
+                    first += [("calibrate", j) for j in jobs]
+                    first_keys += [(s.variant, model_name, k) for k in keys]
+        for s in specs:
+            for m in models:
+                for r, d in zip(s.rotors, data[s.variant]):
+                    first.append(("rotor", (r, d, m, options, s.curve_points)))
+                    first_keys.append((s.variant, m, r.name))
+        done = dict(zip(first_keys, map_cases(_study_task, first, desc="studies: fits and calibrations", **run)))
+        second, second_keys = [], []
+        for s in specs:
+            for m in models:
+                values = [done[(s.variant, m, r.name)][0].value_at_min_mae for r in s.rotors]
+                jobs, keys = calibration_jobs(s.rotors, data[s.variant], m, ("paper_rule",),
+                                              leave_one_out=s.leave_one_out, per_rotor_values=values, options=options)
+                second += [("calibrate", j) for j in jobs]
+                second_keys += [(s.variant, m, k) for k in keys]
+        done.update(zip(second_keys, map_cases(_study_task, second, desc="studies: paper rule", **run)))
+        return {s.variant: _study_result(s, data[s.variant], done, models=models, options=options) for s in specs}
 
 
-def _study_on(pool, rotors, measured, *, variant, models, curve_points, leave_one_out, options, progress) -> StudyResult:
-    run = dict(executor=pool, progress=progress)
-    names = tuple(r.name for r in rotors)
-    data = [measured[r.name] for r in rotors]
-    jobs = [(r, d, m, options, curve_points) for m in models for r, d in zip(rotors, data)]
-    per_rotor = map_cases(_rotor_case, jobs, desc=f"study {variant}: rotors", **run)
+def _study_task(job: tuple):
+    """One task of :func:`run_studies`: ``("rotor", case)`` -> :func:`_rotor_case`, ``("calibrate", job)``
+    -> :func:`~rotor_id.fit.batch.calibrate_subset`."""
+    kind, payload = job
+    return _rotor_case(payload) if kind == "rotor" else calibrate_subset(payload)
+
+
+def _study_result(spec: StudySpec, data: list[MeasuredModes], done: dict, *, models: Sequence[str],
+                  options: ModelOptions | None) -> StudyResult:
+    """One study's result from the tasks' results ``done`` (keyed as :func:`run_studies` keys them)."""
+    per_rotor = [done[(spec.variant, m, r.name)] for m in models for r in spec.rotors]
     fits = tuple(f for f, _ in per_rotor)
     curves = tuple(c for _, c in per_rotor if c is not None)
     joint: dict[tuple[str, str], JointResult] = {}
     paper_values: dict[str, dict[str, float]] = {}
     for model_name in models:
-        per_rotor_values = [f.value_at_min_mae for f in fits if f.model == model_name]
-        results = calibrate_many(rotors, data, model_name, OBJECTIVES, leave_one_out=leave_one_out,
-                                 per_rotor_values=per_rotor_values, options=options, **run)
+        mine = {k[2]: v for k, v in done.items() if k[0] == spec.variant and k[1] == model_name and isinstance(k[2], tuple)}
+        results = calibration_results(spec.rotors, OBJECTIVES, mine, leave_one_out=spec.leave_one_out)
         joint.update({(model_name, o): results[o] for o in OBJECTIVES})
-        paper_values[model_name] = _paper_values(model_name, rotors, data, options)
-    return StudyResult(variant, names, fits, curves, joint, paper_values)
+        paper_values[model_name] = _paper_values(model_name, spec.rotors, data, options)
+    return StudyResult(spec.variant, tuple(r.name for r in spec.rotors), fits, curves, joint, paper_values)
