@@ -1,8 +1,7 @@
 """The code standard "no function over about 60 lines without a reason", checked on the package.
 
 A function's length is its body's lines, the docstring left out (Returns/Examples sections are
-wanted there). Exempt, with the reason: the ``discrepancy`` package (``diagnose`` at 123 lines),
-being rewritten under issue 9 at the time of writing; remove it from :data:`EXEMPT_DIRS` when that lands.
+wanted there). Nothing is exempt (:data:`EXEMPT_DIRS` names a folder and the reason, if ever needed).
 """
 
 from __future__ import annotations
@@ -13,7 +12,7 @@ from pathlib import Path
 import rotor_id
 
 MAX_BODY_LINES = 60
-EXEMPT_DIRS = {"discrepancy": "rewritten under issue 9 (diagnose is 123 lines)"}
+EXEMPT_DIRS: dict[str, str] = {}
 
 
 def _long_functions(root: Path, limit: int) -> list[str]:
