@@ -1,0 +1,124 @@
+"""One-off: the detection limits behind tests/diagnosis_cases.py's STRENGTHS (run it, paste the dict).
+
+For each rotor and truth form (tests/diagnosis_cases.py ``FORMS``: each hidden effect in the
+reference's own terms, strength ``s``), find ``s`` where the branched base model fitted to the
+NOISE-FREE truth data reaches ``chi2 = ratio x chi2.ppf(0.95, dof)`` for the ratios of
+``TARGET_RATIOS`` (1: the limit, 1.5: "near", 10: "above"). The fit is ``fit_rotor`` (scipy) on
+the diagnosis's mesh (``MESH_REFINEMENT`` = 2 x finer than the default), with the stated noise
+as weights: 4 frequencies with std 0.3 % f and shapes at 9 stations with amplitude_std 0.02
+(dof 35). The noise-free chi2 is the noncentrality of the noisy data's chi2, so at the limit a
+diagnosis's noise test fires in somewhat more than half of the seeds.
+
+The search: secant steps in log s vs log chi2 (chi2 ~ s^2 for small effects), bracketed once a
+point on each side is known; converged when chi2 is within 3 % of the target. A form whose chi2
+stays below a target up to its ``max_strength`` gets that strength and is reported.
+
+Run: ``PYTHONPATH=src python benchmarks/find_detection_limits.py [--rotors ...] [--forms ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import scipy.stats
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import diagnosis_cases as dc  # noqa: E402
+
+from rotor_id.fit import fit_rotor  # noqa: E402
+
+#: First probe, as a fraction of each form's max_strength (Kr: an absolute 1e7 N m/rad).
+FIRST_PROBE = 0.02
+TOLERANCE = 0.03
+
+
+def base_chi2(rot, model, form: str, s: float) -> tuple[float, int]:
+    """chi2 and dof of the base fit to the noise-free truth with ``form`` at strength ``s``."""
+    modes, shapes = dc.truth_data(rot, dc.truth(rot, ((form, s),)), seed=None, noise=False)
+    r = fit_rotor(model, modes, shapes, per_mode=False)
+    return float(r.chi2), int(r.dof)
+
+
+def solve_strength(chi2_of, target: float, *, start: float, s_max: float, points: list) -> tuple[float, float, bool]:
+    """(s, chi2(s), reached) with chi2(s) ~ target; ``points`` [(s, chi2)] is shared between targets."""
+    s = start
+    for _ in range(25):
+        near = [p for p in points if abs(p[1] / target - 1) < TOLERANCE]
+        if near:
+            return (*near[0], True)
+        below = [p for p in points if p[1] < target]
+        above = [p for p in points if p[1] > target]
+        if below and above:
+            (s0, c0), (s1, c1) = max(below), min(above)
+            w = (math.log(target) - math.log(max(c0, 1e-12))) / (math.log(c1) - math.log(max(c0, 1e-12)))
+            s = math.exp(math.log(s0) + w * (math.log(s1) - math.log(s0))) if s0 > 0 else 0.5 * s1
+        elif points:
+            s_last, c_last = max(points) if not above else min(points)
+            s = s_last * (target / max(c_last, 1e-12)) ** 0.5
+            if s >= s_max:
+                if any(p[0] >= s_max for p in points):
+                    p = max(points)
+                    return p[0], p[1], False
+                s = s_max
+        points.append((s, chi2_of(s)))
+    p = min(points, key=lambda q: abs(math.log(q[1] / target)))
+    return p[0], p[1], False
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rotors", nargs="+", default=list(dc.DEFAULT_ROTORS))
+    ap.add_argument("--forms", nargs="+", default=list(dc.FORMS))
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")
+    out: dict[str, dict[str, tuple[float | None, ...]]] = {}
+    capped: dict[str, dict[str, str]] = {}
+    for name in args.rotors:
+        rot, t0 = dc.rotor(name), time.perf_counter()
+        model = dc.diagnosis_model(rot)
+        out[name] = {}
+        for form in args.forms:
+            f = dc.FORMS[form]
+            if form == "ring_mass" and not rot.rings:
+                continue
+            points: list = []
+            dof_box = []
+
+            def chi2_of(s, form=form):
+                c, d = base_chi2(rot, model, form, s)
+                dof_box.append(d)
+                return c
+
+            start = 1e7 if form == "interface_rotation" else FIRST_PROBE * f.max_strength
+            points.append((start, chi2_of(start)))
+            q95 = scipy.stats.chi2.ppf(0.95, dof_box[0])
+            row = []
+            for key, ratio in dc.TARGET_RATIOS.items():
+                s, c, ok = solve_strength(chi2_of, ratio * q95, start=start, s_max=f.max_strength, points=points)
+                if not ok and (key != "above" or c < dc.TARGET_RATIOS["near"] * q95):
+                    row.append(None)
+                else:
+                    row.append(float(f"{s:.4g}"))
+                    if not ok:
+                        capped.setdefault(name, {})[form] = f"above at max_strength: chi2 = {c / q95:.2f} x q95"
+                print(f"{name:8s} {form:24s} {key:6s} s = {s:.4g}  chi2 {c:8.2f} (target {ratio * q95:7.2f}, dof {dof_box[0]})"
+                      f"{'' if ok else '  NOT REACHED: max_strength or no convergence'}", flush=True)
+            out[name][form] = tuple(row)
+        print(f"# {name}: {time.perf_counter() - t0:.0f} s", flush=True)
+    print("STRENGTHS = {")
+    for name, forms in out.items():
+        print(f"    {name!r}: {{")
+        for form, row in forms.items():
+            print(f"        {form!r}: {row!r},")
+        print("    },")
+    print("}")
+    print(f"CAPPED = {capped!r}")
+
+
+if __name__ == "__main__":
+    main()
