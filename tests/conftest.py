@@ -15,3 +15,9 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 threadpool_limits(1)
+
+# Shared case generators that are no test files (tests/diagnosis_cases.py) are imported by name;
+# with --import-mode=importlib pytest does not put tests/ on sys.path itself.
+import sys  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -179,7 +179,8 @@ def _loose(kind: str):
         a, length = rot.core.start_m, rot.core.length_m
         out = with_layer_factor(ref, a, a + length, 1.0 / (1.0 - s))  # the total Kc kept
         for lo, hi in _lost_zones(kind, s):
-            out = with_layer_factor(out, a + lo * length, a + hi * length, 0.0)
+            if hi > lo:  # s = 0: no zone
+                out = with_layer_factor(out, a + lo * length, a + hi * length, 0.0)
         return out
     return effect
 
@@ -202,6 +203,8 @@ def _flaw(ref: ReferenceRotor, rot: Rotor, s: float) -> ReferenceRotor:
 def _sleeve(ref: ReferenceRotor, rot: Rotor, s: float) -> ReferenceRotor:
     """A steel sleeve on the left end: bore = the shaft's diameter there, wall s x that diameter.
     Its shear stiffness uses kappa = 0.5 (a thin ring); its section simply adds to the shaft's."""
+    if s == 0.0:
+        return ref
     d_in = rot.segment_at(SLEEVE_FROM * rot.shaft_length_m).outer_diameter_m
     d_out = d_in * (1.0 + 2.0 * s)
     mat = rot.material
