@@ -11,7 +11,8 @@ diagnosis's noise test fires in somewhat more than half of the seeds.
 
 The search: secant steps in log s vs log chi2 (chi2 ~ s^2 for small effects), bracketed once a
 point on each side is known; converged when chi2 is within 3 % of the target. A form whose chi2
-stays below a target up to its ``max_strength`` gets that strength and is reported.
+stays below a target up to its ``max_strength`` gets no strength there (None), except "above",
+kept at ``max_strength`` when its chi2 reaches ``ABOVE_FLOOR`` x the quantile (listed in CAPPED).
 
 Run: ``PYTHONPATH=src python benchmarks/find_detection_limits.py [--rotors ...] [--forms ...]``.
 """
@@ -35,6 +36,9 @@ from rotor_id.fit import fit_rotor  # noqa: E402
 #: First probe, as a fraction of each form's max_strength (Kr: an absolute 1e7 N m/rad).
 FIRST_PROBE = 0.02
 TOLERANCE = 0.03
+#: An "above" not reached within max_strength is kept (at max_strength, listed in CAPPED) only if its chi2
+#: there is at least this multiple of the quantile; else the form has no "above" case on that rotor.
+ABOVE_FLOOR = 5.0
 
 
 def base_chi2(rot, model, form: str, s: float) -> tuple[float, int]:
@@ -100,7 +104,7 @@ def main() -> None:
             row = []
             for key, ratio in dc.TARGET_RATIOS.items():
                 s, c, ok = solve_strength(chi2_of, ratio * q95, start=start, s_max=f.max_strength, points=points)
-                if not ok and (key != "above" or c < dc.TARGET_RATIOS["near"] * q95):
+                if not ok and (key != "above" or c < ABOVE_FLOOR * q95):
                     row.append(None)
                 else:
                     row.append(float(f"{s:.4g}"))

@@ -20,6 +20,8 @@ loose_middle             mechanism   layer stiffness 0 over a centred zone of s 
                                      rest x 1/(1-s) (total Kc kept)
 loose_ends               mechanism   contact lost over s/2 x L_CH at each end plate             contact_profile
 loose_left_end           mechanism   contact lost over s x L_CH from the left end plate         contact_profile
+stiff_ends               mechanism   step profile: end zones (20 % each) x (1 + s), the middle   contact_profile
+                                     x (1 - 2 s / 3), total Kc kept (smooth-profile family)
 interface_rotation       mechanism   from_rotor's rotational layer, Kr = s N m/rad              interface_rotation
 core_shear               mechanism   every core span's kappa G A x 1/(1 + s)                    core_shear
 core_mass                mechanism   core beam mass and rotary inertia x (1 + s) (rings kept)   core_mass
@@ -85,6 +87,8 @@ HUB_RADIUS_RATIO, HUB_LENGTH_RATIO = 2.0, 1.0
 #: Outside-library effects: the flaw's length (fraction of the shaft) and the sleeve's extent (fractions of it).
 FLAW_LENGTH_FRACTION = 0.02
 SLEEVE_FROM, SLEEVE_TO = 0.04, 0.12
+#: The stiff-ends step profile: each end zone's length, a fraction of the stack.
+STEP_END_FRACTION = 0.2
 
 
 @functools.lru_cache(maxsize=None)
@@ -185,6 +189,16 @@ def _loose(kind: str):
     return effect
 
 
+def _stiff_ends(ref: ReferenceRotor, rot: Rotor, s: float) -> ReferenceRotor:
+    """A step profile: the end zones (STEP_END_FRACTION of the stack each) x (1 + s), the middle lowered to keep the
+    total Kc (the former tests/test_discrepancy.py truth at s = 1: ends 2x, middle 1/3x)."""
+    a, b, end = rot.core.start_m, rot.core.end_m, STEP_END_FRACTION * rot.core.length_m
+    middle = 1.0 - 2.0 * STEP_END_FRACTION * s / (1.0 - 2.0 * STEP_END_FRACTION)
+    out = with_layer_factor(ref, a, a + end, 1.0 + s)
+    out = with_layer_factor(out, b - end, b, 1.0 + s)
+    return with_layer_factor(out, a + end, b - end, middle)
+
+
 def _loose_values(kind: str):
     centre = {"loose_middle": 0.5, "loose_ends": 0.0, "loose_left_end": None}[kind]
 
@@ -249,6 +263,9 @@ def _forms() -> dict[str, TruthForm]:
         *(TruthForm(kind, "mechanism", "contact_profile", 0.8,
                     "contact_lost_fraction = s, centre of the lost zone (stack wrapped), a = 0, Kc the total",
                     _loose_values(kind), effect=_loose(kind)) for kind in ("loose_middle", "loose_ends", "loose_left_end")),
+        TruthForm("stiff_ends", "mechanism", "contact_profile", 1.4,
+                  "no exact mapping (a step, not the candidate's quadratic): contact_profile_a > 0 expected",
+                  effect=_stiff_ends),
         TruthForm("interface_rotation", "mechanism", "interface_rotation", 1e12, "Kr = s (N m/rad)",
                   lambda rot, s: {"Kr": s}, kr=lambda rot, s: s),
         TruthForm("core_shear", "mechanism", "core_shear", 1e4, "core_shear_factor = 1/(1+s)",
@@ -408,7 +425,7 @@ def make_cases(*, rotors: Sequence[str] = DEFAULT_ROTORS, seeds: Sequence[int] =
     """Every case for each rotor and seed: each single form at "near" and "above", the pairs and
     the spurious+mechanism cases at "above", and ``n_clean`` clean cases (seeds 1000 + 100 seed + k).
 
-    Per rotor and seed (4 modes, 9 stations): 17 forms x 2 magnitudes (a form with no stored
+    Per rotor and seed (4 modes, 9 stations): 18 forms x 2 magnitudes (a form with no stored
     strength on a rotor, e.g. ring_mass on 250IVP, is left out), 3 pairs, 2 spurious+mechanism,
     ``n_clean`` clean. ``shapes=False``: frequencies only (the strengths stay those found with shapes).
     """
@@ -440,8 +457,10 @@ TARGET_RATIOS = {"limit": 1.0, "near": 1.5, "above": 10.0}
 
 # ------------------------------------------------------------- limits
 #: rotor -> form -> (limit, near, above) strengths s (None: not reached within the form's max_strength,
-#: the form then has no case on that rotor; an "above" capped at max_strength is listed in CAPPED). Found by benchmarks/find_detection_limits.py:
-#: s where the branched base fit (fit_rotor, scipy, diagnosis mesh MESH_REFINEMENT = 2) to the
+#: the form then has no case at that magnitude on that rotor; an "above" not reached is kept at max_strength,
+#: listed in CAPPED, where chi2 there is >= 5 x the quantile, else None: ring_mass on 400IIP (4.69 x) and
+#: 560IIP (3.35 x), stiff_ends on 225IIP (2.72 x), 400IIP (2.73 x) and 560IIP (4.75 x)).
+#: Found by benchmarks/find_detection_limits.py: s where the branched base fit (fit_rotor, scipy, diagnosis mesh MESH_REFINEMENT = 2) to the
 #: NOISE-FREE truth data (4 frequencies with std 0.3 % f, 9-station shapes with amplitude_std 0.02)
 #: reaches chi2 = TARGET_RATIOS x chi2.ppf(0.95, dof) (dof = 35: 4 + 36 rows - 1 - 4 scales).
 #: Seen there: on these mirror-symmetric rotors the one-sided forms (an end body, one end loose, a
@@ -450,6 +469,7 @@ TARGET_RATIOS = {"limit": 1.0, "near": 1.5, "above": 10.0}
 #: frequencies moving < 0.04 %): the asymmetry mixes the close modes 3 and 4 (2495 and 2612 Hz).
 STRENGTHS: dict[str, dict[str, tuple[float | None, float | None, float | None]]] = {
     '225IIP': {
+        'stiff_ends': (1.112, 1.233, None),
         'end_body_left': (0.0003859, 0.0004797, 0.001456),
         'end_body_right': (0.0003859, 0.0004797, 0.001456),
         'overhung_end_body_left': (0.0002002, 0.0002479, 0.000741),
@@ -469,6 +489,7 @@ STRENGTHS: dict[str, dict[str, tuple[float | None, float | None, float | None]]]
         'sleeve': (0.04322, 0.05295, 0.1171),
     },
     '250IVP': {
+        'stiff_ends': (1.069, 1.167, 1.4),
         'end_body_left': (0.0001889, 0.0002329, 0.0007126),
         'end_body_right': (0.0001889, 0.0002329, 0.0007126),
         'overhung_end_body_left': (9.653e-05, 0.00012, 0.0003674),
@@ -488,6 +509,7 @@ STRENGTHS: dict[str, dict[str, tuple[float | None, float | None, float | None]]]
         'sleeve': (0.02536, 0.03264, 0.1244),
     },
     '400IIP': {
+        'stiff_ends': (1.111, 1.232, None),
         'end_body_left': (0.001089, 0.001353, 0.004037),
         'end_body_right': (0.001089, 0.001353, 0.004037),
         'overhung_end_body_left': (0.0006219, 0.0007725, 0.002294),
@@ -502,11 +524,12 @@ STRENGTHS: dict[str, dict[str, tuple[float | None, float | None, float | None]]]
         'shaft_diameter_right': (0.02411, 0.02956, 0.08314),
         'core_position': (0.006638, 0.008229, 0.02427),
         'core_length': (0.05741, 0.07216, 0.2223),
-        'ring_mass': (0.6651, 0.8177, 1.5),
+        'ring_mass': (0.6651, 0.8177, None),
         'shaft_flaw': (0.2539, 0.2977, 0.5622),
         'sleeve': (0.0419, 0.05148, 0.1431),
     },
     '560IIP': {
+        'stiff_ends': (1.003, 1.117, None),
         'end_body_left': (0.0009994, 0.001244, 0.003801),
         'end_body_right': (0.0009994, 0.001244, 0.003801),
         'overhung_end_body_left': (0.0006031, 0.0007502, 0.002279),
@@ -521,16 +544,15 @@ STRENGTHS: dict[str, dict[str, tuple[float | None, float | None, float | None]]]
         'shaft_diameter_right': (0.02602, 0.0319, 0.09063),
         'core_position': (0.005662, 0.006977, 0.02062),
         'core_length': (0.06721, 0.08255, 0.2196),
-        'ring_mass': (0.7912, 0.9746, 1.5),
+        'ring_mass': (0.7912, 0.9746, None),
         'shaft_flaw': (0.2459, 0.2891, 0.5518),
         'sleeve': (0.03978, 0.05001, 0.1448),
     },
 }
 CAPPED: dict[str, dict[str, str]] = {
     '225IIP': {'ring_mass': 'above at max_strength: chi2 = 5.39 x q95'},
-    '250IVP': {'core_mass': 'above at max_strength: chi2 = 7.80 x q95'},
-    '400IIP': {'ring_mass': 'above at max_strength: chi2 = 4.69 x q95'},
-    '560IIP': {'ring_mass': 'above at max_strength: chi2 = 3.35 x q95'},
+    '250IVP': {'core_mass': 'above at max_strength: chi2 = 7.80 x q95',
+               'stiff_ends': 'above at max_strength: chi2 = 5.43 x q95'},
 }
 
 

@@ -86,7 +86,7 @@ def test_every_form_changes_the_truth_and_none_at_zero():
     for name in dc.FORMS:
         zero = solve_reference(dc.truth(rot, ((name, 0.0),)), dc.N_MODES).frequencies_hz
         assert zero == pytest.approx(f0, rel=1e-10), name
-        s = dc.STRENGTHS["225IIP"][name][2]
+        s = dc.STRENGTHS["225IIP"][name][1]  # "near"
         moved = solve_reference(dc.truth(rot, ((name, s),)), dc.N_MODES).frequencies_hz
         assert not np.allclose(moved, f0, rtol=1e-7), name
 
