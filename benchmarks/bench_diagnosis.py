@@ -279,6 +279,8 @@ def main() -> None:
           + ("" if args.no_shapes else f", shapes at {dc.N_STATIONS} stations {dc.SHAPE_NOISE:.0%}")
           + f"; heldout={args.heldout}; {wall:.0f} s wall, workers {args.workers or 1}, load at start {load0:.2f}")
     print("cases per category: " + ", ".join(f"{k} {v}" for k, v in collections.Counter(c.category for c in cases).items()))
+    capped = [f"{r}/{f} ({why})" for r, forms in dc.CAPPED.items() if r in args.rotors for f, why in forms.items()]
+    print("'above' capped at the form's max_strength: " + ("; ".join(capped) or "none"))
     for c, o in zip(cases, outcomes):
         if args.all_cases or not top_hit(c, o):
             print(f"  {'ok  ' if top_hit(c, o) else 'MISS'} {c.name:52s} truth {truth_label(c):34s} named {named_label(o):30s}"
