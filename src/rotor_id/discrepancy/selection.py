@@ -55,6 +55,8 @@ MAC_BENDING = 0.9
 ALTERNATIVE_DELTA_AIC = 2.0
 #: Pairs are formed among this many best single families.
 N_PAIR_FAMILIES = 3
+#: And this many pairs of refitted families predicted best together by the screening.
+N_PAIRS_PREDICTED = 3
 #: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
 N_SPURIOUS_REFIT = 2
 #: Values of the base parameter, evenly spaced over its fit-variable range, at which measured shapes
@@ -218,13 +220,13 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
         chosen = _decide(search, pairs=False)
     if chosen is None:
-        _pairs(search)
+        _pairs(search, screen)
         chosen = _decide(search, pairs=True)
     if chosen is None:
         for name, _ in ranked:
             if name not in search.refitted_families:
                 search.family(name, screen)
-        _pairs(search)
+        _pairs(search, screen)
         chosen = _decide(search, pairs=True)
     notes: list[str] = []
     if chosen is None:
@@ -282,15 +284,23 @@ def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
     return True
 
 
-def _pairs(search: _Search) -> None:
-    """Refit the pairs of the best :data:`N_PAIR_FAMILIES` single mechanisms (their best forms)."""
+def _pairs(search: _Search, screen: LinearScreen | None) -> None:
+    """Refit pairs of mechanisms (each in its best refitted form): those of the best
+    :data:`N_PAIR_FAMILIES` singles, and the :data:`N_PAIRS_PREDICTED` pairs of refitted families
+    the screening predicts to gain most together."""
     singles = [c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()]
     best: dict[str, CandidateFit] = {}
     for c in singles:
         best.setdefault(c.causes[0], c)
-    top = list(best.values())[:N_PAIR_FAMILIES]
-    for a, b in itertools.combinations(top, 2):
-        _fit_pair(search, a, b)
+    chosen = set(itertools.combinations(list(best)[:N_PAIR_FAMILIES], 2))
+    if screen is not None:
+        def drop(pair: tuple[str, str]) -> float:
+            terms = tuple(Term(n, best[n].forms[n]) for n in pair)
+            return screen.predict(terms).predicted_drop
+        ranked = sorted(itertools.combinations(list(best), 2), key=drop, reverse=True)
+        chosen.update(ranked[:N_PAIRS_PREDICTED])
+    for a, b in sorted(chosen):
+        _fit_pair(search, best[a], best[b])
 
 
 def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
