@@ -14,11 +14,14 @@ model*: at the neutral values of the others it is the one-mechanism model), so s
 one residual evaluation (one eigen-solve) per free parameter of the library.
 
 **Recall.** A prediction can be low for a present mechanism (a large end inertia whose effect
-is far from linear). The diagnosis therefore never drops a mechanism on the prediction alone
-where it matters (:mod:`rotor_id.discrepancy.diagnose`): the best :data:`N_REFIT` families are
-refitted whatever their prediction, every family predicted to lower chi-square by at least
-:data:`RECALL_FRACTION` of the 95 % likelihood-ratio quantile is refitted, and before the verdict
-``unexplained`` every remaining family is refitted too.
+is far from linear; Kr of 1e9 N m/rad against a secant to 1e7). The diagnosis therefore never
+drops a mechanism on the prediction alone (:mod:`rotor_id.discrepancy.selection`): the best
+:data:`N_REFIT` families are refitted whatever their prediction, and every family predicted to
+gain at least :data:`RECALL_FRACTION` of the best prediction; when none of those explains the
+data, **every** remaining family is refitted before anything larger (a set-aside shaped mode, a
+pair) is tried or ``unexplained`` said; and before alternatives are read, any family predicted to
+gain half the chosen one's achieved gain is refitted. So a single mechanism above the detection
+limit is never left unrefitted when no other single explains the data.
 """
 
 from __future__ import annotations
@@ -42,8 +45,7 @@ __all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "LinearScreen"]
 
 #: Families refitted whatever their predicted gain (the best this many by prediction).
 N_REFIT = 4
-#: A family predicted to lower chi-square by at least this fraction of the likelihood-ratio
-#: test's 95 % quantile is refitted.
+#: A family predicted to gain at least this fraction of the best family's predicted gain is refitted.
 RECALL_FRACTION = 0.25
 
 

@@ -14,9 +14,9 @@
    (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`, chi-bar-square for parameters whose
    neutral value is on a bound) and passes the noise test itself; a double must also beat each
    of its singles. Among those that count the lowest ``chi2 + 2 k`` (AIC) is chosen, searched in
-   stages, each only when nothing counted before (parsimony): singles and the prime suspects set
-   aside (alone and with a mechanism); the other allowed modes set aside; pairs of mechanisms;
-   every family not yet refitted (and their pairs). With nothing counting the verdict is
+   stages, each only when nothing counted before (parsimony): the screened singles and the prime
+   suspects set aside (alone and with a mechanism); every single not yet refitted; the other
+   allowed modes set aside; pairs of mechanisms. With nothing counting the verdict is
    ``unexplained``, naming the ``closest`` candidate (the best noise-test probability).
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
@@ -216,16 +216,15 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         allowed, prime = _spurious_allowed(data, np.asarray(base.all_values))
         _spurious(search, [lab for lab in allowed if lab in prime], prime, families)
     chosen = _decide(search, pairs=False)
+    if chosen is None:  # every single refitted before anything larger
+        for name, _ in ranked:
+            if name not in search.refitted_families:
+                search.family(name, screen)
+        chosen = _decide(search, pairs=False)
     if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
         chosen = _decide(search, pairs=False)
     if chosen is None:
-        _pairs(search, screen)
-        chosen = _decide(search, pairs=True)
-    if chosen is None:
-        for name, _ in ranked:
-            if name not in search.refitted_families:
-                search.family(name, screen)
         _pairs(search, screen)
         chosen = _decide(search, pairs=True)
     notes: list[str] = []
