@@ -12,9 +12,20 @@ deflection DOF of largest ``|phi_i|``), and the normalisation fixes
     c = -phi_i^T M v - 1/2 phi_i^T M' phi_i.
 
 ``K' = dK/dp_j`` and ``M' = dM/dp_j`` are the model's exact CasADi
-derivatives, ``lambda_i'`` the eigenvalue sensitivity
-(:mod:`rotor_id.modal.sensitivity`). Only the mode itself and the full
-matrices are needed (no modal truncation). The result is the derivative of
+derivatives, ``lambda_i' = phi_i^T (K' - lambda_i M') phi_i`` the eigenvalue
+sensitivity (as :mod:`rotor_id.modal.sensitivity`, from the same products
+``K' phi``, ``M' phi``). Only the mode itself and the full matrices are
+needed (no modal truncation).
+
+Cost: per mode one banded LU (LAPACK ``dgbtrf``) of ``K - lambda_i M`` in
+the RCM numbering of :mod:`rotor_id.modal.banded`, with row and column ``k``
+set to the identity's (the same solution as deleting them, and the band
+stays), then one solve for all parameters at once; the full-system residual
+check runs once over every mode and parameter. Measured (one thread, load
+about 5.5 on 2 cores, 6 modes of the branched 225IIP with core_shear and
+interface_rotation, 3 parameters): 108 DOFs 7.7 -> 1.6 ms, 208 DOFs 9.8 ->
+2.5 ms, 428 DOFs 13.3 -> 3.9 ms against the sparse-LU solve per parameter
+it replaced; the results agree to 4e-11 (relative). The result is the derivative of
 the sign-fixed shapes of :class:`ModalResult` along a branch on which the
 sign does not flip.
 
@@ -40,11 +51,11 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg
+import scipy.linalg.lapack
 
 from ..errors import SolverError
+from .banded import band_structure, general_band
 from .eigen import ModalResult
-from .sensitivity import eigenvalue_sensitivities
 
 __all__ = ["mode_shape_sensitivities", "REPEATED_RTOL", "RESIDUAL_RTOL"]
 
@@ -68,31 +79,54 @@ def _check_distinct(eigenvalues: np.ndarray, wanted: Sequence[int]) -> None:
             )
 
 
-def _nelson_mode(k, m, dk, dm, lam: float, phi: np.ndarray, dlam: np.ndarray, mode: int) -> np.ndarray:
-    """dphi/dp_j of one mode for every parameter j, shape (n_dof, n_parameters)."""
-    n = phi.size
-    a = (k - lam * m).tocsc()
+def _reduced_band(k_band: np.ndarray, m_band: np.ndarray, lam: float, pivot: int, b: int) -> np.ndarray:
+    """``K - lam M`` in ``dgbtrf`` storage with row and column ``pivot`` (banded numbering) replaced by
+    the identity's: the same solution on the other DOFs as deleting them, and the band is kept."""
+    a = k_band - lam * m_band
+    n = a.shape[1]
+    cols = np.arange(max(pivot - b, 0), min(pivot + b, n - 1) + 1)
+    a[2 * b + pivot - cols, cols] = 0.0  # row ``pivot``
+    a[2 * b + cols - pivot, pivot] = 0.0  # column ``pivot``
+    a[2 * b, pivot] = 1.0
+    return a
+
+
+def _nelson_mode(bands, rhs: np.ndarray, lam: float, phi: np.ndarray, mode: int) -> np.ndarray:
+    """The solution ``v`` (pivot entry 0) of Nelson's reduced systems for one mode, shape (n_dof, n_parameters).
+
+    ``bands``: the :class:`BandStructure` and K, M in its ``dgbtrf`` storage; ``rhs``: the
+    right-hand sides ``-(K' - lam M' - lam' M) phi`` of every parameter, shape (n_dof, n_parameters).
+    """
+    structure, k_band, m_band = bands
+    b = structure.bandwidth
     pivot = 2 * int(np.argmax(np.abs(phi[0::2])))  # a deflection DOF: same units throughout
-    keep = np.delete(np.arange(n), pivot)
-    try:
-        lu = scipy.sparse.linalg.splu(a[keep][:, keep].tocsc())
-    except RuntimeError as err:
-        raise SolverError(f"elastic mode {mode + 1}: Nelson's reduced system is singular ({err}): repeated eigenvalue?") from err
-    out = np.empty((n, len(dk)))
-    mphi = m @ phi
-    for j, (dkj, dmj) in enumerate(zip(dk, dm)):
-        rhs = -(dkj @ phi - lam * (dmj @ phi) - dlam[j] * mphi)
-        v = np.zeros(n)
-        v[keep] = lu.solve(rhs[keep])
-        scale = max(np.linalg.norm(rhs), np.linalg.norm(a @ v), 1e-300)
-        if np.linalg.norm(a @ v - rhs) > RESIDUAL_RTOL * scale:
-            raise SolverError(
-                f"elastic mode {mode + 1}: Nelson's system has no solution (residual "
-                f"{np.linalg.norm(a @ v - rhs) / scale:.2g}): the eigenvalue is not simple"
-            )
-        c = -float(mphi @ v) - 0.5 * float(phi @ (dmj @ phi))
-        out[:, j] = v + c * phi
-    return out
+    q = int(structure.inverse[pivot])
+    lu, ipiv, info = scipy.linalg.lapack.dgbtrf(_reduced_band(k_band, m_band, lam, q, b), b, b)
+    if info != 0:
+        raise SolverError(f"elastic mode {mode + 1}: Nelson's reduced system is singular (dgbtrf info {info}): repeated eigenvalue?")
+    reduced = rhs[structure.perm]
+    reduced[q] = 0.0
+    solved, info = scipy.linalg.lapack.dgbtrs(lu, b, b, reduced, ipiv)
+    if info != 0:
+        raise SolverError(f"elastic mode {mode + 1}: banded solve failed (dgbtrs info {info})")
+    v = np.empty_like(solved)
+    v[structure.perm] = solved
+    return v
+
+
+def _check_residuals(k, m, lam: np.ndarray, v: np.ndarray, rhs: np.ndarray, wanted: Sequence[int]) -> None:
+    """The full (unreduced) systems ``(K - lam_i M) v = rhs`` hold to RESIDUAL_RTOL; v, rhs (n_dof, n_wanted, n_par)."""
+    n, n_wanted, n_par = v.shape
+    flat = v.reshape(n, -1)
+    av = (k @ flat).reshape(v.shape) - lam[None, :, None] * (m @ flat).reshape(v.shape)
+    scale = np.maximum(np.maximum(np.linalg.norm(rhs, axis=0), np.linalg.norm(av, axis=0)), 1e-300)
+    residual = np.linalg.norm(av - rhs, axis=0) / scale  # (n_wanted, n_par)
+    worst = np.max(residual, axis=1)
+    for col in np.flatnonzero(~(worst <= RESIDUAL_RTOL)):
+        raise SolverError(
+            f"elastic mode {wanted[col] + 1}: Nelson's system has no solution (residual "
+            f"{worst[col]:.2g}): the eigenvalue is not simple"
+        )
 
 
 def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None = None) -> np.ndarray:
@@ -114,7 +148,18 @@ def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None =
     _check_distinct(modes.eigenvalues, wanted)
     k, m = (sp.csc_matrix(a) for a in model.sparse_matrices(modes.parameter_values))
     dk, dm = model.sparse_matrix_derivatives(modes.parameter_values)
-    dlam = eigenvalue_sensitivities(modes)
-    for i in wanted:
-        out[:, i, :] = _nelson_mode(k, m, dk, dm, float(modes.eigenvalues[i]), modes.shapes[:, i], dlam[i], i)
+    structure = band_structure(k, m)
+    bands = (structure, general_band(k, structure), general_band(m, structure))
+    phi = modes.shapes[:, wanted]
+    lam = np.asarray(modes.eigenvalues, float)[wanted]
+    dk_phi = np.stack([a @ phi for a in dk], axis=2)  # (n_dof, n_wanted, n_parameters)
+    dm_phi = np.stack([a @ phi for a in dm], axis=2)
+    m_phi = m @ phi
+    phi_dm_phi = np.einsum("ik,ikj->kj", phi, dm_phi)  # (n_wanted, n_parameters)
+    dlam = np.einsum("ik,ikj->kj", phi, dk_phi) - lam[:, None] * phi_dm_phi  # eigenvalue sensitivities
+    rhs = -(dk_phi - lam[None, :, None] * dm_phi - m_phi[:, :, None] * dlam[None, :, :])
+    v = np.stack([_nelson_mode(bands, rhs[:, col, :], lam[col], phi[:, col], i) for col, i in enumerate(wanted)], axis=1)
+    _check_residuals(k, m, lam, v, rhs, wanted)
+    c = -np.einsum("ik,ikj->kj", m_phi, v) - 0.5 * phi_dm_phi
+    out[:, wanted, :] = v + phi[:, :, None] * c[None, :, :]
     return out
