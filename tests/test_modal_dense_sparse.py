@@ -1,4 +1,5 @@
-"""The dense (LAPACK) and sparse (shift-invert ARPACK) eigen-solvers agree across their switch.
+"""The dense (LAPACK) and sparse (banded shift-invert block Krylov, ARPACK as its fallback)
+eigen-solvers agree across their switch.
 
 ``solve_modes`` uses the dense solve up to ``DENSE_MAX_DOF`` DOFs and the
 sparse one above. Two branched models of a bundled rotor, one at the
@@ -19,14 +20,15 @@ from rotor_id.modal import eigen, mac_matrix, solve_modes
 from rotor_id.models import build_model
 
 ROTOR = load_rotor(Path(__file__).resolve().parents[1] / "measurements" / "rotors" / "250IVP.toml")
-# element lengths giving 400 DOFs (= DENSE_MAX_DOF: dense) and 404 (the next mesh up: sparse)
-AT_THRESHOLD_H_M = 0.0063244
-ABOVE_H_M = 0.0062074
+# element lengths giving 180 DOFs (= DENSE_MAX_DOF: dense) and 184 (the next mesh up: sparse)
+AT_THRESHOLD_H_M = 0.0144
+ABOVE_H_M = 0.0141
 N_MODES = 6
-# Measured (pytest -s): relative frequency differences 2e-14 to 4.4e-9, the largest on the
-# lowest modes at Kc = 1e7 N/m (the core rattling on a soft layer: the dense solve's
-# Cholesky of M loses digits there); 1 - MAC below 3e-15. Tolerances: a margin of 20 and
-# of about 3e4 (MAC is quadratic in the shape error, so round-off sets its floor).
+# Measured (pytest -s; sparse = the banded Krylov solve): relative frequency differences 8e-15
+# to 3.4e-10, the largest on the lowest modes at Kc = 1e7 N/m (the core rattling on a soft
+# layer: the dense solve's Cholesky of M loses digits there); 1 - MAC below 1.1e-15 (with
+# ARPACK, before: 4.4e-9 and 3e-15). Tolerances: margins of about 300 and 1e5 (MAC is
+# quadratic in the shape error, so round-off sets its floor).
 FREQUENCY_RTOL = 1e-7
 ONE_MINUS_MAC_MAX = 1e-10
 

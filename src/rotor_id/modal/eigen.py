@@ -26,6 +26,7 @@ from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
+from .shift_invert import lowest_eigenpairs
 from .stations import station_matrix
 
 __all__ = [
@@ -48,11 +49,13 @@ N_RIGID_PLANAR = 2
 #: small factorisation costs more than it gains, and oversubscribes shared cores.
 SINGLE_THREAD_MAX_DOF = 2000
 _THREADPOOLS = ThreadpoolController()
-#: Up to this many DOFs the dense LAPACK solve is used; above, sparse shift-invert
-#: Lanczos (ARPACK) for the lowest modes. Measured on this project's rotors: dense
-#: costs 4 ms at 216 DOFs and grows as n^3 (about 0.2 s at 528), sparse costs
-#: 7 to 11 ms at 216 to 528 DOFs and grows about linearly.
-DENSE_MAX_DOF = 400
+#: Up to this many DOFs the dense LAPACK solve is used; above, the banded shift-invert
+#: block Krylov solve (:mod:`rotor_id.modal.shift_invert`; ARPACK if it does not converge).
+#: Measured on the bundled rotors (benchmarks/bench_kernels.py, 8 to 12 pairs, one thread,
+#: under a load of 5 to 6 on 2 cores): at 108 DOFs dense 2.0-2.5 ms, banded 3.5-4.3 ms; at
+#: 208-228 DOFs dense 5.9-8.2 ms, banded 4.0-6.3 ms (1.1-1.6x); at 428 DOFs dense 28-31 ms,
+#: banded 6-9 ms. ARPACK cost 7 to 11 ms at 216 to 528 DOFs.
+DENSE_MAX_DOF = 180
 #: Shaft deflections within this (relative) of a mode's largest count as equally large
 #: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks
 #: of a symmetric rotor's antisymmetric mode, so "the largest" alone would pick either.
@@ -133,7 +136,14 @@ def _first_eigenvalue_estimate(k, m, x_m: np.ndarray, n_dof: int) -> float:
 
 
 def solve_eigenproblem_sparse(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np.ndarray]:
-    """The ``n_lowest`` eigenpairs nearest ``shift`` (below the spectrum) by shift-invert Lanczos."""
+    """The ``n_lowest`` eigenpairs nearest ``shift`` (below the spectrum) by shift-invert Krylov.
+
+    The banded block Krylov solve of :func:`rotor_id.modal.shift_invert.lowest_eigenpairs`
+    (every pair's residual checked); ARPACK's shift-invert Lanczos when that one does not converge.
+    """
+    found = lowest_eigenpairs(k, m, n_lowest, shift)
+    if found is not None:
+        return found
     try:
         lam, vec = scipy.sparse.linalg.eigsh(k.tocsc(), k=n_lowest, M=m.tocsc(), sigma=shift, which="LM")
     except (RuntimeError, ValueError, scipy.sparse.linalg.ArpackError) as err:

@@ -1,0 +1,189 @@
+"""The lowest eigenpairs of ``K phi = lambda M phi`` by banded shift-invert block Krylov.
+
+For the few lowest modes of a beam model (a few hundred DOFs, half-bandwidth
+~7 after the RCM renumbering of :mod:`rotor_id.modal.banded`) this is cheaper
+than a dense solve, whose tridiagonalisation costs O(n^3):
+
+1. ``K - sigma M`` (``sigma`` below the spectrum, so positive definite) is
+   factorised once by banded Cholesky (LAPACK ``dpbtrf``, O(n b^2)).
+2. A block Krylov space of ``S = (K - sigma M)^-1 M`` is built from a fixed
+   (seeded) random block smoothed once by ``S``, M-orthonormalised by two
+   passes of block Gram-Schmidt and Cholesky QR; Rayleigh-Ritz on ``K`` gives
+   Ritz pairs ``(theta, x)``.
+3. Once the Ritz values are good (Krylov residual below
+   :data:`REFINE_BELOW`), each elastic Ritz vector takes one step of inverse
+   iteration with its own Ritz value as shift (banded LU, ``dgbtrf``): the
+   error along every other mode shrinks by ``|lambda_i - theta_i| / |lambda_j
+   - theta_i|``. A last Rayleigh-Ritz over the refined vectors separates close
+   pairs. Rigid-body Ritz pairs (theta ~ 0, where ``K - theta M`` is
+   singular) are not refined: they converge first.
+4. The result is accepted only if every pair's shift-invert residual
+   ``rho_i = ||S x_i - x_i / (theta_i - sigma)||_M |theta_i - sigma|
+   = ||(K - sigma M)^-1 (K x_i - theta_i M x_i)||_M`` (``x_i`` M-normalised)
+   is below :data:`ACCEPT_RESIDUAL`; else the space grows by a block and the
+   steps repeat, up to :data:`MAX_DIMENSION_FRACTION` of the DOFs, after which
+   :func:`lowest_eigenpairs` returns ``None`` (the caller falls back).
+
+``rho_i`` bounds the error: the eigenvalue's relative error is about
+``rho_i^2 / gap_i`` and the vector's angle at most ``rho_i / gap_i``, with
+``gap_i`` the relative gap to the nearest other eigenvalue in the shifted
+spectrum. Measured on the bundled rotors: the dense LAPACK solution itself
+has ``rho`` 1.6e-11 to 1.7e-11 (and ARPACK's 2e-12 to 5e-11); refined pairs
+reach 1e-13 to 3e-12.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.linalg.lapack as lapack
+import scipy.sparse as sp
+
+from .banded import BandStructure, band_structure, general_band, upper_band
+
+__all__ = ["lowest_eigenpairs", "ACCEPT_RESIDUAL", "REFINE_BELOW", "SEED"]
+
+#: A pair is accepted when its shift-invert residual ``rho`` is below this: 6x the dense
+#: solve's own (1.7e-11 measured), so round-off never refuses a converged pair.
+ACCEPT_RESIDUAL = 1e-10
+#: The Ritz values are refined by inverse iteration once every Krylov residual is below
+#: this (their relative error is then ~1e-8 / gap, and one step gains ~1e-8 / gap again).
+REFINE_BELOW = 1e-3
+#: The Krylov space may grow to this fraction of the DOFs before the solve gives up.
+MAX_DIMENSION_FRACTION = 0.5
+#: Extra vectors per block beyond the pairs wanted (speeds up the highest wanted pair).
+GUARD_VECTORS = 2
+#: The first Rayleigh-Ritz is after this many blocks (on the bundled rotors, 3 never met
+#: REFINE_BELOW; 4 mostly did).
+MIN_BLOCKS = 4
+#: The seed of the start block: the result is a function of (K, M) alone.
+SEED = 20261215
+#: Ritz values at or below this fraction of the largest wanted one are rigid-body: not refined.
+RIGID_FRACTION = 1e-8
+
+
+class _ShiftInvert:
+    """``(K - sigma M)^-1`` by banded Cholesky, and ``K - theta M`` by banded LU, in the RCM numbering."""
+
+    def __init__(self, k: sp.csc_matrix, m: sp.csc_matrix, shift: float):
+        self.structure: BandStructure = band_structure(k, m)
+        self.k, self.m = sp.csr_matrix(k), sp.csr_matrix(m)
+        s = self.structure
+        self.cholesky, info = lapack.dpbtrf(upper_band(k, s) - shift * upper_band(m, s))
+        self.ok = info == 0
+        self._k_general = self._m_general = None
+        self._kc, self._mc = k, m
+
+    def solve(self, x: np.ndarray) -> np.ndarray:
+        """``(K - sigma M)^-1 x`` for a block ``x`` (n, p)."""
+        perm = self.structure.perm
+        out = np.empty_like(x)
+        out[perm] = lapack.dpbtrs(self.cholesky, x[perm])[0]
+        return out
+
+    def inverse_step(self, theta: float, mx: np.ndarray) -> np.ndarray | None:
+        """``(K - theta M)^-1 (M x)`` by banded LU, or ``None`` if ``K - theta M`` is singular."""
+        s = self.structure
+        if self._k_general is None:
+            self._k_general, self._m_general = general_band(self._kc, s), general_band(self._mc, s)
+        b = s.bandwidth
+        lu, ipiv, info = lapack.dgbtrf(self._k_general - theta * self._m_general, b, b)
+        if info != 0:
+            return None
+        sol, info = lapack.dgbtrs(lu, b, b, mx[s.perm][:, None], ipiv)
+        if info != 0 or not np.all(np.isfinite(sol)):
+            return None
+        out = np.empty(s.n)
+        out[s.perm] = sol[:, 0]
+        return out
+
+    def residuals(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The shift-invert residual ``rho`` of each M-normalised pair, shape (n_pairs,)."""
+        z = self.solve(self.k @ x - (self.m @ x) * theta)
+        return np.sqrt(np.abs(np.einsum("ij,ij->j", z, self.m @ z)) / np.einsum("ij,ij->j", x, self.m @ x))
+
+
+def _m_orthonormal(w: np.ndarray, mw: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``w`` and ``M w`` with ``w`` M-orthonormalised by Cholesky QR, or ``None`` if rank-deficient."""
+    g = w.T @ mw
+    try:
+        r = np.linalg.cholesky(0.5 * (g + g.T))
+    except np.linalg.LinAlgError:
+        return None
+    r_inv_t = np.linalg.inv(r).T
+    return w @ r_inv_t, mw @ r_inv_t
+
+
+def _rayleigh_ritz(op: _ShiftInvert, basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_lowest`` Ritz pairs of (K, M) on an M-orthonormal ``basis``."""
+    h = basis.T @ (op.k @ basis)
+    theta, y = scipy.linalg.eigh(0.5 * (h + h.T), subset_by_index=[0, n_lowest - 1], check_finite=False)
+    return theta, basis @ y
+
+
+def _refined(op: _ShiftInvert, theta: np.ndarray, x: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """One inverse-iteration step per elastic Ritz pair not yet accepted, then Rayleigh-Ritz over all."""
+    z = x.copy()
+    mx = op.m @ x
+    for i in np.flatnonzero((theta > RIGID_FRACTION * theta.max()) & (rho > ACCEPT_RESIDUAL)):
+        v = op.inverse_step(float(theta[i]), mx[:, i])
+        if v is None:
+            return None
+        z[:, i] = v / np.sqrt(v @ (op.m @ v))
+    mz = op.m @ z
+    g, h = z.T @ mz, z.T @ (op.k @ z)
+    try:
+        lam, y = scipy.linalg.eigh(0.5 * (h + h.T), 0.5 * (g + g.T), check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return lam, z @ y
+
+
+def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The ``n_lowest`` lowest eigenpairs of sparse symmetric (K, M), ``shift`` < lambda_min, or ``None``.
+
+    Returns ascending eigenvalues (n_lowest,) and M-normalised eigenvectors (n_dof, n_lowest),
+    each pair's residual below :data:`ACCEPT_RESIDUAL`; ``None`` when ``K - shift M`` is not
+    positive definite or the Krylov space reached its limit unconverged.
+    """
+    k, m = sp.csc_matrix(k), sp.csc_matrix(m)
+    n = k.shape[0]
+    op = _ShiftInvert(k, m, shift)
+    if not op.ok:
+        return None
+    block = min(n_lowest + GUARD_VECTORS, n)
+    max_dim = max(int(MAX_DIMENSION_FRACTION * n), MIN_BLOCKS * block)
+    basis, m_basis = np.empty((n, max_dim)), np.empty((n, max_dim))
+    w = op.solve(m @ np.random.default_rng(SEED).standard_normal((n, block)))
+    dim = 0
+    while dim + block <= max_dim:
+        for _ in range(2 if dim else 0):
+            w -= basis[:, :dim] @ (m_basis[:, :dim].T @ w)
+        done = _m_orthonormal(w, m @ w)
+        if done is None:
+            return None
+        basis[:, dim : dim + block], m_basis[:, dim : dim + block] = done
+        dim += block
+        if dim >= MIN_BLOCKS * block:
+            found = _converged(op, basis[:, :dim], n_lowest)
+            if found is not None:
+                return found
+        w = op.solve(m_basis[:, dim - block : dim])
+    return None
+
+
+def _converged(op: _ShiftInvert, basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The accepted pairs of this Krylov space, or ``None`` if it is not yet good enough."""
+    theta, x = _rayleigh_ritz(op, basis, n_lowest)
+    rho = op.residuals(theta, x)
+    if rho.max() > REFINE_BELOW:
+        return None
+    if rho.max() > ACCEPT_RESIDUAL:
+        refined = _refined(op, theta, x, rho)
+        if refined is None:
+            return None
+        theta, x = refined
+        rho = op.residuals(theta, x)
+        if rho.max() > ACCEPT_RESIDUAL:
+            return None
+    return theta, x
