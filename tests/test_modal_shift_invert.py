@@ -22,11 +22,11 @@ from rotor_id.models import ModelOptions, build_model
 ROTORS = Path(__file__).resolve().parents[1] / "measurements" / "rotors"
 N_LOWEST = 12  # 10 elastic pairs and the 2 rigid ones
 # Measured (pytest -s, these cases): eigenvalues within 5.6e-12 to 4.3e-11 of the dense solve
-# and 1.2e-13 to 1.4e-11 of ARPACK; vectors (mass-normalised, sign-aligned) within 6.8e-12 to
-# 1.0e-10 of the dense ones and 1.7e-12 to 6.8e-10 of ARPACK's (the largest near the crossing,
+# and 1.9e-13 to 1.4e-11 of ARPACK; vectors (mass-normalised, sign-aligned) within 6.8e-12 to
+# 1.0e-10 of the dense ones and 4.5e-13 to 3.0e-10 of ARPACK's (the largest near the crossing,
 # relative gap 9.6e-4). At Kc = 1e7 N/m the dense eigenvalues are off by 2.1e-9 (its Cholesky
 # of M loses digits, see tests/test_modal_dense_sparse.py) while ARPACK agrees to 1.4e-11.
-# Tolerances: the brief's 1e-10 and 1e-8 (margins of 2.3 and 15 over the worst seen), 1e-8
+# Tolerances: the brief's 1e-10 and 1e-8 (margins of 2.3 and 30 over the worst seen), 1e-8
 # for the dense eigenvalues at the soft core (a margin of 5).
 LAMBDA_RTOL = 1e-10
 VECTOR_RTOL = 1e-8

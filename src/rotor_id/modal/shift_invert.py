@@ -11,12 +11,13 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
    passes of block Gram-Schmidt and Cholesky QR; Rayleigh-Ritz on ``K`` gives
    Ritz pairs ``(theta, x)``.
 3. Once the Ritz values are good (Krylov residual below
-   :data:`REFINE_BELOW`), each elastic Ritz vector takes one step of inverse
-   iteration with its own Ritz value as shift (banded LU, ``dgbtrf``): the
-   error along every other mode shrinks by ``|lambda_i - theta_i| / |lambda_j
-   - theta_i|``. A last Rayleigh-Ritz over the refined vectors separates close
-   pairs. Rigid-body Ritz pairs (theta ~ 0, where ``K - theta M`` is
-   singular) are not refined: they converge first.
+   :data:`REFINE_BELOW`), each elastic Ritz vector not yet accepted takes one
+   step of inverse iteration with its own Ritz value as shift (banded LU,
+   ``dgbtrf``): the error along every other mode shrinks by ``|lambda_i -
+   theta_i| / |lambda_j - theta_i|``. A Rayleigh-Ritz over the refined vectors
+   separates close pairs; a second round (:data:`REFINE_ROUNDS`) finishes the
+   pairs the first left short. Rigid-body Ritz pairs (theta ~ 0, where
+   ``K - theta M`` is singular) are not refined: they converge first.
 4. The result is accepted only if every pair's shift-invert residual
    ``rho_i = ||S x_i - x_i / (theta_i - sigma)||_M |theta_i - sigma|
    = ||(K - sigma M)^-1 (K x_i - theta_i M x_i)||_M`` (``x_i`` M-normalised)
@@ -49,6 +50,9 @@ ACCEPT_RESIDUAL = 1e-10
 #: The Ritz values are refined by inverse iteration once every Krylov residual is below
 #: this (their relative error is then ~1e-8 / gap, and one step gains ~1e-8 / gap again).
 REFINE_BELOW = 1e-3
+#: Refinement rounds at most: a second round (its shifts the refined Rayleigh quotients,
+#: accurate to ~rho^2) completes pairs that the first left above ACCEPT_RESIDUAL.
+REFINE_ROUNDS = 2
 #: The Krylov space may grow to this fraction of the DOFs before the solve gives up.
 MAX_DIMENSION_FRACTION = 0.5
 #: Extra vectors per block beyond the pairs wanted (speeds up the highest wanted pair).
@@ -67,12 +71,11 @@ class _ShiftInvert:
 
     def __init__(self, k: sp.csc_matrix, m: sp.csc_matrix, shift: float):
         self.structure: BandStructure = band_structure(k, m)
-        self.k, self.m = sp.csr_matrix(k), sp.csr_matrix(m)
+        self.k, self.m = k, m
         s = self.structure
         self.cholesky, info = lapack.dpbtrf(upper_band(k, s) - shift * upper_band(m, s))
         self.ok = info == 0
         self._k_general = self._m_general = None
-        self._kc, self._mc = k, m
 
     def solve(self, x: np.ndarray) -> np.ndarray:
         """``(K - sigma M)^-1 x`` for a block ``x`` (n, p)."""
@@ -85,7 +88,7 @@ class _ShiftInvert:
         """``(K - theta M)^-1 (M x)`` by banded LU, or ``None`` if ``K - theta M`` is singular."""
         s = self.structure
         if self._k_general is None:
-            self._k_general, self._m_general = general_band(self._kc, s), general_band(self._mc, s)
+            self._k_general, self._m_general = general_band(self.k, s), general_band(self.m, s)
         b = s.bandwidth
         lu, ipiv, info = lapack.dgbtrf(self._k_general - theta * self._m_general, b, b)
         if info != 0:
@@ -178,12 +181,12 @@ def _converged(op: _ShiftInvert, basis: np.ndarray, n_lowest: int) -> tuple[np.n
     rho = op.residuals(theta, x)
     if rho.max() > REFINE_BELOW:
         return None
-    if rho.max() > ACCEPT_RESIDUAL:
+    for _ in range(REFINE_ROUNDS):
+        if rho.max() <= ACCEPT_RESIDUAL:
+            return theta, x
         refined = _refined(op, theta, x, rho)
         if refined is None:
             return None
         theta, x = refined
         rho = op.residuals(theta, x)
-        if rho.max() > ACCEPT_RESIDUAL:
-            return None
-    return theta, x
+    return (theta, x) if rho.max() <= ACCEPT_RESIDUAL else None
