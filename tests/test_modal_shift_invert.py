@@ -21,16 +21,16 @@ from rotor_id.models import ModelOptions, build_model
 
 ROTORS = Path(__file__).resolve().parents[1] / "measurements" / "rotors"
 N_LOWEST = 12  # 10 elastic pairs and the 2 rigid ones
-# Measured (pytest -s, these cases): eigenvalues within 5.6e-12 to 4.3e-11 of the dense solve
-# and 1.9e-13 to 1.4e-11 of ARPACK; vectors (mass-normalised, sign-aligned) within 6.8e-12 to
-# 1.0e-10 of the dense ones and 4.5e-13 to 3.0e-10 of ARPACK's (the largest near the crossing,
-# relative gap 9.6e-4). At Kc = 1e7 N/m the dense eigenvalues are off by 2.1e-9 (its Cholesky
-# of M loses digits, see tests/test_modal_dense_sparse.py) while ARPACK agrees to 1.4e-11.
-# Tolerances: the brief's 1e-10 and 1e-8 (margins of 2.3 and 30 over the worst seen), 1e-8
-# for the dense eigenvalues at the soft core (a margin of 5).
+# Measured (pytest -s, these cases): eigenvalues within 5.5e-12 to 4.3e-11 of the dense solve
+# and 1.1e-13 to 5.6e-12 of ARPACK; vectors (mass-normalised, sign-aligned) within 6.8e-12 to
+# 1.0e-10 of both. At Kc = 1e7 N/m (the core on a soft layer) every solver loses digits on the
+# lowest pairs: the dense eigenvalues are off by 2.2e-9 (its Cholesky of M, see
+# tests/test_modal_dense_sparse.py), ARPACK's by 5.9e-11. Tolerances: the brief's 1e-10 and
+# 1e-8 (margins of 2.3 and 100 over the worst seen); at the soft core 1e-8 against the dense
+# solve and 1e-9 against ARPACK (margins of 5 and 17).
 LAMBDA_RTOL = 1e-10
 VECTOR_RTOL = 1e-8
-LAMBDA_RTOL_SOFT_CORE_DENSE = 1e-8
+SOFT_CORE_LAMBDA_RTOL = {"dense": 1e-8, "ARPACK": 1e-9}
 
 
 def _model(name: str, refine: float = 1.0, extensions: tuple[str, ...] = ()):
@@ -67,7 +67,9 @@ def test_agrees_with_the_dense_solve(name, refine, extensions, values):
     assert found is not None, "the Krylov solve did not converge"
     lam, vec = found
     lam_d, vec_d = eigen.solve_eigenproblem(kd, md, N_LOWEST)
-    lam_a, vec_a = eigen.scipy.sparse.linalg.eigsh(k.tocsc(), k=N_LOWEST, M=m.tocsc(), sigma=shift, which="LM")
+    lam_a, vec_a = eigen.scipy.sparse.linalg.eigsh(
+        k.tocsc(), k=N_LOWEST, M=m.tocsc(), sigma=shift, which="LM", v0=np.ones(model.n_dof)  # v0: repeatable
+    )
     order = np.argsort(lam_a)
     lam_a, vec_a = lam_a[order], vec_a[:, order]
     rel_d, rel_a = np.abs(lam[2:] / lam_d[2:] - 1), np.abs(lam[2:] / lam_a[2:] - 1)
@@ -76,8 +78,8 @@ def test_agrees_with_the_dense_solve(name, refine, extensions, values):
     print(f"\n{model} at {values}: min relative gap {gaps.min():.1e}; |lambda / lambda_dense - 1| <= {rel_d.max():.1e}, "
           f"ARPACK {rel_a.max():.1e}; vector error <= {err_d.max():.1e} (dense), {err_a.max():.1e} (ARPACK)")
     soft_core = values is not None and values[0] < 1e8
-    assert np.all(rel_a < LAMBDA_RTOL)
-    assert np.all(rel_d < (LAMBDA_RTOL_SOFT_CORE_DENSE if soft_core else LAMBDA_RTOL))
+    assert np.all(rel_a < (SOFT_CORE_LAMBDA_RTOL["ARPACK"] if soft_core else LAMBDA_RTOL))
+    assert np.all(rel_d < (SOFT_CORE_LAMBDA_RTOL["dense"] if soft_core else LAMBDA_RTOL))
     assert np.all(err_d < VECTOR_RTOL) and np.all(err_a < VECTOR_RTOL)
     np.testing.assert_allclose(np.einsum("ij,ij->j", vec, md @ vec), 1.0, rtol=1e-12)
     assert np.abs(lam[:2]).max() < 1e-9 * lam[2]  # the two rigid-body pairs come first

@@ -132,8 +132,10 @@ def _refined(op: _ShiftInvert, theta: np.ndarray, x: np.ndarray, rho: np.ndarray
         v = op.inverse_step(float(theta[i]), mx[:, i])
         if v is None:
             return None
-        z[:, i] = v / np.sqrt(v @ (op.m @ v))
+        z[:, i] = v
     mz = op.m @ z
+    scale = 1.0 / np.sqrt(np.einsum("ij,ij->j", z, mz))  # every column M-normalised
+    z, mz = z * scale, mz * scale
     g, h = z.T @ mz, z.T @ (op.k @ z)
     try:
         lam, y = scipy.linalg.eigh(0.5 * (h + h.T), 0.5 * (g + g.T), check_finite=False)
