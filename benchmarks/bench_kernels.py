@@ -10,6 +10,9 @@
    per mode, built by deleting a row and column, and one solve and residual check per
    parameter), kept here as the reference. After: the banded version.
 
+Also the three eigen-solvers alone on the same pencil (dense, banded Krylov, ARPACK),
+whichever the switch picks, to place ``DENSE_MAX_DOF``.
+
 Models: the branched model with ``core_shear`` and ``interface_rotation`` (3 parameters)
 of bundled rotors, at the diagnosis mesh (element length min(L/80, core/16)) scaled by a
 factor, so 108 to ~430 DOFs. Printed: the median time per call over ``--repeats`` rounds
@@ -32,6 +35,7 @@ import scipy.sparse.linalg
 from rotor_id.io import load_rotor
 from rotor_id.modal import eigen, mode_shape_sensitivities, solve_modes
 from rotor_id.modal.sensitivity import eigenvalue_sensitivities
+from rotor_id.modal.shift_invert import lowest_eigenpairs
 from rotor_id.models import ModelOptions, build_model
 from rotor_id.paper.tables import rotors_dir
 
@@ -109,6 +113,18 @@ def _eigen_row(model, n_modes: int, calls: int, repeats: int) -> str:
             f"x{t_before / t_after:4.2f}   |dlambda/lambda| {lam:.1e}, shape {_shape_error(after.shapes, before.shapes, m):.1e}")
 
 
+def _solver_row(model, n_modes: int, calls: int, repeats: int) -> str:
+    """The three eigen-solvers on the same pencil, whichever the switch picks (for placing it)."""
+    n_want = n_modes + 4
+    kd, md = model.matrices()
+    k, m = model.sparse_matrices()
+    shift = -eigen.SHIFT_FRACTION * eigen._first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+    dense = _median_ms(lambda: eigen.solve_eigenproblem(kd, md, n_want), calls, repeats)
+    banded = _median_ms(lambda: lowest_eigenpairs(k, m, n_want, shift), calls, repeats)
+    arpack = _median_ms(lambda: scipy.sparse.linalg.eigsh(k, k=n_want, M=m, sigma=shift, which="LM"), calls, repeats)
+    return f"  {n_want} pairs alone: dense {dense:6.2f} ms, banded Krylov {banded:6.2f} ms, ARPACK {arpack:6.2f} ms"
+
+
 def _nelson_row(model, calls: int, repeats: int) -> str:
     modes = solve_modes(model, None, N_SHAPE_MODES)
     before, after = _nelson_before(modes), mode_shape_sensitivities(modes)
@@ -132,6 +148,7 @@ def main() -> None:
         print(f"{name}, element length x{factor}: {model.n_dof} DOFs")
         for n_modes in N_MODES:
             print(_eigen_row(model, n_modes, args.calls, args.repeats))
+            print(_solver_row(model, n_modes, args.calls, args.repeats))
         print(_nelson_row(model, args.calls, args.repeats))
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 

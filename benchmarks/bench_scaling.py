@@ -112,7 +112,7 @@ def dense_sparse_why() -> str:
 def part_scaling(rotor, build_budget_s: float) -> None:
     print(f"== Part 1: scaling, {MODEL} model of {rotor.name}, {N_MODES} modes ==")
     print(f"dense -> sparse switch: models with n_dof <= DENSE_MAX_DOF = {eigen.DENSE_MAX_DOF} use dense LAPACK "
-          f"(scipy.linalg.eigh, driver gvx); above it, sparse shift-invert Lanczos (ARPACK eigsh).")
+          f"(scipy.linalg.eigh, driver gvx); above it, the banded shift-invert block Krylov solve (modal.shift_invert; ARPACK eigsh as its fallback).")
     print(f"why (eigen.py, comment on DENSE_MAX_DOF): {dense_sparse_why()}")
     first_line = (eigen.__doc__ or "").strip().splitlines()[0]
     print(f"(eigen.py module docstring: {first_line!r} -- it describes rigid-mode removal, not the switch)")

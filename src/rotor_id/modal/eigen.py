@@ -51,10 +51,11 @@ SINGLE_THREAD_MAX_DOF = 2000
 _THREADPOOLS = ThreadpoolController()
 #: Up to this many DOFs the dense LAPACK solve is used; above, the banded shift-invert
 #: block Krylov solve (:mod:`rotor_id.modal.shift_invert`; ARPACK if it does not converge).
-#: Measured on the bundled rotors (benchmarks/bench_kernels.py, 8 to 12 pairs, one thread,
-#: under a load of 5 to 6 on 2 cores): at 108 DOFs dense 2.0-2.5 ms, banded 3.5-4.3 ms; at
-#: 208-228 DOFs dense 5.9-8.2 ms, banded 4.0-6.3 ms (1.1-1.6x); at 428 DOFs dense 28-31 ms,
-#: banded 6-9 ms. ARPACK cost 7 to 11 ms at 216 to 528 DOFs.
+#: Measured on the bundled rotors (10 and 12 pairs, one thread, under a load of 5 to 9 on
+#: 2 cores, so the times are high; benchmarks/bench_kernels.py): at 108 DOFs dense 2.0-2.5
+#: ms, banded 3.5-4.3 ms; at 148 DOFs about equal; at 208-228 DOFs banded 1.1-1.8x faster
+#: (dense 5.9-8.2 ms, banded 4.0-7.5 ms); at 404-428 DOFs dense 28-31 ms, banded 6-9 ms
+#: and ARPACK 1.2-1.4x slower than banded. Every default mesh (at most 144 DOFs) stays dense.
 DENSE_MAX_DOF = 180
 #: Shaft deflections within this (relative) of a mode's largest count as equally large
 #: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks

@@ -28,9 +28,11 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
 ``rho_i`` bounds the error: the eigenvalue's relative error is about
 ``rho_i^2 / gap_i`` and the vector's angle at most ``rho_i / gap_i``, with
 ``gap_i`` the relative gap to the nearest other eigenvalue in the shifted
-spectrum. Measured on the bundled rotors: the dense LAPACK solution itself
-has ``rho`` 1.6e-11 to 1.7e-11 (and ARPACK's 2e-12 to 5e-11); refined pairs
-reach 1e-13 to 3e-12.
+spectrum. Measured over 36 solves (the 9 bundled rotors, branched, at the
+diagnosis mesh and one twice as fine, 10 and 12 pairs): the dense LAPACK
+solution has ``rho`` 9.7e-12 to 3.3e-10, ARPACK's 7.7e-13 to 2.5e-11, the
+accepted pairs of this solve 3.5e-13 to 9.4e-11 (refined pairs ~1e-12; those
+near 1e-10 were accepted from the Krylov space directly).
 """
 
 from __future__ import annotations
@@ -44,8 +46,8 @@ from .banded import BandStructure, band_structure, general_band, upper_band
 
 __all__ = ["lowest_eigenpairs", "ACCEPT_RESIDUAL", "REFINE_BELOW", "SEED"]
 
-#: A pair is accepted when its shift-invert residual ``rho`` is below this: 6x the dense
-#: solve's own (1.7e-11 measured), so round-off never refuses a converged pair.
+#: A pair is accepted when its shift-invert residual ``rho`` is below this: under the dense
+#: solve's own (up to 3.3e-10 measured), far above the refined pairs' round-off (~1e-12).
 ACCEPT_RESIDUAL = 1e-10
 #: The Ritz values are refined by inverse iteration once every Krylov residual is below
 #: this (their relative error is then ~1e-8 / gap, and one step gains ~1e-8 / gap again).
