@@ -31,11 +31,13 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
 spectrum. Measured over 36 solves (the 9 bundled rotors, branched, at the
 diagnosis mesh and one twice as fine, 10 and 12 pairs): the dense LAPACK
 solution has ``rho`` 9.7e-12 to 3.3e-10, ARPACK's 7.7e-13 to 2.5e-11, the
-accepted pairs of this solve 3.5e-13 to 9.4e-11 (refined pairs ~1e-12; those
+accepted pairs of this solve 6.6e-13 to 9.4e-11 (refined pairs ~1e-12; those
 near 1e-10 were accepted from the Krylov space directly).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -102,10 +104,20 @@ class _ShiftInvert:
         out[s.perm] = sol[:, 0]
         return out
 
-    def residuals(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """The shift-invert residual ``rho`` of each M-normalised pair, shape (n_pairs,)."""
-        z = self.solve(self.k @ x - (self.m @ x) * theta)
-        return np.sqrt(np.abs(np.einsum("ij,ij->j", z, self.m @ z)) / np.einsum("ij,ij->j", x, self.m @ x))
+    def residuals(self, pairs: "_Pairs") -> np.ndarray:
+        """The shift-invert residual ``rho`` of each pair, shape (n_pairs,)."""
+        z = self.solve(pairs.kx - pairs.mx * pairs.theta)
+        return np.sqrt(np.abs(np.einsum("ij,ij->j", z, self.m @ z)) / np.einsum("ij,ij->j", pairs.x, pairs.mx))
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """Ritz pairs ``theta`` (n_pairs,), ``x`` (n, n_pairs), and the products ``K x`` and ``M x``."""
+
+    theta: np.ndarray
+    x: np.ndarray
+    kx: np.ndarray
+    mx: np.ndarray
 
 
 def _m_orthonormal(w: np.ndarray, mw: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -119,31 +131,32 @@ def _m_orthonormal(w: np.ndarray, mw: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return w @ r_inv_t, mw @ r_inv_t
 
 
-def _rayleigh_ritz(op: _ShiftInvert, basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ``n_lowest`` Ritz pairs of (K, M) on an M-orthonormal ``basis``."""
-    h = basis.T @ (op.k @ basis)
-    theta, y = scipy.linalg.eigh(0.5 * (h + h.T), subset_by_index=[0, n_lowest - 1], check_finite=False)
-    return theta, basis @ y
+def _rayleigh_ritz(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_lowest: int) -> _Pairs:
+    """The ``n_lowest`` Ritz pairs of (K, M) on an M-orthonormal ``basis`` (``m_basis`` = M basis)."""
+    k_basis = op.k @ basis
+    h = basis.T @ k_basis
+    theta, y = np.linalg.eigh(0.5 * (h + h.T))  # ascending
+    y = y[:, :n_lowest]
+    return _Pairs(theta[:n_lowest], basis @ y, k_basis @ y, m_basis @ y)
 
 
-def _refined(op: _ShiftInvert, theta: np.ndarray, x: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def _refined(op: _ShiftInvert, pairs: _Pairs, rho: np.ndarray) -> _Pairs | None:
     """One inverse-iteration step per elastic Ritz pair not yet accepted, then Rayleigh-Ritz over all."""
-    z = x.copy()
-    mx = op.m @ x
+    theta, z = pairs.theta, pairs.x.copy()
     for i in np.flatnonzero((theta > RIGID_FRACTION * theta.max()) & (rho > ACCEPT_RESIDUAL)):
-        v = op.inverse_step(float(theta[i]), mx[:, i])
+        v = op.inverse_step(float(theta[i]), pairs.mx[:, i])
         if v is None:
             return None
         z[:, i] = v
-    mz = op.m @ z
+    mz, kz = op.m @ z, op.k @ z
     scale = 1.0 / np.sqrt(np.einsum("ij,ij->j", z, mz))  # every column M-normalised
-    z, mz = z * scale, mz * scale
-    g, h = z.T @ mz, z.T @ (op.k @ z)
+    z, mz, kz = z * scale, mz * scale, kz * scale
+    g, h = z.T @ mz, z.T @ kz
     try:
         lam, y = scipy.linalg.eigh(0.5 * (h + h.T), 0.5 * (g + g.T), check_finite=False)
     except (np.linalg.LinAlgError, ValueError):
         return None
-    return lam, z @ y
+    return _Pairs(lam, z @ y, kz @ y, mz @ y)
 
 
 def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np.ndarray] | None:
@@ -172,25 +185,25 @@ def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np
         basis[:, dim : dim + block], m_basis[:, dim : dim + block] = done
         dim += block
         if dim >= MIN_BLOCKS * block:
-            found = _converged(op, basis[:, :dim], n_lowest)
+            found = _converged(op, basis[:, :dim], m_basis[:, :dim], n_lowest)
             if found is not None:
                 return found
         w = op.solve(m_basis[:, dim - block : dim])
     return None
 
 
-def _converged(op: _ShiftInvert, basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray] | None:
+def _converged(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray] | None:
     """The accepted pairs of this Krylov space, or ``None`` if it is not yet good enough."""
-    theta, x = _rayleigh_ritz(op, basis, n_lowest)
-    rho = op.residuals(theta, x)
+    pairs = _rayleigh_ritz(op, basis, m_basis, n_lowest)
+    rho = op.residuals(pairs)
     if rho.max() > REFINE_BELOW:
         return None
     for _ in range(REFINE_ROUNDS):
         if rho.max() <= ACCEPT_RESIDUAL:
-            return theta, x
-        refined = _refined(op, theta, x, rho)
+            return pairs.theta, pairs.x
+        refined = _refined(op, pairs, rho)
         if refined is None:
             return None
-        theta, x = refined
-        rho = op.residuals(theta, x)
-    return (theta, x) if rho.max() <= ACCEPT_RESIDUAL else None
+        pairs = refined
+        rho = op.residuals(pairs)
+    return (pairs.theta, pairs.x) if rho.max() <= ACCEPT_RESIDUAL else None
