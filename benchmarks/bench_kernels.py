@@ -19,12 +19,16 @@ factor, so 108 to ~430 DOFs. Printed: the median time per call over ``--repeats`
 of ``--calls`` calls, the ratio before/after, the agreement of the results, and the load
 average (os.getloadavg) before and after: figures under load are not final.
 
-    PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/bench_kernels.py [--calls 20] [--repeats 5]
+With ``--diagnose ROTOR ...``, also whole diagnoses (clean data and a hidden core_shear,
+the cases of tests/test_discrepancy.py) with both kernels as before and as now.
+
+    PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/bench_kernels.py [--calls 20] [--repeats 5] [--diagnose 225IIP 560IIP]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
 
@@ -33,7 +37,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 
 from rotor_id.io import load_rotor
-from rotor_id.modal import eigen, mode_shape_sensitivities, solve_modes
+from rotor_id.modal import eigen, mode_shape_sensitivities, shape_sensitivity, solve_modes
 from rotor_id.modal.sensitivity import eigenvalue_sensitivities
 from rotor_id.modal.shift_invert import lowest_eigenpairs
 from rotor_id.models import ModelOptions, build_model
@@ -135,10 +139,65 @@ def _nelson_row(model, calls: int, repeats: int) -> str:
             f"{t_before:6.2f} ms -> {t_after:5.2f} ms  x{t_before / t_after:4.2f}   relative difference {rel:.1e}")
 
 
+def _previous_shape_sensitivities(modes, *, only=None) -> np.ndarray:
+    """:func:`_nelson_before` behind the public signature (NaN for the modes not wanted)."""
+    model = modes.model
+    out = np.full((model.n_dof, modes.n_modes, model.n_parameters), np.nan)
+    wanted = list(range(modes.n_modes)) if only is None else sorted({int(i) for i in only})
+    out[:, wanted, :] = 0.0
+    if model.n_parameters:
+        shape_sensitivity._check_distinct(modes.eigenvalues, wanted)
+        out[:, wanted, :] = _nelson_before(modes)[:, wanted, :]
+    return out
+
+
+@contextlib.contextmanager
+def _previous_kernels():
+    """Both kernels as before, for a whole diagnosis (the fit's shape residual calls Nelson by name)."""
+    from rotor_id.fit import shape_residual
+
+    saved = eigen.DENSE_MAX_DOF, eigen.lowest_eigenpairs, shape_residual.mode_shape_sensitivities
+    eigen.DENSE_MAX_DOF, eigen.lowest_eigenpairs = PREVIOUS_DENSE_MAX_DOF, lambda *a, **kw: None
+    shape_residual.mode_shape_sensitivities = _previous_shape_sensitivities
+    try:
+        yield
+    finally:
+        eigen.DENSE_MAX_DOF, eigen.lowest_eigenpairs, shape_residual.mode_shape_sensitivities = saved
+
+
+def _diagnosis_rows(rotors: list[str]) -> None:
+    """One diagnose(heldout=True) per case (clean data, hidden core_shear) of tests/test_discrepancy.py, before/after."""
+    import importlib.util
+    import warnings
+    from pathlib import Path
+
+    from rotor_id.discrepancy.diagnose import diagnose
+
+    spec = importlib.util.spec_from_file_location("_cases", Path(__file__).resolve().parents[1] / "tests" / "test_discrepancy.py")
+    cases = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cases)
+    warnings.simplefilter("ignore")
+    for name in rotors:
+        for label, data in (("clean", cases.measured(name, None, 1000)), ("core_shear", cases.measured(name, "core_shear", 1))):
+            times, verdicts = {}, {}
+            for when in ("before", "after", "before", "after"):
+                with _previous_kernels() if when == "before" else contextlib.nullcontext():
+                    t0 = time.perf_counter()
+                    d = diagnose(cases.rotor(name), data, heldout=True)
+                    times.setdefault(when, []).append(time.perf_counter() - t0)
+                    verdicts.setdefault(when, set()).add((d.verdict, d.causes))
+            fmt = lambda ts: "/".join(f"{t:.2f}" for t in ts)  # noqa: E731
+            print(f"  diagnose {name} {label}: before {fmt(times['before'])} s -> after {fmt(times['after'])} s "
+                  f"(x{min(times['before']) / min(times['after']):.2f} best of 2); same verdict and causes: "
+                  f"{verdicts['before'] == verdicts['after']} {sorted(verdicts['after'])}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--calls", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--diagnose", nargs="*", default=[], metavar="ROTOR",
+                        help="also time whole diagnoses of these bundled rotors before/after (e.g. 225IIP 560IIP)")
     args = parser.parse_args()
     print(f"load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
           f"(OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}, {os.cpu_count()} CPUs); "
@@ -150,6 +209,9 @@ def main() -> None:
             print(_eigen_row(model, n_modes, args.calls, args.repeats))
             print(_solver_row(model, n_modes, args.calls, args.repeats))
         print(_nelson_row(model, args.calls, args.repeats))
+    if args.diagnose:
+        print("whole diagnoses (the cases of tests/test_discrepancy.py, heldout=True), two runs each:")
+        _diagnosis_rows(args.diagnose)
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
