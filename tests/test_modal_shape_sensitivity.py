@@ -31,20 +31,23 @@ ROTOR = Rotor(
 )
 N_MODES = 4
 # Fourth-order central stencil, relative step 1e-3 (in p itself, log-scale or not).
-# Measured (pytest -s): relative errors 1.6e-10 to 1.8e-7 per mode over these cases; steps
+# Measured (pytest -s): relative errors 1.0e-10 to 1.8e-7 per mode over these cases; steps
 # of 1e-4 and 1e-5 give larger errors (eigenvector round-off ~1e-12 / step), so the
 # FD is the limiting accuracy. 2e-6 leaves a margin of about 10 over the worst seen.
 FD_STEP = 1e-3
 FD_RTOL = 2e-6
 
+FINE_H_M = 0.009  # 252 DOFs (branched), above DENSE_MAX_DOF
 CASES = [
-    pytest.param("equivalent", (), [0.2], id="equivalent-pt"),
-    pytest.param("unbranched", (), [3e10], id="unbranched-E_core"),
-    pytest.param("branched", (), [5.1e10], id="branched-Kc-default"),
-    pytest.param("branched", (), [1e9], id="branched-Kc-low"),
-    pytest.param("branched", ("core_shear",), [5.1e10, 0.3], id="branched+core_shear"),
-    pytest.param("unbranched", ("shaft_modulus",), [3e10, 1.05], id="unbranched+shaft_modulus"),
-    pytest.param("branched", ("interface_rotation",), [5.1e10, 3e7], id="branched+interface_rotation"),
+    pytest.param("equivalent", (), [0.2], None, id="equivalent-pt"),
+    pytest.param("unbranched", (), [3e10], None, id="unbranched-E_core"),
+    pytest.param("branched", (), [5.1e10], None, id="branched-Kc-default"),
+    pytest.param("branched", (), [1e9], None, id="branched-Kc-low"),
+    pytest.param("branched", ("core_shear",), [5.1e10, 0.3], None, id="branched+core_shear"),
+    pytest.param("unbranched", ("shaft_modulus",), [3e10, 1.05], None, id="unbranched+shaft_modulus"),
+    pytest.param("branched", ("interface_rotation",), [5.1e10, 3e7], None, id="branched+interface_rotation"),
+    # a mesh above DENSE_MAX_DOF: the modes (and their differences) come from the banded Krylov solve
+    pytest.param("branched", ("core_shear",), [5.1e10, 0.3], FINE_H_M, id="branched+core_shear-fine-mesh"),
 ]
 
 
@@ -54,9 +57,9 @@ def _aligned_shapes(model, values, reference):
     return shapes * np.sign(np.einsum("ij,ij->j", shapes, m @ reference))
 
 
-@pytest.mark.parametrize("name, extensions, values", CASES)
-def test_nelson_matches_central_finite_differences(name, extensions, values):
-    model = build_model(ROTOR, name, extensions=extensions)
+@pytest.mark.parametrize("name, extensions, values, element_length_m", CASES)
+def test_nelson_matches_central_finite_differences(name, extensions, values, element_length_m):
+    model = build_model(ROTOR, name, extensions=extensions, element_length_m=element_length_m)
     values = np.asarray(values, float)
     modes = solve_modes(model, values, N_MODES)
     exact = mode_shape_sensitivities(modes)

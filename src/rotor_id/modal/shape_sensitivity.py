@@ -15,19 +15,20 @@ deflection DOF of largest ``|phi_i|``), and the normalisation fixes
 derivatives, ``lambda_i' = phi_i^T (K' - lambda_i M') phi_i`` the eigenvalue
 sensitivity (as :mod:`rotor_id.modal.sensitivity`, from the same products
 ``K' phi``, ``M' phi``). Only the mode itself and the full matrices are
-needed (no modal truncation).
+needed (no modal truncation). The result is the derivative of the
+sign-fixed shapes of :class:`ModalResult` along a branch on which the sign
+does not flip.
 
 Cost: per mode one banded LU (LAPACK ``dgbtrf``) of ``K - lambda_i M`` in
 the RCM numbering of :mod:`rotor_id.modal.banded`, with row and column ``k``
 set to the identity's (the same solution as deleting them, and the band
 stays), then one solve for all parameters at once; the full-system residual
-check runs once over every mode and parameter. Measured (one thread, load
-about 5.5 on 2 cores, 6 modes of the branched 225IIP with core_shear and
-interface_rotation, 3 parameters): 108 DOFs 7.7 -> 1.6 ms, 208 DOFs 9.8 ->
-2.5 ms, 428 DOFs 13.3 -> 3.9 ms against the sparse-LU solve per parameter
-it replaced; the results agree to 4e-11 (relative). The result is the derivative of
-the sign-fixed shapes of :class:`ModalResult` along a branch on which the
-sign does not flip.
+check runs once over every mode and parameter. Measured by
+benchmarks/bench_kernels.py (one thread, load about 5.5 on 2 cores, 6 modes
+of the branched 225IIP or 560IIP with core_shear and interface_rotation, 3
+parameters) against the sparse-LU solve per parameter it replaced: 108 DOFs
+6.3 -> 1.4 ms, 208 DOFs 7.7 -> 2.0 ms, 428 DOFs 10.4 -> 3.0 ms; the results
+agree to 5e-11 (relative).
 
 Repeated eigenvalues: the derivative of an eigenvector of a repeated
 eigenvalue is not defined (it depends on the direction of the change), and
@@ -122,7 +123,9 @@ def _check_residuals(k, m, lam: np.ndarray, v: np.ndarray, rhs: np.ndarray, want
     scale = np.maximum(np.maximum(np.linalg.norm(rhs, axis=0), np.linalg.norm(av, axis=0)), 1e-300)
     residual = np.linalg.norm(av - rhs, axis=0) / scale  # (n_wanted, n_par)
     worst = np.max(residual, axis=1)
-    for col in np.flatnonzero(~(worst <= RESIDUAL_RTOL)):
+    bad = np.flatnonzero(~(worst <= RESIDUAL_RTOL))  # NaN counts as bad
+    if bad.size:
+        col = int(bad[0])
         raise SolverError(
             f"elastic mode {wanted[col] + 1}: Nelson's system has no solution (residual "
             f"{worst[col]:.2g}): the eigenvalue is not simple"
