@@ -73,7 +73,7 @@ class Selection:
     ``base_fit``: the base :class:`~rotor_id.fit.result.FitResult`; ``base``: it as a
     :class:`CandidateFit`; ``verdict``; ``chosen`` (``None`` when consistent or unexplained);
     ``causes``; ``alternatives`` ("+"-joined cause sets); ``closest`` (the best failing candidate
-    when unexplained); ``candidates``: every refit, lowest chi-square first; ``screening``: family
+    when unexplained; ``closest_fit`` its fit); ``candidates``: every refit, lowest chi-square first; ``screening``: family
     -> best predicted chi-square drop, in screening order; ``notes``.
     """
 
@@ -88,6 +88,7 @@ class Selection:
     screening: tuple[tuple[str, float], ...]
     spurious_allowed: tuple[int, ...]
     notes: tuple[str, ...] = field(default=())
+    closest_fit: CandidateFit | None = None
 
 
 def lrt_vs(bigger: CandidateFit, smaller: CandidateFit) -> float:
@@ -190,7 +191,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
 
 
 def _base(data: DiagnosisData):
-    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True,
+    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True, model_modes=data.model_modes,
                     shape_sigma=data.shape_sigma if data.shapes is not None else None)
     return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
 
@@ -203,7 +204,7 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
     search = _Search(data, base, families)
     screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
-                          base_fit.value, data.rotor) if families else None
+                          base_fit.value, data.rotor, places=data.places) if families else None
     ranked = _screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
@@ -233,7 +234,9 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
                      f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
-                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
+                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest)
+    chosen, form_note = _all_forms(search, chosen)
+    notes.extend(form_note)
     _widen_for_alternatives(search, chosen, ranked, screen)
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
@@ -254,7 +257,7 @@ def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], fam
             continue
         sub = data.without(label)
         screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
-                              alone[label].estimates[data.model().parameter_names[0]], data.rotor)
+                              alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places)
         for name, _ in _screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
 
@@ -295,6 +298,24 @@ def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit
     start = {**b.estimates, **a.estimates}
     start.update({k: v for k, v in b.estimates.items() if k not in a.estimates})
     return search.fit(CandidateSpec(terms), [start])
+
+
+def _all_forms(search: _Search, chosen: CandidateFit) -> tuple[CandidateFit, list[str]]:
+    """Refit the chosen mechanisms in every form of their families; the best-AIC form is kept and the
+    forms within :data:`ALTERNATIVE_DELTA_AIC` of it are named in a note (the data cannot tell them apart)."""
+    excluded = chosen.excluded_modes[0] if chosen.excluded_modes else None
+    names = [c for c in chosen.causes if c in EXTENSIONS]
+    families = {n: EXTENSIONS[n].family(search.data.rotor) for n in names}
+    for combo in itertools.product(*(list(f) for f in families.values())):
+        terms = tuple(Term(n, f) for n, f in zip(names, combo))
+        search.fit(CandidateSpec(terms, excluded), [dict(chosen.estimates)])
+    same = [c for c in search.fits.values() if c.causes == chosen.causes and c.excluded_modes == chosen.excluded_modes
+            and _counts(c, search.base)]
+    best = min(same, key=lambda c: c.aic) if same else chosen
+    close = sorted({c.key for c in same if c is not best and c.aic <= best.aic + ALTERNATIVE_DELTA_AIC})
+    if not close:
+        return best, []
+    return best, [f"forms the data cannot tell apart from {best.key}: {', '.join(close)}"]
 
 
 def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, screen) -> None:
