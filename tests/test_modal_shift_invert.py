@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from rotor_id.io import load_rotor
 from rotor_id.modal import eigen, solve_modes
@@ -39,9 +40,9 @@ def _model(name: str, refine: float = 1.0, extensions: tuple[str, ...] = ()):
     return build_model(rotor, "branched", ModelOptions(element_length_m=h), extensions=extensions)
 
 
-def _vector_error(vec, ref, m) -> np.ndarray:
-    """Relative error of each elastic column after aligning signs (rigid columns 0, 1 skipped)."""
-    v, r = vec[:, 2:], ref[:, 2:]
+def _vector_error(vec, ref, m, *, n_rigid: int = 2) -> np.ndarray:
+    """Relative error of each elastic column after aligning signs (the first ``n_rigid`` columns skipped)."""
+    v, r = vec[:, n_rigid:], ref[:, n_rigid:]
     v = v * np.sign(np.einsum("ij,ij->j", v, m @ r))
     return np.linalg.norm(v - r, axis=0) / np.linalg.norm(r, axis=0)
 
@@ -108,3 +109,35 @@ def test_solve_modes_uses_it_above_the_switch(monkeypatch):
     assert calls == [1]
     np.testing.assert_allclose(banded.eigenvalues, dense.eigenvalues, rtol=LAMBDA_RTOL)
     assert np.all(np.linalg.norm(banded.shapes - dense.shapes, axis=0) < VECTOR_RTOL * np.linalg.norm(dense.shapes, axis=0))
+
+
+def _spring_chain(n: int, stiffness_n_m: float, mass_kg: float, seed: int):
+    """A free-free chain of n equal masses and springs, its DOFs numbered at random (RCM must find the band)."""
+    main = np.r_[1.0, 2.0 * np.ones(n - 2), 1.0]
+    k = sp.diags([-np.ones(n - 1), main, -np.ones(n - 1)], [-1, 0, 1]).tocsc() * stiffness_n_m
+    order = np.random.default_rng(seed).permutation(n)
+    return k[order][:, order].tocsc(), sp.identity(n, format="csc") * mass_kg, order
+
+
+def test_a_spring_chain_against_its_closed_form():
+    """lambda_j = 2 (k / m) (1 - cos(j pi / n)), phi_j(i) ~ cos(j pi (i + 1/2) / n): no FE code involved.
+
+    Measured: eigenvalues within 2.0e-13 (relative), vectors within 2.4e-11; tolerances 1e-11 and 1e-9.
+    """
+    n, stiffness, mass = 300, 1e4, 2.0
+    k, m, order = _spring_chain(n, stiffness, mass, seed=3)
+    lam, vec = lowest_eigenpairs(k, m, 8, -0.05 * stiffness / mass * (np.pi / n) ** 2)
+    j = np.arange(8)
+    exact = 2.0 * stiffness / mass * (1.0 - np.cos(j * np.pi / n))
+    shapes = np.cos(np.outer(np.arange(n) + 0.5, j) * np.pi / n)[order]
+    shapes /= np.sqrt(np.einsum("ij,ij->j", shapes, m @ shapes))
+    err = _vector_error(vec, shapes, m, n_rigid=1)  # the chain's one rigid motion: a translation
+    print(f"\nchain of {n}: |lambda / exact - 1| <= {np.max(np.abs(lam[1:] / exact[1:] - 1)):.1e}, vectors {err.max():.1e}")
+    np.testing.assert_allclose(lam[1:], exact[1:], rtol=1e-11)
+    assert abs(lam[0]) < 1e-12 * exact[1] and np.all(err < 1e-9)
+
+
+def test_too_small_a_problem_is_declined():
+    """The Krylov space would need more vectors than DOFs: None, so the caller falls back (ARPACK)."""
+    k, m, _ = _spring_chain(12, 1e4, 1.0, seed=0)
+    assert lowest_eigenpairs(k, m, 3, -10.0) is None

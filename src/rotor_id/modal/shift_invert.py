@@ -172,7 +172,7 @@ def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np
     if not op.ok:
         return None
     block = min(n_lowest + GUARD_VECTORS, n)
-    max_dim = max(int(MAX_DIMENSION_FRACTION * n), MIN_BLOCKS * block)
+    max_dim = min(n, max(int(MAX_DIMENSION_FRACTION * n), MIN_BLOCKS * block))
     basis, m_basis = np.empty((n, max_dim)), np.empty((n, max_dim))
     w = op.solve(m @ np.random.default_rng(SEED).standard_normal((n, block)))
     dim = 0
