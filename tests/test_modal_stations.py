@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError
+from rotor_id.fe.elements import node_dofs
 from rotor_id.geometry import Core, Material, Ring, Rotor, ShaftSegment
 from rotor_id.modal import solve_modes
 from rotor_id.modal.stations import station_matrix, station_matrix_derivatives, surface_beams
@@ -109,3 +110,28 @@ def test_station_matrix_derivatives_match_central_differences(name, extensions, 
         assert err < FD_RTOL
     nodes = station_matrix_derivatives(model, model.mesh.x_m[[3, 10]], values)
     assert np.abs(nodes).max() < 1e-12  # at nodes S is 0/1 whatever phi
+
+
+@pytest.mark.parametrize("extension, value", [("core_length", 1.1), ("core_position", 0.01)])
+def test_stations_follow_the_nodes_a_moved_core_carries(extension, value):
+    """A core whose faces move (core_length, core_position) carries its nodes: a station exactly at the
+    moved left face's core node sees that node's deflection alone (S row = unit vector there), which
+    the nominal node positions would not give."""
+    model = build_model(ROTOR, "branched", extensions=(extension,))
+    p = model.default_values()
+    p[0], p[1] = 5e10, value
+    moved = model.node_positions_m(p)
+    face = _core_node(model, ROTOR.core.start_m)
+    assert abs(moved[face] - model.node_x_m[face]) > 1e-3  # the face did move
+    row = station_matrix(model, [moved[face]], p)[0]
+    w_dof = node_dofs(face)[0]
+    assert row[w_dof] == pytest.approx(1.0, abs=1e-12)
+    assert np.abs(np.delete(row, w_dof)).max() < 1e-12
+    # and its derivative (central differences where nodes move) is that of the value path
+    d = station_matrix_derivatives(model, [moved[face] + 1e-3], p)
+    h = 1e-4 * (model.parameters[1].upper - model.parameters[1].lower)
+    up, down = p.copy(), p.copy()
+    up[1] += h
+    down[1] -= h
+    fd = (station_matrix(model, [moved[face] + 1e-3], up) - station_matrix(model, [moved[face] + 1e-3], down)) / (2 * h)
+    assert np.abs(d[1] - fd).max() < 1e-6 * max(np.abs(fd).max(), 1.0)

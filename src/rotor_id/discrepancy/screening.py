@@ -3,7 +3,8 @@
 At the base optimum each mechanism form's effect on the stacked weighted residual ``r`` (the
 frequencies and, with shapes, the shape rows) is linearised: the base parameter by its exact
 Jacobian column, each free parameter of the form by the **secant** from its neutral value to a
-plausible probe magnitude (a secant, not the derivative at the neutral value: at an end mass of
+plausible probe magnitude (the form's other free parameters at its start values, where it gives
+them) (a secant, not the derivative at the neutral value: at an end mass of
 0 kg, or Kr at its lower bound on a log scale, the derivative says little about a present
 mechanism). The predicted chi-square drop is that of the bounded linear least-squares problem
 ``min |r + A d|^2`` (:func:`scipy.optimize.lsq_linear`, each parameter within its range: one whose neutral value is on a
@@ -135,7 +136,10 @@ class LinearScreen:
             held = {k: float(v) for k, v in form.fixed.items()}
             held_all.update(held)
             for name in form.free:
-                c = self.column(name, held, self._probe(term, name))
+                # the other free parameters at the form's start values, where it gives them: a lost
+                # zone's length is probed where the form starts its centre (an end), not mid-stack
+                others = {k: float(v) for k, v in form.start.items() if k != name and k in form.free}
+                c = self.column(name, {**held, **others}, self._probe(term, name))
                 if c is None:
                     continue
                 spec = self._specs[name]

@@ -15,11 +15,13 @@ Each row of the station matrix ``S`` (n_stations, n_dof) holds the deflection
 shape functions of the element containing the station (the Timoshenko
 element's own, :meth:`TimoshenkoBeam.deflection_shape_functions`), so the
 station deflections of mode shapes ``Phi`` are ``S @ Phi``. ``S`` depends on
-the parameters only through the elements' shear parameters phi and only
-between nodes (at a node the shape functions are 1 and 0);
+the parameters through the elements' shear parameters phi (only between nodes:
+at a node the shape functions are 1 and 0) and, where parameters move nodes
+(a core's faces: ``core_position``, ``core_length``), through the nodes'
+positions, at which the stations are located;
 :func:`station_matrix_derivatives` gives ``dS/dp`` exactly (dN/dphi by
 complex step, which is exact to rounding for these rational functions, times
-CasADi's dphi/dp).
+CasADi's dphi/dp; where nodes move, by central differences of ``S``).
 
 >>> from rotor_id.geometry import Material, Rotor, ShaftSegment
 >>> from rotor_id.models import build_model
@@ -45,33 +47,41 @@ __all__ = ["station_matrix", "station_matrix_derivatives", "surface_beams", "POS
 #: A station this close outside the shaft's (or the core's) span is taken as on its end, m.
 POSITION_TOLERANCE_M = 1e-9
 _COMPLEX_STEP = 1e-30
+_NODE_MOTION_STEP = 1e-6
 
 Surface = Literal["measured", "shaft"]
 
 
-def surface_beams(model: FEModel, positions_m: np.ndarray, surface: Surface = "measured") -> np.ndarray:
+def surface_beams(model: FEModel, positions_m: np.ndarray, surface: Surface = "measured", values: Any = None) -> np.ndarray:
     """Which beam each station lies on: ``"core"`` or ``"shaft"``, shape (n_stations,).
 
     ``surface="measured"`` applies the rule of formats.md section 3 (core beam
-    within the closed core span when the model has one); ``"shaft"`` gives the
-    shaft everywhere.
+    within the closed core span when the model has one; the span where ``values``
+    put the core's faces, default the nominal one); ``"shaft"`` gives the shaft everywhere.
     """
     x = np.asarray(positions_m, float)
     out = np.full(x.shape, "shaft", dtype=object)
     core = model.rotor.core
     if surface == "measured" and core is not None and model.core_beams:
-        inside = (x >= core.start_m - POSITION_TOLERANCE_M) & (x <= core.end_m + POSITION_TOLERANCE_M)
+        start, end = core.start_m, core.end_m
+        if values is not None and model.node_positions_sx is not None:
+            nodes = [n for b in model.core_beams for n in b.nodes]
+            moved = model.node_positions_m(values)[nodes]
+            start, end = float(moved.min()), float(moved.max())
+        inside = (x >= start - POSITION_TOLERANCE_M) & (x <= end + POSITION_TOLERANCE_M)
         out[inside] = "core"
     return out
 
 
-def _locate(model: FEModel, beams: tuple[TimoshenkoBeam, ...], x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Element index and local coordinate xi in [0, 1] of each position among ``beams`` (left to right)."""
-    left = np.array([model.node_x_m[b.nodes[0]] for b in beams])
-    right = np.array([model.node_x_m[b.nodes[1]] for b in beams])
+def _locate(node_x: np.ndarray, beams: tuple[TimoshenkoBeam, ...], x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Element index, local coordinate xi in [0, 1] and element length (m) of each position among
+    ``beams`` (left to right), the nodes at ``node_x`` (m)."""
+    left = np.array([node_x[b.nodes[0]] for b in beams])
+    right = np.array([node_x[b.nodes[1]] for b in beams])
     elem = np.clip(np.searchsorted(left, x, side="right") - 1, 0, len(beams) - 1)
-    xi = np.clip((x - left[elem]) / (right[elem] - left[elem]), 0.0, 1.0)
-    return elem, xi
+    length = right[elem] - left[elem]
+    xi = np.clip((x - left[elem]) / length, 0.0, 1.0)
+    return elem, xi, length
 
 
 def _checked_positions(model: FEModel, positions_m: Any) -> np.ndarray:
@@ -105,15 +115,28 @@ def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, d
     hit = per_model.get(key)
     if hit is not None:
         return hit
-    on = surface_beams(model, x, surface)
+    if derivative and model.node_positions_sx is not None:
+        out = _moving_node_derivatives(model, x, p, surface)
+    else:
+        out = _station_rows(model, x, p, surface, derivative)
+    out.setflags(write=False)
+    if len(per_model) >= _CACHE_SIZE:
+        per_model.pop(next(iter(per_model)))
+    per_model[key] = out
+    return out
+
+
+def _station_rows(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface, derivative: bool) -> np.ndarray:
+    """S at ``p`` (the nodes where ``p`` puts them), or its derivative through the shear parameters."""
+    on = surface_beams(model, x, surface, p)
+    node_x = model.node_positions_m(p)
     out = np.zeros((model.n_parameters, x.size, model.n_dof) if derivative else (x.size, model.n_dof))
     for group, beams in (("shaft", model.shaft_beams), ("core", model.core_beams)):
         rows = np.flatnonzero(on == group)
         if rows.size == 0:
             continue
         phis, dphis = model.shear_parameters(p, group)
-        elem, xi = _locate(model, beams, x[rows])
-        lengths = np.array([beams[e].length_m for e in elem], float)
+        elem, xi, lengths = _locate(node_x, beams, x[rows])
         phi = np.asarray(phis, float)[elem]
         dofs = np.array([list(beams[e].dofs()) for e in elem])  # (rows, 4)
         if derivative:
@@ -123,10 +146,20 @@ def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, d
                 out[:, row, dofs[k]] = np.outer(dphi[k], dn[k])
         else:
             out[rows[:, None], dofs] = beam_deflection_shape_functions(xi, phi, lengths)
-    out.setflags(write=False)
-    if len(per_model) >= _CACHE_SIZE:
-        per_model.pop(next(iter(per_model)))
-    per_model[key] = out
+    return out
+
+
+def _moving_node_derivatives(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface) -> np.ndarray:
+    """dS/dp where parameters move nodes (a core's faces): central differences of :func:`_station_rows`,
+    step 1e-6 of each parameter's range (error O(step^2), about 1e-12 relative)."""
+    out = np.zeros((model.n_parameters, x.size, model.n_dof))
+    lower = np.array([s.lower for s in model.parameters])
+    upper = np.array([s.upper for s in model.parameters])
+    for j in range(model.n_parameters):
+        h = _NODE_MOTION_STEP * (upper[j] - lower[j])
+        hi, lo = p.copy(), p.copy()
+        hi[j], lo[j] = min(p[j] + h, upper[j]), max(p[j] - h, lower[j])
+        out[j] = (_station_rows(model, x, hi, surface, False) - _station_rows(model, x, lo, surface, False)) / (hi[j] - lo[j])
     return out
 
 

@@ -435,8 +435,13 @@ def _offset_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
     return (Parameter("core_offset_m", "m", 0.0, -b, b, description="axial shift of the core and its seat (+: to the right)"),)
 
 
+#: The largest relative change of the core's length the candidate allows (room permitting): a
+#: reconstruction without a drawing can be this far off.
+CORE_LENGTH_MAX_CHANGE = 0.35
+
+
 def _length_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
-    c = min(0.2, 2.0 * _require_room(rotor) / rotor.core.length_m)
+    c = min(CORE_LENGTH_MAX_CHANGE, 2.0 * _require_room(rotor) / rotor.core.length_m)
     return (Parameter("core_length_factor", "1", 1.0, 1.0 - c, 1.0 + c,
                       description="core length / drawing, faces moving symmetrically, mass kept"),)
 
