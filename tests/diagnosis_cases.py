@@ -557,14 +557,8 @@ CAPPED: dict[str, dict[str, str]] = {
 
 
 def diagnosis_model(rot: Rotor):
-    """The branched base model on the mesh ``diagnose`` uses: :data:`MESH_REFINEMENT` x finer than the default
-    (the element length rule of rotor_id.discrepancy.diagnose, restated here; keep the two in step)."""
-    from rotor_id.discrepancy.diagnose import MESH_REFINEMENT
-    from rotor_id.fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
+    """The branched base model on the mesh ``diagnose`` uses (:func:`rotor_id.discrepancy.diagnose.diagnosis_options`)."""
+    from rotor_id.discrepancy.diagnose import diagnosis_options
     from rotor_id.models import build_model
-    from rotor_id.models.base import ModelOptions
 
-    h = rot.shaft_length_m / (MESH_REFINEMENT * DEFAULT_ELEMENTS_ALONG_SHAFT)
-    if rot.core is not None:
-        h = min(h, rot.core.length_m / (MESH_REFINEMENT * DEFAULT_MIN_CORE_ELEMENTS))
-    return build_model(rot, "branched", ModelOptions(element_length_m=h))
+    return build_model(rot, "branched", diagnosis_options(rot, None))

@@ -40,6 +40,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from diagnosis_cases import with_spurious  # the shared spurious-peak builder (same NOISE)
 from rotor_id.discrepancy.diagnose import ALPHA, diagnose
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import MeasuredModes
@@ -155,19 +156,6 @@ def measured(name: str, mechanism: str | None, seed: int) -> MeasuredModes:
     """Noisy frequencies of the truth (Kc = KC_TRUE), std_hz given."""
     return synthesize(rotor(name), "branched", n_modes=N_MODES, relative_noise=NOISE, seed=seed,
                       truth=truth_reference(name, mechanism)).modes
-
-
-def with_spurious(data: MeasuredModes, after: int, seed: int) -> tuple[MeasuredModes, int]:
-    """Insert a frequency between modes ``after`` and ``after + 1``; relabel 1..n+1; return its label."""
-    f = np.asarray(data.frequencies_hz)
-    rng = np.random.default_rng(seed)
-    lo, hi = f[after - 1], f[after]
-    f_new = lo + (0.35 + 0.3 * rng.random()) * (hi - lo)
-    freqs = np.insert(f, after, f_new)
-    std = np.insert(np.asarray(data.std_hz), after, NOISE * f_new)
-    label = after + 1
-    return MeasuredModes(rotor=data.rotor, labels=tuple(range(1, len(freqs) + 1)), frequencies_hz=freqs,
-                         std_hz=std, source=data.source + " + spurious"), label
 
 
 # ------------------------------------------------------------------- checks

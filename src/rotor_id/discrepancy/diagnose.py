@@ -63,6 +63,7 @@ __all__ = [
     "CandidateFit",
     "Diagnosis",
     "diagnose",
+    "diagnosis_options",
     "noise_test",
 ]
 
@@ -225,7 +226,7 @@ def _base_shape_sigma(base: FEModel, measured: MeasuredModes, shapes: MeasuredSh
     return estimated_sigma(modes, shapes, pairing)
 
 
-def _diagnosis_options(rotor: Rotor, options: ModelOptions | None) -> ModelOptions:
+def diagnosis_options(rotor: Rotor, options: ModelOptions | None) -> ModelOptions:
     """The options with the diagnosis's mesh (:data:`MESH_REFINEMENT` finer) unless an element length is given."""
     opts = options or ModelOptions()
     if opts.element_length_m is None:
@@ -303,7 +304,7 @@ def diagnose(
         raise InputError("a diagnosis needs at least two measured modes", file=measured.source)
     if shapes is not None and not isinstance(shapes, MeasuredShapes):
         raise InputError(f"shapes must be MeasuredShapes or None, got {type(shapes).__name__}", field="shapes")
-    opts = _diagnosis_options(rotor, options)
+    opts = diagnosis_options(rotor, options)
     data = DiagnosisData(rotor, base_model, opts, measured, shapes, None)
     sigma_basis = None
     if shapes is not None:
