@@ -21,7 +21,7 @@ drops a mechanism on the prediction alone (:mod:`rotor_id.discrepancy.selection`
 gain at least :data:`RECALL_FRACTION` of the best prediction; when none of those explains the
 data, **every** remaining family is refitted before anything larger (a set-aside shaped mode, a
 pair) is tried or ``unexplained`` said; and before alternatives are read, any family predicted to
-gain half the chosen one's achieved gain is refitted. So a single mechanism above the detection
+gain a fifth of the chosen one's achieved gain is refitted (``selection.RIVAL_FRACTION``). So a single mechanism above the detection
 limit is never left unrefitted when no other single explains the data.
 """
 
@@ -45,7 +45,7 @@ from .candidates import Term
 __all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "LinearScreen"]
 
 #: Families refitted whatever their predicted gain (the best this many by prediction).
-N_REFIT = 4
+N_REFIT = 5
 #: A family predicted to gain at least this fraction of the best family's predicted gain is refitted.
 RECALL_FRACTION = 0.25
 

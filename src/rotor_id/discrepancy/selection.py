@@ -21,7 +21,7 @@
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
    support", Burnham & Anderson 2002) — the data cannot tell them apart. Before alternatives are
-   read, any family not refitted whose predicted gain is at least half the chosen one's achieved
+   read, any family not refitted whose predicted gain is at least :data:`RIVAL_FRACTION` of the chosen one's achieved
    gain is refitted; when the chosen cause is a material property, the pair of the two best
    geometry errors is refitted too (a drawing wrong at both shaft ends looks like a stiffer
    steel). When a geometry error and a material property are both in the answer the notes say
@@ -46,13 +46,18 @@ from .refit import CandidateFit, DiagnosisData, candidate_fit, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screened
 from .statistics import ALPHA, lrt_p_value, noise_test
 
-__all__ = ["MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
+__all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
            "Selection", "select", "lrt_vs"]
 
 #: A measured shape matching a model mode at least this well (MAC) is a bending mode, never set aside.
 MAC_BENDING = 0.9
 #: Candidates whose AIC lies within this of the chosen one's are alternatives.
 ALTERNATIVE_DELTA_AIC = 2.0
+#: Before alternatives are read, a family not yet refitted is refitted when the screening predicts it
+#: to gain at least this fraction of the chosen candidate's achieved gain (a core shifted by 0.9 % of
+#: its length on 250IVP was predicted 111 against the 515 achieved by a lost contact zone, and explains
+#: the data as well).
+RIVAL_FRACTION = 0.2
 #: Pairs are formed among this many best single families.
 N_PAIR_FAMILIES = 3
 #: And this many pairs of refitted families predicted best together by the screening.
@@ -236,9 +241,10 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
                          tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest)
+    _widen_for_alternatives(search, chosen, ranked, screen)
+    chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
     notes.extend(form_note)
-    _widen_for_alternatives(search, chosen, ranked, screen)
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
     return Selection(base_fit, base, "discrepancy", chosen, chosen.causes, alternatives, None, tuple(search.all()),
@@ -273,6 +279,13 @@ def _decide(search: _Search, *, pairs: bool) -> CandidateFit | None:
     doubles = [c for c in search.fits.values() if len(c.causes) == 2 and (pairs or c.excluded_modes)
                and _counts(c, base) and _beats_parts(search, c)]
     return min(doubles, key=lambda c: c.aic) if doubles else None
+
+
+def _same_size_best(search: _Search, chosen: CandidateFit) -> CandidateFit:
+    """The best-AIC counting candidate with as many causes as ``chosen`` (a double must beat its parts)."""
+    same = [c for c in search.fits.values() if len(c.causes) == len(chosen.causes) and _counts(c, search.base)
+            and (len(c.causes) == 1 or _beats_parts(search, c))]
+    return min(same + [chosen], key=lambda c: c.aic)
 
 
 def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
@@ -331,7 +344,7 @@ def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, scree
     """Refit what could rival the chosen candidate before alternatives are read (module docstring)."""
     gain = search.base.chi2 - chosen.chi2
     for name, pred in ranked:
-        if name not in search.refitted_families and pred.predicted_drop >= 0.5 * gain:
+        if name not in search.refitted_families and pred.predicted_drop >= RIVAL_FRACTION * gain:
             search.family(name, screen)
     if len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material":
         geometry = [c for c in search.all() if len(c.causes) == 1 and kind_of(c.causes[0]) == "geometry"]
