@@ -140,8 +140,18 @@ def _curve(model: FEModel, measured: MeasuredModes, n_points: int) -> tuple[Erro
     return ErrorCurve(measured.rotor or model.rotor.name, model.name, spec.name, values, np.array(errs), np.array(chi2)), ev
 
 
-def _min_mae(ev: ModalEvaluator, measured: MeasuredModes, u_start: float, grid_u: np.ndarray | None) -> tuple[float, float]:
-    """Minimum of the mean |relative error| (%) near the best of the start and the grid minimum."""
+def _min_mae(ev: ModalEvaluator, measured: MeasuredModes, u_start: float, grid_u: np.ndarray | None,
+             kinks_u: Sequence[tuple[int, float]] = ()) -> tuple[float, float]:
+    """Minimum of the mean |relative error| (%) near the best of the start and the grid minimum.
+
+    The search interval is a sixtieth of the range either side of the best candidate. The criterion
+    has a kink where a mode's error changes sign: ``kinks_u`` are ``(mode index, u)`` of those points
+    (the fit's per-mode values). The minimum lay at one on every paper rotor and model (scipy's
+    bounded search ended within 1.3e-7 of one after 18 to 36 evaluations): the lowest kink inside the
+    interval that is below the best candidate and whose exact one-sided slopes point away from it
+    (down on the left, up on the right) is a local minimum there and is returned without the search;
+    otherwise the bounded search runs.
+    """
     f_meas = np.asarray(measured.frequencies_hz, float)
     lo, hi = (b[0] for b in ev.bounds())
 
@@ -152,9 +162,31 @@ def _min_mae(ev: ModalEvaluator, measured: MeasuredModes, u_start: float, grid_u
     u0 = min(candidates, key=mae)
     step = (hi - lo) / 60.0
     a, b = max(lo, u0 - step), min(hi, u0 + step)
+    inside = sorted(((mae(u), float(u), k) for k, u in kinks_u if a < u < b), key=lambda t: t[:2])
+    if inside and inside[0][0] <= mae(u0) and _kink_is_minimum(ev, f_meas, inside[0][1], inside[0][2]):
+        return inside[0][1], inside[0][0]
     res = scipy.optimize.minimize_scalar(mae, bounds=(a, b), method="bounded", options={"xatol": 1e-9 * (hi - lo)})
     best = min((u0, mae(u0)), (float(res.x), float(res.fun)), key=lambda t: t[1])
     return best
+
+
+#: Other modes' relative errors smaller than this at a kink leave their sign, and so the test, unsure.
+_KINK_SIGN_TOLERANCE = 1e-9
+
+
+def _kink_is_minimum(ev: ModalEvaluator, f_meas: np.ndarray, u: float, mode: int) -> bool:
+    """Whether the mean |relative error| has a local minimum at ``u``, where ``mode``'s error is zero.
+
+    Its one-sided slopes there are ``(S -+ |g_mode|) / n`` with ``g_i`` the exact slope of mode i's
+    relative error and ``S`` the sum of ``sign(e_i) g_i`` over the other modes: a minimum iff
+    ``|S| < |g_mode|``.
+    """
+    e = (ev.frequencies([u]) - f_meas) / f_meas
+    g = ev.jacobian([u])[:, 0] / f_meas
+    others = np.arange(e.size) != mode
+    if np.any(np.abs(e[others]) < _KINK_SIGN_TOLERANCE):
+        return False
+    return bool(abs(float(np.sum(np.sign(e[others]) * g[others]))) < abs(float(g[mode])))
 
 
 def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
@@ -171,7 +203,8 @@ def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
         grid_u = np.array([to_fit_variable(spec, v) for v in curve.values])
         check = bool(res.chi2 <= curve.chi2.min() * (1.0 + OPTIMUM_CHECK_RTOL) + 1e-12)
     u_fit = to_fit_variable(model.parameters[0], res.value)
-    u_min, mae_min = _min_mae(ev, d, u_fit, grid_u)
+    kinks = [(i, to_fit_variable(model.parameters[0], v)) for i, values in enumerate(res.per_mode_values) for v in values]
+    u_min, mae_min = _min_mae(ev, d, u_fit, grid_u, kinks)
     fit = RotorFit(
         rotor=model.rotor.name,
         model=model_name,
