@@ -23,6 +23,7 @@ against the flow: ``FEModel.make_params`` (``fit.parameters``),
 ``models.ceiling`` (``modal``), ``fit_report()`` (``report``) and the
 ``modes`` table's exact method (``reference``).
 """
+from ._lazy import lazy_exports
 from .errors import ImplausibleValueWarning, InputError, ModelError, RotorIdError, SolverError
 
 __version__ = "0.1.0"
@@ -32,19 +33,7 @@ __version__ = "0.1.0"
 _LAZY = {name: "geometry" for name in ("Material", "ShaftSegment", "Core", "Ring", "Disc", "Rotor")}
 
 
-def __getattr__(name: str):
-    """``rotor_id.Rotor`` and the other geometry classes, imported on first access."""
-    if name in _LAZY:
-        import importlib
-
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
 
 __all__ = [
     "__version__",

@@ -1,6 +1,6 @@
 """Fitting core-model parameters: per rotor and jointly across rotors."""
 
-import importlib
+from .._lazy import lazy_exports
 
 #: Exports loaded on first use (module ``__getattr__``): importing one submodule, e.g.
 #: ``rotor_id.fit.noise`` for the fleet's predictions, does not import the whole fit stack
@@ -18,18 +18,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    """The package's exports, each imported from its submodule on first access."""
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
-
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
 
 __all__ = [
     "ModalEvaluator",
