@@ -16,12 +16,13 @@ shaft_modulus             shaft EI x 1.08 with kappa G A kept (G kept); the    s
 end_mass_left             a rigid hub of 2 % of the rotor's mass at x = 0,     end_mass_kg
                           diametral inertia m r^2/4 (r the shaft's) (the
                           candidate: a rigid body at x = 0). The same hub
-                          with its CG overhanging the end is named, its mass
-                          not measured (xfail, issue 9)
+                          with its CG overhanging the end: named, the forms
+                          it cannot tell apart noted, the overhung form's
+                          mass and overhang measured
 core_shear                every core span's kappa G A x 0.05                   core_shear_factor
-contact_profile           a step profile: end zones of 20 % of the stack each  sign of contact_profile_a
-                          2x, the middle 1/3x (mean 1), not the candidate's    (stiff ends: a > 0.4)
-                          quadratic (its L2 projection is a = 0.8)
+contact_profile           a step profile: end zones of 20 % of the stack each  smooth form: a > 0.4 (stiff
+                          2x, the middle 1/3x (mean 1), not the candidate's    ends); lost-zone forms: a
+                          quadratic (its L2 projection is a = 0.8)             loose middle
 interface_rotation        the reference's rotational layer, Kr = 1e9 N m/rad   Kr within half a decade
 spurious_mode             a "torsional" frequency inserted between bending     excluded label, Kc
                           modes 2 and 3
@@ -66,10 +67,16 @@ KR_TRUE = 1.0e9
 #: Relative tolerances on the recovered magnitudes (noise 0.3 %; they include the representation
 #: differences: end_mass's inertia and split, core_shear's other kappa, shaft_modulus's G kept).
 TOL = {"core_mass": 0.06, "shaft_modulus": 0.04, "end_mass_left": 0.15, "core_shear": 0.15}
+#: The overhang of the hub's CG (its radius) from the overhung_point form (inertia about the CG by the rule 0
+#: while the truth's is m r^2/4): measured 8.5 % (225IIP) and 5.3 % (560IIP) off at seed 1.
+OVERHANG_TOL = 0.2
 #: Kr within this many decades.
 KR_DECADES = 0.3
 #: The step profile's L2 projection on the candidate's quadratic is a = 0.8; stiff ends must give a clearly > 0.
 CONTACT_A_MIN = 0.4
+#: In a lost-zone form the soft middle (60 % of the stack at a third of the stiffness) must show as contact
+#: lost in the middle: a lost fraction of at least this, centred within CONTACT_CENTRE_TOL of mid-stack.
+CONTACT_LOST_MIN, CONTACT_CENTRE_TOL = 0.1, 0.15
 #: Kc (the base parameter) within this relative error where it is checked.
 KC_TOL = 0.15
 
@@ -80,7 +87,7 @@ FALSE_ALARM_SEEDS = tuple(range(100, 140))
 FALSE_ALARM_MAX = 4
 
 #: Candidate pairs measured not separable on a rotor (both pass the noise test and their chi2 lie within
-#: ALTERNATIVE_DELTA_CHI2 of each other) for the truths of this file: there the truth may be named
+#: ALTERNATIVE_DELTA_AIC of each other) for the truths of this file: there the truth may be named
 #: among the alternatives instead of on top. Found by running the cases: on 225IIP a stiffer shaft
 #: (E x 1.08) is matched within the noise by a softer core in shear as well.
 #: Both rotors are mirror-symmetric (segments, centred core, equal rings), so their frequencies cannot tell
@@ -91,10 +98,6 @@ NOT_SEPARABLE = {("225IIP", frozenset({"shaft_modulus", "core_shear"})),
                  ("225IIP", frozenset({"end_mass_left", "end_mass_right"})),
                  ("560IIP", frozenset({"end_mass_left", "end_mass_right"})),
                  ("560IIP", frozenset({"core_mass", "ring_mass"}))}
-#: Needs issue 9 part 3: the contact_profile family has three parameters (smooth amplitude, lost length and
-#: place); with Kc that is four against four frequencies, no degree of freedom left for the noise test, so
-#: the diagnosis must fit the family's forms (Extension.family) or the shapes. Strict: it flips when fixed.
-NEEDS_FORMS = {"contact_profile"}
 
 EXTENSION_PARAMETER = {"core_mass": "core_mass_factor", "shaft_modulus": "shaft_modulus_factor",
                        "end_mass_left": "end_mass_left_kg", "core_shear": "core_shear_factor",
@@ -190,7 +193,17 @@ def _check_named(name: str, d, mechanism: str):
     return truth_fit
 
 
-def _check_magnitude(mechanism: str, value: float, rot) -> None:
+def _check_magnitude(mechanism: str, fit, rot) -> None:
+    if mechanism == "contact_profile":
+        if fit.forms["contact_profile"] == "smooth":
+            assert fit.estimates["contact_profile_a"] > CONTACT_A_MIN
+        else:
+            assert fit.forms["contact_profile"] in ("loose_middle", "lost_zone"), fit.forms
+            assert fit.estimates["contact_lost_fraction"] > CONTACT_LOST_MIN
+            centre = fit.estimates.get("contact_lost_centre", 0.5)
+            assert abs(centre - 0.5) < CONTACT_CENTRE_TOL
+        return
+    value = fit.estimates[EXTENSION_PARAMETER[mechanism]]
     if mechanism == "core_mass":
         assert value == pytest.approx(CORE_MASS_FACTOR, rel=TOL[mechanism])
     elif mechanism == "shaft_modulus":
@@ -199,8 +212,6 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
         assert value == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL[mechanism])
     elif mechanism == "core_shear":
         assert value == pytest.approx(CORE_SHEAR_FACTOR, rel=TOL[mechanism])
-    elif mechanism == "contact_profile":
-        assert value > CONTACT_A_MIN
     elif mechanism == "interface_rotation":
         assert abs(np.log10(value / KR_TRUE)) < KR_DECADES
     else:  # pragma: no cover
@@ -209,14 +220,11 @@ def _check_magnitude(mechanism: str, value: float, rot) -> None:
 
 # -------------------------------------------------------------------- tests
 @pytest.mark.parametrize("name", ROTORS)
-@pytest.mark.parametrize("mechanism", [
-    pytest.param(m, marks=pytest.mark.xfail(strict=True, reason="the diagnosis fits the whole 3-parameter family: "
-                                            "0 degrees of freedom with 4 frequencies (issue 9 part 3)"))
-    if m in NEEDS_FORMS else m for m in MECHANISMS])
+@pytest.mark.parametrize("mechanism", MECHANISMS)
 def test_hidden_mechanism_is_named_and_measured(name, mechanism):
     d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False)
     fit = _check_named(name, d, mechanism)
-    _check_magnitude(mechanism, fit.estimates[EXTENSION_PARAMETER[mechanism]], rotor(name))
+    _check_magnitude(mechanism, fit, rotor(name))
     assert fit.estimates["Kc"] == pytest.approx(KC_TRUE, rel=0.25)  # the link stiffness survives (0.25: profile)
 
 
@@ -227,15 +235,22 @@ def test_overhung_end_body_is_named(name):
     _check_named(name, d, "end_mass_left")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: the overhung hub's mass comes out 1.83 of 1.40 kg (225IIP, named on the right side, "
-    "mirror-equivalent) and 45.4 of 37.8 kg (560IIP): the candidate (mass + inertia at x = 0) has no "
-    "overhang, so the overhang's coupling m e shows as extra mass and inertia - issue 9"))
 @pytest.mark.parametrize("name", ROTORS)
-def test_overhung_end_body_mass_is_measured(name):
-    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
-    fit = _check_named(name, d, "end_mass_left")
-    _check_magnitude("end_mass_left", fit.estimates["end_mass_left_kg"], rotor(name))
+def test_overhung_end_body_mass_is_measured_by_the_overhung_form(name):
+    """Four frequencies do not tell a body on the end node with inertia (rigid_body) from one overhung
+    (overhung_point): the diagnosis says so in its notes, and the overhung form measures the hub.
+
+    Measured before the overhung forms existed: the rigid_body form gives 1.83 of 1.40 kg (225IIP)
+    and 45.4 of 37.8 kg (560IIP), the overhang's coupling m e showing as extra mass and inertia."""
+    rot = rotor(name)
+    d = diagnose(rot, measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    side = d.causes[0]
+    assert side in ("end_mass_left", "end_mass_right"), d.causes
+    assert any("cannot tell apart" in n and "overhung" in n for n in d.notes) or d.forms[side].startswith("overhung")
+    fit = next(c for c in d.candidates if c.causes == (side,) and c.forms[side] == "overhung_point")
+    assert fit.estimates[f"{side}_kg"] == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL["end_mass_left"])
+    r = 0.5 * rot.segments[0].outer_diameter_m * END_HUB_RADIUS
+    assert fit.estimates[f"{side}_overhang_m"] == pytest.approx(r, rel=OVERHANG_TOL)
 
 
 def test_heavy_end_hub_with_inertia_is_named():
@@ -306,6 +321,6 @@ def test_truths_differ_from_the_candidates():
     assert 1e-5 < gap < 5e-3
     # the end hub's inertia is another representation than the candidate's point mass
     truth = solve_reference(truth_reference(name, "end_mass_left"), N_MODES).frequencies_hz
-    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass_left",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0],
+    ext = solve_modes(build_model(rot, "branched", extensions=("end_mass_left",)), [KC_TRUE, END_MASS_FRACTION * rot.total_mass_kg, 0.0, 0.0],
                       N_MODES).frequencies_hz
     assert np.max(np.abs(truth / ext - 1)) > 1e-4

@@ -39,17 +39,29 @@ SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given")
 def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:
     """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
 
-    Raises :class:`InputError` naming the modes without a measured shape (all or none).
+    Measured modes without a shape (while others have one: e.g. a peak whose shape was not
+    measured) take, in label order, the model mode left over by the MAC assignment that is
+    nearest in frequency. With no shape at all for any measured mode this is an :class:`InputError`.
     """
-    missing = [label for label in measured.labels if label not in shapes.labels]
-    if missing:
-        raise InputError(f"no measured shape for mode(s) {missing}: give shapes for every measured mode or none",
-                         file=shapes.source)
+    shaped = [label for label in measured.labels if label in shapes.labels]
+    if not shaped:
+        raise InputError(f"no measured shape for any of the modes {list(measured.labels)}", file=shapes.source)
     mac = np.vstack([
         mac_matrix(shapes.for_mode(label)[1][:, None], modes.surface_deflection_at(shapes.for_mode(label)[0]))[0]
-        for label in measured.labels
+        for label in shaped
     ])
-    return pair_by_mac(mac, tuple(measured.labels))
+    by_mac = pair_by_mac(mac, tuple(shaped))
+    if len(shaped) == len(measured.labels):
+        return by_mac
+    taken = dict(zip(shaped, by_mac.model_modes))
+    used = set(taken.values())
+    f_model = modes.frequencies_hz
+    for label, f in zip(measured.labels, measured.frequencies_hz):
+        if label not in taken:
+            free = [k for k in range(f_model.size) if k not in used]
+            taken[label] = min(free, key=lambda k: abs(f_model[k] - f))
+            used.add(taken[label])
+    return Pairing("mac", tuple(taken[label] for label in measured.labels), None, by_mac.warnings)
 
 
 def shape_pairing_map(measured: MeasuredModes, shapes: MeasuredShapes, pairing: Pairing) -> dict[int, int]:
