@@ -115,3 +115,35 @@ def test_argument_checks(cases):
             fit_many(cases, MODEL, workers=2, executor=pool)
     with pytest.raises(TypeError, match="case 0"):
         fit_many([cases[0][0]], MODEL)
+
+
+def test_shared_solves_leave_results_and_counts_unchanged_and_save_solves(monkeypatch):
+    """calibrate_many's tasks in one process share their solves (leave-one-out subsets solve the same
+    rotors at the same points): the same JSON, evaluation counts included, with fewer eigen-solves."""
+    import contextlib
+
+    import rotor_id.fit.batch as batch
+    import rotor_id.fit.evaluation as evaluation
+    from rotor_id.fit.batch import calibrate_many
+    from rotor_id.io import load_modes
+    from rotor_id.io.json_out import dumps_json
+    from rotor_id.paper.tables import modes_table3_path, rotor_file_stem, rotors_dir
+
+    names = ("225IIP", "250IVP", "355IIP(A)")
+    measured = load_modes(modes_table3_path())
+    rotors = [load_rotor(rotors_dir() / f"{rotor_file_stem(n)}.toml") for n in names]
+    solves = []
+    real = evaluation.solve_modes
+    monkeypatch.setattr(evaluation, "solve_modes", lambda *a, **k: solves.append(1) or real(*a, **k))
+
+    def run():
+        solves.clear()
+        batch._PROCESS_SOLVES.clear()
+        out = calibrate_many(rotors, [measured[n] for n in names], "unbranched", ("lsq", "minimax"))
+        return {k: dumps_json(v.to_dict()) for k, v in out.items()}, len(solves)
+
+    shared, n_shared = run()
+    monkeypatch.setattr(batch, "shared_solves", lambda store: contextlib.nullcontext())
+    alone, n_alone = run()
+    assert shared == alone
+    assert n_shared < n_alone

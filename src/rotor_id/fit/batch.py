@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import inspect
+from collections import OrderedDict
 from concurrent.futures import Executor
 from typing import Any, Mapping, Sequence
 
@@ -40,7 +41,7 @@ from ..measured import MeasuredModes
 from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases
-from .evaluation import ModalEvaluator, to_fit_variable
+from .evaluation import ModalEvaluator, shared_solves, to_fit_variable
 from .joint import OBJECTIVES, JointResult, calibrate
 from .parameters import unknown_names_error
 from .result import FitResult
@@ -156,11 +157,16 @@ def calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
     """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error."""
     rotors, measured, model_name, options, objective, per_rotor_values, held_out = job
     models = [model_for(r, model_name, options) for r in rotors]
-    sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values)
+    with shared_solves(_PROCESS_SOLVES):  # the other subsets' tasks in this process solve the same points
+        sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values)
     if held_out is None:
         return sub, None
     rotor, data = held_out
     return sub, _held_out_error_pct(model_for(rotor, model_name, options), data, sub.value)
+
+
+#: The solves of :func:`calibrate_subset`'s tasks in this process (models from :func:`model_for`).
+_PROCESS_SOLVES: OrderedDict = OrderedDict()
 
 
 def _held_out_error_pct(model, measured: MeasuredModes, value: float) -> float:

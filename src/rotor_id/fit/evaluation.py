@@ -9,9 +9,11 @@ solve), and counts the solves in ``evaluations``.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 from collections import OrderedDict
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -20,9 +22,29 @@ from ..models.base import FEModel, Parameter
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
 
-__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator"]
+__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE"]
 
 _LN10 = math.log(10.0)
+#: Solves a :func:`shared_solves` store keeps (the oldest dropped first): a few MB at ~100 DOFs.
+SHARED_SOLVES_SIZE = 4096
+_SHARED: contextvars.ContextVar[OrderedDict | None] = contextvars.ContextVar("rotor_id_shared_solves", default=None)
+
+
+@contextlib.contextmanager
+def shared_solves(store: OrderedDict) -> Iterator[OrderedDict]:
+    """Within the block, every :class:`ModalEvaluator` takes a solve of the same model object at
+    the same parameter values and mode count from ``store``, and adds its own.
+
+    For batches whose tasks solve the same rotors at the same points in one process (the
+    leave-one-out calibrations evaluate every rotor at the same bounds and grid points). A solve
+    is deterministic, so results are the same with or without the store; a solve taken from it
+    still counts in ``evaluations`` (the solves the fit asked for), so the counts are the same too.
+    """
+    token = _SHARED.set(store)
+    try:
+        yield store
+    finally:
+        _SHARED.reset(token)
 
 
 def to_fit_variable(parameter: Parameter, value: float) -> float:
@@ -108,7 +130,7 @@ class ModalEvaluator:
         if hit is None:
             p = self.values(u)
             p = np.clip(p, [s.lower for s in self.model.parameters], [s.upper for s in self.model.parameters])
-            modes = solve_modes(self.model, p, self.n_modes)
+            modes = self._solve_at(p)
             self.evaluations += 1
         else:
             modes = hit[0]
@@ -120,6 +142,22 @@ class ModalEvaluator:
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
         return modes, jac
+
+    def _solve_at(self, p: np.ndarray) -> ModalResult:
+        """``solve_modes`` at parameters ``p``, through the :func:`shared_solves` store when one is set."""
+        store = _SHARED.get()
+        if store is None:
+            return solve_modes(self.model, p, self.n_modes)
+        key = (self.model, self.n_modes, tuple(p.tolist()))
+        modes = store.get(key)
+        if modes is None:
+            modes = solve_modes(self.model, p, self.n_modes)
+            store[key] = modes
+            if len(store) > SHARED_SOLVES_SIZE:
+                store.popitem(last=False)
+        else:
+            store.move_to_end(key)
+        return modes
 
     def modes(self, u: Sequence[float]) -> ModalResult:
         return self._solve(u, False)[0]
