@@ -318,21 +318,26 @@ def run_studies(
                 values = [done[(s.variant, m, r.name)][0].value_at_min_mae for r in s.rotors]
                 jobs, keys = calibration_jobs(s.rotors, data[s.variant], m, ("paper_rule",),
                                               leave_one_out=s.leave_one_out, per_rotor_values=values, options=options)
-                second += [("calibrate", j) for j in jobs]
-                second_keys += [(s.variant, m, k) for k in keys]
+                second += [("calibrate", j) for j in jobs] + [("paper_values", (m, s.rotors, data[s.variant], options))]
+                second_keys += [(s.variant, m, k) for k in keys] + [(s.variant, m, _PAPER_VALUES)]
         done.update(zip(second_keys, map_cases(_study_task, second, desc="studies: paper rule", **run)))
-        return {s.variant: _study_result(s, data[s.variant], done, models=models, options=options) for s in specs}
+        return {s.variant: _study_result(s, done, models=models) for s in specs}
+
+
+#: The key of a study's paper-values task among :func:`run_studies`' results (not a rotor name).
+_PAPER_VALUES = object()
 
 
 def _study_task(job: tuple):
     """One task of :func:`run_studies`: ``("rotor", case)`` -> :func:`_rotor_case`, ``("calibrate", job)``
-    -> :func:`~rotor_id.fit.batch.calibrate_subset`."""
+    -> :func:`~rotor_id.fit.batch.calibrate_subset`, ``("paper_values", args)`` -> :func:`_paper_values`."""
     kind, payload = job
+    if kind == "paper_values":
+        return _paper_values(*payload)
     return _rotor_case(payload) if kind == "rotor" else calibrate_subset(payload)
 
 
-def _study_result(spec: StudySpec, data: list[MeasuredModes], done: dict, *, models: Sequence[str],
-                  options: ModelOptions | None) -> StudyResult:
+def _study_result(spec: StudySpec, done: dict, *, models: Sequence[str]) -> StudyResult:
     """One study's result from the tasks' results ``done`` (keyed as :func:`run_studies` keys them)."""
     per_rotor = [done[(spec.variant, m, r.name)] for m in models for r in spec.rotors]
     fits = tuple(f for f, _ in per_rotor)
@@ -343,5 +348,5 @@ def _study_result(spec: StudySpec, data: list[MeasuredModes], done: dict, *, mod
         mine = {k[2]: v for k, v in done.items() if k[0] == spec.variant and k[1] == model_name and isinstance(k[2], tuple)}
         results = calibration_results(spec.rotors, OBJECTIVES, mine, leave_one_out=spec.leave_one_out)
         joint.update({(model_name, o): results[o] for o in OBJECTIVES})
-        paper_values[model_name] = _paper_values(model_name, spec.rotors, data, options)
+        paper_values[model_name] = done[(spec.variant, model_name, _PAPER_VALUES)]
     return StudyResult(spec.variant, tuple(r.name for r in spec.rotors), fits, curves, joint, paper_values)
