@@ -86,8 +86,8 @@ def test_every_registered_mechanism_has_a_kind_and_forms_are_checked():
 
 
 # ------------------------------------------------------------ spurious by shapes
-def _shaped_data(truth, seed: int):
-    rot = rotor("225IIP")
+def _shaped_data(truth, seed: int, name: str = "225IIP"):
+    rot = rotor(name)
     x = [s * rot.shaft_length_m for s in STATIONS]
     data = synthesize(rot, "branched", n_modes=4, relative_noise=NOISE, seed=seed, truth=truth, positions_m=x,
                       shape_noise=SHAPE_NOISE)
@@ -157,16 +157,18 @@ def test_a_wrong_drawing_is_never_named_a_material_property_silently():
 
 
 def test_an_effect_outside_the_library_is_unexplained_with_the_closest_named():
-    """560IIP with a local shaft flaw (EI x 0.3 over 3 % of the shaft at 0.2 L): no candidate passes."""
+    """560IIP with a local shaft flaw (EI x 0.3 over 3 % of the shaft at 0.2 L), frequencies and shapes:
+    no candidate passes. (With the four frequencies alone a pair of mechanisms keeps one degree of
+    freedom and absorbs it: core_position + ring_mass passed the noise test when this was written.)"""
     from rotor_id.reference.mechanisms import with_shaft_flaw
 
     rot = rotor("560IIP")
     length = rot.shaft_length_m
     truth = with_shaft_flaw(reference_truth(rot, "branched", {"Kc": KC_TRUE}), x_start_m=0.2 * length,
                             x_end_m=0.23 * length, stiffness_factor=0.3)
-    modes = synthesize(rot, "branched", n_modes=4, relative_noise=NOISE, seed=1, truth=truth).modes
-    d = diagnose(rot, modes, heldout=False)
-    assert d.causes == ("unexplained",)
+    modes, shapes = _shaped_data(truth, seed=1, name="560IIP")
+    d = diagnose(rot, modes, shapes=shapes, heldout=False)
+    assert d.causes == ("unexplained",), (d.causes, d.alternatives)
     assert d.closest is not None and d.closest.split("+")[0] in set(EXTENSIONS) | {"spurious_mode"}
     assert d.to_dict()["closest"] == d.closest
 

@@ -64,15 +64,18 @@ class LinearScreen:
 
     ``model``: the library model (base parameter first, every candidate mechanism's parameters
     after, all neutral at their defaults); ``base_value``: the base parameter's fitted value (SI);
-    ``places``: the order pairing without shapes (:attr:`DiagnosisData.places`).
+    ``places``: the order pairing without shapes (:attr:`DiagnosisData.places`); ``at``: other
+    parameters' values (SI) to linearise at, e.g. a fitted single's, to predict a second mechanism.
     Columns are computed on first use and kept.
     """
 
     def __init__(self, model: FEModel, measured, shapes, shape_sigma: Mapping | None, base_value: float, rotor, *,
-                 places: Sequence[int] | None = None) -> None:
+                 places: Sequence[int] | None = None, at: Mapping[str, float] | None = None) -> None:
         self.model, self.rotor = model, rotor
         params = model.make_params()
         params[model.parameter_names[0]].set(value=base_value)
+        for name, value in (at or {}).items():  # linearise at a fitted candidate (the next mechanism's gain)
+            params[name].set(value=value)
         places = tuple(range(len(measured))) if places is None else tuple(places)
         n_modes = max(len(measured), max(places) + 1) + EXTRA_PAIRING_MODES
         self._evaluator = ModalEvaluator(model, n_modes)

@@ -60,8 +60,8 @@ ALTERNATIVE_DELTA_AIC = 2.0
 RIVAL_FRACTION = 0.2
 #: Pairs are formed among this many best single families.
 N_PAIR_FAMILIES = 3
-#: And this many pairs of refitted families predicted best together by the screening.
-N_PAIRS_PREDICTED = 3
+#: From each of those singles, this many second mechanisms predicted best at its fit are refitted with it.
+N_PAIR_ADDITIONS = 2
 #: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
 N_SPURIOUS_REFIT = 2
 #: Values of the base parameter, evenly spaced over its fit-variable range, at which measured shapes
@@ -297,22 +297,34 @@ def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
 
 
 def _pairs(search: _Search, screen: LinearScreen | None) -> None:
-    """Refit pairs of mechanisms (each in its best refitted form): those of the best
-    :data:`N_PAIR_FAMILIES` singles, and the :data:`N_PAIRS_PREDICTED` pairs of refitted families
-    the screening predicts to gain most together."""
-    singles = [c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()]
+    """Refit pairs of mechanisms: every pair among the best :data:`N_PAIR_FAMILIES` singles by
+    chi-square and as many by the screening's prediction (each in its best refitted form); and
+    forward from each of the best singles, the :data:`N_PAIR_ADDITIONS` mechanisms the screening
+    predicts to gain most when linearised at that single's fit."""
+    singles = sorted((c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()), key=lambda c: c.aic)
     best: dict[str, CandidateFit] = {}
-    for c in singles:
+    for c in singles:  # each family in its best-AIC form (of equal chi-square, the one with fewer parameters)
         best.setdefault(c.causes[0], c)
-    chosen = set(itertools.combinations(list(best)[:N_PAIR_FAMILIES], 2))
-    if screen is not None:
-        def drop(pair: tuple[str, str]) -> float:
-            terms = tuple(Term(n, best[n].forms[n]) for n in pair)
-            return screen.predict(terms).predicted_drop
-        ranked = sorted(itertools.combinations(list(best), 2), key=drop, reverse=True)
-        chosen.update(ranked[:N_PAIRS_PREDICTED])
-    for a, b in sorted(chosen):
+    top = list(best)[:N_PAIR_FAMILIES]
+    # with the best singles by the screening's prediction (a single fit can hide a mechanism whose
+    # partner it needs: an end mass and a stiffer shaft on 400IIP)
+    predicted = [n for n, _ in _screen_families(screen, search.data.rotor, list(best))[:N_PAIR_FAMILIES]] if screen else []
+    for a, b in itertools.combinations(list(dict.fromkeys(top + predicted)), 2):
         _fit_pair(search, best[a], best[b])
+    if screen is None:
+        return
+    data, base_name = search.data, search.data.model().parameter_names[0]
+    for name in top:
+        single = best[name]
+        held = {k: float(v) for k, v in Term(name, single.forms[name]).form_of(data.rotor).fixed.items()}
+        at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
+        forward = LinearScreen(screen.model, data.measured, data.shapes, data.shape_sigma, single.estimates[base_name],
+                               data.rotor, places=data.places, at=at)
+        others = [f for f in search.families if f != name]
+        for other, pred in _screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:
+            terms = (Term(name, single.forms[name]),) + pred.terms
+            start = {**pred.start, **single.estimates}
+            search.fit(CandidateSpec(terms), [start])
 
 
 def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:

@@ -107,16 +107,20 @@ def _resolve_params(model: FEModel, params: Parameters | None, varied, fixed_val
     return params
 
 
-def _check_counts(model: FEModel, measured: MeasuredModes, varied: Sequence[str]) -> None:
+def _check_counts(model: FEModel, measured: MeasuredModes, varied: Sequence[str],
+                  shapes: MeasuredShapes | None = None) -> None:
+    """At least as many data as varied parameters: the frequencies, and with shapes each measured
+    mode's shape points less its fitted scale."""
     if not model.parameter_names:
         raise ModelError(f"model {model.name!r} has no parameter to fit")
     if not varied:
         raise InputError(f"no parameter varies: set vary=True on one of {', '.join(model.parameter_names)}", field="params")
-    if len(measured) < len(varied):
-        raise InputError(
-            f"{len(measured)} measured mode(s) cannot determine {len(varied)} parameters ({', '.join(varied)})",
-            file=measured.source,
-        )
+    n_shape = 0 if shapes is None else sum(max(shapes.for_mode(lab)[1].size - 1, 0)
+                                           for lab in measured.labels if lab in shapes.labels)
+    if len(measured) + n_shape < len(varied):
+        what = f"{len(measured)} measured mode(s)" + (f" and {n_shape} shape residual(s)" if n_shape else "")
+        raise InputError(f"{what} cannot determine {len(varied)} parameters ({', '.join(varied)})",
+                         file=measured.source)
 
 
 def _check_model_modes(model_modes, measured: MeasuredModes) -> tuple[int, ...] | None:
@@ -258,7 +262,7 @@ def fit_rotor(
     if tolerance is not None and not (isinstance(tolerance, (int, float)) and 0.0 < tolerance < 1.0):
         raise InputError(f"tolerance must be a number in (0, 1) or None, got {tolerance!r}", field="tolerance")
     params = _resolve_params(model, params, varied, fixed_values, initial)
-    _check_counts(model, measured, params.varied)
+    _check_counts(model, measured, params.varied, shapes)
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
     evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given)
