@@ -96,13 +96,14 @@ def base_fit_seconds(name: str, *, per_mode: bool, repeats: int = 3) -> float:
 
 # -------------------------------------------------------------- judging
 def truth_label(case: dc.DiagnosisCase) -> str:
-    return "+".join(case.causes) if case.causes else "consistent"
+    """The true cause set, sorted (the matrix compares sets, as the hit rates do)."""
+    return "+".join(sorted(case.causes)) if case.causes else "consistent"
 
 
 def named_label(o: Outcome) -> str:
     if o.error:
         return "error"
-    return "+".join(o.causes) if o.verdict == "discrepancy" else "consistent"
+    return "+".join(sorted(o.causes)) if o.verdict == "discrepancy" else "consistent"
 
 
 def top_hit(case: dc.DiagnosisCase, o: Outcome) -> bool:
