@@ -39,16 +39,17 @@ def table3():
     return load_modes(modes_table3_path())
 
 
-def _row(rotor, model, variant, causes, *, kind=None, closest=None, best=None, alternatives=()):
+def _row(rotor, model, variant, causes, *, kind=None, closest=None, best=None, alternatives=(), notes=()):
     """A hand-made row (the bookkeeping under test never looks at the numbers)."""
     causes = tuple(causes)
     kind = kind or ("nominal" if variant == ds.NOMINAL_VARIANT else "layout" if variant in ("stepped", "uniform", "asymmetric") else "sample")
     return ds.DiagnosisRow(
         rotor=rotor, base_model=model, variant=variant, kind=kind, verdict="discrepancy" if causes else "consistent",
-        causes=causes, alternatives=tuple(alternatives), closest=closest, best_candidate=best or "+".join(sorted(causes)) or "none",
-        estimates={}, best_candidate_estimates={}, base_p_value=0.0, chosen_p_value=0.0, base_chi2=50.0, chosen_chi2=20.0,
+        causes=causes, alternatives=tuple(alternatives), forms={}, closest=closest,
+        best_candidate=best or "+".join(sorted(causes)) or "none", best_candidate_key="k", estimates={},
+        best_candidate_estimates={}, base_p_value=0.0, best_candidate_p_value=0.0, base_chi2=50.0, best_candidate_chi2=20.0,
         error_before_pct=5.0, error_after_pct=2.0, best_candidate_error_pct=2.0, heldout_error_before_pct=None,
-        heldout_error_after_pct=None, candidates_searched=(), noise_model="1 %", notes=(), seconds=1.0,
+        heldout_error_after_pct=None, candidates_searched=(), noise_model="1 %", notes=tuple(notes), seconds=1.0,
     )  # fmt: skip
 
 
@@ -104,28 +105,35 @@ def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
 
 
 class _Fit:
-    def __init__(self, causes):
-        self.causes = causes
+    def __init__(self, causes, p_value=0.0, chi2=10.0, key="k"):
+        self.causes, self.p_value, self.chi2, self.key = tuple(causes), p_value, chi2, key
 
 
-class _OldDiagnosis:  # the diagnosis before ``closest``: the best refit is ``chosen``
-    def __init__(self, causes, chosen):
-        self.causes, self.chosen = causes, _Fit(chosen)
+class _Diagnosis:  # the attributes of rotor_id.discrepancy.Diagnosis the study reads
+    def __init__(self, causes, closest, candidates, chosen=None):
+        self.causes, self.closest, self.candidates = tuple(causes), closest, tuple(candidates)
+        self.base, self.chosen = _Fit(()), chosen
 
 
-class _NewDiagnosis(_OldDiagnosis):
-    def __init__(self, causes, chosen, closest):
-        super().__init__(causes, chosen)
-        self.closest = closest
+def test_best_refit_is_the_closest_when_unexplained_and_the_chosen_otherwise():
+    """The closest refit: of the candidates with the causes ``closest`` names (in any order), the best noise-test p."""
+    cands = [_Fit(("interface_rotation", "spurious_mode"), 1e-4, 5.0, "interface_rotation[full]+spurious_mode:3"),
+             _Fit(("interface_rotation", "spurious_mode"), 1e-3, 6.0, "interface_rotation[full]+spurious_mode:2"),
+             _Fit(("core_mass",), 1e-2, 4.0, "core_mass[full]")]
+    d = _Diagnosis(U, "spurious_mode+interface_rotation", cands)
+    assert ds._best_refit(d).key == "interface_rotation[full]+spurious_mode:2"  # higher p, though higher chi2
+    none = _Diagnosis(U, None, ())
+    assert ds._best_refit(none) is none.base  # nothing refitted: the base
+    chosen = _Fit(("core_mass",), 0.5, 1.0, "core_mass[full]")
+    assert ds._best_refit(_Diagnosis(("core_mass",), None, cands, chosen)) is chosen
 
 
-def test_closest_label_from_either_diagnosis():
-    assert ds._closest_label(_OldDiagnosis(U, ("spurious_mode", "interface_rotation"))) == "interface_rotation+spurious_mode"
-    assert ds._closest_label(_OldDiagnosis(("core_mass",), ("core_mass",))) is None  # explained: no closest
-    assert ds._closest_label(_NewDiagnosis(U, (), _Fit(("core_length",)))) == "core_length"
-    assert ds._closest_label(_NewDiagnosis(U, (), ("shaft_diameter_left",))) == "shaft_diameter_left"
-    assert ds._closest_label(_NewDiagnosis(U, (), "ring_mass")) == "ring_mass"
-    assert ds._closest_label(_NewDiagnosis(U, ("core_mass",), None)) is None  # the new diagnosis names none
+def test_geometry_material_notes_and_named():
+    note = ("a geometry error of the drawing and a material property explain the data equally well "
+            "(shaft_modulus vs shaft_diameter_left): the data do not choose between them")
+    row = _row("A", "branched", "two_step", ["shaft_modulus"], notes=[note, "something else"])
+    assert row.geometry_material_notes == (note,) and row.named
+    assert not _row("A", "branched", "two_step", U).named and not _row("A", "branched", "two_step", ()).named
 
 
 def _table(md: str) -> dict[tuple[str, str], list[str]]:
@@ -264,6 +272,11 @@ def test_diagnose_paper_rotors_rows_and_summary(table3):
     assert row.base_p_value == pytest.approx(scipy.stats.chi2.sf(row.base_chi2, n_modes - 1), rel=1e-9)
     assert (row.verdict == "discrepancy") == (row.base_p_value < 0.05)
     assert row.best_candidate_error_pct <= row.error_before_pct  # a refitted candidate never fits worse
+    if row.causes == ("unexplained",):  # the selection's own note names the closest refit by its key
+        assert row.closest is not None and row.best_candidate == row.closest
+        assert any(f"closest candidate {row.best_candidate_key} " in n for n in row.notes), (row.best_candidate_key, row.notes)
+    else:
+        assert row.closest is None
     md = ds.summary_section(rows)
     cells = next(line for line in md.splitlines() if line.startswith("| 225IIP |")).split("|")[2].strip()
     assert cells.startswith(row.cause)
@@ -304,3 +317,13 @@ def test_reproduce_discrepancy_carries_the_band_table(tmp_path):
     same, n, same_layout, n_layout, same_sample, n_sample = map(int, m.groups())
     assert (n, n_layout, n_sample) == (3 + repro.DISCREPANCY_BAND_SAMPLES, 3, repro.DISCREPANCY_BAND_SAMPLES)
     assert same == same_layout + same_sample
+
+
+def test_summary_section_shows_the_form_and_the_geometry_material_notes():
+    note = "a geometry error of the drawing and a material property explain the data equally well (x vs y): ..."
+    named = dataclasses.replace(_row("D", "branched", "two_step", ["contact_profile"], notes=[note]),
+                                best_candidate_key="contact_profile[loose_ends]")
+    md = ds.summary_section([named, _row("E", "branched", "two_step", U, closest="core_length")])
+    assert "| D | contact_profile (contact_profile[loose_ends]); nominal only; 5.0 -> 2.0 % |" in md
+    assert "| E | unexplained [core_length]; nominal only; 5.0 -> 2.0 % |" in md
+    assert f"- D, branched, two_step: {note}" in md and "- E," not in md

@@ -94,11 +94,14 @@ class DiagnosisRow:
     """One diagnosis of one reconstruction of one rotor with one base model (SI units, errors in %).
 
     ``variant``: the reconstruction (a layout variant's name, or ``sample_<i>`` of the band);
-    ``kind``: ``"nominal"``, ``"layout"`` or ``"sample"``. ``causes``: as
-    :attr:`~rotor_id.discrepancy.Diagnosis.causes`; ``closest``: when the cause is ``unexplained``,
-    the best candidate that fails the noise test (``Diagnosis.closest`` where the diagnosis has it,
-    else the best refit, :func:`_best_refit`), otherwise ``None``. ``best_candidate``: the label of
-    the best refit whether or not it passes. ``seconds``: wall time of the diagnosis.
+    ``kind``: ``"nominal"``, ``"layout"`` or ``"sample"``. ``causes``, ``alternatives``, ``forms``
+    (mechanism -> the form of its family chosen; empty unless a cause is named) and ``notes``: as
+    :class:`~rotor_id.discrepancy.Diagnosis`; ``closest``: ``Diagnosis.closest`` in canonical
+    order (:func:`_cause_label`) when the cause is ``unexplained``, else ``None``.
+    ``best_candidate``: the best refit, passing or not (:func:`_best_refit`: the chosen candidate;
+    when ``unexplained`` the closest one; the base when consistent), as a label, with its ``key``
+    (the candidate with its forms and set-aside mode, e.g. ``interface_rotation[full]+spurious_mode:3``),
+    estimates, chi-square, noise-test p and mean |error|. ``seconds``: wall time of the diagnosis.
     """
 
     rotor: str
@@ -108,14 +111,16 @@ class DiagnosisRow:
     verdict: str
     causes: tuple[str, ...]
     alternatives: tuple[str, ...]
+    forms: Mapping[str, str]
     closest: str | None
     best_candidate: str
+    best_candidate_key: str
     estimates: Mapping[str, float | None]
     best_candidate_estimates: Mapping[str, float | None]
     base_p_value: float | None
-    chosen_p_value: float | None
+    best_candidate_p_value: float | None
     base_chi2: float
-    chosen_chi2: float
+    best_candidate_chi2: float
     error_before_pct: float
     error_after_pct: float
     best_candidate_error_pct: float
@@ -131,26 +136,34 @@ class DiagnosisRow:
         """The causes as one label (:func:`_cause_label`): ``"none"`` when consistent."""
         return _cause_label(self.causes)
 
+    @property
+    def named(self) -> bool:
+        """Whether the diagnosis names a cause (neither consistent nor ``unexplained``)."""
+        return bool(self.causes) and self.causes != (UNEXPLAINED,)
 
-def _closest_label(d) -> str | None:
-    """The closest failing candidate's label when ``d`` is ``unexplained`` (see :class:`DiagnosisRow`)."""
-    if tuple(d.causes) != (UNEXPLAINED,):
+    @property
+    def geometry_material_notes(self) -> tuple[str, ...]:
+        """The notes saying that a geometry error and a material property explain the data alike
+        (:mod:`rotor_id.discrepancy.selection`: the data do not choose between them)."""
+        return tuple(n for n in self.notes if "geometry" in n and "material" in n)
+
+
+def _closest_fit(d):
+    """The refit ``d.closest`` names: of ``d.candidates`` with those causes, the best noise-test p
+    (then the lowest chi-square), the rule by which the selection picked it; ``None`` when it names none."""
+    if d.closest is None:
         return None
-    closest = d.closest if hasattr(d, "closest") else _best_refit(d)
-    if closest is None:
-        return None
-    causes = getattr(closest, "causes", closest)
-    if isinstance(causes, str):
-        return causes
-    return _cause_label(tuple(causes)) if causes else None
+    label = _cause_label(tuple(d.closest.split("+")))
+    same = [c for c in d.candidates if _cause_label(c.causes) == label]
+    return max(same, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if same else None
 
 
 def _best_refit(d):
-    """The best refitted candidate, passing or not: ``Diagnosis.chosen``, else the best of ``candidates``, else the base."""
-    chosen = getattr(d, "chosen", None)
-    if chosen is not None:
-        return chosen
-    return d.candidates[0] if getattr(d, "candidates", ()) else d.base
+    """The best refit of ``d``, passing or not: the closest candidate when ``unexplained``, else ``d.chosen``
+    (the chosen candidate, or the base when consistent)."""
+    if tuple(d.causes) == (UNEXPLAINED,):
+        return _closest_fit(d) or d.base
+    return d.chosen
 
 
 def _diagnose_job(job: tuple) -> DiagnosisRow:
@@ -160,13 +173,15 @@ def _diagnose_job(job: tuple) -> DiagnosisRow:
     d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout)
     seconds = time.perf_counter() - t0
     best, num = _best_refit(d), finite_or_none
+    closest = _cause_label(tuple(d.closest.split("+"))) if d.closest is not None else None
     return DiagnosisRow(
         rotor=rotor.name, base_model=model, variant=variant, kind=kind, verdict=d.verdict, causes=tuple(d.causes),
-        alternatives=tuple(d.alternatives), closest=_closest_label(d), best_candidate=_cause_label(best.causes),
+        alternatives=tuple(d.alternatives), forms=dict(d.forms), closest=closest,
+        best_candidate=_cause_label(best.causes), best_candidate_key=best.key,
         estimates={k: num(v) for k, v in d.estimates.items()},
         best_candidate_estimates={k: num(v) for k, v in best.estimates.items()},
-        base_p_value=num(d.base_p_value), chosen_p_value=num(best.p_value),
-        base_chi2=float(d.base.chi2), chosen_chi2=float(best.chi2),
+        base_p_value=num(d.base_p_value), best_candidate_p_value=num(best.p_value),
+        base_chi2=float(d.base.chi2), best_candidate_chi2=float(best.chi2),
         error_before_pct=float(d.error_before_pct), error_after_pct=float(d.error_after_pct),
         best_candidate_error_pct=float(best.mean_abs_error_pct),
         heldout_error_before_pct=num(d.heldout_error_before_pct), heldout_error_after_pct=num(d.heldout_error_after_pct),
@@ -470,7 +485,7 @@ def _nominal_table(rows: Sequence[DiagnosisRow], stab: Mapping[tuple[str, str], 
             if row is None:
                 cells.append("")
                 continue
-            c = row.cause + (f" [{row.closest}]" if row.closest else "")
+            c = row.cause + (f" ({row.best_candidate_key})" if row.named else "") + (f" [{row.closest}]" if row.closest else "")
             cells.append(f"{c}; {stab[(rot, m)].status}; {row.error_before_pct:.1f} -> {row.best_candidate_error_pct:.1f} %")
         L.append(f"| {rot} | " + " | ".join(cells) + " |")
     return L
@@ -486,10 +501,15 @@ def summary_section(rows: Sequence[DiagnosisRow], joint: Sequence[JointLOO] = ()
     L = ["## Discrepancy diagnosis (rotor_id.discrepancy)", "",
          f"{NOISE_MODEL_NOTE}. Every diagnosis searches every mechanism that can exist on the rotor, the geometry "
          "candidates included, and spurious modes. Cause per rotor and base model on the nominal reconstruction "
-         f"({NOMINAL_VARIANT}); in brackets the closest candidate when the cause is 'unexplained'; **STABLE**: the same "
+         f"({NOMINAL_VARIANT}), with its form in parentheses; in brackets the closest candidate when the cause is "
+         "'unexplained'; **STABLE**: the same "
          "cause on every reconstruction of the band run; **FLIPS**: it changes, so it depends on geometry the paper does "
          "not publish and is not a finding; then the mean |error| of the base fit -> the best refitted candidate.", ""]
     L += _nominal_table(rows, stab)
+    undecided = [r for r in rows if r.geometry_material_notes]
+    if undecided:
+        L += ["", "Geometry or material, the data do not choose (the diagnosis's notes):", ""]
+        L += [f"- {r.rotor}, {r.base_model}, {r.variant}: {'; '.join(r.geometry_material_notes)}" for r in undecided]
     banded = [s for s in stabilities if s.n_band > 0]
     if banded:
         L += ["", "### Over the reconstruction band", "", band_description(layouts, n_samples), "",
