@@ -39,14 +39,14 @@ def table3():
     return load_modes(modes_table3_path())
 
 
-def _row(rotor, model, variant, causes, *, kind=None, closest=None, best=None, alternatives=(), notes=()):
+def _row(rotor, model, variant, causes, *, kind=None, closest=None, best=None, alternatives=(), notes=(), key="k"):
     """A hand-made row (the bookkeeping under test never looks at the numbers)."""
     causes = tuple(causes)
     kind = kind or ("nominal" if variant == ds.NOMINAL_VARIANT else "layout" if variant in ("stepped", "uniform", "asymmetric") else "sample")
     return ds.DiagnosisRow(
         rotor=rotor, base_model=model, variant=variant, kind=kind, verdict="discrepancy" if causes else "consistent",
         causes=causes, alternatives=tuple(alternatives), forms={}, closest=closest,
-        best_candidate=best or "+".join(sorted(causes)) or "none", best_candidate_key="k", estimates={},
+        best_candidate=best or "+".join(sorted(causes)) or "none", best_candidate_key=key, estimates={},
         best_candidate_estimates={}, base_p_value=0.0, best_candidate_p_value=0.0, base_chi2=50.0, best_candidate_chi2=20.0,
         error_before_pct=5.0, error_after_pct=2.0, best_candidate_error_pct=2.0, heldout_error_before_pct=None,
         heldout_error_after_pct=None, candidates_searched=(), noise_model="1 %", notes=tuple(notes), seconds=1.0,
@@ -64,8 +64,9 @@ def test_tally_of_a_known_list():
 
 def _band_rows():
     return [
-        _row("A", "branched", "two_step", ["end_mass_left"]), _row("A", "branched", "stepped", ["end_mass_left"]),
-        _row("A", "branched", "sample_1", ["end_mass_left"]),
+        _row("A", "branched", "two_step", ["end_mass_left"], key="end_mass_left[rigid_body]"),
+        _row("A", "branched", "stepped", ["end_mass_left"], key="end_mass_left[rigid_body]"),
+        _row("A", "branched", "sample_1", ["end_mass_left"], key="end_mass_left[point_mass]"),
         _row("B", "branched", "two_step", U, closest="shaft_diameter_left"),
         _row("B", "branched", "stepped", ["core_shear"]), _row("B", "branched", "uniform", U, closest="shaft_diameter_left"),
         _row("B", "branched", "sample_1", U, closest="shaft_diameter_left"), _row("B", "branched", "sample_2", U, closest="core_length"),
@@ -78,6 +79,8 @@ def test_stability_counts_the_band_against_the_nominal():
     a, b, c = out["A"], out["B"], out["C"]
     assert a.status == ds.STABLE and a.same_cause == 2 and a.n_band == 2 and a.share_same_cause == 1.0
     assert a.by_kind == (("layout", 1, 1), ("sample", 1, 1))
+    assert a.same_form == 1  # sample_1 names end_mass_left as a point mass, the nominal as a rigid body
+    assert b.same_form == 0  # the nominal names no cause
     assert b.status == ds.FLIPS and b.n_band == 4
     assert b.nominal.variant == "two_step" and b.nominal.cause == "unexplained"
     assert b.same_cause == 3 and b.share_same_cause == 0.75
@@ -147,8 +150,9 @@ def _table(md: str) -> dict[tuple[str, str], list[str]]:
 def test_band_table_shows_every_row():
     table = _table(format_band_stability(ds.cause_stability(_band_rows())))
     assert set(table) == {("A", "branched"), ("B", "branched"), ("C", "branched")}
-    assert table[("A", "branched")][2:] == ["discrepancy", "end_mass_left", "none", "-",
-                                            "2/2 (100 %) [layout 1/1 (100 %); sample 1/1 (100 %)]", "-", "end_mass_left 2", "-"]
+    assert table[("A", "branched")][2:] == ["discrepancy", "end_mass_left (end_mass_left[rigid_body])", "none", "-",
+                                            "2/2 (100 %) [layout 1/1 (100 %); sample 1/1 (100 %)]; "
+                                            "same form and set-aside mode 1/2 (50 %)", "-", "end_mass_left 2", "-"]
     assert table[("B", "branched")][2:] == ["discrepancy", "unexplained", "none", "shaft_diameter_left",
                                             "3/4 (75 %) [layout 1/2 (50 %); sample 2/2 (100 %)]", "2/4 (50 %)",
                                             "unexplained 3, core_shear 1", "shaft_diameter_left 2, core_length 1"]
@@ -271,7 +275,7 @@ def test_diagnose_paper_rotors_rows_and_summary(table3):
     n_modes = len(table3["225IIP"])
     assert row.base_p_value == pytest.approx(scipy.stats.chi2.sf(row.base_chi2, n_modes - 1), rel=1e-9)
     assert (row.verdict == "discrepancy") == (row.base_p_value < 0.05)
-    assert row.best_candidate_error_pct <= row.error_before_pct  # a refitted candidate never fits worse
+    assert row.best_candidate_chi2 <= row.base_chi2  # a refit nests the base (or drops a residual): never a worse chi2
     if row.causes == ("unexplained",):  # the selection's own note names the closest refit by its key
         assert row.closest is not None and row.best_candidate == row.closest
         assert any(f"closest candidate {row.best_candidate_key} " in n for n in row.notes), (row.best_candidate_key, row.notes)
@@ -311,7 +315,8 @@ def test_reproduce_discrepancy_carries_the_band_table(tmp_path):
     assert len(nominal) == 1 and nominal[0].count("|") == 5  # one cell per base model
     band = _table(section[section.index("| rotor | base model |"):])
     assert set(band) == {("225IIP", "branched")}
-    m = re.fullmatch(r"(\d+)/(\d+) \(\d+ %\) \[layout (\d+)/(\d+) \(\d+ %\); sample (\d+)/(\d+) \(\d+ %\)\]",
+    m = re.fullmatch(r"(\d+)/(\d+) \(\d+ %\) \[layout (\d+)/(\d+) \(\d+ %\); sample (\d+)/(\d+) \(\d+ %\)\]"
+                     r"(?:; same form and set-aside mode \d+/\d+ \(\d+ %\))?",
                      band[("225IIP", "branched")][6])
     assert m is not None
     same, n, same_layout, n_layout, same_sample, n_sample = map(int, m.groups())

@@ -260,6 +260,8 @@ class CauseStability:
     ``band``: the non-nominal ones; ``tally``: :func:`tally` of their causes; ``closest_tally``: of
     their closest candidates (members whose cause is not ``unexplained`` left out); ``same_cause`` /
     ``same_closest``: how many band members name the nominal's cause / closest candidate;
+    ``same_form``: when the nominal names a cause, how many members name it in the same form with the
+    same set-aside mode (the same ``best_candidate_key``), else 0;
     ``by_kind``: (kind, members naming the nominal's cause, members) per kind of member.
     """
 
@@ -272,6 +274,7 @@ class CauseStability:
     closest_tally: tuple[tuple[str, int], ...]
     same_cause: int
     same_closest: int
+    same_form: int
     by_kind: tuple[tuple[str, int, int], ...]
 
     @property
@@ -308,7 +311,9 @@ def cause_stability(rows: Sequence[DiagnosisRow]) -> tuple[CauseStability, ...]:
             rotor=rotor, base_model=model, nominal=nominal, per_variant=tuple((r.variant, r.cause) for r in ordered),
             band=band, tally=tally(r.cause for r in band), closest_tally=tally(r.closest for r in band if r.closest),
             same_cause=sum(agree),
-            same_closest=sum(nominal is not None and r.closest == nominal.closest for r in band), by_kind=by_kind,
+            same_closest=sum(nominal is not None and r.closest == nominal.closest for r in band),
+            same_form=sum(nominal is not None and nominal.named and r.best_candidate_key == nominal.best_candidate_key
+                          for r in band), by_kind=by_kind,
         ))  # fmt: skip
     return tuple(out)
 

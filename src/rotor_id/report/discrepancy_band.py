@@ -1,8 +1,9 @@
 """Markdown table of the diagnosis over a reconstruction band (:class:`~rotor_id.paper.discrepancy_study.CauseStability`).
 
 Formatting only: one row per (rotor, base model) with the nominal reconstruction's verdict,
-cause, alternatives and closest failing candidate, and how many of the band's reconstructions
-name the same cause (and the same closest candidate), per kind of member and in all, and the
+cause (with its form when one is named), alternatives and closest failing candidate, and how many
+of the band's reconstructions name the same cause (per kind of member and in all; for a named cause
+also in the same form with the same set-aside mode) and the same closest candidate, and the
 tallies of the causes and of the closest candidates over the band.
 """
 
@@ -26,11 +27,14 @@ def _cells(s) -> list[str]:
     if nom is None:
         head = ["no nominal run", "", "", ""]
     else:
-        head = [nom.verdict, nom.cause, ", ".join(nom.alternatives) or "none", nom.closest or "-"]
+        cause = f"{nom.cause} ({nom.best_candidate_key})" if nom.named else nom.cause
+        head = [nom.verdict, cause, ", ".join(nom.alternatives) or "none", nom.closest or "-"]
     if s.n_band == 0:
         return head + ["no band run", "", "", ""]
     parts = "; ".join(f"{kind} {_count(k, n)}" for kind, k, n in s.by_kind)
     same = _count(s.same_cause, s.n_band) + (f" [{parts}]" if len(s.by_kind) > 1 else "")
+    if nom is not None and nom.named:
+        same += f"; same form and set-aside mode {_count(s.same_form, s.n_band)}"
     closest = _count(s.same_closest, s.n_band) if nom is not None and nom.closest else "-"
     causes = ", ".join(f"{label} {count}" for label, count in s.tally)
     closest_band = ", ".join(f"{label} {count}" for label, count in s.closest_tally) or "-"
