@@ -107,30 +107,6 @@ def test_named_causes_counts_mechanisms_not_spurious_or_verdicts():
     assert ds.named_causes(closest, key="closest") == [("core_length", 1)]
 
 
-class _Fit:
-    def __init__(self, causes, p_value=0.0, chi2=10.0, key="k"):
-        self.causes, self.p_value, self.chi2, self.key = tuple(causes), p_value, chi2, key
-
-
-class _Diagnosis:  # the attributes of rotor_id.discrepancy.Diagnosis the study reads
-    def __init__(self, causes, closest, candidates, chosen=None):
-        self.causes, self.closest, self.candidates = tuple(causes), closest, tuple(candidates)
-        self.base, self.chosen = _Fit(()), chosen
-
-
-def test_best_refit_is_the_closest_when_unexplained_and_the_chosen_otherwise():
-    """The closest refit: of the candidates with the causes ``closest`` names (in any order), the best noise-test p."""
-    cands = [_Fit(("interface_rotation", "spurious_mode"), 1e-4, 5.0, "interface_rotation[full]+spurious_mode:3"),
-             _Fit(("interface_rotation", "spurious_mode"), 1e-3, 6.0, "interface_rotation[full]+spurious_mode:2"),
-             _Fit(("core_mass",), 1e-2, 4.0, "core_mass[full]")]
-    d = _Diagnosis(U, "spurious_mode+interface_rotation", cands)
-    assert ds._best_refit(d).key == "interface_rotation[full]+spurious_mode:2"  # higher p, though higher chi2
-    none = _Diagnosis(U, None, ())
-    assert ds._best_refit(none) is none.base  # nothing refitted: the base
-    chosen = _Fit(("core_mass",), 0.5, 1.0, "core_mass[full]")
-    assert ds._best_refit(_Diagnosis(("core_mass",), None, cands, chosen)) is chosen
-
-
 def test_geometry_material_notes_and_named():
     note = ("a geometry error of the drawing and a material property explain the data equally well "
             "(shaft_modulus vs shaft_diameter_left): the data do not choose between them")

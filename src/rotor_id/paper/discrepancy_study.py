@@ -98,7 +98,7 @@ class DiagnosisRow:
     (mechanism -> the form of its family chosen; empty unless a cause is named) and ``notes``: as
     :class:`~rotor_id.discrepancy.Diagnosis`; ``closest``: ``Diagnosis.closest`` in canonical
     order (:func:`_cause_label`) when the cause is ``unexplained``, else ``None``.
-    ``best_candidate``: the best refit, passing or not (:func:`_best_refit`: the chosen candidate;
+    ``best_candidate``: the best refit, passing or not (``Diagnosis.chosen``: the chosen candidate;
     when ``unexplained`` the closest one; the base when consistent), as a label, with its ``key``
     (the candidate with its forms and set-aside mode, e.g. ``interface_rotation[full]+spurious_mode:3``),
     estimates, chi-square, noise-test p and mean |error|. ``seconds``: wall time of the diagnosis.
@@ -148,31 +148,13 @@ class DiagnosisRow:
         return tuple(n for n in self.notes if "geometry" in n and "material" in n)
 
 
-def _closest_fit(d):
-    """The refit ``d.closest`` names: of ``d.candidates`` with those causes, the best noise-test p
-    (then the lowest chi-square), the rule by which the selection picked it; ``None`` when it names none."""
-    if d.closest is None:
-        return None
-    label = _cause_label(tuple(d.closest.split("+")))
-    same = [c for c in d.candidates if _cause_label(c.causes) == label]
-    return max(same, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if same else None
-
-
-def _best_refit(d):
-    """The best refit of ``d``, passing or not: the closest candidate when ``unexplained``, else ``d.chosen``
-    (the chosen candidate, or the base when consistent)."""
-    if tuple(d.causes) == (UNEXPLAINED,):
-        return _closest_fit(d) or d.base
-    return d.chosen
-
-
 def _diagnose_job(job: tuple) -> DiagnosisRow:
     rotor, variant, kind, model, measured, heldout = job
     candidates = applicable_extensions(rotor, model) + (SPURIOUS,)
     t0 = time.perf_counter()
     d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout)
     seconds = time.perf_counter() - t0
-    best, num = _best_refit(d), finite_or_none
+    best, num = d.chosen, finite_or_none
     closest = _cause_label(tuple(d.closest.split("+"))) if d.closest is not None else None
     return DiagnosisRow(
         rotor=rotor.name, base_model=model, variant=variant, kind=kind, verdict=d.verdict, causes=tuple(d.causes),
