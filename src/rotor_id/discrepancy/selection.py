@@ -14,9 +14,9 @@
    (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`, chi-bar-square for parameters whose
    neutral value is on a bound) and passes the noise test itself; a double must also beat each
    of its singles. Among those that count the lowest ``chi2 + 2 k`` (AIC) is chosen, searched in
-   stages, each only when nothing counted before (parsimony): singles and the prime suspects set
-   aside (alone and with a mechanism); the other allowed modes set aside; pairs of mechanisms;
-   every family not yet refitted (and their pairs). With nothing counting the verdict is
+   stages, each only when nothing counted before (parsimony): the screened singles and the prime
+   suspects set aside (alone and with a mechanism); every single not yet refitted; the other
+   allowed modes set aside; pairs of mechanisms. With nothing counting the verdict is
    ``unexplained``, naming the ``closest`` candidate (the best noise-test probability).
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
@@ -55,6 +55,8 @@ MAC_BENDING = 0.9
 ALTERNATIVE_DELTA_AIC = 2.0
 #: Pairs are formed among this many best single families.
 N_PAIR_FAMILIES = 3
+#: And this many pairs of refitted families predicted best together by the screening.
+N_PAIRS_PREDICTED = 3
 #: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
 N_SPURIOUS_REFIT = 2
 #: Values of the base parameter, evenly spaced over its fit-variable range, at which measured shapes
@@ -214,17 +216,16 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -
         allowed, prime = _spurious_allowed(data, np.asarray(base.all_values))
         _spurious(search, [lab for lab in allowed if lab in prime], prime, families)
     chosen = _decide(search, pairs=False)
+    if chosen is None:  # every single refitted before anything larger
+        for name, _ in ranked:
+            if name not in search.refitted_families:
+                search.family(name, screen)
+        chosen = _decide(search, pairs=False)
     if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
         chosen = _decide(search, pairs=False)
     if chosen is None:
-        _pairs(search)
-        chosen = _decide(search, pairs=True)
-    if chosen is None:
-        for name, _ in ranked:
-            if name not in search.refitted_families:
-                search.family(name, screen)
-        _pairs(search)
+        _pairs(search, screen)
         chosen = _decide(search, pairs=True)
     notes: list[str] = []
     if chosen is None:
@@ -282,15 +283,23 @@ def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
     return True
 
 
-def _pairs(search: _Search) -> None:
-    """Refit the pairs of the best :data:`N_PAIR_FAMILIES` single mechanisms (their best forms)."""
+def _pairs(search: _Search, screen: LinearScreen | None) -> None:
+    """Refit pairs of mechanisms (each in its best refitted form): those of the best
+    :data:`N_PAIR_FAMILIES` singles, and the :data:`N_PAIRS_PREDICTED` pairs of refitted families
+    the screening predicts to gain most together."""
     singles = [c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()]
     best: dict[str, CandidateFit] = {}
     for c in singles:
         best.setdefault(c.causes[0], c)
-    top = list(best.values())[:N_PAIR_FAMILIES]
-    for a, b in itertools.combinations(top, 2):
-        _fit_pair(search, a, b)
+    chosen = set(itertools.combinations(list(best)[:N_PAIR_FAMILIES], 2))
+    if screen is not None:
+        def drop(pair: tuple[str, str]) -> float:
+            terms = tuple(Term(n, best[n].forms[n]) for n in pair)
+            return screen.predict(terms).predicted_drop
+        ranked = sorted(itertools.combinations(list(best), 2), key=drop, reverse=True)
+        chosen.update(ranked[:N_PAIRS_PREDICTED])
+    for a, b in sorted(chosen):
+        _fit_pair(search, best[a], best[b])
 
 
 def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
