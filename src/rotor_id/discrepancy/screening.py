@@ -3,7 +3,8 @@
 At the base optimum each mechanism form's effect on the stacked weighted residual ``r`` (the
 frequencies and, with shapes, the shape rows) is linearised: the base parameter by its exact
 Jacobian column, each free parameter of the form by the **secant** from its neutral value to a
-plausible probe magnitude (a secant, not the derivative at the neutral value: at an end mass of
+plausible probe magnitude (the form's other free parameters at its start values, where it gives
+them) (a secant, not the derivative at the neutral value: at an end mass of
 0 kg, or Kr at its lower bound on a log scale, the derivative says little about a present
 mechanism). The predicted chi-square drop is that of the bounded linear least-squares problem
 ``min |r + A d|^2`` (:func:`scipy.optimize.lsq_linear`, each parameter within its range: one whose neutral value is on a
@@ -20,7 +21,7 @@ drops a mechanism on the prediction alone (:mod:`rotor_id.discrepancy.selection`
 gain at least :data:`RECALL_FRACTION` of the best prediction; when none of those explains the
 data, **every** remaining family is refitted before anything larger (a set-aside shaped mode, a
 pair) is tried or ``unexplained`` said; and before alternatives are read, any family predicted to
-gain half the chosen one's achieved gain is refitted. So a single mechanism above the detection
+gain a fifth of the chosen one's achieved gain is refitted (``selection.RIVAL_FRACTION``). So a single mechanism above the detection
 limit is never left unrefitted when no other single explains the data.
 """
 
@@ -44,7 +45,7 @@ from .candidates import Term
 __all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "LinearScreen"]
 
 #: Families refitted whatever their predicted gain (the best this many by prediction).
-N_REFIT = 4
+N_REFIT = 5
 #: A family predicted to gain at least this fraction of the best family's predicted gain is refitted.
 RECALL_FRACTION = 0.25
 
@@ -135,7 +136,10 @@ class LinearScreen:
             held = {k: float(v) for k, v in form.fixed.items()}
             held_all.update(held)
             for name in form.free:
-                c = self.column(name, held, self._probe(term, name))
+                # the other free parameters at the form's start values, where it gives them: a lost
+                # zone's length is probed where the form starts its centre (an end), not mid-stack
+                others = {k: float(v) for k, v in form.start.items() if k != name and k in form.free}
+                c = self.column(name, {**held, **others}, self._probe(term, name))
                 if c is None:
                     continue
                 spec = self._specs[name]
