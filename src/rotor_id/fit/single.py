@@ -33,6 +33,8 @@ minima compete, the cost is flat, the parameters are not separately identified
 
 from __future__ import annotations
 
+import math
+
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -70,6 +72,8 @@ EXTRA_PAIRING_MODES = 2
 SOLVERS = ("scipy", "ipopt")
 #: brentq's tolerance on a per-mode value, as a fraction of the fit-variable range.
 _PER_MODE_XTOL = 1e-10
+#: Newton steps at most for one per-mode root (bisection guarantees progress; never reached in tests).
+_PER_MODE_MAX_STEPS = 100
 
 
 # ------------------------------------------------------------------ checks
@@ -360,7 +364,7 @@ def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple
     """Values of a single parameter reproducing each mode alone: roots of f_i(u) - f_meas_i.
 
     Roots are bracketed by sign changes between the points the fit's search evaluated (both
-    bounds among them; cached, so free) and refined by brentq.
+    bounds among them; cached, so free) and refined by :func:`_bracketed_root`.
     """
     block = problem.blocks[0]
     before = problem.evaluations
@@ -375,12 +379,38 @@ def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple
             if g[k] == 0.0:
                 roots.append(grid[k])
             elif g[k] * g[k + 1] < 0:
-                fun = lambda u, i=i, t=target: block.model_hz(np.array([u]))[i] - t  # noqa: E731
-                roots.append(scipy.optimize.brentq(fun, grid[k], grid[k + 1], xtol=_PER_MODE_XTOL * (hi - lo)))
+                roots.append(_bracketed_root(block, i, target, (grid[k], g[k]), (grid[k + 1], g[k + 1]),
+                                             xtol=_PER_MODE_XTOL * (hi - lo)))
         if g[-1] == 0.0:
             roots.append(grid[-1])
         out.append(tuple(from_fit_variable(spec, r) for r in roots))
     return tuple(out), problem.evaluations - before
+
+
+def _bracketed_root(block, i: int, target: float, left: tuple[float, float], right: tuple[float, float], *,
+                    xtol: float) -> float:
+    """The root of ``f_i(u) - target`` in a sign-changing bracket: Newton with the exact slope (one
+    eigen-solve per step gives both), a step leaving the bracket replaced by bisection; stops when
+    a step or the bracket is below ``xtol`` (fewer solves than brentq: quadratic convergence)."""
+    (a, ga), (b, gb) = left, right
+    x = a - ga * (b - a) / (gb - ga)
+    for _ in range(_PER_MODE_MAX_STEPS):
+        u = np.array([x])
+        g = float(block.model_hz(u)[i] - target)
+        if g == 0.0:
+            return x
+        if g * ga < 0:
+            b, gb = x, g
+        else:
+            a, ga = x, g
+        slope = float(block.jacobian(u)[i, 0] * block.sigma_hz[i])
+        x_new = x - g / slope if slope != 0.0 else math.nan
+        if not (a < x_new < b):
+            x_new = 0.5 * (a + b)
+        if abs(x_new - x) < xtol or b - a < xtol:
+            return x_new
+        x = x_new
+    return x
 
 
 def _shape_figures(problem: FitProblem, u: np.ndarray, labels) -> tuple[bool, float | None, tuple]:
