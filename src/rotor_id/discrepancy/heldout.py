@@ -71,7 +71,7 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
         fold = data.without(label, held_out=True)
         if len(fold.measured) < 2:
             continue
-        sel = select(fold, families, allow_spurious)
+        sel = select(fold, families, allow_spurious, per_mode=False)
         labels.append(int(label))
         causes.append(sel.causes)
         before.append(_predict(data, fold, sel.base, label))

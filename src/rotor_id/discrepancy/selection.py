@@ -197,15 +197,16 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
     return tuple(sorted(allowed)), prime
 
 
-def _base(data: DiagnosisData):
-    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=True, model_modes=data.model_modes,
+def _base(data: DiagnosisData, per_mode: bool):
+    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=per_mode, model_modes=data.model_modes,
                     shape_sigma=data.shape_sigma if data.shapes is not None else None)
     return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
 
 
-def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool) -> Selection:
-    """Search the candidates on ``data`` and decide (module docstring)."""
-    base_fit, base = _base(data)
+def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True) -> Selection:
+    """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: compute the base
+    fit's per-mode values (the report's; a held-out fold does without)."""
+    base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
