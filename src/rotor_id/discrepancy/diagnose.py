@@ -37,7 +37,6 @@ import numpy as np
 from ..errors import InputError
 from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.parameters import unknown_names_error
-from ..fit.noise import standard_uncertainty_hz
 from ..fit.shape_fit import estimated_sigma, given_sigma, mac_pairing, shape_pairing_map
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..geometry import Rotor
@@ -93,7 +92,7 @@ class Diagnosis:
     base_p_value: the noise test's upper-tail probability for the base fit.
     residuals_sigma: base weighted residuals per mode, (f_model - f_meas)/sigma.
     per_mode_values: per measured mode, the base parameter values reproducing its frequency alone
-        (with shapes, the modes paired as at the base fit).
+        (the modes paired as at the base fit).
     screening_order: mechanism names by their predicted chi-square drop, best first
         (:mod:`~rotor_id.discrepancy.screening`); ``screening_drops`` the predictions.
     spurious_allowed: measured labels the shapes allowed to be set aside (all without shapes).
@@ -338,7 +337,7 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
         estimates=dict(kept.estimates), excluded_modes=tuple(kept.excluded_modes), base=sel.base, chosen=final,
         base_p_value=sel.base.p_value,
         residuals_sigma=tuple(float(r) for r in (base_fit.model_hz - base_fit.measured_hz) / base_fit.std_hz),
-        per_mode_values=sel.per_mode_values, screening_order=tuple(n for n, _ in sel.screening),
+        per_mode_values=base_fit.per_mode_values, screening_order=tuple(n for n, _ in sel.screening),
         screening_drops=tuple(float(d) for _, d in sel.screening), spurious_allowed=sel.spurious_allowed,
         candidates=sel.candidates, error_before_pct=base_fit.mean_abs_error_pct,
         error_after_pct=kept.mean_abs_error_pct,

@@ -46,8 +46,8 @@ class HeldOut:
         return float(np.mean(self.errors_after_pct)) if self.errors_after_pct else float("nan")
 
 
-def _predict(data: DiagnosisData, fold: DiagnosisData, fit: CandidateFit, label: int) -> float:
-    """|error| (%) of mode ``label`` predicted by ``fit`` (a fit to ``fold``, which lacks ``label``)."""
+def _predict(data: DiagnosisData, fit: CandidateFit, label: int) -> float:
+    """|error| (%) of mode ``label`` of ``data`` predicted by ``fit`` (a fit to a fold without ``label``)."""
     exts = tuple(c for c in fit.causes if c != SPURIOUS)
     model = data.model(exts)
     n = max(len(data.measured), max(data.places) + 1) + EXTRA_PAIRING_MODES
@@ -74,6 +74,6 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
         sel = select(fold, families, allow_spurious, per_mode=False)
         labels.append(int(label))
         causes.append(sel.causes)
-        before.append(_predict(data, fold, sel.base, label))
-        after.append(_predict(data, fold, sel.chosen if sel.chosen is not None else sel.base, label))
+        before.append(_predict(data, sel.base, label))
+        after.append(_predict(data, sel.chosen if sel.chosen is not None else sel.base, label))
     return HeldOut(tuple(labels), tuple(causes), tuple(before), tuple(after))

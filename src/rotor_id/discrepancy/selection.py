@@ -44,7 +44,7 @@ from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .refit import CandidateFit, DiagnosisData, candidate_fit, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screened
-from .statistics import ALPHA, lrt_p_value, noise_test
+from .statistics import ALPHA, lrt_p_value
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
            "Selection", "select", "lrt_vs"]
@@ -80,8 +80,7 @@ class Selection:
     ``base_fit``: the base :class:`~rotor_id.fit.result.FitResult`; ``base``: it as a
     :class:`CandidateFit`; ``verdict``; ``chosen`` (``None`` when consistent or unexplained);
     ``causes``; ``alternatives`` ("+"-joined cause sets); ``closest`` (the best failing candidate
-    when unexplained; ``closest_fit`` its fit); ``per_mode_values`` the base fit's (:func:`_base`);
-    ``candidates``: every refit, lowest chi-square first; ``screening``: family
+    when unexplained; ``closest_fit`` its fit); ``candidates``: every refit, lowest chi-square first; ``screening``: family
     -> best predicted chi-square drop, in screening order; ``notes``.
     """
 
@@ -97,7 +96,6 @@ class Selection:
     spurious_allowed: tuple[int, ...]
     notes: tuple[str, ...] = field(default=())
     closest_fit: CandidateFit | None = None
-    per_mode_values: tuple[tuple[float, ...], ...] = ()
 
 
 def lrt_vs(bigger: CandidateFit, smaller: CandidateFit) -> float:
@@ -200,29 +198,19 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
 
 
 def _base(data: DiagnosisData, per_mode: bool):
-    """The base fit, as a CandidateFit, and its per-mode values (``()`` without ``per_mode``).
-
-    With shapes the per-mode values are the frequency roots with the modes paired as at the base fit
-    (a frequency-only problem with that fixed pairing: smooth in the parameter, where re-pairing by
-    MAC at every point makes the roots' brackets wide and their search slow)."""
-    shaped = data.shapes is not None
-    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=per_mode and not shaped,
-                    model_modes=data.model_modes, shape_sigma=data.shape_sigma if shaped else None)
-    values = res.per_mode_values
-    if per_mode and shaped:
-        values = fit_rotor(data.model(), data.measured, None, per_mode=True,
-                           model_modes=res.pairing.model_modes).per_mode_values
-    return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]]), values
+    """The base fit (per-mode values only with ``per_mode``) and it as a CandidateFit."""
+    res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=per_mode, model_modes=data.model_modes,
+                    shape_sigma=data.shape_sigma if data.shapes is not None else None)
+    return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
 
 
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True) -> Selection:
-    """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: compute the base
-    fit's per-mode values (the report's; a held-out fold does without)."""
-    base_fit, base, per_mode_values = _base(data, per_mode)
+    """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
+    computes its per-mode values (the report's; a held-out fold does without)."""
+    base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
-        return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes,
-                         per_mode_values=per_mode_values)
+        return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
     search = _Search(data, base, families)
     screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
                           base_fit.value, data.rotor, places=data.places) if families else None
@@ -254,8 +242,7 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
                      f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
-                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest,
-                         per_mode_values)
+                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest)
     _widen_for_alternatives(search, chosen, ranked, screen)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
@@ -263,8 +250,7 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
     return Selection(base_fit, base, "discrepancy", chosen, chosen.causes, alternatives, None, tuple(search.all()),
-                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes),
-                     per_mode_values=per_mode_values)
+                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes))
 
 
 def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
@@ -346,7 +332,6 @@ def _pairs(search: _Search, screen: LinearScreen | None) -> None:
 def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
     terms = tuple(Term(c.causes[0], c.forms[c.causes[0]]) for c in (a, b))
     start = {**b.estimates, **a.estimates}
-    start.update({k: v for k, v in b.estimates.items() if k not in a.estimates})
     return search.fit(CandidateSpec(terms), [start])
 
 

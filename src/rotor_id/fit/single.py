@@ -33,12 +33,12 @@ minima compete, the cost is flat, the parameters are not separately identified
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from typing import Mapping, Sequence
 
 import numpy as np
-import scipy.optimize
 
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
@@ -210,7 +210,8 @@ def fit_rotor(
         parameters vary, values of the others, start values. A one-parameter fit searches from
         both bounds, and from the start value too when one is given (a value other than the
         model default).
-    per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits).
+    per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits;
+        the modes paired as at the optimum).
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
         (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
     shape_sigma: with ``shapes``, the amplitude sigma to use (measured label -> sigma per
@@ -360,13 +361,17 @@ def _checked_sigma(shape_sigma, shapes: MeasuredShapes, used: Mapping[int, int])
     return out
 
 
-def _per_mode_values(problem: FitProblem, grid: np.ndarray) -> tuple[tuple[tuple[float, ...], ...], int]:
+def _per_mode_values(problem: FitProblem, grid: np.ndarray, u_fit: np.ndarray) -> tuple[tuple[tuple[float, ...], ...], int]:
     """Values of a single parameter reproducing each mode alone: roots of f_i(u) - f_meas_i.
 
     Roots are bracketed by sign changes between the points the fit's search evaluated (both
-    bounds among them; cached, so free) and refined by :func:`_bracketed_root`.
+    bounds among them; cached, so free) and refined by :func:`_bracketed_root`. The modes are
+    paired as at the fit's optimum ``u_fit`` throughout (with shapes the fit re-pairs by MAC at
+    every point; a root follows one model mode, so its curve is smooth and its bracket tight).
     """
     block = problem.blocks[0]
+    if block.pairer is not None:
+        block = dataclasses.replace(block, model_modes=tuple(int(k) for k in block.index(u_fit)), pairer=None)
     before = problem.evaluations
     lo, hi = float(problem.lower[0]), float(problem.upper[0])
     f = np.array([block.model_hz(np.array([g])) for g in grid])
@@ -432,7 +437,7 @@ def _result(model: FEModel, measured: MeasuredModes, *, problem: FitProblem, out
     per_mode_values: tuple[tuple[float, ...], ...] = ()
     per_mode_evals = 0
     if per_mode and est.u.size == 1 and outcome.scanned_u is not None:
-        per_mode_values, per_mode_evals = _per_mode_values(problem, outcome.scanned_u)
+        per_mode_values, per_mode_evals = _per_mode_values(problem, outcome.scanned_u, est.u)
     block = problem.blocks[0]
     f_model = block.model_hz(est.u)
     errors = (f_model - block.measured_hz) / block.measured_hz * 100.0
