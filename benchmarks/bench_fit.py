@@ -5,7 +5,12 @@ For the nine bundled rotors and the three core models (paper's Table 3 data):
 * the fit's wall time (``fit_rotor``, per-mode diagnostic off; best of ``--repeats``);
 * its eigen-solves (``FitResult.evaluations``);
 * one eigen-solve of the same model (``solve_modes`` at the defaults, best of 5) and one
-  exact Jacobian (``frequency_sensitivities``), so that every figure is also a ratio to an eigen-solve.
+  exact Jacobian (``frequency_sensitivities``), so that every figure is also a ratio to an eigen-solve;
+* the fit's time beyond its eigen-solves: the same fit with every solve served from a
+  :func:`~rotor_id.fit.evaluation.shared_solves` store filled by a first run (the search, the
+  Jacobians' quadratic forms, the summary and the flags; best of ``--repeats``).
+
+What bounds the fit's time (``docs/fit_speed.md``): its evaluations times a solve, plus that overhead.
 
 The machine may be shared: the load average is printed before and after; figures under load are not final.
 
@@ -28,7 +33,10 @@ import sys
 import time
 
 from rotor_id import __version__
+from collections import OrderedDict
+
 from rotor_id.fit import fit_rotor
+from rotor_id.fit.evaluation import shared_solves
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.modal.eigen import solve_modes
 from rotor_id.modal.sensitivity import frequency_sensitivities
@@ -119,17 +127,25 @@ def main() -> int:
             modes = solve_modes(model, None, len(data))
             t_solve = _best(lambda: [solve_modes(model, None, len(data)) for _ in range(10)], 5, clock) / 10
             t_jac = _best(lambda: [frequency_sensitivities(modes) for _ in range(10)], 5, clock) / 10
-            rows.append((name, m, model.n_dof, res.evaluations, t_fit, t_solve, t_jac, ",".join(res.flags) or "-"))
+            with shared_solves(OrderedDict()):
+                fit_rotor(model, data, per_mode=False)  # fills the store
+                t_rest = _best(lambda: fit_rotor(model, data, per_mode=False), args.repeats, clock)
+            rows.append((name, m, model.n_dof, res.evaluations, t_fit, t_solve, t_jac, t_rest,
+                         ",".join(res.flags) or "-"))
     print(f"\n{'rotor':10s} {'model':11s} {'dofs':>5s} {'evals':>5s} {'fit ms':>7s} {'solve ms':>8s} {'jac ms':>7s} "
-          f"{'fit/solve':>9s}  flags")
-    for name, m, dof, ne, tf, ts, tj, flags in rows:
-        print(f"{name:10s} {m:11s} {dof:5d} {ne:5d} {tf * 1e3:7.2f} {ts * 1e3:8.3f} {tj * 1e3:7.3f} {tf / ts:9.1f}  {flags}")
+          f"{'fit/solve':>9s} {'rest ms':>7s} {'rest/solve':>10s}  flags")
+    for name, m, dof, ne, tf, ts, tj, tr, flags in rows:
+        print(f"{name:10s} {m:11s} {dof:5d} {ne:5d} {tf * 1e3:7.2f} {ts * 1e3:8.3f} {tj * 1e3:7.3f} {tf / ts:9.1f} "
+              f"{tr * 1e3:7.2f} {tr / ts:10.2f}  {flags}")
     fit_ms = [r[4] * 1e3 for r in rows]
     ratio = [r[4] / r[5] for r in rows]
     print(f"\nfit: median {statistics.median(fit_ms):.1f} ms per rotor (min {min(fit_ms):.1f}, max {max(fit_ms):.1f}); "
           f"median {statistics.median(ratio):.1f} eigen-solves' time (min {min(ratio):.1f}, max {max(ratio):.1f})")
     print(f"evaluations (eigen-solves): median {statistics.median(r[3] for r in rows):.0f} "
           f"(min {min(r[3] for r in rows)}, max {max(r[3] for r in rows)})")
+    rest = [r[7] / r[5] for r in rows]
+    print(f"beyond the eigen-solves (every solve from a store): median {statistics.median(r[7] for r in rows) * 1e3:.2f} ms"
+          f" = {statistics.median(rest):.2f} eigen-solves (min {min(rest):.2f}, max {max(rest):.2f})")
     print(f"one eigen-solve: median {statistics.median(r[5] for r in rows) * 1e3:.2f} ms; one Jacobian: median "
           f"{statistics.median(r[6] for r in rows) * 1e3:.2f} ms = "
           f"{statistics.median(r[6] / r[5] for r in rows):.2f} eigen-solves")

@@ -122,7 +122,7 @@ class ModalEvaluator:
         return lo, hi
 
     def _solve(self, u: Sequence[float], with_jacobian: bool) -> tuple[ModalResult, np.ndarray | None]:
-        key = tuple(float(x) for x in u)
+        key = tuple(np.asarray(u, dtype=float).ravel().tolist())
         hit = self._cache.get(key)
         if hit is not None and (hit[1] is not None or not with_jacobian):
             self._cache.move_to_end(key)

@@ -39,6 +39,10 @@ def _hermite(t: np.ndarray, h: float, ra, rb, ja, jb) -> tuple[np.ndarray, np.nd
 
 
 _T_SAMPLES = np.linspace(0.0, 1.0, 65)
+#: The Hermite cubic's coefficients (ascending powers of t) from (r_a, h r'_a, r_b, h r'_b).
+_HERMITE = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-3.0, -2.0, 3.0, -1.0], [2.0, 1.0, -2.0, 1.0]])
+#: Powers 0..5 of the sample points: the surrogate's slope there is one product with its coefficients.
+_SAMPLE_POWERS = _T_SAMPLES[:, None] ** np.arange(6)
 _POWER_SUM = (np.arange(4)[:, None] + np.arange(4)[None, :]).ravel()  # power of t of each product coef[i] coef[j]
 _D1 = np.arange(1, 7, dtype=float)
 _D2 = np.arange(1, 6, dtype=float)
@@ -68,11 +72,11 @@ def _surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
     """
     (ra, ja), (rb, jb) = pa, pb
     h = b - a
-    coef = np.stack([ra, h * ja, -3 * ra - 2 * h * ja + 3 * rb - h * jb, 2 * ra + h * ja - 2 * rb + h * jb])  # (4, n)
+    coef = _HERMITE @ np.array([ra, h * ja, rb, h * jb])  # (4, n)
     chi = np.bincount(_POWER_SUM, weights=(coef @ coef.T).ravel(), minlength=7)  # ascending powers of t
     d1 = chi[1:] * _D1
     d2 = d1[1:] * _D2
-    g = _horner(d1, _T_SAMPLES)
+    g = _SAMPLE_POWERS @ d1
     found = np.flatnonzero((g[:-1] < 0.0) & (g[1:] >= 0.0))  # slope - to +: a minimum in between
     if not found.size:
         return []
@@ -158,7 +162,7 @@ class _SearchState:
         u = float(min(max(u, self.lo), self.hi))
         if u in self.points:
             return
-        self.points[u] = self.fun(u)
+        self.points[u] = _Point(*self.fun(u))
         if parent is not None:
             a, b = parent
             (ra, ja), (rb, jb) = self.points[a], self.points[b]
@@ -228,20 +232,31 @@ OVERSHOOT = 0.2
 TRUST_FRACTION = 0.25
 
 
-def _slope(p) -> float:
-    r, j = p
-    return float(j @ r)
+class _Point(tuple):
+    """An evaluated point's ``(residuals, d residuals / du)``, with ``chi2`` and ``slope`` (= chi2' / 2) computed once."""
+
+    chi2: float
+    slope: float
+
+    def __new__(cls, r: np.ndarray, j: np.ndarray) -> "_Point":
+        point = super().__new__(cls, (r, j))
+        point.chi2, point.slope = float(r @ r), float(j @ r)
+        return point
 
 
-def _chi2(p) -> float:
-    return float(p[0] @ p[0])
+def _slope(p: _Point) -> float:
+    return p.slope
+
+
+def _chi2(p: _Point) -> float:
+    return p.chi2
 
 
 def _lower_bound(pa, pb) -> float:
     """A lower bound of the chi-square on [a, b] from the residuals monotone there (the others count 0)."""
     (ra, ja), (rb, jb) = pa, pb
     monotone = (ja * jb > 0) & (ra * rb > 0)
-    return float(np.sum(np.minimum(ra * ra, rb * rb)[monotone]))
+    return float(np.minimum(ra * ra, rb * rb) @ monotone)
 
 
 def _one_signed_slope(pa, pb) -> bool:
@@ -255,10 +270,10 @@ def _one_signed_slope(pa, pb) -> bool:
     hide, the residuals pull apart and the test does not apply.
     """
     (ra, ja), (rb, jb) = pa, pb
-    if not (np.all(ja * jb > 0.0) and np.all(ra * rb > 0.0)):
+    if not np.minimum(ja * jb, ra * rb).min() > 0.0:  # (NaN: not shown monotone)
         return False
     pull = ra * ja
-    return bool(np.all(pull > 0.0) or np.all(pull < 0.0))
+    return bool(pull.min() > 0.0 or pull.max() < 0.0)
 
 
 def _negligible_gain(a: float, b: float, pa, pb, p: float, x: float) -> bool:

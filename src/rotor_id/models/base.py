@@ -258,6 +258,11 @@ class FEModel:
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_csc_structures", {})
+        # the nonzeros whose derivative is structurally nonzero for some parameter, and their (row, column):
+        # the quadratic forms skip the rest
+        for name, values, (rows, cols) in (("_k_active", k_nz, self._k_pattern), ("_m_active", m_nz, self._m_pattern)):
+            active = np.unique(np.asarray(ca.jacobian(values, p).sparsity().get_triplet()[0], dtype=np.int64))
+            object.__setattr__(self, name, (active, rows[active], cols[active]))
 
     # --------------------------------------------------------------- sizes
     @property
@@ -344,15 +349,16 @@ class FEModel:
         """``v^T (dK/dp_j) v`` and ``v^T (dM/dp_j) v`` for each column ``v`` of ``vectors``, each (n_parameters, n_vectors).
 
         Summed over the nonzeros of the patterns directly (no matrix is built): the products
-        ``dK_rc v_r v_c`` of every listed entry (a pattern lists each entry once).
+        ``dK_rc v_r v_c`` of every listed entry (a pattern lists each entry once) whose derivative is not
+        structurally zero (the entries of the parameters' elements alone: a quarter to a third of K's).
         """
         p = self.check_values(values)
         v = np.asarray(vectors, dtype=float)
         if self.n_parameters == 0:
             return np.zeros((0, v.shape[1])), np.zeros((0, v.shape[1]))
         dk, dm = evaluate(self._jacobian_fn, p)
-        (kr, kc), (mr, mc) = self._k_pattern, self._m_pattern
-        return dk.T @ (v[kr] * v[kc]), dm.T @ (v[mr] * v[mc])
+        (ka, kr, kc), (ma, mr, mc) = self._k_active, self._m_active  # entries with a derivative not structurally 0
+        return dk[ka].T @ (v[kr] * v[kc]), dm[ma].T @ (v[mr] * v[mc])
 
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
