@@ -5,6 +5,18 @@ logarithm for parameters that span decades (``Parameter.log_scale``).
 :class:`ModalEvaluator` maps ``u`` to parameter values, solves the model once
 per distinct point (frequencies and exact sensitivities come from the same
 solve), and counts the solves in ``evaluations``.
+
+A point close to one already solved is solved *warm*
+(:func:`rotor_id.modal.warm.refine_modes`: Rayleigh-quotient iteration from that
+point's shapes, about half a dense solve's time) when every frequency's first-order
+change predicted from that point's exact sensitivities is small against the mode's
+separation from its neighbours (:data:`WARM_START_SHIFT`) and the step is a small part
+of the range (:data:`WARM_START_MAX_STEP`); the warm solve checks its own result
+(residuals, an inertia count) and a refused one falls back to the dense solve. The two
+agree to rounding in the eigenvalues and to about 1e-8 in the shapes and sensitivities,
+so a fit's result depends on its sequence of points only at that level (deterministic:
+the same fit gives the same result). ``warm_solves`` counts the solves done warm. Within
+:func:`shared_solves` every solve is from scratch, a function of the parameter values alone.
 """
 
 from __future__ import annotations
@@ -21,12 +33,21 @@ from ..errors import InputError
 from ..models.base import FEModel, Parameter
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
+from ..modal.warm import refine_modes
 
-__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE"]
+__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE",
+           "WARM_START_SHIFT", "WARM_START_MAX_STEP"]
 
 _LN10 = math.log(10.0)
 #: Solves a :func:`shared_solves` store keeps (the oldest dropped first): a few MB at ~100 DOFs.
 SHARED_SOLVES_SIZE = 4096
+#: A point is solved warm from a solved one when the first-order frequency change |df_i/du . du|
+#: is at most this fraction of mode i's distance to its nearest neighbour (0 Hz for the first)
+WARM_START_SHIFT = 0.5
+#: ... and the step in every fit variable at most this fraction of its range: the first-order
+#: prediction from a bound where the frequencies are flat (E_core = 1e7 Pa: the core adds nothing)
+#: says nothing of the other bound (measured: every such attempt refused, 0.6-0.8 ms lost each).
+WARM_START_MAX_STEP = 0.3
 _SHARED: contextvars.ContextVar[OrderedDict | None] = contextvars.ContextVar("rotor_id_shared_solves", default=None)
 
 
@@ -68,7 +89,8 @@ class ModalEvaluator:
     ``varied`` names the parameters the fit varies (default: all); the others
     stay at ``fixed_values`` (default: the model's defaults). ``evaluations``
     counts eigen-solves; a small cache makes a value-then-Jacobian request at
-    the same point cost one solve.
+    the same point cost one solve. ``warm=False``: every solve from scratch (see the
+    module docstring; the calibrations across rotors, whose tasks share solves).
     """
 
     def __init__(
@@ -78,8 +100,11 @@ class ModalEvaluator:
         varied: Sequence[str] | None = None,
         fixed_values: dict[str, float] | None = None,
         cache_size: int = 64,
+        *,
+        warm: bool = True,
     ):
         self.model = model
+        self.warm = bool(warm)
         self.n_modes = int(n_modes)
         names = model.parameter_names
         self.varied = tuple(names if varied is None else varied)
@@ -91,7 +116,10 @@ class ModalEvaluator:
         for key, val in (fixed_values or {}).items():
             base[names.index(key)] = val
         self._base = model.check_values(base)
+        lo, hi = self.bounds()
+        self._span = hi - lo
         self.evaluations = 0
+        self.warm_solves = 0
         self._cache: OrderedDict[tuple[float, ...], tuple[ModalResult, np.ndarray | None]] = OrderedDict()
         self._cache_size = cache_size
 
@@ -130,7 +158,7 @@ class ModalEvaluator:
         if hit is None:
             p = self.values(u)
             p = np.clip(p, [s.lower for s in self.model.parameters], [s.upper for s in self.model.parameters])
-            modes = self._solve_at(p)
+            modes = self._solve_at(p, key)
             self.evaluations += 1
         else:
             modes = hit[0]
@@ -143,21 +171,47 @@ class ModalEvaluator:
             self._cache.popitem(last=False)
         return modes, jac
 
-    def _solve_at(self, p: np.ndarray) -> ModalResult:
-        """``solve_modes`` at parameters ``p``, through the :func:`shared_solves` store when one is set."""
+    def _solve_at(self, p: np.ndarray, key: tuple[float, ...]) -> ModalResult:
+        """The modes at ``p``: warm from a close solved point (no shared store), else ``solve_modes``."""
         store = _SHARED.get()
         if store is None:
+            start = self._warm_start(key) if self.warm else None
+            modes = None if start is None else refine_modes(self.model, p, start)
+            if modes is not None:
+                self.warm_solves += 1
+                return modes
             return solve_modes(self.model, p, self.n_modes)
-        key = (self.model, self.n_modes, tuple(p.tolist()))
-        modes = store.get(key)
+        skey = (self.model, self.n_modes, tuple(p.tolist()))
+        modes = store.get(skey)
         if modes is None:
             modes = solve_modes(self.model, p, self.n_modes)
-            store[key] = modes
+            store[skey] = modes
             if len(store) > SHARED_SOLVES_SIZE:
                 store.popitem(last=False)
         else:
-            store.move_to_end(key)
+            store.move_to_end(skey)
         return modes
+
+    def _warm_start(self, key: tuple[float, ...]) -> ModalResult | None:
+        """The solved point nearest ``key`` whose predicted frequency changes allow a warm solve."""
+        best, best_d = None, math.inf
+        u = np.asarray(key)
+        for other, (modes, jac) in self._cache.items():
+            if jac is None:
+                continue
+            d = float(np.max(np.abs(u - np.asarray(other))))
+            if d < best_d:
+                best, best_d = (other, modes, jac), d
+        if best is None:
+            return None
+        other, modes, jac = best
+        if np.any(np.abs(u - np.asarray(other)) > WARM_START_MAX_STEP * self._span):
+            return None
+        f = modes.frequencies_hz
+        gaps = np.diff(np.concatenate([[0.0], f]))
+        gap = np.minimum(gaps, np.append(gaps[1:], gaps[-1]))
+        change = np.abs(jac @ (u - np.asarray(other)))
+        return modes if np.all(change <= WARM_START_SHIFT * gap) else None
 
     def modes(self, u: Sequence[float]) -> ModalResult:
         return self._solve(u, False)[0]

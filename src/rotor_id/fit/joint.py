@@ -189,7 +189,9 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
     shape_sigma = list(shape_sigma) if shape_sigma is not None else [None] * len(models)
     blocks, shape_blocks = [], []
     for m, d, s, sig in zip(models, measured, shapes, shape_sigma):
-        ev = ModalEvaluator(m, len(d) + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed)
+        # solves from scratch: a calibration is then the same whether its tasks share solves
+        # (calibrate_many's subsets, shared_solves) or not, to the last digit
+        ev = ModalEvaluator(m, len(d) + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed, warm=False)
         tracker = MacTracker(ev, d, s) if s is not None else None
         f = np.asarray(d.frequencies_hz, float)
         blocks.append(FrequencyBlock(f"frequencies:{m.rotor.name}", ev, f, standard_uncertainty_hz(f, d.std_hz),

@@ -1,5 +1,5 @@
 """Free-free modal analysis, exact sensitivities (eigenvalues and mode shapes), station deflections, MAC,
-and the frequencies as a CasADi Function."""
+the frequencies as a CasADi Function, and warm-started solves from a nearby solve (``refine_modes``)."""
 
 from .eigen import ModalResult, solve_eigenproblem, solve_modes
 from .function import FrequencyCallback, frequency_function
@@ -7,11 +7,13 @@ from .mac import mac, mac_matrix
 from .sensitivity import eigenvalue_sensitivities, frequency_sensitivities
 from .shape_sensitivity import mode_shape_sensitivities
 from .stations import station_matrix, station_matrix_derivatives
+from .warm import refine_modes
 
 __all__ = [
     "ModalResult",
     "solve_modes",
     "solve_eigenproblem",
+    "refine_modes",
     "eigenvalue_sensitivities",
     "frequency_sensitivities",
     "frequency_function",

@@ -34,6 +34,8 @@ __all__ = [
     "solve_modes",
     "solve_eigenproblem",
     "solve_eigenproblem_sparse",
+    "modes_from_pairs",
+    "elastic_result",
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
     "DENSE_MAX_DOF",
@@ -178,10 +180,13 @@ def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4) -> ModalRe
         k, m = model.sparse_matrices(p)
         estimate = _first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
         lam, vec = solve_eigenproblem_sparse(k, m, n_want, -SHIFT_FRACTION * estimate)
-    return _modes_from_matrices(model, p, k, m, lam, vec, n_modes)
+    return modes_from_pairs(model, p, k, m, lam, vec, n_modes)
 
 
-def _modes_from_matrices(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, vec: np.ndarray, n_modes: int) -> ModalResult:
+def modes_from_pairs(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, vec: np.ndarray, n_modes: int) -> ModalResult:
+    """The :class:`ModalResult` of eigenpairs ``lam`` (n_pairs,), ``vec`` (n_dof, n_pairs) of (K, M) at ``p``:
+    the rigid-body pairs told apart by shape and checked, the ``n_modes`` lowest elastic ones
+    M-normalised with their signs fixed (:data:`SIGN_TIE_RTOL`)."""
     rigid_mask = _rigid_fraction(vec, m, model.rigid_body_modes()) > RIGID_PROJECTION_THRESHOLD
     if int(rigid_mask.sum()) != N_RIGID_PLANAR:
         raise SolverError(
@@ -191,7 +196,14 @@ def _modes_from_matrices(model: FEModel, p: np.ndarray, k, m, lam: np.ndarray, v
     lam_rigid, lam_el, vec_el = lam[rigid_mask], lam[~rigid_mask], vec[:, ~rigid_mask]
     if lam_el.size < n_modes:
         raise SolverError(f"only {lam_el.size} elastic modes available, {n_modes} asked")
-    lam_el, vec_el = lam_el[:n_modes], vec_el[:, :n_modes]
+    return elastic_result(model, p, m, lam_rigid, lam_el[:n_modes], vec_el[:, :n_modes])
+
+
+def elastic_result(model: FEModel, p: np.ndarray, m, lam_rigid: np.ndarray, lam_el: np.ndarray,
+                   vec_el: np.ndarray) -> ModalResult:
+    """The :class:`ModalResult` of the elastic pairs ``lam_el`` (n_modes,), ``vec_el`` (n_dof, n_modes),
+    ascending, with the rigid-body eigenvalues ``lam_rigid`` (2,): the gap checked, the shapes
+    M-normalised, their signs fixed."""
     if np.max(np.abs(lam_rigid)) > RIGID_GAP_RATIO * lam_el[0]:
         raise SolverError(
             f"rigid-body eigenvalues {lam_rigid} are not separated from the first elastic one {lam_el[0]:.6g}: "
