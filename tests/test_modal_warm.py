@@ -52,7 +52,7 @@ def test_fits_with_warm_solves_agree_with_fits_solving_every_point_from_scratch(
     monkeypatch.setattr(evaluation, "refine_modes", lambda *a: accepted.append(1) or real(*a))
     warm = fit_rotor(model, data)
     n_warm = len(accepted)
-    monkeypatch.setattr(evaluation, "WARM_START_SHIFT", -1.0)  # never warm
+    monkeypatch.setattr(evaluation.ModalEvaluator, "_warm_start", lambda self, key: None)  # never warm
     cold = fit_rotor(model, data)
     assert n_warm >= 2 and len(accepted) == n_warm
     spec = model.parameters[0]

@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 import scipy.linalg.lapack as lapack
@@ -135,28 +135,32 @@ def inertia_below(a: np.ndarray) -> int:
     return int(np.count_nonzero(d[single] < 0.0) + pairs.sum())
 
 
-def refine_modes(model: FEModel, values: Any, start: ModalResult) -> ModalResult | None:
-    """The ``start.n_modes`` lowest elastic modes of ``model`` at ``values``, from ``start``'s shapes, or ``None``.
+def refine_modes(model: FEModel, values: Any, start: ModalResult | Sequence[ModalResult]) -> ModalResult | None:
+    """The lowest elastic modes of ``model`` at ``values`` (as many as ``start``'s), from ``start``'s shapes, or ``None``.
 
-    ``start``: a solve of the same model at other (nearby) values. Returns what
-    :func:`~rotor_id.modal.eigen.solve_modes` returns (to rounding), or ``None`` when the
-    iteration did not converge, missed a mode, or the model is outside this solver's reach
-    (more than ``DENSE_MAX_DOF`` DOFs, rigid motions not exact eigenvectors); the caller then
-    solves from scratch.
+    ``start``: a solve of the same model at other (nearby) values, or several (e.g. one on each
+    side of ``values``, far apart): the iteration then starts from the lowest Ritz vectors of the
+    union of their shapes. Returns what :func:`~rotor_id.modal.eigen.solve_modes` returns (to
+    rounding), or ``None`` when the iteration did not converge, missed a mode, or the model is
+    outside this solver's reach (more than ``DENSE_MAX_DOF`` DOFs, rigid motions not exact
+    eigenvectors); the caller then solves from scratch.
     """
-    if start.model is not model or model.n_dof > DENSE_MAX_DOF:
+    starts = (start,) if isinstance(start, ModalResult) else tuple(start)
+    if not starts or any(s.model is not model or s.n_modes != starts[0].n_modes for s in starts):
+        return None
+    if model.n_dof > DENSE_MAX_DOF:
         return None
     p = model.check_values(values)
     with _THREADPOOLS.limit(limits=1, user_api="blas"):  # small matrices: one BLAS thread (as the dense solve)
-        return _refine(model, p, start)
+        return _refine(model, p, np.hstack([s.shapes for s in starts]), starts[0].n_modes)
 
 
-def _refine(model: FEModel, p: np.ndarray, start: ModalResult) -> ModalResult | None:
+def _refine(model: FEModel, p: np.ndarray, shapes: np.ndarray, n_modes: int) -> ModalResult | None:
     k, m = model.matrices(p)
     layout = _layout(model, k)
     if layout is None:
         return None
-    found = _iterate(layout, k, m, start.shapes.copy())
+    found = _iterate(layout, k, m, shapes, n_modes)
     if found is None:
         return None
     theta, x = found
@@ -175,12 +179,19 @@ def _rigid_eigenvalues(k: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.nd
     return np.array(sorted(((-b - root) / (2.0 * a), (-b + root) / (2.0 * a))))
 
 
-def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Rayleigh-quotient iteration of the columns of ``x`` (n, n_modes): accepted ``(theta, x)`` or ``None``."""
+def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_modes: int
+             ) -> tuple[np.ndarray, np.ndarray] | None:
+    """Rayleigh-quotient iteration from start vectors ``x`` (n, >= n_modes; more: their ``n_modes``
+    lowest Ritz vectors): the accepted ``(theta, x)`` of ``n_modes`` pairs, or ``None``."""
     rigid = layout.rigid
     m_rigid = m @ rigid
     project = np.linalg.solve(rigid.T @ m_rigid, m_rigid.T)  # coefficients of the rigid part, (2, n)
     x = x - rigid @ (project @ x)
+    if x.shape[1] > n_modes:
+        ritz = _rayleigh_ritz(k, m, x)
+        if ritz is None:
+            return None
+        x = ritz[1][:, :n_modes].copy()
     s = layout.structure
     b, perm = s.bandwidth, s.perm
     k_band, m_band = layout.general(k), layout.general(m)
