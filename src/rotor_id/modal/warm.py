@@ -37,6 +37,7 @@ DOFs at most): the inertia count factorises ``K - tau M`` densely.
 from __future__ import annotations
 
 import math
+import threading
 import weakref
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -126,6 +127,8 @@ def inertia_below(a: np.ndarray) -> int:
     if info < 0:
         raise ValueError(f"dsytrf: argument {-info} is invalid")
     d = np.diagonal(ldu)
+    if ipiv.min() > 0:  # 1 x 1 pivots only
+        return int(np.count_nonzero(d < 0.0))
     first = np.flatnonzero(ipiv < 0)[::2]  # a 2 x 2 block occupies k, k + 1 with ipiv[k] = ipiv[k + 1] < 0
     single = np.ones(d.size, dtype=bool)
     single[first] = single[first + 1] = False
@@ -184,8 +187,10 @@ def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_mod
     """Rayleigh-quotient iteration from start vectors ``x`` (n, >= n_modes; more: their ``n_modes``
     lowest Ritz vectors): the accepted ``(theta, x)`` of ``n_modes`` pairs, or ``None``."""
     rigid = layout.rigid
-    m_rigid = m @ rigid
-    project = np.linalg.solve(rigid.T @ m_rigid, m_rigid.T)  # coefficients of the rigid part, (2, n)
+    terms = _mass_terms(layout, m)
+    if terms is None:
+        return None
+    m_band, m_factor, project = terms
     x = x - rigid @ (project @ x)
     if x.shape[1] > n_modes:
         ritz = _rayleigh_ritz(k, m, x)
@@ -194,10 +199,7 @@ def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_mod
         x = ritz[1][:, :n_modes].copy()
     s = layout.structure
     b, perm = s.bandwidth, s.perm
-    k_band, m_band = layout.general(k), layout.general(m)
-    m_factor, info = lapack.dpbtrf(layout.upper(m))
-    if info != 0:
-        return None
+    k_band = layout.general(k)
     mx = m @ x
     theta = np.einsum("ij,ij->j", x, k @ x) / np.einsum("ij,ij->j", x, mx)
     todo = np.arange(x.shape[1])
@@ -221,10 +223,8 @@ def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_mod
         if ritz is None:
             return None
         theta, x, kx, mx = ritz
-        residual = kx - mx * theta
-        z = np.empty_like(residual)
-        z[perm] = lapack.dpbtrs(m_factor, residual[perm])[0]
-        rho = np.sqrt(np.abs(np.einsum("ij,ij->j", z, residual)))
+        residual = (kx - mx * theta)[perm]  # in the band numbering, as M's factor
+        rho = np.sqrt(np.abs(np.einsum("ij,ij->j", lapack.dpbtrs(m_factor, residual)[0], residual)))
         todo = np.flatnonzero(rho > ACCEPT_RESIDUAL * theta)
         if not todo.size:
             separated = np.all(np.diff(theta) > rho[1:] + rho[:-1])
@@ -232,15 +232,33 @@ def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_mod
     return None
 
 
-def _rayleigh_ritz(k: np.ndarray, m: np.ndarray, x: np.ndarray):
-    """Ritz pairs of (K, M) on span(x): ascending ``theta``, M-orthonormal vectors, ``K x`` and ``M x``; ``None`` if degenerate."""
-    kx, mx = k @ x, m @ x
-    g, h = x.T @ mx, x.T @ kx
-    try:
-        c = np.linalg.cholesky(0.5 * (g + g.T))
-    except np.linalg.LinAlgError:
+_MASS = threading.local()
+
+
+def _mass_terms(layout: _Banded, m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``M`` in band storage, its banded Cholesky factor, and the rigid-part coefficients
+    ``(R^T M R)^-1 R^T M`` (2, n); ``None`` if ``M`` is not positive definite. The last ``M`` of
+    each thread is kept: a fit of a stiffness parameter solves one ``M`` throughout."""
+    last = getattr(_MASS, "last", None)
+    if last is not None and last[0] is layout and np.array_equal(last[1], m):
+        return last[2]
+    factor, info = lapack.dpbtrf(layout.upper(m))
+    if info != 0:
         return None
-    c_inv_t = np.linalg.inv(c).T
-    theta, y = np.linalg.eigh(c_inv_t.T @ (0.5 * (h + h.T)) @ c_inv_t)
-    t = c_inv_t @ y
-    return theta, x @ t, kx @ t, mx @ t
+    m_rigid = m @ layout.rigid
+    (g00, g01), (g10, g11) = (layout.rigid.T @ m_rigid).tolist()
+    det = g00 * g11 - g01 * g10
+    project = np.array([[g11, -g01], [-g10, g00]]) / det @ m_rigid.T
+    terms = (layout.general(m), factor, project)
+    _MASS.last = (layout, m.copy(), terms)
+    return terms
+
+
+def _rayleigh_ritz(k: np.ndarray, m: np.ndarray, x: np.ndarray):
+    """Ritz pairs of (K, M) on span(x): ascending ``theta``, M-orthonormal vectors, ``K x`` and ``M x``
+    (LAPACK ``dsygv`` on the projected pencil); ``None`` if the basis is degenerate."""
+    kx, mx = k @ x, m @ x
+    theta, y, info = lapack.dsygv(x.T @ kx, x.T @ mx)
+    if info != 0:
+        return None
+    return theta, x @ y, kx @ y, mx @ y
