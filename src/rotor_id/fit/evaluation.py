@@ -199,22 +199,24 @@ class ModalEvaluator:
         """Where a warm solve of ``key`` starts (see the module docstring): the nearest solved point when its
         predicted frequency changes are small; else, for one fit variable, the nearest solved point on
         each side; else ``None``."""
-        u = np.asarray(key)
-        solved = [(np.asarray(other), modes, jac) for other, (modes, jac) in self._cache.items() if jac is not None]
+        solved = [(other, modes, jac) for other, (modes, jac) in self._cache.items() if jac is not None]
         if not solved:
             return None
-        other, modes, jac = min(solved, key=lambda s: float(np.max(np.abs(u - s[0]))))
-        step = u - other
+        if len(key) == 1:  # plain floats: most fits have one variable
+            x = key[0]
+            other, modes, jac = min(solved, key=lambda s: abs(x - s[0][0]))
+        else:
+            other, modes, jac = min(solved, key=lambda s: max(abs(a - b) for a, b in zip(key, s[0])))
+        step = np.subtract(key, other)
         if np.all(np.abs(step) <= WARM_START_MAX_STEP * self._span):
-            f = modes.frequencies_hz
-            gaps = np.diff(np.concatenate([[0.0], f]))
+            gaps = np.diff(modes.frequencies_hz, prepend=0.0)
             gap = np.minimum(gaps, np.append(gaps[1:], gaps[-1]))
             if np.all(np.abs(jac @ step) <= WARM_START_SHIFT * gap):
                 return modes
-        if u.size != 1:
+        if len(key) != 1:
             return None
-        below = [s for s in solved if s[0][0] < u[0]]
-        above = [s for s in solved if s[0][0] > u[0]]
+        below = [s for s in solved if s[0][0] < key[0]]
+        above = [s for s in solved if s[0][0] > key[0]]
         if not below or not above:
             return None
         return max(below, key=lambda s: s[0][0])[1], min(above, key=lambda s: s[0][0])[1]

@@ -16,8 +16,10 @@ separated from the first elastic mode by a clear gap.
 
 from __future__ import annotations
 
+import contextlib
+import threading
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 import scipy.linalg
@@ -35,6 +37,7 @@ __all__ = [
     "solve_eigenproblem",
     "solve_eigenproblem_sparse",
     "modes_from_pairs",
+    "single_blas_thread",
     "elastic_result",
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
@@ -51,6 +54,30 @@ N_RIGID_PLANAR = 2
 #: small factorisation costs more than it gains, and oversubscribes shared cores.
 SINGLE_THREAD_MAX_DOF = 2000
 _THREADPOOLS = ThreadpoolController()
+_BLAS_STATE = threading.local()
+
+
+@contextlib.contextmanager
+def single_blas_thread() -> Iterator[None]:
+    """Within the block, BLAS runs on one thread (re-entrant: a nested block costs nothing).
+
+    For loops of small solves (a fit's): limiting the thread pool costs about 15 us each time,
+    so a fit enters it once around all its solves instead of once per solve.
+    """
+    depth = getattr(_BLAS_STATE, "depth", 0)
+    if depth:
+        _BLAS_STATE.depth = depth + 1
+        try:
+            yield
+        finally:
+            _BLAS_STATE.depth = depth
+        return
+    with _THREADPOOLS.limit(limits=1, user_api="blas"):
+        _BLAS_STATE.depth = 1
+        try:
+            yield
+        finally:
+            _BLAS_STATE.depth = 0
 #: Up to this many DOFs the dense LAPACK solve is used; above, the banded shift-invert
 #: block Krylov solve (:mod:`rotor_id.modal.shift_invert`; ARPACK if it does not converge).
 #: Measured on the bundled rotors (10 and 12 pairs, one thread, under a load of 5 to 9 on
@@ -120,7 +147,7 @@ def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.
     hi = min(n_lowest, n) - 1
     try:
         if n <= SINGLE_THREAD_MAX_DOF:
-            with _THREADPOOLS.limit(limits=1, user_api="blas"):
+            with single_blas_thread():
                 lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
         else:
             lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
@@ -204,18 +231,19 @@ def elastic_result(model: FEModel, p: np.ndarray, m, lam_rigid: np.ndarray, lam_
     """The :class:`ModalResult` of the elastic pairs ``lam_el`` (n_modes,), ``vec_el`` (n_dof, n_modes),
     ascending, with the rigid-body eigenvalues ``lam_rigid`` (2,): the gap checked, the shapes
     M-normalised, their signs fixed."""
-    if np.max(np.abs(lam_rigid)) > RIGID_GAP_RATIO * lam_el[0]:
+    lowest = float(lam_el[0])
+    if max(abs(float(v)) for v in lam_rigid) > RIGID_GAP_RATIO * lowest:
         raise SolverError(
-            f"rigid-body eigenvalues {lam_rigid} are not separated from the first elastic one {lam_el[0]:.6g}: "
+            f"rigid-body eigenvalues {lam_rigid} are not separated from the first elastic one {lowest:.6g}: "
             "the model has a near-mechanism (e.g. a link stiffness close to zero)"
         )
-    if np.any(lam_el <= 0):
-        raise SolverError(f"non-positive elastic eigenvalue {lam_el.min():.6g}")
+    if lowest <= 0:  # ascending: the lowest decides
+        raise SolverError(f"non-positive elastic eigenvalue {lowest:.6g}")
     # mass-normalise (eigh already does, but be explicit) and fix signs deterministically
-    norms = np.sqrt(np.einsum("ij,ij->j", vec_el, m @ vec_el))
-    vec_el = vec_el / norms
-    w = vec_el[model.shaft_dofs(), :]
-    peak = np.abs(w) >= (1.0 - SIGN_TIE_RTOL) * np.abs(w).max(axis=0)
+    vec_el = vec_el / np.sqrt(np.einsum("ij,ij->j", vec_el, m @ vec_el))
+    w = vec_el[model.shaft_dofs()]
+    size = np.abs(w)
+    peak = size >= (1.0 - SIGN_TIE_RTOL) * size.max(axis=0)
     signs = np.sign(w[np.argmax(peak, axis=0), np.arange(w.shape[1])])  # argmax: the first (leftmost) peak
     vec_el = vec_el * np.where(signs == 0, 1.0, signs)
     return ModalResult(

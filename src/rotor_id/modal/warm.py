@@ -47,7 +47,7 @@ import scipy.linalg.lapack as lapack
 
 from ..models.base import FEModel
 from .banded import BandStructure, band_structure
-from .eigen import _THREADPOOLS, DENSE_MAX_DOF, ModalResult, elastic_result
+from .eigen import DENSE_MAX_DOF, ModalResult, elastic_result, single_blas_thread
 
 __all__ = ["refine_modes", "inertia_below", "ACCEPT_RESIDUAL", "MAX_ROUNDS", "INERTIA_MARGIN", "RIGID_NULL_TOLERANCE"]
 
@@ -154,7 +154,7 @@ def refine_modes(model: FEModel, values: Any, start: ModalResult | Sequence[Moda
     if model.n_dof > DENSE_MAX_DOF:
         return None
     p = model.check_values(values)
-    with _THREADPOOLS.limit(limits=1, user_api="blas"):  # small matrices: one BLAS thread (as the dense solve)
+    with single_blas_thread():  # small matrices: one BLAS thread (as the dense solve)
         return _refine(model, p, np.hstack([s.shapes for s in starts]), starts[0].n_modes)
 
 

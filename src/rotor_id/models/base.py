@@ -249,20 +249,22 @@ class FEModel:
         phis = [b.shear_parameter for b in self.shaft_beams + self.core_beams]
         phi = ca.vertcat(*[v if isinstance(v, ca.SX) else ca.SX(v) for v in phis]) if phis else ca.SX(0, 1)
         object.__setattr__(self, "_values_fn", ca.Function("km_nz", [p], [k_nz, m_nz]))
-        object.__setattr__(
-            self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(ca.jacobian(k_nz, p)), ca.densify(ca.jacobian(m_nz, p))])
-        )
+        dk_nz, dm_nz = ca.jacobian(k_nz, p), ca.jacobian(m_nz, p)
+        object.__setattr__(self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(dk_nz), ca.densify(dm_nz)]))
         object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi, ca.densify(ca.jacobian(phi, p))]))
         if self.node_positions_sx is not None:
             object.__setattr__(self, "_positions_fn", ca.Function("x", [p], [self.node_positions_sx]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_csc_structures", {})
-        # the nonzeros whose derivative is structurally nonzero for some parameter, and their (row, column):
-        # the quadratic forms skip the rest
-        for name, values, (rows, cols) in (("_k_active", k_nz, self._k_pattern), ("_m_active", m_nz, self._m_pattern)):
-            active = np.unique(np.asarray(ca.jacobian(values, p).sparsity().get_triplet()[0], dtype=np.int64))
+        # the nonzeros whose derivative is structurally nonzero for some parameter, their (row, column), and
+        # their derivatives alone: the quadratic forms skip the rest
+        actives = []
+        for name, d_nz, (rows, cols) in (("_k_active", dk_nz, self._k_pattern), ("_m_active", dm_nz, self._m_pattern)):
+            active = np.unique(np.asarray(d_nz.sparsity().get_triplet()[0], dtype=np.int64))
             object.__setattr__(self, name, (active, rows[active], cols[active]))
+            actives.append(ca.densify(d_nz[active.tolist(), :]) if active.size else ca.SX(0, p.numel()))
+        object.__setattr__(self, "_active_jacobian_fn", ca.Function("dkm_active", [p], actives))
 
     # --------------------------------------------------------------- sizes
     @property
@@ -356,9 +358,9 @@ class FEModel:
         v = np.asarray(vectors, dtype=float)
         if self.n_parameters == 0:
             return np.zeros((0, v.shape[1])), np.zeros((0, v.shape[1]))
-        dk, dm = evaluate(self._jacobian_fn, p)
-        (ka, kr, kc), (ma, mr, mc) = self._k_active, self._m_active  # entries with a derivative not structurally 0
-        return dk[ka].T @ (v[kr] * v[kc]), dm[ma].T @ (v[mr] * v[mc])
+        dk, dm = evaluate(self._active_jacobian_fn, p)  # the entries with a derivative not structurally 0
+        (_, kr, kc), (_, mr, mc) = self._k_active, self._m_active
+        return dk.T @ (v[kr] * v[kc]), dm.T @ (v[mr] * v[mc])
 
     def matrices(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
