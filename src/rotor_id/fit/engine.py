@@ -128,10 +128,14 @@ class FitProblem:
 
     def residual(self, u: np.ndarray) -> np.ndarray:
         """Stacked weighted residuals, shape (size,)."""
+        if len(self.blocks) == 1:
+            return self.blocks[0].residual(u)
         return np.concatenate([b.residual(u) for b in self.blocks])
 
     def jacobian(self, u: np.ndarray) -> np.ndarray:
         """Stacked Jacobian, shape (size, k)."""
+        if len(self.blocks) == 1:
+            return self.blocks[0].jacobian(u)
         return np.vstack([b.jacobian(u) for b in self.blocks])
 
     def chi2(self, u: np.ndarray) -> float:

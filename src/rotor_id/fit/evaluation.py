@@ -11,10 +11,10 @@ A point close to one already solved is solved *warm*
 point's shapes, about half a dense solve's time) when every frequency's first-order
 change predicted from that point's exact sensitivities is small against the mode's
 separation from its neighbours (:data:`WARM_START_SHIFT`) and the step is a small part
-of the range (:data:`WARM_START_MAX_STEP`); otherwise, with one fit variable, from the
-union of the shapes at the nearest solved points on either side (a one-parameter search's
-first interior point, between the two bounds: measured on the 27 paper fits, 26 of 27 such
-starts accepted). The warm solve checks its own result (residuals, an inertia count) and a
+of the range (:data:`WARM_START_MAX_STEP`). With one fit variable and solved points on
+either side it starts instead from the union of the shapes at the nearest one on each side
+(an interpolating subspace: fewer rounds than either alone; on the 27 paper fits the first
+interior point, between the two bounds, was accepted from it in 26 of 27). The warm solve checks its own result (residuals, an inertia count) and a
 refused one falls back to the dense solve. The two
 agree to rounding in the eigenvalues and to about 1e-8 in the shapes and sensitivities,
 so a fit's result depends on its sequence of points only at that level (deterministic:
@@ -121,6 +121,8 @@ class ModalEvaluator:
         self._base = model.check_values(base)
         lo, hi = self.bounds()
         self._span = hi - lo
+        self._lower = np.array([s.lower for s in model.parameters])  # the model's bounds (SI), every parameter
+        self._upper = np.array([s.upper for s in model.parameters])
         self.evaluations = 0
         self.warm_solves = 0
         self._cache: OrderedDict[tuple[float, ...], tuple[ModalResult, np.ndarray | None]] = OrderedDict()
@@ -160,7 +162,7 @@ class ModalEvaluator:
             return hit
         if hit is None:
             p = self.values(u)
-            p = np.clip(p, [s.lower for s in self.model.parameters], [s.upper for s in self.model.parameters])
+            p = np.clip(p, self._lower, self._upper)
             modes = self._solve_at(p, key)
             self.evaluations += 1
         else:
@@ -196,14 +198,18 @@ class ModalEvaluator:
         return modes
 
     def _warm_start(self, key: tuple[float, ...]) -> ModalResult | tuple[ModalResult, ModalResult] | None:
-        """Where a warm solve of ``key`` starts (see the module docstring): the nearest solved point when its
-        predicted frequency changes are small; else, for one fit variable, the nearest solved point on
-        each side; else ``None``."""
+        """Where a warm solve of ``key`` starts (see the module docstring): for one fit variable, the nearest
+        solved point on each side where there are such; else the nearest solved point when its predicted
+        frequency changes are small; else ``None``."""
         solved = [(other, modes, jac) for other, (modes, jac) in self._cache.items() if jac is not None]
         if not solved:
             return None
         if len(key) == 1:  # plain floats: most fits have one variable
             x = key[0]
+            below = [s for s in solved if s[0][0] < x]
+            above = [s for s in solved if s[0][0] > x]
+            if below and above:
+                return max(below, key=lambda s: s[0][0])[1], min(above, key=lambda s: s[0][0])[1]
             other, modes, jac = min(solved, key=lambda s: abs(x - s[0][0]))
         else:
             other, modes, jac = min(solved, key=lambda s: max(abs(a - b) for a, b in zip(key, s[0])))
@@ -213,13 +219,7 @@ class ModalEvaluator:
             gap = np.minimum(gaps, np.append(gaps[1:], gaps[-1]))
             if np.all(np.abs(jac @ step) <= WARM_START_SHIFT * gap):
                 return modes
-        if len(key) != 1:
-            return None
-        below = [s for s in solved if s[0][0] < key[0]]
-        above = [s for s in solved if s[0][0] > key[0]]
-        if not below or not above:
-            return None
-        return max(below, key=lambda s: s[0][0])[1], min(above, key=lambda s: s[0][0])[1]
+        return None
 
     def modes(self, u: Sequence[float]) -> ModalResult:
         return self._solve(u, False)[0]

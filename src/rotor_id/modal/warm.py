@@ -5,17 +5,19 @@ to one already solved. There the old mode shapes are good start vectors, and
 a few steps of Rayleigh-quotient iteration give the new modes for about half
 a dense solve's time (``benchmarks/bench_fit.py`` prints the ratio):
 
-1. The start vectors (the ``n`` elastic shapes of a solve at nearby values)
-   are made M-orthogonal to the two rigid-body motions (which stay exact
-   eigenvectors: ``K r = 0``, checked once per model).
+1. The start vectors (the ``n`` elastic shapes of a solve at nearby values, or
+   the ``n`` lowest Ritz vectors of the union of several solves' shapes, e.g.
+   one on each side) are made M-orthogonal to the two rigid-body motions
+   (which stay exact eigenvectors: ``K r = 0``, checked once per model).
 2. Each vector not yet accepted takes one step of inverse iteration with its
    own Rayleigh quotient as shift, ``x <- (K - theta M)^-1 M x`` (banded LU
    in the RCM numbering of :mod:`rotor_id.modal.banded`, O(n b^2)); then
    Rayleigh-Ritz over all ``n`` vectors. Rayleigh-quotient iteration
-   converges cubically, so two or three such rounds reach rounding level.
-3. The result is accepted only if every pair's relative residual
-   ``||K x - theta M x||_{M^-1} / theta`` (``x`` M-normalised) is below
-   :data:`ACCEPT_RESIDUAL` within :data:`MAX_ROUNDS` rounds, the pairs'
+   converges cubically, so one to three such rounds reach rounding level.
+3. The result is accepted only if every pair's residual
+   ``rho = ||K x - theta M x||_{M^-1}`` (``x`` M-normalised) is below
+   :data:`ACCEPT_RESIDUAL` times its gap (the distance to the nearest other
+   pair found, at most ``theta``) within :data:`MAX_ROUNDS` rounds, the pairs'
    error intervals are disjoint, and Sylvester's law of inertia confirms that
    none was missed: the LDL^T factorisation (LAPACK ``dsytrf``) of
    ``K - tau M`` at ``tau = theta_n (1 + INERTIA_MARGIN)`` has exactly
@@ -23,12 +25,13 @@ a dense solve's time (``benchmarks/bench_fit.py`` prints the ratio):
    no eigenvalue other than those lies below ``tau``. Otherwise
    :func:`refine_modes` returns ``None`` and the caller solves from scratch.
 
-For an M-normalised ``x`` an eigenvalue lies within ``||r||_{M^-1}`` of
-``theta`` (and within ``||r||^2_{M^-1} / gap``), so an accepted eigenvalue is
-within 1e-10 relative of a true one, in fact far closer; with the inertia
-count these are the ``n`` lowest. Measured against the dense LAPACK solve
-(``tests/test_modal_warm.py``): eigenvalues within 1e-10 relative, shapes to
-a MAC deficiency under 1e-12.
+For an M-normalised ``x`` an eigenvalue lies within ``rho`` of ``theta`` and
+within ``rho^2 / gap``, and the vector within an angle ``rho / gap`` of its
+eigenvector: an accepted eigenvalue is within 1e-16 of its gap, its vector (so
+its sensitivities and shape residuals) within 1e-8; with the inertia count
+these are the ``n`` lowest. Measured against the dense LAPACK solve
+(``tests/test_modal_warm.py``): eigenvalues within 1e-10 relative, shapes
+within 1e-7 of their largest entry.
 
 Only for models the dense path solves (:data:`~rotor_id.modal.eigen.DENSE_MAX_DOF`
 DOFs at most): the inertia count factorises ``K - tau M`` densely.
@@ -51,9 +54,10 @@ from .eigen import DENSE_MAX_DOF, ModalResult, elastic_result, single_blas_threa
 
 __all__ = ["refine_modes", "inertia_below", "ACCEPT_RESIDUAL", "MAX_ROUNDS", "INERTIA_MARGIN", "RIGID_NULL_TOLERANCE"]
 
-#: A pair is accepted when ``rho = ||K x - theta M x||_{M^-1} / theta`` is below this: its eigenvalue
-#: is then within ``rho^2 / gap`` (relative), 1e-16 for a relative gap of 1: rounding; its vector
-#: within an angle ``rho / gap``, so sensitivities and shape residuals to about 1e-8 relative.
+#: A pair is accepted when ``rho = ||K x - theta M x||_{M^-1}`` is below this times its gap (the
+#: distance to the nearest other eigenvalue found, at most theta): its vector is then within an
+#: angle of 1e-8 (sensitivities and shape residuals to about 1e-8 relative) and its eigenvalue
+#: within ``rho^2 / gap``, 1e-16 of the gap: rounding.
 ACCEPT_RESIDUAL = 1e-8
 #: Rounds of Rayleigh-quotient iteration at most before the solve gives up (cubic convergence:
 #: from a start of 1e-1 error, 1e-3, 1e-9, rounding).
@@ -185,51 +189,76 @@ def _rigid_eigenvalues(k: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.nd
 def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_modes: int
              ) -> tuple[np.ndarray, np.ndarray] | None:
     """Rayleigh-quotient iteration from start vectors ``x`` (n, >= n_modes; more: their ``n_modes``
-    lowest Ritz vectors): the accepted ``(theta, x)`` of ``n_modes`` pairs, or ``None``."""
-    rigid = layout.rigid
+    lowest Ritz vectors, accepted as they are if already converged): the accepted ``(theta, x)``
+    of ``n_modes`` pairs, or ``None``."""
     terms = _mass_terms(layout, m)
     if terms is None:
         return None
     m_band, m_factor, project = terms
-    x = x - rigid @ (project @ x)
+    x = x - layout.rigid @ (project @ x)
     if x.shape[1] > n_modes:
         ritz = _rayleigh_ritz(k, m, x)
         if ritz is None:
             return None
-        x = ritz[1][:, :n_modes].copy()
-    s = layout.structure
-    b, perm = s.bandwidth, s.perm
+        theta, x, kx, mx = (a[..., :n_modes] for a in ritz)
+        rho = _residual_norms(layout, m_factor, theta, kx, mx)
+    else:
+        mx = m @ x
+        theta = np.einsum("ij,ij->j", x, k @ x) / np.einsum("ij,ij->j", x, mx)
+        rho = np.full(n_modes, np.inf)
     k_band = layout.general(k)
-    mx = m @ x
-    theta = np.einsum("ij,ij->j", x, k @ x) / np.einsum("ij,ij->j", x, mx)
-    todo = np.arange(x.shape[1])
-    for _ in range(MAX_ROUNDS):
-        rhs = mx[perm]  # in the band numbering
-        step = x[perm]
-        for i in todo:
-            lu, ipiv, info = lapack.dgbtrf(k_band - theta[i] * m_band, b, b, overwrite_ab=1)
-            if info != 0:
-                return None
-            sol, info = lapack.dgbtrs(lu, b, b, rhs[:, i], ipiv)
-            if info != 0:
-                return None
-            step[:, i] = sol
-        x = np.empty_like(step)
-        x[perm] = step
-        if not np.all(np.isfinite(x)):
+    for _ in range(MAX_ROUNDS + 1):
+        todo = np.flatnonzero(~(rho <= ACCEPT_RESIDUAL * _gaps(theta)))
+        if not todo.size:
+            separated = np.all(np.diff(theta) > rho[1:] + rho[:-1])
+            return (theta, x) if separated and theta[0] > 0.0 else None
+        x = _inverse_steps(layout, k_band, m_band, x, mx, theta, todo)
+        if x is None:
             return None
-        x -= rigid @ (project @ x)
+        x -= layout.rigid @ (project @ x)
         ritz = _rayleigh_ritz(k, m, x)
         if ritz is None:
             return None
         theta, x, kx, mx = ritz
-        residual = (kx - mx * theta)[perm]  # in the band numbering, as M's factor
-        rho = np.sqrt(np.abs(np.einsum("ij,ij->j", lapack.dpbtrs(m_factor, residual)[0], residual)))
-        todo = np.flatnonzero(rho > ACCEPT_RESIDUAL * theta)
-        if not todo.size:
-            separated = np.all(np.diff(theta) > rho[1:] + rho[:-1])
-            return (theta, x) if separated and theta[0] > 0.0 else None
+        rho = _residual_norms(layout, m_factor, theta, kx, mx)
     return None
+
+
+def _gaps(theta: np.ndarray) -> np.ndarray:
+    """Each Ritz value's distance to its nearest neighbour among them (the highest: to the one below),
+    at most the value itself: the residual a vector may keep for an angle of ACCEPT_RESIDUAL."""
+    d = np.diff(theta)
+    if not d.size:
+        return theta.copy()
+    near = np.minimum(np.append(d, d[-1]), np.insert(d, 0, d[0]))
+    return np.minimum(near, theta)
+
+
+def _inverse_steps(layout: _Banded, k_band: np.ndarray, m_band: np.ndarray, x: np.ndarray, mx: np.ndarray,
+                   theta: np.ndarray, todo: np.ndarray) -> np.ndarray | None:
+    """``x_i <- (K - theta_i M)^-1 M x_i`` for the columns ``todo`` (banded LU), or ``None`` if a shift is singular."""
+    s = layout.structure
+    b, perm = s.bandwidth, s.perm
+    rhs = mx[perm]  # in the band numbering
+    step = x[perm]
+    for i in todo:
+        lu, ipiv, info = lapack.dgbtrf(k_band - theta[i] * m_band, b, b, overwrite_ab=1)
+        if info != 0:
+            return None
+        sol, info = lapack.dgbtrs(lu, b, b, rhs[:, i], ipiv)
+        if info != 0:
+            return None
+        step[:, i] = sol
+    out = np.empty_like(step)
+    out[perm] = step
+    return out if np.all(np.isfinite(out)) else None
+
+
+def _residual_norms(layout: _Banded, m_factor: np.ndarray, theta: np.ndarray, kx: np.ndarray, mx: np.ndarray
+                    ) -> np.ndarray:
+    """``||K x_i - theta_i M x_i||_{M^-1}`` of each M-normalised pair, shape (n_pairs,)."""
+    residual = (kx - mx * theta)[layout.structure.perm]  # in the band numbering, as M's factor
+    return np.sqrt(np.abs(np.einsum("ij,ij->j", lapack.dpbtrs(m_factor, residual)[0], residual)))
 
 
 _MASS = threading.local()

@@ -257,6 +257,7 @@ class FEModel:
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_csc_structures", {})
+        object.__setattr__(self, "_flat_indices", {})
         # the nonzeros whose derivative is structurally nonzero for some parameter, their (row, column), and
         # their derivatives alone: the quadratic forms skip the rest
         actives = []
@@ -314,9 +315,13 @@ class FEModel:
 
     # ------------------------------------------------------------ matrices
     def _dense(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> np.ndarray:
-        out = np.zeros((self.n_dof, self.n_dof))
-        out[pattern[0], pattern[1]] = nz  # a sparsity pattern lists each entry once
-        return out
+        n = self.n_dof
+        flat = self._flat_indices.get(id(pattern))
+        if flat is None:
+            flat = self._flat_indices[id(pattern)] = pattern[0] * n + pattern[1]
+        out = np.zeros(n * n)
+        out[flat] = nz  # a sparsity pattern lists each entry once
+        return out.reshape(n, n)
 
     def _sparse(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
         # the CSC structure of a pattern is computed once: building from (data, indices, indptr)
@@ -420,8 +425,13 @@ class FEModel:
         return float(t @ m @ t)
 
     def shaft_dofs(self) -> np.ndarray:
-        """Global DOF indices of the shaft's deflections, in node order."""
-        return DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
+        """Global DOF indices of the shaft's deflections, in node order (a read-only array, built once)."""
+        found = self._flat_indices.get("shaft_dofs")
+        if found is None:
+            found = DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
+            found.flags.writeable = False
+            self._flat_indices["shaft_dofs"] = found
+        return found
 
     def __repr__(self) -> str:
         names = ", ".join(self.parameter_names) or "no parameters"
