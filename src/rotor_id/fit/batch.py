@@ -35,7 +35,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError, RotorIdError
+from ..errors import RotorIdError
 from ..geometry import Rotor
 from ..measured import MeasuredModes
 from ..models import MODEL_NAMES, build_model

@@ -31,7 +31,7 @@ matrix's (:func:`rotor_id.modal.stations.station_matrix_derivatives`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np

@@ -33,7 +33,6 @@ minima compete, the cost is flat, the parameters are not separately identified
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 from typing import Mapping, Sequence
@@ -42,7 +41,7 @@ import numpy as np
 
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
-from ..modal.eigen import SINGLE_THREAD_MAX_DOF, single_blas_thread
+from ..modal.eigen import single_blas_thread
 from ..models.base import FEModel
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import BOUND_TOLERANCE, COMPETING_DELTA_CHI2, FitProblem, Outcome, minimise, summarise
@@ -277,7 +276,7 @@ def fit_rotor(
                tolerance=tolerance)
     # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
     tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
-    with _small_solves(model):
+    with single_blas_thread(model.n_dof):  # the fit's solves, small: one BLAS thread for all
         pairing = (Pairing("given", modes_given) if modes_given is not None
                    else _pairing(evaluator, u_start, measured, shapes))
         problem, outcome, sigma_basis = _solve(
@@ -288,10 +287,6 @@ def fit_rotor(
         return _result(model, measured, problem=problem, outcome=outcome, pairing=pairing, solver=solver, basis=basis,
                        per_mode=per_mode, sigma_basis=sigma_basis)
 
-
-def _small_solves(model: FEModel):
-    """One BLAS thread for the whole fit where its solves would each take one (:func:`single_blas_thread`)."""
-    return single_blas_thread() if model.n_dof <= SINGLE_THREAD_MAX_DOF else contextlib.nullcontext()
 
 
 # ------------------------------------------------------------------ the steps of fit_rotor

@@ -54,30 +54,6 @@ N_RIGID_PLANAR = 2
 #: small factorisation costs more than it gains, and oversubscribes shared cores.
 SINGLE_THREAD_MAX_DOF = 2000
 _THREADPOOLS = ThreadpoolController()
-_BLAS_STATE = threading.local()
-
-
-@contextlib.contextmanager
-def single_blas_thread() -> Iterator[None]:
-    """Within the block, BLAS runs on one thread (re-entrant: a nested block costs nothing).
-
-    For loops of small solves (a fit's): limiting the thread pool costs about 15 us each time,
-    so a fit enters it once around all its solves instead of once per solve.
-    """
-    depth = getattr(_BLAS_STATE, "depth", 0)
-    if depth:
-        _BLAS_STATE.depth = depth + 1
-        try:
-            yield
-        finally:
-            _BLAS_STATE.depth = depth
-        return
-    with _THREADPOOLS.limit(limits=1, user_api="blas"):
-        _BLAS_STATE.depth = 1
-        try:
-            yield
-        finally:
-            _BLAS_STATE.depth = 0
 #: Up to this many DOFs the dense LAPACK solve is used; above, the banded shift-invert
 #: block Krylov solve (:mod:`rotor_id.modal.shift_invert`; ARPACK if it does not converge).
 #: Measured on the bundled rotors (10 and 12 pairs, one thread, under a load of 5 to 9 on
@@ -141,15 +117,38 @@ class ModalResult:
         return station_matrix(self.model, positions_m, self.parameter_values) @ self.shapes
 
 
+_BLAS_STATE = threading.local()
+
+
+@contextlib.contextmanager
+def single_blas_thread(n_dof: int) -> Iterator[None]:
+    """Within the block, BLAS runs on one thread when the matrices have at most
+    :data:`SINGLE_THREAD_MAX_DOF` rows (``n_dof``); re-entrant: a nested block costs nothing.
+
+    For loops of small solves (a fit's): limiting the thread pool costs about 15 us each time,
+    so a fit enters it once around all its solves instead of once per solve.
+    """
+    depth = getattr(_BLAS_STATE, "depth", 0)  # blocks open inside a limit, in this thread
+    if not depth and n_dof > SINGLE_THREAD_MAX_DOF:
+        yield
+        return
+    _BLAS_STATE.depth = depth + 1
+    try:
+        if depth:
+            yield
+        else:
+            with _THREADPOOLS.limit(limits=1, user_api="blas"):
+                yield
+    finally:
+        _BLAS_STATE.depth = depth
+
+
 def solve_eigenproblem(k: np.ndarray, m: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray]:
     """The ``n_lowest`` eigenpairs of the symmetric-definite pencil (K, M), dense LAPACK."""
     n = k.shape[0]
     hi = min(n_lowest, n) - 1
     try:
-        if n <= SINGLE_THREAD_MAX_DOF:
-            with single_blas_thread():
-                lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
-        else:
+        with single_blas_thread(n):
             lam, vec = scipy.linalg.eigh(k, m, subset_by_index=[0, hi], driver="gvx")
     except (np.linalg.LinAlgError, ValueError) as err:
         raise SolverError(f"generalised eigenproblem failed: {err} (is the mass matrix positive definite?)") from err

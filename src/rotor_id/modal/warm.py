@@ -158,7 +158,7 @@ def refine_modes(model: FEModel, values: Any, start: ModalResult | Sequence[Moda
     if model.n_dof > DENSE_MAX_DOF:
         return None
     p = model.check_values(values)
-    with single_blas_thread():  # small matrices: one BLAS thread (as the dense solve)
+    with single_blas_thread(model.n_dof):  # small matrices: one BLAS thread (as the dense solve)
         return _refine(model, p, np.hstack([s.shapes for s in starts]), starts[0].n_modes)
 
 

@@ -8,6 +8,7 @@ functions for the matrices and their exact parameter derivatives.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, Sequence
@@ -257,7 +258,9 @@ class FEModel:
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_csc_structures", {})
-        object.__setattr__(self, "_flat_indices", {})
+        n = self.n_dof  # each pattern's entries as indices into the flattened dense matrix
+        object.__setattr__(self, "_k_flat", self._k_pattern[0] * n + self._k_pattern[1])
+        object.__setattr__(self, "_m_flat", self._m_pattern[0] * n + self._m_pattern[1])
         # the nonzeros whose derivative is structurally nonzero for some parameter, their (row, column), and
         # their derivatives alone: the quadratic forms skip the rest
         actives = []
@@ -314,11 +317,9 @@ class FEModel:
         return p
 
     # ------------------------------------------------------------ matrices
-    def _dense(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> np.ndarray:
+    def _dense(self, flat: np.ndarray, nz: np.ndarray) -> np.ndarray:
+        """The dense (n_dof, n_dof) matrix with nonzeros ``nz`` at the flat indices ``flat`` (``_k_flat``, ``_m_flat``)."""
         n = self.n_dof
-        flat = self._flat_indices.get(id(pattern))
-        if flat is None:
-            flat = self._flat_indices[id(pattern)] = pattern[0] * n + pattern[1]
         out = np.zeros(n * n)
         out[flat] = nz  # a sparsity pattern lists each entry once
         return out.reshape(n, n)
@@ -371,7 +372,7 @@ class FEModel:
         """Dense ``(K, M)`` at the parameter values, each (n_dof, n_dof), SI units."""
         p = self.check_values(values)
         k_nz, m_nz = evaluate(self._values_fn, p)
-        return self._dense(self._k_pattern, k_nz.ravel()), self._dense(self._m_pattern, m_nz.ravel())
+        return self._dense(self._k_flat, k_nz.ravel()), self._dense(self._m_flat, m_nz.ravel())
 
     def matrix_derivatives(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``(dK/dp, dM/dp)``, each of shape (n_parameters, n_dof, n_dof)."""
@@ -381,8 +382,8 @@ class FEModel:
             return empty, empty.copy()
         dk, dm = evaluate(self._jacobian_fn, p)
         return (
-            np.stack([self._dense(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)]),
-            np.stack([self._dense(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)]),
+            np.stack([self._dense(self._k_flat, dk[:, j]) for j in range(self.n_parameters)]),
+            np.stack([self._dense(self._m_flat, dm[:, j]) for j in range(self.n_parameters)]),
         )
 
     def shaft_shear_parameters(self, values: Any = None) -> np.ndarray:
@@ -426,11 +427,12 @@ class FEModel:
 
     def shaft_dofs(self) -> np.ndarray:
         """Global DOF indices of the shaft's deflections, in node order (a read-only array, built once)."""
-        found = self._flat_indices.get("shaft_dofs")
-        if found is None:
-            found = DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
-            found.flags.writeable = False
-            self._flat_indices["shaft_dofs"] = found
+        return self._shaft_dofs
+
+    @functools.cached_property
+    def _shaft_dofs(self) -> np.ndarray:
+        found = DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
+        found.flags.writeable = False
         return found
 
     def __repr__(self) -> str:

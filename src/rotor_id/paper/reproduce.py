@@ -14,7 +14,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import json
 from concurrent.futures import Executor
 from pathlib import Path
 from typing import Sequence
