@@ -86,6 +86,7 @@ def test_results_by_name_with_stderr_and_interval():
     data = synthesize(_rotor(), "branched", {"Kc": 3e10}, n_modes=4, relative_noise=0.005, seed=4)
     result = fit_rotor(_branched(), data.modes)
     kc = result.params["Kc"]
+    assert result.params is result.params  # made once with the result, not at every access
     assert kc.value == result.value
     assert kc.stderr == result.stderr[0] and kc.stderr > 0
     assert kc.ci95 == (result.ci95[0, 0], result.ci95[0, 1])

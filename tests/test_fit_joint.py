@@ -19,7 +19,7 @@ import pytest
 
 from rotor_id.errors import InputError, ModelError
 from rotor_id.fit import calibrate, fit_rotor
-from rotor_id.fit.evaluation import ModalEvaluator, to_fit_variable
+from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.models import build_model
 from rotor_id.synthetic import synthesize
@@ -97,7 +97,7 @@ def _shared_data(model_name: str):
 def _rel_errors_pct(model, measured, value: float) -> np.ndarray:
     """(model - measured)/measured x 100 at ``value``, computed here independently of calibrate."""
     spec = model.parameters[0]
-    f = ModalEvaluator(model, len(measured)).frequencies([to_fit_variable(spec, value)])
+    f = ModalEvaluator(model, len(measured)).frequencies([spec.to_internal(value)])
     return (f - measured.frequencies_hz) / measured.frequencies_hz * 100.0
 
 
@@ -152,8 +152,8 @@ def test_minimax_minimises_worst_error_synthetic(model_name):
     lsq = calibrate(models, data, "lsq", leave_one_out=False)
     mm = calibrate(models, data, "minimax", leave_one_out=False)
     spec = models[0].parameters[0]
-    lo = max(to_fit_variable(spec, m.parameters[0].lower) for m in models)
-    hi = min(to_fit_variable(spec, m.parameters[0].upper) for m in models)
+    lo = max(spec.to_internal(m.parameters[0].lower) for m in models)
+    hi = min(spec.to_internal(m.parameters[0].upper) for m in models)
     grid = [10.0**u if spec.log_scale else u for u in np.linspace(lo, hi, MINIMAX_GRID)]
     grid_best = min(_worst_pct(models, data, v) for v in grid)
     print(f"\nsynthetic {model_name}: worst |error| minimax {mm.worst_abs_error_pct:.5f} % "

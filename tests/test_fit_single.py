@@ -27,12 +27,13 @@ import scipy.stats
 from rotor_id.errors import InputError, ModelError
 from rotor_id.fe.mesh import rotor_mesh
 from rotor_id.fit import fit_rotor
-from rotor_id.fit.evaluation import ModalEvaluator, to_fit_variable
+from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import MeasuredModes
 from rotor_id.io.shapes_csv import MeasuredShapes
 from rotor_id.models import build_model
-from rotor_id.models.base import ModelAssembly, ModelOptions, Parameter
+from rotor_id.models.base import ModelAssembly, ModelOptions
+from rotor_id.parameter import ParameterSpec
 from rotor_id.models.common import add_discs, add_rings, add_shaft, core_beam, core_element_indices
 from rotor_id.models.modifiers import NO_EXTENSIONS
 from rotor_id.synthetic import synthesize
@@ -312,13 +313,13 @@ def test_per_mode_values(model_name, rotor_name):
     data = _synth(rotor_name, model_name, truth, seed=SEED, relative_noise=PER_MODE_NOISE)
     result = fit_rotor(model, data.modes)
     # tolerance of each mode's value in the fit variable: the frequency tolerance over the mode's sensitivity
-    u_truth = to_fit_variable(spec, truth)
+    u_truth = spec.to_internal(truth)
     evaluator = ModalEvaluator(model, N_MODES)
     f = evaluator.frequencies([u_truth])
     dfdu = np.abs(evaluator.jacobian([u_truth])[:, 0])
     tol_u = (PER_MODE_FREQ_TOL + 3 * PER_MODE_NOISE) * f / dfdu
     assert all(len(v) == 1 for v in result.per_mode_values), result.per_mode_values
-    u_modes = np.array([to_fit_variable(spec, v[0]) for v in result.per_mode_values])
+    u_modes = np.array([spec.to_internal(v[0]) for v in result.per_mode_values])
     print(f"\n{rotor_name} {model_name}: per-mode {name} / truth - 1 = "
           f"{np.round([v[0] / truth - 1 for v in result.per_mode_values], 4).tolist()}")
     assert np.all(np.abs(u_modes - u_truth) <= tol_u)
@@ -331,7 +332,7 @@ def test_per_mode_values(model_name, rotor_name):
     freqs = data.modes.frequencies_hz.copy()
     freqs[k] *= PERTURBATION
     perturbed = fit_rotor(model, dataclasses.replace(data.modes, frequencies_hz=freqs))
-    u_pert = np.array([to_fit_variable(spec, v[0]) for v in perturbed.per_mode_values])
+    u_pert = np.array([spec.to_internal(v[0]) for v in perturbed.per_mode_values])
     expected_shift = (PERTURBATION - 1.0) * f[k] / dfdu[k]
     print(f"    mode {k + 1} x{PERTURBATION}: per-mode {name} {result.per_mode_values[k][0]:.4g} -> "
           f"{perturbed.per_mode_values[k][0]:.4g}")
@@ -347,7 +348,7 @@ def _two_parameter_model(rotor):
     options = ModelOptions()
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
     syms = [
-        asm.add_parameter(Parameter(n, "Pa", 1.2e10, 1e7, 1e12, log_scale=True)) for n in ("E_left", "E_right")
+        asm.add_parameter(ParameterSpec(n, "Pa", 1.2e10, 1e7, 1e12, log_scale=True)) for n in ("E_left", "E_right")
     ]
     add_shaft(asm, NO_EXTENSIONS.modifiers)
     x = asm.mesh.x_m

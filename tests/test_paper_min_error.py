@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rotor_id.fit import fit_rotor
-from rotor_id.fit.evaluation import ModalEvaluator, to_fit_variable
+from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.models import build_model
 from rotor_id.paper.study import _kink_is_minimum, _min_mae
@@ -23,8 +23,8 @@ def test_kink_shortcut_finds_the_bounded_searchs_minimum(rotor, model):
     fe = build_model(load_rotor(rotors_dir() / f"{rotor_file_stem(rotor)}.toml"), model)
     res = fit_rotor(fe, measured)
     spec = fe.parameters[0]
-    kinks = [(i, to_fit_variable(spec, v)) for i, vals in enumerate(res.per_mode_values) for v in vals]
-    u_fit = to_fit_variable(spec, res.value)
+    kinks = [(i, spec.to_internal(v)) for i, vals in enumerate(res.per_mode_values) for v in vals]
+    u_fit = spec.to_internal(res.value)
     (lo,), (hi,) = ModalEvaluator(fe, len(measured)).bounds()
     grid = np.linspace(lo, hi, 61)
     u_kink, mae_kink = _min_mae(ModalEvaluator(fe, len(measured)), measured, u_fit, grid, kinks)
@@ -51,7 +51,7 @@ def test_a_kink_on_a_slope_is_not_a_minimum():
     verdicts = []
     for i, vals in enumerate(res.per_mode_values):
         for v in vals:
-            u, h = to_fit_variable(spec, v), 1e-6
+            u, h = spec.to_internal(v), 1e-6
             local_min = mae(u) < mae(u - h) and mae(u) < mae(u + h)
             assert _kink_is_minimum(ev, f, u, i) == local_min
             verdicts.append(local_min)

@@ -24,7 +24,7 @@ from typing import Mapping
 
 from ..errors import ModelError
 from ..geometry import Rotor
-from ..models.base import Parameter
+from ..parameter import ParameterSpec
 from ..models.extensions import EXTENSIONS, Form
 
 __all__ = ["SPURIOUS", "KINDS", "KIND_OF", "Term", "CandidateSpec", "kind_of", "bound_neutral"]
@@ -106,7 +106,7 @@ class CandidateSpec:
         return CandidateSpec(self.terms + (term,), self.excluded)
 
 
-def bound_neutral(spec: Parameter) -> bool:
+def bound_neutral(spec: ParameterSpec) -> bool:
     """Whether a parameter's neutral (default) value lies on one of its bounds (an end mass of
     0 kg, a lost fraction of 0, a shear factor of 1, Kr at its lower bound): its likelihood-ratio
     statistic then follows a chi-bar-square law, not a chi-square one."""

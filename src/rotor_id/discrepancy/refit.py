@@ -18,7 +18,6 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import RotorIdError
-from ..fit.evaluation import from_fit_variable, to_fit_variable
 from ..fit.pairing import order_places
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
@@ -193,9 +192,9 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
         for name in free:
             if name in start:
                 spec_p = next(p for p in model.parameters if p.name == name)
-                u = np.clip(to_fit_variable(spec_p, float(start[name])), to_fit_variable(spec_p, spec_p.lower),
-                            to_fit_variable(spec_p, spec_p.upper))
-                trial[name].set(value=from_fit_variable(spec_p, float(u)))
+                u = np.clip(spec_p.to_internal(float(start[name])), spec_p.to_internal(spec_p.lower),
+                            spec_p.to_internal(spec_p.upper))
+                trial[name].set(value=spec_p.from_internal(float(u)))
         try:
             res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=REFIT_TOLERANCE,
                             shape_sigma=sub.shape_sigma if sub.shapes is not None else None,

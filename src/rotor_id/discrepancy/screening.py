@@ -34,7 +34,7 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import RotorIdError
-from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from ..fit.evaluation import ModalEvaluator
 from ..fit.pairing import Pairing, order_places
 from ..fit.shape_fit import MacTracker, mac_pairing
 from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
@@ -82,7 +82,7 @@ class Screen:
     def _u_with(self, values: Mapping[str, float]) -> np.ndarray:
         u = self.u0.copy()
         for name, value in values.items():
-            u[self._names.index(name)] = to_fit_variable(self._specs[name], float(value))
+            u[self._names.index(name)] = self._specs[name].to_internal(float(value))
         return u
 
     @staticmethod
@@ -99,7 +99,7 @@ class Screen:
         if value == self._specs[name].default:  # a probe at the neutral value says nothing: go halfway to the far bound
             spec = self._specs[name]
             far = spec.upper if abs(spec.upper - spec.default) >= abs(spec.default - spec.lower) else spec.lower
-            value = from_fit_variable(spec, 0.5 * (to_fit_variable(spec, spec.default) + to_fit_variable(spec, far)))
+            value = spec.from_internal(0.5 * (spec.to_internal(spec.default) + spec.to_internal(far)))
         return value
 
     # ------------------------------------------------------------- prediction
@@ -107,7 +107,7 @@ class Screen:
         """The predicted chi-square drop of refitting the base parameter with ``terms``' free parameters."""
         b = self._specs[self._names[0]]
         cols, names = [self.base_column], []
-        lo, hi = [to_fit_variable(b, b.lower) - self.u0[0]], [to_fit_variable(b, b.upper) - self.u0[0]]
+        lo, hi = [b.to_internal(b.lower) - self.u0[0]], [b.to_internal(b.upper) - self.u0[0]]
         held_all: dict[str, float] = {}
         for term in terms:
             form = term.form_of(self.rotor)
@@ -121,8 +121,8 @@ class Screen:
                 if c is None:
                     continue
                 spec = self._specs[name]
-                u_n = to_fit_variable(spec, spec.default)
-                u_lo, u_hi = to_fit_variable(spec, spec.lower) - u_n, to_fit_variable(spec, spec.upper) - u_n
+                u_n = spec.to_internal(spec.default)
+                u_lo, u_hi = spec.to_internal(spec.lower) - u_n, spec.to_internal(spec.upper) - u_n
                 cols.append(c)
                 names.append(name)
                 lo.append(u_lo)
@@ -133,10 +133,10 @@ class Screen:
         res = r0 + a @ sol.x
         drop = float(r0 @ r0 - res @ res) - self.reference_drop
         start = dict(held_all)
-        start[b.name] = from_fit_variable(b, float(self.u0[0] + sol.x[0]))
+        start[b.name] = b.from_internal(float(self.u0[0] + sol.x[0]))
         for name, d in zip(names, sol.x[1:]):
             spec = self._specs[name]
-            start[name] = from_fit_variable(spec, to_fit_variable(spec, spec.default) + float(d))
+            start[name] = spec.from_internal(spec.to_internal(spec.default) + float(d))
         return Screened(tuple(terms), max(drop, 0.0), start)
 
 
@@ -162,7 +162,7 @@ class LinearScreen(Screen):
         self._evaluator = ModalEvaluator(model, n_modes)
         self._specs = {p.name: p for p in model.parameters}
         self._names = tuple(model.parameter_names)
-        self.u0 = np.array([to_fit_variable(p, params[p.name].value) for p in model.parameters])
+        self.u0 = np.array([p.to_internal(params[p.name].value) for p in model.parameters])
         tracker = MacTracker(self._evaluator, measured, shapes) if shapes is not None else None
         pairing = (mac_pairing(self._evaluator.modes(self.u0), measured, shapes) if shapes is not None
                    else Pairing("given", places))
@@ -234,7 +234,7 @@ class HeldOutScreen(Screen):
         self.rotor, self.r0, self.base_column, self.u0 = rotor, r0, base_column, u0
         self._specs, self._names, self._columns = dict(specs), tuple(names), dict(columns)
         b = self._specs[self._names[0]]
-        bounds = ([to_fit_variable(b, b.lower) - u0[0]], [to_fit_variable(b, b.upper) - u0[0]])
+        bounds = ([b.to_internal(b.lower) - u0[0]], [b.to_internal(b.upper) - u0[0]])
         sol = scipy.optimize.lsq_linear(base_column[:, None], -r0, bounds=bounds, method="bvls")
         res = r0 + base_column * sol.x[0]
         self.reference_drop = float(r0 @ r0 - res @ res)

@@ -36,7 +36,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 from ..errors import RotorIdError
-from ..fit.evaluation import from_fit_variable, to_fit_variable
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..modal.eigen import single_blas_thread, solve_modes
 from ..modal.mac import mac_matrix
@@ -188,8 +187,8 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
     prime = tuple(lab for lab in labels if lab not in data.shapes.labels)
     model = data.model()
     spec = model.parameters[0]
-    scan = np.linspace(to_fit_variable(spec, spec.lower), to_fit_variable(spec, spec.upper), MAC_SCAN_POINTS)
-    points = [np.asarray(base_values, float)] + [np.array([from_fit_variable(spec, u)]) for u in scan]
+    scan = np.linspace(spec.to_internal(spec.lower), spec.to_internal(spec.upper), MAC_SCAN_POINTS)
+    points = [np.asarray(base_values, float)] + [np.array([spec.from_internal(u)]) for u in scan]
     best = {lab: 0.0 for lab in shaped}
     for p in points:
         try:

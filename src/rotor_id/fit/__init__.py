@@ -12,7 +12,7 @@ from .._lazy import lazy_exports
 #: ``rotor_id.fit.noise`` for the fleet's predictions, does not import the whole fit stack
 #: (SciPy's statistics and optimisers, cvxpy). Name -> its submodule.
 _LAZY = {
-    **dict.fromkeys(("ModalEvaluator", "from_fit_variable", "to_fit_variable"), "evaluation"),
+    **dict.fromkeys(("ModalEvaluator",), "evaluation"),
     **dict.fromkeys(("DEFAULT_RELATIVE_STD", "standard_uncertainty_hz"), "noise"),
     **dict.fromkeys(("MAC_MARGIN", "MAC_MIN", "Pairing", "mac_matrix", "pair_by_mac", "pair_by_order"), "pairing"),
     **dict.fromkeys(("FitResult", "LocalMinimum"), "result"),
@@ -29,8 +29,6 @@ __getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
 
 __all__ = [
     "ModalEvaluator",
-    "from_fit_variable",
-    "to_fit_variable",
     "DEFAULT_RELATIVE_STD",
     "standard_uncertainty_hz",
     "MAC_MARGIN",

@@ -41,7 +41,7 @@ from ..measured import MeasuredModes
 from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases
-from .evaluation import ModalEvaluator, shared_solves, to_fit_variable
+from .evaluation import ModalEvaluator, shared_solves
 from .joint import OBJECTIVES, JointResult, calibrate
 from .parameters import unknown_names_error
 from .result import FitResult
@@ -173,7 +173,7 @@ def _held_out_error_pct(model, measured: MeasuredModes, value: float) -> float:
     """Mean |error| % of a held-out rotor at ``value`` (clamped to its bounds), as :func:`calibrate` computes it."""
     spec = model.parameters[0]
     ev = ModalEvaluator(model, len(measured), (spec.name,))
-    u = to_fit_variable(spec, min(max(value, spec.lower), spec.upper))
+    u = spec.to_internal(min(max(value, spec.lower), spec.upper))
     (lo,), (hi,) = ev.bounds()
     f = ev.frequencies([min(max(u, lo), hi)])
     f_meas = np.asarray(measured.frequencies_hz, float)

@@ -51,9 +51,8 @@ import scipy.optimize
 import scipy.special
 
 from ..errors import RotorIdError, SolverError
-from ..models.base import Parameter as ParameterSpec
+from ..parameter import ParameterSpec
 from .blocks import ResidualBlock
-from .evaluation import from_fit_variable, to_fit_variable
 from .search import _DISTINCT, COMPETING_DELTA_CHI2, MAX_SEARCH_EVALUATIONS, XTOL, search_1d
 
 __all__ = [
@@ -90,7 +89,7 @@ TRF_TOLERANCE = 1e-6
 class FitProblem:
     """Residual blocks stacked over shared fit variables.
 
-    ``specs``: the varied parameters (model :class:`~rotor_id.models.base.Parameter`), in the
+    ``specs``: the varied parameters (:class:`~rotor_id.parameter.ParameterSpec`), in the
     order of ``u``; ``lower``, ``upper``: bounds of the fit variables, shape (k,).
     """
 
@@ -104,7 +103,7 @@ class FitProblem:
         """``specs`` with the bounds this fit used (a user's ``Parameters`` bounds, within the model's), SI units."""
         import dataclasses
 
-        return tuple(dataclasses.replace(s, lower=from_fit_variable(s, float(lo)), upper=from_fit_variable(s, float(hi)))
+        return tuple(dataclasses.replace(s, lower=s.from_internal(float(lo)), upper=s.from_internal(float(hi)))
                      for s, lo, hi in zip(self.specs, self.lower, self.upper))
 
     @property
@@ -152,10 +151,10 @@ class FitProblem:
 
     def values(self, u: np.ndarray) -> np.ndarray:
         """Parameter values (SI) of the varied parameters at ``u``."""
-        return np.array([from_fit_variable(s, float(x)) for s, x in zip(self.specs, u)])
+        return np.array([s.from_internal(float(x)) for s, x in zip(self.specs, u)])
 
     def to_u(self, values: Sequence[float]) -> np.ndarray:
-        return np.array([to_fit_variable(s, float(v)) for s, v in zip(self.specs, values)])
+        return np.array([s.to_internal(float(v)) for s, v in zip(self.specs, values)])
 
 
 @dataclass(frozen=True)
@@ -281,11 +280,11 @@ def bound_side(spec: ParameterSpec, value: float, lower: float | None = None, up
     >>> bound_side(spec, 1e15), bound_side(spec, 0.9999e15), bound_side(spec, 5e10)
     ('upper', None, None)
     """
-    lo = to_fit_variable(spec, spec.lower if lower is None else lower)
-    hi = to_fit_variable(spec, spec.upper if upper is None else upper)
+    lo = spec.to_internal(spec.lower if lower is None else lower)
+    hi = spec.to_internal(spec.upper if upper is None else upper)
     if not math.isfinite(value) or (spec.log_scale and value <= 0):
         return "lower" if (spec.log_scale and value <= 0) else None
-    u = to_fit_variable(spec, value)
+    u = spec.to_internal(value)
     tol = BOUND_TOLERANCE * (hi - lo)
     return "lower" if u - lo <= tol else "upper" if hi - u <= tol else None
 
@@ -345,7 +344,7 @@ def summarise(problem: FitProblem, outcome: Outcome, basis: str, *, intervals: b
     warnings: list[str] = []
     cov_u = _covariance_u(jac, basis=basis, dof=dof, reduced=reduced, intervals=intervals, warnings=warnings)
     values = problem.values(u)
-    dpdu = np.array([math.log(10.0) * v if s.log_scale else 1.0 for s, v in zip(problem.specs, values)])
+    dpdu = np.array([s.value_gradient(v) for s, v in zip(problem.specs, values)])
     cov = cov_u * np.outer(dpdu, dpdu)
     with np.errstate(all="ignore"):
         se_u = np.sqrt(np.diag(cov_u))
@@ -391,7 +390,7 @@ def _intervals(problem: FitProblem, u: np.ndarray, se_u: np.ndarray, *, quantile
     """95 % intervals of the values, (k, 2), from the fit variables' standard errors; an interval
     reaching past a bound is cut at it, and said so in ``warnings``."""
     lo_v, hi_v = problem.values(problem.lower), problem.values(problem.upper)
-    ci = np.array([[from_fit_variable(s, x - quantile * e), from_fit_variable(s, x + quantile * e)]
+    ci = np.array([[s.from_internal(x - quantile * e), s.from_internal(x + quantile * e)]
                    for s, x, e in zip(problem.specs, u, se_u)])
     for i, s in enumerate(problem.specs):
         if np.isfinite(ci[i]).all() and (ci[i, 0] < lo_v[i] or ci[i, 1] > hi_v[i]):

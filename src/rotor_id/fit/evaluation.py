@@ -1,7 +1,7 @@
 """Evaluating a model inside a fit: cached eigen-solves, fit variables, counting.
 
 A fit works on *fit variables* ``u``: the parameter itself, or its base-10
-logarithm for parameters that span decades (``Parameter.log_scale``).
+logarithm for parameters that span decades (``ParameterSpec.log_scale``; the spec owns the map, :meth:`~rotor_id.parameter.ParameterSpec.to_internal`).
 :class:`ModalEvaluator` maps ``u`` to parameter values, solves the model once
 per distinct point (frequencies and exact sensitivities come from the same
 solve), and counts the solves in ``evaluations``.
@@ -26,22 +26,21 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
-import math
 from collections import OrderedDict
 from typing import Iterator, Sequence
 
 import numpy as np
 
 from ..errors import InputError
-from ..models.base import FEModel, Parameter
+from ..models.base import FEModel
+from ..parameter import ParameterSpec
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
 from ..modal.warm import refine_modes
 
-__all__ = ["to_fit_variable", "from_fit_variable", "ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE",
+__all__ = ["ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE",
            "WARM_START_SHIFT", "WARM_START_MAX_STEP"]
 
-_LN10 = math.log(10.0)
 #: Solves a :func:`shared_solves` store keeps (the oldest dropped first): a few MB at ~100 DOFs.
 SHARED_SOLVES_SIZE = 4096
 #: A point is solved warm from a solved one when the first-order frequency change |df_i/du . du|
@@ -69,21 +68,6 @@ def shared_solves(store: OrderedDict) -> Iterator[OrderedDict]:
         yield store
     finally:
         _SHARED.reset(token)
-
-
-def to_fit_variable(parameter: Parameter, value: float) -> float:
-    """Parameter value -> fit variable (log10 for log-scale parameters)."""
-    return math.log10(value) if parameter.log_scale else float(value)
-
-
-def from_fit_variable(parameter: Parameter, u: float) -> float:
-    """Fit variable -> parameter value (``inf`` past the float range, not an overflow)."""
-    if not parameter.log_scale:
-        return float(u)
-    u = float(u)
-    if u > 308.0:
-        return math.inf
-    return 10.0**u
 
 
 class ModalEvaluator:
@@ -135,24 +119,23 @@ class ModalEvaluator:
 
     def chain(self, u: Sequence[float]) -> np.ndarray:
         """d p / d u of each varied parameter at ``u``, shape (n_varied,) (ln 10 x p for log-scale ones)."""
-        return np.array([_LN10 * from_fit_variable(s, float(x)) if s.log_scale else 1.0 for s, x in zip(self.specs, u)])
+        return np.array([s.scale_gradient(x) for s, x in zip(self.specs, u)])
 
     @property
-    def specs(self) -> tuple[Parameter, ...]:
+    def specs(self) -> tuple[ParameterSpec, ...]:
         return tuple(self.model.parameters[i] for i in self._index)
 
     def values(self, u: Sequence[float]) -> np.ndarray:
         """Full parameter vector at fit variables ``u``."""
         p = self._base.copy()
         for k, (i, spec) in enumerate(zip(self._index, self.specs)):
-            p[i] = from_fit_variable(spec, float(u[k]))
+            p[i] = spec.from_internal(float(u[k]))
         return p
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the fit variables."""
-        lo = np.array([to_fit_variable(s, s.lower) for s in self.specs])
-        hi = np.array([to_fit_variable(s, s.upper) for s in self.specs])
-        return lo, hi
+        lo, hi = zip(*(s.internal_bounds for s in self.specs))
+        return np.array(lo), np.array(hi)
 
     def _solve(self, u: Sequence[float], with_jacobian: bool) -> tuple[ModalResult, np.ndarray | None]:
         key = tuple(np.asarray(u, dtype=float).ravel().tolist())

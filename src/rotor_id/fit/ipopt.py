@@ -35,7 +35,7 @@ def refine_ipopt(problem: FitProblem, u0: np.ndarray, max_iterations: int | None
     for i, spec in enumerate(model.parameters):
         if spec.name in ev.varied:
             k = ev.varied.index(spec.name)
-            value = 10.0 ** u[k] if spec.log_scale else u[k]
+            value = spec.from_internal_symbolic(u[k])
             p_parts.append(ca.fmin(ca.fmax(value, spec.lower), spec.upper))  # 10**log10(upper) may round above it
         else:
             p_parts.append(ca.MX(base[i]))

@@ -36,11 +36,11 @@ from ..measured import MeasuredModes, MeasuredShapes
 from ..models.base import FEModel
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
-from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from .evaluation import ModalEvaluator
 from .noise import standard_uncertainty_hz
 from .pairing import pair_by_order
 from .parameters import Parameters, parameters_for
-from .result import FLAGS, _matrix, result_parameters
+from .result import FLAGS, _matrix
 from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_per_mode
 from .single import EXTRA_PAIRING_MODES, fit_rotor
 from .status import status_flags
@@ -115,11 +115,13 @@ class JointResult:
     chi2_shapes: float | None = None
     shape_sigma_basis: dict[str, str] = field(default_factory=dict)
     mac: dict[str, tuple[float | None, ...]] = field(default_factory=dict)
+    params: Parameters = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
         if unknown:
             raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
+        object.__setattr__(self, "params", Parameters.fitted(self.specs, [self.value], [self.stderr], [self.ci95]))
 
     def fit_report(self) -> str:
         """The readable table (as ``rotor-id calibrate`` prints), then the status flags and warnings."""
@@ -128,11 +130,6 @@ class JointResult:
         lines = [format_calibration_text(self), "status flags: " + (", ".join(self.flags) if self.flags else "none")]
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
-
-    @property
-    def params(self) -> Parameters:
-        """The shared value by name: ``result.params[name].value``, ``.stderr``, ``.ci95``."""
-        return result_parameters(self.specs, [self.value], [self.stderr], [self.ci95])
 
     def to_dict(self) -> dict:
         num = finite_or_none
@@ -201,8 +198,8 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
             start = {lab: k for lab, k in zip(d.labels, places) if lab in s.labels}
             shape_blocks.append(ShapeBlock(f"shapes:{m.rotor.name}", ev, s, start, dict(sig), tracker))
     specs = blocks[0].evaluator.specs
-    lows = [[to_fit_variable(s, max(s.lower, params[s.name].min)) for s in b.evaluator.specs] for b in blocks]
-    highs = [[to_fit_variable(s, min(s.upper, params[s.name].max)) for s in b.evaluator.specs] for b in blocks]
+    lows = [[s.to_internal(max(s.lower, params[s.name].min)) for s in b.evaluator.specs] for b in blocks]
+    highs = [[s.to_internal(min(s.upper, params[s.name].max)) for s in b.evaluator.specs] for b in blocks]
     lower, upper = np.max(lows, axis=0), np.min(highs, axis=0)
     if np.any(lower >= upper):
         raise InputError(f"the rotors' bounds of {', '.join(varied)} do not overlap", field="params")
@@ -310,7 +307,7 @@ def _solve(problem: FitProblem, models, measured, *, objective: str, u_start: fl
         spec = problem.specs[0]
         mean = float(np.mean(per_rotor_values))
         lo_v, hi_v = problem.values(problem.lower)[0], problem.values(problem.upper)[0]
-        u = to_fit_variable(spec, min(max(mean, lo_v), hi_v))
+        u = spec.to_internal(min(max(mean, lo_v), hi_v))
         converged, status = True, f"paper rule: mean of {len(per_rotor_values)} per-rotor optima"
     x = np.array([u])
     best = Minimum(x, problem.chi2(x), converged, status)
@@ -401,7 +398,7 @@ def _fit(models: Sequence[FEModel], measured: Sequence[MeasuredModes], *, params
     """
     problem = joint_problem(models, measured, params, shapes=shapes)
     spec = problem.specs[0]
-    u_start = float(np.clip(to_fit_variable(spec, params[spec.name].value), problem.lower[0], problem.upper[0]))
+    u_start = float(np.clip(spec.to_internal(params[spec.name].value), problem.lower[0], problem.upper[0]))
     outcome, est = _solve(problem, models, measured, objective=objective, u_start=u_start,
                           per_rotor_values=per_rotor_values)
     bases: dict[str, str] = {}
@@ -430,7 +427,7 @@ def _joint_result(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
         parameter=spec.name,
         unit=spec.unit,
         objective=objective,
-        value=from_fit_variable(spec, u),
+        value=spec.from_internal(u),
         stderr=float(est.stderr[0]),
         ci95=(float(est.ci95[0, 0]), float(est.ci95[0, 1])),
         rotors=names,
@@ -499,6 +496,6 @@ def _leave_one_out(models, measured, *, objective, params, per_rotor_values, pro
                         shapes=rest_s)
         spec = block.evaluator.specs[0]
         lo, hi = (b[0] for b in block.evaluator.bounds())
-        u_i = min(max(to_fit_variable(spec, min(max(sub.value, spec.lower), spec.upper)), lo), hi)
+        u_i = min(max(spec.to_internal(min(max(sub.value, spec.lower), spec.upper)), lo), hi)
         out[models[i].rotor.name] = (sub.value, float(np.mean(np.abs(block.relative_errors(np.array([u_i])))) * 100.0))
     return out

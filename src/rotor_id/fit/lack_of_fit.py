@@ -22,8 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
-from .evaluation import from_fit_variable, to_fit_variable
-
 __all__ = ["NOISE_TEST_LEVEL", "NoiseTest", "noise_test", "with_noise_test"]
 
 #: The noise test's level: lack of fit when the chi-square's upper tail probability is below it.
@@ -73,11 +71,11 @@ def _birge_interval(result, ratio: float) -> np.ndarray:
     quantile = float(scipy.stats.t.ppf(0.975, result.dof)) if result.dof > 0 else math.nan
     out = []
     for spec, value, se in zip(result.specs, result.values, result.stderr):
-        u = to_fit_variable(spec, float(value))
-        slope = math.log(10.0) * float(value) if spec.log_scale else 1.0
+        u = spec.to_internal(float(value))
+        slope = spec.value_gradient(value)
         half = quantile * scale * float(se) / abs(slope) if slope != 0 else math.nan
-        lo, hi = to_fit_variable(spec, spec.lower), to_fit_variable(spec, spec.upper)
-        out.append((from_fit_variable(spec, max(u - half, lo)), from_fit_variable(spec, min(u + half, hi))))
+        lo, hi = spec.internal_bounds
+        out.append((spec.from_internal(max(u - half, lo)), spec.from_internal(min(u + half, hi))))
     return np.array(out, float).reshape(len(out), 2)
 
 

@@ -9,9 +9,10 @@ import numpy as np
 
 from ..budget.budget import ErrorBudget
 from ..io.json_out import finite_or_none
+from ..parameter import Parameters
 from .pairing import Pairing
 
-__all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread", "result_parameters"]
+__all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread"]
 
 #: The fixed vocabulary of :attr:`FitResult.flags`, in the order flags are listed.
 FLAGS: tuple[str, ...] = (
@@ -42,16 +43,6 @@ def per_mode_spread(per_mode_values) -> tuple[float, float] | None:
         return None
     every = [v for vals in finite for v in vals]
     return (min(every), max(every))
-
-
-def result_parameters(specs, values, stderr, ci95):
-    """A :class:`~rotor_id.fit.parameters.Parameters` set of fitted values with ``stderr`` and ``ci95`` filled in."""
-    from .parameters import Parameter, Parameters
-
-    return Parameters(tuple(
-        Parameter(spec, float(v), float(spec.lower), float(spec.upper), True, float(se), (float(ci[0]), float(ci[1])))
-        for spec, v, se, ci in zip(specs, values, stderr, ci95)
-    ))
 
 
 @dataclass(frozen=True)
@@ -110,7 +101,7 @@ class FitResult:
     covariance: covariance of the fitted values, shape (n_fitted, n_fitted), SI units
         (delta method through the fit variables; same basis as ``stderr``).
     correlation: their correlation matrix, shape (n_fitted, n_fitted).
-    specs: the fitted parameters' :class:`~rotor_id.models.base.Parameter` (unit, log scale) with the bounds the
+    specs: the fitted parameters' :class:`~rotor_id.parameter.ParameterSpec` (unit, log scale) with the bounds the
         fit used: a user's ``Parameters`` bounds where set, else the model's.
     uses_shapes: whether measured mode shapes entered the residual (``fit_rotor(..., shapes)``).
     shape_sigma_basis: where the amplitude sigma came from (``None`` without shapes):
@@ -132,7 +123,7 @@ class FitResult:
     notes: what a reader should know that is not a problem: rows of the modes file skipped as not
         measured, and the pairing's notes (a model mode skipped at a gap in the labels; where the
         MAC pairs otherwise than by order).
-    params: (property) the fitted values by name, a :class:`~rotor_id.fit.parameters.Parameters`
+    params: the fitted values by name, a :class:`~rotor_id.parameter.Parameters` made once with the result
         set with ``.value``, ``.stderr``, ``.ci95``.
 
     Status flags
@@ -220,12 +211,14 @@ class FitResult:
     error_budget: ErrorBudget | None = None
     noise_test: Any = None
     notes: tuple[str, ...] = ()
+    params: Parameters = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         unknown = [f for f in self.flags if f not in FLAGS]
         if unknown:
             raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
         object.__setattr__(self, "flags", tuple(self.flags))
+        object.__setattr__(self, "params", Parameters.fitted(self.specs, self.values, self.stderr, self.ci95))
 
     # ------------------------------------------------- one-parameter shortcuts
     @property
@@ -248,11 +241,6 @@ class FitResult:
     def per_mode_spread(self) -> tuple[float, float] | None:
         """(min, max) over the values that reproduce each mode alone (:func:`per_mode_spread`)."""
         return per_mode_spread(self.per_mode_values)
-
-    @property
-    def params(self):
-        """The fitted parameters by name: ``result.params["Kc"].value``, ``.stderr``, ``.ci95`` (SI units)."""
-        return result_parameters(self.specs, self.values, self.stderr, self.ci95)
 
     def fit_report(self) -> str:
         """A readable multi-line report."""

@@ -43,9 +43,10 @@ from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
 from ..modal.eigen import single_blas_thread
 from ..models.base import FEModel
+from ..parameter import prepare_fit
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import BOUND_TOLERANCE, COMPETING_DELTA_CHI2, FitProblem, Outcome, minimise, summarise
-from .evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from .evaluation import ModalEvaluator
 from .ipopt import IPOPT_SECOND_DERIVATIVES, refine_ipopt
 from .noise import standard_uncertainty_hz, uncertainty_basis
 from .pairing import Pairing, order_places, pair_by_order
@@ -160,10 +161,8 @@ def fit_problem(model: FEModel, measured: MeasuredModes, params: Parameters, pai
     if shapes is not None:
         blocks.append(ShapeBlock(f"shapes:{model.rotor.name}", evaluator, shapes,
                                  shape_pairing_map(measured, shapes, pairing), dict(shape_sigma), pairer))
-    varied = [params[n] for n in evaluator.varied]
-    lower = np.array([to_fit_variable(p.spec, p.min) for p in varied])
-    upper = np.array([to_fit_variable(p.spec, p.max) for p in varied])
-    return FitProblem(tuple(blocks), evaluator.specs, lower, upper)
+    vector = prepare_fit(params, evaluator.varied)
+    return FitProblem(tuple(blocks), evaluator.specs, vector.lower, vector.upper)
 
 
 def fit_rotor(
@@ -271,7 +270,7 @@ def fit_rotor(
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
     evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given)
-    u_start = np.array([to_fit_variable(params[n].spec, params[n].value) for n in params.varied])
+    u_start = prepare_fit(params).u0
     run = dict(refiner=refine_ipopt if solver == "ipopt" else None, max_iterations=max_iterations, basis=basis,
                tolerance=tolerance)
     # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
@@ -391,7 +390,7 @@ def _per_mode_values(problem: FitProblem, grid: np.ndarray, u_fit: np.ndarray) -
                                              xtol=_PER_MODE_XTOL * (hi - lo)))
         if g[-1] == 0.0:
             roots.append(grid[-1])
-        out.append(tuple(from_fit_variable(spec, r) for r in roots))
+        out.append(tuple(spec.from_internal(r) for r in roots))
     return tuple(out), problem.evaluations - before
 
 

@@ -23,7 +23,8 @@ from typing import Callable
 
 from ..errors import ModelError
 from ..geometry import Rotor
-from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from ..parameter import ParameterSpec
+from .base import FEModel, ModelAssembly, ModelOptions
 from .branched import build_branched
 from .equivalent import build_api684, build_equivalent, pt_upper_bound
 from .shaft import build_shaft
@@ -35,7 +36,7 @@ __all__ = [
     "FEModel",
     "ModelAssembly",
     "ModelOptions",
-    "Parameter",
+    "ParameterSpec",
     "MODEL_BUILDERS",
     "MODEL_NAMES",
     "build_model",

@@ -2,7 +2,7 @@
 
 A model builder (one module per core model) turns a :class:`~rotor_id.geometry.Rotor`
 into an :class:`FEModel`: global stiffness ``K(p)`` and mass ``M(p)`` built from
-CasADi symbols ``p`` (one per :class:`Parameter`), compiled once into CasADi
+CasADi symbols ``p`` (one per :class:`~rotor_id.parameter.ParameterSpec`), compiled once into CasADi
 functions for the matrices and their exact parameter derivatives.
 """
 
@@ -23,35 +23,13 @@ from ..fe.elements import DOFS_PER_NODE, TimoshenkoBeam
 from ..fe.mesh import AxialMesh
 from ..fe.sections import SHEAR_FORMULAS, ShearFormula
 from ..geometry import Rotor
+from ..parameter import Parameters, ParameterSpec
 from ..text import format_range, format_value
 from .layout import shaft_node_positions
 from .modifiers import AppliedExtensions
 from .numeric import evaluate
 
-__all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One model parameter, in SI units.
-
-    ``log_scale`` says the parameter spans decades and is best searched and
-    fitted in log space (``E_core``, ``Kc``).
-    """
-
-    name: str
-    unit: str
-    default: float
-    lower: float
-    upper: float
-    log_scale: bool = False
-    description: str = ""
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower < self.upper):
-            raise ModelError(f"parameter {self.name}: bounds {format_range(self.lower, self.upper, self.unit)} are not an interval")
-        if self.log_scale and self.lower <= 0:
-            raise ModelError(f"parameter {self.name}: a log-scale parameter needs a positive lower bound")
+__all__ = ["ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
 
 
 @dataclass(frozen=True)
@@ -134,7 +112,7 @@ class ModelAssembly:
     rotor: Rotor
     options: ModelOptions
     mesh: AxialMesh
-    parameters: list[Parameter] = field(default_factory=list)
+    parameters: list[ParameterSpec] = field(default_factory=list)
     symbols: list[ca.SX] = field(default_factory=list)
     elements: list[Any] = field(default_factory=list)
     shaft_beams: list[TimoshenkoBeam] = field(default_factory=list)
@@ -149,7 +127,7 @@ class ModelAssembly:
             self.node_x_m = list(self.mesh.x_m)
             self.node_groups["shaft"] = tuple(range(self.mesh.n_nodes))
 
-    def add_parameter(self, parameter: Parameter) -> ca.SX:
+    def add_parameter(self, parameter: ParameterSpec) -> ca.SX:
         """Register a parameter and return its CasADi symbol."""
         if any(p.name == parameter.name for p in self.parameters):
             raise ModelError(f"parameter {parameter.name!r} is defined twice")
@@ -232,7 +210,7 @@ class FEModel:
     name: str
     rotor: Rotor
     options: ModelOptions
-    parameters: tuple[Parameter, ...]
+    parameters: tuple[ParameterSpec, ...]
     mesh: AxialMesh
     node_x_m: np.ndarray
     node_groups: dict[str, tuple[int, ...]]
@@ -285,11 +263,9 @@ class FEModel:
         return tuple(p.name for p in self.parameters)
 
     # ---------------------------------------------------------- parameters
-    def make_params(self):
-        """A fresh :class:`rotor_id.fit.Parameters` set of this model (defaults, model bounds, all varied)."""
-        from ..fit.parameters import parameters_for
-
-        return parameters_for(self)
+    def make_params(self) -> Parameters:
+        """A fresh :class:`~rotor_id.parameter.Parameters` set of this model (defaults, model bounds, all varied)."""
+        return Parameters.from_specs(self.parameters)
 
     def default_values(self) -> np.ndarray:
         """The parameters' default values, shape (n_parameters,)."""

@@ -17,7 +17,8 @@ from dataclasses import replace
 from ..fe.elements import ElasticLayer
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from .base import FEModel, LayerPair, ModelAssembly, ModelOptions, Parameter
+from ..parameter import ParameterSpec
+from .base import FEModel, LayerPair, ModelAssembly, ModelOptions
 from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
 from .extensions import apply_extensions
 from .layout import shaft_node_positions
@@ -32,7 +33,7 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
     require_core(rotor, "branched")
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
     kc = asm.add_parameter(
-        Parameter(
+        ParameterSpec(
             name="Kc",
             unit="N/m",
             default=KC_DEFAULT_N_M,

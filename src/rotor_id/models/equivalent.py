@@ -23,7 +23,8 @@ from ..errors import ModelError
 from ..fe.elements import RigidDisc
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from ..parameter import ParameterSpec
+from .base import FEModel, ModelAssembly, ModelOptions
 from .common import (
     add_discs,
     add_rings,
@@ -96,7 +97,7 @@ def build_equivalent(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
     upper = pt_upper_bound(rotor, options.equivalent_formula)
     pt = asm.add_parameter(
-        Parameter(
+        ParameterSpec(
             name="pt",
             unit="1",
             default=min(PT_DEFAULT, upper),

@@ -38,7 +38,8 @@ import casadi as ca
 from ..errors import ModelError
 from ..fe.elements import RigidDisc, RotationalLayer
 from ..geometry import Rotor
-from .base import ModelAssembly, Parameter
+from ..parameter import ParameterSpec
+from .base import ModelAssembly
 from .layout import face_room_m
 from .modifiers import AppliedExtensions, Modifiers, modifiers_from
 
@@ -74,7 +75,7 @@ class Extension:
     name: registry key and cause name, e.g. ``"core_shear"``.
     mechanism: one sentence naming the physics.
     applies_to: base models it can extend.
-    parameters: ``rotor -> tuple[Parameter, ...]`` (bounds may depend on the rotor);
+    parameters: ``rotor -> tuple[ParameterSpec, ...]`` (bounds may depend on the rotor);
         the defaults must leave the base model unchanged.
     modifies: ``(rotor, symbols) -> {Modifiers field: value}``, or ``None``.
     elements: ``(assembly, symbols) -> list of elements``, called once the base elements are
@@ -89,7 +90,7 @@ class Extension:
     name: str
     mechanism: str
     applies_to: tuple[str, ...]
-    parameters: Callable[[Rotor], tuple[Parameter, ...]]
+    parameters: Callable[[Rotor], tuple[ParameterSpec, ...]]
     modifies: Callable[[Rotor, Symbols], Mapping[str, Any]] | None = None
     elements: Callable[[ModelAssembly, Symbols], list[Any]] | None = None
     probe: Callable[[Rotor], tuple[float, ...]] | None = None
@@ -185,7 +186,7 @@ register(Extension(
     mechanism="the laminated stack's transverse shear stiffness is far below its bending stiffness "
     "(the orthotropic core of Garvey et al.): the core beam's kappa G A is scaled by a factor",
     applies_to=("unbranched", "branched"),
-    parameters=lambda rotor: (Parameter("core_shear_factor", "1", 1.0, 1e-4, 1.0, log_scale=True,
+    parameters=lambda rotor: (ParameterSpec("core_shear_factor", "1", 1.0, 1e-4, 1.0, log_scale=True,
                                         description="core shear stiffness / isotropic value"),),
     modifies=_sets("core_shear_factor"),
     probe=lambda rotor: (0.1,),
@@ -203,7 +204,7 @@ register(Extension(
     mechanism="the core-shaft interface also resists relative rotation of the sections: a rotational "
     "layer of total stiffness Kr spread along the stack",
     applies_to=("branched",),
-    parameters=lambda rotor: (Parameter("Kr", "N m/rad", 1e-2, 1e-2, 1e16, log_scale=True,
+    parameters=lambda rotor: (ParameterSpec("Kr", "N m/rad", 1e-2, 1e-2, 1e16, log_scale=True,
                                         description="total rotational link stiffness (1e-2: negligible)"),),
     elements=_rotational_layer,
     probe=lambda rotor: (1e7,),
@@ -213,7 +214,7 @@ register(Extension(
     name="core_mass",
     mechanism="the core's true mass differs from the nominal one (bars, slot fill, ventilation channels)",
     applies_to=CORE_MODELS,
-    parameters=lambda rotor: (Parameter("core_mass_factor", "1", 1.0, 0.6, 1.4, description="core mass / nominal"),),
+    parameters=lambda rotor: (ParameterSpec("core_mass_factor", "1", 1.0, 0.6, 1.4, description="core mass / nominal"),),
     modifies=_sets("core_mass_factor"),
     probe=lambda rotor: (1.1,),
 ))
@@ -222,7 +223,7 @@ register(Extension(
     name="shaft_modulus",
     mechanism="the shaft's Young's (and shear) modulus differs from the nominal one",
     applies_to=CORE_MODELS,
-    parameters=lambda rotor: (Parameter("shaft_modulus_factor", "1", 1.0, 0.7, 1.3, description="shaft E / nominal"),),
+    parameters=lambda rotor: (ParameterSpec("shaft_modulus_factor", "1", 1.0, 0.7, 1.3, description="shaft E / nominal"),),
     modifies=_sets("shaft_modulus_factor"),
     probe=lambda rotor: (1.05,),
 ))
@@ -275,13 +276,13 @@ def contact_profile_factors(s_left: Sequence[float], s_right: Sequence[float], *
     return [r / mean for r in raw]
 
 
-def _contact_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+def _contact_parameters(rotor: Rotor) -> tuple[ParameterSpec, ...]:
     return (
-        Parameter("contact_profile_a", "1", 0.0, -0.45, 0.95,
+        ParameterSpec("contact_profile_a", "1", 0.0, -0.45, 0.95,
                   description="smooth profile amplitude, k ~ 1 + a (3 xi^2 - 1) (0: uniform)"),
-        Parameter("contact_lost_fraction", "1", 0.0, 0.0, _LOST_MAX,
+        ParameterSpec("contact_lost_fraction", "1", 0.0, 0.0, _LOST_MAX,
                   description="length of the stack without contact / stack length"),
-        Parameter("contact_lost_centre", "1", 0.5, -0.25, 1.25,
+        ParameterSpec("contact_lost_centre", "1", 0.5, -0.25, 1.25,
                   description="centre of the lost zone in stack fraction, periodic: 0.5 loose middle, "
                   "0 or 1 loose ends, lost/2 left end loose, 1 - lost/2 right end loose"),
     )
@@ -319,16 +320,16 @@ register(Extension(
 END_MASS_OVERHANG_MAX = 0.15
 
 
-def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
-    def parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+def _end_mass_parameters(side: str) -> Callable[[Rotor], tuple[ParameterSpec, ...]]:
+    def parameters(rotor: Rotor) -> tuple[ParameterSpec, ...]:
         m_max = 0.2 * rotor.total_mass_kg
         d_ref = rotor.core.outer_diameter_m if rotor.core is not None else max(s.outer_diameter_m for s in rotor.segments)
         l_ref = 0.2 * rotor.shaft_length_m
         return (
-            Parameter(f"end_mass_{side}_kg", "kg", 0.0, 0.0, m_max, description=f"rigid mass at the {side} shaft end"),
-            Parameter(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_ref**2 / 3.0),
+            ParameterSpec(f"end_mass_{side}_kg", "kg", 0.0, 0.0, m_max, description=f"rigid mass at the {side} shaft end"),
+            ParameterSpec(f"end_mass_{side}_inertia_kg_m2", "kg m^2", 0.0, 0.0, m_max * (d_ref**2 / 16.0 + l_ref**2 / 3.0),
                       description="its diametral inertia about its own centre of gravity"),
-            Parameter(f"end_mass_{side}_overhang_m", "m", 0.0, 0.0, END_MASS_OVERHANG_MAX * rotor.shaft_length_m,
+            ParameterSpec(f"end_mass_{side}_overhang_m", "m", 0.0, 0.0, END_MASS_OVERHANG_MAX * rotor.shaft_length_m,
                       description="how far its centre of gravity lies beyond the shaft end"),
         )
 
@@ -391,11 +392,11 @@ def _side_segments(rotor: Rotor, side: str) -> list:
     return [s for i, s in enumerate(rotor.segments) if edges[i + 1] > core.end_m]
 
 
-def _diameter_parameters(side: str) -> Callable[[Rotor], tuple[Parameter, ...]]:
-    def parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+def _diameter_parameters(side: str) -> Callable[[Rotor], tuple[ParameterSpec, ...]]:
+    def parameters(rotor: Rotor) -> tuple[ParameterSpec, ...]:
         ratio = max((s.inner_diameter_m / s.outer_diameter_m for s in _side_segments(rotor, side)), default=0.0)
         lower = max(0.85, 1.02 * ratio)
-        return (Parameter(f"shaft_diameter_factor_{side}", "1", 1.0, lower, 1.15,
+        return (ParameterSpec(f"shaft_diameter_factor_{side}", "1", 1.0, lower, 1.15,
                           description=f"outer diameter of the shaft {side} of the core / drawing"),)
 
     return parameters
@@ -430,9 +431,9 @@ def _require_room(rotor: Rotor) -> float:
     return _room_m(rotor)
 
 
-def _offset_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+def _offset_parameters(rotor: Rotor) -> tuple[ParameterSpec, ...]:
     b = min(_require_room(rotor), 0.25 * rotor.core.length_m)
-    return (Parameter("core_offset_m", "m", 0.0, -b, b, description="axial shift of the core and its seat (+: to the right)"),)
+    return (ParameterSpec("core_offset_m", "m", 0.0, -b, b, description="axial shift of the core and its seat (+: to the right)"),)
 
 
 #: The largest relative change of the core's length the candidate allows (room permitting): a
@@ -440,9 +441,9 @@ def _offset_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
 CORE_LENGTH_MAX_CHANGE = 0.35
 
 
-def _length_parameters(rotor: Rotor) -> tuple[Parameter, ...]:
+def _length_parameters(rotor: Rotor) -> tuple[ParameterSpec, ...]:
     c = min(CORE_LENGTH_MAX_CHANGE, 2.0 * _require_room(rotor) / rotor.core.length_m)
-    return (Parameter("core_length_factor", "1", 1.0, 1.0 - c, 1.0 + c,
+    return (ParameterSpec("core_length_factor", "1", 1.0, 1.0 - c, 1.0 + c,
                       description="core length / drawing, faces moving symmetrically, mass kept"),)
 
 
@@ -473,7 +474,7 @@ register(Extension(
     mechanism="the shorting rings' mass differs from the nominal one (both rings by the same factor, "
     "their diametral inertia with it)",
     applies_to=CORE_MODELS,
-    parameters=lambda rotor: (Parameter("ring_mass_factor", "1", 1.0, 0.3, 2.5, description="both rings' mass / nominal"),),
+    parameters=lambda rotor: (ParameterSpec("ring_mass_factor", "1", 1.0, 0.3, 2.5, description="both rings' mass / nominal"),),
     modifies=_sets("ring_mass_factor"),
     probe=lambda rotor: (1.3,),
     unavailable=lambda rotor: None if rotor.rings else "the rotor has no shorting rings",

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from .base import FEModel, ModelAssembly, ModelOptions, Parameter
+from ..parameter import ParameterSpec
+from .base import FEModel, ModelAssembly, ModelOptions
 from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
 from .extensions import apply_extensions
 
@@ -25,7 +26,7 @@ def build_unbranched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
     require_core(rotor, "unbranched")
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
     e_core = asm.add_parameter(
-        Parameter(
+        ParameterSpec(
             name="E_core",
             unit="Pa",
             default=E_CORE_DEFAULT_PA,

@@ -36,7 +36,7 @@ from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import InputError, RotorIdError
 from ..fit.engine import minimise
 from ..fit.batch import model_for
-from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from ..fit.evaluation import ModalEvaluator
 from ..fit.joint import calibrate, joint_problem
 from ..fit.parameters import Parameters, parameters_for
 from ..geometry import Rotor
@@ -374,7 +374,7 @@ def _extended_loo_case(job: tuple) -> tuple[dict[str, float], float]:
     lo_i, hi_i = ev.bounds()
     f = ev.frequencies(np.clip(u, lo_i, hi_i))
     f_meas = np.asarray(data[i].frequencies_hz, float)
-    values = {n: from_fit_variable(s, x) for n, s, x in zip(varied, ev.specs, u)}
+    values = {n: s.from_internal(x) for n, s, x in zip(varied, ev.specs, u)}
     return values, float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
 
 
@@ -419,9 +419,9 @@ def joint_extended_leave_one_out(
         else:
             spec = models[0].parameters[1]
             probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if not extension.startswith("end_mass") else None
-            starts = [to_fit_variable(spec, spec.default)]
+            starts = [spec.to_internal(spec.default)]
             if probe is not None:
-                starts.append(to_fit_variable(spec, probe))
+                starts.append(spec.to_internal(probe))
             else:  # end mass: a probe as a fraction of each rotor's mass means nothing shared; use a small share of the bound
                 starts.append(0.25 * min(m.parameters[1].upper for m in models))
     rotors = list(rotors)

@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 import scipy.optimize
 
-from ..fit.evaluation import ModalEvaluator, from_fit_variable, to_fit_variable
+from ..fit.evaluation import ModalEvaluator
 from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results, model_for
 from ..fit.joint import JointResult
 from ..fit.noise import standard_uncertainty_hz
@@ -136,7 +136,7 @@ def _curve(model: FEModel, measured: MeasuredModes, n_points: int) -> tuple[Erro
         errs.append(np.abs(f - f_meas) / f_meas * 100.0)
         chi2.append(float(np.sum(((f - f_meas) / sigma) ** 2)))
     spec = model.parameters[0]
-    values = np.array([from_fit_variable(spec, u) for u in grid])
+    values = np.array([spec.from_internal(u) for u in grid])
     return ErrorCurve(measured.rotor or model.rotor.name, model.name, spec.name, values, np.array(errs), np.array(chi2)), ev
 
 
@@ -200,10 +200,10 @@ def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
     if curve_points:
         curve, ev = _curve(model, d, curve_points)
         spec = model.parameters[0]
-        grid_u = np.array([to_fit_variable(spec, v) for v in curve.values])
+        grid_u = np.array([spec.to_internal(v) for v in curve.values])
         check = bool(res.chi2 <= curve.chi2.min() * (1.0 + OPTIMUM_CHECK_RTOL) + 1e-12)
-    u_fit = to_fit_variable(model.parameters[0], res.value)
-    kinks = [(i, to_fit_variable(model.parameters[0], v)) for i, values in enumerate(res.per_mode_values) for v in values]
+    u_fit = model.parameters[0].to_internal(res.value)
+    kinks = [(i, model.parameters[0].to_internal(v)) for i, values in enumerate(res.per_mode_values) for v in values]
     u_min, mae_min = _min_mae(ev, d, u_fit, grid_u, kinks)
     fit = RotorFit(
         rotor=model.rotor.name,
@@ -215,7 +215,7 @@ def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
         at_bound=res.at_bound[0],
         lsq_mae_pct=res.mean_abs_error_pct,
         min_mae_pct=mae_min,
-        value_at_min_mae=from_fit_variable(model.parameters[0], u_min),
+        value_at_min_mae=model.parameters[0].from_internal(u_min),
         errors_pct=tuple(float(e) for e in res.errors_pct),
         per_mode_values=res.per_mode_values,
         evaluations=res.evaluations,
@@ -234,7 +234,7 @@ def _paper_values(model_name: str, rotors: Sequence[Rotor], data: Sequence[Measu
         model = model_for(rotor, model_name, options)
         spec = model.parameters[0]
         v = min(max(avg, spec.lower), spec.upper)
-        f = ModalEvaluator(model, len(d)).frequencies([to_fit_variable(spec, v)])
+        f = ModalEvaluator(model, len(d)).frequencies([spec.to_internal(v)])
         out[model.rotor.name] = float(np.mean(np.abs(f - d.frequencies_hz) / d.frequencies_hz) * 100.0)
     return out
 

@@ -45,7 +45,8 @@ from ..fit.shape_residual import station_shapes
 from ..geometry import Rotor
 from ..modal import frequency_sensitivities, mode_shape_sensitivities, solve_modes, station_matrix
 from ..models import build_model
-from ..models.base import ModelOptions, Parameter
+from ..models.base import ModelOptions
+from ..parameter import ParameterSpec
 from ..models.extensions import EXTENSIONS, applicable_extensions
 from .candidates import candidate_positions, check_candidates
 
@@ -83,7 +84,7 @@ class PlanData:
 
     rotor: str
     model: str
-    parameter: Parameter
+    parameter: ParameterSpec
     value: float
     candidates_m: np.ndarray
     frequencies_hz: np.ndarray

@@ -15,7 +15,7 @@ __all__ = ["format_diagnosis_text", "parameter_specs", "per_mode_spread"]
 
 
 def parameter_specs(rotor, base_model) -> dict[str, Any]:
-    """Name -> :class:`~rotor_id.models.base.Parameter` of the base model and every extension that applies to it."""
+    """Name -> :class:`~rotor_id.parameter.ParameterSpec` of the base model and every extension that applies to it."""
     from ..models.extensions import EXTENSIONS
 
     specs = {p.name: p for p in base_model.parameters}
