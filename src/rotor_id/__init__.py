@@ -20,10 +20,12 @@ model as plain sections and masses, and as a ROSS rotor) -> ``cli`` (the
 from ``geometry`` alone, the FE models' independent check), ``synthetic``
 (test data from it), ``parallel`` (every loop over independent cases, on any
 ``concurrent.futures`` executor), ``errors`` (one exception hierarchy) and
-``value_paths`` (one rotor value by its dotted path). Imported on use only,
-against the flow: ``FEModel.make_params`` (``fit.parameters``),
-``models.ceiling`` (``modal``), ``fit_report()`` (``report``) and the
-``modes`` table's exact method (``reference``).
+``value_paths`` (one rotor value by its dotted path) and ``parameter`` (the parameter: the
+model's spec with its fit-variable transform, the user's ``Parameters``, the fit's vector).
+Imported on use only, against the flow (``tests/test_layers.py`` lists each and refuses a new
+one): ``models.ceiling`` (``modal``), ``fit_report()`` (``report``), the ``modes`` table's exact
+method (``reference``), and ``paper``'s use of the reconstruction priors in ``fleet``. See
+``docs/architecture.md``.
 """
 from ._lazy import lazy_exports
 from .errors import ImplausibleValueWarning, InputError, ModelError, RotorIdError, SolverError

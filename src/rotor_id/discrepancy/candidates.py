@@ -24,8 +24,8 @@ from typing import Mapping
 
 from ..errors import ModelError
 from ..geometry import Rotor
-from ..parameter import ParameterSpec
 from ..models.extensions import EXTENSIONS, Form
+from ..parameter import ParameterSpec
 
 __all__ = ["SPURIOUS", "KINDS", "KIND_OF", "Term", "CandidateSpec", "kind_of", "bound_neutral"]
 
