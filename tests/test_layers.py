@@ -33,7 +33,7 @@ REFERENCE_MAY_NOT_IMPORT = {"fe", "models", "modal", "fit", "synthetic", "synthe
 KNOWN_UPWARD = {
     ("rotor_id/models/ceiling.py", "rotor_id.modal"): "the ceiling's eigen-solve, imported on use",
     ("rotor_id/fit/result.py", "rotor_id.report.fit"): "FitResult.fit_report(), imported on use",
-    ("rotor_id/fit/joint.py", "rotor_id.report.calibration"): "JointResult's report, imported on use",
+    ("rotor_id/fit/joint_result.py", "rotor_id.report.calibration"): "JointResult's report, imported on use",
     ("rotor_id/paper/band.py", "rotor_id.fleet.geometry"): "the reconstruction's priors live in fleet",
     ("rotor_id/paper/discrepancy_study.py", "rotor_id.fleet.geometry"): "the reconstruction's priors live in fleet",
     ("rotor_id/paper/reproduce.py", "rotor_id.fleet.paper_study"): "reproduce --fleet, imported on use",

@@ -13,15 +13,15 @@ import pytest
 from rotor_id.errors import InputError, ModelError
 from rotor_id.geometry import Rotor
 from rotor_id.io.rotor_toml import load_rotor
-from rotor_id.paper import consistency, reconstruction
+from rotor_id.paper import consistency, reconstruction_files
 from rotor_id.paper.reconstruction import (
     Assumptions,
-    l_ch_over_phi_ch_315iip_alternatives,
     layout_variants,
     reconstruct,
     reconstruct_all,
     reconstruct_details,
 )
+from rotor_id.paper.reconstruction_files import l_ch_over_phi_ch_315iip_alternatives
 from rotor_id.paper.tables import paper_rotor_names, rotor_file_stem, table1, table2
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,7 +57,7 @@ def assert_same_rotor(a: Rotor, b: Rotor) -> None:
 
 # ------------------------------------------------------------------ committed files
 def test_committed_files_are_current(tmp_path):
-    assert reconstruction.main(["--out", str(tmp_path)]) == 0
+    assert reconstruction_files.main(["--out", str(tmp_path)]) == 0
     committed = sorted(p.name for p in ROTORS.glob("*.toml"))
     assert committed == sorted(f"{rotor_file_stem(n)}.toml" for n in NAMES)
     assert sorted(p.name for p in tmp_path.glob("*.toml")) == committed
@@ -69,12 +69,12 @@ def test_committed_files_are_current(tmp_path):
 
 
 def test_cli_refuses_to_overwrite_and_prints_summary(tmp_path, capsys):
-    assert reconstruction.main(["--out", str(tmp_path)]) == 0
-    assert reconstruction.main(["--out", str(tmp_path)]) == 2
+    assert reconstruction_files.main(["--out", str(tmp_path)]) == 0
+    assert reconstruction_files.main(["--out", str(tmp_path)]) == 2
     assert "overwrite" in capsys.readouterr().err
-    assert reconstruction.main(["--out", str(tmp_path), "--overwrite", "--layout", "stepped"]) == 0
+    assert reconstruction_files.main(["--out", str(tmp_path), "--overwrite", "--layout", "stepped"]) == 0
     assert len(load_rotor(tmp_path / "225IIP.toml").segments) == 5
-    assert reconstruction.main(["--summary"]) == 0
+    assert reconstruction_files.main(["--summary"]) == 0
     assert "| 225IIP |" in capsys.readouterr().out
 
 
@@ -180,7 +180,7 @@ def test_315iip_alternatives():
     assert abs(Assumptions().l_ch_over_phi_ch_315iip - alts["plate_height_column"]) < 0.005  # nominal, rounded
     assert alts["median_of_others"] == 1.29
     assert alts["column_as_labelled"] == pytest.approx(4.69, abs=0.005)
-    ratio = reconstruction.frame_size_ratio_2pole()
+    ratio = reconstruction_files.frame_size_ratio_2pole()
     assert 0.93 < ratio < 0.97
     rec = reconstruct_details("315IIP", Assumptions(l_ch_over_phi_ch_315iip=alts["frame_size"]))
     assert rel(rec.phi_ch_m, ratio * 0.315) < REL
@@ -220,6 +220,6 @@ def test_uniform_phi_e_shaft_would_need_cores_denser_than_steel():
 
 def test_readme_tables_are_current():
     readme = (REPO / "measurements" / "README.md").read_text(encoding="utf-8")
-    for line in (reconstruction.summary_markdown() + reconstruction.contradictions_markdown()).splitlines():
+    for line in (reconstruction_files.summary_markdown() + reconstruction_files.contradictions_markdown()).splitlines():
         if line.strip():
             assert line in readme, f"measurements/README.md lacks (regenerate with --summary): {line}"

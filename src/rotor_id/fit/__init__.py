@@ -19,7 +19,8 @@ _LAZY = {
     **dict.fromkeys(("Parameter", "Parameters", "parameters_for"), "parameters"),
     **dict.fromkeys(("FrequencyBlock", "ResidualBlock"), "blocks"),
     **dict.fromkeys(("FitProblem", "minimise", "summarise"), "engine"),
-    **dict.fromkeys(("JointResult", "calibrate"), "joint"),
+    **dict.fromkeys(("JointResult",), "joint_result"),
+    **dict.fromkeys(("calibrate",), "joint"),
     **dict.fromkeys(("fit_rotor", "NOISE_MODELS"), "budgeted"),
     **dict.fromkeys(("calibrate_budgeted", "BudgetedCalibration"), "budgeted_joint"),
 }

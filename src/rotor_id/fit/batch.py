@@ -42,7 +42,8 @@ from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases
 from .evaluation import ModalEvaluator, shared_solves
-from .joint import OBJECTIVES, JointResult, calibrate
+from .joint import OBJECTIVES, calibrate
+from .joint_result import JointResult
 from .parameters import unknown_names_error
 from .result import FitResult
 from .single import fit_rotor

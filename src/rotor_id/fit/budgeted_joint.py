@@ -29,7 +29,7 @@ from ..models import build_model
 from ..models.base import ModelOptions
 from .batch import calibrate_many
 from .budgeted import BUDGET_RTOL, MAX_BUDGET_REFITS, with_sigma
-from .joint import JointResult
+from .joint_result import JointResult
 from .lack_of_fit import NOISE_TEST_LEVEL
 
 __all__ = ["BudgetedCalibration", "calibrate_budgeted"]
@@ -37,7 +37,7 @@ __all__ = ["BudgetedCalibration", "calibrate_budgeted"]
 
 @dataclass(frozen=True, eq=False)
 class BudgetedCalibration:
-    """A :class:`~rotor_id.fit.joint.JointResult` under the budgets: ``budgets`` per rotor (the sigma
+    """A :class:`~rotor_id.fit.joint_result.JointResult` under the budgets: ``budgets`` per rotor (the sigma
     the final calibration used), the noise test's ``p_value`` (NaN without dof) and its ``result``
     with the ``lack_of_fit`` flag and sentence where it failed."""
 

@@ -3,7 +3,7 @@
 The vocabulary is :data:`rotor_id.fit.result.FLAGS`; what each flag means is
 documented on :class:`~rotor_id.fit.result.FitResult`. Both
 :class:`~rotor_id.fit.result.FitResult` and
-:class:`~rotor_id.fit.joint.JointResult` get theirs from :func:`status_flags`.
+:class:`~rotor_id.fit.joint_result.JointResult` get theirs from :func:`status_flags`.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ import scipy.optimize
 
 from ..fit.evaluation import ModalEvaluator
 from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results, model_for
-from ..fit.joint import JointResult
+from ..fit.joint_result import JointResult
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
 from ..geometry import Rotor

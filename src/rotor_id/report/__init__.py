@@ -3,7 +3,7 @@
 - :mod:`.values` — one value with its unit;
 - :mod:`.modes` — ``rotor-id modes`` (:class:`~rotor_id.modal.table.ModesTable`);
 - :mod:`.fit` — a single-rotor fit (:class:`~rotor_id.fit.result.FitResult`);
-- :mod:`.calibration` — a joint calibration (:class:`~rotor_id.fit.joint.JointResult`);
+- :mod:`.calibration` — a joint calibration (:class:`~rotor_id.fit.joint_result.JointResult`);
 - :mod:`.diagnosis` — a diagnosis (:class:`~rotor_id.discrepancy.Diagnosis`).
 """
 

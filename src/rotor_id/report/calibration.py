@@ -24,7 +24,7 @@ def _interval(result) -> str:
 
 
 def format_calibration_text(result) -> str:
-    """The human-readable table of a :class:`~rotor_id.fit.joint.JointResult`.
+    """The human-readable table of a :class:`~rotor_id.fit.joint_result.JointResult`.
 
     One row per rotor: mean |error| (%) at the shared value, with the value calibrated
     on the other rotors (leave one rotor out, ``-`` when not computed) and that value.
