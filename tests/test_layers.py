@@ -19,7 +19,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "rotor_id"
 
 #: Layer ranks, lowest first (the package docstring's order). Equal ranks may import each other.
 RANKS = {
-    "errors": 0, "_lazy": 0, "text": 0, "parameter": 0, "rotor_id": 0, "__version__": 0, "parallel": 0,
+    "errors": 0, "_lazy": 0, "text": 0, "parameter": 0, "core_models": 0, "rotor_id": 0, "__version__": 0, "parallel": 0,
     "geometry": 1, "geometry_checks": 1, "value_paths": 1, "measured": 3, "io": 4,
     "reference": 5, "fe": 5, "models": 6, "synthetic": 7, "synthetic_frf": 7, "modal": 7,
     "budget": 8, "fit": 9, "discrepancy": 10, "plan": 11,

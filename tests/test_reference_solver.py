@@ -344,13 +344,23 @@ def test_published_solid_values():
     assert round(hutchinson_hollow_circle(1.0, 0.0, 0.3), 4) == 0.9252
 
 
-def test_defaults_agree_with_the_fe_models():
-    from rotor_id.models.branched import KC_DEFAULT_N_M
-    from rotor_id.models.equivalent import PT_DEFAULT
-    from rotor_id.models.unbranched import E_CORE_DEFAULT_PA
-    from rotor_id.reference import DEFAULT_VALUES
+@pytest.mark.parametrize("model", ["equivalent", "unbranched", "branched"])
+def test_both_codes_default_to_the_papers_table5_average(model):
+    """The default of each core parameter is the paper's Table 5 average (the transcription in
+    measurements/paper), in the FE model and in the reference alike (pt capped at its bound)."""
+    from rotor_id.core_models import core_model
+    from rotor_id.models import build_model
+    from rotor_id.paper.tables import table5
+    from rotor_id.reference.from_rotor import pt_upper_bound
 
-    assert DEFAULT_VALUES == {"pt": PT_DEFAULT, "E_core": E_CORE_DEFAULT_PA, "Kc": KC_DEFAULT_N_M}
+    record = core_model(model)
+    assert record.default == getattr(table5()["Average"], record.paper_value_field)
+    rotor = load_rotor(ROTORS / "225IIP.toml")
+    expected = min(record.default, pt_upper_bound(rotor)) if model == "equivalent" else record.default
+    fe_spec = build_model(rotor, model).parameters[0]
+    assert (fe_spec.name, fe_spec.default) == (record.parameter, expected)
+    assert from_rotor(rotor, model) == from_rotor(rotor, model, expected)
+    assert from_rotor(rotor, model) != from_rotor(rotor, model, 0.5 * expected)
 
 
 def test_bad_descriptions_are_model_errors():

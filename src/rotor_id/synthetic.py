@@ -32,9 +32,10 @@ import numpy as np
 
 from .geometry import Rotor
 from .measured import MeasuredModes, MeasuredShapes
+from .core_models import core_model
 from .errors import ModelError
 from .models.base import ModelOptions
-from .reference import PARAMETER_NAMES, ReferenceRotor, from_rotor, solve_reference
+from .reference import ReferenceRotor, from_rotor, solve_reference
 
 __all__ = ["SyntheticTest", "synthesize", "reference_truth"]
 
@@ -71,7 +72,8 @@ def reference_truth(
     """
     opts = options or ModelOptions()
     values = dict(values or {})
-    allowed = [n for n in (PARAMETER_NAMES.get(model), "Kr" if model == "branched" else None) if n]
+    parameter = core_model(model).parameter
+    allowed = [n for n in (parameter, "Kr" if model == "branched" else None) if n]
     unknown = sorted(set(values) - set(allowed))
     if unknown:
         raise ModelError(f"the {model!r} truth has no parameter {', '.join(unknown)}; valid: {', '.join(allowed) or 'none'}")
@@ -79,7 +81,7 @@ def reference_truth(
     if other_shear_formula:
         formula = "cowper" if formula == "hutchinson" else "hutchinson"
     return from_rotor(
-        rotor, model, values.get(PARAMETER_NAMES.get(model, ""), None),
+        rotor, model, values.get(parameter or "", None),
         shear_formula=formula, core_section=opts.core_section, equivalent_formula=opts.equivalent_formula,
         shaft_shear=opts.shaft_shear, core_shear=opts.core_shear, rotary_inertia=opts.rotary_inertia,
         interface_rotation_n_m_rad=values.get("Kr", 0.0),

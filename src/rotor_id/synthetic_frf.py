@@ -112,13 +112,13 @@ def add_frf_noise(H: np.ndarray, noise: float, seed: int | None) -> np.ndarray:
 
 def _truth_values(model_name: str, values) -> dict[str, float] | None:
     """``values`` as a name -> value mapping: None, a mapping, or the model's parameter vector (one entry)."""
+    from .core_models import core_model
     from .errors import ModelError
-    from .reference import PARAMETER_NAMES
 
     if values is None or isinstance(values, Mapping):
         return None if values is None else dict(values)
     vec = np.atleast_1d(np.asarray(values, dtype=float))
-    name = PARAMETER_NAMES.get(model_name)
+    name = core_model(model_name).parameter
     if name is None or vec.size != 1:
         raise ModelError(f"the {model_name!r} truth takes {'no parameter' if name is None else 'one parameter, ' + name}; "
                          f"got values {list(vec)!r} (pass a mapping such as {{'Kc': 2e10}} to name them)")

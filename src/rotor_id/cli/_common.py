@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, Iterator, Sequence
 
 from .. import __version__
+from ..core_models import core_model_names, fitted_core_models
 from ..errors import InputError
 
 __all__ = [
@@ -42,11 +43,11 @@ __all__ = [
 PROG = "rotor-id"
 EXIT_OK = 0
 ELEMENT_LENGTH_HELP = "target element length, m (default: shaft length / 50, at most core length / 12 along the core)"
-#: The core models, as ``rotor_id.models.MODEL_NAMES`` (kept here so that ``--help`` and
-#: ``--version`` need not import CasADi; tests/test_cli.py checks the two agree).
-MODEL_CHOICES = ("shaft", "equivalent", "api684", "unbranched", "branched")
+#: The core models, from their records (:mod:`rotor_id.core_models`, which imports nothing heavy, so
+#: that ``--help`` and ``--version`` need not import CasADi).
+MODEL_CHOICES = core_model_names()
 #: The models with a core parameter to fit.
-FIT_MODEL_CHOICES = ("equivalent", "unbranched", "branched")
+FIT_MODEL_CHOICES = fitted_core_models()
 
 
 @dataclass(frozen=True)

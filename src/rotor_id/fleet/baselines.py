@@ -29,6 +29,7 @@ from typing import Sequence
 import numpy as np
 import scipy.optimize
 
+from ..core_models import core_model_of_parameter
 from ..modal import solve_modes
 from ..models import build_model
 from .likelihood import RotorData
@@ -43,7 +44,6 @@ N_BASELINE_DRAWS = 4000
 MIN_PER_MODE = 3
 #: lsq grid step in z before the bounded refinement (the table's Hermite interpolant is smooth between nodes).
 LSQ_GRID_STEP = 0.01
-_TABLE5_FIELD = {"Kc": "kc_n_per_m", "E_core": "e_core_pa", "pt": "pt"}
 
 
 def bare_shaft_log_frequencies(rotor, n_modes: int, *, element_length_m: float | None = None) -> np.ndarray:
@@ -57,7 +57,7 @@ def table5_fold_values(parameter: str, names: Sequence[str]) -> tuple[np.ndarray
     from ..paper.tables import table5
 
     t5 = table5()
-    field = _TABLE5_FIELD[parameter]
+    field = core_model_of_parameter(parameter).paper_value_field
     if all(n in t5 and n != "Average" for n in names):
         own = np.array([getattr(t5[n], field) for n in names])
         return np.array([np.mean(np.delete(own, k)) for k in range(len(names))]), "paper Table 5, mean over the other rotors"

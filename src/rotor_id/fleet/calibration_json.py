@@ -21,14 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from .transforms import TRANSFORMS
+from ..core_models import core_model_of_parameter
+from ..errors import InputError, ModelError
 
 __all__ = ["KIND", "SCHEMA_VERSION", "calibration_to_dict", "StoredCalibration", "read_calibration"]
 
 KIND = "rotor_id.fleet_calibration"
 SCHEMA_VERSION = 1
-_MODELS = {"Kc": "branched", "E_core": "unbranched", "pt": "equivalent"}
 
 
 def calibration_to_dict(cal) -> dict:
@@ -120,10 +119,12 @@ def read_calibration(obj, source: str) -> StoredCalibration:
     if obj.get("schema") != SCHEMA_VERSION:
         raise InputError(f"schema {obj.get('schema')!r} not supported (expected {SCHEMA_VERSION})", file=source, field="schema")
     parameter = _need(obj, "parameter", str, source)
-    if parameter not in TRANSFORMS:
-        raise InputError(f"unknown parameter {parameter!r}; valid: {', '.join(TRANSFORMS)}", file=source, field="parameter")
+    try:
+        owner = core_model_of_parameter(parameter).name
+    except ModelError as err:
+        raise InputError(str(err), file=source, field="parameter") from None
     model = _need(obj, "model", str, source)
-    if _MODELS[parameter] != model.split("+")[0]:
+    if owner != model.split("+")[0]:
         raise InputError(f"model {model!r} does not have parameter {parameter!r}", file=source, field="model")
     cov = _need(obj, "covariates", dict, source)
     names = _need(cov, "names", list, source, "covariates.")

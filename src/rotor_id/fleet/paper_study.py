@@ -24,6 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..core_models import core_model, paper_core_models
 from ..fit import calibrate
 from ..io import load_modes
 from ..models import build_model
@@ -37,8 +38,7 @@ from .geometry import paper_geometry
 __all__ = ["FleetModelRow", "FleetPaperStudy", "fleet_paper_study", "fleet_summary_markdown", "reproduce_section", "log_evidence", "PAPER_MODELS",
            "baselines_markdown", "ceiling_markdown", "what_the_rotors_tell"]  # fmt: skip
 
-PAPER_MODELS = ("equivalent", "unbranched", "branched")
-_TABLE6_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
+PAPER_MODELS = paper_core_models()
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +123,7 @@ def fleet_paper_study(
             geometries, [measured[n] for n in names], model, covariates=(covariates or {}).get(model, ()),
             method=method, sampler_steps=sampler_steps, executor=executor, workers=workers,
         )  # fmt: skip
-        t6 = float(np.mean([getattr(table6()[n], _TABLE6_COLUMN[model]) for n in names]))
+        t6 = float(np.mean([getattr(table6()[n], core_model(model).paper_error_column) for n in names]))
         rows.append(FleetModelRow(
             model=model, calibration=cal, loo_mean_abs_error_pct=cal.leave_one_out_summary["mean_abs_error_pct"],
             coverage_95=cal.leave_one_out_summary["coverage_95"],

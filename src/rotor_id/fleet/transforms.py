@@ -21,12 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ModelError
+from ..core_models import core_model_of_parameter
 
-__all__ = ["CoreTransform", "core_transform", "TRANSFORMS"]
+__all__ = ["CoreTransform", "core_transform"]
 
-#: Core parameter -> transform kind.
-TRANSFORMS = {"Kc": "log10", "E_core": "log10", "pt": "logit"}
 #: Lowest pt of the logit coordinate (pt = 0 is z = -inf); 0.001 moves no frequency visibly.
 PT_FLOOR = 1e-3
 
@@ -72,6 +70,4 @@ class CoreTransform:
 
 def core_transform(parameter: str) -> CoreTransform:
     """The transform of a core parameter; an unknown one is a :class:`ModelError` listing the valid names."""
-    if parameter not in TRANSFORMS:
-        raise ModelError(f"no population transform for parameter {parameter!r}; valid: {', '.join(TRANSFORMS)}")
-    return CoreTransform(parameter, TRANSFORMS[parameter])
+    return CoreTransform(parameter, core_model_of_parameter(parameter).population_transform)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from ..core_models import core_model
 from ..errors import ModelError
 from ..geometry import Rotor
 from ..parameter import ParameterSpec
@@ -70,6 +71,6 @@ def build_model(rotor: Rotor, name: str, options: ModelOptions | None = None, **
         from dataclasses import replace
 
         opts = replace(opts, **option_overrides)
-    if opts.extensions and name not in ("equivalent", "unbranched", "branched"):
+    if opts.extensions and not core_model(name).takes_extensions:
         raise ModelError(f"the {name!r} model takes no extensions")
     return MODEL_BUILDERS[name](rotor, opts)

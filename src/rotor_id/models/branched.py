@@ -17,32 +17,20 @@ from dataclasses import replace
 from ..fe.elements import ElasticLayer
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from ..parameter import ParameterSpec
 from .base import FEModel, LayerPair, ModelAssembly, ModelOptions
-from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
+from .common import add_discs, core_parameter, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
 from .extensions import apply_extensions
 from .layout import shaft_node_positions
 
-__all__ = ["build_branched", "KC_DEFAULT_N_M"]
-
-KC_DEFAULT_N_M = 5.1e10  # paper Table 5, average
+__all__ = ["build_branched"]
 
 
 def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEModel:
     """Model 03 with parameter ``Kc`` (total link stiffness, N/m, fitted in log scale)."""
     require_core(rotor, "branched")
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
-    kc = asm.add_parameter(
-        ParameterSpec(
-            name="Kc",
-            unit="N/m",
-            default=KC_DEFAULT_N_M,
-            lower=1.0e6,
-            upper=1.0e15,
-            log_scale=True,
-            description="total stiffness of the core-shaft links, spread evenly along the stack",
-        )
-    )
+    kc = asm.add_parameter(core_parameter("branched", 1.0e6, 1.0e15,
+                                          "total stiffness of the core-shaft links, spread evenly along the stack"))
     applied = apply_extensions(asm, "branched")
     mods = applied.modifiers
     add_shaft(asm, mods)

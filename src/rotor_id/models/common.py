@@ -5,15 +5,18 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any, Callable
 
+from ..core_models import core_model
 from ..errors import InputError
 from ..fe.elements import RigidDisc, TimoshenkoBeam
 from ..fe.sections import area_m2, second_moment_m4, shear_coefficient
 from ..geometry import Rotor, ShaftSegment
+from ..parameter import ParameterSpec
 from .base import ModelAssembly, ModelOptions
 from .layout import shaft_node_positions
 from .modifiers import Modifiers
 
 __all__ = [
+    "core_parameter",
     "shaft_beam",
     "add_shaft",
     "core_element_indices",
@@ -224,3 +227,12 @@ def add_discs(asm: ModelAssembly) -> None:
                 polar_inertia_kg_m2=disc.polar_inertia_kg_m2,
             )
         )
+
+
+def core_parameter(model: str, lower: float, upper: float, description: str) -> ParameterSpec:
+    """The :class:`~rotor_id.parameter.ParameterSpec` of core model ``model``'s parameter: name, unit,
+    default and scale from its :class:`~rotor_id.core_models.CoreModel` record, the bounds (which may
+    depend on the rotor) from the builder; the default is held within them."""
+    record = core_model(model)
+    return ParameterSpec(name=record.parameter, unit=record.unit, default=min(max(record.default, lower), upper),
+                         lower=lower, upper=upper, log_scale=record.log_scale, description=description)

@@ -23,13 +23,13 @@ from ..errors import ModelError
 from ..fe.elements import RigidDisc
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from ..parameter import ParameterSpec
 from .base import FEModel, ModelAssembly, ModelOptions
 from .common import (
     add_discs,
     add_rings,
     add_shaft,
     core_element_indices,
+    core_parameter,
     element_lengths,
     core_mass_per_length_kg_m,
     core_rotary_inertia_per_length_kg_m,
@@ -39,8 +39,6 @@ from .extensions import apply_extensions
 from .modifiers import NO_EXTENSIONS, Modifiers
 
 __all__ = ["build_equivalent", "build_api684", "pt_upper_bound"]
-
-PT_DEFAULT = 0.312  # paper Table 5, average
 
 
 def _diameters_under_core(rotor: Rotor) -> list[float]:
@@ -96,16 +94,8 @@ def build_equivalent(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FE
     require_core(rotor, "equivalent")
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
     upper = pt_upper_bound(rotor, options.equivalent_formula)
-    pt = asm.add_parameter(
-        ParameterSpec(
-            name="pt",
-            unit="1",
-            default=min(PT_DEFAULT, upper),
-            lower=0.0,
-            upper=upper,
-            description=f"relative increase of the shaft diameter under the core ({options.equivalent_formula})",
-        )
-    )
+    pt = asm.add_parameter(core_parameter(
+        "equivalent", 0.0, upper, f"relative increase of the shaft diameter under the core ({options.equivalent_formula})"))
     applied = apply_extensions(asm, "equivalent")
     thicken = _thickened(options.equivalent_formula, rotor.core.outer_diameter_m, pt)
     add_shaft(asm, applied.modifiers, thicken)

@@ -35,6 +35,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import casadi as ca
 
+from ..core_models import core_model, core_model_names
 from ..errors import ModelError
 from ..fe.elements import RigidDisc, RotationalLayer
 from ..geometry import Rotor
@@ -46,7 +47,8 @@ from .modifiers import AppliedExtensions, Modifiers, modifiers_from
 __all__ = ["Extension", "Form", "EXTENSIONS", "register", "apply_extensions", "CORE_MODELS",
            "contact_profile_factors", "CONTACT_EDGE_WIDTH"]
 
-CORE_MODELS = ("equivalent", "unbranched", "branched")
+#: The core models the extensions may extend (their records say ``takes_extensions``).
+CORE_MODELS = tuple(n for n in core_model_names() if core_model(n).takes_extensions)
 
 Symbols = tuple[Any, ...]
 

@@ -11,31 +11,19 @@ from __future__ import annotations
 
 from ..fe.mesh import rotor_mesh
 from ..geometry import Rotor
-from ..parameter import ParameterSpec
 from .base import FEModel, ModelAssembly, ModelOptions
-from .common import add_discs, add_rings, add_shaft, core_beam_for, core_element_indices, element_lengths, require_core
+from .common import add_discs, add_rings, add_shaft, core_beam_for, core_parameter, core_element_indices, element_lengths, require_core
 from .extensions import apply_extensions
 
-__all__ = ["build_unbranched", "E_CORE_DEFAULT_PA"]
-
-E_CORE_DEFAULT_PA = 12.0e9  # paper Table 5, average
+__all__ = ["build_unbranched"]
 
 
 def build_unbranched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEModel:
     """Model 02 with parameter ``E_core`` (Pa, fitted in log scale)."""
     require_core(rotor, "unbranched")
     asm = ModelAssembly(rotor, options, rotor_mesh(rotor, options.element_length_m, options.extra_nodes_m))
-    e_core = asm.add_parameter(
-        ParameterSpec(
-            name="E_core",
-            unit="Pa",
-            default=E_CORE_DEFAULT_PA,
-            lower=1.0e7,
-            upper=5.0 * rotor.material.youngs_modulus_pa,
-            log_scale=True,
-            description="Young's modulus of the core beam",
-        )
-    )
+    e_core = asm.add_parameter(core_parameter("unbranched", 1.0e7, 5.0 * rotor.material.youngs_modulus_pa,
+                                              "Young's modulus of the core beam"))
     applied = apply_extensions(asm, "unbranched")
     mods = applied.modifiers
     add_shaft(asm, mods)

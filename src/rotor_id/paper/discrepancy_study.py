@@ -32,6 +32,7 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from ..core_models import core_model, paper_core_models
 from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import InputError, RotorIdError
 from ..fit.engine import minimise
@@ -74,13 +75,13 @@ __all__ = [
     "summary_section",
 ]
 
-BASE_MODELS = ("equivalent", "unbranched", "branched")
+#: The paper's three core models, in its order.
+BASE_MODELS = paper_core_models()
 NOMINAL_VARIANT = "two_step"
 NOISE_MODEL_NOTE = ("Table 3 gives no standard deviations (std_hz empty): every noise test uses the default "
                     "noise model, 1 % of each frequency, which is a guess")
 STABLE, FLIPS = "STABLE", "FLIPS"
 UNEXPLAINED = "unexplained"
-_PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
 
 
 # ====================================================================== diagnoses
@@ -442,7 +443,7 @@ def joint_lsq_leave_one_out(base_model: str, rotors: Sequence[Rotor], measured: 
 
 def table6_errors(base_model: str) -> dict[str, float]:
     """The paper's Table 6 (parameter fixed at its Table 5 average), rotor -> mean |error| %."""
-    return {k: float(getattr(v, _PAPER_COLUMN[base_model])) for k, v in table6().items()}
+    return {k: float(getattr(v, core_model(base_model).paper_error_column)) for k, v in table6().items()}
 
 
 # ====================================================================== summary

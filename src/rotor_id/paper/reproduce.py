@@ -21,6 +21,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import __version__
+from ..core_models import core_model
 from ..errors import InputError
 from ..io import loads_modes, loads_rotor
 from ..io._csv import decode
@@ -41,8 +42,6 @@ NOMINAL_VARIANT = "two_step"
 DISCREPANCY_BAND_SAMPLES = 4
 #: Grid points of the (unsaved) curves that seed the minimum-error search for the band's variants.
 BAND_CURVE_POINTS = 31
-_PAPER_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
-_PAPER_VALUE = {"equivalent": "pt", "unbranched": "e_core_pa", "branched": "kc_n_per_m"}
 
 
 def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence]) -> bytes:
@@ -89,15 +88,15 @@ def _paper_tables_csv(nominal: StudyResult, studies: dict[str, StudyResult], ban
     for r in nominal.rotors:
         for m in PAPER_MODELS:
             f = nominal.fit(r, m)
-            rows4.append([r, m, PAPER_MODELS[m], getattr(t4[r], _PAPER_COLUMN[m]), f.min_mae_pct, f.lsq_mae_pct, *band_mae[m][r], f.n_modes])
+            rows4.append([r, m, PAPER_MODELS[m], getattr(t4[r], core_model(m).paper_error_column), f.min_mae_pct, f.lsq_mae_pct, *band_mae[m][r], f.n_modes])
             rows5.append([
-                r, m, f.parameter, f.unit, getattr(t5[r], _PAPER_VALUE[m]), f.value_at_min_mae, f.value,
+                r, m, f.parameter, f.unit, getattr(t5[r], core_model(m).paper_value_field), f.value_at_min_mae, f.value,
                 f.ci95[0], f.ci95[1], f.at_bound or "", *band_val[m][r],
             ])
             j = {o: nominal.joint[(m, o)] for o in OBJECTIVES}
             band6 = {o: _band([s.joint[(m, o)].mean_abs_error_pct[r] for s in studies.values()]) for o in OBJECTIVES}
             rows6.append([
-                r, m, getattr(t6[r], _PAPER_COLUMN[m]), nominal.paper_values[m][r],
+                r, m, getattr(t6[r], core_model(m).paper_error_column), nominal.paper_values[m][r],
                 j["paper_rule"].mean_abs_error_pct[r], j["lsq"].mean_abs_error_pct[r], j["minimax"].mean_abs_error_pct[r],
                 j["lsq"].leave_one_out[r][1] if j["lsq"].leave_one_out else None,
                 *band6["paper_rule"], *band6["lsq"],
@@ -125,7 +124,7 @@ def _study_csv(nominal: StudyResult, studies: dict[str, StudyResult]) -> dict[st
             b = _band([s.joint[(m, o)].value for s in studies.values()])
             shared.append([m, o, jr.parameter, jr.unit, jr.value, jr.ci95[0], jr.ci95[1], jr.worst_abs_error_pct,
                            float(np.mean(list(jr.mean_abs_error_pct.values()))), *b])
-        avg = getattr(t5["Average"], _PAPER_VALUE[m])
+        avg = getattr(t5["Average"], core_model(m).paper_value_field)
         shared.append([m, "paper_table5_average", nominal.joint[(m, "lsq")].parameter, nominal.joint[(m, "lsq")].unit, avg,
                        None, None, None, float(np.mean(list(nominal.paper_values[m].values()))), None, None])
     curve_rows = []
@@ -158,7 +157,7 @@ def _figures(nominal: StudyResult, band_mae, executor: Executor | None = None) -
         jobs.append(("error_curves", (curves, f"{PAPER_MODELS[m]} ({m}): |error| per mode and mean (red); dotted: "
                                               "least-squares fit", optima, m != "equivalent")))
     paths.append("figures/table4_comparison.png")
-    jobs.append(("comparison", (rotors, models, {m: {r: getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors} for m in models},
+    jobs.append(("comparison", (rotors, models, {m: {r: getattr(t4[r], core_model(m).paper_error_column) for r in rotors} for m in models},
                                 {m: {r: nominal.fit(r, m).min_mae_pct for r in rotors} for m in models}, band_mae)))
     return dict(zip(paths, map_cases(_figure_png, jobs, executor=executor)))
 
@@ -234,7 +233,7 @@ def _summary_table4(nominal: StudyResult, band_mae) -> list[str]:
         for m in models:
             f = nominal.fit(r, m)
             lo, hi = band_mae[m][r]
-            cells += [f"{getattr(t4[r], _PAPER_COLUMN[m]):.1f}", f"{f.min_mae_pct:.1f} [{lo:.1f}, {hi:.1f}]"]
+            cells += [f"{getattr(t4[r], core_model(m).paper_error_column):.1f}", f"{f.min_mae_pct:.1f} [{lo:.1f}, {hi:.1f}]"]
         L.append(f"| {r} | " + " | ".join(cells) + " |")
     return L
 
@@ -247,7 +246,7 @@ def _summary_table5(nominal: StudyResult) -> list[str]:
     for r in nominal.rotors:
         for m in PAPER_MODELS:
             f = nominal.fit(r, m)
-            pv = getattr(t5[r], _PAPER_VALUE[m])
+            pv = getattr(t5[r], core_model(m).paper_value_field)
             flag = f" (on {f.at_bound} bound)" if f.at_bound else ""
             L.append(f"| {r} | {m} | {_fmt_value(pv, f.unit)} | {_fmt_value(f.value_at_min_mae, f.unit)} | "
                      f"{_fmt_value(f.value, f.unit)} [{f.ci95[0]:.3g}, {f.ci95[1]:.3g}]{flag} |")
@@ -272,7 +271,7 @@ def _summary_table6(nominal: StudyResult) -> list[str]:
         L.append("|---|---|---|---|---|---|---|")
         for r in nominal.rotors:
             loo = vals["lsq"].leave_one_out[r][1] if vals["lsq"].leave_one_out else float("nan")
-            L.append(f"| {r} | {getattr(t6[r], _PAPER_COLUMN[m]):.1f} | {nominal.paper_values[m][r]:.1f} | "
+            L.append(f"| {r} | {getattr(t6[r], core_model(m).paper_error_column):.1f} | {nominal.paper_values[m][r]:.1f} | "
                      f"{vals['paper_rule'].mean_abs_error_pct[r]:.1f} | {vals['lsq'].mean_abs_error_pct[r]:.1f} | "
                      f"{vals['minimax'].mean_abs_error_pct[r]:.1f} | {loo:.1f} |")
         L.append("")
@@ -284,7 +283,7 @@ def _summary_differences(nominal: StudyResult, band_mae) -> list[str]:
     rotors, models = nominal.rotors, list(PAPER_MODELS)
     L = ["## Where our numbers differ from the paper's, and why", ""]
     ours = [nominal.fit(r, m).min_mae_pct for r in rotors for m in models]
-    paper = [getattr(t4[r], _PAPER_COLUMN[m]) for r in rotors for m in models]
+    paper = [getattr(t4[r], core_model(m).paper_error_column) for r in rotors for m in models]
     lows = [band_mae[m][r][0] for r in rotors for m in models]
     L.append(f"- Our minimum errors on the nominal reconstruction span {min(ours):.1f} to {max(ours):.1f} % "
              f"(best over the reconstruction band: {min(lows):.1f} to {max(lows):.1f} %); the paper's span "

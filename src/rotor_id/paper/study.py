@@ -25,8 +25,9 @@ from typing import Sequence
 import numpy as np
 import scipy.optimize
 
-from ..fit.evaluation import ModalEvaluator
+from ..core_models import core_model, paper_core_models
 from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results, model_for
+from ..fit.evaluation import ModalEvaluator
 from ..fit.joint_result import JointResult
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
@@ -50,7 +51,8 @@ __all__ = [
 ]
 
 #: Our model name -> the paper's model number.
-PAPER_MODELS = {"equivalent": "Model 01", "unbranched": "Model 02", "branched": "Model 03"}
+#: The paper's three core models -> its label of each (their :class:`~rotor_id.core_models.CoreModel` records).
+PAPER_MODELS = {m: core_model(m).paper_label for m in paper_core_models()}
 OBJECTIVES = ("paper_rule", "lsq", "minimax")
 #: Grid points of each error curve (in the fit variable: log10 for E_core and Kc).
 CURVE_POINTS = 61
@@ -120,8 +122,7 @@ class StudyResult:
 
 
 def _paper_average(model: str) -> float:
-    avg = table5()["Average"]
-    return {"equivalent": avg.pt, "unbranched": avg.e_core_pa, "branched": avg.kc_n_per_m}[model]
+    return getattr(table5()["Average"], core_model(model).paper_value_field)
 
 
 def _curve(model: FEModel, measured: MeasuredModes, n_points: int) -> tuple[ErrorCurve, ModalEvaluator]:

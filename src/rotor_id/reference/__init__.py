@@ -10,8 +10,8 @@ synthetic measurements.
 """
 
 from .description import Beam, RigidBody, ReferenceRotor, Span
-from .from_rotor import DEFAULT_VALUES, PARAMETER_NAMES, REFERENCE_MODELS, from_rotor
+from .from_rotor import REFERENCE_MODELS, from_rotor
 from .solver import ReferenceModes, count_roots, solve_reference
 from .modal_mass import mass_normalised_deflection_at, modal_masses
 
-__all__ = ["from_rotor", "REFERENCE_MODELS", "DEFAULT_VALUES", "PARAMETER_NAMES", "Beam", "Span", "RigidBody", "ReferenceRotor", "ReferenceModes", "solve_reference", "count_roots", "modal_masses", "mass_normalised_deflection_at"]
+__all__ = ["from_rotor", "REFERENCE_MODELS", "Beam", "Span", "RigidBody", "ReferenceRotor", "ReferenceModes", "solve_reference", "count_roots", "modal_masses", "mass_normalised_deflection_at"]

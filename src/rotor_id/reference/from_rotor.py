@@ -27,18 +27,17 @@ from __future__ import annotations
 import math
 from typing import Callable
 
+from ..core_models import core_model
 from ..errors import InputError, ModelError
 from ..geometry import Rotor, annulus_area_m2, annulus_second_moment_m4
 from .description import Beam, ReferenceRotor, RigidBody, Span
 from .sections import shear_coefficient
 
-__all__ = ["from_rotor", "REFERENCE_MODELS", "DEFAULT_VALUES", "PARAMETER_NAMES", "pt_upper_bound"]
+__all__ = ["from_rotor", "REFERENCE_MODELS", "pt_upper_bound"]
 
+#: The core models whose physics the reference builds in its own terms (:func:`_under_core`); their
+#: parameters' names and defaults are the registered records' (:mod:`rotor_id.core_models`).
 REFERENCE_MODELS = ("shaft", "equivalent", "api684", "unbranched", "branched")
-#: Each model's free parameter.
-PARAMETER_NAMES = {"equivalent": "pt", "unbranched": "E_core", "branched": "Kc"}
-#: The paper's Table 5 averages, the same defaults as the FE models' (a test checks they agree).
-DEFAULT_VALUES = {"pt": 0.312, "E_core": 12.0e9, "Kc": 5.1e10}
 
 
 def _shaft_beam(rotor: Rotor, outer_m: float, inner_m: float, *, shear_formula: str, shear: bool, rotary: bool) -> Beam:
@@ -141,7 +140,7 @@ def from_rotor(
 ) -> ReferenceRotor:
     """``rotor`` under core model ``model`` with its parameter ``value`` (pt, E_core in Pa, Kc in N/m).
 
-    ``value=None`` takes the paper's average (:data:`DEFAULT_VALUES`).
+    ``value=None`` takes the model's default (its :class:`~rotor_id.core_models.CoreModel` record: the paper's Table 5 average).
     ``interface_rotation_n_m_rad`` (branched only) is the total rotational link
     stiffness ``Kr``, spread as ``Kr / L_CH`` per metre (the ``interface_rotation``
     extension's physics). The keyword options mean what :class:`~rotor_id.models.ModelOptions`' do.
@@ -172,9 +171,9 @@ def _checked_value(rotor: Rotor, model: str, value: float | None, *, equivalent_
         raise ModelError(f"unknown model {model!r}; expected one of {', '.join(REFERENCE_MODELS)}")
     if model != "shaft" and rotor.core is None:
         raise InputError(f"the {model!r} model needs a [core] table", file=rotor.source, field="core")
-    if model in PARAMETER_NAMES:
+    if core_model(model).parameter is not None:
         if value is None:
-            value = DEFAULT_VALUES[PARAMETER_NAMES[model]]
+            value = core_model(model).default
             if model == "equivalent":  # as the FE model's default: capped at the bound
                 value = min(value, pt_upper_bound(rotor, equivalent_formula))
         value = float(value)
