@@ -51,11 +51,6 @@ class Pairing:
     def ambiguous(self) -> bool:
         return bool(self.warnings)
 
-    @property
-    def n_model_modes(self) -> int:
-        """How many model modes must be computed to cover the pairing."""
-        return max(self.model_modes) + 1
-
 
 def mac_matrix(measured: np.ndarray, model: np.ndarray) -> np.ndarray:
     """MAC between columns of ``measured`` (n_pos, n_a) and ``model`` (n_pos, n_b): (n_a, n_b); an all-zero shape gives 0."""

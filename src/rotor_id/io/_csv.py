@@ -75,11 +75,6 @@ def _check_header(header: list[str], required: tuple[str, ...], optional: tuple[
             )
 
 
-def read_rows(path: str | os.PathLike[str], required: tuple[str, ...], optional: tuple[str, ...]) -> tuple[list[str], list[Row]]:
-    """:func:`parse_rows` of the file's text (read once), messages naming ``path``."""
-    return parse_rows(read_text(path), required, optional, label=str(path))
-
-
 def parse_rows(
     data: str | bytes, required: tuple[str, ...], optional: tuple[str, ...], *, label: str
 ) -> tuple[list[str], list[Row]]:
