@@ -115,3 +115,16 @@ def test_replace_value_gives_a_validated_rotor():
     assert math.isclose(moved.total_mass_kg, rotor.total_mass_kg)
     with pytest.raises(InputError, match="must lie wholly on the shaft"):
         replace_value(rotor, "core.start_m", 0.9)  # the core would leave the shaft
+
+
+def test_the_paths_keys_are_the_geometrys_numeric_fields():
+    """The one list of a rotor file's numeric keys (value_paths.PATH_KEYS) against the dataclasses."""
+    import dataclasses
+
+    from rotor_id.geometry import Core, Disc, Material, Ring, ShaftSegment
+    from rotor_id.value_paths import PATH_KEYS
+
+    kinds = {"material": Material, "segments": ShaftSegment, "core": Core, "rings": Ring, "discs": Disc}
+    for kind, cls in kinds.items():
+        numeric = {f.name for f in dataclasses.fields(cls) if str(f.type).startswith("float")}
+        assert set(PATH_KEYS[kind]) == numeric, kind

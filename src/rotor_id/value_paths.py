@@ -37,7 +37,8 @@ from .errors import InputError
 
 __all__ = ["ValuePath", "parse_path", "get_value", "replace_value", "PATH_KEYS", "item_field"]
 
-#: Numeric keys per kind of item, as the rotor file names them.
+#: Numeric keys per kind of item, as the rotor file names them: the one list (the file reader's keys are
+#: these; tests/test_io_uncertainty.py checks them against the geometry's dataclass fields).
 PATH_KEYS: dict[str, tuple[str, ...]] = {
     "material": ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3"),
     "segments": ("length_m", "outer_diameter_m", "inner_diameter_m"),

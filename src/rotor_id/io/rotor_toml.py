@@ -35,7 +35,7 @@ from typing import Any
 
 from ..errors import ImplausibleValueWarning, InputError
 from ..geometry import Core, Disc, Material, Ring, Rotor, ShaftSegment, plausibility_warnings
-from ..value_paths import item_field
+from ..value_paths import PATH_KEYS, item_field
 from .rotor_toml_mm import flatten, si_lengths
 from .rotor_toml_write import dumps_rotor, write_rotor_toml
 
@@ -57,11 +57,12 @@ _TYPE_NAMES = {
 
 _TOP_KEYS = ("name", "note", "shaft", "core", "rings", "discs", "uncertainty")
 _SHAFT_KEYS = ("material", "segments")
-_MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
-_SEGMENT_KEYS = ("length_m", "outer_diameter_m", "inner_diameter_m")
-_CORE_KEYS = ("start_m", "length_m", "outer_diameter_m", "inner_diameter_m", "yoke_diameter_m", "mass_kg")
-_RING_KEYS = ("side", "length_m", "outer_diameter_m", "inner_diameter_m", "mass_kg", "cg_offset_m")
-_DISC_KEYS = ("position_m", "mass_kg", "diametral_inertia_kg_m2", "polar_inertia_kg_m2")
+# The numeric keys of each table are the value paths' (written once, there); a ring adds its side.
+_MATERIAL_KEYS = PATH_KEYS["material"]
+_SEGMENT_KEYS = PATH_KEYS["segments"]
+_CORE_KEYS = PATH_KEYS["core"]
+_RING_KEYS = ("side",) + PATH_KEYS["rings"]
+_DISC_KEYS = PATH_KEYS["discs"]
 
 
 def _type_name(value: Any) -> str:
