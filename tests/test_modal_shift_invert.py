@@ -141,9 +141,15 @@ def test_solve_modes_uses_it_above_the_switch(monkeypatch):
     real = eigen.lowest_eigenpairs
     monkeypatch.setattr(eigen, "lowest_eigenpairs", lambda *a, **kw: calls.append(1) or real(*a, **kw))
     banded = solve_modes(model, None, 6)
-    monkeypatch.setattr(eigen, "DENSE_MAX_DOF", 10**9)
-    dense = solve_modes(model, None, 6)
+    dense = solve_modes(model, None, 6, solver="dense")
     assert calls == [1]
+    assert solve_modes(model, None, 6, solver="sparse").eigenvalues.tolist() == banded.eigenvalues.tolist()
+    small = _model("225IIP", refine=3.0)  # below the switch: "sparse" still takes the banded path
+    assert small.n_dof <= eigen.DENSE_MAX_DOF
+    solve_modes(small, None, 2, solver="sparse")
+    assert calls == [1, 1, 1]
+    with pytest.raises(ValueError, match="solver must be one of auto, dense, sparse, got 'lapack'"):
+        solve_modes(model, None, 6, solver="lapack")
     k, m = model.sparse_matrices()
     rigid = eigen.solve_eigenproblem(*model.matrices(), 2)[1]  # the rigid pairs, for the gaps
     lam_b, lam_d = (np.r_[0.0, 0.0, r.eigenvalues] for r in (banded, dense))

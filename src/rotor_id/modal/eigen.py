@@ -42,6 +42,7 @@ __all__ = [
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
     "DENSE_MAX_DOF",
+    "SOLVERS",
     "SIGN_TIE_RTOL",
 ]
 
@@ -62,6 +63,8 @@ _THREADPOOLS = ThreadpoolController()
 #: (dense 5.9-8.2 ms, banded 4.0-7.5 ms); at 404-428 DOFs dense 28-31 ms, banded 6-9 ms
 #: and ARPACK 1.2-1.4x slower than banded. Every default mesh (at most 144 DOFs) stays dense.
 DENSE_MAX_DOF = 180
+#: The eigen-solvers :func:`solve_modes` takes (``solver=``).
+SOLVERS = ("auto", "dense", "sparse")
 #: Shaft deflections within this (relative) of a mode's largest count as equally large
 #: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks
 #: of a symmetric rotor's antisymmetric mode, so "the largest" alone would pick either.
@@ -191,15 +194,22 @@ def _rigid_fraction(vec: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.nda
     return proj_norm / total
 
 
-def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4) -> ModalResult:
-    """The ``n_modes`` lowest elastic free-free modes at parameter ``values`` (default: the defaults)."""
+def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4, *, solver: str = "auto") -> ModalResult:
+    """The ``n_modes`` lowest elastic free-free modes at parameter ``values`` (default: the defaults).
+
+    ``solver`` (one of :data:`SOLVERS`): ``"dense"`` LAPACK on the full matrices, ``"sparse"`` the banded
+    shift-invert block Krylov solve (ARPACK where it does not converge), ``"auto"`` dense up to
+    :data:`DENSE_MAX_DOF` DOFs and sparse above. They agree to rounding (tests/test_modal_shift_invert.py).
+    """
     if n_modes < 1:
         raise ValueError(f"n_modes must be at least 1, got {n_modes!r}")
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
     p = model.check_values(values)
     n_want = n_modes + N_RIGID_PLANAR + 2  # a margin in case a rigid mode sorts above an elastic one
     if n_want > model.n_dof:
         raise SolverError(f"model has {model.n_dof} DOFs: too few for {n_modes} elastic modes; refine the mesh")
-    if model.n_dof <= DENSE_MAX_DOF:
+    if solver == "dense" or (solver == "auto" and model.n_dof <= DENSE_MAX_DOF):
         k, m = model.matrices(p)
         lam, vec = solve_eigenproblem(k, m, n_want)
     else:
