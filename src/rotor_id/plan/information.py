@@ -28,7 +28,7 @@ as :func:`rotor_id.synthetic.synthesize` adds it).
 >>> rotor = Rotor("r", Material(2.05e11, 0.29, 7850.0), (ShaftSegment(0.3, 0.07), ShaftSegment(0.2, 0.09),
 ...               ShaftSegment(0.3, 0.07)), core=Core(start_m=0.3, length_m=0.2, outer_diameter_m=0.22, mass_kg=40.0))
 >>> d = plan_data(rotor, "branched", candidates_m=[0.0, 0.2, 0.4, 0.6, 0.8], mechanisms=("core_mass",))
->>> d.shapes.shape, [m.name for m in d.mechanisms], bool(abs(d.shapes).max(axis=0).min() == 1.0)
+>>> d.shapes.shape, [m.name for m in d.mechanisms], bool(abs(abs(d.shapes).max(axis=0) - 1.0).max() < 1e-12)
 ((5, 4), ['core_mass'], True)
 """
 
