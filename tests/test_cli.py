@@ -391,3 +391,22 @@ def test_top_level_help_lists_every_subcommand(flag):
     for name in cli.SUBCOMMANDS:
         assert name in done.stdout
     assert "50 % and 95 %" in done.stdout  # the literal % is printed as written, not doubled
+
+
+def test_a_librarys_deprecation_is_not_shown_to_the_user_ours_are(monkeypatch, capsys):
+    import warnings
+
+    import rotor_id.cli as cli
+    import rotor_id.cli.modes as modes_command
+
+    def run(args):
+        warnings.warn_explicit("'parseString' deprecated", DeprecationWarning, "pyparsing/core.py", 1, module="pyparsing.core")
+        warnings.warn_explicit("old keyword", DeprecationWarning, "rotor_id/fit/single.py", 1, module="rotor_id.fit.single")
+        warnings.warn_explicit("a library's own warning", UserWarning, "matplotlib/x.py", 1, module="matplotlib.x")
+        return 0
+
+    monkeypatch.setattr(modes_command, "run", run)
+    assert cli.main(["modes", "r.toml", "--model", "shaft"]) == 0
+    err = capsys.readouterr().err
+    assert "parseString" not in err
+    assert "old keyword" in err and "a library's own warning" in err

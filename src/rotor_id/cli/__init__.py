@@ -255,6 +255,10 @@ def _main(argv: Sequence[str] | None) -> int:
         return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_USAGE)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
+        # a library's deprecations are for its callers' developers, not for a user of the command
+        # (e.g. an older matplotlib's use of pyparsing names deprecated in pyparsing 3.3); ours still show
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        warnings.filterwarnings("default", category=DeprecationWarning, module=r"rotor_id(\.|$)")
         warnings.showwarning = _show_warning
         try:
             return _subcommand(args.command).run(args)
