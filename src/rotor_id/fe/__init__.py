@@ -3,6 +3,7 @@
 from .assembly import assemble
 from .elements import (
     DOFS_PER_NODE,
+    LAYER_FORMS,
     ElasticLayer,
     RigidDisc,
     RotationalSpring,
@@ -16,6 +17,7 @@ from .sections import SHEAR_FORMULAS, area_m2, second_moment_m4, shear_coefficie
 __all__ = [
     "assemble",
     "DOFS_PER_NODE",
+    "LAYER_FORMS",
     "ElasticLayer",
     "RigidDisc",
     "RotationalSpring",

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Literal, Sequence
 
 import casadi as ca
 import numpy as np
@@ -29,10 +29,13 @@ __all__ = [
     "node_dofs",
     "TimoshenkoBeam",
     "RigidDisc",
+    "ArmedBeam",
     "TranslationalSpring",
     "RotationalSpring",
     "ElasticLayer",
     "RotationalLayer",
+    "LAYER_FORMS",
+    "LayerForm",
     "as_matrix",
 ]
 
@@ -215,6 +218,41 @@ class RigidDisc:
 
 
 @dataclass(frozen=True)
+class ArmedBeam:
+    """A :class:`TimoshenkoBeam` one end of which is held by another node through a rigid arm.
+
+    End ``end`` (0 left, 1 right) of ``beam`` sits ``arm_m`` along the axis from node ``holder``
+    (signed: ``x_end - x_holder``) and moves with it as a rigid body: ``w_end = w_h + arm theta_h``,
+    ``theta_end = theta_h``. The matrices are ``T^T K T`` with that map ``T``; ``arm_m = 0`` gives
+    the beam itself with the node renamed. DOF order: the beam's, the held end's node replaced
+    by ``holder``.
+    """
+
+    beam: TimoshenkoBeam
+    end: int
+    holder: int
+    arm_m: float
+
+    def dofs(self) -> tuple[int, ...]:
+        nodes = list(self.beam.nodes)
+        nodes[self.end] = self.holder
+        return node_dofs(nodes[0]) + node_dofs(nodes[1])
+
+    def _arm_map(self) -> np.ndarray:
+        t = np.eye(4)
+        t[2 * self.end, 2 * self.end + 1] = self.arm_m
+        return t
+
+    def matrices(self) -> tuple[np.ndarray | ca.SX, np.ndarray | ca.SX]:
+        k, m = self.beam.matrices()
+        t = self._arm_map()
+        if _is_symbolic(k) or _is_symbolic(m):
+            td = ca.DM(t)
+            return ca.mtimes(td.T, ca.mtimes(ca.SX(k), td)), ca.mtimes(td.T, ca.mtimes(ca.SX(m), td))
+        return t.T @ k @ t, t.T @ m @ t
+
+
+@dataclass(frozen=True)
 class _TwoNodeSpring:
     node_a: int
     node_b: int
@@ -233,7 +271,13 @@ class _TwoNodeSpring:
 
 
 _SPRING_PATTERN = np.array([[1.0, -1.0], [-1.0, 1.0]])
-_LAYER_PATTERN = np.array([[2.0, 1.0, -2.0, -1.0], [1.0, 2.0, -1.0, -2.0], [-2.0, -1.0, 2.0, 1.0], [-1.0, -2.0, 1.0, 2.0]]) / 6.0
+_LAYER_PATTERNS = {  # on (a1, a2, b1, b2), per unit k L
+    "consistent": np.array([[2.0, 1.0, -2.0, -1.0], [1.0, 2.0, -1.0, -2.0], [-2.0, -1.0, 2.0, 1.0], [-1.0, -2.0, 1.0, 2.0]]) / 6.0,
+    "lumped": np.array([[1.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -1.0], [-1.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]]) / 2.0,
+}
+LayerForm = Literal["consistent", "lumped"]
+#: The forms of an :class:`ElasticLayer`.
+LAYER_FORMS: tuple[str, ...] = tuple(_LAYER_PATTERNS)
 
 
 @dataclass(frozen=True)
@@ -255,25 +299,37 @@ class ElasticLayer:
     """A distributed translational interface between two parallel beam elements.
 
     Stores ``U = 1/2 int_0^L k (w_b - w_a)^2 dx`` with ``k`` the stiffness per
-    unit length (N/m^2) and the relative deflection interpolated linearly
-    between the element ends. Only deflections are linked: the two beams'
-    sections stay free to rotate apart. DOF order: (w_a1, w_a2, w_b1, w_b2).
+    unit length (N/m^2). ``form="consistent"``: the relative deflection
+    interpolated linearly between the element ends, the integral exact
+    (``k L / 6 [[2, 1], [1, 2]]`` on the relative deflections); ``form="lumped"``:
+    the integral by the trapezoidal rule, i.e. two node-to-node springs of
+    ``k L / 2`` (the row-sum lumping of the consistent matrix). Both store the
+    same energy for a uniform relative motion; for a linear one ``d(x)`` the
+    lumped form stores ``k L (d1^2 + d2^2) / 4`` against the consistent
+    ``k L (d1^2 + d1 d2 + d2^2) / 6``, so both converge to the continuous layer
+    as ``h^2``. Only deflections are linked: the two beams' sections stay free to
+    rotate apart. DOF order: (w_a1, w_a2, w_b1, w_b2).
     """
 
     nodes_a: tuple[int, int]
     nodes_b: tuple[int, int]
     length_m: float
     stiffness_per_length_n_m2: Any
+    form: LayerForm = "consistent"
+
+    def __post_init__(self) -> None:
+        if self.form not in _LAYER_PATTERNS:
+            raise ValueError(f"layer form must be one of {LAYER_FORMS}, got {self.form!r}")
 
     def dofs(self) -> tuple[int, ...]:
         w = lambda n: node_dofs(n)[0]  # noqa: E731
         return (w(self.nodes_a[0]), w(self.nodes_a[1]), w(self.nodes_b[0]), w(self.nodes_b[1]))
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
-        k = self.stiffness_per_length_n_m2
+        k, pattern = self.stiffness_per_length_n_m2, _LAYER_PATTERNS[self.form]
         if _is_symbolic(k) or _is_symbolic(self.length_m):
-            return (k * self.length_m) * ca.DM(_LAYER_PATTERN)
-        return float(k) * self.length_m * _LAYER_PATTERN
+            return (k * self.length_m) * ca.DM(pattern)
+        return float(k) * self.length_m * pattern
 
     def matrices(self) -> tuple[np.ndarray | ca.SX, None]:
         return self.stiffness_matrix(), None

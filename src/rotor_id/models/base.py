@@ -21,12 +21,12 @@ from ..errors import ModelError
 from ..fe.assembly import assemble
 from ..fe.elements import DOFS_PER_NODE, TimoshenkoBeam
 from ..fe.mesh import AxialMesh
-from ..fe.sections import SHEAR_FORMULAS, ShearFormula
 from ..geometry import Rotor
 from ..text import format_range, format_value
 from .layout import shaft_node_positions
 from .modifiers import AppliedExtensions
 from .numeric import evaluate
+from .options import ModelOptions
 
 __all__ = ["Parameter", "ModelOptions", "FEModel", "ModelAssembly", "LayerPair"]
 
@@ -52,54 +52,6 @@ class Parameter:
             raise ModelError(f"parameter {self.name}: bounds {format_range(self.lower, self.upper, self.unit)} are not an interval")
         if self.log_scale and self.lower <= 0:
             raise ModelError(f"parameter {self.name}: a log-scale parameter needs a positive lower bound")
-
-
-@dataclass(frozen=True)
-class ModelOptions:
-    """Modelling choices shared by all core models.
-
-    Attributes
-    ----------
-    element_length_m: target element size, m (``None``: shaft length / 50, and at most core length / 12
-        along the core: :data:`~rotor_id.fe.mesh.DEFAULT_ELEMENTS_ALONG_SHAFT`, :data:`~rotor_id.fe.mesh.DEFAULT_MIN_CORE_ELEMENTS`).
-    extra_nodes_m: additional node positions (e.g. accelerometer stations), m.
-    shear_formula: Timoshenko shear coefficient, ``"hutchinson"`` (2001) or ``"cowper"`` (1966).
-    shaft_shear: shear deformation in the shaft elements.
-    rotary_inertia: rotary inertia of beam sections (and of the equivalent model's core
-        discs, which stand in for core sections). Rings and discs keep theirs always.
-    core_shear: shear deformation in the core beam (unbranched, branched).
-    core_section: stiffness section of the core beam: ``"full"`` (bore to phi_CH) or
-        ``"yoke"`` (bore to phi_CO, the slotted teeth carrying no bending). The core's
-        mass is spread uniformly over the full annulus either way.
-    equivalent_formula: ``"eq1"`` phi_EQV = phi_E (1 + pt), or ``"eq2"``
-        phi_EQV = phi_E + (phi_CH - phi_E) pt (the paper's Eqs. 1 and 2).
-    extensions: names of :mod:`rotor_id.models.extensions` mechanisms to add, each
-        with its own parameters after the base model's.
-    """
-
-    element_length_m: float | None = None
-    extra_nodes_m: tuple[float, ...] = ()
-    shear_formula: ShearFormula = "hutchinson"
-    shaft_shear: bool = True
-    rotary_inertia: bool = True
-    core_shear: bool = True
-    core_section: Literal["full", "yoke"] = "full"
-    equivalent_formula: Literal["eq1", "eq2"] = "eq1"
-    extensions: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "extra_nodes_m", tuple(float(x) for x in self.extra_nodes_m))
-        object.__setattr__(self, "extensions", tuple(self.extensions))
-        if self.shear_formula not in SHEAR_FORMULAS:
-            raise ModelError(f"shear_formula must be one of {SHEAR_FORMULAS}, got {self.shear_formula!r}")
-        if self.core_section not in ("full", "yoke"):
-            raise ModelError(f"core_section must be 'full' or 'yoke', got {self.core_section!r}")
-        if self.equivalent_formula not in ("eq1", "eq2"):
-            raise ModelError(f"equivalent_formula must be 'eq1' or 'eq2', got {self.equivalent_formula!r}")
-        if self.element_length_m is not None and not (
-            math.isfinite(self.element_length_m) and self.element_length_m > 0
-        ):
-            raise ModelError(f"element_length_m must be positive, got {self.element_length_m!r}")
 
 
 @dataclass(frozen=True)

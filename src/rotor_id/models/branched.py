@@ -4,10 +4,11 @@ The core beam has the shaft's material (E, nu), its own nodes at the shaft's
 node positions under the core, the stiffness section per
 ``options.core_section`` and the core's mass spread uniformly. The shaft and
 core beams are linked by translational stiffness spread evenly along the stack:
-``Kc / L_CH`` per metre, assembled as consistent elastic-layer elements
-(:class:`~rotor_id.fe.elements.ElasticLayer`), so ``Kc`` is the total link
-stiffness whatever the mesh and the frequencies converge as it is refined.
-Rings hang off the core beam's end nodes.
+``Kc / L_CH`` per metre, assembled as elastic-layer elements
+(:class:`~rotor_id.fe.elements.ElasticLayer`; consistent by default,
+node-to-node springs with ``options.layer_form="lumped"``, the paper's
+form), so ``Kc`` is the total link stiffness whatever the mesh and the
+frequencies converge as it is refined. Rings hang off the core beam's end nodes.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def build_branched(rotor: Rotor, options: ModelOptions = ModelOptions()) -> FEMo
         asm.elements.append(beam)
         # for interpolating deflections the core beam keeps its nominal length (as the shaft's do)
         asm.core_beams.append(beam if isinstance(lengths[e], float) else replace(beam, length_m=float(x[e + 1] - x[e])))
-        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, lengths[e], k_per_length * f))
+        asm.elements.append(ElasticLayer((e, e + 1), nodes_core, lengths[e], k_per_length * f, options.layer_form))
         asm.layer_pairs.append(LayerPair((e, e + 1), nodes_core, lengths[e], s0, s1))
     add_rings(asm, mods, lambda x_plate: to_core[asm.mesh.node_at(x_plate)])
     add_discs(asm)

@@ -1,4 +1,4 @@
-"""Pieces every core model shares: shaft beams, the core beam, rings and discs."""
+"""Pieces every core model shares: shaft beams, the core beam, rings (:mod:`.rings`) and discs."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from ..geometry import Rotor, ShaftSegment
 from .base import ModelAssembly, ModelOptions
 from .layout import shaft_node_positions
 from .modifiers import Modifiers
+from .rings import add_rings
 
 __all__ = [
     "shaft_beam",
@@ -179,27 +180,6 @@ def core_beam(
             mass_factor * core_rotary_inertia_per_length_kg_m(rotor, length_factor) if options.rotary_inertia else 0.0
         ),
     )
-
-
-def add_rings(asm: ModelAssembly, modifiers: Modifiers, plate_node: Callable[[float], int]) -> None:
-    """Shorting rings as rigid bodies held by the node at their end plate (moving with it).
-
-    ``plate_node(x)`` returns the node that holds a ring whose nominal end plate is
-    at ``x``; mass and inertia are scaled by ``modifiers.ring_mass_factor``.
-    """
-    rotor = asm.rotor
-    factor = modifiers.ring_mass_factor
-    for ring in rotor.rings:
-        x_plate = rotor.ring_plate_m(ring)
-        asm.elements.append(
-            RigidDisc(
-                node=plate_node(x_plate),
-                mass_kg=factor * ring.mass_kg,
-                diametral_inertia_kg_m2=factor * rotor.ring_diametral_inertia_kg_m2(ring),
-                offset_m=rotor.ring_cg_m(ring) - x_plate,
-                polar_inertia_kg_m2=rotor.ring_polar_inertia_kg_m2(ring),
-            )
-        )
 
 
 def core_beam_for(

@@ -195,7 +195,7 @@ register(Extension(
 def _rotational_layer(asm: ModelAssembly, syms: Symbols) -> list[Any]:
     total_length = sum(pair.length_m for pair in asm.layer_pairs)  # the core's length, moved or not
     k_r = syms[0] / total_length
-    return [RotationalLayer(p.shaft_nodes, p.core_nodes, p.length_m, k_r) for p in asm.layer_pairs]
+    return [RotationalLayer(p.shaft_nodes, p.core_nodes, p.length_m, k_r, asm.options.layer_form) for p in asm.layer_pairs]
 
 
 register(Extension(
