@@ -136,12 +136,14 @@ def test_budget_total_is_the_root_sum_square_and_json_has_every_part():
     assert [m["label"] for m in d["modes"]] == [1, 2, 3, 4]
     assert set(d["modes"][0]) >= {"measurement_hz", "repeatability_hz", "discretisation_hz", "model_form_hz",
                                   "geometry_hz", "total_hz"}
-    assert list(d["geometry_paths"]) == [p for p, _ in GEOMETRY[:2]] and list(d["model_form_swaps"]) == ["shear_formula"]
+    assert list(d["geometry_paths"]) == [p for p, _ in GEOMETRY[:2]]
+    assert list(d["model_form_swaps"]) == ["shear_formula", "layer_form", "ring_form"]
+    np.testing.assert_allclose(budget.model_form_hz, np.sqrt(np.sum(budget.model_form_by_swap**2, axis=0)), rtol=1e-14)
     # the shear swap against the exact reference's own swap at the same point (same physics, no FE):
     # the FE's Hutchinson -> Cowper change within 5 % of the exact one (as run: 1 %)
     exact = [solve_reference(from_rotor(rotor, "branched", 6e10, shear_formula=s), 4).frequencies_hz
              for s in ("hutchinson", "cowper")]
-    np.testing.assert_allclose(budget.model_form_hz, np.abs(exact[1] - exact[0]), rtol=0.05, atol=1e-3)
+    np.testing.assert_allclose(budget.model_form_by_swap[0], np.abs(exact[1] - exact[0]), rtol=0.05, atol=1e-3)
 
 
 def test_budget_refuses_bad_parts():
@@ -164,7 +166,8 @@ def test_fit_under_the_budget_uses_its_total_as_sigma():
     np.testing.assert_allclose(result.std_hz, budget.total_hz, rtol=1e-14)
     model_hz = solve_modes(model, result.all_values, 4).frequencies_hz
     chi2 = float(np.sum(((model_hz - f) / budget.total_hz) ** 2))
-    assert result.chi2 == pytest.approx(chi2, rel=1e-9)
+    # the fit's own solves and solve_modes agree to ~1e-11 of f (4e-9 Hz seen) on residuals of 1-3 Hz
+    assert result.chi2 == pytest.approx(chi2, rel=1e-8)
     # the budget the sigma came from is the one at (within 1 % of) the fitted point
     at_fit = error_budget(model, result_measured(rotor, f), result.all_values, MODES)
     np.testing.assert_allclose(at_fit.total_hz, budget.total_hz, rtol=0.01)

@@ -18,7 +18,7 @@ from .budget import ErrorBudget
 from .discretisation import discretisation_hz, refined
 from .geometry import MovedModels, geometry_parts, moved_models
 from .measurement import measurement_hz
-from .model_form import model_form_parts, swapped_models
+from .model_form import model_form_note, model_form_parts, swapped_models
 from .repeatability import checked_repeatability_pct, repeatability_hz
 from .solves import paired_hz
 
@@ -74,8 +74,7 @@ def error_budget(model: FEModel, measured: MeasuredModes, values: Sequence[float
     f_model = paired_hz(model, values, model_modes)
     swaps, by_swap = model_form_parts(models.swapped, values, model_modes, model_hz=f_model)
     paths, by_path = _geometry(models, values, model_modes, notes)
-    notes.append("model form: consistent vs lumped elastic layer and ring as rigid body vs short beam not swapped "
-                 "(no alternative in the FE models)")
+    notes.append(model_form_note(model, swaps))
     return ErrorBudget(**common, discretisation_hz=discretisation_hz(model, values, model_modes, model_hz=f_model,
                                                                      fine=models.fine),
                        model_form_hz=np.sqrt(np.sum(by_swap**2, axis=0)), geometry_hz=np.sqrt(np.sum(by_path**2, axis=0)),

@@ -39,7 +39,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import InputError
 from ..fe.elements import ArmedBeam, RigidDisc, TimoshenkoBeam
 from ..fe.sections import area_m2, second_moment_m4, shear_coefficient
 from ..geometry import Ring
@@ -102,9 +102,10 @@ def _ring_beam(asm: ModelAssembly, modifiers: Modifiers, index: int, ring: Ring,
     rotor, opts = asm.rotor, asm.options
     gap = ring.cg_offset_m - 0.5 * ring.length_m  # plate to the ring's near face, m
     if gap < -_TOL_M:
-        raise ModelError(
-            f"{item_field('rings', index)}: as a beam (ring_form='beam') the ring must lie beyond its end plate, but "
-            f"its cg_offset_m {ring.cg_offset_m!r} m is less than half its length_m {ring.length_m!r} m")
+        raise InputError(
+            f"as a beam (ring_form='beam') the ring must lie beyond its end plate, but its cg_offset_m "
+            f"{ring.cg_offset_m!r} m is less than half its length_m {ring.length_m!r} m",
+            file=rotor.source, field=f"{item_field('rings', index)}.cg_offset_m")
     gap = max(gap, 0.0)
     sign = -1.0 if ring.side == "left" else 1.0
     x_plate = rotor.ring_plate_m(ring)

@@ -23,8 +23,8 @@ def format_budget(budget, title: str = "[[Error budget]]") -> str:
         lines.append(f"    {label:5d}  " + "  ".join(cells) + f"  {total[i]:14.4g}{mark}")
     if any(budget.measurement_defaulted):
         lines.append("    * measurement part defaulted (no std_hz in the file)")
-    if budget.model_form_swaps:
-        lines.append("    model form swaps: " + ", ".join(budget.model_form_swaps))
+    for name, row in zip(budget.model_form_swaps, [] if budget.model_form_by_swap is None else budget.model_form_by_swap):
+        lines.append(f"    model form swap {name}: " + ", ".join(f"{v:.4g}" for v in row) + " Hz (per mode)")
     if budget.geometry_paths:
         lines.append("    geometry paths: " + ", ".join(budget.geometry_paths))
     lines.extend(f"    note: {n}" for n in budget.notes)
