@@ -139,6 +139,23 @@ def test_ring_beam_carries_the_rigid_rings_mass_cg_and_inertia(gap_fraction):
     np.testing.assert_allclose(rings_only, expected, rtol=1e-10)
 
 
+def test_ring_mass_extension_scales_the_beam_ring_as_the_rigid_one():
+    """The ``ring_mass`` factor (a CasADi symbol, through the rigid arm of a ring set off its plate):
+    the same total mass and rotational inertia as with the rigid rings, both at 1.3x the rings."""
+    base = _rotor()
+    rotor = dataclasses.replace(base, rings=tuple(dataclasses.replace(r, cg_offset_m=r.cg_offset_m + 0.5 * r.length_m)
+                                                  for r in base.rings))
+    values = [KC, 1.3]
+    out = []
+    for form in ("rigid", "beam"):
+        model = build_model(rotor, "branched", extensions=("ring_mass",), ring_form=form)
+        _, m = model.matrices(values)
+        t, r = model.rigid_body_modes().T
+        out.append((t @ m @ t, r @ m @ r))
+    np.testing.assert_allclose(out[1], out[0], rtol=1e-12)
+    assert out[1][0] == pytest.approx(rotor.total_mass_kg + 0.3 * sum(r.mass_kg for r in rotor.rings), rel=1e-12)
+
+
 @pytest.mark.parametrize("gap_fraction", [0.0, 0.5])
 def test_ring_beam_tends_to_the_rigid_ring_as_its_modulus_grows(gap_fraction):
     """|f_beam - f_rigid| falls as 1/E_ring (as run: a factor 9.97-10.26 per decade from 2e10 to 2e12 Pa,
