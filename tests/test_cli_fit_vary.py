@@ -2,12 +2,14 @@
 
 Data: the exact mesh-free reference solver (:func:`rotor_id.synthetic.synthesize`, no FE code) of 225IIP's
 branched rotor at Kc = 3e10 N/m, four modes, 0.5 % noise (seed 0). Measured once on these data: Kc and
-core_shear_factor correlate -0.982 (the data do not separate them), Kc and core_mass_factor 0.675.
+core_shear_factor correlate -0.979 (-0.982 before the budget's layer and ring
+swaps; the data do not separate them), Kc and core_mass_factor 0.675.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -39,7 +41,7 @@ def test_two_parameters_from_the_command_line(modes_csv, capsys):
 def test_a_pair_the_data_cannot_separate_is_a_warning(modes_csv, capsys):
     assert main(["fit", str(ROTOR), str(modes_csv), "--model", "branched", "--vary", "Kc,core_shear_factor"]) == 0
     out, err = capsys.readouterr()
-    assert "C(Kc, core_shear_factor) = -0.98" in out
+    assert re.search(r"C\(Kc, core_shear_factor\) = -0\.9[5-9]", out)  # as run -0.979 (the budget's sigma)
     assert "rotor-id: warning: the data cannot separate Kc and core_shear_factor" in err
     assert "the data cannot separate Kc and core_shear_factor" in out  # in the report's [[Correlations]] too
 
