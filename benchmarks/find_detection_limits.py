@@ -6,11 +6,15 @@ NOISE-FREE truth data reaches ``chi2 = ratio x chi2.ppf(0.95, dof)`` for the rat
 ``TARGET_RATIOS`` (1: the limit, 1.5: "near", 10: "above"). The fit is ``fit_rotor`` (scipy) on
 the diagnosis's mesh (``MESH_REFINEMENT`` = 2 x finer than the default), with the stated noise
 as weights: 4 frequencies with std 0.3 % f and shapes at 9 stations with amplitude_std 0.02
-(dof 35). The noise-free chi2 is the noncentrality of the noisy data's chi2, so at the limit a
-diagnosis's noise test fires in somewhat more than half of the seeds.
+(dof 35). The noise-free chi2 is the noncentrality of the noisy data's chi2, so this "limit"
+(noncentrality = the 95 % quantile, 49.8 at dof 35) is where the noise test has 99 % power, not 50 %
+(:func:`rotor_id.discrepancy.statistics.noise_test_power`); "near" and "above" lie higher still. The
+detection limit proper (50 % power, the error budget as sigma) is
+:func:`rotor_id.discrepancy.statistics.detection_strength`, measured by benchmarks/bench_detection_power.py;
+the STRENGTHS here stay as they are (the diagnosis cases are defined by them).
 
-The search: secant steps in log s vs log chi2 (chi2 ~ s^2 for small effects), bracketed once a
-point on each side is known; converged when chi2 is within 3 % of the target. A form whose chi2
+The search: :func:`rotor_id.discrepancy.statistics.strength_for_noncentrality` (secant steps in
+log s vs log chi2, bracketed), converged when chi2 is within 3 % of the target. A form whose chi2
 stays below a target up to its ``max_strength`` gets no strength there (None), except "above",
 kept at ``max_strength`` when its chi2 reaches ``ABOVE_FLOOR`` x the quantile (listed in CAPPED).
 
@@ -20,7 +24,6 @@ Run: ``PYTHONPATH=src python benchmarks/find_detection_limits.py [--rotors ...] 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 import warnings
@@ -31,6 +34,7 @@ import scipy.stats
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import diagnosis_cases as dc  # noqa: E402
 
+from rotor_id.discrepancy.statistics import strength_for_noncentrality  # noqa: E402
 from rotor_id.fit import fit_rotor  # noqa: E402
 
 #: First probe, as a fraction of each form's max_strength (Kr: an absolute 1e7 N m/rad).
@@ -46,32 +50,6 @@ def base_chi2(rot, model, form: str, s: float) -> tuple[float, int]:
     modes, shapes = dc.truth_data(rot, dc.truth(rot, ((form, s),)), seed=None, noise=False)
     r = fit_rotor(model, modes, shapes, per_mode=False, noise_model="measured")
     return float(r.chi2), int(r.dof)
-
-
-def solve_strength(chi2_of, target: float, *, start: float, s_max: float, points: list) -> tuple[float, float, bool]:
-    """(s, chi2(s), reached) with chi2(s) ~ target; ``points`` [(s, chi2)] is shared between targets."""
-    s = start
-    for _ in range(25):
-        near = [p for p in points if abs(p[1] / target - 1) < TOLERANCE]
-        if near:
-            return (*near[0], True)
-        below = [p for p in points if p[1] < target]
-        above = [p for p in points if p[1] > target]
-        if below and above:
-            (s0, c0), (s1, c1) = max(below), min(above)
-            w = (math.log(target) - math.log(max(c0, 1e-12))) / (math.log(c1) - math.log(max(c0, 1e-12)))
-            s = math.exp(math.log(s0) + w * (math.log(s1) - math.log(s0))) if s0 > 0 else 0.5 * s1
-        elif points:
-            s_last, c_last = max(points) if not above else min(points)
-            s = s_last * (target / max(c_last, 1e-12)) ** 0.5
-            if s >= s_max:
-                if any(p[0] >= s_max for p in points):
-                    p = max(points)
-                    return p[0], p[1], False
-                s = s_max
-        points.append((s, chi2_of(s)))
-    p = min(points, key=lambda q: abs(math.log(q[1] / target)))
-    return p[0], p[1], False
 
 
 def main() -> None:
@@ -103,7 +81,8 @@ def main() -> None:
             q95 = scipy.stats.chi2.ppf(0.95, dof_box[0])
             row = []
             for key, ratio in dc.TARGET_RATIOS.items():
-                s, c, ok = solve_strength(chi2_of, ratio * q95, start=start, s_max=f.max_strength, points=points)
+                s, c, ok = strength_for_noncentrality(chi2_of, ratio * q95, start=start, max_strength=f.max_strength,
+                                                     rtol=TOLERANCE, points=points)
                 if not ok and (key != "above" or c < ABOVE_FLOOR * q95):
                     row.append(None)
                 else:
