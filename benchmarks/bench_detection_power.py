@@ -171,7 +171,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, help="seeds per strength (default 4 quick, 20 full)")
     ap.add_argument("--null-seeds", type=int, help="seeds per null (default 10 quick, 40 full)")
     ap.add_argument("--no-shapes", action="store_true", help="frequencies only")
-    ap.add_argument("--forms", nargs="+", default=list(MECHANISMS), choices=list(MECHANISMS))
+    ap.add_argument("--forms", nargs="*", default=list(MECHANISMS), choices=list(MECHANISMS), help="mechanisms (none: skip the hit rates)")
     ap.add_argument("--nulls", nargs="*", default=list(NULLS), choices=list(NULLS), help="the false-alarm nulls (none: skip)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
@@ -186,9 +186,10 @@ def main() -> None:
           + "; sigma = the error budget (CLI default); held-out folds skipped (no effect on the verdict)")
     for name in rotors:
         rot = dc.rotor(name)
-        print(f"\n## {name}: hit rate against strength (k x s50, s50 = 50 % power of the noise test)")
-        print(f"{'mechanism':14s} {'s50':>10s} {'dof':>4s} {'lam50':>6s} " + " ".join(f"{'k=' + format(k, 'g'):>16s}" for k in multiples))
-        print(f"{'':14s} {'':>10s} {'':>4s} {'':>6s} " + " ".join(f"{'power/flag/named':>16s}" for _ in multiples))
+        if args.forms:
+            print(f"\n## {name}: hit rate against strength (k x s50, s50 = 50 % power of the noise test)")
+            print(f"{'mechanism':14s} {'s50':>10s} {'dof':>4s} {'lam50':>6s} " + " ".join(f"{'k=' + format(k, 'g'):>16s}" for k in multiples))
+            print(f"{'':14s} {'':>10s} {'':>4s} {'':>6s} " + " ".join(f"{'power/flag/named':>16s}" for _ in multiples))
         for form in args.forms:
             t0 = time.perf_counter()
             lim = detection_limit(rot, form, shapes)
