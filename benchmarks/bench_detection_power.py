@@ -26,7 +26,10 @@ noise-free clean truth (held fixed along ``s``). "power (theory)" is
 - ``std_half``: ``std_hz`` stated as half the real scatter (0.15 % f stated, 0.3 % f real).
 
 Run: ``PYTHONPATH=src nice -n 10 python benchmarks/bench_detection_power.py --quick`` (one rotor,
-fewer seeds and strengths: a few minutes); without ``--quick``: more rotors and seeds.
+5 strengths, 4 seeds per point, 10 per null); without ``--quick``: two rotors, 8 strengths, 20 and
+40 seeds. Measured on 2 cores loaded 10 deep: ``--quick --seeds 3 --null-seeds 6`` took 614 s for
+three mechanisms and the five nulls (a case is 2-8 s: the budget's fit, then the diagnosis), so the
+quick defaults take about 20 minutes there; ``--forms`` and ``--nulls`` choose a part.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ import time
 import warnings
 import zlib
 from dataclasses import dataclass
+from typing import Callable
 from pathlib import Path
 
 import numpy as np
@@ -97,7 +101,7 @@ class Limit:
     s50: float
     dof: int
     reached: bool
-    noncentrality_of: object
+    noncentrality_of: Callable[[float], float]
 
 
 def detection_limit(rot, form: str, shapes: bool) -> Limit:
