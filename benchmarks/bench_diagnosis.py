@@ -8,8 +8,11 @@ mechanism, geometry errors (the truth built from a changed drawing, the diagnosi
 nominal one), effects outside the library (right answer ``unexplained``) and clean data.
 Noise: frequencies 0.3 % (std_hz given), shapes at 9 stations 2 % (amplitude_std given).
 
-Each case runs ``diagnose(rotor, measured, shapes=case.shapes, heldout=False)`` (``--heldout``:
-True). Printed: the confusion matrix (rows: the true cause(s), ``consistent`` for clean data;
+Each case runs ``diagnose(rotor, measured, shapes=case.shapes, heldout=False,
+noise_model="measured")`` (``--heldout``: True; ``--noise-model budget``: the package's default,
+the error budget's total as every fit's sigma). The cases state their noise exactly (std_hz is the
+noise drawn), so ``measured`` is this matrix's default: it measures the search and the decision,
+and keeps the figures comparable with those before the budget. Printed: the confusion matrix (rows: the true cause(s), ``consistent`` for clean data;
 columns: the named causes, ``consistent`` or ``unexplained``), the top-cause hit rate on "above"
 (target >= 90 %) and on "near" cases, the truth among causes or alternatives, wrong material
 causes on geometry-error cases (a material cause named in ``causes`` while no geometry cause is
@@ -19,7 +22,7 @@ truth form (cases whose top causes are right), and the time per diagnosis (media
 <= 30 x), with the load average (figures under load are not final).
 
 Run: ``PYTHONPATH=src python benchmarks/bench_diagnosis.py [--quick] [--workers N] [--heldout]
-[--rotors ...] [--seeds 1 2] [--no-shapes] [--all-cases]``.
+[--rotors ...] [--seeds 1 2] [--no-shapes] [--noise-model measured|budget] [--all-cases]``.
 """
 
 from __future__ import annotations
@@ -62,13 +65,14 @@ class Outcome:
     error: str | None = None
 
 
-def run_case(item: tuple[dc.DiagnosisCase, bool]) -> Outcome:
+def run_case(item: tuple[dc.DiagnosisCase, bool, str]) -> Outcome:
     """Diagnose one case (module level: shipped to a worker by reference)."""
-    case, heldout = item
+    case, heldout, noise_model = item
     warnings.simplefilter("ignore")
     t0 = time.perf_counter()
     try:
-        d = diagnose(dc.rotor(case.rotor), case.measured, "branched", shapes=case.shapes, heldout=heldout)
+        d = diagnose(dc.rotor(case.rotor), case.measured, "branched", shapes=case.shapes, heldout=heldout,
+                     noise_model=noise_model)
     except Exception as err:  # a benchmark records a failing case and goes on
         return Outcome(case.name, "error", (), (), None, {}, (), time.perf_counter() - t0, f"{type(err).__name__}: {err}")
     closest = getattr(d, "closest", None)
@@ -265,6 +269,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="a subset: each form once above and once near")
     ap.add_argument("--heldout", action="store_true", help="diagnose with heldout=True")
     ap.add_argument("--no-shapes", action="store_true", help="frequencies only")
+    ap.add_argument("--noise-model", choices=("measured", "budget"), default="measured",
+                    help="every fit's sigma: the cases' stated std_hz (default) or the error budget's total")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--all-cases", action="store_true", help="print one line per case (default: the misses)")
     args = ap.parse_args()
@@ -273,12 +279,12 @@ def main() -> None:
     if args.quick:
         cases = quick_subset(cases, args.rotors)
     load0, t0 = os.getloadavg()[0], time.perf_counter()
-    outcomes = map_cases(run_case, [(c, args.heldout) for c in cases], workers=args.workers)
+    outcomes = map_cases(run_case, [(c, args.heldout, args.noise_model) for c in cases], workers=args.workers)
     wall = time.perf_counter() - t0
     print(f"diagnosis benchmark: {len(cases)} cases, rotors {' '.join(args.rotors)}, seeds {args.seeds}"
           f"{' (quick subset)' if args.quick else ''}; {dc.N_MODES} modes, noise {dc.NOISE:.1%} of f"
           + ("" if args.no_shapes else f", shapes at {dc.N_STATIONS} stations {dc.SHAPE_NOISE:.0%}")
-          + f"; heldout={args.heldout}; {wall:.0f} s wall, workers {args.workers or 1}, load at start {load0:.2f}")
+          + f"; heldout={args.heldout}; noise model {args.noise_model}; {wall:.0f} s wall, workers {args.workers or 1}, load at start {load0:.2f}")
     print("cases per category: " + ", ".join(f"{k} {v}" for k, v in collections.Counter(c.category for c in cases).items()))
     capped = [f"{r}/{f} ({why})" for r, forms in dc.CAPPED.items() if r in args.rotors for f, why in forms.items()]
     print("'above' capped at the form's max_strength: " + ("; ".join(capped) or "none"))

@@ -112,10 +112,10 @@ def test_a_shapeless_peak_is_the_suspect_and_bending_modes_are_kept():
     # seed 3's clean data alone are a false alarm at the 5 % level (base p = 0.045, found by running):
     # this case needs clean data that pass, which seed 5's do (checked here, not assumed)
     modes, shapes = _shaped_data(truth, seed=5)
-    assert diagnose(rotor("225IIP"), modes, shapes=shapes, heldout=False).verdict == "consistent"
+    assert diagnose(rotor("225IIP"), modes, shapes=shapes, heldout=False, noise_model="measured").verdict == "consistent"
     f_peak = 0.5 * (modes.frequencies_hz[1] + modes.frequencies_hz[2])
     modes, shapes = _insert_peak(modes, shapes, f_peak, label=3)
-    d = diagnose(rotor("225IIP"), modes, shapes=shapes, heldout=False)
+    d = diagnose(rotor("225IIP"), modes, shapes=shapes, heldout=False, noise_model="measured")
     assert d.uses_shapes and d.spurious_allowed == (3,)
     assert d.causes == ("spurious_mode",) and d.excluded_modes == (3,)
 
@@ -128,7 +128,7 @@ def test_a_spurious_peak_over_a_mechanism_is_searched_with_it():
                           diametral_inertia_kg_m2=5.0 * r * r / 4)
     modes, shapes = _shaped_data(truth, seed=4)
     modes, shapes = _insert_peak(modes, shapes, 0.5 * (modes.frequencies_hz[1] + modes.frequencies_hz[2]), label=3)
-    d = diagnose(rot, modes, shapes=shapes, heldout=False)
+    d = diagnose(rot, modes, shapes=shapes, heldout=False, noise_model="measured")
     assert "spurious_mode" in d.causes and d.excluded_modes == (3,)
     assert {"end_mass_left", "end_mass_right"} & set(d.causes), d.causes  # 225IIP is mirror-symmetric
 
@@ -149,7 +149,7 @@ def test_a_wrong_drawing_is_never_named_a_material_property_silently():
     rot = rotor("560IIP")
     truth = reference_truth(_widened(rot, 1.02), "branched", {"Kc": KC_TRUE})
     modes = synthesize(rot, "branched", n_modes=4, relative_noise=NOISE, seed=1, truth=truth).modes
-    d = diagnose(rot, modes, heldout=False)
+    d = diagnose(rot, modes, heldout=False, noise_model="measured")
     named = set(d.causes) | {c for a in d.alternatives for c in a.split("+")}
     assert {"shaft_diameter_left", "shaft_diameter_right"} & named, (d.causes, d.alternatives)
     if "material" in {kind_of(c) for c in d.causes}:
@@ -167,7 +167,7 @@ def test_an_effect_outside_the_library_is_unexplained_with_the_closest_named():
     truth = with_shaft_flaw(reference_truth(rot, "branched", {"Kc": KC_TRUE}), x_start_m=0.2 * length,
                             x_end_m=0.23 * length, stiffness_factor=0.3)
     modes, shapes = _shaped_data(truth, seed=1, name="560IIP")
-    d = diagnose(rot, modes, shapes=shapes, heldout=False)
+    d = diagnose(rot, modes, shapes=shapes, heldout=False, noise_model="measured")
     assert d.causes == ("unexplained",), (d.causes, d.alternatives)
     assert d.closest is not None and d.closest.split("+")[0] in set(EXTENSIONS) | {"spurious_mode"}
     assert d.to_dict()["closest"] == d.closest
@@ -181,7 +181,7 @@ def test_heldout_gain_is_nested():
     heavy = replace(rot, core=replace(rot.core, mass_kg=1.2 * rot.core.mass_kg))
     modes = synthesize(rot, "branched", n_modes=4, relative_noise=NOISE, seed=1,
                        truth=reference_truth(heavy, "branched", {"Kc": KC_TRUE})).modes
-    d = diagnose(rot, modes)
+    d = diagnose(rot, modes, noise_model="measured")
     assert d.causes[0] in ("core_mass", "ring_mass")
     assert d.heldout is not None and d.heldout.labels == (1, 2, 3, 4)
     assert len(d.heldout.fold_causes) == 4

@@ -210,7 +210,7 @@ def _check_magnitude(mechanism: str, fit, rot) -> None:
 @pytest.mark.parametrize("name", ROTORS)
 @pytest.mark.parametrize("mechanism", MECHANISMS)
 def test_hidden_mechanism_is_named_and_measured(name, mechanism):
-    d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False)
+    d = diagnose(rotor(name), measured(name, mechanism, SEEDS[0]), heldout=False, noise_model="measured")
     fit = _check_named(name, d, mechanism)
     _check_magnitude(mechanism, fit, rotor(name))
     assert fit.estimates["Kc"] == pytest.approx(KC_TRUE, rel=0.25)  # the link stiffness survives (0.25: profile)
@@ -219,7 +219,7 @@ def test_hidden_mechanism_is_named_and_measured(name, mechanism):
 @pytest.mark.parametrize("name", ROTORS)
 def test_overhung_end_body_is_named(name):
     """A hub whose CG overhangs the shaft end by its radius: named as an end mass (either side: symmetric rotors)."""
-    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    d = diagnose(rotor(name), measured(name, "overhung_end_mass", SEEDS[0]), heldout=False, noise_model="measured")
     _check_named(name, d, "end_mass_left")
 
 
@@ -231,7 +231,7 @@ def test_overhung_end_body_mass_is_measured_by_the_overhung_form(name):
     Measured before the overhung forms existed: the rigid_body form gives 1.83 of 1.40 kg (225IIP)
     and 45.4 of 37.8 kg (560IIP), the overhang's coupling m e showing as extra mass and inertia."""
     rot = rotor(name)
-    d = diagnose(rot, measured(name, "overhung_end_mass", SEEDS[0]), heldout=False)
+    d = diagnose(rot, measured(name, "overhung_end_mass", SEEDS[0]), heldout=False, noise_model="measured")
     side = d.causes[0]
     assert side in ("end_mass_left", "end_mass_right"), d.causes
     assert any("cannot tell apart" in n and "overhung" in n for n in d.notes) or d.forms[side].startswith("overhung")
@@ -250,7 +250,7 @@ def test_heavy_end_hub_with_inertia_is_named():
     truth = with_end_body(reference_truth(rot, "branched", {"Kc": KC_TRUE}), side="left", mass_kg=5.0,
                           diametral_inertia_kg_m2=5.0 * r * r / 4)
     data = synthesize(rot, "branched", n_modes=N_MODES, relative_noise=NOISE, seed=SEEDS[0], truth=truth).modes
-    d = diagnose(rot, data, heldout=False)
+    d = diagnose(rot, data, heldout=False, noise_model="measured")
     assert d.causes[0] in ("end_mass_left", "end_mass_right")
     assert d.estimates[f"{d.causes[0]}_kg"] == pytest.approx(5.0, rel=TOL["end_mass_left"])
 
@@ -259,7 +259,7 @@ def test_heavy_end_hub_with_inertia_is_named():
 def test_spurious_frequency_is_set_aside(name):
     seed = SEEDS[1]
     data, label = with_spurious(measured(name, None, seed), after=2, seed=seed)
-    d = diagnose(rotor(name), data, heldout=False)
+    d = diagnose(rotor(name), data, heldout=False, noise_model="measured")
     assert d.verdict == "discrepancy"
     assert d.excluded_modes == (label,), (d.causes, d.excluded_modes)
     assert "spurious_mode" in d.causes
@@ -269,7 +269,7 @@ def test_spurious_frequency_is_set_aside(name):
 @pytest.mark.parametrize("name", ROTORS)
 @pytest.mark.parametrize("seed", SEEDS)
 def test_clean_data_are_consistent(name, seed):
-    d = diagnose(rotor(name), measured(name, None, seed), heldout=False)
+    d = diagnose(rotor(name), measured(name, None, seed), heldout=False, noise_model="measured")
     assert d.verdict == "consistent" and d.causes == () and d.excluded_modes == ()
     assert d.estimates["Kc"] == pytest.approx(KC_TRUE, rel=KC_TOL)
 
@@ -277,13 +277,13 @@ def test_clean_data_are_consistent(name, seed):
 def test_false_alarm_rate_on_clean_data():
     name = ROTORS[0]
     alarms = [s for s in FALSE_ALARM_SEEDS
-              if diagnose(rotor(name), measured(name, None, s), heldout=False).verdict != "consistent"]
+              if diagnose(rotor(name), measured(name, None, s), heldout=False, noise_model="measured").verdict != "consistent"]
     assert len(alarms) <= FALSE_ALARM_MAX, alarms
 
 
 def test_heldout_error_drops_for_a_clear_case():
     name = ROTORS[0]
-    d = diagnose(rotor(name), measured(name, "core_mass", SEEDS[0]), heldout=True)
+    d = diagnose(rotor(name), measured(name, "core_mass", SEEDS[0]), heldout=True, noise_model="measured")
     assert d.causes == ("core_mass",)
     assert np.isfinite(d.heldout_error_before_pct) and np.isfinite(d.heldout_error_after_pct)
     assert d.heldout_error_after_pct < d.heldout_error_before_pct

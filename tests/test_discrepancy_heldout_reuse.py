@@ -25,7 +25,7 @@ import pytest
 from rotor_id.discrepancy.diagnose import diagnose, diagnosis_options, _families
 from rotor_id.discrepancy.refit import DiagnosisData
 from rotor_id.discrepancy.screening import LinearScreen
-from rotor_id.discrepancy.selection import _screen_families
+from rotor_id.discrepancy.search import screen_families as _screen_families
 from rotor_id.fit import fit_rotor
 from rotor_id.io import load_rotor
 from rotor_id.paper.tables import rotors_dir
@@ -92,7 +92,7 @@ def test_restricted_screen_equals_the_folds_own_at_the_same_point(with_shapes):
 @pytest.mark.slow
 def test_folds_in_two_processes_equal_the_folds_in_this_one():
     data = _data(True)
-    one = diagnose(data.rotor, data.measured, shapes=data.shapes)
-    two = diagnose(data.rotor, data.measured, shapes=data.shapes, workers=2)
+    one = diagnose(data.rotor, data.measured, shapes=data.shapes, noise_model="measured")
+    two = diagnose(data.rotor, data.measured, shapes=data.shapes, workers=2, noise_model="measured")
     assert one.verdict == "discrepancy" and one.heldout is not None
     assert one.heldout == two.heldout

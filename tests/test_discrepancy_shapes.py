@@ -70,7 +70,7 @@ def _with_std(shapes):
 
 def test_diagnosis_with_shapes_reports_them():
     data = _clean(1)
-    d = diagnose(_rotor(), data.modes, shapes=data.shapes, heldout=False)
+    d = diagnose(_rotor(), data.modes, shapes=data.shapes, heldout=False, noise_model="measured")
     assert d.uses_shapes and d.shape_sigma_basis == "estimated_at_frequency_fit"
     n_rows = sum(a.size for a in data.shapes.amplitudes)
     assert d.base.dof == N_MODES + n_rows - 1 - N_MODES  # both parts counted, one scale per mode off
@@ -78,7 +78,7 @@ def test_diagnosis_with_shapes_reports_them():
     assert d.shape_comparison is not None and np.all(d.shape_comparison.mac > 0.9)
     out = d.to_dict()
     assert out["uses_shapes"] is True and out["shape_sigma_basis"] == "estimated_at_frequency_fit"
-    plain = diagnose(_rotor(), data.modes, heldout=False)
+    plain = diagnose(_rotor(), data.modes, heldout=False, noise_model="measured")
     assert not plain.uses_shapes and plain.shape_comparison is None and plain.base.dof == N_MODES - 1
 
 
@@ -89,7 +89,7 @@ def test_false_alarm_rate_with_shapes_on_clean_data(given_std):
     for seed in FALSE_ALARM_SEEDS:
         data = _clean(seed)
         shapes = _with_std(data.shapes) if given_std else data.shapes
-        if diagnose(_rotor(), data.modes, shapes=shapes, heldout=False).verdict != "consistent":
+        if diagnose(_rotor(), data.modes, shapes=shapes, heldout=False, noise_model="measured").verdict != "consistent":
             alarms.append(seed)
     print(f"\nfalse alarms with shapes ({'amplitude_std given' if given_std else 'estimated sigma'}): "
           f"{len(alarms)}/{len(FALSE_ALARM_SEEDS)} = {len(alarms) / len(FALSE_ALARM_SEEDS):.1%} "
@@ -106,8 +106,8 @@ def test_shapes_tell_apart_candidates_the_frequencies_cannot(mechanism, rival):
     rot = _rotor()
     data = synthesize(rot, "branched", n_modes=N_MODES, relative_noise=NOISE, seed=1, truth=_hidden(mechanism),
                       positions_m=[s * rot.shaft_length_m for s in STATIONS], shape_noise=SHAPE_NOISE)
-    plain = diagnose(rot, data.modes, heldout=False)
-    both = diagnose(rot, data.modes, shapes=data.shapes, heldout=False)
+    plain = diagnose(rot, data.modes, heldout=False, noise_model="measured")
+    both = diagnose(rot, data.modes, shapes=data.shapes, heldout=False, noise_model="measured")
     print(f"\n{mechanism}: frequencies only {plain.causes} alt {plain.alternatives}; "
           f"with shapes {both.causes} alt {both.alternatives}")
     assert plain.causes == (mechanism,) and rival in plain.alternatives

@@ -50,10 +50,10 @@ def _figures(diagnosis, rotor, base, comparison, values, labels, model_name: str
 
 def run(args: argparse.Namespace) -> int:
     from ..discrepancy import diagnose
-    from ..fit.budgeted import fit_rotor, with_sigma
     from ..report.budget import format_budget
     from ..io.atomic import write_into_folder
     from ..models import build_model
+    from ..discrepancy.sides import SIDELESS_MECHANISMS
     from ..models.extensions import EXTENSIONS
     from ..report.diagnosis import format_diagnosis_text, parameter_specs
 
@@ -62,13 +62,10 @@ def run(args: argparse.Namespace) -> int:
     case = read_one_rotor(args.rotor, args.modes, args.shapes)
     rotor, measured, shapes, inputs = case.rotor, case.measured, case.shapes, case.inputs
     noise_model, repeatability_pct = noise_options(args)
-    budget = None
-    if noise_model == "budget":  # the budget at the base model's fit becomes every fit's sigma
-        budget = fit_rotor(build_model(rotor, args.model), measured, shapes, per_mode=False,
-                           repeatability_pct=repeatability_pct).error_budget
-        measured = with_sigma(measured, budget.total_hz)
-    with executor_from(args) as where:
-        diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout, shapes=shapes, **where)
+    with executor_from(args) as where:  # the budget (by default) becomes every fit's sigma inside diagnose
+        diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout, shapes=shapes,
+                             noise_model=noise_model, repeatability_pct=repeatability_pct, **where)
+    budget = diagnosis.error_budget
     labels = [int(v) for v in measured.labels]
     base = build_model(rotor, args.model)  # names and specs only: the numbers come from the diagnosis's mesh
     specs = parameter_specs(rotor, base)
@@ -83,8 +80,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.json:
         result = diagnosis.to_dict()
-        extra = {"mode_labels": labels, "shapes": shapes_dict, "units": {name: spec.unit for name, spec in specs.items()},
-                 "error_budget": None if budget is None else budget.to_dict()}
+        extra = {"mode_labels": labels, "shapes": shapes_dict, "units": {name: spec.unit for name, spec in specs.items()}}
         clash = sorted(set(result) & set(extra))
         if clash:
             raise RuntimeError(f"diagnosis keys {clash} collide with the CLI's extra keys")
@@ -94,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         mechanisms = {name: ext.mechanism for name, ext in EXTENSIONS.items()}
         mechanisms.setdefault("spurious_mode", "a measured frequency that is no bending mode of the rotor")
+        mechanisms.update(SIDELESS_MECHANISMS)  # a one-sided mechanism named without its side
         print(format_diagnosis_text(diagnosis, labels=labels, measured_hz=[float(f) for f in measured.frequencies_hz],
                                     specs=specs, mechanisms=mechanisms, heldout=not args.no_heldout,
                                     shapes=comparison))

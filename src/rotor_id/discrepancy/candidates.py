@@ -44,6 +44,8 @@ KIND_OF: Mapping[str, str] = {
     "shaft_diameter_left": "geometry", "shaft_diameter_right": "geometry", "core_position": "geometry",
     "core_length": "geometry", "ring_mass": "geometry",
     SPURIOUS: "measurement",
+    # one-sided mechanisms named without their side (rotor_id.discrepancy.sides)
+    "end_mass": "added_body", "shaft_diameter": "geometry",
 }
 
 

@@ -25,6 +25,21 @@ relative fit between candidates. A mode whose shape matches a model mode (MAC >=
 set aside; one without shape rows while the others have them is the prime suspect. MAC and
 COMAC (:func:`~rotor_id.discrepancy.shapes.compare_shapes`) are computed on the model and mesh
 the diagnosis used, at the base fit.
+
+**The frequencies' sigma** is, by default (``noise_model="budget"``), the error budget's total per
+mode (:mod:`rotor_id.budget`: measurement, repeatability, discretisation, model form, geometry;
+``docs/error_budget.md``), computed once by the budgeted base fit
+(:func:`rotor_id.fit.budgeted.fit_rotor` on the base model at the default mesh, as ``rotor-id fit``
+does) and then held fixed for every fit of the diagnosis; ``noise_model="measured"`` uses the
+file's ``std_hz`` (1 % where empty), the behaviour before the budget. The diagnosis says which
+(``sigma_basis``, ``noise_model``) and carries the budget (``error_budget``).
+
+**Naming rules** (:mod:`~rotor_id.discrepancy.selection`): a geometry error inside the rotor
+file's ``[uncertainty]`` tolerances is no cause (:mod:`~rotor_id.discrepancy.tolerance`; listed in
+``within_tolerance``); a one-sided mechanism on a mirror-symmetric rotor has its side
+``undetermined`` unless the shapes tell the ends apart (:mod:`~rotor_id.discrepancy.sides`;
+``sides``); a measured mode is set aside only when its shape matches no model mode or, without
+its shape, when no single mechanism explains the data (``spurious_rule`` says which).
 """
 
 from __future__ import annotations
@@ -40,12 +55,15 @@ from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.parameters import unknown_names_error
 from ..fit.shape_fit import estimated_sigma, given_sigma, mac_pairing, shape_pairing_map
 from ..fit.pairing import order_places
+from ..fit.budgeted import check_noise_model, fit_rotor as budgeted_fit, with_sigma
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
+from ..budget.budget import ErrorBudget
 from ..geometry import Rotor
 from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..modal.eigen import solve_modes
+from ..models import build_model
 from ..models.base import FEModel, ModelOptions
 from ..models.extensions import EXTENSIONS
 from .candidates import SPURIOUS, kind_of
@@ -104,7 +122,13 @@ class Diagnosis:
     heldout_error_before_pct, heldout_error_after_pct: mean |error| of each mode predicted
         by a diagnosis of the other modes, the whole selection repeated without it (nested,
         :mod:`~rotor_id.discrepancy.heldout`; NaN when not computed); ``heldout``: the per-mode detail.
-    noise_model: how the standard deviations were obtained.
+    noise_model: how the standard deviations were obtained (a sentence); ``sigma_basis``:
+        ``"budget"`` (the error budget's total per mode, ``error_budget`` the budget) or ``"measured"``
+        (the file's ``std_hz``).
+    within_tolerance: (geometry cause, fitted change in stated standard uncertainties) of each
+        candidate not named because its change lies within the rotor file's ``[uncertainty]`` tolerance.
+    sides: mechanism (without its side) -> ``"undetermined"`` where the data cannot tell the ends apart.
+    spurious_rule: why the set-aside mode is no bending mode (``None`` when none is set aside).
     notes: sentences on what could not be done or concluded.
     base_flags: the base fit's status flags (:data:`rotor_id.fit.result.FLAGS`), so no
         number comes without its status.
@@ -145,6 +169,11 @@ class Diagnosis:
     uses_shapes: bool = False
     shape_sigma_basis: str | None = None
     shape_comparison: object | None = None
+    sigma_basis: str = "measured"
+    error_budget: ErrorBudget | None = None
+    within_tolerance: tuple[tuple[str, float], ...] = ()
+    sides: dict[str, str] = field(default_factory=dict)
+    spurious_rule: str | None = None
 
     def to_dict(self) -> dict:
         num = finite_or_none
@@ -186,6 +215,11 @@ class Diagnosis:
                 "errors_before_pct": [num(e) for e in self.heldout.errors_before_pct],
                 "errors_after_pct": [num(e) for e in self.heldout.errors_after_pct]},
             "noise_model": self.noise_model,
+            "sigma_basis": self.sigma_basis,
+            "error_budget": None if self.error_budget is None else self.error_budget.to_dict(),
+            "within_tolerance": [{"cause": c, "change_sd": num(sd)} for c, sd in self.within_tolerance],
+            "sides": dict(self.sides),
+            "spurious_rule": self.spurious_rule,
             "notes": list(self.notes),
             "base_flags": sorted(self.base_flags),
             "uses_shapes": self.uses_shapes,
@@ -256,6 +290,8 @@ def diagnose(
     shapes: MeasuredShapes | None = None,
     executor: Executor | None = None,
     workers: int | None = None,
+    noise_model: str = "budget",
+    repeatability_pct: float | None = None,
 ) -> Diagnosis:
     """Test the base model against the data and, on a discrepancy, name the missing mechanism.
 
@@ -264,7 +300,10 @@ def diagnose(
     a discrepancy stays ``"unexplained"``). ``shapes``: measured mode shapes, fitted with the
     frequencies in every fit (module docstring), compared (MAC, COMAC) on the diagnosis's mesh.
     ``executor``, ``workers``: where the held-out folds run (:func:`rotor_id.parallel.map_cases`;
-    default: in this process); the result is the same for any.
+    default: in this process); the result is the same for any. ``noise_model``: ``"budget"``
+    (default: every fit's sigma the error budget's total, ``repeatability_pct`` its floor, default
+    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`) or ``"measured"`` (the file's ``std_hz``;
+    module docstring).
 
     Returns
     -------
@@ -293,15 +332,15 @@ def diagnose(
     >>> f_hz = np.array([510.8, 934.3, 2614.8, 2794.1])
     >>> synthetic = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=0.005 * f_hz)
     >>> d = diagnose(rotor, synthetic, "branched", heldout=False)
-    >>> d.verdict, d.causes, bool(abs(d.estimates["Kc"] / 8e10 - 1) < 0.1)
-    ('consistent', (), True)
+    >>> d.verdict, d.causes, bool(abs(d.estimates["Kc"] / 8e10 - 1) < 0.1), d.sigma_basis
+    ('consistent', (), True, 'budget')
 
     The paper's measured frequencies of the reconstructed 225IIP rotor are not (its first two
     lie above what any core stiffness can give, see ``rotor_id.models.ceiling``): the
     base fit sits on the upper bound and the one candidate tried does not explain the data.
 
     >>> measured = load_modes(modes_table3_path(), rotor=rotor.name)[rotor.name]
-    >>> d = diagnose(rotor, measured, "branched", candidates=("core_shear",), heldout=False)
+    >>> d = diagnose(rotor, measured, "branched", candidates=("core_shear",), heldout=False, noise_model="measured")
     >>> d.verdict, d.causes, "at_bound" in d.base_flags
     ('discrepancy', ('unexplained',), True)
     """
@@ -310,6 +349,14 @@ def diagnose(
         raise InputError("a diagnosis needs at least two measured modes", file=measured.source)
     if shapes is not None and not isinstance(shapes, MeasuredShapes):
         raise InputError(f"shapes must be MeasuredShapes or None, got {type(shapes).__name__}", field="shapes")
+    check_noise_model(noise_model)
+    budget = None
+    if noise_model == "budget":  # the budget at the base model's fit becomes every fit's sigma
+        budget = budgeted_fit(build_model(rotor, base_model, options), measured, shapes, per_mode=False,
+                              repeatability_pct=repeatability_pct).error_budget
+        measured = with_sigma(measured, budget.total_hz)
+    elif repeatability_pct is not None:
+        raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
     opts = diagnosis_options(rotor, options)
     data = DiagnosisData(rotor, base_model, opts, measured, shapes, None)
     sigma_basis = None
@@ -323,18 +370,23 @@ def diagnose(
     if heldout and sel.verdict == "discrepancy":
         skip = sel.chosen.excluded_modes if sel.chosen is not None else ()
         held = nested_heldout(data, families, allow_spurious, skip, whole=sel, executor=executor, workers=workers)
-    return _diagnosis(data, sel, held, sigma_basis)
+    return _diagnosis(data, sel, held, sigma_basis, budget)
 
 
-def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_basis: str | None) -> Diagnosis:
+def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_basis: str | None,
+               budget: ErrorBudget | None) -> Diagnosis:
     """The :class:`Diagnosis` of a selection (and its held-out gain)."""
     measured, base_fit = data.measured, sel.base_fit
     unexplained = sel.causes == ("unexplained",)
     # unexplained: the closest candidate's fit is shown (its errors "after"), the estimates stay the base's
     final = sel.chosen if sel.chosen is not None else (sel.closest_fit if unexplained and sel.closest_fit else sel.base)
     kept = sel.base if unexplained else final
-    noise_model = ("std_hz as given" if not np.isnan(measured.std_hz).any()
-                   else "default 1 % of the frequency where std_hz is empty")
+    if budget is not None:
+        noise_model = ("error budget: each mode's sigma the total of measurement, repeatability, discretisation, "
+                       "model form and geometry (docs/error_budget.md)")
+    else:
+        noise_model = ("measured: std_hz as given" if not np.isnan(measured.std_hz).any()
+                       else "measured: std_hz, the default 1 % of the frequency where it is empty")
     comparison = None if data.shapes is None else compare_shapes(
         data.model(), base_fit.all_values, data.shapes, [int(v) for v in measured.labels],
         base_fit.pairing.model_modes, base_fit.pairing.method)
@@ -353,4 +405,6 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
         heldout=held, noise_model=noise_model, notes=tuple(dict.fromkeys(base_fit.notes + tuple(sel.notes))),
         base_flags=tuple(base_fit.flags),
         uses_shapes=data.shapes is not None, shape_sigma_basis=sigma_basis, shape_comparison=comparison,
+        sigma_basis="budget" if budget is not None else "measured", error_budget=budget,
+        within_tolerance=sel.within_tolerance, sides=dict(sel.sides), spurious_rule=sel.spurious_rule,
     )

@@ -9,14 +9,21 @@
    aside; a mode without shape rows while others have them is a prime suspect. Without shapes
    every mode may be set aside. Each allowed mode is refitted set aside alone, and — where that
    is significant or the mode is a prime suspect — **together with each single mechanism**
-   screened at that optimum (the others re-paired by MAC where they have shapes).
-4. **Decision**: a candidate counts if it beats the base by a likelihood-ratio test
-   (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`, chi-bar-square for parameters whose
-   neutral value is on a bound) and passes the noise test itself; a double must also beat each
-   of its singles. Among those that count the lowest ``chi2 + 2 k`` (AIC) is chosen, searched in
-   stages, each only when nothing counted before (parsimony): the screened singles and the prime
-   suspects set aside (alone and with a mechanism); every single not yet refitted; the other
-   allowed modes set aside; pairs of mechanisms. With nothing counting the verdict is
+   screened at that optimum (the others re-paired by MAC where they have shapes). A mode whose
+   shape gives no evidence (frequencies only, or no shape rows) is set aside only while no single
+   mechanism counts; the selection says which rule let it be set aside (``spurious_rule``).
+4. **Decision**: a candidate counts (:meth:`~rotor_id.discrepancy.search.Search.counts`) if it
+   beats the base by a likelihood-ratio test (:func:`~rotor_id.discrepancy.statistics.lrt_p_value`,
+   chi-bar-square for parameters whose neutral value is on a bound), passes the noise test itself
+   and names no geometry error within the rotor file's ``[uncertainty]`` tolerances
+   (:mod:`~rotor_id.discrepancy.tolerance`: reported in ``within_tolerance``, decided on as if not
+   fitted); a double must also beat each of its singles. Among those that count the lowest
+   ``chi2 + 2 k`` (AIC) is chosen, searched in stages, each only when nothing counted before
+   (parsimony): the screened singles and the prime suspects set aside (alone and with a
+   mechanism); every single not yet refitted; the other allowed modes set aside; pairs of
+   mechanisms (:mod:`~rotor_id.discrepancy.pairs`). A single that counts is then tried forward
+   with a second cause (:func:`~rotor_id.discrepancy.pairs.second_cause`: a Bonferroni-corrected
+   likelihood-ratio test against the single). With nothing counting the verdict is
    ``unexplained``, naming the ``closest`` candidate (the best noise-test probability).
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
@@ -26,6 +33,8 @@
    geometry errors is refitted too (a drawing wrong at both shaft ends looks like a stiffer
    steel). When a geometry error and a material property are both in the answer the notes say
    so: the data do not choose between them.
+6. **Sides**: a one-sided mechanism on a mirror-symmetric rotor is named without its side unless
+   the shapes tell the ends apart (:mod:`~rotor_id.discrepancy.sides`).
 """
 
 from __future__ import annotations
@@ -35,6 +44,7 @@ from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
+
 from ..errors import RotorIdError
 from ..fit.evaluation import from_fit_variable, to_fit_variable
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
@@ -42,9 +52,13 @@ from ..modal.eigen import single_blas_thread, solve_modes
 from ..modal.mac import mac_matrix
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
-from .refit import CandidateFit, DiagnosisData, candidate_fit, refit
+from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs, second_cause
+from .refit import CandidateFit, DiagnosisData, candidate_fit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
-from .statistics import ALPHA, lrt_p_value
+from .search import N_FORMS, Search, lrt_vs, screen_families
+from .sides import resolve_sides
+from .tolerance import WITHIN_TOLERANCE_SD
+from .statistics import ALPHA
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
            "Selection", "select", "lrt_vs"]
@@ -58,10 +72,6 @@ ALTERNATIVE_DELTA_AIC = 2.0
 #: its length on 250IVP was predicted 111 against the 515 achieved by a lost contact zone, and explains
 #: the data as well).
 RIVAL_FRACTION = 0.2
-#: Pairs are formed among this many best single families.
-N_PAIR_FAMILIES = 3
-#: From each of those singles, this many second mechanisms predicted best at its fit are refitted with it.
-N_PAIR_ADDITIONS = 2
 #: With a significant set-aside mode, this many best-predicted mechanisms are refitted with it.
 N_SPURIOUS_REFIT = 2
 #: Values of the base parameter, evenly spaced over its fit-variable range, at which measured shapes
@@ -69,8 +79,6 @@ N_SPURIOUS_REFIT = 2
 MAC_SCAN_POINTS = 7
 #: Set-aside modes (beyond the prime suspects) searched together with mechanisms: the best this many.
 N_SPURIOUS_LABELS = 2
-#: Forms of a family refitted: the best this many by their predicted gain.
-N_FORMS = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,7 +89,12 @@ class Selection:
     :class:`CandidateFit`; ``verdict``; ``chosen`` (``None`` when consistent or unexplained);
     ``causes``; ``alternatives`` ("+"-joined cause sets); ``closest`` (the best failing candidate
     when unexplained; ``closest_fit`` its fit); ``candidates``: every refit, lowest chi-square first; ``screening``: family
-    -> best predicted chi-square drop, in screening order; ``notes``.
+    -> best predicted chi-square drop, in screening order; ``notes``; ``within_tolerance``:
+    (geometry cause, its fitted change in stated standard uncertainties) of each candidate that
+    would have counted but lies within the drawing's tolerance (:mod:`~rotor_id.discrepancy.tolerance`),
+    not named; ``sides``: (mechanism without its side, ``"undetermined"``) for each one-sided cause
+    whose side the data cannot tell (:mod:`~rotor_id.discrepancy.sides`); ``spurious_rule``: why the
+    chosen candidate's set-aside mode is no bending mode (``None`` when none is set aside).
     """
 
     base_fit: object
@@ -97,72 +110,9 @@ class Selection:
     notes: tuple[str, ...] = field(default=())
     closest_fit: CandidateFit | None = None
     screen: object | None = None  # the screening's linearisation (a LinearScreen), None when consistent
-
-
-def lrt_vs(bigger: CandidateFit, smaller: CandidateFit) -> float:
-    """Likelihood-ratio p-value of ``bigger`` against the nested ``smaller`` (added parameters by dof)."""
-    extra = smaller.dof - bigger.dof
-    if extra < 1:
-        return float("nan")
-    n_bounded = max(0, min(bigger.n_bounded - smaller.n_bounded, extra))
-    rho = bigger.rho_bounded if n_bounded == 2 else 0.0
-    return lrt_p_value(smaller.chi2 - bigger.chi2, n_interior=extra - n_bounded, n_bounded=n_bounded, rho=rho)
-
-
-def _counts(c: CandidateFit, base: CandidateFit) -> bool:
-    return lrt_vs(c, base) < ALPHA and c.p_value >= ALPHA
-
-
-class _Search:
-    """The refits of one selection, each candidate fitted once."""
-
-    def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str],
-                 hints: Mapping[str, Mapping[str, float]] | None = None) -> None:
-        self.data, self.base, self.families = data, base, tuple(families)
-        self.hints = dict(hints or {})
-        self.fits: dict[str, CandidateFit] = {}
-        self.refitted_families: set[str] = set()
-
-    def fit(self, spec: CandidateSpec, starts: Sequence[dict]) -> CandidateFit | None:
-        """Refit ``spec`` once (later starts only if the first does not beat the base); a hint for
-        its key (the same candidate's estimates on related data) is the first start."""
-        if spec.key not in self.fits:
-            hint = self.hints.get(spec.key)
-            starts = ([dict(hint)] if hint is not None else []) + list(starts)
-            got = refit(self.data, spec, starts, good_below=self.base.chi2)
-            if got is None:
-                return None
-            self.fits[spec.key] = got
-        return self.fits[spec.key]
-
-    def family(self, name: str, screen: Screen | None, excluded: int | None = None) -> None:
-        """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen)."""
-        forms = EXTENSIONS[name].family(self.data.rotor)
-        preds = {f: screen.predict((Term(name, f),)) for f in forms} if screen is not None else {}
-        order = sorted(forms, key=lambda f: -preds[f].predicted_drop)[:N_FORMS] if preds else list(forms)
-        for form in order:
-            spec = CandidateSpec((Term(name, form),), excluded)
-            starts = [preds[form].start] if form in preds else []
-            starts.append({k: float(v) for k, v in forms[form].start.items()})
-            self.fit(spec, starts)
-        if excluded is None:
-            self.refitted_families.add(name)
-
-    def best_of(self, causes: tuple[str, ...]) -> CandidateFit | None:
-        same = [c for c in self.fits.values() if c.causes == causes]
-        return min(same, key=lambda c: c.chi2) if same else None
-
-    def all(self) -> list[CandidateFit]:
-        return sorted(self.fits.values(), key=lambda c: c.chi2)
-
-
-def _screen_families(screen: Screen, rotor, families: Sequence[str]) -> list[tuple[str, Screened]]:
-    """Each family's best form prediction, best first."""
-    out = []
-    for name in families:
-        preds = [screen.predict((Term(name, form),)) for form in EXTENSIONS[name].family(rotor)]
-        out.append((name, max(preds, key=lambda s: s.predicted_drop)))
-    return sorted(out, key=lambda item: -item[1].predicted_drop)
+    within_tolerance: tuple[tuple[str, float], ...] = ()
+    sides: tuple[tuple[str, str], ...] = ()
+    spurious_rule: str | None = None
 
 
 def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
@@ -174,8 +124,8 @@ def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
     return [name for i, (name, pred) in enumerate(ranked) if i < N_REFIT or pred.predicted_drop >= RECALL_FRACTION * best]
 
 
-def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(labels that may be set aside, prime suspects) by the shapes (module docstring).
+def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tuple[int, ...], tuple[int, ...], dict[int, float]]:
+    """(labels that may be set aside, prime suspects, best MAC per shaped label) by the shapes (module docstring).
 
     A measured shape is a bending mode's when it matches some model mode (MAC >= :data:`MAC_BENDING`)
     at the base fit or at any of :data:`MAC_SCAN_POINTS` values of the base parameter across its
@@ -183,7 +133,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
     """
     labels = tuple(data.measured.labels)
     if data.shapes is None:
-        return labels, ()
+        return labels, (), {}
     shaped = [lab for lab in labels if lab in data.shapes.labels]
     prime = tuple(lab for lab in labels if lab not in data.shapes.labels)
     model = data.model()
@@ -200,7 +150,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
             x, a = data.shapes.for_mode(lab)
             best[lab] = max(best[lab], float(np.max(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0])))
     allowed = list(prime) + [lab for lab in shaped if best[lab] < MAC_BENDING]
-    return tuple(sorted(allowed)), prime
+    return tuple(sorted(allowed)), prime, best
 
 
 def _base(data: DiagnosisData, per_mode: bool):
@@ -228,17 +178,19 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
-    search = _Search(data, base, families, hints)
+    search = Search(data, base, families, hints)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
                               base_fit.value, data.rotor, places=data.places)
-    ranked = _screen_families(screen, data.rotor, families) if screen is not None else []
+    ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
     allowed: tuple[int, ...] = ()
     prime: tuple[int, ...] = ()
+    best_mac: dict[int, float] = {}
     if allow_spurious and len(data.measured) >= 3:
-        allowed, prime = _spurious_allowed(data, np.asarray(base.all_values))
+        allowed, prime, best_mac = _spurious_allowed(data, np.asarray(base.all_values))
+        search.unevidenced = frozenset(allowed if data.shapes is None else prime)
         _spurious(search, [lab for lab in allowed if lab in prime], prime, families)
     chosen = _decide(search, pairs=False)
     if chosen is None:  # every single refitted before anything larger
@@ -250,28 +202,72 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
         chosen = _decide(search, pairs=False)
     if chosen is None:
-        _pairs(search, screen)
+        search_pairs(search, screen)
         chosen = _decide(search, pairs=True)
     notes: list[str] = []
     if chosen is None:
+        notes.extend(_tolerated_notes(search))
         fits = search.all()
         closest = max(fits, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if fits else None
-        notes.append("no candidate brings the residuals within the noise" if closest is None else
-                     f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
+        if closest is None:
+            notes.append("no candidate brings the residuals within the noise")
+        elif closest.key in search.tolerated:
+            cause, sd = search.tolerated[closest.key]
+            notes.append(f"the closest candidate {closest.key} passes the noise test (p = {closest.p_value:.3g}) "
+                         f"but its {cause} change ({sd:.2g} sd) lies within the drawing's stated tolerance: no cause")
+        else:
+            notes.append(f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
         return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                          "+".join(closest.causes) if closest is not None else None, tuple(fits),
-                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen)
+                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen,
+                         within_tolerance=_tolerated(search))
     _widen_for_alternatives(search, chosen, ranked, screen)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
+    if len(chosen.causes) == 1 and not chosen.excluded_modes:  # what the single leaves (pairs.second_cause)
+        pair = second_cause(search, chosen)
+        if pair is not None:
+            chosen, form_note = _all_forms(search, pair)
     notes.extend(form_note)
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
-    return Selection(base_fit, base, "discrepancy", chosen, chosen.causes, alternatives, None, tuple(search.all()),
-                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen)
+    side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
+    notes.extend(side.notes)
+    notes.extend(_tolerated_notes(search))
+    rule = _spurious_rule(data, chosen, prime, best_mac)
+    notes.extend([f"set aside as no bending mode: {rule}"] if rule else [])
+    return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
+                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
+                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule)
 
 
-def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
+def _tolerated(search: Search) -> tuple[tuple[str, float], ...]:
+    """Each geometry cause tolerated (its smallest change in sd), the notes' and the report's."""
+    out: dict[str, float] = {}
+    for cause, sd in search.tolerated.values():
+        out[cause] = min(sd, out.get(cause, np.inf))
+    return tuple(sorted(out.items()))
+
+
+def _tolerated_notes(search: Search) -> list[str]:
+    return [f"{cause} would explain the data with a change of {sd:.2g} stated standard uncertainties, within "
+            f"the drawing's tolerance (<= {WITHIN_TOLERANCE_SD:g} sd of its [uncertainty] table): not named as a cause"
+            for cause, sd in _tolerated(search)]
+
+
+def _spurious_rule(data: DiagnosisData, chosen: CandidateFit, prime: Sequence[int], best_mac: Mapping[int, float]) -> str | None:
+    """Which rule let the chosen candidate's mode be set aside (module docstring, step 3)."""
+    if not chosen.excluded_modes:
+        return None
+    label = chosen.excluded_modes[0]
+    if data.shapes is None:
+        return f"mode {label}: frequencies only, and no single mechanism explains the data"
+    if label in prime:
+        return f"mode {label}: no shape measured (the other modes have one), and no single mechanism explains the data"
+    return f"mode {label}: its shape matches no model mode (best MAC {best_mac.get(label, 0.0):.2f} < {MAC_BENDING:g})"
+
+
+def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
     """Refit each allowed mode set aside; then, for the prime suspects and the
     :data:`N_SPURIOUS_LABELS` best significant others, with the :data:`N_SPURIOUS_REFIT` mechanisms
     predicted best at that optimum (in their :data:`N_FORMS` best forms)."""
@@ -285,75 +281,29 @@ def _spurious(search: _Search, allowed: Sequence[int], prime: Sequence[int], fam
         sub = data.without(label)
         screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
                               alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places)
-        for name, _ in _screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
+        for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
 
 
-def _decide(search: _Search, *, pairs: bool) -> CandidateFit | None:
+def _decide(search: Search, *, pairs: bool) -> CandidateFit | None:
     """The chosen candidate: the best-AIC counting single, else (a set-aside mode with a mechanism,
     and with ``pairs`` also two mechanisms) the best-AIC counting double."""
-    base = search.base
-    singles = [c for c in search.fits.values() if len(c.causes) == 1 and _counts(c, base)]
+    singles = [c for c in search.fits.values() if len(c.causes) == 1 and search.counts(c)]
     if singles:
         return min(singles, key=lambda c: c.aic)
     doubles = [c for c in search.fits.values() if len(c.causes) == 2 and (pairs or c.excluded_modes)
-               and _counts(c, base) and _beats_parts(search, c)]
+               and search.counts(c) and beats_parts(search, c)]
     return min(doubles, key=lambda c: c.aic) if doubles else None
 
 
-def _same_size_best(search: _Search, chosen: CandidateFit) -> CandidateFit:
+def _same_size_best(search: Search, chosen: CandidateFit) -> CandidateFit:
     """The best-AIC counting candidate with as many causes as ``chosen`` (a double must beat its parts)."""
-    same = [c for c in search.fits.values() if len(c.causes) == len(chosen.causes) and _counts(c, search.base)
-            and (len(c.causes) == 1 or _beats_parts(search, c))]
+    same = [c for c in search.fits.values() if len(c.causes) == len(chosen.causes) and search.counts(c)
+            and (len(c.causes) == 1 or beats_parts(search, c))]
     return min(same + [chosen], key=lambda c: c.aic)
 
 
-def _beats_parts(search: _Search, pair: CandidateFit) -> bool:
-    for part in pair.causes:
-        single = search.best_of((part,))
-        if single is not None and single.dof > pair.dof and not (lrt_vs(pair, single) < ALPHA):
-            return False
-    return True
-
-
-def _pairs(search: _Search, screen: Screen | None) -> None:
-    """Refit pairs of mechanisms: every pair among the best :data:`N_PAIR_FAMILIES` singles by
-    chi-square and as many by the screening's prediction (each in its best refitted form); and
-    forward from each of the best singles, the :data:`N_PAIR_ADDITIONS` mechanisms the screening
-    predicts to gain most when linearised at that single's fit."""
-    singles = sorted((c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()), key=lambda c: c.aic)
-    best: dict[str, CandidateFit] = {}
-    for c in singles:  # each family in its best-AIC form (of equal chi-square, the one with fewer parameters)
-        best.setdefault(c.causes[0], c)
-    top = list(best)[:N_PAIR_FAMILIES]
-    # with the best singles by the screening's prediction (a single fit can hide a mechanism whose
-    # partner it needs: an end mass and a stiffer shaft on 400IIP)
-    predicted = [n for n, _ in _screen_families(screen, search.data.rotor, list(best))[:N_PAIR_FAMILIES]] if screen else []
-    for a, b in itertools.combinations(list(dict.fromkeys(top + predicted)), 2):
-        _fit_pair(search, best[a], best[b])
-    if screen is None:
-        return
-    data, base_name = search.data, search.data.model().parameter_names[0]
-    for name in top:
-        single = best[name]
-        held = {k: float(v) for k, v in Term(name, single.forms[name]).form_of(data.rotor).fixed.items()}
-        at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
-        forward = LinearScreen(data.model(search.families), data.measured, data.shapes, data.shape_sigma, single.estimates[base_name],
-                               data.rotor, places=data.places, at=at)
-        others = [f for f in search.families if f != name]
-        for other, pred in _screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:
-            terms = (Term(name, single.forms[name]),) + pred.terms
-            start = {**pred.start, **single.estimates}
-            search.fit(CandidateSpec(terms), [start])
-
-
-def _fit_pair(search: _Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
-    terms = tuple(Term(c.causes[0], c.forms[c.causes[0]]) for c in (a, b))
-    start = {**b.estimates, **a.estimates}
-    return search.fit(CandidateSpec(terms), [start])
-
-
-def _all_forms(search: _Search, chosen: CandidateFit) -> tuple[CandidateFit, list[str]]:
+def _all_forms(search: Search, chosen: CandidateFit) -> tuple[CandidateFit, list[str]]:
     """Refit the chosen mechanisms in every form of their families; the best-AIC form is kept and the
     forms within :data:`ALTERNATIVE_DELTA_AIC` of it are named in a note (the data cannot tell them apart)."""
     excluded = chosen.excluded_modes[0] if chosen.excluded_modes else None
@@ -363,7 +313,7 @@ def _all_forms(search: _Search, chosen: CandidateFit) -> tuple[CandidateFit, lis
         terms = tuple(Term(n, f) for n, f in zip(names, combo))
         search.fit(CandidateSpec(terms, excluded), [dict(chosen.estimates)])
     same = [c for c in search.fits.values() if c.causes == chosen.causes and c.excluded_modes == chosen.excluded_modes
-            and _counts(c, search.base)]
+            and search.counts(c)]
     best = min(same, key=lambda c: c.aic) if same else chosen
     close = sorted({c.key for c in same if c is not best and c.aic <= best.aic + ALTERNATIVE_DELTA_AIC})
     if not close:
@@ -371,7 +321,7 @@ def _all_forms(search: _Search, chosen: CandidateFit) -> tuple[CandidateFit, lis
     return best, [f"forms the data cannot tell apart from {best.key}: {', '.join(close)}"]
 
 
-def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, screen) -> None:
+def _widen_for_alternatives(search: Search, chosen: CandidateFit, ranked, screen) -> None:
     """Refit what could rival the chosen candidate before alternatives are read (module docstring)."""
     gain = search.base.chi2 - chosen.chi2
     for name, pred in ranked:
@@ -384,10 +334,10 @@ def _widen_for_alternatives(search: _Search, chosen: CandidateFit, ranked, scree
             best.setdefault(c.causes[0], c)
         if len(best) >= 2:
             a, b = list(best.values())[:2]
-            _fit_pair(search, a, b)
+            fit_pair(search, a, b)
 
 
-def _alternatives(search: _Search, chosen: CandidateFit) -> tuple[str, ...]:
+def _alternatives(search: Search, chosen: CandidateFit) -> tuple[str, ...]:
     """Other cause sets of the chosen one's size that count and are within the AIC margin; for a
     material single, also a pair of geometry errors (module docstring)."""
     material_single = len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material"
@@ -399,9 +349,9 @@ def _alternatives(search: _Search, chosen: CandidateFit) -> tuple[str, ...]:
         geometry_pair = material_single and len(c.causes) == 2 and all(kind_of(x) == "geometry" for x in c.causes)
         if not (same_size or geometry_pair):
             continue
-        if not _counts(c, search.base) or c.aic > chosen.aic + ALTERNATIVE_DELTA_AIC:
+        if not search.counts(c) or c.aic > chosen.aic + ALTERNATIVE_DELTA_AIC:
             continue
-        if len(c.causes) == 2 and not _beats_parts(search, c):
+        if len(c.causes) == 2 and not beats_parts(search, c):
             continue
         out.setdefault(c.causes, c)
     return tuple("+".join(k) for k in out)

@@ -1,0 +1,101 @@
+"""Two mechanisms at once: the pair search of a selection (:mod:`rotor_id.discrepancy.selection`).
+
+Pairs are searched only when no single cause counts (parsimony). They are formed (:func:`pairs`)
+among the best :data:`N_PAIR_FAMILIES` singles by AIC and as many by the screening's prediction
+at the base fit (each in its best refitted form), and forward from each of the best singles: the
+:data:`N_PAIR_ADDITIONS` mechanisms the screening predicts to gain most when linearised at that
+single's fit. A pair counts when it counts against the base (:meth:`Search.counts`) and beats
+each of its parts by a likelihood-ratio test (:func:`beats_parts`).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from .candidates import CandidateSpec, Term
+from .refit import CandidateFit
+from .screening import LinearScreen, Screen
+from .search import Search, lrt_vs, screen_families
+from .statistics import ALPHA
+
+__all__ = ["N_PAIR_FAMILIES", "N_PAIR_ADDITIONS", "search_pairs", "second_cause", "fit_pair", "beats_parts"]
+
+#: Pairs are formed among this many best single families.
+N_PAIR_FAMILIES = 3
+#: From each of those singles, this many second mechanisms predicted best at its fit are refitted with it.
+N_PAIR_ADDITIONS = 2
+
+
+def beats_parts(search: Search, pair: CandidateFit, alpha: float = ALPHA) -> bool:
+    """Whether ``pair`` beats each of its refitted parts by a likelihood-ratio test at ``alpha``."""
+    for part in pair.causes:
+        single = search.best_of((part,))
+        if single is not None and single.dof > pair.dof and not (lrt_vs(pair, single) < alpha):
+            return False
+    return True
+
+
+def fit_pair(search: Search, a: CandidateFit, b: CandidateFit) -> CandidateFit | None:
+    """Refit the pair of singles ``a`` and ``b`` in their forms, started from both singles' estimates
+    (the base parameter from ``a``, then from ``b``: each single's base value absorbed part of the
+    other's effect); the second start only when the first does not beat both singles."""
+    terms = tuple(Term(c.causes[0], c.forms[c.causes[0]]) for c in (a, b))
+    starts = [{**b.estimates, **a.estimates}, {**a.estimates, **b.estimates}]
+    return search.fit(CandidateSpec(terms), starts, good_below=min(a.chi2, b.chi2))
+
+
+def search_pairs(search: Search, screen: Screen | None) -> None:
+    """Refit pairs of mechanisms (module docstring)."""
+    singles = sorted((c for c in search.all() if len(c.causes) == 1 and c.excluded_modes == ()), key=lambda c: c.aic)
+    best: dict[str, CandidateFit] = {}
+    for c in singles:  # each family in its best-AIC form (of equal chi-square, the one with fewer parameters)
+        best.setdefault(c.causes[0], c)
+    top = list(best)[:N_PAIR_FAMILIES]
+    # with the best singles by the screening's prediction (a single fit can hide a mechanism whose
+    # partner it needs: an end mass and a stiffer shaft on 400IIP)
+    predicted = [n for n, _ in screen_families(screen, search.data.rotor, list(best))[:N_PAIR_FAMILIES]] if screen else []
+    for a, b in itertools.combinations(list(dict.fromkeys(top + predicted)), 2):
+        fit_pair(search, best[a], best[b])
+    if screen is None:
+        return
+    for name in top:
+        _forward(search, best[name])
+
+
+def _forward(search: Search, single: CandidateFit) -> list[CandidateFit]:
+    """Refit ``single`` with each of the :data:`N_PAIR_ADDITIONS` mechanisms the screening predicts
+    to gain most when linearised at its fit; the pairs fitted."""
+    data, base_name, name = search.data, search.data.model().parameter_names[0], single.causes[0]
+    held = {k: float(v) for k, v in Term(name, single.forms[name]).form_of(data.rotor).fixed.items()}
+    at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
+    forward = LinearScreen(data.model(search.families), data.measured, data.shapes, data.shape_sigma,
+                           single.estimates[base_name], data.rotor, places=data.places, at=at)
+    others = [f for f in search.families if f != name]
+    out = []
+    for other, pred in screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:
+        terms = (Term(name, single.forms[name]),) + pred.terms
+        got = search.fit(CandidateSpec(terms), [{**pred.start, **single.estimates}], good_below=single.chi2)
+        if got is not None:
+            out.append(got)
+    return out
+
+
+def second_cause(search: Search, single: CandidateFit) -> CandidateFit | None:
+    """A pair that explains what the counting ``single`` leaves (module docstring), or ``None``.
+
+    Forward from the single: the :data:`N_PAIR_ADDITIONS` best-predicted additions at its fit and
+    the single with the next best counting single of another family. A pair is taken when it counts,
+    its AIC is below the single's, and it beats the single by a likelihood-ratio test at ``ALPHA``
+    divided by the number of pairs tried (Bonferroni: the chance of adding a second cause to data
+    one cause explains stays at most ``ALPHA``) and its other part at ``ALPHA``."""
+    tried = _forward(search, single)
+    others = sorted((c for c in search.fits.values() if len(c.causes) == 1 and not c.excluded_modes
+                     and c.causes != single.causes and search.counts(c)), key=lambda c: c.aic)
+    if others:
+        got = fit_pair(search, single, others[0])
+        if got is not None and got not in tried:
+            tried.append(got)
+    alpha = ALPHA / max(len(tried), 1)
+    good = [p for p in tried if search.counts(p) and p.aic < single.aic and lrt_vs(p, single) < alpha
+            and beats_parts(search, p)]
+    return min(good, key=lambda c: c.aic) if good else None

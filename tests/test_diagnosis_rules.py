@@ -1,0 +1,181 @@
+"""The diagnosis's naming rules (issue 17 item 4) and its sigma basis, each where it must fire and
+where it must not.
+
+Truths are the exact reference solver's (tests/diagnosis_cases.py: rotor_id.reference with the
+hidden effect in rotor_id.reference.mechanisms' terms or a changed drawing), never a candidate's
+modifier. Noise: frequencies 0.3 % of f (stated exactly as std_hz), shapes at 9 stations 2 % of the
+largest amplitude (stated as amplitude_std). The rules are about naming, so the diagnoses are told
+the data's noise (``noise_model="measured"``) unless the test is about the sigma basis, and search
+a few candidates to stay quick (the rule, not the search, is under test).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import diagnosis_cases as dc
+from rotor_id.discrepancy.diagnose import diagnose
+from rotor_id.discrepancy.sides import mirror_symmetric
+from rotor_id.discrepancy.tolerance import tolerance_sd, value_changes
+from rotor_id.errors import InputError
+from rotor_id.fit.budgeted import fit_rotor as budgeted_fit
+from rotor_id.models import build_model
+from rotor_id.synthetic import synthesize
+
+ROTOR = "225IIP"
+END_MASS = ("end_mass_left", "end_mass_right", "core_mass")
+
+
+def _data(effects, *, seed: int, shapes: bool, rotor=None):
+    rot = rotor or dc.rotor(ROTOR)
+    return dc.truth_data(rot, dc.truth(rot, effects), seed=seed, shapes=shapes)
+
+
+# ------------------------------------------------------------------ sigma basis
+def test_python_diagnose_uses_the_error_budget_by_default_and_measured_keeps_std_hz():
+    rot = dc.rotor(ROTOR)
+    modes, _ = _data((), seed=5, shapes=False)
+    d = diagnose(rot, modes, heldout=False)
+    assert d.sigma_basis == "budget" and d.error_budget is not None
+    # the budget is the one `rotor-id fit` computes on the base model (fit.budgeted)
+    expected = budgeted_fit(build_model(rot, "branched"), modes, per_mode=False).error_budget.total_hz
+    np.testing.assert_allclose(d.error_budget.total_hz, expected, rtol=1e-9)
+    assert np.all(d.error_budget.total_hz > np.asarray(modes.std_hz))  # repeatability etc. on top of std_hz
+    out = d.to_dict()
+    assert out["sigma_basis"] == "budget" and out["error_budget"] is not None and "budget" in out["noise_model"]
+    m = diagnose(rot, modes, heldout=False, noise_model="measured")
+    assert m.sigma_basis == "measured" and m.error_budget is None and m.to_dict()["error_budget"] is None
+    # residuals in sigma: the file's std_hz under "measured", the budget's total under "budget"
+    f_model = np.asarray(m.base.errors_pct) / 100.0 * np.asarray(modes.frequencies_hz) + np.asarray(modes.frequencies_hz)
+    np.testing.assert_allclose(m.residuals_sigma, (f_model - modes.frequencies_hz) / modes.std_hz, rtol=1e-6, atol=1e-9)
+
+
+def test_noise_model_arguments_are_checked():
+    rot = dc.rotor(ROTOR)
+    modes, _ = _data((), seed=5, shapes=False)
+    with pytest.raises(InputError, match="noise_model"):
+        diagnose(rot, modes, heldout=False, noise_model="budgeted")
+    with pytest.raises(InputError, match="repeatability_pct"):
+        diagnose(rot, modes, heldout=False, noise_model="measured", repeatability_pct=0.5)
+
+
+# ------------------------------------------------------------------ within tolerance
+def test_tolerance_changes_are_the_drawing_changes_the_truth_makes():
+    """The value each geometry mechanism moves, against the changed drawings of tests/diagnosis_cases.py."""
+    rot = dc.rotor(ROTOR)
+    for form, param, value in (("ring_mass", "ring_mass_factor", 1.3), ("core_position", "core_offset_m", 0.01),
+                               ("shaft_diameter_left", "shaft_diameter_factor_left", 1.02)):
+        s = value - 1.0 if form != "core_position" else value / rot.core.length_m
+        changed = dc.FORMS[form].drawing(rot, s)
+        moved = value_changes(rot, form, {param: value})
+        from rotor_id.value_paths import get_value
+        for path, change in moved.items():
+            assert get_value(changed, path) - get_value(rot, path) == pytest.approx(change, rel=1e-9), (form, path)
+    assert tolerance_sd(rot, "ring_mass", {"ring_mass_factor": 1.3}) is None  # no [uncertainty] table
+    assert tolerance_sd(rot, "core_mass", {"core_mass_factor": 1.3}) is None  # no geometry mechanism
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sd_fraction, named", [(1.0, False), (0.2, True)])
+def test_a_geometry_error_within_the_tolerance_is_no_cause(sd_fraction, named):
+    """Rings twice as heavy as drawn (truth from the changed drawing), frequencies only: with a stated
+    ring-mass uncertainty of one ring mass the fitted change (about 1.3 sd) is within tolerance and
+    not named (reported, the verdict as without it); with a fifth of it (about 6 sd) ring_mass is named."""
+    rot = dc.rotor(ROTOR)
+    modes, _ = _data((("ring_mass", 1.0),), seed=3, shapes=False)
+    masses = {r.side: r.mass_kg for r in rot.rings}
+    toleranced = dataclasses.replace(rot, uncertainty={f"rings.{k}.mass_kg": sd_fraction * m for k, m in masses.items()})
+    d = diagnose(toleranced, modes, heldout=False, noise_model="measured", candidates=("ring_mass", "core_mass"))
+    assert d.verdict == "discrepancy"
+    if named:
+        assert d.causes == ("ring_mass",) and d.within_tolerance == ()
+    else:
+        assert "ring_mass" not in d.causes and d.causes == ("unexplained",)
+        assert [c for c, _ in d.within_tolerance] == ["ring_mass"] and d.within_tolerance[0][1] <= 2.0
+        assert any("within the drawing's tolerance" in n for n in d.notes)
+        assert d.to_dict()["within_tolerance"][0]["cause"] == "ring_mass"
+
+
+# ------------------------------------------------------------------ sides
+def _asymmetric(rot):
+    """The drawing with the core moved right by 5 % of its length (a truth and a diagnosis of that drawing)."""
+    return dc.FORMS["core_position"].drawing(rot, 0.05)
+
+
+def test_mirror_symmetry_is_decided_from_the_drawing():
+    rot = dc.rotor(ROTOR)
+    assert all(mirror_symmetric(dc.rotor(n)) for n in dc.DEFAULT_ROTORS)
+    assert not mirror_symmetric(_asymmetric(rot))
+    assert mirror_symmetric(dc.FORMS["core_position"].drawing(rot, 0.001 * rot.shaft_length_m / rot.core.length_m))
+    heavier = dataclasses.replace(rot, rings=(dataclasses.replace(rot.rings[0], mass_kg=1.2 * rot.rings[0].mass_kg),
+                                              *rot.rings[1:]))
+    assert not mirror_symmetric(heavier)
+    assert not mirror_symmetric(dc.FORMS["shaft_diameter_left"].drawing(rot, 0.05))
+
+
+@pytest.mark.slow
+def test_an_end_mass_on_a_mirror_symmetric_rotor_seen_in_frequencies_alone_has_no_side():
+    rot = dc.rotor(ROTOR)
+    strength = 2 * dc.STRENGTHS[ROTOR]["end_body_left"][2]
+    modes, _ = _data((("end_body_left", strength),), seed=2, shapes=False)
+    d = diagnose(rot, modes, heldout=False, noise_model="measured", candidates=END_MASS)
+    assert d.causes == ("end_mass",) and d.sides == {"end_mass": "undetermined"}
+    assert {"end_mass_left", "end_mass_right"} <= set(d.alternatives)
+    assert d.to_dict()["sides"] == {"end_mass": "undetermined"} and d.to_dict()["kinds"]["end_mass"] == "added_body"
+
+
+@pytest.mark.slow
+def test_the_side_is_named_where_the_rotor_is_not_symmetric_or_the_shapes_tell():
+    rot = dc.rotor(ROTOR)
+    strength = 2 * dc.STRENGTHS[ROTOR]["end_body_left"][2]
+    asym = _asymmetric(rot)
+    modes, _ = _data((("end_body_left", strength),), seed=2, shapes=False, rotor=asym)
+    d = diagnose(asym, modes, heldout=False, noise_model="measured", candidates=END_MASS)
+    assert d.sides == {} and d.causes in (("end_mass_left",), ("end_mass_right",))
+    modes, shapes = _data((("end_body_left", strength),), seed=2, shapes=True)
+    d = diagnose(rot, modes, shapes=shapes, heldout=False, noise_model="measured", candidates=END_MASS)
+    assert d.sides == {} and d.causes == ("end_mass_left",), (d.causes, d.alternatives, d.notes)
+
+
+# ------------------------------------------------------------------ spurious
+@pytest.mark.slow
+def test_without_shapes_a_mode_is_set_aside_only_when_no_single_mechanism_explains():
+    """A peak inserted into clean 225IIP frequencies: set aside (no mechanism explains it), the rule said;
+    a heavier core (one mechanism explains all four modes): nothing set aside."""
+    rot = dc.rotor(ROTOR)
+    clean, _ = _data((), seed=5, shapes=False)
+    peaked, label = dc.with_spurious(clean, 2, seed=5)
+    cands = ("core_mass", "shaft_modulus", "spurious_mode")
+    d = diagnose(rot, peaked, heldout=False, noise_model="measured", candidates=cands)
+    assert d.excluded_modes == (label,) and d.causes == ("spurious_mode",)
+    assert d.spurious_rule is not None and "no single mechanism" in d.spurious_rule
+    heavy, _ = _data((("core_mass", dc.STRENGTHS[ROTOR]["core_mass"][2]),), seed=5, shapes=False)
+    d = diagnose(rot, heavy, heldout=False, noise_model="measured", candidates=cands)
+    assert d.causes == ("core_mass",) and d.excluded_modes == () and d.spurious_rule is None
+
+
+@pytest.mark.slow
+def test_with_shapes_a_mode_whose_shape_matches_no_model_mode_is_set_aside_by_its_shape():
+    """A peak inserted between modes 2 and 3 with a measured 'shape' that is no bending mode (a seeded
+    random vector): set aside, by its shape."""
+    rot = dc.rotor(ROTOR)
+    modes, shapes = _data((), seed=5, shapes=True)
+    peaked, label = dc.with_spurious(modes, 2, seed=5)
+    shapes = dc.with_spurious_shapes(shapes, label)
+    x = dc.station_positions_m(rot)
+    rng = np.random.default_rng(0)
+    odd = rng.standard_normal(x.size)
+    odd[0] = 1.0
+    shapes = dataclasses.replace(
+        shapes, labels=tuple(sorted(shapes.labels + (label,))),
+        positions_m=tuple(shapes.positions_m[shapes.labels.index(k)] if k != label else x for k in sorted(shapes.labels + (label,))),
+        amplitudes=tuple(shapes.amplitudes[shapes.labels.index(k)] if k != label else odd for k in sorted(shapes.labels + (label,))),
+        amplitude_std=tuple(shapes.amplitude_std[shapes.labels.index(k)] if k != label else np.full(x.size, dc.SHAPE_NOISE)
+                            for k in sorted(shapes.labels + (label,))))
+    d = diagnose(rot, peaked, shapes=shapes, heldout=False, noise_model="measured",
+                 candidates=("core_mass", "spurious_mode"))
+    assert d.spurious_allowed == (label,)
+    assert d.excluded_modes == (label,) and d.spurious_rule is not None and "shape matches no model mode" in d.spurious_rule
