@@ -8,7 +8,9 @@ modifier), each effect at its "above" strength on that rotor (tests/diagnosis_ca
 rows). Noise: frequencies 0.3 % of f (given as ``std_hz``), shapes at 9 stations 2 % of the largest
 amplitude (given as ``amplitude_std``; ``--no-shapes``: frequencies only); ``--noise-model``
 ``measured`` (every fit's sigma the file's std_hz, the exact noise of these data) or ``budget``
-(the package's default: the error budget's total, larger than the data's noise).
+(the package's default: the error budget's total, larger than the data's noise; on code whose
+``diagnose`` has no ``noise_model`` the budget is computed and passed as ``std_hz``, as
+``rotor-id diagnose`` did then).
 
 A case is **found** when the named causes are the pair's (as a set; a spurious peak also with the
 right label set aside; an end mass named without its side, ``end_mass``, counts for either side);
@@ -88,14 +90,19 @@ def make_case(rotor: str, label: str, forms: tuple[str, ...], spurious: bool, ex
 def run_case(item: tuple[PairCase, str]) -> Outcome:
     case, noise_model = item
     warnings.simplefilter("ignore")
-    kwargs = {}
-    if "noise_model" in inspect.signature(diagnose).parameters:
-        kwargs["noise_model"] = noise_model
-    elif noise_model != "measured":  # the code before the error budget used std_hz, as "measured" does
-        raise SystemExit("this diagnose has no noise_model: run with --noise-model measured")
+    kwargs, measured = {}, case.measured
     t0 = time.perf_counter()
     try:
-        d = diagnose(dc.rotor(case.rotor), case.measured, "branched", shapes=case.shapes, heldout=False, **kwargs)
+        if "noise_model" in inspect.signature(diagnose).parameters:
+            kwargs["noise_model"] = noise_model
+        elif noise_model == "budget":  # a diagnose before its noise_model: the budget as `rotor-id diagnose` passed it
+            from rotor_id.fit.budgeted import fit_rotor, with_sigma
+            from rotor_id.models import build_model
+
+            budget = fit_rotor(build_model(dc.rotor(case.rotor), "branched"), measured, case.shapes,
+                               per_mode=False).error_budget
+            measured = with_sigma(measured, budget.total_hz)
+        d = diagnose(dc.rotor(case.rotor), measured, "branched", shapes=case.shapes, heldout=False, **kwargs)
     except Exception as err:  # a benchmark records a failing case and goes on
         return Outcome((), (), (), {}, time.perf_counter() - t0, f"{type(err).__name__}: {err}")
     return Outcome(tuple(d.causes), tuple(d.alternatives), tuple(d.excluded_modes), dict(getattr(d, "sides", {})),

@@ -106,12 +106,12 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     d = json.loads(out)
     _check_schema(d)
     assert d["verdict"] == "discrepancy"
-    # 225IIP is symmetric: its frequencies cannot tell which end carries the mass, so either side may be
-    # named, the other then an alternative (the truth's is the left)
+    # 225IIP is mirror-symmetric: its frequencies cannot tell which end carries the mass, so the side is
+    # undetermined, both sides the alternatives (the truth's is the left); the estimates at one of them
     sides = {"end_mass_left", "end_mass_right"}
-    assert len(d["causes"]) == 1 and d["causes"][0] in sides
-    assert sides - set(d["causes"]) <= set(d["alternatives"])
-    named = d["causes"][0]
+    assert d["causes"] == ["end_mass"] and d["sides"] == {"end_mass": "undetermined"}
+    assert sides <= set(d["alternatives"])
+    named = next(s for s in sorted(sides) if f"{s}_kg" in d["estimates"])
     assert 3.0 < d["estimates"][f"{named}_kg"] < 7.0  # truth 5 kg
     assert d["units"][f"{named}_kg"] == "kg" and d["units"]["Kc"] == "N/m"
     assert d["base_p_value"] < 0.05
@@ -122,6 +122,7 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     assert d["shapes"] is None and d["uses_shapes"] is False
     assert d["closest"] is None  # a cause was named
     assert d["forms"][named] in ("point_mass", "rigid_body")
+    assert d["sigma_basis"] == "budget"
     assert d["options"] == {"model": "branched", "heldout": True, "figures": None, "noise_model": "budget",
                             "repeatability_pct": None}
     assert d["error_budget"]["repeatability_pct"] == 0.3 and len(d["error_budget"]["total_hz"]) == 4

@@ -4,6 +4,9 @@ geometry against material, ``unexplained`` with the closest candidate, the neste
 Truths are the exact reference solver's (rotor_id.reference), never a candidate's modifier; the
 noise is stated with each case; the chi-bar-square law is checked against a Monte-Carlo simulation
 of the bounded least-squares problem it describes (an independent reference).
+
+The data state their noise exactly (std_hz), so the diagnoses are told it (``noise_model="measured"``);
+the error budget, the default sigma, is tested in tests/test_diagnosis_rules.py.
 """
 
 from __future__ import annotations

@@ -30,6 +30,9 @@ spurious_mode             a "torsional" frequency inserted between bending     e
 
 The tests hand ``diagnose`` only the rotor file and the measured modes; the
 truth's values are used only to check the answer.
+
+The data state their noise exactly (std_hz), so the diagnoses are told it (``noise_model="measured"``);
+the error budget, the default sigma, is tested in tests/test_diagnosis_rules.py.
 """
 
 from __future__ import annotations

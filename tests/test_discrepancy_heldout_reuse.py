@@ -13,6 +13,9 @@ frequencies with 0.3 % noise (std_hz given) and shapes at 9 stations with 2 % no
   data's own point that gain is that of the fold's rows alone, and a prediction on the fold's
   own linearisation is the restricted one's plus that offset (checked on every family).
 - The folds give the same result in this process and over two worker processes.
+
+The data state their noise exactly (std_hz), so the diagnoses are told it (``noise_model="measured"``);
+the error budget, the default sigma, is tested in tests/test_diagnosis_rules.py.
 """
 
 from __future__ import annotations

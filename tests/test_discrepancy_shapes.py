@@ -10,6 +10,9 @@ Measured (benchmarks/bench_shapes_false_alarm.py and this file, under load): est
 0/40 (seeds 100-139) and 0/80 (140-219) alarms; amplitude_std given 4/40 (100-139) and 4/80
 (140-219), 8/120 = 6.7 % together. The estimated-sigma test is conservative: its shape part sits
 at its dof and dilutes the frequency part.
+
+The data state their noise exactly (std_hz), so the diagnoses are told it (``noise_model="measured"``);
+the error budget, the default sigma, is tested in tests/test_diagnosis_rules.py.
 """
 
 from __future__ import annotations

@@ -232,6 +232,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
     side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
+    chosen = side.chosen or chosen
     notes.extend(side.notes)
     notes.extend(_tolerated_notes(search))
     rule = _spurious_rule(data, chosen, prime, best_mac)

@@ -118,12 +118,14 @@ def sideless(causes: Sequence[str]) -> tuple[str, ...]:
 @dataclass(frozen=True)
 class Sides:
     """What :func:`resolve_sides` decided: the causes as named, the alternatives, (mechanism,
-    ``"undetermined"``) per one-sided cause whose side is not named, and the notes saying why."""
+    ``"undetermined"``) per one-sided cause whose side is not named, the notes saying why, and the
+    candidate to report instead of the chosen one (``None``: the chosen one)."""
 
     causes: tuple[str, ...]
     alternatives: tuple[str, ...]
     sides: tuple[tuple[str, str], ...] = ()
     notes: tuple[str, ...] = ()
+    chosen: CandidateFit | None = None  # the mirrored candidate, where the shapes name the other end
 
 
 def _mirrored_start(rotor: Rotor, chosen: CandidateFit) -> dict[str, float]:
@@ -159,6 +161,8 @@ def resolve_sides(search: Search, chosen: CandidateFit, alternatives: Sequence[s
         other = _mirror_fit(search, chosen)
         if other is None or not search.counts(other) or other.aic > chosen.aic + margin:
             return Sides(chosen.causes, tuple(alternatives))
+        if other.aic < chosen.aic - margin:  # the shapes name the other end
+            return Sides(mirror, tuple(a for a in alternatives if a != "+".join(mirror)), chosen=other)
         why = f"the shapes do not tell the ends apart either (AIC {other.aic - chosen.aic:+.2f} at the other end)"
     both = ("+".join(chosen.causes), "+".join(mirror))
     alts = both + tuple(a for a in alternatives if a not in both)
