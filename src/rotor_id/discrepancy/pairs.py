@@ -1,6 +1,11 @@
 """Two mechanisms at once: the pair search of a selection (:mod:`rotor_id.discrepancy.selection`).
 
-Pairs are searched only when no single cause counts (parsimony). They are formed (:func:`pairs`)
+Pairs are searched only when no single cause counts (parsimony). A forward step from a counting
+single (the single with its best-predicted additions, a pair taken where it beat the single by a
+likelihood-ratio test at 5 % / the pairs tried) was measured and left out: on
+benchmarks/bench_diagnosis.py --quick it named a second cause in 5 of 18 single-cause "near"
+cases (15/18 -> 10/18 right; the candidates' forms absorbing where the truths' forms differ),
+while on benchmarks/bench_pairs.py it changed no pair (17/21 either way). They are formed (:func:`search_pairs`)
 among the best :data:`N_PAIR_FAMILIES` singles by AIC and as many by the screening's prediction
 at the base fit (each in its best refitted form), and forward from each of the best singles: the
 :data:`N_PAIR_ADDITIONS` mechanisms the screening predicts to gain most when linearised at that
@@ -18,7 +23,7 @@ from .screening import LinearScreen, Screen
 from .search import Search, lrt_vs, screen_families
 from .statistics import ALPHA
 
-__all__ = ["N_PAIR_FAMILIES", "N_PAIR_ADDITIONS", "search_pairs", "second_cause", "fit_pair", "beats_parts"]
+__all__ = ["N_PAIR_FAMILIES", "N_PAIR_ADDITIONS", "search_pairs", "fit_pair", "beats_parts"]
 
 #: Pairs are formed among this many best single families.
 N_PAIR_FAMILIES = 3
@@ -78,24 +83,3 @@ def _forward(search: Search, single: CandidateFit) -> list[CandidateFit]:
         if got is not None:
             out.append(got)
     return out
-
-
-def second_cause(search: Search, single: CandidateFit) -> CandidateFit | None:
-    """A pair that explains what the counting ``single`` leaves (module docstring), or ``None``.
-
-    Forward from the single: the :data:`N_PAIR_ADDITIONS` best-predicted additions at its fit and
-    the single with the next best counting single of another family. A pair is taken when it counts,
-    its AIC is below the single's, and it beats the single by a likelihood-ratio test at ``ALPHA``
-    divided by the number of pairs tried (Bonferroni: the chance of adding a second cause to data
-    one cause explains stays at most ``ALPHA``) and its other part at ``ALPHA``."""
-    tried = _forward(search, single)
-    others = sorted((c for c in search.fits.values() if len(c.causes) == 1 and not c.excluded_modes
-                     and c.causes != single.causes and search.counts(c)), key=lambda c: c.aic)
-    if others:
-        got = fit_pair(search, single, others[0])
-        if got is not None and got not in tried:
-            tried.append(got)
-    alpha = ALPHA / max(len(tried), 1)
-    good = [p for p in tried if search.counts(p) and p.aic < single.aic and lrt_vs(p, single) < alpha
-            and beats_parts(search, p)]
-    return min(good, key=lambda c: c.aic) if good else None

@@ -21,9 +21,7 @@
    ``chi2 + 2 k`` (AIC) is chosen, searched in stages, each only when nothing counted before
    (parsimony): the screened singles and the prime suspects set aside (alone and with a
    mechanism); every single not yet refitted; the other allowed modes set aside; pairs of
-   mechanisms (:mod:`~rotor_id.discrepancy.pairs`). A single that counts is then tried forward
-   with a second cause (:func:`~rotor_id.discrepancy.pairs.second_cause`: a Bonferroni-corrected
-   likelihood-ratio test against the single). With nothing counting the verdict is
+   mechanisms (:mod:`~rotor_id.discrepancy.pairs`). With nothing counting the verdict is
    ``unexplained``, naming the ``closest`` candidate (the best noise-test probability).
 5. **Alternatives**: every other cause set that also counts and whose AIC is within
    :data:`ALTERNATIVE_DELTA_AIC` of the chosen one's (AIC differences below 2: "substantial
@@ -52,7 +50,7 @@ from ..modal.eigen import single_blas_thread, solve_modes
 from ..modal.mac import mac_matrix
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
-from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs, second_cause
+from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
 from .refit import CandidateFit, DiagnosisData, candidate_fit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
@@ -224,10 +222,6 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     _widen_for_alternatives(search, chosen, ranked, screen)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
-    if len(chosen.causes) == 1 and not chosen.excluded_modes:  # what the single leaves (pairs.second_cause)
-        pair = second_cause(search, chosen)
-        if pair is not None:
-            chosen, form_note = _all_forms(search, pair)
     notes.extend(form_note)
     alternatives = _alternatives(search, chosen)
     notes.extend(_kind_notes(chosen, alternatives))
