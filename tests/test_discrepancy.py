@@ -177,6 +177,10 @@ def _check_named(name: str, d, mechanism: str):
     assert d.verdict == "discrepancy", (name, mechanism, d.base_p_value)
     if d.causes == (mechanism,):
         return _fit_of(d, mechanism)
+    if mechanism.startswith("end_mass_") and d.causes == ("end_mass",):
+        # a mirror-symmetric rotor seen in frequencies alone: the side undetermined, both sides the alternatives
+        assert d.sides == {"end_mass": "undetermined"} and {"end_mass_left", "end_mass_right"} <= set(d.alternatives)
+        return d.chosen
     assert mechanism in d.alternatives, (name, mechanism, d.causes, d.alternatives)
     assert len(d.causes) == 1 and (name, frozenset({d.causes[0], mechanism})) in NOT_SEPARABLE, (name, d.causes)
     truth_fit, chosen = _fit_of(d, mechanism), d.chosen
@@ -194,7 +198,8 @@ def _check_magnitude(mechanism: str, fit, rot) -> None:
             centre = fit.estimates.get("contact_lost_centre", 0.5)
             assert abs(centre - 0.5) < CONTACT_CENTRE_TOL
         return
-    value = fit.estimates[EXTENSION_PARAMETER[mechanism]]
+    side = fit.causes[0] if mechanism.startswith("end_mass_") else mechanism  # an undetermined side: the fit's end
+    value = fit.estimates[EXTENSION_PARAMETER[side] if side in EXTENSION_PARAMETER else f"{side}_kg"]
     if mechanism == "core_mass":
         assert value == pytest.approx(CORE_MASS_FACTOR, rel=TOL[mechanism])
     elif mechanism == "shaft_modulus":
@@ -235,8 +240,9 @@ def test_overhung_end_body_mass_is_measured_by_the_overhung_form(name):
     and 45.4 of 37.8 kg (560IIP), the overhang's coupling m e showing as extra mass and inertia."""
     rot = rotor(name)
     d = diagnose(rot, measured(name, "overhung_end_mass", SEEDS[0]), heldout=False, noise_model="measured")
-    side = d.causes[0]
-    assert side in ("end_mass_left", "end_mass_right"), d.causes
+    assert d.causes == ("end_mass",) and d.sides == {"end_mass": "undetermined"}, d.causes  # mirror-symmetric rotors
+    side = d.chosen.causes[0]  # the end the estimates are given at
+    assert side in ("end_mass_left", "end_mass_right"), d.chosen.causes
     assert any("cannot tell apart" in n and "overhung" in n for n in d.notes) or d.forms[side].startswith("overhung")
     fit = next(c for c in d.candidates if c.causes == (side,) and c.forms[side] == "overhung_point")
     assert fit.estimates[f"{side}_kg"] == pytest.approx(END_MASS_FRACTION * rot.total_mass_kg, rel=TOL["end_mass_left"])
@@ -254,8 +260,9 @@ def test_heavy_end_hub_with_inertia_is_named():
                           diametral_inertia_kg_m2=5.0 * r * r / 4)
     data = synthesize(rot, "branched", n_modes=N_MODES, relative_noise=NOISE, seed=SEEDS[0], truth=truth).modes
     d = diagnose(rot, data, heldout=False, noise_model="measured")
-    assert d.causes[0] in ("end_mass_left", "end_mass_right")
-    assert d.estimates[f"{d.causes[0]}_kg"] == pytest.approx(5.0, rel=TOL["end_mass_left"])
+    assert d.causes == ("end_mass",) and d.sides == {"end_mass": "undetermined"}  # 225IIP is mirror-symmetric
+    side = d.chosen.causes[0]
+    assert d.estimates[f"{side}_kg"] == pytest.approx(5.0, rel=TOL["end_mass_left"])
 
 
 @pytest.mark.parametrize("name", ROTORS)
