@@ -121,7 +121,7 @@ def test_fit_json_records_the_inputs_hashes(fit_run):
         "rotor": {"path": str(R225), "sha256": sha256(R225)},
         "modes": {"path": str(MODES), "sha256": sha256(MODES)},
     }
-    assert data["options"] == {"element_length_m": None, "noise_model": "budget", "repeatability_pct": 0.3}
+    assert data["options"] == {"element_length_m": None, "noise_model": "budget", "repeatability_pct": 0.3, "ceiling_draws": 10}
 
 
 def test_fit_json_is_one_sorted_object_without_nan(fit_run):

@@ -10,7 +10,9 @@ from rotor_id.fleet.paper_study import FleetModelRow, FleetPaperStudy, ceiling_m
 
 def _ceiling(name, f, c, p):
     f, c, p = (np.array(x, float) for x in (f, c, p))
-    return CeilingProbability(name, "paper", f, c, np.array([c * 0.9, c, c * 1.1]), p, p, 100, 0)
+    return CeilingProbability(rotor=name, source="paper", measured_hz=f, sigma_hz=0.01 * f, model_modes=tuple(range(f.size)),
+                              nominal_ceiling_hz=c, ceiling_q_hz=np.array([c * 0.9, c, c * 1.1]), p_above=p,
+                              p_above_se=0.01 + 0 * p, p_above_geometry_only=p, n_draws=100, n_invalid=0)
 
 
 def test_ceiling_table_counts():

@@ -7,8 +7,8 @@ Usage::
              [--param VALUE] [--n-modes N] [--positions X [X ...]]
              [--element-length M] [--method {fe,exact}] [--json]
     rotor-id fit ROTOR.toml MODES.csv --model {equivalent,unbranched,branched}
-             [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--vary NAMES] [--json]
-             [--noise-model {budget,measured}] [--repeatability-pct P]
+             [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--vary NAMES]
+             [--ceiling-draws N] [--json] [--noise-model {budget,measured}] [--repeatability-pct P]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json] [--workers N | --scheduler ADDRESS]

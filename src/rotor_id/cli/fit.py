@@ -11,6 +11,7 @@ from ._common import (
     FIT_MODEL_CHOICES,
     dumps,
     positive_float,
+    positive_int,
     read_one_rotor,
     warn,
     with_provenance,
@@ -32,6 +33,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "the model's (Kc), a mechanism's (shaft_modulus, all its parameters) or one of them "
                    "(shaft_modulus_factor); the others stay at their defaults. A warning names the pairs "
                    "the data cannot separate")
+    p.add_argument("--ceiling-draws", type=positive_int, default=None, metavar="N",
+                   help="draws over the rotor file's [uncertainty] table for the probability that each measured "
+                        "frequency lies above the physical ceiling (default 10, each a model build and a solve: Monte Carlo "
+                        "standard error <= 0.16, printed beside it); without the table there is no probability, the report says so")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
     add_noise_arguments(p)
 
@@ -50,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     from ..fit import fit_rotor
     from ..fit.vary import resolve_vary
     from ..models import build_model
+    from ..fit.noise import standard_uncertainty_hz
     from ..models.ceiling import beyond_ceiling, core_limits
+    from ..models.ceiling_prior import N_FILE_CEILING_DRAWS, file_ceiling_probability
     from ..report.fit import ceiling_sentence, format_ceiling
 
     case = read_one_rotor(args.rotor, args.modes, args.shapes)
@@ -61,16 +68,23 @@ def run(args: argparse.Namespace) -> int:
                        repeatability_pct=repeatability_pct)
     limits = core_limits(case.rotor, n_modes=max(result.pairing.model_modes) + 1, element_length_m=args.element_length)
     above = beyond_ceiling(limits, result.measured_hz, result.pairing.model_modes)
+    draws = args.ceiling_draws or N_FILE_CEILING_DRAWS
+    std = dict(zip(case.measured.labels, standard_uncertainty_hz(case.measured.frequencies_hz, case.measured.std_hz)))
+    prob = file_ceiling_probability(case.rotor, result.measured_hz, [std[lab] for lab in result.mode_labels],
+                                    model_modes=result.pairing.model_modes, element_length_m=args.element_length,
+                                    n_draws=draws, nominal_ceiling_hz=limits.ceiling_hz)  # fmt: skip
     if args.json:
         ceiling = {"ceiling_hz": limits.ceiling_hz, "floor_hz": limits.floor_hz,
-                   "beyond_ceiling": [int(result.mode_labels[i]) for i in above]}
+                   "beyond_ceiling": [int(result.mode_labels[i]) for i in above],
+                   "ceiling": {**prob.to_dict(), "labels": [int(lab) for lab in result.mode_labels]}}
         print(dumps(with_provenance({**result.to_dict(), **ceiling}, case.inputs,
                                     {"element_length_m": args.element_length, "noise_model": noise_model,
                                      "repeatability_pct": result.error_budget.repeatability_pct
-                                     if result.error_budget is not None else None})))
+                                     if result.error_budget is not None else None,
+                                     "ceiling_draws": draws})))
     else:
         print(result.fit_report())
-        print(format_ceiling(limits, result, above))
+        print(format_ceiling(limits, result, above, prob))
         for message in status_lines(result):
             warn(message)
         if above:

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..geometry import Rotor
 
-__all__ = ["CoreLimits", "core_limits", "beyond_ceiling"]
+__all__ = ["CoreLimits", "core_limits", "ceiling_hz", "beyond_ceiling"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,16 +44,26 @@ class CoreLimits:
     floor_hz: np.ndarray
 
 
-def core_limits(rotor: Rotor, n_modes: int = 4, *, element_length_m: float | None = None) -> CoreLimits:
-    """The ceiling (bonded steel core) and the floor (core as bonded dead mass) of ``rotor``'s first modes."""
+def _bonded_full_hz(rotor: Rotor, n_modes: int, element_length_m: float | None, *, floor: bool) -> tuple[np.ndarray, ...]:
+    """The full-section bonded core's first ``n_modes`` frequencies (Hz, each shape (n_modes,)): at the shaft
+    steel's modulus (the ceiling), then, with ``floor``, at the model's lowest ``E_core`` (the dead mass)."""
     from ..modal import solve_modes
     from . import build_model
 
     model = build_model(rotor, "unbranched", element_length_m=element_length_m, core_section="full")
-    spec = model.parameters[0]
-    ceiling = solve_modes(model, [rotor.material.youngs_modulus_pa], n_modes=n_modes).frequencies_hz
-    floor = solve_modes(model, [spec.lower], n_modes=n_modes).frequencies_hz
-    return CoreLimits(rotor.name, np.asarray(ceiling, dtype=float), np.asarray(floor, dtype=float))
+    values = [rotor.material.youngs_modulus_pa] + ([model.parameters[0].lower] if floor else [])
+    return tuple(np.asarray(solve_modes(model, [e], n_modes=n_modes).frequencies_hz, dtype=float) for e in values)
+
+
+def ceiling_hz(rotor: Rotor, n_modes: int = 4, *, element_length_m: float | None = None) -> np.ndarray:
+    """The ceiling alone (bonded core at the shaft steel's modulus): the first ``n_modes`` frequencies, Hz, shape (n_modes,)."""
+    return _bonded_full_hz(rotor, n_modes, element_length_m, floor=False)[0]
+
+
+def core_limits(rotor: Rotor, n_modes: int = 4, *, element_length_m: float | None = None) -> CoreLimits:
+    """The ceiling (bonded steel core) and the floor (core as bonded dead mass) of ``rotor``'s first modes."""
+    ceiling, floor = _bonded_full_hz(rotor, n_modes, element_length_m, floor=True)
+    return CoreLimits(rotor.name, ceiling, floor)
 
 
 def beyond_ceiling(limits: CoreLimits, measured_hz, model_modes) -> tuple[int, ...]:

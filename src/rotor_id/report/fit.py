@@ -7,7 +7,7 @@ from ..fit.vary import CORRELATION_LIMIT, inseparable_pairs
 from .mac import format_mac_matrix
 from .values import format_value
 
-__all__ = ["format_fit", "format_ceiling", "ceiling_sentence", "separation_sentences"]
+__all__ = ["format_fit", "format_ceiling", "ceiling_sentence", "ceiling_probability_sentence", "separation_sentences"]
 
 
 def format_fit(result) -> str:
@@ -98,16 +98,37 @@ def ceiling_sentence(result, above) -> str:
             "steel modulus): a geometry or mass problem of the rotor file, not a core parameter")
 
 
-def format_ceiling(limits, result, above) -> str:
+def format_ceiling(limits, result, above, prob=None) -> str:
     """The ``[[Physical ceiling]]`` block of ``rotor-id fit``: bonded steel core (an upper bound per mode) and
-    dead-mass core (a reference, not a bound: :mod:`rotor_id.models.ceiling`) per paired mode."""
+    dead-mass core (a reference, not a bound: :mod:`rotor_id.models.ceiling`) per paired mode; with ``prob``
+    (a :class:`~rotor_id.models.ceiling_prior.CeilingProbability`) the probability of each measured mode lying
+    above its ceiling over the file's ``[uncertainty]`` table, or the note that there is no prior."""
     lines = ["[[Physical ceiling]]  (ceiling: the stiffest admissible core, bonded at the shaft's steel modulus, an upper",
              "    bound mode by mode; dead mass: the core bonded as mass without stiffness, its modes in order, a reference",
              "    and not a lower bound: a core on a soft link has modes of its own, so its k-th mode may lie below)",
-             "    label  model#  measured Hz  ceiling Hz  dead-mass Hz"]
+             "    label  model#  measured Hz  ceiling Hz  dead-mass Hz" + ("  P(above)  MC se" if prob is not None else "")]
     for i, (lab, m, f) in enumerate(zip(result.mode_labels, result.pairing.model_modes, result.measured_hz)):
         mark = "  ABOVE THE CEILING" if i in above else ""
-        lines.append(f"    {lab:5d}  {m + 1:6d}  {f:11.1f}  {limits.ceiling_hz[m]:10.1f}  {limits.floor_hz[m]:12.1f}{mark}")
+        cells = "" if prob is None else f"  {_prob_cell(prob.p_above[i], 8)}  {_prob_cell(prob.p_above_se[i], 5)}"
+        lines.append(f"    {lab:5d}  {m + 1:6d}  {f:11.1f}  {limits.ceiling_hz[m]:10.1f}  {limits.floor_hz[m]:12.1f}{cells}{mark}")
     if above:
         lines.append("    " + ceiling_sentence(result, above))
+    if prob is not None:
+        lines.append("    " + ceiling_probability_sentence(prob))
     return "\n".join(lines)
+
+
+def _prob_cell(x: float, width: int) -> str:
+    return f"{'-':>{width}}" if x != x else f"{x:{width}.3f}"
+
+
+def ceiling_probability_sentence(prob) -> str:
+    """Where ``P(above)`` comes from (draws, valid draws, the uncertainty used), or why there is none."""
+    if prob.source == "none":
+        return f"P(above): none ({prob.note})"
+    q = ", ".join(f"{lo:.0f}-{hi:.0f}" for lo, hi in zip(prob.ceiling_q_hz[0], prob.ceiling_q_hz[2]))
+    return (f"P(above): probability that the measured frequency lies above its ceiling over the rotor file's [uncertainty] "
+            f"table ({prob.n_valid} valid of {prob.n_draws} draws, each rebuilt and solved, seed {prob.seed}), with each "
+            f"frequency's standard uncertainty (std_hz, else 1 %); MC se: its Monte Carlo standard error, an upper bound "
+            f"(never 0 where no draw fell on one side; --ceiling-draws asks for more draws); the ceiling's "
+            f"95 % range over the draws per mode: {q} Hz" + (f"; {prob.note}" if prob.note else ""))
