@@ -17,7 +17,8 @@ def _ceiling(name, f, c, p):
 
 def test_ceiling_table_counts():
     text = ceiling_markdown([_ceiling("A", [700, 1200], [713, 1183], [0.23, 0.62]), _ceiling("B", [500], [450], [0.9])])
-    assert "| A | 700 / 713 / 0.23 | 1200 / 1183 / 0.62 |" in text and "| B | 500 / 450 / 0.90 | - |" in text
+    assert "| A | 700 / 713 / 0.23 +- 0.01 | 1200 / 1183 / 0.62 +- 0.01 | 100/100 |" in text
+    assert "| B | 500 / 450 / 0.90 +- 0.01 | - | 100/100 |" in text
     assert "mode 1 1, mode 2 1; with P(above) > 0.5: mode 1 1, mode 2 1 (of 2)" in text
 
 

@@ -35,7 +35,7 @@ from .ceiling_prior import N_CEILING_DRAWS, CeilingProbability, ceiling_case
 from .geometry import paper_geometry
 
 __all__ = ["FleetModelRow", "FleetPaperStudy", "fleet_paper_study", "fleet_summary_markdown", "reproduce_section", "log_evidence", "PAPER_MODELS",
-           "baselines_markdown", "ceiling_markdown", "what_the_rotors_tell"]  # fmt: skip
+           "baselines_markdown", "ceiling_markdown", "what_the_rotors_tell", "paper_ceilings"]  # fmt: skip
 
 PAPER_MODELS = ("equivalent", "unbranched", "branched")
 _TABLE6_COLUMN = {"equivalent": "model01_pct", "unbranched": "model02_pct", "branched": "model03_pct"}
@@ -132,9 +132,20 @@ def fleet_paper_study(
             pinned=_mean_over_rotors(cal, "posterior_sd_ratio"), shifted=_mean_over_rotors(cal, "posterior_mean_sd_units"),
             baselines=cal.baselines,
         ))  # fmt: skip
-    jobs = [(g, measured[n], ceiling_draws, None) for g, n in zip(geometries, names)] if ceiling_draws else []
-    ceiling = tuple(map_cases(ceiling_case, jobs, executor=executor, workers=workers)) if jobs else ()
+    ceiling = paper_ceilings(names, draws=ceiling_draws, executor=executor, workers=workers) if ceiling_draws else ()
     return FleetPaperStudy(tuple(rows), names, method, ceiling)
+
+
+def paper_ceilings(rotors: Sequence[str] | None = None, *, draws: int = N_CEILING_DRAWS, executor=None,
+                   workers: int | None = None) -> tuple[CeilingProbability, ...]:  # fmt: skip
+    """Per paper rotor (default all nine) its ceiling probability over the reconstruction's prior, ``draws`` draws each.
+
+    ``python -c "from rotor_id.fleet.paper_study import *; print(ceiling_markdown(paper_ceilings()))"`` prints the table.
+    """
+    names = tuple(paper_rotor_names() if rotors is None else rotors)
+    measured = load_modes(modes_table3_path())
+    jobs = [(paper_geometry(n), measured[n], draws, None) for n in names]
+    return tuple(map_cases(ceiling_case, jobs, executor=executor, workers=workers))
 
 
 def fleet_summary_markdown(study: FleetPaperStudy) -> str:
@@ -204,20 +215,20 @@ def baselines_markdown(study: FleetPaperStudy) -> str:
 
 
 def ceiling_markdown(ceiling: Sequence[CeilingProbability]) -> str:
-    """Markdown: per rotor and mode, measured / nominal ceiling / probability above the ceiling over the reconstruction's prior."""
+    """Markdown: per rotor and mode, measured / nominal ceiling / probability above the ceiling (its Monte Carlo se) over the reconstruction's prior."""
     n = max(c.measured_hz.size for c in ceiling)
     d = ceiling[0].n_draws
     lines = [
         f"Physical ceiling (core bonded, as stiff as the shaft steel) over the reconstruction's prior ({d} draws per rotor, each rebuilt): "
-        "per mode the measured frequency / the ceiling at the nominal choices (Hz) / P(measured above the ceiling), "
-        "with the measurement's 1 % uncertainty; modes paired by order.",
+        "per mode the measured frequency / the ceiling at the nominal choices (Hz) / P(measured above the ceiling) +- its Monte Carlo "
+        "standard error (an upper bound), with the measurement's 1 % uncertainty; modes paired by order; valid draws in the last column.",
         "",
-        "| rotor | " + " | ".join(f"mode {j + 1}" for j in range(n)) + " |",
-        "|---|" + "---|" * n,
+        "| rotor | " + " | ".join(f"mode {j + 1}" for j in range(n)) + " | valid draws |",
+        "|---|" + "---|" * (n + 1),
     ]
     for c in ceiling:
-        cells = [f"{f:.0f} / {x:.0f} / {p:.2f}" for f, x, p in zip(c.measured_hz, c.nominal_ceiling_hz, c.p_above)]
-        lines.append(f"| {c.rotor} | " + " | ".join(cells + ["-"] * (n - len(cells))) + " |")
+        cells = [f"{f:.0f} / {x:.0f} / {p:.2f} +- {e:.2f}" for f, x, p, e in zip(c.measured_hz, c.nominal_ceiling_hz, c.p_above, c.p_above_se)]
+        lines.append(f"| {c.rotor} | " + " | ".join(cells + ["-"] * (n - len(cells))) + f" | {c.n_valid}/{c.n_draws} |")
     above = [sum(c.nominal_above[j] for c in ceiling if c.measured_hz.size > j) for j in range(n)]
     likely = [sum(c.p_above[j] > 0.5 for c in ceiling if c.measured_hz.size > j) for j in range(n)]
     lines += ["", "Rotors above the nominal ceiling per mode: " + ", ".join(f"mode {j + 1} {a}" for j, a in enumerate(above))
