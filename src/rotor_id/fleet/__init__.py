@@ -22,6 +22,7 @@ Modules, each owning one idea:
 - :mod:`.baselines` — simpler predictions on the same folds (bare shaft, fixed value, one least-squares value);
 - :mod:`.ceiling_prior` — the probability that a measured frequency is above the physical ceiling over the geometry prior;
 - :mod:`.mode_identity` — which model mode each measured mode can be (pairings tested by frequency ratios);
+- :mod:`.mode_identity_study` — each paper rotor's pairing hypotheses through the ratio test and the diagnosis;
 - :mod:`.product_line` — a synthetic product line whose truth is the exact reference solver;
 - :mod:`.paper_study` — the paper's nine rotors.
 """
