@@ -10,12 +10,15 @@ from rotor_id.fleet.paper_study import FleetModelRow, FleetPaperStudy, ceiling_m
 
 def _ceiling(name, f, c, p):
     f, c, p = (np.array(x, float) for x in (f, c, p))
-    return CeilingProbability(name, "paper", f, c, np.array([c * 0.9, c, c * 1.1]), p, p, 100, 0)
+    return CeilingProbability(rotor=name, source="paper", measured_hz=f, sigma_hz=0.01 * f, model_modes=tuple(range(f.size)),
+                              nominal_ceiling_hz=c, ceiling_q_hz=np.array([c * 0.9, c, c * 1.1]), p_above=p,
+                              p_above_se=0.01 + 0 * p, p_above_geometry_only=p, n_draws=100, n_invalid=0)
 
 
 def test_ceiling_table_counts():
     text = ceiling_markdown([_ceiling("A", [700, 1200], [713, 1183], [0.23, 0.62]), _ceiling("B", [500], [450], [0.9])])
-    assert "| A | 700 / 713 / 0.23 | 1200 / 1183 / 0.62 |" in text and "| B | 500 / 450 / 0.90 | - |" in text
+    assert "| A | 700 / 713 / 0.23 +- 0.01 | 1200 / 1183 / 0.62 +- 0.01 | 100/100 |" in text
+    assert "| B | 500 / 450 / 0.90 +- 0.01 | - | 100/100 |" in text
     assert "mode 1 1, mode 2 1; with P(above) > 0.5: mode 1 1, mode 2 1 (of 2)" in text
 
 
