@@ -201,23 +201,9 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     if chosen is None:
         search_pairs(search, screen)
         chosen = _decide(search, pairs=True)
-    notes: list[str] = []
     if chosen is None:
-        notes.extend(_tolerated_notes(search))
-        fits = search.all()
-        closest = max(fits, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if fits else None
-        if closest is None:
-            notes.append("no candidate brings the residuals within the noise")
-        elif closest.key in search.tolerated:
-            cause, sd = search.tolerated[closest.key]
-            notes.append(f"the closest candidate {closest.key} passes the noise test (p = {closest.p_value:.3g}) "
-                         f"but its {cause} change ({sd:.2g} sd) lies within the drawing's stated tolerance: no cause")
-        else:
-            notes.append(f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
-        return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
-                         "+".join(closest.causes) if closest is not None else None, tuple(fits),
-                         tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen,
-                         within_tolerance=_tolerated(search))
+        return _unexplained(search, base_fit, base, ranked, allowed, screen)
+    notes: list[str] = []
     _widen_for_alternatives(search, chosen, ranked, screen)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
@@ -233,6 +219,26 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
                      within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule)
+
+
+def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: tuple[int, ...],
+                 screen: Screen | None) -> Selection:
+    """The :class:`Selection` when no candidate counts: the closest one and why it is no cause."""
+    notes = list(_tolerated_notes(search))
+    fits = search.all()
+    closest = max(fits, key=lambda c: (np.nan_to_num(c.p_value, nan=-1.0), -c.chi2)) if fits else None
+    if closest is None:
+        notes.append("no candidate brings the residuals within the noise")
+    elif closest.key in search.tolerated:
+        cause, sd = search.tolerated[closest.key]
+        notes.append(f"the closest candidate {closest.key} passes the noise test (p = {closest.p_value:.3g}) "
+                     f"but its {cause} change ({sd:.2g} sd) lies within the drawing's stated tolerance: no cause")
+    else:
+        notes.append(f"the closest candidate {closest.key} still fails the noise test (p = {closest.p_value:.3g})")
+    return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
+                     "+".join(closest.causes) if closest is not None else None, tuple(fits),
+                     tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen,
+                     within_tolerance=_tolerated(search))
 
 
 def _tolerated(search: Search) -> tuple[tuple[str, float], ...]:
