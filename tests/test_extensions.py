@@ -197,13 +197,26 @@ LOST_PATTERNS = [
 ]
 
 
+#: Core elements of the fine contact-profile model the lost-contact patterns share.
+LOST_CONTACT_ELEMENTS = 240
+
+
+@pytest.fixture(scope="module")
+def fine_contact_model():
+    """The branched model with a contact profile on a fine core mesh: built once (the costly part: 6.3 s of the four tests' 7.7 s under load 7.4),
+    the same for every pattern (the pattern is in the parameter values, not in the model)."""
+    return build_model(ROTOR, "branched", extensions=("contact_profile",),
+                       element_length_m=ROTOR.core.length_m / LOST_CONTACT_ELEMENTS)
+
+
 @pytest.mark.parametrize("pattern,lost,centre,lost_zones,contact", LOST_PATTERNS, ids=[p[0] for p in LOST_PATTERNS])
-def test_lost_contact_carries_nothing_in_its_zone_and_kc_over_the_rest(pattern, lost, centre, lost_zones, contact):
+def test_lost_contact_carries_nothing_in_its_zone_and_kc_over_the_rest(pattern, lost, centre, lost_zones, contact,
+                                                                        fine_contact_model):
     # reference from the definition: a relative motion inside the lost zone stores nothing; one over a stretch of
     # remaining contact of length l stores Kc / (1 - lost) * l / L, plus k h / 3 for each ramp element at an
     # inner end of the stretch. The stretches keep 0.1 L (five edge widths) from the zone's edges.
-    kc, n = 5e10, 240
-    model = build_model(ROTOR, "branched", extensions=("contact_profile",), element_length_m=ROTOR.core.length_m / n)
+    kc, n = 5e10, LOST_CONTACT_ELEMENTS
+    model = fine_contact_model
     values = [kc, 0.0, lost, centre]
     for lo, hi in lost_zones:
         assert _link_energy(model, values, lo, hi) < 2e-2 * kc * (hi - lo)  # edge tails: e^-5 of 1/(1-lost)
