@@ -100,6 +100,13 @@ def _model(rotor_name: str, model_name: str):
     return build_model(_rotor(rotor_name), model_name)
 
 
+def _fit(model, measured, shapes=None, **kwargs):
+    """The fit on the stated noise (``noise_model="measured"``: exactly :func:`rotor_id.fit.single.fit_rotor`,
+    whose recovery, coverage and chi-square this file tests). The error budget, the default sigma and about
+    six fits' cost, is tested in tests/test_budget*.py; the input checks below go through the default."""
+    return fit_rotor(model, measured, shapes, noise_model="measured", **kwargs)
+
+
 def _synth(rotor_name: str, model_name: str, value: float, **kwargs):
     name = TRUTH[model_name][0]
     kwargs.setdefault("relative_noise", RELATIVE_NOISE)
@@ -117,7 +124,7 @@ def _noise_free_value(rotor_name: str, model_name: str) -> float:
     """The value the fit converges to without noise (the estimator's own target)."""
     truth = TRUTH[model_name][1]
     data = _synth(rotor_name, model_name, truth, relative_noise=0.0)
-    return fit_rotor(_model(rotor_name, model_name), data.modes, per_mode=False).value
+    return _fit(_model(rotor_name, model_name), data.modes, per_mode=False).value
 
 
 # ------------------------------------------------------------ 1. recovery
@@ -128,7 +135,7 @@ def test_recovers_truth_within_interval(model_name, rotor_name):
     model = _model(rotor_name, model_name)
     data = _synth(rotor_name, model_name, truth, seed=SEED)
     assert data.method == "exact"  # the truth is the reference solver, not an FE model
-    result = fit_rotor(model, data.modes, per_mode=False)
+    result = _fit(model, data.modes, per_mode=False)
     lo, hi = result.ci95[0]
     z = (result.value - truth) / result.stderr[0]
     q_lo, q_hi = scipy.stats.chi2.ppf(CHI2_QUANTILES, result.dof) / result.dof
@@ -159,7 +166,7 @@ def test_interval_coverage_over_seeds(model_name):
     covers_truth = covers_target = 0
     stderrs, chi2s, dofs = [], [], []
     for seed in range(N_SEEDS):
-        result = fit_rotor(model, _synth(COVERAGE_ROTOR, model_name, truth, seed=seed).modes, per_mode=False)
+        result = _fit(model, _synth(COVERAGE_ROTOR, model_name, truth, seed=seed).modes, per_mode=False)
         assert result.converged and result.at_bound == (None,), (seed, result.status)
         lo, hi = result.ci95[0]
         covers_truth += lo <= truth <= hi
@@ -189,8 +196,8 @@ def test_scipy_and_ipopt_agree(model_name):
     name, truth = TRUTH[model_name]
     model = _model(SOLVER_ROTOR, model_name)
     data = _synth(SOLVER_ROTOR, model_name, truth, seed=SEED)
-    a = fit_rotor(model, data.modes, per_mode=False, solver="scipy")
-    b = fit_rotor(model, data.modes, per_mode=False, solver="ipopt")
+    a = _fit(model, data.modes, per_mode=False, solver="scipy")
+    b = _fit(model, data.modes, per_mode=False, solver="ipopt")
     rel = abs(a.value / b.value - 1.0)
     print(
         f"\n{SOLVER_ROTOR} {model_name}: scipy {a.value:.10g} ({a.evaluations} solves), ipopt {b.value:.10g} "
@@ -209,7 +216,7 @@ def test_unreachable_frequencies_put_value_on_upper_bound(model_name):
     name, truth = TRUTH[model_name]
     model = _model(ROTORS[0], model_name)
     data = _synth(ROTORS[0], model_name, truth, seed=SEED)
-    result = fit_rotor(model, _scaled(data.modes, UNREACHABLE_FACTOR), per_mode=False)
+    result = _fit(model, _scaled(data.modes, UNREACHABLE_FACTOR), per_mode=False)
     spec = model.parameters[0]
     print(f"\n{model_name} x{UNREACHABLE_FACTOR}: {name} = {result.value:.6g} (upper bound {spec.upper:.6g})")
     assert result.at_bound == ("upper",)
@@ -223,14 +230,14 @@ def test_equivalent_model_on_very_stiff_core_sits_on_bound():
     """Data of a nearly rigid core (unbranched truth, E_core = 1e12 Pa): no pt within its mass limit reaches them."""
     rotor = _rotor(ROTORS[0])
     data = synthesize(rotor, "unbranched", {"E_core": 1e12}, n_modes=N_MODES, relative_noise=RELATIVE_NOISE, seed=SEED)
-    result = fit_rotor(_model(ROTORS[0], "equivalent"), data.modes, per_mode=False)
+    result = _fit(_model(ROTORS[0], "equivalent"), data.modes, per_mode=False)
     assert result.at_bound == ("upper",)
     assert any("pt sits on its upper bound" in w and "the data do not bound it" in w for w in result.warnings)
 
 
 def test_interior_fit_is_not_flagged():
     data = _synth(ROTORS[0], "unbranched", TRUTH["unbranched"][1], seed=SEED)
-    result = fit_rotor(_model(ROTORS[0], "unbranched"), data.modes, per_mode=False)
+    result = _fit(_model(ROTORS[0], "unbranched"), data.modes, per_mode=False)
     assert result.at_bound == (None,)
     assert not any("bound" in w for w in result.warnings)
 
@@ -245,8 +252,8 @@ def _stations(rotor_name: str) -> list[float]:
 def test_mac_pairing_with_shapes(rotor_name):
     model = _model(rotor_name, "branched")
     data = _synth(rotor_name, "branched", TRUTH["branched"][1], seed=SEED, positions_m=_stations(rotor_name))
-    with_shapes = fit_rotor(model, data.modes, data.shapes, per_mode=False)
-    by_order = fit_rotor(model, data.modes, per_mode=False)
+    with_shapes = _fit(model, data.modes, data.shapes, per_mode=False)
+    by_order = _fit(model, data.modes, per_mode=False)
     diag = np.diag(with_shapes.pairing.mac[:, :N_MODES])
     print(f"\n{rotor_name}: MAC diagonal {np.round(diag, 4).tolist()}")
     assert with_shapes.pairing.method == "mac"
@@ -275,9 +282,9 @@ def test_mac_pairing_follows_shapes_when_labels_are_swapped():
         positions_m=tuple(data.shapes.positions_m[i] for i in perm),
         amplitudes=tuple(data.shapes.amplitudes[i] for i in perm),
     )
-    straight = fit_rotor(model, data.modes, data.shapes, per_mode=False)
-    swapped = fit_rotor(model, modes, shapes, per_mode=False)
-    by_order = fit_rotor(model, modes, per_mode=False)
+    straight = _fit(model, data.modes, data.shapes, per_mode=False)
+    swapped = _fit(model, modes, shapes, per_mode=False)
+    by_order = _fit(model, modes, per_mode=False)
     print(f"\nswapped labels: by MAC {swapped.value:.5g} (reduced chi2 {swapped.reduced_chi2:.3g}), "
           f"by order {by_order.value:.5g} (reduced chi2 {by_order.reduced_chi2:.3g})")
     assert swapped.pairing.model_modes == (0, 2, 1, 3)
@@ -295,7 +302,7 @@ def test_two_stations_make_pairing_ambiguous():
     rotor_name = ROTORS[0]
     length = _rotor(rotor_name).shaft_length_m
     data = _synth(rotor_name, "branched", TRUTH["branched"][1], seed=SEED, positions_m=[0.0, length])
-    result = fit_rotor(_model(rotor_name, "branched"), data.modes, data.shapes, per_mode=False)
+    result = _fit(_model(rotor_name, "branched"), data.modes, data.shapes, per_mode=False)
     assert result.pairing.method == "mac"
     assert result.pairing.ambiguous
     assert any("match within" in w for w in result.pairing.warnings)
@@ -310,7 +317,7 @@ def test_per_mode_values(model_name, rotor_name):
     model = _model(rotor_name, model_name)
     spec = model.parameters[0]
     data = _synth(rotor_name, model_name, truth, seed=SEED, relative_noise=PER_MODE_NOISE)
-    result = fit_rotor(model, data.modes)
+    result = _fit(model, data.modes)
     # tolerance of each mode's value in the fit variable: the frequency tolerance over the mode's sensitivity
     u_truth = to_fit_variable(spec, truth)
     evaluator = ModalEvaluator(model, N_MODES)
@@ -330,7 +337,7 @@ def test_per_mode_values(model_name, rotor_name):
     k = 1
     freqs = data.modes.frequencies_hz.copy()
     freqs[k] *= PERTURBATION
-    perturbed = fit_rotor(model, dataclasses.replace(data.modes, frequencies_hz=freqs))
+    perturbed = _fit(model, dataclasses.replace(data.modes, frequencies_hz=freqs))
     u_pert = np.array([to_fit_variable(spec, v[0]) for v in perturbed.per_mode_values])
     expected_shift = (PERTURBATION - 1.0) * f[k] / dfdu[k]
     print(f"    mode {k + 1} x{PERTURBATION}: per-mode {name} {result.per_mode_values[k][0]:.4g} -> "
@@ -387,7 +394,7 @@ def test_input_validation():
 def test_report_and_dict():
     name, truth = TRUTH["branched"]
     data = _synth(ROTORS[0], "branched", truth, seed=SEED)
-    result = fit_rotor(_model(ROTORS[0], "branched"), data.modes)
+    result = _fit(_model(ROTORS[0], "branched"), data.modes)
     text = result.fit_report()
     assert name in text
     assert "measured Hz" in text and "error %" in text
