@@ -100,6 +100,7 @@ def _check_schema(d: dict) -> None:
     assert d["verdict"] in ("consistent", "discrepancy")
 
 
+@pytest.mark.slow  # 47 s of a worker under load 9 (the suite 4.7x its quiet time: ~10 s)
 def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     code, out, err = run("diagnose", R225, data["hidden_modes"], "--json")
     assert code == 0, err
@@ -161,6 +162,7 @@ def test_shape_measures_follow_their_formulas(data):
     np.testing.assert_allclose(((m - a) * m).sum(1), 0.0, atol=1e-12)
 
 
+@pytest.mark.slow  # 22 s of a worker under load 9 (the suite 4.7x its quiet time: ~5 s)
 def test_human_report_and_figures(data):
     out_dir = data["folder"] / "figs"
     before = {p: sha256(data[p]) for p in ("hidden_modes", "hidden_shapes")}

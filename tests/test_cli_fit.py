@@ -180,6 +180,7 @@ def test_fit_selects_the_rotor_in_a_multi_rotor_file_and_accepts_a_file_without_
         assert a[key] == b[key]
 
 
+@pytest.mark.slow  # 32 s of a worker under load 9 (the suite 4.7x its quiet time: ~7 s)
 def test_fit_with_ipopt_agrees_with_scipy(fit_run):
     code, out, err = run("fit", R225, MODES, "--model", "unbranched", "--solver", "ipopt", "--json")
     assert code == 0, err

@@ -105,6 +105,7 @@ def _insert_peak(modes, shapes, frequency_hz: float, label: int):
     return new_modes, new_shapes
 
 
+@pytest.mark.slow  # 32 s of a worker under load 9 (the suite 4.7x its quiet time: ~7 s)
 def test_a_shapeless_peak_is_the_suspect_and_bending_modes_are_kept():
     """A peak between modes 2 and 3 of 225IIP with no shape: set aside; every mode with a bending
     shape (MAC >= 0.9 with a model mode) is never a spurious candidate."""
@@ -120,6 +121,7 @@ def test_a_shapeless_peak_is_the_suspect_and_bending_modes_are_kept():
     assert d.causes == ("spurious_mode",) and d.excluded_modes == (3,)
 
 
+@pytest.mark.slow  # 21 s of a worker under load 9 (the suite 4.7x its quiet time: ~4 s)
 def test_a_spurious_peak_over_a_mechanism_is_searched_with_it():
     """A 5 kg hub at the left end of 225IIP (inertia m r^2 / 4) and a shapeless peak: both are named."""
     rot = rotor("225IIP")
@@ -156,6 +158,7 @@ def test_a_wrong_drawing_is_never_named_a_material_property_silently():
         assert any("geometry" in n and "material" in n for n in d.notes), d.notes
 
 
+@pytest.mark.slow  # 43 s of a worker under load 9 (the suite 4.7x its quiet time: ~9 s)
 def test_an_effect_outside_the_library_is_unexplained_with_the_closest_named():
     """560IIP with a local shaft flaw (EI x 0.3 over 3 % of the shaft at 0.2 L), frequencies and shapes:
     no candidate passes. (With the four frequencies alone a pair of mechanisms keeps one degree of

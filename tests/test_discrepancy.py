@@ -274,6 +274,7 @@ def test_clean_data_are_consistent(name, seed):
     assert d.estimates["Kc"] == pytest.approx(KC_TRUE, rel=KC_TOL)
 
 
+@pytest.mark.slow  # 23 s of a worker under load 9 (the suite 4.7x its quiet time: ~5 s)
 def test_false_alarm_rate_on_clean_data():
     name = ROTORS[0]
     alarms = [s for s in FALSE_ALARM_SEEDS

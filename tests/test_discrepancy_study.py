@@ -239,6 +239,7 @@ def test_joint_extended_recovers_shared_values_on_synthetic_data(two_rotors):
         assert res.values[name]["Kc"] == pytest.approx(3e10, rel=5e-2)
 
 
+@pytest.mark.slow  # 31 s of a worker under load 9 (the suite 4.7x its quiet time: ~7 s)
 def test_diagnose_paper_rotors_rows_and_summary(table3):
     rows = ds.diagnose_paper_rotors(models=("equivalent",), variants=("two_step",), rotors=("225IIP",))
     assert len(rows) == 1

@@ -368,7 +368,8 @@ def test_bad_descriptions_are_model_errors():
 
 
 # ============================================================ 7. large systems (stiff layers)
-@pytest.mark.parametrize("kc", [1e14, 1e15])
+# Kc = 1e15 N/m: the dense path on the stiffest layer's many members, 43 s of a worker under load 9 (~9 s quiet)
+@pytest.mark.parametrize("kc", [1e14, pytest.param(1e15, marks=pytest.mark.slow)])
 def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc, monkeypatch):
     """A stiff layer needs many short members: counts by pivot signs and roots by the determinant
     must equal the dense eigen-solver's (counts exactly; frequencies to 1e-9: measured 8.5e-11 on one BLAS
