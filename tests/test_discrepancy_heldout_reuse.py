@@ -58,8 +58,9 @@ def _screen(data: DiagnosisData, base_value: float, families) -> LinearScreen:
 def test_restricted_screen_equals_the_folds_own_at_the_same_point(with_shapes):
     data = _data(with_shapes)
     families = _families(data.rotor, "branched", None)
+    # the base fit on the stated noise, as diagnose fits it
     base = fit_rotor(data.model(), data.measured, data.shapes, per_mode=False,
-                     shape_sigma=data.shape_sigma).value
+                     shape_sigma=data.shape_sigma, noise_model="measured").value
     whole = _screen(data, base, families)
     _screen_families(whole, data.rotor, families)  # every column, as a selection computes them
     label = data.measured.labels[1]

@@ -216,7 +216,8 @@ def test_lsq_with_different_truths(model_name):
     models = _models(model_name)
     data = [_synth(r, model_name, t, s) for r, t, s in zip(JOINT_ROTORS, truths, SEEDS)]
     result = calibrate(models, data, "lsq", leave_one_out=False)
-    fitted = [fit_rotor(m, d, per_mode=False).value for m, d in zip(models, data)]
+    # per-rotor fits on the stated sigma, as the joint lsq calibration weighs them
+    fitted = [fit_rotor(m, d, per_mode=False, noise_model="measured").value for m, d in zip(models, data)]
     print(f"\nspread {model_name}: truths {truths}, per-rotor fits {[f'{v:.4g}' for v in fitted]}, joint "
           f"{result.value:.4g}; mean |error| {({k: round(v, 3) for k, v in result.mean_abs_error_pct.items()})}")
     assert result.converged and result.at_bound is None

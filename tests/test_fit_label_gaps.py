@@ -4,7 +4,8 @@ Data: the exact mesh-free reference solver (:func:`rotor_id.synthetic.synthesize
 225IIP's branched model at Kc = 3e10 N/m, its four lowest modes with 0.5 % noise; the test
 then "does not measure" mode 2 (a ``-`` row, or label 3 right after label 1). Before the fix the
 labels 1, 3, 4 paired with model modes 1, 2, 3: Kc went to its upper bound and the report blamed
-the rotor file. The truth's Kc is used only to judge the fit.
+the rotor file. The truth's Kc is used only to judge the fit. The fits are on the stated noise
+(``noise_model="measured"``): the pairing is the subject, not the error budget.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def test_a_gap_skips_the_model_mode(gap):
     rotor, data = _data()
     measured = loads_modes(_csv(data.modes.frequencies_hz, data.modes.std_hz, gap), rotor="225IIP", source="m.csv")["225IIP"]
     assert measured.labels == (1, 3, 4)
-    result = fit_rotor(build_model(rotor, "branched"), measured, per_mode=False)
+    result = fit_rotor(build_model(rotor, "branched"), measured, per_mode=False, noise_model="measured")
     print(f"\ngap ({gap}): Kc {result.value:.4g} N/m (truth {TRUTH_KC:.3g}), reduced chi2 {result.reduced_chi2:.3g}")
     assert result.pairing.model_modes == (0, 2, 3)
     assert abs(result.value / TRUTH_KC - 1) < KC_REL_TOL
@@ -87,7 +88,7 @@ def test_mac_pairing_decides_for_itself_and_says_where_it_differs():
     modes = _subset(data.modes, keep, (1, 3, 4))
     shapes = MeasuredShapes("225IIP", (1, 3, 4), tuple(data.shapes.positions_m[i] for i in keep),
                             tuple(data.shapes.amplitudes[i] for i in keep))
-    gap = fit_rotor(model, modes, shapes, per_mode=False)
+    gap = fit_rotor(model, modes, shapes, per_mode=False, noise_model="measured")
     assert gap.pairing.method == "mac" and gap.pairing.model_modes == (0, 2, 3)
     assert not [n for n in gap.notes if "the MAC pairs" in n]
     report = gap.fit_report()  # the cross-MAC matrix in the text report, the pairs marked
@@ -97,7 +98,7 @@ def test_mac_pairing_decides_for_itself_and_says_where_it_differs():
     perm = [0, 2, 1, 3]
     swapped = fit_rotor(model, _subset(data.modes, perm, (1, 2, 3, 4)),
                         MeasuredShapes("225IIP", (1, 2, 3, 4), tuple(data.shapes.positions_m[i] for i in perm),
-                                       tuple(data.shapes.amplitudes[i] for i in perm)), per_mode=False)
+                                       tuple(data.shapes.amplitudes[i] for i in perm)), per_mode=False, noise_model="measured")
     assert swapped.pairing.model_modes == (0, 2, 1, 3)
     assert "measured mode 2: the MAC pairs it with model mode 3, by order it would be model mode 2" in swapped.notes
 

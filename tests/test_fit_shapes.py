@@ -7,6 +7,10 @@ frequencies with ``RELATIVE_NOISE`` x f. The truth's value is used only to judge
 
 The rotor is 225IIP with the branched model (symmetric: its modes 3 and 4 cross at
 Kc ~ ``CROSSING_KC``). Figures are printed: run with ``-s``.
+
+The fits are on the stated noise (``noise_model="measured"``): the shapes' part of the likelihood
+and the pairing are the subject, not the error budget (tests/test_budget*.py), which costs about
+six fits per fit.
 """
 
 from __future__ import annotations
@@ -74,8 +78,8 @@ def _show(tag, r, truth):
 
 def test_estimated_sigma_fit_recovers_a_truth_below_the_crossing_from_a_start_above_it():
     data = _data(BELOW_KC, seed=0)
-    freq = fit_rotor(_model(), data.modes, per_mode=False)
-    both = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    freq = fit_rotor(_model(), data.modes, per_mode=False, noise_model="measured")
+    both = fit_rotor(_model(), data.modes, data.shapes, per_mode=False, noise_model="measured")
     _show("frequencies only", freq, BELOW_KC)
     _show("with shapes (estimated sigma)", both, BELOW_KC)
     assert both.uses_shapes and not freq.uses_shapes
@@ -100,7 +104,7 @@ def test_given_amplitude_std_weights_the_shapes_by_it():
     truth = BELOW_KC
     data = _data(truth, seed=1)
     shapes = _with_std(data.shapes, SHAPE_NOISE)  # the amplitudes are scaled to a largest |a| of 1
-    r = fit_rotor(_model(), data.modes, shapes, per_mode=False)
+    r = fit_rotor(_model(), data.modes, shapes, per_mode=False, noise_model="measured")
     _show("with shapes (amplitude_std given)", r, truth)
     assert r.shape_sigma_basis == "amplitude_std"
     assert _recovered(r, truth)
@@ -108,8 +112,9 @@ def test_given_amplitude_std_weights_the_shapes_by_it():
     lo, hi = scipy.stats.chi2.ppf(CHI2_QUANTILES, dof_shapes)
     assert lo < r.chi2_shapes < hi
     # a sigma ten times too large makes the shapes count for nothing: the frequency-only value returns
-    loose = fit_rotor(_model(), data.modes, _with_std(data.shapes, 10 * SHAPE_NOISE), per_mode=False)
-    freq = fit_rotor(_model(), data.modes, per_mode=False)
+    loose = fit_rotor(_model(), data.modes, _with_std(data.shapes, 10 * SHAPE_NOISE), per_mode=False,
+                      noise_model="measured")
+    freq = fit_rotor(_model(), data.modes, per_mode=False, noise_model="measured")
     assert abs(loose.value - freq.value) < abs(r.value - freq.value) + 1e-3 * truth
 
 
@@ -118,7 +123,7 @@ def test_mac_pairing_follows_the_crossing(truth):
     """Truths on both sides of the crossing: with shapes the MAC pairing at the optimum is the
     frequency order of the reference's modes, and the value is recovered."""
     data = _data(truth, seed=2)
-    r = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    r = fit_rotor(_model(), data.modes, data.shapes, per_mode=False, noise_model="measured")
     _show(f"crossing side Kc = {truth:.3e}", r, truth)
     assert r.pairing.model_modes == (0, 1, 2, 3)
     assert _recovered(r, truth)
@@ -127,11 +132,11 @@ def test_mac_pairing_follows_the_crossing(truth):
 
 def test_close_modes_is_flagged_at_the_crossing_without_shapes_only():
     data = _data(CROSSING_KC, seed=3)
-    by_order = fit_rotor(_model(), data.modes, per_mode=False)
+    by_order = fit_rotor(_model(), data.modes, per_mode=False, noise_model="measured")
     _show("at the crossing, by order", by_order, CROSSING_KC)
     assert "close_modes" in by_order.flags
     assert any("pairing by order cannot tell" in w for w in by_order.warnings)
-    with_shapes = fit_rotor(_model(), data.modes, data.shapes, per_mode=False)
+    with_shapes = fit_rotor(_model(), data.modes, data.shapes, per_mode=False, noise_model="measured")
     _show("at the crossing, with shapes", with_shapes, CROSSING_KC)
     assert "close_modes" not in with_shapes.flags
     assert _recovered(with_shapes, CROSSING_KC)
@@ -139,7 +144,7 @@ def test_close_modes_is_flagged_at_the_crossing_without_shapes_only():
 
 def test_close_modes_is_not_flagged_away_from_the_crossing():
     data = _data(BELOW_KC, seed=4)
-    r = fit_rotor(_model(), data.modes, per_mode=False)
+    r = fit_rotor(_model(), data.modes, per_mode=False, noise_model="measured")
     assert "close_modes" not in r.flags
 
 

@@ -50,10 +50,11 @@ def test_fits_with_warm_solves_agree_with_fits_solving_every_point_from_scratch(
     accepted = []
     real = evaluation.refine_modes
     monkeypatch.setattr(evaluation, "refine_modes", lambda *a: accepted.append(1) or real(*a))
-    warm = fit_rotor(model, data)
+    # the stated noise: the warm starts are the subject, not the error budget (six fits' solves per fit)
+    warm = fit_rotor(model, data, noise_model="measured")
     n_warm = len(accepted)
     monkeypatch.setattr(evaluation.ModalEvaluator, "_warm_start", lambda self, key: None)  # never warm
-    cold = fit_rotor(model, data)
+    cold = fit_rotor(model, data, noise_model="measured")
     assert n_warm >= 2 and len(accepted) == n_warm
     spec = model.parameters[0]
     to_u = (lambda v: np.log10(v)) if spec.log_scale else (lambda v: np.asarray(v))

@@ -1,5 +1,9 @@
 """The minimum of the paper's criterion (mean |relative error|) in the study: the kink shortcut
-against scipy's bounded search it replaces where it applies."""
+against scipy's bounded search it replaces where it applies.
+
+The fits only give the per-mode values (the kinks) and a start: on the stated noise
+(``noise_model="measured"``), as the study fits (rotor_id.paper.study).
+"""
 
 from __future__ import annotations
 
@@ -21,7 +25,7 @@ def test_kink_shortcut_finds_the_bounded_searchs_minimum(rotor, model):
     without them (its tolerance: 1e-9 of the range in u, measured ends within 1.3e-7 of the kink)."""
     measured = load_modes(modes_table3_path())[rotor]
     fe = build_model(load_rotor(rotors_dir() / f"{rotor_file_stem(rotor)}.toml"), model)
-    res = fit_rotor(fe, measured)
+    res = fit_rotor(fe, measured, noise_model="measured")
     spec = fe.parameters[0]
     kinks = [(i, to_fit_variable(spec, v)) for i, vals in enumerate(res.per_mode_values) for v in vals]
     u_fit = to_fit_variable(spec, res.value)
@@ -40,7 +44,7 @@ def test_a_kink_on_a_slope_is_not_a_minimum():
     the kink: not a minimum (checked against the criterion on either side)."""
     measured = load_modes(modes_table3_path())["225IIP"]
     fe = build_model(load_rotor(rotors_dir() / "225IIP.toml"), "equivalent")
-    res = fit_rotor(fe, measured)
+    res = fit_rotor(fe, measured, noise_model="measured")
     spec = fe.parameters[0]
     ev = ModalEvaluator(fe, len(measured))
     f = np.asarray(measured.frequencies_hz, float)
