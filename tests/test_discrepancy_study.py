@@ -280,11 +280,16 @@ def test_summary_section_carries_the_band_table():
     assert nominal_line == "| B | unexplained [shaft_diameter_left]; FLIPS; 5.0 -> 2.0 % |"
 
 
-@pytest.mark.slow  # the study of one rotor on the four layouts, and 3 + 3 + 4 diagnoses
-def test_reproduce_discrepancy_carries_the_band_table(tmp_path):
+@pytest.mark.slow  # the study of one rotor on the four layouts, and 3 + 3 + 2 diagnoses
+def test_reproduce_discrepancy_carries_the_band_table(tmp_path, monkeypatch):
     """``reproduce(discrepancy=True)`` diagnoses the branched model over the layouts and DISCREPANCY_BAND_SAMPLES members."""
     from rotor_id.paper import reproduce as repro
 
+    # Two band members instead of the default four (each a diagnosis with its held-out folds: 2 of the
+    # 10 diagnoses saved). The bookkeeping checked below still fails when it is wrong: 2 members beside
+    # 3 layouts tell a count taken from the wrong group apart as 4 did (3 != 2), members dropped or
+    # counted twice give n_sample 0 or 4, not 2, and the total must be 3 + 2.
+    monkeypatch.setattr(repro, "DISCREPANCY_BAND_SAMPLES", 2)
     files = repro.reproduce(tmp_path / "out", rotors=["225IIP"], discrepancy=True, workers=2)
     md = files["summary.md"].decode()
     section = md[md.index("## Discrepancy diagnosis"):md.index("## Files")]
