@@ -203,8 +203,9 @@ LOST_CONTACT_ELEMENTS = 240
 
 @pytest.fixture(scope="module")
 def fine_contact_model():
-    """The branched model with a contact profile on a fine core mesh: built once (the costly part: 6.3 s of the four tests' 7.7 s under load 7.4),
-    the same for every pattern (the pattern is in the parameter values, not in the model)."""
+    """The branched model with a contact profile on a fine core mesh, built once: the costly part (6.3 s
+    of the four tests' 7.7 s under load 7.4), and the same for every pattern (the pattern is in the
+    parameter values, not in the model)."""
     return build_model(ROTOR, "branched", extensions=("contact_profile",),
                        element_length_m=ROTOR.core.length_m / LOST_CONTACT_ELEMENTS)
 

@@ -98,7 +98,8 @@ def test_mac_pairing_decides_for_itself_and_says_where_it_differs():
     perm = [0, 2, 1, 3]
     swapped = fit_rotor(model, _subset(data.modes, perm, (1, 2, 3, 4)),
                         MeasuredShapes("225IIP", (1, 2, 3, 4), tuple(data.shapes.positions_m[i] for i in perm),
-                                       tuple(data.shapes.amplitudes[i] for i in perm)), per_mode=False, noise_model="measured")
+                                       tuple(data.shapes.amplitudes[i] for i in perm)), per_mode=False,
+                        noise_model="measured")
     assert swapped.pairing.model_modes == (0, 2, 1, 3)
     assert "measured mode 2: the MAC pairs it with model mode 3, by order it would be model mode 2" in swapped.notes
 
