@@ -89,7 +89,8 @@ def _seed(*parts) -> int:
 def user_diagnosis(rot, measured, shapes):
     """What ``rotor-id diagnose`` (its defaults, without the held-out errors) decides on these data."""
     budget = fit_rotor(build_model(rot, "branched"), measured, shapes, per_mode=False).error_budget
-    return diagnose(rot, with_sigma(measured, budget.total_hz), "branched", shapes=shapes, heldout=False)
+    return diagnose(rot, with_sigma(measured, budget.total_hz), "branched", shapes=shapes, heldout=False,
+                    noise_model="measured")  # the budget's total already set as sigma
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,8 @@ def detection_limit(rot, form: str, shapes: bool) -> Limit:
         if s in seen:
             return seen[s]
         modes, sh = dc.truth_data(rot, dc.truth(rot, ((form, s),)), seed=None, noise=False, shapes=shapes)
-        d = diagnose(rot, with_sigma(modes, sigma), "branched", shapes=sh, candidates=(), heldout=False)
+        d = diagnose(rot, with_sigma(modes, sigma), "branched", shapes=sh, candidates=(), heldout=False,
+                     noise_model="measured")
         box["dof"] = int(d.base.dof)
         seen[s] = float(d.base.chi2)
         return seen[s]

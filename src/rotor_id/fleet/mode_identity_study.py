@@ -143,9 +143,10 @@ def rotor_identity(name: str, model: str = "branched", *, sigma_model: float, me
             ratio = (strict.p_value, loose.p_value, strict.d2, strict.dof)
         else:
             ratio = (float("nan"), float("nan"), float("nan"), 0)
-        d = diagnose(geometry.rotor, _relabelled(measured, pairing), model, candidates=(), heldout=False)
+        d = diagnose(geometry.rotor, _relabelled(measured, pairing), model, candidates=(), heldout=False,
+                     noise_model="measured")  # the study's stated 1 % noise, as the ratio test's
         rows.append(Hypothesis(label, pairing, *ratio, d.base.chi2, d.base.dof, d.base.p_value, tuple(sorted(d.base_flags))))
-    spur = diagnose(geometry.rotor, measured, model, candidates=(SPURIOUS,), heldout=False)
+    spur = diagnose(geometry.rotor, measured, model, candidates=(SPURIOUS,), heldout=False, noise_model="measured")
     return RotorIdentity(name, model, sigma_model, tuple(float(x) for x in f), tuple(rows), spur.verdict, tuple(spur.causes),
                          spur.chosen.key, tuple(int(x) for x in spur.chosen.excluded_modes), float(spur.chosen.p_value),
                          FIG10.get(name, ""))  # fmt: skip

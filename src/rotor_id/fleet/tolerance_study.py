@@ -88,7 +88,8 @@ def diagnose_setting(rotor: Rotor, measured: MeasuredModes, base_model: str, bud
         fit = fit_rotor(build_model(rotor, base_model), measured, per_mode=False)
         data = with_sigma(measured, fit.error_budget.total_hz)
     candidates = applicable_extensions(rotor, base_model) + (SPURIOUS,)
-    d = diagnose(rotor, data, base_model, candidates=candidates, heldout=False)
+    # the sigma is chosen above (the budget's total, the paper's 1 %, or given): the diagnosis takes it as stated
+    d = diagnose(rotor, data, base_model, candidates=candidates, heldout=False, noise_model="measured")
     sigma = data.std_hz if budget or sigma_hz is not None else np.where(np.isnan(measured.std_hz), DEFAULT_RELATIVE_STD * measured.frequencies_hz,
                                                       measured.std_hz)
     closest = _label(d.closest.split("+")) if d.closest is not None else None

@@ -153,7 +153,8 @@ def _diagnose_job(job: tuple) -> DiagnosisRow:
     rotor, variant, kind, model, measured, heldout = job
     candidates = applicable_extensions(rotor, model) + (SPURIOUS,)
     t0 = time.perf_counter()
-    d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout)
+    # the paper study's noise model as documented (NOISE_MODEL_NOTE): the file's std_hz, else 1 % of f
+    d = diagnose(rotor, measured, model, candidates=candidates, heldout=heldout, noise_model="measured")
     seconds = time.perf_counter() - t0
     best, num = d.chosen, finite_or_none
     closest = _cause_label(tuple(d.closest.split("+"))) if d.closest is not None else None
