@@ -259,10 +259,6 @@ class FitVector:
         """Fit variables -> the varied parameters' values (SI), shape (n_varied,)."""
         return np.array([s.from_internal(x) for s, x in zip(self.specs, u)])
 
-    def scale_gradient(self, u: Sequence[float]) -> np.ndarray:
-        """d value / d u of each varied parameter at ``u``, shape (n_varied,)."""
-        return np.array([s.scale_gradient(x) for s, x in zip(self.specs, u)])
-
 
 def prepare_fit(params: Parameters, names: Sequence[str] | None = None) -> FitVector:
     """The fit's vector of ``params``: the varied parameters in the set's order (or ``names``, in

@@ -42,7 +42,7 @@ __all__ = [
     "RIGID_PROJECTION_THRESHOLD",
     "RIGID_GAP_RATIO",
     "DENSE_MAX_DOF",
-    "SOLVERS",
+    "EIGEN_SOLVERS",
     "SIGN_TIE_RTOL",
 ]
 
@@ -64,7 +64,7 @@ _THREADPOOLS = ThreadpoolController()
 #: and ARPACK 1.2-1.4x slower than banded. Every default mesh (at most 144 DOFs) stays dense.
 DENSE_MAX_DOF = 180
 #: The eigen-solvers :func:`solve_modes` takes (``solver=``).
-SOLVERS = ("auto", "dense", "sparse")
+EIGEN_SOLVERS = ("auto", "dense", "sparse")
 #: Shaft deflections within this (relative) of a mode's largest count as equally large
 #: when the sign is fixed: solvers differ by rounding (~1e-12) between the equal peaks
 #: of a symmetric rotor's antisymmetric mode, so "the largest" alone would pick either.
@@ -197,14 +197,14 @@ def _rigid_fraction(vec: np.ndarray, m: np.ndarray, rigid: np.ndarray) -> np.nda
 def solve_modes(model: FEModel, values: Any = None, n_modes: int = 4, *, solver: str = "auto") -> ModalResult:
     """The ``n_modes`` lowest elastic free-free modes at parameter ``values`` (default: the defaults).
 
-    ``solver`` (one of :data:`SOLVERS`): ``"dense"`` LAPACK on the full matrices, ``"sparse"`` the banded
+    ``solver`` (one of :data:`EIGEN_SOLVERS`): ``"dense"`` LAPACK on the full matrices, ``"sparse"`` the banded
     shift-invert block Krylov solve (ARPACK where it does not converge), ``"auto"`` dense up to
     :data:`DENSE_MAX_DOF` DOFs and sparse above. They agree to rounding (tests/test_modal_shift_invert.py).
     """
     if n_modes < 1:
         raise ValueError(f"n_modes must be at least 1, got {n_modes!r}")
-    if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    if solver not in EIGEN_SOLVERS:
+        raise ValueError(f"solver must be one of {', '.join(EIGEN_SOLVERS)}, got {solver!r}")
     p = model.check_values(values)
     n_want = n_modes + N_RIGID_PLANAR + 2  # a margin in case a rigid mode sorts above an elastic one
     if n_want > model.n_dof:
