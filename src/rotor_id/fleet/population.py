@@ -32,7 +32,7 @@ from typing import Sequence
 
 import numpy as np
 import scipy.optimize
-from scipy.special import logsumexp, ndtr
+from scipy.special import ndtr
 
 from .likelihood import RotorData, log_likelihood_grid
 
@@ -106,6 +106,22 @@ def fleet_data(rotors: Sequence[RotorData], priors: Priors, covariate_names: Seq
     scale = x.std(axis=0) if names else np.ones(0)
     scale = np.where(scale > 0, scale, 1.0)
     return FleetData(tuple(rotors), names, centre, scale, priors, max(r.y.size for r in rotors) if mode_bias else 0)
+
+
+def logsumexp(a: np.ndarray, axis: int, keepdims: bool = False) -> np.ndarray:
+    """log(sum(exp(a))) along ``axis``, shifted by the maximum (a row of only -inf gives -inf).
+
+    SciPy's ``scipy.special.logsumexp`` computes the same, but its array-API dispatch costs about
+    0.9 ms a call here, against tens of microseconds for these small arrays; the posterior's mode
+    search calls it about 10^5 times per calibration (measured: 105 of 193 s of a nine-rotor
+    calibration with leave one out).
+    """
+    a = np.asarray(a, dtype=float)
+    m = np.max(a, axis=axis, keepdims=True)
+    m = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        out = np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True)) + m
+    return out if keepdims else np.squeeze(out, axis=axis)
 
 
 def _cell_log_weights(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -193,6 +209,18 @@ def _hessian(f, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
     return h
 
 
+def _forward_difference(f_batch, x: np.ndarray) -> np.ndarray:
+    """Forward-difference gradient of ``f_batch`` (rows of points (W, P) -> (W,)) at ``x`` (P,), its P + 1
+    points in one call: the steps of SciPy's default ``"2-point"`` rule (``sqrt(eps) max(1, |x|)``, signed
+    like ``x``, rounded to representable ``x + h``), so BFGS follows the path it would with its own
+    finite differences, at one vectorised evaluation instead of P + 1."""
+    x = np.asarray(x, dtype=float)
+    h = np.sqrt(np.finfo(float).eps) * np.where(x >= 0.0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
+    h = (x + h) - x
+    f = f_batch(np.vstack([x[None, :], x[None, :] + np.diag(h)]))
+    return (f[1:] - f[0]) / h
+
+
 def default_starts(fleet: FleetData) -> list[np.ndarray]:
     """Three search starts from the priors alone (population mean at its prior mean and +-1 prior sd): no data enter."""
     p = fleet.priors
@@ -209,9 +237,12 @@ def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000
     def neg(x):
         return -float(log_posterior(fleet, x[None], exclude=exclude)[0])
 
+    def neg_grad(x):
+        return _forward_difference(lambda phi: -log_posterior(fleet, phi, exclude=exclude), x)
+
     best = None
     for x0 in default_starts(fleet) if starts is None else starts:
-        res = scipy.optimize.minimize(neg, x0, method="BFGS", options={"gtol": 1e-5})
+        res = scipy.optimize.minimize(neg, x0, jac=neg_grad, method="BFGS", options={"gtol": 1e-5})
         if best is None or res.fun < best.fun:
             best = res
     h = _hessian(neg, best.x)
