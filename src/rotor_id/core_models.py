@@ -4,10 +4,11 @@ Every layer that needs a fact of a core model reads it here: the FE builders (``
 parameter's name, unit, default and scale; the exact reference (``reference``, which shares no FE
 code) the same default; the fleet its population transform; the paper study the model's label and
 its columns in the paper's Tables 4-6; the command line its ``--model`` choices. What differs
-between the models' physics stays with the physics: the FE builder in
-:data:`rotor_id.models.MODEL_BUILDERS`, the reference's spans in
-:func:`rotor_id.reference.from_rotor`, each keyed by the record's name (a test checks that every
-registered model has both).
+between the models' physics stays with the physics: the FE builder
+(:func:`rotor_id.models.register_model_builder`) and the reference's spans in its own terms
+(:func:`rotor_id.reference.register_reference_core`), each keyed by the record's name (a test
+checks that every registered model has both). Adding a core model is those three registrations
+and nothing else; :func:`unregister_core_model` and its two peers take one away again.
 
 The defaults are the averages of the paper's Table 5. This module imports nothing heavy (the
 command line's parser reads it).
@@ -26,12 +27,13 @@ rotor_id.errors.ModelError: unknown model 'Branched'; expected one of shaft, equ
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Callable, Literal, overload
 
 from .errors import ModelError
 
-__all__ = ["CoreModel", "register_core_model", "core_model", "core_model_names", "fitted_core_models",
+__all__ = ["CoreModel", "register_core_model", "unregister_core_model", "RegisteredNames", "core_model", "core_model_names", "fitted_core_models",
            "paper_core_models", "core_model_of_parameter", "POPULATION_TRANSFORMS"]
 
 #: The coordinates a fleet calibration puts a core parameter in (:mod:`rotor_id.fleet.transforms`).
@@ -97,6 +99,13 @@ def register_core_model(model: CoreModel) -> CoreModel:
     return model
 
 
+def unregister_core_model(name: str) -> None:
+    """Remove ``name``'s record (an unknown name is a :class:`ModelError`). Its physics registered
+    elsewhere (FE builder, reference) is unregistered there."""
+    core_model(name)
+    del _REGISTRY[name]
+
+
 def core_model(name: str) -> CoreModel:
     """The registered record of ``name``; an unknown name is a :class:`ModelError` listing the valid ones."""
     try:
@@ -127,6 +136,42 @@ def core_model_of_parameter(parameter: str) -> CoreModel:
             return m
     valid = ", ".join(m.parameter for m in _REGISTRY.values() if m.parameter is not None)
     raise ModelError(f"no core model has the parameter {parameter!r}; valid: {valid}")
+
+
+class RegisteredNames(Sequence[str]):
+    """A registry's names, read whenever used (so a model registered later is in them): a read-only
+    sequence equal to the tuple of the same names, e.g. the command line's ``--model`` choices.
+
+    >>> names = RegisteredNames(fitted_core_models)
+    >>> names == ("equivalent", "unbranched", "branched"), "shaft" in names, list(names)[-1]
+    (True, False, 'branched')
+    """
+
+    __hash__ = None  # type: ignore[assignment]  # its content changes with the registry
+
+    def __init__(self, names: Callable[[], tuple[str, ...]]) -> None:
+        self._names = names
+
+    @overload
+    def __getitem__(self, index: int) -> str: ...
+    @overload
+    def __getitem__(self, index: slice) -> tuple[str, ...]: ...
+    def __getitem__(self, index):
+        return self._names()[index]
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (tuple, RegisteredNames)):
+            return self._names() == tuple(other)
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return f"RegisteredNames({self._names()!r})"
 
 
 register_core_model(CoreModel("shaft", "absent: the bare shaft and its discs (verification)"))

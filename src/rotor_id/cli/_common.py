@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Iterator, Sequence
 
 from .. import __version__
-from ..core_models import core_model_names, fitted_core_models
+from ..core_models import RegisteredNames, core_model_names, fitted_core_models
 from ..errors import InputError
 
 __all__ = [
@@ -44,10 +44,11 @@ PROG = "rotor-id"
 EXIT_OK = 0
 ELEMENT_LENGTH_HELP = "target element length, m (default: shaft length / 50, at most core length / 12 along the core)"
 #: The core models, from their records (:mod:`rotor_id.core_models`, which imports nothing heavy, so
-#: that ``--help`` and ``--version`` need not import CasADi).
-MODEL_CHOICES = core_model_names()
+#: that ``--help`` and ``--version`` need not import CasADi), read when the arguments are parsed (a
+#: model registered after this import is a choice).
+MODEL_CHOICES = RegisteredNames(core_model_names)
 #: The models with a core parameter to fit.
-FIT_MODEL_CHOICES = fitted_core_models()
+FIT_MODEL_CHOICES = RegisteredNames(fitted_core_models)
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,10 @@ name           parameter   what the core is
 
 from __future__ import annotations
 
-from typing import Callable
+from types import MappingProxyType
+from typing import Callable, Mapping, Sequence
 
-from ..core_models import core_model
+from ..core_models import RegisteredNames, core_model
 from ..errors import ModelError
 from ..geometry import Rotor
 from ..parameter import ParameterSpec
@@ -40,6 +41,9 @@ __all__ = [
     "ParameterSpec",
     "MODEL_BUILDERS",
     "MODEL_NAMES",
+    "ModelBuilder",
+    "register_model_builder",
+    "unregister_model_builder",
     "build_model",
     "pt_upper_bound",
     "EXTENSIONS",
@@ -48,14 +52,38 @@ __all__ = [
     "applicable_extensions",
 ]
 
-MODEL_BUILDERS: dict[str, Callable[[Rotor, ModelOptions], FEModel]] = {
-    "shaft": build_shaft,
-    "equivalent": build_equivalent,
-    "api684": build_api684,
-    "unbranched": build_unbranched,
-    "branched": build_branched,
-}
-MODEL_NAMES: tuple[str, ...] = tuple(MODEL_BUILDERS)
+#: ``(rotor, options) -> FEModel``: each core model's FE physics.
+ModelBuilder = Callable[[Rotor, ModelOptions], FEModel]
+_BUILDERS: dict[str, ModelBuilder] = {}
+#: The FE builders by core model name, in registration order (read-only and live:
+#: :func:`register_model_builder` adds one).
+MODEL_BUILDERS: Mapping[str, ModelBuilder] = MappingProxyType(_BUILDERS)
+#: The names of :data:`MODEL_BUILDERS`, read whenever used.
+MODEL_NAMES: Sequence[str] = RegisteredNames(lambda: tuple(_BUILDERS))
+
+
+def register_model_builder(name: str, builder: ModelBuilder) -> ModelBuilder:
+    """Register ``builder`` as core model ``name``'s FE physics; ``name`` must be a registered
+    :class:`~rotor_id.core_models.CoreModel`, given one builder. Returns ``builder``."""
+    core_model(name)
+    if name in _BUILDERS:
+        raise ModelError(f"the FE builder of core model {name!r} is registered twice")
+    _BUILDERS[name] = builder
+    return builder
+
+
+def unregister_model_builder(name: str) -> None:
+    """Remove ``name``'s FE builder (an unknown name is a :class:`ModelError`)."""
+    if name not in _BUILDERS:
+        raise ModelError(f"unknown model {name!r}; expected one of {', '.join(_BUILDERS)}")
+    del _BUILDERS[name]
+
+
+register_model_builder("shaft", build_shaft)
+register_model_builder("equivalent", build_equivalent)
+register_model_builder("api684", build_api684)
+register_model_builder("unbranched", build_unbranched)
+register_model_builder("branched", build_branched)
 
 
 def build_model(rotor: Rotor, name: str, options: ModelOptions | None = None, **option_overrides) -> FEModel:
