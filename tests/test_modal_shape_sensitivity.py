@@ -156,3 +156,25 @@ def test_only_the_wanted_modes_are_computed_and_checked():
     assert np.isfinite(mode_shape_sensitivities(close, only=[0])[:, 0]).all()
     with pytest.raises(SolverError, match="modes 3 and 4"):
         mode_shape_sensitivities(close, only=[2])
+
+
+def test_a_repeat_with_a_mode_not_solved_is_a_repeated_eigenvalue_error():
+    """K = diag(1, 1, 4, 9), M = I: the eigenvalue 1 is double; with only its first mode solved the gap
+    check cannot see the repeat, and Nelson's reduced system (pivot row and column out) is singular
+    exactly: the factorisation's refusal is told apart by its type, as the fit's fallback needs."""
+    import scipy.sparse as sp
+
+    from rotor_id.modal.banded import band_structure, general_band
+    from rotor_id.modal.shape_sensitivity import _nelson_mode
+
+    k, m = sp.csc_matrix(np.diag([1.0, 1.0, 4.0, 9.0])), sp.csc_matrix(np.eye(4))
+    structure = band_structure(k, m)
+    bands = (structure, general_band(k, structure), general_band(m, structure))
+    phi = np.array([1.0, 0.0, 0.0, 0.0])
+    with pytest.raises(RepeatedEigenvalueError, match="elastic mode 1: Nelson's reduced system is singular"):
+        _nelson_mode(bands, np.ones((4, 1)), 1.0, phi, 0)
+    k_simple = sp.csc_matrix(np.diag([1.0, 2.0, 4.0, 9.0]))  # the same, simple: solved
+    structure = band_structure(k_simple, m)
+    v = _nelson_mode((structure, general_band(k_simple, structure), general_band(m, structure)),
+                     np.array([[0.0], [1.0], [3.0], [8.0]]), 1.0, phi, 0)
+    np.testing.assert_allclose(v[:, 0], [0.0, 1.0, 1.0, 1.0])  # (K - I) v = rhs off the pivot, v[pivot] = 0

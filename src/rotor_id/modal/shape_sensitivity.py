@@ -41,8 +41,9 @@ derivative's symmetry defect is about 2.4e-13 / gap^2 for relative
 eigenvalue gaps ``gap`` (6.7e-8 at 1.9e-3, 7.3e-4 at 1.9e-5, 0.26 at 1.9e-6).
 Two solved modes closer than :data:`REPEATED_RTOL` (relative) therefore raise
 a :class:`~rotor_id.errors.RepeatedEigenvalueError` (at that gap the error is ~2e-3); a repeat with a mode
-that was not solved makes the reduced system singular, which the residual
-check after the solve catches (also a ``SolverError``), or, if only close,
+that was not solved makes the reduced system singular, which the factorisation
+or the residual check after the solve catches (also a ``RepeatedEigenvalueError``,
+so a caller's fallback sees every repeat by its type), or, if only close,
 goes unflagged: solve one more mode than is used to have it checked.
 """
 
@@ -104,7 +105,9 @@ def _nelson_mode(bands, rhs: np.ndarray, lam: float, phi: np.ndarray, mode: int)
     q = int(structure.inverse[pivot])
     lu, ipiv, info = scipy.linalg.lapack.dgbtrf(_reduced_band(k_band, m_band, lam, q, b), b, b)
     if info != 0:
-        raise SolverError(f"elastic mode {mode + 1}: Nelson's reduced system is singular (dgbtrf info {info}): repeated eigenvalue?")
+        # singular only if the eigenvalue is not simple (Nelson 1976): repeated with a mode not solved
+        raise RepeatedEigenvalueError(f"elastic mode {mode + 1}: Nelson's reduced system is singular (dgbtrf info {info}): "
+                                      "its eigenvalue is repeated with another mode")
     reduced = rhs[structure.perm]
     reduced[q] = 0.0
     solved, info = scipy.linalg.lapack.dgbtrs(lu, b, b, reduced, ipiv)
@@ -126,7 +129,7 @@ def _check_residuals(k, m, lam: np.ndarray, v: np.ndarray, rhs: np.ndarray, want
     bad = np.flatnonzero(~(worst <= RESIDUAL_RTOL))  # NaN counts as bad
     if bad.size:
         col = int(bad[0])
-        raise SolverError(
+        raise RepeatedEigenvalueError(
             f"elastic mode {wanted[col] + 1}: Nelson's system has no solution (residual "
             f"{worst[col]:.2g}): the eigenvalue is not simple"
         )
@@ -137,8 +140,9 @@ def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None =
 
     Per unit of each parameter (SI), at ``modes.parameter_values``. ``only``: the
     0-based modes wanted (default: all); the others' columns are NaN and their
-    eigenvalues are not checked among themselves. Raises :class:`SolverError` at a
-    repeated eigenvalue of a wanted mode (see the module docstring).
+    eigenvalues are not checked among themselves. Raises
+    :class:`~rotor_id.errors.RepeatedEigenvalueError` (a :class:`SolverError`) at a repeated
+    eigenvalue of a wanted mode (see the module docstring).
     """
     model = modes.model
     wanted = list(range(modes.n_modes)) if only is None else sorted({int(i) for i in only})
