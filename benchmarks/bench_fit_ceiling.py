@@ -3,7 +3,7 @@
 For a few bundled rotors (paper Table 3 data, ``--model branched``, default options), ``rotor-id fit`` runs
 in this process (``rotor_id.cli.main``, its output discarded) on a copy of the rotor file with an
 ``[uncertainty]`` table appended (:data:`TABLE`: four tolerances), and the ceiling probability the CLI
-computes (:func:`~rotor_id.models.ceiling_prior.file_ceiling_probability`, default draws, the same inputs)
+computes (:func:`~rotor_id.modal.ceiling_prior.file_ceiling_probability`, default draws, the same inputs)
 is timed on its own right after: its share of the CLI's time is the added time (the table also adds the
 error budget's geometry part, two model builds per path, which is not the ceiling's). Medians of
 ``--repeats``; the file as bundled (no table: the nominal ceiling only) for reference. The load average
@@ -26,7 +26,7 @@ from pathlib import Path
 from rotor_id.cli import main
 from rotor_id.fit.noise import standard_uncertainty_hz
 from rotor_id.io import load_modes, load_rotor
-from rotor_id.models.ceiling_prior import N_FILE_CEILING_DRAWS, file_ceiling_probability
+from rotor_id.modal.ceiling_prior import N_FILE_CEILING_DRAWS, file_ceiling_probability
 from rotor_id.paper.tables import modes_table3_path, rotor_file_stem, rotors_dir
 
 #: Tolerances appended to each rotor file: diameters to 0.1 mm, the core's mass to 2 %, the steel modulus to 2 %.

@@ -19,8 +19,8 @@ from scipy.stats import norm
 
 from rotor_id.errors import InputError
 from rotor_id.io import load_rotor
-from rotor_id.models.ceiling import ceiling_hz, core_limits
-from rotor_id.models.ceiling_prior import file_ceiling_probability, file_prior
+from rotor_id.modal.ceiling import ceiling_hz, core_limits
+from rotor_id.modal.ceiling_prior import file_ceiling_probability, file_prior
 from rotor_id.paper.tables import rotors_dir
 
 pytestmark = pytest.mark.slow  # 120 rebuilds and solves: ~5-20 s

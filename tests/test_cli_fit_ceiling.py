@@ -20,7 +20,7 @@ from scipy import integrate
 from scipy.stats import norm
 
 from rotor_id.cli import main
-from rotor_id.models.ceiling_prior import N_FILE_CEILING_DRAWS
+from rotor_id.modal.ceiling_prior import N_FILE_CEILING_DRAWS
 
 ROOT = Path(__file__).resolve().parents[1]
 R225 = ROOT / "measurements" / "rotors" / "225IIP.toml"

@@ -8,7 +8,7 @@ import pytest
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.modal import solve_modes
 from rotor_id.models import build_model
-from rotor_id.models.ceiling import beyond_ceiling, core_limits
+from rotor_id.modal.ceiling import beyond_ceiling, core_limits
 from rotor_id.paper.tables import modes_table3_path, rotors_dir
 
 ROTORS = ("225IIP", "400IIP", "560IIP")

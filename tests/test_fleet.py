@@ -188,7 +188,7 @@ def test_single_rotor_profile_saturates_on_225iip():
     from rotor_id.fleet.geometry import no_geometry
     from rotor_id.fleet.profile import single_rotor_profile
     from rotor_id.io import load_modes
-    from rotor_id.models.ceiling import core_limits
+    from rotor_id.modal.ceiling import core_limits
     from rotor_id.paper.tables import modes_table3_path
 
     rotor = load_rotor(rotors_dir() / "225IIP.toml")

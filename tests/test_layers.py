@@ -20,7 +20,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "rotor_id"
 #: Layer ranks, lowest first (the package docstring's order). Equal ranks may import each other.
 RANKS = {
     "errors": 0, "_lazy": 0, "text": 0, "parameter": 0, "core_models": 0, "rotor_id": 0, "__version__": 0, "parallel": 0,
-    "geometry": 1, "geometry_checks": 1, "value_paths": 1, "measured": 3, "io": 4,
+    "geometry": 1, "geometry_checks": 1, "value_paths": 1, "geometry_prior": 1, "measured": 3, "io": 4,
     "reference": 5, "fe": 5, "models": 6, "synthetic": 7, "synthetic_frf": 7, "modal": 7,
     "budget": 8, "fit": 9, "discrepancy": 10, "plan": 11,
     "report": 12, "plots": 12, "plots_ema": 12, "plots_plan": 12,
@@ -31,12 +31,10 @@ REFERENCE_MAY_NOT_IMPORT = {"fe", "models", "modal", "fit", "synthetic", "synthe
 
 #: (importing file, imported module) -> why it is still there. Only ever shorter.
 KNOWN_UPWARD = {
-    ("rotor_id/models/ceiling.py", "rotor_id.modal"): "the ceiling's eigen-solve, imported on use",
+    # a result's fit_report() is the documented way a user reads it (lmfit's convention; README, notebooks,
+    # the CLI's fit and calibrate); the text is report's, so the method imports it on use only
     ("rotor_id/fit/result.py", "rotor_id.report.fit"): "FitResult.fit_report(), imported on use",
-    ("rotor_id/fit/joint_result.py", "rotor_id.report.calibration"): "JointResult's report, imported on use",
-    ("rotor_id/paper/band.py", "rotor_id.fleet.geometry"): "the reconstruction's priors live in fleet",
-    ("rotor_id/paper/discrepancy_study.py", "rotor_id.fleet.geometry"): "the reconstruction's priors live in fleet",
-    ("rotor_id/paper/reproduce.py", "rotor_id.fleet.paper_study"): "reproduce --fleet, imported on use",
+    ("rotor_id/fit/joint_result.py", "rotor_id.report.calibration"): "JointResult.fit_report(), imported on use",
 }
 
 

@@ -148,3 +148,36 @@ def test_summary_names_the_measured_frequencies_above_the_physical_ceiling(out_d
     section = text.split("## The physical ceiling")[1].split("\n## ")[0]
     row = next(line for line in section.splitlines() if line.startswith("| 225IIP |"))
     assert row.split("|")[5].strip().startswith("mode 1")
+
+
+@pytest.mark.slow  # a one-rotor study
+def test_further_sections_join_the_summary_before_its_files_run_on_the_studys_executor(tmp_path):
+    """How ``--fleet`` reaches the summary without the paper layer importing the fleet's: a section
+    passed in is run once, on the study's executor, and its Markdown put before the list of files."""
+    seen = []
+
+    def section(*, executor):
+        seen.append(executor)
+        return "## A further study\n\nits text\n"
+
+    files = repro.reproduce(tmp_path / "out", band=False, rotors=["225IIP"], workers=2, sections=[section])
+    summary = files["summary.md"].decode()
+    assert len(seen) == 1 and seen[0] is not None  # the pool of workers=2
+    assert summary.index("## A further study\n\nits text\n") < summary.index("## Files")
+    assert (tmp_path / "out" / "summary.md").read_bytes() == files["summary.md"]
+
+
+def test_reproduce_fleet_on_the_command_line_passes_the_fleet_section(tmp_path, monkeypatch, capsys):
+    from rotor_id.cli import main
+    from rotor_id.fleet.paper_study import reproduce_section
+
+    calls = []
+
+    def fake(out, **kwargs):
+        calls.append(kwargs["sections"])
+        return {"summary.md": b"## Table 4\n"}
+
+    monkeypatch.setattr(repro, "reproduce", fake)
+    assert main(["reproduce", "--out", str(tmp_path / "a"), "--fleet"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path / "b")]) == 0
+    assert [list(c) for c in calls] == [[reproduce_section], []]

@@ -5,9 +5,8 @@ validated :class:`Rotor`, SI units) -> ``measured`` (what was measured on a
 rotor as the fits consume it: frequencies, mode shapes, impact-test FRFs) ->
 ``io`` (the exchange formats into rotors and ``measured``'s classes; the
 atomic writer and the JSON conversion) -> ``fe`` (elements, mesh, assembly) -> ``models`` (the
-laminated-core FE models, differentiable in CasADi, their extensions and the
-physical ceiling) -> ``modal`` (free-free eigen-solve, exact sensitivities,
-MAC; impact-test FRFs to modes) -> ``budget`` (each measured frequency's error budget:
+laminated-core FE models, differentiable in CasADi, and their extensions) -> ``modal``
+(free-free eigen-solve, exact sensitivities, MAC, the physical ceiling; impact-test FRFs to modes) -> ``budget`` (each measured frequency's error budget:
 measurement, repeatability, discretisation, model form, geometry) -> ``fit`` (one engine behind the per-rotor
 fit, the joint calibration and their batches; parameters by name) ->
 ``discrepancy`` (what the base model misses) -> ``plan`` (planning a hammer test: stations, driving
@@ -20,12 +19,11 @@ model as plain sections and masses, and as a ROSS rotor) -> ``cli`` (the
 from ``geometry`` alone, the FE models' independent check), ``synthetic``
 (test data from it), ``parallel`` (every loop over independent cases, on any
 ``concurrent.futures`` executor), ``errors`` (one exception hierarchy) and
-``value_paths`` (one rotor value by its dotted path) and ``parameter`` (the parameter: the
+``value_paths`` (one rotor value by its dotted path), ``geometry_prior`` (a rotor's uncertain
+geometry as nuisances with normal priors) and ``parameter`` (the parameter: the
 model's spec with its fit-variable transform, the user's ``Parameters``, the fit's vector).
 Imported on use only, against the flow (``tests/test_layers.py`` lists each and refuses a new
-one): ``models.ceiling`` (``modal``), ``fit_report()`` (``report``), the ``modes`` table's exact
-method (``reference``), and ``paper``'s use of the reconstruction priors in ``fleet``. See
-``docs/architecture.md``.
+one): ``fit_report()`` (``report``). See ``docs/architecture.md``.
 """
 from ._lazy import lazy_exports
 from .errors import ImplausibleValueWarning, InputError, ModelError, RotorIdError, SolverError

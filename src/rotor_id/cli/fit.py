@@ -56,8 +56,8 @@ def run(args: argparse.Namespace) -> int:
     from ..fit.vary import resolve_vary
     from ..models import build_model
     from ..fit.noise import standard_uncertainty_hz
-    from ..models.ceiling import beyond_ceiling, core_limits
-    from ..models.ceiling_prior import N_FILE_CEILING_DRAWS, file_ceiling_probability
+    from ..modal.ceiling import beyond_ceiling, core_limits
+    from ..modal.ceiling_prior import N_FILE_CEILING_DRAWS, file_ceiling_probability
     from ..report.fit import ceiling_sentence, format_ceiling
 
     case = read_one_rotor(args.rotor, args.modes, args.shapes)

@@ -34,8 +34,14 @@ def summary_headline(summary: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..paper.reproduce import reproduce
 
+    sections = []
+    if args.fleet:  # the fleet layer sits above the paper's: its section is passed in from here
+        from ..fleet.paper_study import reproduce_section
+
+        sections.append(reproduce_section)
     with executor_from(args) as run:
-        files = reproduce(args.out, band=not args.no_band, discrepancy=args.discrepancy, fleet=args.fleet, progress=show_progress(args), **run)
+        files = reproduce(args.out, band=not args.no_band, discrepancy=args.discrepancy, sections=sections,
+                          progress=show_progress(args), **run)
     print(summary_headline(files["summary.md"].decode()))
     print(f"\n{len(files)} files written to {args.out}/ (summary.md, tables as CSV, figures/)")
     return EXIT_OK

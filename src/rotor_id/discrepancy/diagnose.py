@@ -336,7 +336,7 @@ def diagnose(
     ('consistent', (), True, 'budget')
 
     The paper's measured frequencies of the reconstructed 225IIP rotor are not (its first two
-    lie above what any core stiffness can give, see ``rotor_id.models.ceiling``): the
+    lie above what any core stiffness can give, see ``rotor_id.modal.ceiling``): the
     base fit sits on the upper bound and the one candidate tried does not explain the data.
 
     >>> measured = load_modes(modes_table3_path(), rotor=rotor.name)[rotor.name]

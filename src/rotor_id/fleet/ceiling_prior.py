@@ -1,6 +1,6 @@
 """The ceiling probability over a fleet geometry prior: a file's ``[uncertainty]`` table or the reconstruction's free choices.
 
-The computation (:mod:`rotor_id.models.ceiling_prior`) is per rotor and lives below ``fit``, so that
+The computation (:mod:`rotor_id.modal.ceiling_prior`) is per rotor and lives below ``fit``, so that
 ``rotor-id fit`` reports it too; here it runs over a :class:`~.geometry.GeometryPrior` (on 225IIP the
 journal diameter share alone, +-3 prior sd, moves the mode-1 ceiling from 627 to 796 Hz), with the
 measured frequency's own standard uncertainty (``std_hz``, else 1 %). Measured mode ``j`` is compared
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from ..fit.noise import standard_uncertainty_hz
 from ..measured import MeasuredModes
-from ..models.ceiling import ceiling_hz
-from ..models.ceiling_prior import CeilingProbability, ceiling_probability_over
+from ..modal.ceiling import ceiling_hz
+from ..modal.ceiling_prior import CeilingProbability, ceiling_probability_over
 from .geometry import GeometryPrior
 
 __all__ = ["CeilingProbability", "ceiling_hz", "ceiling_probability", "ceiling_case", "N_CEILING_DRAWS"]

@@ -1,22 +1,22 @@
 """The reconstruction band of a rotor: its uncertain geometry sampled within stated bounds.
 
-A band is a box: each uncertain quantity of a :class:`~rotor_id.fleet.geometry.GeometryPrior`
+A band is a box: each uncertain quantity of a :class:`~rotor_id.geometry_prior.GeometryPrior`
 within :data:`BAND_SD` of its prior standard deviation around its nominal value. Two sources,
 as for the fleet calibration:
 
 - a user's rotor file with an ``[uncertainty]`` table (``docs/formats.md`` section 4):
   each dotted value path, ``file value +- BAND_SD sd``
-  (:func:`~rotor_id.fleet.geometry.uncertainty_geometry`);
+  (:func:`~rotor_id.geometry_prior.uncertainty_geometry`);
 - a paper rotor: the committed files in ``measurements/rotors`` carry **no** ``[uncertainty]``
   table (the paper gives no tolerances), so the band is the reconstruction's free choices,
   the :class:`~rotor_id.paper.reconstruction.Assumptions` fields of
-  :data:`~rotor_id.fleet.geometry.PAPER_PRIORS` (plus the axial-channel and 315IIP rows where
-  they apply; :func:`~rotor_id.fleet.geometry.paper_geometry`), each ``nominal +- BAND_SD sd``.
+  :data:`~rotor_id.paper.priors.PAPER_PRIORS` (plus the axial-channel and 315IIP rows where
+  they apply; :func:`~rotor_id.paper.priors.paper_geometry`), each ``nominal +- BAND_SD sd``.
   One exception: the journal diameter share is one-sided, ``[0, BAND_SD sd]``, because the
   nominal ``two_step`` shaft is share 0 (a journal as thick as the rest of the shaft end).
   Every member holds Table 1's mass and Table 2's ratios exactly. The core position
   (``drive_end_fraction``) is no band field (see
-  :data:`~rotor_id.fleet.geometry.NOT_NUISANCES`); the ``asymmetric`` layout variant of
+  :data:`~rotor_id.paper.priors.NOT_NUISANCES`); the ``asymmetric`` layout variant of
   :func:`~rotor_id.paper.reconstruction.layout_variants` covers it.
 
 :func:`sample_band` draws ``n`` members by a Latin hypercube with a fixed seed (every field's
@@ -39,8 +39,9 @@ import numpy as np
 from scipy.stats import qmc
 
 from ..errors import InputError, ModelError
-from ..fleet.geometry import JOURNAL_SHARE, GeometryPrior, paper_geometry
 from ..geometry import Rotor
+from ..geometry_prior import GeometryPrior
+from .priors import JOURNAL_SHARE, paper_geometry
 
 __all__ = ["BAND_SD", "BAND_SEED", "BandField", "BandMember", "band_fields", "sample_band", "paper_band"]
 

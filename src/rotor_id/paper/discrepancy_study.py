@@ -48,7 +48,7 @@ from ..models import build_model
 from ..models.base import ModelOptions
 from ..models.extensions import EXTENSIONS, applicable_extensions
 from ..parallel import map_cases
-from ..fleet.geometry import PAPER_PRIORS
+from .priors import PAPER_PRIORS
 from ..report.discrepancy_band import format_band_stability
 from .band import BAND_SD, BAND_SEED, paper_band
 from .reconstruction import layout_variants, reconstruct

@@ -16,7 +16,7 @@ import hashlib
 import io
 from concurrent.futures import Executor
 from pathlib import Path
-from typing import Sequence
+from typing import Protocol, Sequence
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from ..errors import InputError
 from ..io import loads_modes, loads_rotor
 from ..io._csv import decode
 from ..io.atomic import refuse_inputs, write_folder
-from ..models.ceiling import CoreLimits, beyond_ceiling, core_limits
+from ..modal.ceiling import CoreLimits, beyond_ceiling, core_limits
 from ..io.json_out import dumps_json
 from ..parallel import executor_scope, map_cases
 from ..plots import error_curves_png, min_error_comparison_png
@@ -34,7 +34,7 @@ from .reconstruction import layout_variants, reconstruct
 from .study import OBJECTIVES, PAPER_MODELS, StudyResult, StudySpec, run_studies
 from .tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir, table4, table5, table6
 
-__all__ = ["reproduce", "render_outputs", "NOMINAL_VARIANT", "BAND_CURVE_POINTS", "DISCREPANCY_BAND_SAMPLES"]
+__all__ = ["reproduce", "render_outputs", "SummarySection", "NOMINAL_VARIANT", "BAND_CURVE_POINTS", "DISCREPANCY_BAND_SAMPLES"]
 
 NOMINAL_VARIANT = "two_step"
 #: Members of each rotor's reconstruction band (:mod:`rotor_id.paper.band`) diagnosed by ``discrepancy=True``
@@ -42,6 +42,13 @@ NOMINAL_VARIANT = "two_step"
 DISCREPANCY_BAND_SAMPLES = 4
 #: Grid points of the (unsaved) curves that seed the minimum-error search for the band's variants.
 BAND_CURVE_POINTS = 31
+
+
+class SummarySection(Protocol):
+    """A further study for ``summary.md``, run on the study's executor: its Markdown section
+    (``## Title`` first), e.g. :func:`rotor_id.fleet.paper_study.reproduce_section` (``--fleet``)."""
+
+    def __call__(self, *, executor: Executor | None) -> str: ...
 
 
 def _csv_bytes(header: Sequence[str], rows: Sequence[Sequence]) -> bytes:
@@ -195,7 +202,7 @@ def render_outputs(nominal: StudyResult, variants: dict[str, StudyResult], input
                    executor: Executor | None = None) -> dict[str, bytes]:
     """All output files as ``{relative path: bytes}`` (``inputs``: relative path -> SHA-256 of each input).
 
-    ``ceilings``: per rotor, its :class:`~rotor_id.models.ceiling.CoreLimits` and measured
+    ``ceilings``: per rotor, its :class:`~rotor_id.modal.ceiling.CoreLimits` and measured
     frequencies (Hz), for the summary's section on the physical ceiling. ``executor``: where the
     figures are rendered (default: in this process).
     """
@@ -373,7 +380,7 @@ def reproduce(
     workers: int | None = None,
     progress: bool = False,
     discrepancy: bool = False,
-    fleet: bool = False,
+    sections: Sequence[SummarySection] = (),
 ) -> dict[str, bytes]:
     """Run the study and write its outputs to ``out_dir`` (replaced whole); returns the files written.
 
@@ -387,9 +394,11 @@ def reproduce(
     rotor (:mod:`rotor_id.paper.discrepancy_study`) to the summary, every base model on the nominal
     reconstruction and, with ``band``, the branched model over the band (the shaft layouts and
     :data:`DISCREPANCY_BAND_SAMPLES` members of :mod:`rotor_id.paper.band`): several minutes more, so
-    it is off by default; ``fleet`` likewise adds the hierarchical calibration with geometry as
-    an unknown, its baselines and the ceiling over the prior (:func:`rotor_id.fleet.paper_study.reproduce_section`,
-    about 10 minutes on a loaded 2-core machine).
+    it is off by default. ``sections`` are further studies whose sections join the summary, each
+    run on the same executor after the study, in order: a layer above this one passes its own
+    (``rotor-id reproduce --fleet`` passes :func:`rotor_id.fleet.paper_study.reproduce_section`,
+    the hierarchical calibration with geometry as an unknown, its baselines and the ceiling over
+    the prior: about 10 minutes on a loaded 2-core machine).
     """
     names = _rotor_names(rotors)
     rotor_paths = [rotors_dir() / f"{rotor_file_stem(n)}.toml" for n in names]
@@ -418,9 +427,7 @@ def reproduce(
             rows = diagnose_paper_rotors(variants=None if band else (NOMINAL_VARIANT,), band_models=("branched",),
                                          n_samples=DISCREPANCY_BAND_SAMPLES if band else 0, rotors=names, **run)
             _insert_section(files, summary_section(rows))
-        if fleet:
-            from ..fleet.paper_study import reproduce_section
-
-            _insert_section(files, reproduce_section(executor=pool))
+        for section in sections:
+            _insert_section(files, section(executor=pool))
     write_folder(files, out_dir)
     return files

@@ -100,8 +100,8 @@ def ceiling_sentence(result, above) -> str:
 
 def format_ceiling(limits, result, above, prob=None) -> str:
     """The ``[[Physical ceiling]]`` block of ``rotor-id fit``: bonded steel core (an upper bound per mode) and
-    dead-mass core (a reference, not a bound: :mod:`rotor_id.models.ceiling`) per paired mode; with ``prob``
-    (a :class:`~rotor_id.models.ceiling_prior.CeilingProbability`) the probability of each measured mode lying
+    dead-mass core (a reference, not a bound: :mod:`rotor_id.modal.ceiling`) per paired mode; with ``prob``
+    (a :class:`~rotor_id.modal.ceiling_prior.CeilingProbability`) the probability of each measured mode lying
     above its ceiling over the file's ``[uncertainty]`` table, or the note that there is no prior."""
     lines = ["[[Physical ceiling]]  (ceiling: the stiffest admissible core, bonded at the shaft's steel modulus, an upper",
              "    bound mode by mode; dead mass: the core bonded as mass without stiffness, its modes in order, a reference",

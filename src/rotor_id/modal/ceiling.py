@@ -47,8 +47,8 @@ class CoreLimits:
 def _bonded_full_hz(rotor: Rotor, n_modes: int, element_length_m: float | None, *, floor: bool) -> tuple[np.ndarray, ...]:
     """The full-section bonded core's first ``n_modes`` frequencies (Hz, each shape (n_modes,)): at the shaft
     steel's modulus (the ceiling), then, with ``floor``, at the model's lowest ``E_core`` (the dead mass)."""
-    from ..modal import solve_modes
-    from . import build_model
+    from ..models import build_model
+    from .eigen import solve_modes
 
     model = build_model(rotor, "unbranched", element_length_m=element_length_m, core_section="full")
     values = [rotor.material.youngs_modulus_pa] + ([model.parameters[0].lower] if floor else [])
