@@ -35,7 +35,7 @@ from .measured import MeasuredModes, MeasuredShapes
 from .core_models import core_model
 from .errors import ModelError
 from .models.base import ModelOptions
-from .reference import ReferenceRotor, from_rotor, solve_reference
+from .reference import REFERENCE_MODELS, ReferenceRotor, from_rotor, solve_reference
 
 __all__ = ["SyntheticTest", "synthesize", "reference_truth"]
 
@@ -65,15 +65,16 @@ def reference_truth(
 ) -> ReferenceRotor:
     """The exact reference description of ``rotor`` under ``model`` at ``values``.
 
-    ``values`` names the model's parameter (``pt``, ``E_core``, ``Kc``; for the
-    branched model also ``Kr``, a rotational layer); ``options`` carries the
+    ``values`` names the model's parameter (``pt``, ``E_core``, ``Kc``; for a model whose
+    reference physics takes an interface rotation, the branched one, also ``Kr``, a rotational layer); ``options`` carries the
     physics switches of :class:`ModelOptions` (shear formula, core section,
     shear and rotary inertia flags, equivalent formula; its mesh is ignored).
     """
     opts = options or ModelOptions()
     values = dict(values or {})
     parameter = core_model(model).parameter
-    allowed = [n for n in (parameter, "Kr" if model == "branched" else None) if n]
+    takes_kr = model in REFERENCE_MODELS and REFERENCE_MODELS[model].takes_interface_rotation  # the branched model's
+    allowed = [n for n in (parameter, "Kr" if takes_kr else None) if n]
     unknown = sorted(set(values) - set(allowed))
     if unknown:
         raise ModelError(f"the {model!r} truth has no parameter {', '.join(unknown)}; valid: {', '.join(allowed) or 'none'}")
