@@ -20,7 +20,8 @@ from scipy.stats import norm
 from rotor_id.errors import InputError
 from rotor_id.io import load_rotor
 from rotor_id.modal.ceiling import ceiling_hz, core_limits
-from rotor_id.modal.ceiling_prior import file_ceiling_probability, file_prior
+from rotor_id.geometry_prior import uncertainty_geometry
+from rotor_id.modal.ceiling_prior import file_ceiling_probability
 from rotor_id.paper.tables import rotors_dir
 
 pytestmark = pytest.mark.slow  # 120 rebuilds and solves: ~5-20 s
@@ -45,7 +46,7 @@ def test_over_the_file_table_matches_the_closed_form_with_its_standard_error():
     assert np.all(np.abs(got.p_above - exact) < 4 * binomial_se)
     assert got.source == "uncertainty" and got.n_valid == n and got.note == ""
     assert got.nominal_ceiling_hz == pytest.approx(c0[list(modes)], rel=1e-12)
-    assert [p for p, _, _ in file_prior(rotor)] == [PATH]  # a zero uncertainty is a fixed value, not a nuisance
+    assert uncertainty_geometry(rotor).names == (PATH,)  # a zero uncertainty is a fixed value, not a nuisance
     d = got.to_dict()
     assert d["model_modes"] == [1, 3] and d["n_valid"] == n and len(d["p_above_se"]) == 2
 

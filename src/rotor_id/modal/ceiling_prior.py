@@ -33,10 +33,10 @@ from scipy.special import ndtr
 
 from ..errors import InputError, ModelError
 from ..geometry import Rotor
-from ..value_paths import get_value, replace_value
+from ..geometry_prior import uncertainty_geometry
 from .ceiling import ceiling_hz
 
-__all__ = ["CeilingProbability", "ceiling_probability_over", "file_ceiling_probability", "file_prior", "N_FILE_CEILING_DRAWS"]
+__all__ = ["CeilingProbability", "ceiling_probability_over", "file_ceiling_probability", "N_FILE_CEILING_DRAWS"]
 
 #: Draws of ``rotor-id fit``'s ceiling probability over the file's ``[uncertainty]`` table. Each is one
 #: model build and one eigen-solve (about 0.1 s on the shared machine, almost all of it the build), so
@@ -164,21 +164,6 @@ def _checked(rotor: Rotor, measured_hz, sigma_hz, model_modes, n_draws: int) -> 
     return f, sigma, modes
 
 
-def file_prior(rotor: Rotor) -> tuple[tuple[str, float, float], ...]:
-    """The ``[uncertainty]`` table as ``(path, file value, sd)`` per path with a positive sd (sd 0: the value is fixed)."""
-    return tuple((path, float(get_value(rotor, path)), float(sd)) for path, sd in rotor.uncertainty_map.items() if sd > 0.0)
-
-
-def _file_rebuild(rotor: Rotor, prior: tuple[tuple[str, float, float], ...]) -> Rebuild:
-    def rebuild(delta: np.ndarray) -> Rotor:
-        moved = rotor
-        for (path, mean, sd), d in zip(prior, delta):
-            moved = replace_value(moved, path, mean + sd * float(d))
-        return moved
-
-    return rebuild
-
-
 def file_ceiling_probability(rotor: Rotor, measured_hz: Sequence[float], sigma_hz: Sequence[float], *,
                              model_modes: Sequence[int] | None = None, n_draws: int = N_FILE_CEILING_DRAWS, seed: int = 0,
                              element_length_m: float | None = None, nominal_ceiling_hz: Sequence[float] | None = None,
@@ -188,9 +173,9 @@ def file_ceiling_probability(rotor: Rotor, measured_hz: Sequence[float], sigma_h
     Without a table (or with every uncertainty zero) there is no prior: the result carries the nominal
     ceiling and verdict only, its probabilities NaN and ``note`` saying so (nothing is defaulted).
     """
-    prior = file_prior(rotor)
-    if prior:
-        return ceiling_probability_over(rotor, _file_rebuild(rotor, prior), len(prior), "uncertainty", measured_hz, sigma_hz,
+    prior = uncertainty_geometry(rotor)
+    if prior.n:
+        return ceiling_probability_over(rotor, prior.rebuild, prior.n, prior.source, measured_hz, sigma_hz,
                                         model_modes=model_modes, n_draws=n_draws, seed=seed, element_length_m=element_length_m,
                                         nominal_ceiling_hz=nominal_ceiling_hz)  # fmt: skip
     f, sigma, modes = _checked(rotor, measured_hz, sigma_hz, model_modes, n_draws)
