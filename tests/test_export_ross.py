@@ -49,9 +49,20 @@ def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
     return lateral_frequencies_hz(rotor, n_modes)
 
 
+#: Every model on at least one rotor and every rotor with two models (the branched, coaxial export on
+#: the smallest and the largest), 6 of the 15 pairs: ROSS's dense free-free solve costs 3-10 s a case
+#: here, and the export's code path depends on the model, not on the rotor's numbers.
+ROSS_CASES = (("225IIP", "equivalent"), ("225IIP", "branched"), ("400IIP", "unbranched"), ("400IIP", "shaft"),
+              ("560IIP", "api684"), ("560IIP", "branched"))
+
+
+def test_the_ross_cases_cover_every_model_and_rotor():
+    assert {m for _, m in ROSS_CASES} == set(CORE_MODELS) | {"shaft"}
+    assert {r for r, _ in ROSS_CASES} == set(ROTORS)
+
+
 @pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
-@pytest.mark.parametrize("model_name", CORE_MODELS + ("shaft",))
-@pytest.mark.parametrize("rotor_name", ROTORS)
+@pytest.mark.parametrize("rotor_name, model_name", ROSS_CASES)
 def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name, tmp_path):
     _ross()
     from rotor_id.export.ross import export_ross, load_ross

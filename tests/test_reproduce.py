@@ -1,7 +1,9 @@
-"""`rotor-id reproduce` end to end (nominal reconstruction only, to stay quick), and its all-or-nothing writing.
+"""`rotor-id reproduce` end to end, and its all-or-nothing writing.
 
-The whole nominal study runs once (module fixture, on two processes); the determinism
-check runs a two-rotor study twice, in this process and on a process pool.
+The README's main job (its first bash block, ``rotor-id reproduce --out reproduce_out``: the whole
+study with the reconstruction band, about a minute on 2 cores) runs once, as a user runs it: a
+subprocess in a fresh folder holding a clone's data (module fixture); the tests below read what it
+wrote. The determinism check runs a two-rotor study twice, in this process and on a process pool.
 """
 
 from __future__ import annotations
@@ -9,8 +11,11 @@ from __future__ import annotations
 import csv
 import json
 import re
+import shutil
 
 import pytest
+
+from readme_blocks import MAIN_JOB, ROOT, run
 
 from rotor_id.io.atomic import write_folder
 
@@ -27,21 +32,26 @@ EXPECTED_FILES = {
 
 @pytest.fixture(scope="module")
 def out_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro") / "out"
+    """The folder the README's main job wrote, run as written in a fresh folder (a stale file left in its output)."""
+    work = tmp_path_factory.mktemp("repro")
+    shutil.copytree(ROOT / "measurements", work / "measurements")  # a clone's data, in a fresh folder
+    out = work / "reproduce_out"
+    assert "--out reproduce_out" in MAIN_JOB, MAIN_JOB
     out.mkdir()
     (out / "stale.txt").write_text("from an earlier run")
-    repro.reproduce(out, band=False, workers=2)
+    done = run(MAIN_JOB, work, shell=True)
+    assert done.stdout.strip(), MAIN_JOB
     return out
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_reproduce_writes_every_file_and_replaces_the_folder_whole(out_dir):
     written = {str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file()}
     assert written == EXPECTED_FILES  # the stale file went with the old folder
-    assert not list(out_dir.parent.glob(".out.*"))  # no temporary folders left behind
+    assert not list(out_dir.parent.glob(f".{out_dir.name}.*"))  # no temporary folders left behind
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_table4_sits_beside_the_papers_numbers(out_dir):
     rows = list(csv.DictReader((out_dir / "table4_min_error.csv").open()))
     assert len(rows) == 3 * len(paper_rotor_names())
@@ -53,23 +63,28 @@ def test_table4_sits_beside_the_papers_numbers(out_dir):
         assert float(row["ours_min_pct"]) <= float(row["ours_lsq_fit_pct"]) + 1e-9
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_every_least_squares_optimum_sits_at_its_curves_minimum(out_dir):
     record = json.loads((out_dir / "results.json").read_text())
     fits = record["fits"]
-    assert len(fits) == 27
-    assert all(f["optimum_check_ok"] for f in fits)
+    # 9 rotors x 3 models on each reconstruction variant (the nominal and the band's shaft layouts)
+    assert len(fits) == 27 * len(record["variants"]) and len(record["variants"]) > 1
     assert all(f["converged"] for f in fits)
+    nominal = [f for f in fits if f["variant"] == repro.NOMINAL_VARIANT]
+    assert len(nominal) == 27 and all(f["optimum_check_ok"] for f in nominal)
+    # on the band's other layouts a fit may stop at a bound (uniform 225IIP branched reaches Kc's upper
+    # bound, the rigid link): there the curve's minimum is the bound, not an interior optimum to check
+    assert all(f["optimum_check_ok"] for f in fits if f["at_bound"] is None)
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_minimax_worst_error_is_never_above_least_squares(out_dir):
     rows = {(r["model"], r["objective"]): r for r in csv.DictReader((out_dir / "shared_values.csv").open())}
     for model in ("equivalent", "unbranched", "branched"):
         assert float(rows[(model, "minimax")]["worst_abs_error_pct"]) <= float(rows[(model, "lsq")]["worst_abs_error_pct"]) + 1e-9
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_summary_table4_agrees_with_the_csv(out_dir):
     """The Markdown summary and the CSV come from one result: every 'ours [band]' cell matches the CSV row."""
     csv_rows = {(r["rotor"], r["model"]): r for r in csv.DictReader((out_dir / "table4_min_error.csv").open())}
@@ -141,7 +156,7 @@ def test_the_output_folder_may_not_hold_the_inputs(tmp_path):
     assert (rotors_dir() / "225IIP.toml").is_file()
 
 
-@pytest.mark.slow  # the whole nominal study (module fixture)
+@pytest.mark.slow  # the README's main job (module fixture)
 def test_summary_names_the_measured_frequencies_above_the_physical_ceiling(out_dir):
     """225IIP's first measured mode, 688 Hz, lies above its bonded-steel ceiling (tests/test_core_limits.py)."""
     text = (out_dir / "summary.md").read_text()

@@ -17,40 +17,18 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import os
-import re
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from readme_blocks import BLOCKS, MAIN_JOB, RUN_BLOCKS, ROOT, user_steps as _user_steps, run as _run
 from rotor_id import cli
 
-ROOT = Path(__file__).resolve().parent.parent
-README = ROOT / "README.md"
 ROTOR = "225IIP"
 TRUTH_KC = 2e10
-#: Set-up steps of a README block (the environment the tests run in is that set-up) and the suite itself.
-SKIPPED_STEPS = (r"python3? -m venv\b", r"\. \.venv/bin/activate", r"pip install\b", r"python3? -m pytest\b")
-
-
-def _env() -> dict[str, str]:
-    """This interpreter's scripts first on PATH (``rotor-id`` as installed), no inherited warning filters."""
-    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
-            "PYTHONWARNINGS": ""}
-
-
-def _run(args, cwd: Path, timeout: float = 900.0, shell: bool = False) -> subprocess.CompletedProcess:
-    done = subprocess.run(["bash", "-c", args] if shell else [str(a) for a in args], cwd=cwd, env=_env(),
-                          capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
-    what = args if shell else " ".join(map(str, args))
-    assert done.returncode == 0, f"{what}: exit {done.returncode}\n{done.stderr[-3000:]}"
-    for bad in ("Traceback", "internal error"):
-        assert bad not in done.stderr, f"{what}: {bad}\n{done.stderr[-3000:]}"
-    return done
 
 
 # ------------------------------------------------------------------ 1. every --help
@@ -62,28 +40,19 @@ def test_every_help(command, tmp_path):
 
 
 # ------------------------------------------------------------------ 2. every README bash block
-def _bash_blocks() -> list[str]:
-    return re.findall(r"^```bash[ \t]*\n(.*?)^```", README.read_text(encoding="utf-8"), flags=re.S | re.M)
-
-
-def _user_steps(block: str) -> str:
-    """The block's commands joined by ``&&``, its set-up steps and the test command left out."""
-    steps = [s.strip() for line in block.splitlines() if line.strip() for s in line.split("&&")]
-    return " && ".join(s for s in steps if not any(re.match(p, s) for p in SKIPPED_STEPS))
-
-
-BLOCKS = _bash_blocks()
-#: The blocks with something a user runs (the test command's block is set-up only: CI runs it).
-RUN_BLOCKS = [b for b in BLOCKS if _user_steps(b)]
-
-
 def test_the_readme_blocks_are_found():
     assert len(BLOCKS) >= 6 and all("rotor-id" in b or "pytest" in b for b in BLOCKS)
     assert sum(1 for b in BLOCKS if not _user_steps(b)) == 1  # only the test command's block is all set-up
 
 
-@pytest.mark.slow  # reproduce: about a minute on 2 cores; the others seconds to tens of seconds
-@pytest.mark.parametrize("index", range(len(RUN_BLOCKS)))
+def test_the_main_job_is_the_first_block_and_tests_test_reproduce_runs_it():
+    """The first block (``rotor-id reproduce``, about a minute) runs once, as written, in
+    tests/test_reproduce.py's fixture, whose tests read what it wrote; here the other blocks run."""
+    assert MAIN_JOB == _user_steps(RUN_BLOCKS[0]) and "rotor-id reproduce" in MAIN_JOB
+
+
+@pytest.mark.slow  # seconds to tens of seconds each
+@pytest.mark.parametrize("index", range(1, len(RUN_BLOCKS)))
 def test_readme_bash_block_runs_as_written(index, tmp_path):
     commands = _user_steps(RUN_BLOCKS[index])
     shutil.copytree(ROOT / "measurements", tmp_path / "measurements")  # a clone's data, in a fresh folder
