@@ -154,7 +154,7 @@ def _previous_shape_sensitivities(modes, *, only=None) -> np.ndarray:
 @contextlib.contextmanager
 def _previous_kernels():
     """Both kernels as before, for a whole diagnosis (the fit's shape residual calls Nelson by name)."""
-    from rotor_id.fit import shape_residual
+    from rotor_id.modal.shapes import residual as shape_residual
 
     saved = eigen.DENSE_MAX_DOF, eigen.lowest_eigenpairs, shape_residual.mode_shape_sensitivities
     eigen.DENSE_MAX_DOF, eigen.lowest_eigenpairs = PREVIOUS_DENSE_MAX_DOF, lambda *a, **kw: None

@@ -13,7 +13,7 @@ import pytest
 
 import rotor_id
 from rotor_id.cli import main
-from rotor_id.discrepancy.shapes import compare_shapes
+from rotor_id.modal.shapes import compare_shapes
 from rotor_id.io import load_rotor, load_shapes
 from rotor_id.models import build_model
 from rotor_id.reference.mechanisms import with_end_body

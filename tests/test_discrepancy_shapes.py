@@ -77,7 +77,7 @@ def test_diagnosis_with_shapes_reports_them():
     assert d.uses_shapes and d.shape_sigma_basis == "estimated_at_frequency_fit"
     n_rows = sum(a.size for a in data.shapes.amplitudes)
     assert d.base.dof == N_MODES + n_rows - 1 - N_MODES  # both parts counted, one scale per mode off
-    # compare_shapes (discrepancy/shapes.py) pairs by order; seen: MAC 0.999, 0.996, 0.973, 0.925 here
+    # compare_shapes (modal/shapes/comparison.py) pairs by order; seen: MAC 0.999, 0.996, 0.973, 0.925 here
     assert d.shape_comparison is not None and np.all(d.shape_comparison.mac > 0.9)
     out = d.to_dict()
     assert out["uses_shapes"] is True and out["shape_sigma_basis"] == "estimated_at_frequency_fit"

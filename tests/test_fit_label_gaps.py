@@ -19,7 +19,7 @@ import pytest
 
 from rotor_id.cli import main
 from rotor_id.fit import fit_rotor
-from rotor_id.fit.pairing import order_places, pair_by_order
+from rotor_id.modal.shapes.pairing import order_places, pair_by_order
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import loads_modes
 from rotor_id.measured import MeasuredModes, MeasuredShapes

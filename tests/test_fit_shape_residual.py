@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError
-from rotor_id.fit.shape_residual import mode_shape_residual, shape_residuals
+from rotor_id.modal.shapes.residual import mode_shape_residual, shape_residuals
 from rotor_id.io import MeasuredShapes, load_rotor
 from rotor_id.modal import solve_modes
 from rotor_id.models import build_model

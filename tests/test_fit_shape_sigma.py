@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError
-from rotor_id.fit.shape_sigma import amplitude_sigma, pooled_relative_sigma
+from rotor_id.modal.shapes.sigma import amplitude_sigma, pooled_relative_sigma
 from rotor_id.io import MeasuredShapes
 from rotor_id.modal import solve_modes
 from rotor_id.models import build_model

@@ -174,7 +174,7 @@ def test_joint_problem_jacobian_matches_central_differences():
     """The stacked frequency + shape Jacobian (MAC pairing at every point) against central differences."""
     from rotor_id.fit.evaluation import ModalEvaluator
     from rotor_id.fit.parameters import parameters_for
-    from rotor_id.fit.shape_fit import MacTracker
+    from rotor_id.modal.shapes.pairing import MacTracker
     from rotor_id.fit.single import EXTRA_PAIRING_MODES, fit_problem
 
     data = _data(BELOW_KC, seed=5)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError, ModelError
-from rotor_id.fit.shape_residual import shape_residuals
+from rotor_id.modal.shapes.residual import shape_residuals
 from rotor_id.geometry import Disc
 from rotor_id.io import load_rotor
 from rotor_id.measured import MeasuredShapes
@@ -29,7 +29,7 @@ def rotor():
 
 
 def _chi2(model, u: float, u0: float, stations_m, data) -> float:
-    """The fit's chi-square (frequencies and shapes, rotor_id.fit.shape_residual) at fit variable ``u`` for
+    """The fit's chi-square (frequencies and shapes, rotor_id.modal.shapes.residual) at fit variable ``u`` for
     noise-free data made at ``u0``, with the plan's sigmas (frequencies) and shape_std (shapes)."""
     def at(v):
         return solve_modes(model, [10.0**v], data.n_modes + 1)

@@ -51,7 +51,7 @@ def misplaced_zero_std(amplitudes, std) -> int | None:
     (within :data:`NORMALISING_TOLERANCE`), the station it was normalised by (its amplitude is
     1 by construction; the normalisation's uncertainty is in the other stations' std, as
     ``rotor-id modal`` writes them); the fits leave it out of the shape residual
-    (:mod:`rotor_id.fit.shape_residual`). A second zero, or a zero at any other amplitude, is
+    (:mod:`rotor_id.modal.shapes.residual`). A second zero, or a zero at any other amplitude, is
     misplaced. ``amplitudes`` and ``std``: shape (n_stations,).
 
     >>> misplaced_zero_std([1.0, 0.4], [0.0, 0.01]), misplaced_zero_std([1.0, 0.4], [0.01, 0.0])

@@ -183,7 +183,7 @@ def per_mode_values_png(d, unit: str, labels: Sequence[int] | None = None, name:
 def mode_shapes_png(comparison, title: str = "", core_m: tuple[float, float] | None = None) -> bytes:
     """Measured against model mode shapes along the shaft, one panel per mode (as the paper's Fig. 10).
 
-    ``comparison`` is a :class:`~rotor_id.discrepancy.shapes.ShapeComparison`:
+    ``comparison`` is a :class:`~rotor_id.modal.shapes.ShapeComparison`:
     model curves normalised to max |w| = 1, measured points scaled by their
     modal scale factor. ``core_m`` = (start, end) shades the core.
     """

@@ -70,7 +70,7 @@ measured frequencies (:func:`~rotor_id.discrepancy.diagnose`): the chi-square
 noise test, and on a discrepancy the missing mechanism with its estimates, the
 alternatives and the errors before and after (also held out). With
 ``--shapes`` it adds the MAC per mode and the COMAC per station of the base
-model at its fitted value (:mod:`rotor_id.discrepancy.shapes`). ``--figures
+model at its fitted value (:mod:`rotor_id.modal.shapes`). ``--figures
 DIR`` writes ``residuals.png``, ``per_mode_values.png`` (and, with shapes,
 ``mode_shapes.png``), all rendered before any is written. ``--json`` prints
 ``Diagnosis.to_dict()`` plus ``mode_labels``, ``shapes``, ``rotor_id_version``,

@@ -18,12 +18,12 @@ brings the residuals within the noise.
 
 **With measured shapes** every fit minimises the joint residual of frequencies and shapes, with
 one amplitude sigma for all: the file's ``amplitude_std``, else estimated once
-(:func:`~rotor_id.fit.shape_sigma.amplitude_sigma`) at the frequency-only base fit. The noise
+(:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma`) at the frequency-only base fit. The noise
 test and the likelihood-ratio tests count both parts. With an estimated sigma the shape
 chi-square at the base equals its dof by construction, so the shape part then tests only the
 relative fit between candidates. A mode whose shape matches a model mode (MAC >= 0.9) is never
 set aside; one without shape rows while the others have them is the prime suspect. MAC and
-COMAC (:func:`~rotor_id.discrepancy.shapes.compare_shapes`) are computed on the model and mesh
+COMAC (:func:`~rotor_id.modal.shapes.compare_shapes`) are computed on the model and mesh
 the diagnosis used, at the base fit.
 
 **The frequencies' sigma** is, by default (``noise_model="budget"``), the error budget's total per
@@ -53,8 +53,6 @@ import numpy as np
 from ..errors import InputError
 from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.parameters import unknown_names_error
-from ..fit.shape_fit import estimated_sigma, given_sigma, mac_pairing, shape_pairing_map
-from ..fit.pairing import order_places
 from ..fit.budgeted import check_noise_model, fit_rotor as budgeted_fit, with_sigma
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..budget.budget import ErrorBudget
@@ -63,6 +61,8 @@ from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..modal.eigen import solve_modes
+from ..modal.shapes import (ShapeComparison, compare_shapes, estimated_sigma, given_sigma, mac_pairing, order_places,
+                            shape_pairing_map)
 from ..models import build_model
 from ..models.base import FEModel, ModelOptions
 from ..models.extensions import EXTENSIONS
@@ -70,7 +70,6 @@ from .candidates import SPURIOUS, kind_of
 from .heldout import HeldOut, nested_heldout
 from .refit import CandidateFit, DiagnosisData
 from .selection import ALTERNATIVE_DELTA_AIC, MAC_BENDING, Selection, select
-from .shapes import compare_shapes
 from .statistics import ALPHA, noise_test
 
 __all__ = [
@@ -137,7 +136,7 @@ class Diagnosis:
         ``"amplitude_std"`` or ``"estimated_at_frequency_fit"``), ``None`` without shapes.
     shape_comparison: MAC per mode and COMAC per station of the measured shapes against the
         base model at the base fit, on the mesh the diagnosis used
-        (:class:`~rotor_id.discrepancy.shapes.ShapeComparison`); ``None`` without shapes.
+        (:class:`~rotor_id.modal.shapes.ShapeComparison`); ``None`` without shapes.
     """
 
     rotor: str
@@ -168,7 +167,7 @@ class Diagnosis:
     base_flags: tuple[str, ...] = field(default=())
     uses_shapes: bool = False
     shape_sigma_basis: str | None = None
-    shape_comparison: object | None = None
+    shape_comparison: ShapeComparison | None = None
     sigma_basis: str = "measured"
     error_budget: ErrorBudget | None = None
     within_tolerance: tuple[tuple[str, float], ...] = ()

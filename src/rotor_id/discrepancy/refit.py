@@ -5,7 +5,7 @@ Every refit is :func:`~rotor_id.fit.fit_rotor` on the one joint residual of freq
 form's free parameters vary, the form's held parameters stay at their stated values, every other
 parameter of the extension at its neutral default. A set-aside mode leaves the data (its frequency
 and its shape rows); the others are then paired by MAC where they have shapes, by order where
-none has (:func:`~rotor_id.fit.shape_fit.mac_pairing`).
+none has (:func:`~rotor_id.modal.shapes.pairing.mac_pairing`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import RotorIdError
-from ..fit.pairing import order_places
+from ..modal.shapes import order_places
 from ..fit.single import fit_rotor
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
@@ -102,7 +102,7 @@ class DiagnosisData:
 
     ``places``: the 0-based elastic model mode of each measured mode when pairing by order (no
     shapes); by default label k is model mode k, a gap in the labels skipping a model mode
-    (:func:`~rotor_id.fit.pairing.order_places`). A mode **held out** keeps the places of the
+    (:func:`~rotor_id.modal.shapes.pairing.order_places`). A mode **held out** keeps the places of the
     others (it is still a bending mode, only unseen); a mode **set aside** as no bending mode moves
     the modes above it down by one.
     """

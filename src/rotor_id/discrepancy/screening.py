@@ -35,8 +35,7 @@ import scipy.optimize
 
 from ..errors import RotorIdError
 from ..fit.evaluation import ModalEvaluator
-from ..fit.pairing import Pairing, order_places
-from ..fit.shape_fit import MacTracker, mac_pairing
+from ..modal.shapes import MacTracker, Pairing, mac_pairing, order_places
 from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
 from ..models.base import FEModel
 from ..models.extensions import EXTENSIONS

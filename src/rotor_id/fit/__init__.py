@@ -14,7 +14,8 @@ from .._lazy import lazy_exports
 _LAZY = {
     **dict.fromkeys(("ModalEvaluator",), "evaluation"),
     **dict.fromkeys(("DEFAULT_RELATIVE_STD", "standard_uncertainty_hz"), "noise"),
-    **dict.fromkeys(("MAC_MARGIN", "MAC_MIN", "Pairing", "mac_matrix", "pair_by_mac", "pair_by_order"), "pairing"),
+    # the pairing lives with the other shape comparisons, in rotor_id.modal.shapes (".modal.shapes": from rotor_id)
+    **dict.fromkeys(("MAC_MARGIN", "MAC_MIN", "Pairing", "mac_matrix", "pair_by_mac", "pair_by_order"), ".modal.shapes"),
     **dict.fromkeys(("FitResult", "LocalMinimum"), "result"),
     **dict.fromkeys(("Parameter", "Parameters", "parameters_for"), "parameters"),
     **dict.fromkeys(("FrequencyBlock", "ResidualBlock"), "blocks"),

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import RepeatedEigenvalueError
 from .evaluation import ModalEvaluator
-from .shape_residual import ShapeResidual, shape_residuals
+from ..modal.shapes import ShapeResidual, shape_residuals
 
 __all__ = ["ResidualBlock", "FrequencyBlock", "ShapeBlock", "REPEATED_FD_STEP"]
 
@@ -73,7 +73,7 @@ class FrequencyBlock:
 
     def index(self, u: np.ndarray) -> np.ndarray:
         """The paired model modes at ``u``: ``model_modes``, or the ``pairer``'s (``.model_modes(u)``,
-        e.g. :class:`~rotor_id.fit.shape_fit.MacTracker`, re-pairing by MAC at every point)."""
+        e.g. :class:`~rotor_id.modal.shapes.pairing.MacTracker`, re-pairing by MAC at every point)."""
         return self._idx if self.pairer is None else np.asarray(self.pairer.model_modes(u), dtype=int)
 
     @property
@@ -101,11 +101,11 @@ class FrequencyBlock:
 
 @dataclass(frozen=True, eq=False)
 class ShapeBlock:
-    """Weighted mode-shape residuals of one rotor (:func:`rotor_id.fit.shape_residual.shape_residuals`).
+    """Weighted mode-shape residuals of one rotor (:func:`rotor_id.modal.shapes.residual.shape_residuals`).
 
     ``shapes``: the measured shapes; ``pairing``: measured label -> 0-based elastic model mode;
     ``sigma``: measured label -> amplitude standard uncertainties per station; ``pairer``
-    (optional, e.g. :class:`~rotor_id.fit.shape_fit.MacTracker`): re-pairs at every ``u``
+    (optional, e.g. :class:`~rotor_id.modal.shapes.pairing.MacTracker`): re-pairs at every ``u``
     (``.shape_map(u)``) instead of the fixed ``pairing``. The modes come
     from ``evaluator`` (shared with the rotor's :class:`FrequencyBlock`: no second eigen-solve);
     the Jacobian is the exact one (Nelson's eigenvector derivatives) in the fit variables.
@@ -143,7 +143,7 @@ class ShapeBlock:
         return sum(1 for lab in self.shapes.labels if lab in self.pairing)
 
     def at(self, u: np.ndarray) -> ShapeResidual:
-        """The full :class:`~rotor_id.fit.shape_residual.ShapeResidual` at ``u`` (MAC and scale per mode)."""
+        """The full :class:`~rotor_id.modal.shapes.residual.ShapeResidual` at ``u`` (MAC and scale per mode)."""
         return self._at(u, False)
 
     def residual(self, u: np.ndarray) -> np.ndarray:

@@ -31,15 +31,14 @@ import numpy as np
 
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
+from ..modal.shapes import MacTracker, estimated_sigma, given_sigma, mac_per_mode, pair_by_order
 from ..models.base import FEModel
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
 from .evaluation import ModalEvaluator
 from .noise import standard_uncertainty_hz
-from .pairing import pair_by_order
 from .parameters import Parameters, parameters_for
 from .joint_result import JointResult
-from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_per_mode
 from .single import EXTRA_PAIRING_MODES, fit_rotor
 from .status import status_flags
 
@@ -214,7 +213,7 @@ def calibrate(
     ``shapes`` (``lsq`` only): per rotor its measured mode shapes or ``None``. A rotor with
     shapes adds its shape block (as :func:`~rotor_id.fit.single.fit_rotor`'s, the blocks
     stacked) and is paired by MAC at every evaluation; its amplitude sigma is the file's
-    ``amplitude_std``, else estimated once (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma`)
+    ``amplitude_std``, else estimated once (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma`)
     at the optimum of the frequency-only joint fit and held fixed.
 
     ``models[i]`` is rotor ``i``'s model (same core model, one parameter) and

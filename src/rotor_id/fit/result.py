@@ -10,7 +10,7 @@ import numpy as np
 from ..budget.budget import ErrorBudget
 from ..io.json_out import finite_or_none
 from ..parameter import Parameters
-from .pairing import Pairing
+from ..modal.shapes import Pairing
 
 __all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread"]
 
@@ -81,7 +81,7 @@ class FitResult:
     mean_abs_error_pct: the paper's criterion: mean of |errors_pct|.
     chi2, dof, reduced_chi2: sum of squared weighted residuals, n_modes - n_fitted (plus the shape
         stations minus one scale per shape mode, with shapes), their ratio.
-    pairing: the :class:`~rotor_id.fit.pairing.Pairing` used (with the MAC matrix when shapes were given).
+    pairing: the :class:`~rotor_id.modal.shapes.pairing.Pairing` used (with the MAC matrix when shapes were given).
     evaluations: eigen-solves spent by the fit (bracketing + refinement).
     converged: the local solver reported convergence; ``status`` says how or why not.
     solver: ``"scipy"`` (least_squares, trust-region reflective) or ``"ipopt"`` (CasADi NLP).
@@ -106,7 +106,7 @@ class FitResult:
     uses_shapes: whether measured mode shapes entered the residual (``fit_rotor(..., shapes)``).
     shape_sigma_basis: where the amplitude sigma came from (``None`` without shapes):
         ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``
-        (:func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at a frequency-only base fit, held
+        (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma` at a frequency-only base fit, held
         fixed in the joint fit; the shape chi-square is then about its dof by construction), or
         ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``).
     chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``

@@ -40,6 +40,8 @@ import numpy as np
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
 from ..modal.eigen import single_blas_thread
+from ..modal.shapes import (MacTracker, Pairing, estimated_sigma, given_sigma, mac_pairing, mac_per_mode, order_places,
+                            pair_by_order, shape_pairing_map)
 from ..models.base import FEModel
 from ..parameter import prepare_fit
 from .blocks import FrequencyBlock, ShapeBlock
@@ -47,11 +49,9 @@ from .engine import BOUND_TOLERANCE, COMPETING_DELTA_CHI2, FitProblem, Outcome, 
 from .evaluation import ModalEvaluator
 from .ipopt import IPOPT_SECOND_DERIVATIVES, refine_ipopt
 from .noise import standard_uncertainty_hz, uncertainty_basis
-from .pairing import Pairing, order_places, pair_by_order
 from .per_mode import values_per_mode
 from .parameters import Parameters, from_legacy
 from .result import FitResult, LocalMinimum
-from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_pairing, mac_per_mode, shape_pairing_map
 from .status import FLAT_RELATIVE_CHANGE, FLAT_SWEEP_SIGMA, ILL_CONDITIONED_COND, status_flags
 
 __all__ = [
@@ -184,7 +184,7 @@ def fit_rotor(
     surface deflection scaled optimally onto it, over the amplitude sigma). The amplitude sigma is
     the shapes CSV's ``amplitude_std`` when every used mode gives it (``shape_sigma_basis``
     ``"amplitude_std"``); else it is estimated once by
-    :func:`~rotor_id.fit.shape_sigma.amplitude_sigma` at the optimum of a frequency-only base fit
+    :func:`~rotor_id.modal.shapes.sigma.amplitude_sigma` at the optimum of a frequency-only base fit
     and held fixed in the joint fit (``"estimated_at_frequency_fit"``, or ``"mixed"`` when some
     modes give ``amplitude_std``): the shape chi-square at that base then equals its degrees of
     freedom by construction, so it weights the shapes, it does not test the model against them.

@@ -141,7 +141,7 @@ def load_modes(path: str | os.PathLike[str], rotor: str | None = None) -> dict[s
     duplicate (rotor, mode). A frequency of ``-`` or an empty cell means "not
     measured": the row is skipped with a note in :attr:`MeasuredModes.notes` (the fits and the
     diagnosis repeat it in their notes); the label stays a gap, so pairing by order skips that
-    model mode (:func:`rotor_id.fit.pairing.order_places`).
+    model mode (:func:`rotor_id.modal.shapes.pairing.order_places`).
     An empty ``std_hz`` (or ``-``) is NaN, to be replaced by the fitting
     code's documented default.
     """

@@ -6,11 +6,11 @@ the geometry; amplitudes are real planar bending displacements in any scale
 and sign. ``amplitude_std`` is the standard uncertainty of the amplitude in
 that mode's own scale: finite and non-negative; an empty cell or no column
 means "not given" and is stored as NaN, for the package's documented
-estimator (:mod:`rotor_id.fit.shape_sigma`) to supply; a mode gives it on
+estimator (:mod:`rotor_id.modal.shapes.sigma`) to supply; a mode gives it on
 every one of its rows or on none. Zero is allowed at one station per mode,
 the one it was normalised by (amplitude 1, as ``rotor-id modal`` writes it):
 the fits leave that station out of the shape residual
-(:mod:`rotor_id.fit.shape_residual`); a zero elsewhere is an error naming the
+(:mod:`rotor_id.modal.shapes.residual`); a zero elsewhere is an error naming the
 row. A
 UTF-8 byte-order mark is tolerated (stripped) and whitespace around cells is
 ignored. Row numbers in messages are 1-based line numbers (header = row 1).

@@ -7,7 +7,7 @@ log10 p for a log-scale parameter, as :mod:`rotor_id.fit` fits it), for the
 - ``df_du`` (n_modes,): the exact frequency sensitivities
   (:func:`~rotor_id.modal.frequency_sensitivities`), per unit of ``u``;
 - ``shapes`` (n_candidates, n_modes): each mode's surface deflection at the
-  candidates (:func:`~rotor_id.fit.shape_residual.station_shapes`, the fit's
+  candidates (:func:`~rotor_id.modal.shapes.residual.station_shapes`, the fit's
   own), scaled to a largest ``|.|`` of 1 over the candidates; ``dshapes_du``
   the same scale times Nelson's exact derivative (station matrix included);
 - per mechanism of the library (:mod:`rotor_id.models.extensions`, those that
@@ -41,7 +41,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import InputError, ModelError, RotorIdError
-from ..fit.shape_residual import station_shapes
+from ..modal.shapes import station_shapes
 from ..geometry import Rotor
 from ..modal import frequency_sensitivities, mode_shape_sensitivities, solve_modes, station_matrix
 from ..models import build_model

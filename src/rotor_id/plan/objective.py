@@ -1,7 +1,7 @@
 """The objective a station set is chosen by: information on the core parameter and power to tell mechanisms apart.
 
 For a set ``S`` of stations the test's weighted residual (the fit's own,
-:mod:`rotor_id.fit.shape_residual`: frequencies over their sigma; per mode the
+:mod:`rotor_id.modal.shapes.residual`: frequencies over their sigma; per mode the
 measured shape minus the model's scaled optimally onto it, over the amplitude
 sigma) is linearised at the planning value. Its Jacobian column in the core
 parameter's fit variable ``u`` is::

@@ -190,7 +190,7 @@ def format_diagnosis_text(
     ``labels``/``measured_hz``: the measured modes (Hz); ``specs``: parameter name ->
     Parameter (units, bounds); ``mechanisms``: cause -> one sentence; ``heldout``: whether
     the held-out errors were asked for; ``shapes``: the
-    :class:`~rotor_id.discrepancy.shapes.ShapeComparison` of the base fit, or ``None``.
+    :class:`~rotor_id.modal.shapes.ShapeComparison` of the base fit, or ``None``.
     Values that are not finite (NaN) are written ``n/a``.
     """
     lines = (_verdict_lines(diagnosis, specs)

@@ -41,14 +41,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..measured import MeasuredShapes, misplaced_zero_std
-from ..modal.eigen import ModalResult
-from ..modal.mac import mac
-from ..modal.shape_sensitivity import mode_shape_sensitivities
-from ..modal.stations import station_matrix, station_matrix_derivatives
+from ...errors import InputError
+from ...measured import MeasuredShapes, misplaced_zero_std
+from ..eigen import ModalResult
+from ..mac import mac
+from ..shape_sensitivity import mode_shape_sensitivities
+from ..stations import station_matrix, station_matrix_derivatives
 
-__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes"]
+__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes", "mac_per_mode"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,7 +150,7 @@ def shape_residuals(
     ``pairing``: measured label -> paired elastic model mode (0-based, < modes.n_modes);
     labels without a measured shape are skipped. ``sigma``: measured label -> the
     amplitudes' standard uncertainty per station (the file's ``amplitude_std`` or
-    :func:`rotor_id.fit.shape_sigma.amplitude_sigma`). ``jacobian``: also the exact
+    :func:`rotor_id.modal.shapes.sigma.amplitude_sigma`). ``jacobian``: also the exact
     Jacobian; ``dphi``: Nelson's derivatives if already computed
     (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`).
     """
@@ -184,3 +184,12 @@ def shape_residuals(
         mac=np.asarray(macs),
         dof=int(sum(r.size - 1 for r in rows)),
     )
+
+
+def mac_per_mode(labels, shape_labels, macs) -> tuple[float | None, ...]:
+    """The MAC of each measured mode (``labels`` order) with its paired model mode; ``None`` where no shape.
+
+    ``shape_labels`` and ``macs``: a :class:`ShapeResidual`'s ``labels`` and ``mac``.
+    """
+    by_label = {int(lab): float(m) for lab, m in zip(shape_labels, macs)}
+    return tuple(by_label.get(int(label)) for label in labels)

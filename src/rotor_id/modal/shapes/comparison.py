@@ -2,7 +2,7 @@
 
 Pairing is the caller's (a diagnosis passes its base fit's, by MAC with shapes), else by
 order: label k is the k-th elastic model mode, a gap in the labels skipping a model mode
-(:func:`~rotor_id.fit.pairing.order_places`). A shape whose label is not in ``labels`` is ignored.
+(:func:`~rotor_id.modal.shapes.pairing.order_places`). A shape whose label is not in ``labels`` is ignored.
 
 Scaling (the same for the numbers and the figures):
 
@@ -33,11 +33,13 @@ from typing import Sequence
 
 import numpy as np
 
-from ..io.shapes_csv import MeasuredShapes
-from ..modal.mac import mac
-from ..models.base import FEModel
+from ...measured import MeasuredShapes
+from ...models.base import FEModel
+from ..eigen import solve_modes
+from ..mac import mac
+from .pairing import order_places
 
-__all__ = ["CURVE_POINTS", "CROSS_MAC_EXTRA", "STATION_TOLERANCE_M", "ShapeComparison", "compare_shapes", "mac_per_mode", "comac"]
+__all__ = ["CURVE_POINTS", "CROSS_MAC_EXTRA", "STATION_TOLERANCE_M", "ShapeComparison", "compare_shapes"]
 
 #: Points of the dense model deflection curve along the shaft.
 CURVE_POINTS = 201
@@ -117,11 +119,8 @@ def _comac(stations: np.ndarray, positions, measured, model) -> np.ndarray:
 def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int],
                    model_modes: Sequence[int] | None = None, pairing: str = "order") -> ShapeComparison:
     """Solve ``model`` at ``values`` and compare its mode shapes with ``shapes``: measured mode ``labels[i]`` with
-    model mode ``model_modes[i]`` (0-based; default by order, :func:`~rotor_id.fit.pairing.order_places`), the
+    model mode ``model_modes[i]`` (0-based; default by order, :func:`~.pairing.order_places`), the
     pairing named ``pairing``."""
-    from ..fit.pairing import order_places
-    from ..modal.eigen import solve_modes
-
     labels = [int(v) for v in labels]
     places = order_places(labels) if model_modes is None else tuple(int(k) for k in model_modes)
     used = [(lab, places[labels.index(lab)]) for lab in shapes.labels if lab in labels]
@@ -139,7 +138,8 @@ def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Seque
         x = np.asarray(x, float)
         a = np.asarray(a, float)
         curve = modes.deflection_at(x_curve)[:, k]
-        at = modes.surface_deflection_at(np.clip(x, 0.0, length))[:, k]  # the core's inside its span (formats.md 3)
+        every = modes.surface_deflection_at(np.clip(x, 0.0, length))  # the core's inside its span (formats.md 3)
+        at = every[:, k]
         peak = max(float(np.max(np.abs(curve))), float(np.max(np.abs(at))) if at.size else 0.0)
         peak = peak if peak > 0 else 1.0
         curve, at = curve / peak, at / peak
@@ -151,7 +151,6 @@ def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Seque
         out_scale.append(s)
         out_curves.append(curve)
         out_mac.append(mac(a, at))
-        every = modes.surface_deflection_at(np.clip(x, 0.0, length))
         cross.append([mac(a, every[:, j]) for j in range(every.shape[1])])
         out_f.append(float(modes.frequencies_hz[k]))
     stations = _stations(out_pos)
@@ -173,13 +172,3 @@ def compare_shapes(model: FEModel, values, shapes: MeasuredShapes, labels: Seque
         cross_mac=np.asarray(cross),
     )
 
-
-def mac_per_mode(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int]) -> np.ndarray:
-    """MAC of each measured shape (in ``shapes``' label order, labels in ``labels`` only) with its paired model mode."""
-    return compare_shapes(model, values, shapes, labels).mac
-
-
-def comac(model: FEModel, values, shapes: MeasuredShapes, labels: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
-    """``(stations_m, COMAC per station)`` of the measured shapes against the model's, scaled as the module states."""
-    c = compare_shapes(model, values, shapes, labels)
-    return c.stations_m, c.comac

@@ -1,4 +1,5 @@
-"""Pairing measured modes with model modes: by order, or by MAC with measured shapes.
+"""Pairing measured modes with model modes: by order, or by MAC with measured shapes (at one point, or at every
+evaluation of a fit: :class:`MacTracker`).
 
 The modal assurance criterion of a measured shape ``a`` and a model shape
 ``b`` (both at the accelerometer stations) is
@@ -15,14 +16,18 @@ model mode matches the same measured mode within :data:`MAC_MARGIN`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..modal.mac import mac_matrix as _mac_matrix
+from ...errors import InputError
+from ...measured import MeasuredModes, MeasuredShapes
+from ..eigen import ModalResult
+from ..mac import mac_matrix as _mac_matrix
 
 __all__ = ["MAC_MIN", "MAC_MARGIN", "Pairing", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
-           "with_order_notes"]
+           "with_order_notes", "mac_pairing", "shape_pairing_map", "MacTracker"]
 
 #: A paired MAC below this makes the pairing ambiguous.
 MAC_MIN = 0.8
@@ -118,3 +123,82 @@ def pair_by_mac(mac: np.ndarray, labels: tuple[int, ...]) -> Pairing:
                 f"(MAC {mac[i, k]:.2f}) match within {MAC_MARGIN}"
             )
     return Pairing("mac", tuple(int(j) for j in chosen), mac, tuple(warnings))
+
+
+def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:
+    """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
+
+    Measured modes without a shape (while others have one: e.g. a peak whose shape was not
+    measured) take, in label order, the model mode left over by the MAC assignment that is
+    nearest in frequency. With no shape at all for any measured mode this is an :class:`InputError`.
+    The pairing's notes say where it differs from pairing by order (:func:`order_places`).
+    """
+    shaped = [label for label in measured.labels if label in shapes.labels]
+    if not shaped:
+        raise InputError(f"no measured shape for any of the modes {list(measured.labels)}", file=shapes.source)
+    mac = np.vstack([
+        mac_matrix(shapes.for_mode(label)[1][:, None], modes.surface_deflection_at(shapes.for_mode(label)[0]))[0]
+        for label in shaped
+    ])
+    by_mac = pair_by_mac(mac, tuple(shaped))
+    if len(shaped) == len(measured.labels):
+        return with_order_notes(by_mac, measured.labels)
+    taken = dict(zip(shaped, by_mac.model_modes))
+    used = set(taken.values())
+    f_model = modes.frequencies_hz
+    for label, f in zip(measured.labels, measured.frequencies_hz):
+        if label not in taken:
+            free = [k for k in range(f_model.size) if k not in used]
+            taken[label] = min(free, key=lambda k: abs(f_model[k] - f))
+            used.add(taken[label])
+    return with_order_notes(Pairing("mac", tuple(taken[label] for label in measured.labels), None, by_mac.warnings),
+                            measured.labels)
+
+
+def shape_pairing_map(measured: MeasuredModes, shapes: MeasuredShapes, pairing: Pairing) -> dict[int, int]:
+    """Measured label -> paired 0-based model mode, for the measured modes that have a shape."""
+    return {label: int(k) for label, k in zip(measured.labels, pairing.model_modes) if label in shapes.labels}
+
+
+class ModesAt(Protocol):
+    """What :class:`MacTracker` pairs against: the model's modes at a fit variable ``u``
+    (the fit's evaluator, :class:`~rotor_id.fit.evaluation.ModalEvaluator`)."""
+
+    def modes(self, u: np.ndarray) -> ModalResult: ...
+
+
+class MacTracker:
+    """The MAC pairing at every evaluation: measured modes re-paired (Hungarian on the MAC) at each ``u``.
+
+    Blocks given a tracker (:class:`~rotor_id.fit.blocks.FrequencyBlock` and
+    :class:`~rotor_id.fit.blocks.ShapeBlock`, ``pairer=``) take their model modes from
+    :meth:`model_modes` at the point they evaluate, so a crossing of two model modes inside the
+    parameter range cannot swap them silently: the residual follows the measured shapes. The
+    chi-square is then the minimum over pairings of smooth costs (continuous; its slope may jump
+    where the pairing switches). The last pairings are cached by ``u`` (one eigen-solve each,
+    shared with the blocks through the evaluator).
+    """
+
+    def __init__(self, evaluator: ModesAt, measured: MeasuredModes, shapes: MeasuredShapes, cache_size: int = 64) -> None:
+        self.evaluator, self.measured, self.shapes = evaluator, measured, shapes
+        self._cache: dict[tuple[float, ...], Pairing] = {}
+        self._cache_size = cache_size
+
+    def pairing(self, u) -> Pairing:
+        """The MAC pairing at ``u`` (:func:`mac_pairing`)."""
+        key = tuple(float(x) for x in np.atleast_1d(u))
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = mac_pairing(self.evaluator.modes(np.asarray(key)), self.measured, self.shapes)
+            if len(self._cache) >= self._cache_size:
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[key] = hit
+        return hit
+
+    def model_modes(self, u) -> tuple[int, ...]:
+        """0-based model mode of each measured mode at ``u``."""
+        return self.pairing(u).model_modes
+
+    def shape_map(self, u) -> dict[int, int]:
+        """Measured label (with a shape) -> model mode at ``u``."""
+        return shape_pairing_map(self.measured, self.shapes, self.pairing(u))

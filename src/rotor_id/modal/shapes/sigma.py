@@ -44,12 +44,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..measured import MeasuredShapes
-from ..modal.eigen import ModalResult
-from .shape_residual import station_shapes
+from ...errors import InputError
+from ...measured import MeasuredShapes
+from ..eigen import ModalResult
+from .residual import station_shapes
 
-__all__ = ["AmplitudeSigma", "amplitude_sigma", "pooled_relative_sigma"]
+__all__ = ["SIGMA_BASES", "AmplitudeSigma", "amplitude_sigma", "pooled_relative_sigma", "given_sigma", "estimated_sigma"]
+
+#: ``shape_sigma_basis`` values: every mode's sigma from the file's ``amplitude_std``; every
+#: mode's estimated at the frequency-only base fit; some of each; passed in by the caller
+#: (``fit_rotor(..., shape_sigma=)``, e.g. the diagnosis's base estimate).
+SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given")
 
 
 def pooled_relative_sigma(
@@ -98,7 +103,7 @@ class AmplitudeSigma:
     dof: int
 
     def as_mapping(self) -> dict[int, np.ndarray]:
-        """``{label: sigma (n_stations,)}``, as :func:`~rotor_id.fit.shape_residual.shape_residuals` takes it."""
+        """``{label: sigma (n_stations,)}``, as :func:`~rotor_id.modal.shapes.residual.shape_residuals` takes it."""
         return dict(zip(self.labels, self.values))
 
 
@@ -119,3 +124,19 @@ def amplitude_sigma(
     estimate = {label: np.full(shapes.for_mode(label)[1].size, rel * r) for label, r in zip(missing, rho)}
     values = tuple(estimate[label] if label in estimate else shapes.std_for_mode(label) for label in used)
     return AmplitudeSigma(tuple(used), values, tuple(label in estimate for label in used), rel, dof)
+
+
+def given_sigma(shapes: MeasuredShapes, labels) -> dict[int, np.ndarray] | None:
+    """The file's ``amplitude_std`` per label when every one of ``labels`` has it, else ``None``."""
+    if not all(shapes.has_std(label) for label in labels):
+        return None
+    return {label: np.asarray(shapes.std_for_mode(label), float) for label in labels}
+
+
+def estimated_sigma(modes: ModalResult, shapes: MeasuredShapes, pairing: Mapping[int, int]) -> tuple[dict[int, np.ndarray], str]:
+    """:func:`amplitude_sigma` at ``modes`` (the frequency-only base fit's optimum) and its basis
+    (:data:`SIGMA_BASES`). Modes whose file gives ``amplitude_std`` keep it; the others' sigma is the pooled estimate.
+    """
+    est = amplitude_sigma(modes, shapes, pairing, n_fitted_parameters=0)
+    basis = "estimated_at_frequency_fit" if all(est.estimated) else "mixed"
+    return est.as_mapping(), basis
