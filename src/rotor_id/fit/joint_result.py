@@ -7,15 +7,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..io.json_out import finite_or_none
-from ..parameter import Parameters
-from .result import FLAGS, _matrix
+from .result_common import FitSummary, matrix_or_none
 
 __all__ = ["JointResult"]
 
 
 @dataclass(frozen=True, eq=False)
-class JointResult:
+class JointResult(FitSummary):
     """A shared parameter value for several rotors.
+
+    The fields shared with :class:`~rotor_id.fit.result.FitResult` are
+    :class:`~rotor_id.fit.result_common.FitSummary`'s, keyword-only; all are listed here.
 
     Attributes
     ----------
@@ -57,29 +59,13 @@ class JointResult:
     mean_abs_error_pct: dict[str, float]
     worst_abs_error_pct: float
     leave_one_out: dict[str, tuple[float, float]] | None
-    evaluations: int
-    converged: bool
-    status: str
     at_bound: str | None
-    warnings: tuple[str, ...] = field(default=())
-    flags: tuple[str, ...] = field(default=())
-    covariance: np.ndarray | None = None
-    correlation: np.ndarray | None = None
-    chi2: float = float("nan")
-    dof: int = 0
-    specs: tuple = ()
-    uses_shapes: bool = False
-    chi2_frequencies: float = float("nan")
-    chi2_shapes: float | None = None
     shape_sigma_basis: dict[str, str] = field(default_factory=dict)
     mac: dict[str, tuple[float | None, ...]] = field(default_factory=dict)
-    params: Parameters = field(init=False, repr=False)
 
-    def __post_init__(self) -> None:
-        unknown = [f for f in self.flags if f not in FLAGS]
-        if unknown:
-            raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
-        object.__setattr__(self, "params", Parameters.fitted(self.specs, [self.value], [self.stderr], [self.ci95]))
+    def fitted_arrays(self) -> tuple[list[float], list[float], list[tuple[float, float]]]:
+        """``([value], [stderr], [ci95])``: the one shared parameter (:meth:`FitSummary.fitted_arrays`)."""
+        return [self.value], [self.stderr], [self.ci95]
 
     def fit_report(self) -> str:
         """The readable table (as ``rotor-id calibrate`` prints), then the status flags and warnings."""
@@ -120,8 +106,8 @@ class JointResult:
             "chi2_shapes": num(self.chi2_shapes),
             "shape_sigma_basis": dict(self.shape_sigma_basis),
             "mac": {r: [num(v) for v in m] for r, m in self.mac.items()},
-            "covariance": _matrix(self.covariance),
-            "correlation": _matrix(self.correlation),
+            "covariance": matrix_or_none(self.covariance),
+            "correlation": matrix_or_none(self.correlation),
             "warnings": list(self.warnings),
             "flags": sorted(self.flags),
         }

@@ -2,30 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..budget.budget import ErrorBudget
 from ..io.json_out import finite_or_none
-from ..parameter import Parameters
 from ..modal.shapes import Pairing
+from .result_common import FLAGS, FitSummary, matrix_or_none
 
 __all__ = ["FitResult", "LocalMinimum", "FLAGS", "per_mode_spread"]
-
-#: The fixed vocabulary of :attr:`FitResult.flags`, in the order flags are listed.
-FLAGS: tuple[str, ...] = (
-    "not_converged",
-    "at_bound",
-    "unreachable",
-    "multimodal",
-    "flat",
-    "ill_conditioned",
-    "ambiguous_pairing",
-    "close_modes",
-    "lack_of_fit",
-)
 
 
 def per_mode_spread(per_mode_values) -> tuple[float, float] | None:
@@ -55,8 +42,13 @@ class LocalMinimum:
 
 
 @dataclass(frozen=True, eq=False)
-class FitResult:
+class FitResult(FitSummary):
     """A model's parameter(s) fitted to one rotor's measured frequencies.
+
+    The fields shared with :class:`~rotor_id.fit.joint_result.JointResult` (``evaluations``,
+    ``converged``, ``status``, ``chi2``, ``dof``, ``warnings``, ``flags``, ``covariance``,
+    ``correlation``, ``specs``, ``uses_shapes``, ``chi2_frequencies``, ``chi2_shapes``, ``params``)
+    are :class:`~rotor_id.fit.result_common.FitSummary`'s, keyword-only; all are listed here.
 
     Attributes
     ----------
@@ -183,13 +175,8 @@ class FitResult:
     model_hz: np.ndarray
     errors_pct: np.ndarray
     mean_abs_error_pct: float
-    chi2: float
-    dof: int
     reduced_chi2: float
     pairing: Pairing
-    evaluations: int
-    converged: bool
-    status: str
     solver: str
     at_bound: tuple[str | None, ...]
     local_minima: tuple[LocalMinimum, ...]
@@ -197,28 +184,16 @@ class FitResult:
     per_mode_values: tuple[tuple[float, ...], ...]
     per_mode_evaluations: int
     all_values: np.ndarray
-    warnings: tuple[str, ...] = field(default=())
-    flags: tuple[str, ...] = field(default=())
-    covariance: np.ndarray | None = None
-    correlation: np.ndarray | None = None
-    specs: tuple = ()
-    uses_shapes: bool = False
     shape_sigma_basis: str | None = None
-    chi2_frequencies: float = float("nan")
-    chi2_shapes: float | None = None
     mac: tuple[float | None, ...] = ()
     noise_model: str = "measured"
     error_budget: ErrorBudget | None = None
     noise_test: Any = None
     notes: tuple[str, ...] = ()
-    params: Parameters = field(init=False, repr=False)
 
-    def __post_init__(self) -> None:
-        unknown = [f for f in self.flags if f not in FLAGS]
-        if unknown:
-            raise ValueError(f"unknown status flag(s) {unknown}; the vocabulary is {FLAGS}")
-        object.__setattr__(self, "flags", tuple(self.flags))
-        object.__setattr__(self, "params", Parameters.fitted(self.specs, self.values, self.stderr, self.ci95))
+    def fitted_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(values, stderr, ci95)`` of the fitted parameters (:meth:`FitSummary.fitted_arrays`)."""
+        return self.values, self.stderr, self.ci95
 
     # ------------------------------------------------- one-parameter shortcuts
     @property
@@ -295,8 +270,8 @@ class FitResult:
             "per_mode_evaluations": self.per_mode_evaluations,
             "warnings": list(self.warnings),
             "flags": sorted(self.flags),
-            "covariance": _matrix(self.covariance),
-            "correlation": _matrix(self.correlation),
+            "covariance": matrix_or_none(self.covariance),
+            "correlation": matrix_or_none(self.correlation),
             "uses_shapes": self.uses_shapes,
             "shape_sigma_basis": self.shape_sigma_basis,
             "chi2_frequencies": num(self.chi2_frequencies),
@@ -309,8 +284,3 @@ class FitResult:
         }
         return out
 
-
-def _matrix(m: np.ndarray | None) -> list[list[float | None]] | None:
-    if m is None:
-        return None
-    return [[finite_or_none(x) for x in row] for row in np.asarray(m, float)]
