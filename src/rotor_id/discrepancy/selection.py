@@ -46,7 +46,7 @@ import numpy as np
 from ..errors import RotorIdError
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..modal.eigen import single_blas_thread, solve_modes
-from ..modal.mac import mac_matrix
+from ..modal.shapes import mode_macs
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
@@ -144,8 +144,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
         except RotorIdError:
             continue
         for lab in shaped:
-            x, a = data.shapes.for_mode(lab)
-            best[lab] = max(best[lab], float(np.max(mac_matrix(a[:, None], modes.surface_deflection_at(x))[0])))
+            best[lab] = max(best[lab], float(np.max(mode_macs(modes, data.shapes, lab, undefined=np.nan))))
     allowed = list(prime) + [lab for lab in shaped if best[lab] < MAC_BENDING]
     return tuple(sorted(allowed)), prime, best
 

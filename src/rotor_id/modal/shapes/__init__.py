@@ -8,7 +8,7 @@ calibration, the diagnosis, the test planner, the report and the figures) import
   derivative (:func:`station_shapes`, over :mod:`rotor_id.modal.stations`);
 - **the pairing** of measured with model modes, by order (a gap in the labels skips a model mode)
   or by MAC, at one point or re-paired at every evaluation of a fit (:mod:`.pairing`:
-  :func:`pair_by_order`, :func:`mac_pairing`, :class:`MacTracker`, :class:`Pairing`);
+  :func:`pair_by_order`, :func:`mac_pairing`, :func:`mode_macs`, :class:`MacTracker`, :class:`Pairing`);
 - **the fit's residual**: the model shape scaled optimally (weighted least squares) onto the
   measured one, the normalising station (sigma 0, formats.md section 3) left out, with its exact
   Jacobian (:mod:`.residual`: :func:`shape_residuals`, :class:`ShapeResidual`);
@@ -24,15 +24,15 @@ MAC itself is :func:`rotor_id.modal.mac.mac` (the package's one implementation).
 """
 
 from .comparison import CROSS_MAC_EXTRA, CURVE_POINTS, STATION_TOLERANCE_M, ShapeComparison, compare_shapes
-from .pairing import (MAC_MARGIN, MAC_MIN, MacTracker, Pairing, mac_matrix, mac_pairing, order_places, pair_by_mac,
-                      pair_by_order, shape_pairing_map, with_order_notes)
+from .pairing import (MAC_MARGIN, MAC_MIN, MacTracker, Pairing, mac_matrix, mac_pairing, mode_macs, order_places,
+                      pair_by_mac, pair_by_order, shape_pairing_map, with_order_notes)
 from .residual import ModeResidual, ShapeResidual, mac_per_mode, mode_shape_residual, shape_residuals, station_shapes
 from .sigma import SIGMA_BASES, AmplitudeSigma, amplitude_sigma, estimated_sigma, given_sigma, pooled_relative_sigma
 
 __all__ = [
     "ShapeComparison", "compare_shapes", "CURVE_POINTS", "CROSS_MAC_EXTRA", "STATION_TOLERANCE_M",
     "Pairing", "MAC_MIN", "MAC_MARGIN", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
-    "with_order_notes", "mac_pairing", "shape_pairing_map", "MacTracker",
+    "with_order_notes", "mode_macs", "mac_pairing", "shape_pairing_map", "MacTracker",
     "ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes", "mac_per_mode",
     "SIGMA_BASES", "AmplitudeSigma", "amplitude_sigma", "pooled_relative_sigma", "given_sigma", "estimated_sigma",
 ]

@@ -27,7 +27,7 @@ from ..eigen import ModalResult
 from ..mac import mac_matrix as _mac_matrix
 
 __all__ = ["MAC_MIN", "MAC_MARGIN", "Pairing", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
-           "with_order_notes", "mac_pairing", "shape_pairing_map", "MacTracker"]
+           "with_order_notes", "mode_macs", "mac_pairing", "shape_pairing_map", "MacTracker"]
 
 #: A paired MAC below this makes the pairing ambiguous.
 MAC_MIN = 0.8
@@ -125,6 +125,13 @@ def pair_by_mac(mac: np.ndarray, labels: tuple[int, ...]) -> Pairing:
     return Pairing("mac", tuple(int(j) for j in chosen), mac, tuple(warnings))
 
 
+def mode_macs(modes: ModalResult, shapes: MeasuredShapes, label: int, *, undefined: float = 0.0) -> np.ndarray:
+    """The MAC of measured mode ``label``'s shape with each of ``modes``' surface deflections at its stations,
+    shape (n_modes,); an entry with an all-zero shape is ``undefined`` (0, as a pairing needs a number)."""
+    x, a = shapes.for_mode(label)
+    return _mac_matrix(a[:, None], modes.surface_deflection_at(x), undefined=undefined)[0]
+
+
 def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:
     """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
 
@@ -136,10 +143,7 @@ def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredSha
     shaped = [label for label in measured.labels if label in shapes.labels]
     if not shaped:
         raise InputError(f"no measured shape for any of the modes {list(measured.labels)}", file=shapes.source)
-    mac = np.vstack([
-        mac_matrix(shapes.for_mode(label)[1][:, None], modes.surface_deflection_at(shapes.for_mode(label)[0]))[0]
-        for label in shaped
-    ])
+    mac = np.vstack([mode_macs(modes, shapes, label) for label in shaped])
     by_mac = pair_by_mac(mac, tuple(shaped))
     if len(shaped) == len(measured.labels):
         return with_order_notes(by_mac, measured.labels)
