@@ -7,8 +7,9 @@ For the nine bundled rotors and the three core models (paper's Table 3 data):
 * one eigen-solve of the same model (``solve_modes`` at the defaults, best of 5) and one
   exact Jacobian (``frequency_sensitivities``), so that every figure is also a ratio to an eigen-solve;
 * the fit's time beyond its eigen-solves: the same fit with every solve served from a
-  :func:`~rotor_id.fit.evaluation.shared_solves` store filled by a first run (the search, the
-  Jacobians' quadratic forms, the summary and the flags; best of ``--repeats``).
+  :class:`~rotor_id.modal.solve_cache.SolveCache` (``single.fit_rotor(..., solve_cache=)``) filled by a first run (the search, the
+  summary and the flags; best of ``--repeats``; the store keeps each solve's sensitivities too, so the
+  Jacobians' quadratic forms are not in this figure, as they were while the store kept modes alone).
 
 What bounds the fit's time (``docs/fit_speed.md``): its evaluations times a solve, plus that overhead.
 
@@ -33,12 +34,10 @@ import sys
 import time
 
 from rotor_id import __version__
-from collections import OrderedDict
-
-from rotor_id.fit import fit_rotor
-from rotor_id.fit.evaluation import shared_solves
+from rotor_id.fit import fit_rotor, single
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.modal.eigen import solve_modes
+from rotor_id.modal.solve_cache import SolveCache
 from rotor_id.modal.sensitivity import frequency_sensitivities
 from rotor_id.models import build_model
 from rotor_id.paper.tables import modes_table3_path, paper_rotor_names, rotor_file_stem, rotors_dir
@@ -127,9 +126,10 @@ def main() -> int:
             modes = solve_modes(model, None, len(data))
             t_solve = _best(lambda: [solve_modes(model, None, len(data)) for _ in range(10)], 5, clock) / 10
             t_jac = _best(lambda: [frequency_sensitivities(modes) for _ in range(10)], 5, clock) / 10
-            with shared_solves(OrderedDict()):
-                fit_rotor(model, data, per_mode=False, noise_model="measured")  # fills the store
-                t_rest = _best(lambda: fit_rotor(model, data, per_mode=False, noise_model="measured"), args.repeats, clock)
+            store = SolveCache()
+            # noise_model="measured" is single.fit_rotor on the file's std_hz, which takes the store
+            single.fit_rotor(model, data, per_mode=False, solve_cache=store)  # fills the store
+            t_rest = _best(lambda: single.fit_rotor(model, data, per_mode=False, solve_cache=store), args.repeats, clock)
             rows.append((name, m, model.n_dof, res.evaluations, t_fit, t_solve, t_jac, t_rest,
                          ",".join(res.flags) or "-"))
     print(f"\n{'rotor':10s} {'model':11s} {'dofs':>5s} {'evals':>5s} {'fit ms':>7s} {'solve ms':>8s} {'jac ms':>7s} "

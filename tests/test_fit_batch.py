@@ -117,13 +117,12 @@ def test_argument_checks(cases):
         fit_many([cases[0][0]], MODEL)
 
 
-def test_shared_solves_leave_results_and_counts_unchanged_and_save_solves(monkeypatch):
+def test_process_solve_cache_leaves_results_and_counts_unchanged_and_saves_solves(monkeypatch):
     """calibrate_many's tasks in one process share their solves (leave-one-out subsets solve the same
     rotors at the same points): the same JSON, evaluation counts included, with fewer eigen-solves."""
-    import contextlib
-
     import rotor_id.fit.batch as batch
     import rotor_id.fit.evaluation as evaluation
+    import rotor_id.modal.solve_cache as solve_cache
     from rotor_id.fit.batch import calibrate_many
     from rotor_id.io import load_modes
     from rotor_id.io.json_out import dumps_json
@@ -134,16 +133,19 @@ def test_shared_solves_leave_results_and_counts_unchanged_and_save_solves(monkey
     rotors = [load_rotor(rotors_dir() / f"{rotor_file_stem(n)}.toml") for n in names]
     solves = []
     real = evaluation.solve_modes
-    monkeypatch.setattr(evaluation, "solve_modes", lambda *a, **k: solves.append(1) or real(*a, **k))
+    counted = lambda *a, **k: solves.append(1) or real(*a, **k)  # noqa: E731
+    monkeypatch.setattr(evaluation, "solve_modes", counted)
+    monkeypatch.setattr(solve_cache, "solve_modes", counted)  # the shared store's solves
 
     def run():
         solves.clear()
-        batch._PROCESS_SOLVES.clear()
+        if batch._PROCESS_SOLVES is not None:
+            batch._PROCESS_SOLVES.clear()
         out = calibrate_many(rotors, [measured[n] for n in names], "unbranched", ("lsq", "minimax"))
         return {k: dumps_json(v.to_dict()) for k, v in out.items()}, len(solves)
 
     shared, n_shared = run()
-    monkeypatch.setattr(batch, "shared_solves", lambda store: contextlib.nullcontext())
+    monkeypatch.setattr(batch, "_PROCESS_SOLVES", None)  # no store: each task solves alone
     alone, n_alone = run()
     assert shared == alone
     assert n_shared < n_alone

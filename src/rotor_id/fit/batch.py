@@ -29,7 +29,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import inspect
-from collections import OrderedDict
 from concurrent.futures import Executor
 from typing import Any, Mapping, Sequence
 
@@ -41,7 +40,8 @@ from ..measured import MeasuredModes
 from ..models import MODEL_NAMES, build_model
 from ..models.base import ModelOptions
 from ..parallel import executor_scope, map_cases, run_cases
-from .evaluation import ModalEvaluator, shared_solves
+from ..modal.solve_cache import SolveCache
+from .evaluation import ModalEvaluator
 from .joint import OBJECTIVES, calibrate
 from .joint_result import JointResult
 from .parameters import unknown_names_error
@@ -158,16 +158,20 @@ def calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
     """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error."""
     rotors, measured, model_name, options, objective, per_rotor_values, held_out = job
     models = [model_for(r, model_name, options) for r in rotors]
-    with shared_solves(_PROCESS_SOLVES):  # the other subsets' tasks in this process solve the same points
-        sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values)
+    # the other subsets' tasks in this process solve the same points
+    sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values,
+                    solve_cache=_PROCESS_SOLVES)
     if held_out is None:
         return sub, None
     rotor, data = held_out
     return sub, _held_out_error_pct(model_for(rotor, model_name, options), data, sub.value)
 
 
-#: The solves of :func:`calibrate_subset`'s tasks in this process (models from :func:`model_for`).
-_PROCESS_SOLVES: OrderedDict = OrderedDict()
+#: The one per-process solve store: the solves of :func:`calibrate_subset`'s tasks in this process
+#: (their models from :func:`model_for`, so the same model object for the same rotor). Per process
+#: because the tasks run on a process pool and a cache cannot travel with them; results are the same
+#: with or without it (every solve from scratch); the least recently used dropped beyond its size.
+_PROCESS_SOLVES = SolveCache()
 
 
 def _held_out_error_pct(model, measured: MeasuredModes, value: float) -> float:

@@ -18,16 +18,20 @@ interior point, between the two bounds, was accepted from it in 26 of 27). The w
 refused one falls back to the dense solve. The two
 agree to rounding in the eigenvalues and to about 1e-8 in the shapes and sensitivities,
 so a fit's result depends on its sequence of points only at that level (deterministic:
-the same fit gives the same result). ``warm_solves`` counts the solves done warm. Within
-:func:`shared_solves` every solve is from scratch, a function of the parameter values alone.
+the same fit gives the same result). ``warm_solves`` counts the solves done warm. With a
+:class:`~rotor_id.modal.solve_cache.SolveCache` (``solve_cache=``) every solve is from scratch, a
+function of the parameter values alone, taken from the cache when an evaluator sharing it solved
+the same model there.
+
+What an evaluator keeps: its own ``_cache`` (fit-variable point -> (modes, Jacobian in the fit
+variables or ``None``), the last ``cache_size`` points used, the oldest dropped first; read by the
+warm start), never shared; and the ``solve_cache`` it was given, shared with whoever holds it.
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 from collections import OrderedDict
-from typing import Iterator, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -36,13 +40,11 @@ from ..models.base import FEModel
 from ..parameter import ParameterSpec
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
+from ..modal.solve_cache import SolveCache
 from ..modal.warm import refine_modes
 
-__all__ = ["ModalEvaluator", "shared_solves", "SHARED_SOLVES_SIZE",
-           "WARM_START_SHIFT", "WARM_START_MAX_STEP"]
+__all__ = ["ModalEvaluator", "WARM_START_SHIFT", "WARM_START_MAX_STEP"]
 
-#: Solves a :func:`shared_solves` store keeps (the oldest dropped first): a few MB at ~100 DOFs.
-SHARED_SOLVES_SIZE = 4096
 #: A point is solved warm from a solved one when the first-order frequency change |df_i/du . du|
 #: is at most this fraction of mode i's distance to its nearest neighbour (0 Hz for the first)
 WARM_START_SHIFT = 0.5
@@ -50,24 +52,6 @@ WARM_START_SHIFT = 0.5
 #: prediction from a bound where the frequencies are flat (E_core = 1e7 Pa: the core adds nothing)
 #: says nothing of the other bound (measured: every such attempt refused, 0.6-0.8 ms lost each).
 WARM_START_MAX_STEP = 0.3
-_SHARED: contextvars.ContextVar[OrderedDict | None] = contextvars.ContextVar("rotor_id_shared_solves", default=None)
-
-
-@contextlib.contextmanager
-def shared_solves(store: OrderedDict) -> Iterator[OrderedDict]:
-    """Within the block, every :class:`ModalEvaluator` takes a solve of the same model object at
-    the same parameter values and mode count from ``store``, and adds its own.
-
-    For batches whose tasks solve the same rotors at the same points in one process (the
-    leave-one-out calibrations evaluate every rotor at the same bounds and grid points). A solve
-    is deterministic, so results are the same with or without the store; a solve taken from it
-    still counts in ``evaluations`` (the solves the fit asked for), so the counts are the same too.
-    """
-    token = _SHARED.set(store)
-    try:
-        yield store
-    finally:
-        _SHARED.reset(token)
 
 
 class ModalEvaluator:
@@ -78,6 +62,13 @@ class ModalEvaluator:
     counts eigen-solves; a small cache makes a value-then-Jacobian request at
     the same point cost one solve. ``warm=False``: every solve from scratch (see the
     module docstring; the calibrations across rotors, whose tasks share solves).
+
+    ``solve_cache``: a :class:`~rotor_id.modal.solve_cache.SolveCache` shared with other
+    evaluators (batches whose tasks solve the same rotors at the same points: the leave-one-out
+    calibrations evaluate every rotor at the same bounds and grid points). Every solve is then
+    from scratch and taken from the cache when there (its sensitivities too); a solve taken from
+    it still counts in ``evaluations`` (the solves the fit asked for), so results and counts are
+    the same with or without it.
     """
 
     def __init__(
@@ -89,8 +80,13 @@ class ModalEvaluator:
         cache_size: int = 64,
         *,
         warm: bool = True,
+        solve_cache: SolveCache | None = None,
     ):
+        if solve_cache is not None and not isinstance(solve_cache, SolveCache):
+            raise InputError(f"solve_cache must be a SolveCache or None, got {type(solve_cache).__name__}",
+                             field="solve_cache")
         self.model = model
+        self.solve_cache = solve_cache
         self.warm = bool(warm)
         self.n_modes = int(n_modes)
         names = model.parameter_names
@@ -143,16 +139,18 @@ class ModalEvaluator:
         if hit is not None and (hit[1] is not None or not with_jacobian):
             self._cache.move_to_end(key)
             return hit
+        p = np.clip(self.values(u), self._lower, self._upper)
         if hit is None:
-            p = self.values(u)
-            p = np.clip(p, self._lower, self._upper)
             modes = self._solve_at(p, key)
             self.evaluations += 1
         else:
             modes = hit[0]
         jac = None
         if with_jacobian:
-            dfdp = frequency_sensitivities(modes)[:, self._index]
+            if self.solve_cache is None:
+                dfdp = frequency_sensitivities(modes)[:, self._index]
+            else:
+                dfdp = self.solve_cache.sensitivities(self.model, p, self.n_modes)[:, self._index]
             jac = dfdp * self.chain(u)[None, :]
         self._cache[key] = (modes, jac)
         if len(self._cache) > self._cache_size:
@@ -160,25 +158,16 @@ class ModalEvaluator:
         return modes, jac
 
     def _solve_at(self, p: np.ndarray, key: tuple[float, ...]) -> ModalResult:
-        """The modes at ``p``: warm from a close solved point (no shared store), else ``solve_modes``."""
-        store = _SHARED.get()
-        if store is None:
-            start = self._warm_start(key) if self.warm else None
-            modes = None if start is None else refine_modes(self.model, p, start)
-            if modes is not None:
-                self.warm_solves += 1
-                return modes
-            return solve_modes(self.model, p, self.n_modes)
-        skey = (self.model, self.n_modes, tuple(p.tolist()))
-        modes = store.get(skey)
-        if modes is None:
-            modes = solve_modes(self.model, p, self.n_modes)
-            store[skey] = modes
-            if len(store) > SHARED_SOLVES_SIZE:
-                store.popitem(last=False)
-        else:
-            store.move_to_end(skey)
-        return modes
+        """The modes at ``p``: from the shared ``solve_cache`` when given (solved there from scratch when
+        missing), else warm from a close solved point, else ``solve_modes``."""
+        if self.solve_cache is not None:
+            return self.solve_cache.modes(self.model, p, self.n_modes)
+        start = self._warm_start(key) if self.warm else None
+        modes = None if start is None else refine_modes(self.model, p, start)
+        if modes is not None:
+            self.warm_solves += 1
+            return modes
+        return solve_modes(self.model, p, self.n_modes)
 
     def _warm_start(self, key: tuple[float, ...]) -> ModalResult | tuple[ModalResult, ModalResult] | None:
         """Where a warm solve of ``key`` starts (see the module docstring): for one fit variable, the nearest

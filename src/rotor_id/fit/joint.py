@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
+from ..modal.solve_cache import SolveCache
 from ..models.base import FEModel
 from .blocks import FrequencyBlock, ShapeBlock
 from .engine import Estimate, FitProblem, Minimum, Outcome, minimise, summarise
@@ -55,7 +56,8 @@ _MINIMAX_RADIUS_TOL = 1e-10
 
 def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], params: Parameters, *,
                   shapes: Sequence[MeasuredShapes | None] | None = None,
-                  shape_sigma: Sequence[dict | None] | None = None) -> FitProblem:
+                  shape_sigma: Sequence[dict | None] | None = None,
+                  solve_cache: SolveCache | None = None) -> FitProblem:
     """One frequency block per rotor over the shared varied parameters of ``params`` (paired by
     order; by MAC at every evaluation for a rotor with ``shapes[i]``), then one shape block per
     rotor whose ``shape_sigma[i]`` (label -> amplitude sigma per station) is given.
@@ -63,6 +65,7 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
     ``params`` holds the models' parameters (the first model's set); fixed ones stay at their
     values in every rotor. The bounds are the intersection of every rotor's model bounds and
     ``params``' (a bound may depend on the rotor, e.g. end_mass at 20 % of its mass).
+    ``solve_cache``: the evaluators' shared solves (:class:`~rotor_id.modal.solve_cache.SolveCache`).
     """
     varied = params.varied
     fixed = {p.name: p.value for p in params.values() if not p.vary}
@@ -71,9 +74,10 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
     blocks, shape_blocks = [], []
     for m, d, s, sig in zip(models, measured, shapes, shape_sigma):
         # solves from scratch: a calibration is then the same whether its tasks share solves
-        # (calibrate_many's subsets, shared_solves) or not, to the last digit
+        # (calibrate_many's subsets, a solve_cache) or not, to the last digit
         places = pair_by_order(d.labels).model_modes  # a gap in the labels skips that model mode
-        ev = ModalEvaluator(m, max(places) + 1 + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed, warm=False)
+        ev = ModalEvaluator(m, max(places) + 1 + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed, warm=False,
+                            solve_cache=solve_cache)
         tracker = MacTracker(ev, d, s) if s is not None else None
         f = np.asarray(d.frequencies_hz, float)
         blocks.append(FrequencyBlock(f"frequencies:{m.rotor.name}", ev, f, standard_uncertainty_hz(f, d.std_hz),
@@ -178,7 +182,7 @@ def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
 
 
 def _solve(problem: FitProblem, models, measured, *, objective: str, u_start: float,
-           per_rotor_values) -> tuple[Outcome, Estimate]:
+           per_rotor_values, solve_cache: SolveCache | None) -> tuple[Outcome, Estimate]:
     """The optimum of ``objective`` on ``problem`` from ``u_start``, and its estimate."""
     if objective == "lsq":
         outcome = minimise(problem, [np.array([u_start])], basis="residual")
@@ -187,7 +191,7 @@ def _solve(problem: FitProblem, models, measured, *, objective: str, u_start: fl
         u, converged, status = _minimax(problem, u_start)
     else:
         if per_rotor_values is None:
-            per_rotor_values = [fit_rotor(m, d, per_mode=False).value for m, d in zip(models, measured)]
+            per_rotor_values = [fit_rotor(m, d, per_mode=False, solve_cache=solve_cache).value for m, d in zip(models, measured)]
         spec = problem.specs[0]
         mean = float(np.mean(per_rotor_values))
         lo_v, hi_v = problem.values(problem.lower)[0], problem.values(problem.upper)[0]
@@ -208,6 +212,7 @@ def calibrate(
     leave_one_out: bool = True,
     per_rotor_values: Sequence[float] | None = None,
     shapes: Sequence[MeasuredShapes | None] | None = None,
+    solve_cache: SolveCache | None = None,
 ) -> JointResult:
     """One shared value of the models' parameter for all rotors.
 
@@ -264,9 +269,9 @@ def calibrate(
                          field="per_rotor_values")
     shapes = _check_shapes(shapes, models, objective)
     problem, outcome, est, bases = _fit(models, measured, params=params, objective=objective, shapes=shapes,
-                                        per_rotor_values=per_rotor_values)
+                                        per_rotor_values=per_rotor_values, solve_cache=solve_cache)
     loo = (_leave_one_out(models, measured, objective=objective, params=params, per_rotor_values=per_rotor_values,
-                          problem=problem, shapes=shapes)
+                          problem=problem, shapes=shapes, solve_cache=solve_cache)
            if leave_one_out and len(models) > 1 else None)
     return _joint_result(models, measured, problem=problem, outcome=outcome, est=est, objective=objective,
                          leave_one_out=loo, shape_sigma_basis=bases)
@@ -274,24 +279,25 @@ def calibrate(
 
 # ------------------------------------------------------------------ the steps of calibrate
 def _fit(models: Sequence[FEModel], measured: Sequence[MeasuredModes], *, params: Parameters, objective: str,
-         shapes, per_rotor_values) -> tuple[FitProblem, Outcome, Estimate, dict[str, str]]:
+         shapes, per_rotor_values, solve_cache: SolveCache | None
+         ) -> tuple[FitProblem, Outcome, Estimate, dict[str, str]]:
     """The joint fit from the start value: ``(problem, outcome, estimate, shape_sigma_basis by rotor)``.
 
     With shapes, the frequency-only joint fit first; each rotor's amplitude sigma (the file's,
     else estimated at that optimum) is then held in the fit of frequencies and shapes, started there.
     """
-    problem = joint_problem(models, measured, params, shapes=shapes)
+    problem = joint_problem(models, measured, params, shapes=shapes, solve_cache=solve_cache)
     spec = problem.specs[0]
     u_start = float(np.clip(spec.to_internal(params[spec.name].value), problem.lower[0], problem.upper[0]))
     outcome, est = _solve(problem, models, measured, objective=objective, u_start=u_start,
-                          per_rotor_values=per_rotor_values)
+                          per_rotor_values=per_rotor_values, solve_cache=solve_cache)
     bases: dict[str, str] = {}
     if shapes is not None:
         sigmas = [_rotor_sigma(block, d, sh, est.u, bases)
                   for block, d, sh in zip(_frequency_blocks(problem), measured, shapes)]
-        problem = joint_problem(models, measured, params, shapes=shapes, shape_sigma=sigmas)
+        problem = joint_problem(models, measured, params, shapes=shapes, shape_sigma=sigmas, solve_cache=solve_cache)
         outcome, est = _solve(problem, models, measured, objective=objective, u_start=float(est.u[0]),
-                              per_rotor_values=per_rotor_values)
+                              per_rotor_values=per_rotor_values, solve_cache=solve_cache)
     return problem, outcome, est, bases
 
 
@@ -368,7 +374,7 @@ def _rotor_sigma(block: FrequencyBlock, measured: MeasuredModes, shapes, u: np.n
 
 
 def _leave_one_out(models, measured, *, objective, params, per_rotor_values, problem: FitProblem,
-                   shapes=None) -> dict[str, tuple[float, float]]:
+                   shapes=None, solve_cache: SolveCache | None = None) -> dict[str, tuple[float, float]]:
     """Per rotor: the value calibrated on the others and the rotor's mean |error| (%) at it."""
     out = {}
     for i, block in enumerate(_frequency_blocks(problem)):
@@ -377,7 +383,7 @@ def _leave_one_out(models, measured, *, objective, params, per_rotor_values, pro
         rest_v = None if per_rotor_values is None else [v for j, v in enumerate(per_rotor_values) if j != i]
         rest_s = None if shapes is None else [s for j, s in enumerate(shapes) if j != i]
         sub = calibrate(rest_m, rest_d, objective, params=params, leave_one_out=False, per_rotor_values=rest_v,
-                        shapes=rest_s)
+                        shapes=rest_s, solve_cache=solve_cache)
         spec = block.evaluator.specs[0]
         lo, hi = (b[0] for b in block.evaluator.bounds())
         u_i = min(max(spec.to_internal(min(max(sub.value, spec.lower), spec.upper)), lo), hi)

@@ -40,6 +40,7 @@ import numpy as np
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
 from ..modal.eigen import single_blas_thread
+from ..modal.solve_cache import SolveCache
 from ..models.base import FEModel
 from ..parameter import prepare_fit
 from .blocks import FrequencyBlock, ShapeBlock
@@ -175,6 +176,7 @@ def fit_rotor(
     max_iterations: int | None = None,
     shape_sigma: Mapping[int, np.ndarray] | None = None,
     tolerance: float | None = None,
+    solve_cache: SolveCache | None = None,
 ) -> FitResult:
     """Fit ``model``'s parameters to ``measured`` (weighted least squares of the frequencies, and of
     the mode shapes when ``shapes`` are given).
@@ -214,6 +216,9 @@ def fit_rotor(
         ``amplitude_std`` and the estimate.
     tolerance: the several-parameter refinement's xtol, ftol and gtol (default
         :data:`~rotor_id.fit.engine.TRF_TOLERANCE`; e.g. looser for the diagnosis's many refits).
+    solve_cache: eigen-solves shared with other fits of the same model object
+        (:class:`~rotor_id.modal.solve_cache.SolveCache`); every solve is then from scratch (no warm
+        start) and the same floats result with or without it.
     max_iterations: a cap on each local refinement (least_squares' ``max_nfev``, IPOPT's
         ``max_iter``, the one-parameter search's refinement evaluations); a refinement stopped
         by it is flagged ``"not_converged"``.
@@ -264,7 +269,8 @@ def fit_rotor(
     _check_counts(model, measured, params.varied, shapes)
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
-    evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given)
+    evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given,
+                           solve_cache=solve_cache)
     u_start = prepare_fit(params).u0
     run = dict(refiner=refine_ipopt if solver == "ipopt" else None, max_iterations=max_iterations, basis=basis,
                tolerance=tolerance)
@@ -285,7 +291,7 @@ def fit_rotor(
 
 # ------------------------------------------------------------------ the steps of fit_rotor
 def _evaluator(model: FEModel, measured: MeasuredModes, params: Parameters, *, with_shapes: bool,
-               modes_given: tuple[int, ...] | None) -> ModalEvaluator:
+               modes_given: tuple[int, ...] | None, solve_cache: SolveCache | None = None) -> ModalEvaluator:
     """The modal evaluator over ``params``' varied parameters (the others held at their values), with
     the model modes the pairing needs: by order one mode beyond the measured ones (the close_modes
     check sees the next mode), by MAC :data:`EXTRA_PAIRING_MODES`, and every explicitly paired one."""
@@ -293,7 +299,7 @@ def _evaluator(model: FEModel, measured: MeasuredModes, params: Parameters, *, w
     if modes_given is not None:
         n_candidates = max(n_candidates, max(modes_given) + 1)
     fixed = {p.name: p.value for p in params.values() if not p.vary}
-    return ModalEvaluator(model, n_candidates, params.varied, fixed)
+    return ModalEvaluator(model, n_candidates, params.varied, fixed, solve_cache=solve_cache)
 
 
 def _start_given(params: Parameters, solver: str) -> bool:
