@@ -8,7 +8,6 @@ functions for the matrices and their exact parameter derivatives.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, Sequence
@@ -157,6 +156,18 @@ class FEModel:
     elements: every element the matrices were assembled from (beams, discs, springs,
         layers), their properties floats or CasADi expressions of ``p_sx``; read by
         exporters (:mod:`rotor_id.export.ross`), never by the solvers.
+
+    What it compiles once, in ``__post_init__`` (declared fields, not arguments: ``init=False,
+    repr=False, compare=False``; ``dataclasses.fields(model)`` lists them; nothing changes after):
+    the CasADi functions ``_values_fn`` (p -> K, M nonzeros), ``_jacobian_fn`` (their dense
+    derivatives, (nnz, n_parameters) each), ``_active_jacobian_fn`` (the rows of those whose
+    derivative is not structurally zero), ``_phi_fn`` (the beams' shear parameters and their
+    derivatives), ``_positions_fn`` (node positions, or ``None`` when they do not move); the
+    patterns ``_k_pattern``/``_m_pattern`` ((rows, cols) of K's and M's nonzeros, CasADi's order),
+    their flat dense indices ``_k_flat``/``_m_flat``, their CSC structures ``_k_csc``/``_m_csc``
+    ((order, indices, indptr): a sparse matrix from the nonzeros without SciPy's sort), the active
+    entries ``_k_active``/``_m_active`` ((nonzero index, row, col)), and ``_shaft_dofs``. Caches that
+    hold a model elsewhere key it by the object (it hashes by identity: ``eq=False``).
     """
 
     name: str
@@ -174,6 +185,20 @@ class FEModel:
     core_beams: tuple[TimoshenkoBeam, ...] = ()
     node_positions_sx: ca.SX | None = None
     elements: tuple[Any, ...] = ()
+    _values_fn: ca.Function = field(init=False, repr=False, compare=False)
+    _jacobian_fn: ca.Function = field(init=False, repr=False, compare=False)
+    _active_jacobian_fn: ca.Function = field(init=False, repr=False, compare=False)
+    _phi_fn: ca.Function = field(init=False, repr=False, compare=False)
+    _positions_fn: ca.Function | None = field(init=False, repr=False, compare=False)
+    _k_pattern: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _m_pattern: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _k_flat: np.ndarray = field(init=False, repr=False, compare=False)
+    _m_flat: np.ndarray = field(init=False, repr=False, compare=False)
+    _k_csc: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _m_csc: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _k_active: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _m_active: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+    _shaft_dofs: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         p = self.p_sx
@@ -184,11 +209,15 @@ class FEModel:
         dk_nz, dm_nz = ca.jacobian(k_nz, p), ca.jacobian(m_nz, p)
         object.__setattr__(self, "_jacobian_fn", ca.Function("dkm_nz", [p], [ca.densify(dk_nz), ca.densify(dm_nz)]))
         object.__setattr__(self, "_phi_fn", ca.Function("phi", [p], [phi, ca.densify(ca.jacobian(phi, p))]))
-        if self.node_positions_sx is not None:
-            object.__setattr__(self, "_positions_fn", ca.Function("x", [p], [self.node_positions_sx]))
+        positions = self.node_positions_sx
+        object.__setattr__(self, "_positions_fn", None if positions is None else ca.Function("x", [p], [positions]))
         object.__setattr__(self, "_k_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.stiffness_sx.sparsity().get_triplet()))
         object.__setattr__(self, "_m_pattern", tuple(np.asarray(a, dtype=np.int64) for a in self.mass_sx.sparsity().get_triplet()))
-        object.__setattr__(self, "_csc_structures", {})
+        object.__setattr__(self, "_k_csc", self._csc_structure(self._k_pattern))
+        object.__setattr__(self, "_m_csc", self._csc_structure(self._m_pattern))
+        shaft_dofs = DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
+        shaft_dofs.flags.writeable = False
+        object.__setattr__(self, "_shaft_dofs", shaft_dofs)
         n = self.n_dof  # each pattern's entries as indices into the flattened dense matrix
         object.__setattr__(self, "_k_flat", self._k_pattern[0] * n + self._k_pattern[1])
         object.__setattr__(self, "_m_flat", self._m_pattern[0] * n + self._m_pattern[1])
@@ -253,15 +282,17 @@ class FEModel:
         out[flat] = nz  # a sparsity pattern lists each entry once
         return out.reshape(n, n)
 
-    def _sparse(self, pattern: tuple[np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
-        # the CSC structure of a pattern is computed once: building from (data, indices, indptr)
-        # skips scipy's per-call COO sort, which cost more than the sensitivities' products
-        structure = self._csc_structures.get(id(pattern))
-        if structure is None:
-            order = np.lexsort((pattern[0], pattern[1]))  # column-major, rows ascending within a column
-            indptr = np.searchsorted(pattern[1][order], np.arange(self.n_dof + 1)).astype(np.int32)
-            structure = (order, pattern[0][order].astype(np.int32), indptr)
-            self._csc_structures[id(pattern)] = structure
+    def _csc_structure(self, pattern: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(order, indices, indptr)``: the pattern's nonzeros in CSC order, their rows and the column pointers.
+
+        Computed once per pattern: building from (data, indices, indptr) skips SciPy's per-call COO
+        sort, which cost more than the sensitivities' products."""
+        order = np.lexsort((pattern[0], pattern[1]))  # column-major, rows ascending within a column
+        indptr = np.searchsorted(pattern[1][order], np.arange(self.n_dof + 1)).astype(np.int32)
+        return order, pattern[0][order].astype(np.int32), indptr
+
+    def _sparse(self, structure: tuple[np.ndarray, np.ndarray, np.ndarray], nz: np.ndarray) -> sp.csc_matrix:
+        """The sparse (n_dof, n_dof) matrix with nonzeros ``nz`` (CasADi's order) of a pattern's CSC ``structure``."""
         order, indices, indptr = structure
         return sp.csc_matrix((np.asarray(nz, dtype=float)[order], indices, indptr), shape=(self.n_dof, self.n_dof))
 
@@ -269,7 +300,7 @@ class FEModel:
         """Sparse ``(K, M)`` at the parameter values (SciPy CSC), SI units."""
         p = self.check_values(values)
         k_nz, m_nz = evaluate(self._values_fn, p)
-        return self._sparse(self._k_pattern, k_nz.ravel()), self._sparse(self._m_pattern, m_nz.ravel())
+        return self._sparse(self._k_csc, k_nz.ravel()), self._sparse(self._m_csc, m_nz.ravel())
 
     def sparse_matrix_derivatives(self, values: Any = None) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
         """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter."""
@@ -278,8 +309,8 @@ class FEModel:
             return [], []
         dk, dm = evaluate(self._jacobian_fn, p)
         return (
-            [self._sparse(self._k_pattern, dk[:, j]) for j in range(self.n_parameters)],
-            [self._sparse(self._m_pattern, dm[:, j]) for j in range(self.n_parameters)],
+            [self._sparse(self._k_csc, dk[:, j]) for j in range(self.n_parameters)],
+            [self._sparse(self._m_csc, dm[:, j]) for j in range(self.n_parameters)],
         )
 
     def derivative_quadratic_forms(self, values: Any, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -357,12 +388,6 @@ class FEModel:
     def shaft_dofs(self) -> np.ndarray:
         """Global DOF indices of the shaft's deflections, in node order (a read-only array, built once)."""
         return self._shaft_dofs
-
-    @functools.cached_property
-    def _shaft_dofs(self) -> np.ndarray:
-        found = DOFS_PER_NODE * np.asarray(self.node_groups["shaft"])
-        found.flags.writeable = False
-        return found
 
     def __repr__(self) -> str:
         names = ", ".join(self.parameter_names) or "no parameters"
