@@ -154,6 +154,8 @@ class _SearchState:
     trusted: set[tuple[float, float]] = field(default_factory=set)
     #: points placed a safeguard's distance from an interval's worse end
     probed: set[float] = field(default_factory=set)
+    #: the surrogate's minima on each examined interval (a, b): its end points never change within a search
+    surrogates: dict[tuple[float, float], list[float]] = field(default_factory=dict)
 
     def evaluate(self, u: float, *, parent: tuple[float, float] | None = None, tolerance: float = 0.0) -> None:
         """Evaluate ``fun`` at ``u`` (clipped to the range; once per point); with the ``parent`` interval
@@ -196,7 +198,8 @@ def _scan_intervals(state: _SearchState, us: list[float], *, xtol: float, min_hi
             continue
         outer = {a: us[k - 1] if k > 0 else None, b: us[k + 2] if k + 2 < len(us) else None}
         found, x = _examine(a, b, points=points, xtol=xtol, min_hidden=min_hidden, threshold=threshold,
-                            trusted=(a, b) in state.trusted, outer=outer, probed=state.probed)
+                            trusted=(a, b) in state.trusted, outer=outer, probed=state.probed,
+                            surrogates=state.surrogates)
         if found is not None:
             minima.append((found, True))
         if x is None:
@@ -303,26 +306,12 @@ def _local_minimum(p: float, q: float, points) -> float | None:
     return a + x * h
 
 
-_SURROGATE_CACHE: dict = {}
-
-
-def _cached_surrogate_minima(a: float, b: float, pa, pb) -> list[float]:
-    """:func:`_surrogate_minima`, remembered for the last search's intervals (keyed by the end points' data)."""
-    key = (a, b, id(pa), id(pb))
-    hit = _SURROGATE_CACHE.get(key)
-    if hit is None or hit[0] is not pa or hit[1] is not pb:
-        if len(_SURROGATE_CACHE) > 256:
-            _SURROGATE_CACHE.clear()
-        hit = (pa, pb, _surrogate_minima(a, b, pa, pb))
-        _SURROGATE_CACHE[key] = hit
-    return hit[2]
-
-
 def _examine(a: float, b: float, *, points, xtol: float, min_hidden: float, threshold: float, trusted: bool,
-             outer: dict, probed: set) -> tuple[float | None, float | None]:
+             outer: dict, probed: set, surrogates: dict) -> tuple[float | None, float | None]:
     """``(converged minimum at a or b or None, next point to evaluate or None)`` for the interval (a, b).
 
-    ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None).
+    ``outer[a]``, ``outer[b]``: the evaluated point beyond each end (or None). ``surrogates``: the
+    search's surrogate minima by interval (:attr:`_SearchState.surrogates`), filled here.
     """
     pa, pb = points[a], points[b]
     if _lower_bound(pa, pb) > threshold or _one_signed_slope(pa, pb):
@@ -331,7 +320,9 @@ def _examine(a: float, b: float, *, points, xtol: float, min_hidden: float, thre
     bracket = ga < 0.0 < gb
     if not bracket and b - a < min_hidden:
         return None, None
-    cands = _cached_surrogate_minima(a, b, pa, pb)
+    if (a, b) not in surrogates:
+        surrogates[(a, b)] = _surrogate_minima(a, b, pa, pb)
+    cands = surrogates[(a, b)]
     if not cands:
         if not bracket:
             # the surrogate sees nothing: believed if it has proven itself here, else looked at
