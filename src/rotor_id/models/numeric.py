@@ -6,7 +6,11 @@ output for the stiffness and mass nonzeros of a 100-DOF model, twice the cost of
 evaluation itself. :func:`evaluate` instead evaluates through the function's
 ``buffer()`` (CasADi >= 3.6) straight into NumPy arrays: about 5 us for both outputs.
 The buffers live per thread (a buffer is not re-entrant) and are not part of any
-pickled object.
+pickled object: a dict per thread keyed by ``id(fn)`` whose entry holds ``fn`` itself (so the
+id cannot be reused for another function while the entry lives, and a hit is checked with
+``is``), at most :data:`_MAX_CACHED` entries, all dropped when full (a fit or a diagnosis uses a
+few models' functions at a time). ``id`` rather than the function as the key: a look-up by
+CasADi's ``Function.__hash__`` took 5.1 us against 0.49 us by ``id`` (timeit, load about 10).
 """
 
 from __future__ import annotations
