@@ -31,6 +31,7 @@ from rotor_id.discrepancy.screening import LinearScreen
 from rotor_id.discrepancy.search import screen_families as _screen_families
 from rotor_id.fit import fit_rotor
 from rotor_id.io import load_rotor
+from rotor_id.models import ModelSpec
 from rotor_id.paper.tables import rotors_dir
 from rotor_id.reference.mechanisms import with_end_body
 from rotor_id.synthetic import reference_truth, synthesize
@@ -49,7 +50,7 @@ def _data(with_shapes: bool) -> DiagnosisData:
     if shapes is not None:
         shapes = dataclasses.replace(shapes, amplitude_std=tuple(np.full(a.size, 0.02) for a in shapes.amplitudes))
         sigma = {lab: np.full(a.size, 0.02) for lab, a in zip(shapes.labels, shapes.amplitudes)}
-    return DiagnosisData(rotor, "branched", diagnosis_options(rotor, None), syn.modes, shapes, sigma)
+    return DiagnosisData(rotor, ModelSpec("branched", diagnosis_options(rotor, None)), syn.modes, shapes, sigma)
 
 
 def _screen(data: DiagnosisData, base_value: float, families) -> LinearScreen:

@@ -141,13 +141,14 @@ def test_a_parameter_held_fixed():
 # ------------------------------------------------------------------ fit_rotor arguments
 def test_fit_rotor_unknown_names_list_the_valid_ones():
     model, data = _branched(), _modes_at(10.5)
-    for keyword in ("fixed_values", "initial"):
-        with pytest.raises(InputError) as info:
-            fit_rotor(model, data, **{keyword: {"kc": 3e10}})
-        _raises_listing(info, "'kc'", "Kc")
     with pytest.raises(InputError) as info:
-        fit_rotor(model, data, varied=("kc",))
-    _raises_listing(info, "Kc")
+        model.make_params()["kc"].set(value=3e10)  # a start or held value of an unknown parameter
+    _raises_listing(info, "'kc'", "Kc")
+    with pytest.raises(InputError) as info:
+        parameters_for(model, vary=("kc",))  # only some parameters varied
+    _raises_listing(info, "'kc'", "Kc")
+    with pytest.raises(InputError, match="string"):
+        parameters_for(model, vary="Kc")
     with pytest.raises(InputError) as info:
         fit_rotor(model, data, solver="newton")
     _raises_listing(info, "scipy", "ipopt")
@@ -157,12 +158,14 @@ def test_fit_rotor_unknown_names_list_the_valid_ones():
     _raises_listing(info, "Kc")
 
 
-def test_fit_rotor_initial_is_checked_not_ignored():
-    """A one-parameter fit starts its search at ``initial``: an initial value out of bounds is an error."""
+def test_fit_rotor_start_value_is_checked_not_ignored():
+    """A one-parameter fit starts its search at the start value too: one out of bounds is an error."""
     model, data = _branched(), _modes_at(10.5)
+    params = model.make_params()
     with pytest.raises(InputError):
-        fit_rotor(model, data, initial={"Kc": 1e20})
-    result = fit_rotor(model, data, initial={"Kc": 1e12}, per_mode=False)
+        params["Kc"].set(value=1e20)
+    params["Kc"].set(value=1e12)
+    result = fit_rotor(model, data, params=params, per_mode=False)
     assert result.value == pytest.approx(10**10.5, rel=1e-6)
 
 
@@ -170,8 +173,8 @@ def test_fit_rotor_other_bad_arguments():
     model, data = _branched(), _modes_at(10.5)
     with pytest.raises(InputError):
         fit_rotor(model, data, max_iterations=0)
-    with pytest.raises(InputError):
-        fit_rotor(model, data, params=model.make_params(), varied=("Kc",))
+    with pytest.raises(InputError, match="tolerance"):
+        fit_rotor(model, data, tolerance=2.0)
     with pytest.raises(InputError):
         fit_rotor("branched", data)
     params = model.make_params()
@@ -213,9 +216,10 @@ def test_fit_many_arguments():
     with pytest.raises(InputError) as info:
         fit_many(cases, "branch", progress=False)
     _raises_listing(info, "branched", "unbranched", "equivalent")
-    with pytest.raises(InputError) as info:
-        fit_many(cases, "branched", progress=False, fit_kwargs={"n_bracket": 7})
-    _raises_listing(info, "'n_bracket'", "solver", "params")
+    with pytest.raises(InputError, match="fit_options"):
+        fit_many(cases, "branched", progress=False, fit_options={"solver": "scipy"})
+    with pytest.raises(InputError, match="model"):
+        fit_many(cases, 3, progress=False)
 
 
 def test_diagnose_candidate_names_are_checked():
@@ -224,7 +228,7 @@ def test_diagnose_candidate_names_are_checked():
         diagnose(_rotor(), data, candidates=("core_shaer",))
     _raises_listing(info, "'core_shaer'", "core_shear", "spurious_mode")
     with pytest.raises(InputError) as info:
-        diagnose(_rotor(), data, base_model="branch")
+        diagnose(_rotor(), data, "branch")
     _raises_listing(info, "branched")
     with pytest.raises(InputError):
         diagnose(_rotor(), data, candidates="core_shear")

@@ -17,16 +17,16 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError, RotorIdError
-from rotor_id.fit import fit_rotor
+from rotor_id.fit import FitOptions, fit_rotor
 from rotor_id.fit.batch import FitCaseError, fit_many
 from rotor_id.io import load_rotor
 from rotor_id.io.modes_csv import MeasuredModes
-from rotor_id.models import build_model
+from rotor_id.models import ModelOptions, ModelSpec, build_model
 from rotor_id.synthetic import synthesize
 
 ROTOR_FILE = Path(__file__).resolve().parent.parent / "measurements" / "rotors" / "225IIP.toml"
 MODEL = "branched"
-FIT_KWARGS = {"per_mode": False}
+FIT_OPTIONS = FitOptions(per_mode=False, noise_model="measured")
 SCALES = (1.0, 0.97, 1.03, 1.05)
 TRUTH_KC = (3e10, 1e9, 5e10, 2e11)
 
@@ -56,28 +56,44 @@ def _key(result):
 
 @pytest.fixture(scope="module")
 def serial(cases):
-    return fit_many(cases, MODEL, workers=1, fit_kwargs=FIT_KWARGS)
+    return fit_many(cases, MODEL, workers=1, fit_options=FIT_OPTIONS)
 
 
 def test_workers_give_identical_floats_in_input_order(cases, serial):
-    parallel = fit_many(cases, MODEL, workers=2, fit_kwargs=FIT_KWARGS)
+    parallel = fit_many(cases, MODEL, workers=2, fit_options=FIT_OPTIONS)
     assert [r.rotor for r in serial] == [rotor.name for rotor, _ in cases]
     assert [_key(r) for r in parallel] == [_key(r) for r in serial]  # exact float equality
     # and the same as fitting each case directly
     rotor, measured = cases[2]
-    direct = fit_rotor(build_model(rotor, MODEL), measured, noise_model="measured", **FIT_KWARGS)  # fit_many's
+    direct = fit_rotor(build_model(rotor, MODEL), measured, noise_model="measured", per_mode=False)  # fit_many's
     assert _key(direct) == _key(serial[2])
     # the cases differ, so input order is actually checked
     assert len({float(r.values[0]) for r in serial}) == len(cases)
 
 
+def test_a_model_spec_on_a_pool_gives_the_in_process_floats(cases):
+    """A ModelSpec with its own options (a coarser mesh, the budget noise model) travels to the pool's
+    processes: the same floats as fitting in this process and as fitting its built model directly."""
+    spec = ModelSpec(MODEL, ModelOptions(element_length_m=0.02))
+    options = FitOptions(per_mode=False, tolerance=1e-8)  # noise_model "budget": the budget iteration too
+    in_process = fit_many(cases[:3], spec, fit_options=options)
+    on_pool = fit_many(cases[:3], spec, fit_options=options, workers=2)
+    assert [_key(r) for r in on_pool] == [_key(r) for r in in_process]
+    rotor, measured = cases[1]
+    direct = fit_rotor(build_model(rotor, MODEL, element_length_m=0.02), measured, per_mode=False, tolerance=1e-8)
+    assert _key(direct) == _key(in_process[1])
+    default_mesh = fit_many(cases[1:2], MODEL, fit_options=options)[0]
+    assert _key(default_mesh) != _key(in_process[1])  # the options are used, not dropped
+    assert in_process[1].error_budget is not None  # the noise model of the options, not fit_many's default
+
+
 def test_silent_by_default(cases, capfd):
-    fit_many(cases[:2], MODEL, workers=2, fit_kwargs=FIT_KWARGS)  # progress not asked for
+    fit_many(cases[:2], MODEL, workers=2, fit_options=FIT_OPTIONS)  # progress not asked for
     assert capfd.readouterr().err == ""
 
 
 def test_progress_true_shows_a_bar(cases, capfd):
-    fit_many(cases[:2], MODEL, progress=True, fit_kwargs=FIT_KWARGS)
+    fit_many(cases[:2], MODEL, progress=True, fit_options=FIT_OPTIONS)
     err = capfd.readouterr().err
     assert "0/2" in err  # tqdm's counter, drawn at the start (the bar is cleared when done)
 
@@ -92,7 +108,7 @@ def test_failing_case_raises_naming_lowest_index(cases, workers):
     bad[1] = (bad[1][0], _empty(bad[1][0].name))
     bad[3] = (bad[3][0], _empty(bad[3][0].name))
     with pytest.raises(FitCaseError, match=r"^case 1 \(rotor '225IIP-v1'\): InputError: ") as info:
-        fit_many(bad, MODEL, workers=workers, fit_kwargs=FIT_KWARGS)
+        fit_many(bad, MODEL, workers=workers, fit_options=FIT_OPTIONS)
     err = info.value
     assert err.index == 1 and err.rotor == "225IIP-v1"
     assert isinstance(err.error, InputError) and isinstance(err.__cause__, InputError)
@@ -102,7 +118,7 @@ def test_failing_case_raises_naming_lowest_index(cases, workers):
 
 def test_any_executor_gives_the_same_floats(cases, serial):
     with ThreadPoolExecutor(max_workers=1) as pool:
-        threaded = fit_many(cases, MODEL, executor=pool, fit_kwargs=FIT_KWARGS)
+        threaded = fit_many(cases, MODEL, executor=pool, fit_options=FIT_OPTIONS)
     assert [_key(r) for r in threaded] == [_key(r) for r in serial]
 
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError
-from rotor_id.fit import fit_rotor
+from rotor_id.fit import fit_rotor, parameters_for
 from rotor_id.fit.evaluation import ModalEvaluator
 from rotor_id.fit.result import FLAGS
 from rotor_id.fit.status import ILL_CONDITIONED_COND
@@ -116,7 +116,7 @@ def test_two_parameters_not_separately_identified_are_ill_conditioned():
     # Kr (interface rotation stiffness) at its default, the lower bound, has no effect on the
     # frequencies: together with Kc the normal matrix J^T J is numerically singular
     model = build_model(_rotor(), "branched", extensions=("interface_rotation",))
-    result = fit_rotor(model, _modes(_model_hz(10.5)), varied=("Kc", "Kr"))
+    result = fit_rotor(model, _modes(_model_hz(10.5)), params=parameters_for(model, vary=("Kc", "Kr")))
     assert "ill_conditioned" in result.flags
     (sentence,) = [w for w in result.warnings if "cond(J^T J)" in w]
     cond = float(sentence.split("= ")[1].split(" ")[0])
@@ -156,7 +156,7 @@ def test_fewer_modes_than_parameters_is_an_input_error():
     # "underdetermined" is not a flag: no result is returned at all
     model = build_model(_rotor(), "branched", extensions=("core_mass",))
     with pytest.raises(InputError, match="cannot determine 2 parameters"):
-        fit_rotor(model, _modes(_model_hz(10.5)[:1], labels=(1,)), varied=("Kc", "core_mass_factor"))
+        fit_rotor(model, _modes(_model_hz(10.5)[:1], labels=(1,)), params=parameters_for(model, vary=("Kc", "core_mass_factor")))
 
 
 def test_unknown_flag_is_rejected():

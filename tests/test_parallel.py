@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 from rotor_id.errors import InputError
+from rotor_id.fit import FitOptions
 from rotor_id.fit.batch import calibrate_many, fit_many
+from rotor_id.models import ModelSpec
 from rotor_id.io import load_modes, load_rotor
 from rotor_id.parallel import executor_scope, map_cases, run_cases
 from rotor_id.synthetic import synthesize
@@ -93,8 +95,9 @@ def test_fit_many_and_calibrate_many_on_dask_equal_the_serial_run(dask_client):
         data = synthesize(rotor, "branched", {"Kc": kc}, n_modes=4, relative_noise=0.005, seed=300 + i)
         cases.append((rotor, data.modes))
     executor = dask_client.get_executor()
-    serial = fit_many(cases, "branched", fit_kwargs={"per_mode": False})
-    on_dask = fit_many(cases, "branched", executor=executor, fit_kwargs={"per_mode": False})
+    options = FitOptions(per_mode=False, noise_model="measured")
+    serial = fit_many(cases, "branched", fit_options=options)
+    on_dask = fit_many(cases, ModelSpec("branched"), executor=executor, fit_options=options)
     assert [_fields(r) for r in on_dask] == [_fields(r) for r in serial]
     assert len({r.values[0] for r in serial}) == 3  # distinct cases: the order is checked
 

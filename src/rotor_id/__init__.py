@@ -34,7 +34,10 @@ __version__ = "0.1.0"
 
 #: Exports loaded on first use (module ``__getattr__``), so that ``import rotor_id`` and
 #: ``rotor-id --version`` do not import NumPy: name -> its module.
-_LAZY = {name: "geometry" for name in ("Material", "ShaftSegment", "Core", "Ring", "Disc", "Rotor")}
+_LAZY = {**{name: "geometry" for name in ("Material", "ShaftSegment", "Core", "Ring", "Disc", "Rotor")},
+         **{name: "models.spec" for name in ("ModelSpec", "ModelCache")},
+         **{name: "models.options" for name in ("ModelOptions",)},
+         **{name: "fit.options" for name in ("FitOptions",)}}
 
 
 __getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
@@ -52,4 +55,8 @@ __all__ = [
     "Ring",
     "Disc",
     "Rotor",
+    "ModelSpec",
+    "ModelCache",
+    "ModelOptions",
+    "FitOptions",
 ]

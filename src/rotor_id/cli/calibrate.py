@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--{flag} needs --hierarchical", field=f"--{flag}")
     from ..fit.batch import calibrate_many
     from ..fit.budgeted_joint import calibrate_budgeted
-    from ..models.base import ModelOptions
+    from ..models import ModelOptions, ModelSpec
     from ..report.budget import format_budget
     from ..report.calibration import format_calibration_text
 
@@ -94,15 +94,15 @@ def run(args: argparse.Namespace) -> int:
     rotors = rotors_from(rotor_ins)
     modes_in = read_input(args.modes)
     measured = measured_sets(modes_in, rotors, [f.path for f in rotor_ins])
-    options = ModelOptions(element_length_m=args.element_length)
+    spec = ModelSpec(args.model, ModelOptions(element_length_m=args.element_length))
     with executor_from(args) as run:
         if noise_model == "budget":
-            budgeted = calibrate_budgeted(rotors, measured, args.model, args.objective, options=options,
+            budgeted = calibrate_budgeted(rotors, measured, spec, args.objective,
                                           repeatability_pct=repeatability_pct, progress=show_progress(args), **run)
             result, out = budgeted.result, budgeted.to_dict()
         else:
             budgeted = None
-            result = calibrate_many(rotors, measured, args.model, (args.objective,), options=options,
+            result = calibrate_many(rotors, measured, spec, (args.objective,),
                                     progress=show_progress(args), **run)[args.objective]
             out = {**result.to_dict(), "noise_model": "measured"}
     if args.json:
@@ -122,6 +122,7 @@ def _run_hierarchical(args: argparse.Namespace) -> int:
     from ..fleet.calibration import calibrate_fleet
     from ..fleet.geometry import geometry_for
     from ..io.atomic import refuse_inputs, write_file
+    from ..models import ModelOptions, ModelSpec
     from ..report.fleet import format_fleet_text
 
     if args.out is None:
@@ -140,8 +141,8 @@ def _run_hierarchical(args: argparse.Namespace) -> int:
     geometries = [geometry_for(r, args.geometry) for r in rotors]
     with executor_from(args) as run:
         cal = calibrate_fleet(
-            geometries, measured, args.model, covariates=args.covariate, method=args.method,
-            mode_bias=False if args.no_mode_bias else None, element_length_m=args.element_length,
+            geometries, measured, ModelSpec(args.model, ModelOptions(element_length_m=args.element_length)),
+            covariates=args.covariate, method=args.method, mode_bias=False if args.no_mode_bias else None,
             ceiling_draws=args.ceiling_draws, **run,
         )  # fmt: skip
     inputs = {"rotors": [f.provenance() for f in rotor_ins], "modes": modes_in.provenance()}

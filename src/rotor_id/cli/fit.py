@@ -53,6 +53,7 @@ def status_lines(result) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from ..fit import fit_rotor
+    from ..fit.parameters import parameters_for
     from ..fit.vary import resolve_vary
     from ..models import build_model
     from ..fit.noise import standard_uncertainty_hz
@@ -64,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     extensions, varied = resolve_vary(case.rotor, args.model, args.vary.split(",")) if args.vary is not None else ((), None)
     model = build_model(case.rotor, args.model, element_length_m=args.element_length, extensions=extensions)
     noise_model, repeatability_pct = noise_options(args)
-    result = fit_rotor(model, case.measured, case.shapes, solver=args.solver, varied=varied, noise_model=noise_model,
+    params = parameters_for(model, vary=varied)
+    result = fit_rotor(model, case.measured, case.shapes, params=params, solver=args.solver, noise_model=noise_model,
                        repeatability_pct=repeatability_pct)
     limits = core_limits(case.rotor, n_modes=max(result.pairing.model_modes) + 1, element_length_m=args.element_length)
     above = beyond_ceiling(limits, result.measured_hz, result.pairing.model_modes)

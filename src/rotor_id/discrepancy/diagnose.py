@@ -63,14 +63,14 @@ from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..modal.eigen import solve_modes
-from ..models import build_model
 from ..models.base import FEModel, ModelOptions
+from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec, as_model_spec
 from ..models.extensions import EXTENSIONS
 from .candidates import SPURIOUS, kind_of
 from .heldout import HeldOut, nested_heldout
 from .refit import CandidateFit, DiagnosisData
 from .selection import ALTERNATIVE_DELTA_AIC, MAC_BENDING, Selection, select
-from .shapes import compare_shapes
+from .shapes import ShapeComparison, compare_shapes
 from .statistics import ALPHA, noise_test
 
 __all__ = [
@@ -168,7 +168,7 @@ class Diagnosis:
     base_flags: tuple[str, ...] = field(default=())
     uses_shapes: bool = False
     shape_sigma_basis: str | None = None
-    shape_comparison: object | None = None
+    shape_comparison: ShapeComparison | None = None
     sigma_basis: str = "measured"
     error_budget: ErrorBudget | None = None
     within_tolerance: tuple[tuple[str, float], ...] = ()
@@ -237,7 +237,7 @@ def _check_diagnose_arguments(rotor, measured, base_model, candidates) -> tuple[
                          field="measured")
     bases = tuple(sorted({m for ext in EXTENSIONS.values() for m in ext.applies_to}))
     if base_model not in bases:
-        raise unknown_names_error("base model", [base_model], bases, argument="base_model")
+        raise unknown_names_error("base model", [base_model], bases, argument="model")
     if candidates is None:
         return None
     if isinstance(candidates, str):
@@ -282,9 +282,8 @@ def _families(rotor: Rotor, base_model: str, candidates: tuple[str, ...] | None)
 def diagnose(
     rotor: Rotor,
     measured: MeasuredModes,
-    base_model: str = "branched",
+    model: ModelSpec | str = "branched",
     *,
-    options: ModelOptions | None = None,
     candidates: Sequence[str] | None = None,
     heldout: bool = True,
     shapes: MeasuredShapes | None = None,
@@ -292,11 +291,19 @@ def diagnose(
     workers: int | None = None,
     noise_model: str = "budget",
     repeatability_pct: float | None = None,
+    models: ModelCache | None = None,
 ) -> Diagnosis:
     """Test the base model against the data and, on a discrepancy, name the missing mechanism.
 
+    ``model``: the base model, a :class:`~rotor_id.models.spec.ModelSpec` (its options' element
+    length, if given, is the diagnosis's mesh; else :data:`MESH_REFINEMENT` finer than the default),
+    or a core model's name for ``ModelSpec(name)``. ``models``: the
+    :class:`~rotor_id.models.spec.ModelCache` the refits' models come from (default the process's
+    :data:`~rotor_id.models.spec.PROCESS_MODELS`; a study diagnosing one rotor many times may pass
+    its own).
+
     ``candidates``: the mechanisms to consider, names of :data:`~rotor_id.models.extensions.EXTENSIONS`
-    that apply to ``base_model`` and/or :data:`SPURIOUS` (``None``: all of them; ``()``: none, so
+    that apply to the base model and/or :data:`SPURIOUS` (``None``: all of them; ``()``: none, so
     a discrepancy stays ``"unexplained"``). ``shapes``: measured mode shapes, fitted with the
     frequencies in every fit (module docstring), compared (MAC, COMAC) on the diagnosis's mesh.
     ``executor``, ``workers``: where the held-out folds run (:func:`rotor_id.parallel.map_cases`;
@@ -344,7 +351,8 @@ def diagnose(
     >>> d.verdict, d.causes, "at_bound" in d.base_flags
     ('discrepancy', ('unexplained',), True)
     """
-    candidates = _check_diagnose_arguments(rotor, measured, base_model, candidates)
+    spec = as_model_spec(model)
+    candidates = _check_diagnose_arguments(rotor, measured, spec.name, candidates)
     if len(measured) < 2:
         raise InputError("a diagnosis needs at least two measured modes", file=measured.source)
     if shapes is not None and not isinstance(shapes, MeasuredShapes):
@@ -352,18 +360,21 @@ def diagnose(
     check_noise_model(noise_model)
     budget = None
     if noise_model == "budget":  # the budget at the base model's fit becomes every fit's sigma
-        budget = budgeted_fit(build_model(rotor, base_model, options), measured, shapes, per_mode=False,
+        budget = budgeted_fit(spec.build(rotor), measured, shapes, per_mode=False,
                               repeatability_pct=repeatability_pct).error_budget
         measured = with_sigma(measured, budget.total_hz)
     elif repeatability_pct is not None:
         raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
-    opts = diagnosis_options(rotor, options)
-    data = DiagnosisData(rotor, base_model, opts, measured, shapes, None)
+    cache = PROCESS_MODELS if models is None else models
+    if not isinstance(cache, ModelCache):
+        raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
+    spec = replace(spec, options=diagnosis_options(rotor, spec.options))
+    data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache)
     sigma_basis = None
     if shapes is not None:
         sigma, sigma_basis = _base_shape_sigma(data.model(), measured, shapes)
-        data = DiagnosisData(rotor, base_model, opts, measured, shapes, sigma)
-    families = _families(rotor, base_model, candidates)
+        data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache)
+    families = _families(rotor, spec.name, candidates)
     allow_spurious = candidates is None or SPURIOUS in candidates
     sel = select(data, families, allow_spurious)
     held = None

@@ -11,7 +11,6 @@ none has (:func:`~rotor_id.fit.shape_fit.mac_pairing`).
 from __future__ import annotations
 
 import dataclasses
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -23,37 +22,16 @@ from ..fit.single import fit_rotor
 from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
-from ..models import build_model
 from ..models.base import FEModel, ModelOptions
+from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec
 from .candidates import CandidateSpec, bound_neutral
 
-__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "cached_model", "MODEL_CACHE_SIZE"]
+__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit"]
 
-#: Built models kept across diagnoses (a Monte-Carlo study or a benchmark diagnoses one rotor many
-#: times; building the library model of every mechanism costs about 0.3 s).
-MODEL_CACHE_SIZE = 64
 #: xtol, ftol and gtol of every candidate refit: the decisions compare chi-squares at the 0.1 level,
 #: and the fit's relative change of chi-square at its end is below this (halves a diagnosis's time
 #: against the 1e-10 of a user's fit, measured on 225IIP: 3.6 -> 1.9 s).
 REFIT_TOLERANCE = 1e-6
-_MODELS: "OrderedDict[tuple, FEModel]" = OrderedDict()
-
-
-def cached_model(rotor: Rotor, base_model: str, options: ModelOptions, extensions: tuple[str, ...] = ()) -> FEModel:
-    """``build_model(rotor, base_model, options, extensions=...)``, built once per process for the
-    same (hashable, frozen) rotor, options and set of extensions; the last :data:`MODEL_CACHE_SIZE` kept."""
-    key = (rotor, base_model, options, tuple(sorted(extensions)))
-    model = _MODELS.get(key)
-    if model is None:
-        model = build_model(rotor, base_model, options, extensions=key[3])
-        if len(_MODELS) >= MODEL_CACHE_SIZE:
-            _MODELS.popitem(last=False)
-        _MODELS[key] = model
-    else:
-        _MODELS.move_to_end(key)
-    return model
-
-
 @dataclass(frozen=True)
 class CandidateFit:
     """One candidate explanation refitted.
@@ -97,8 +75,11 @@ class CandidateFit:
 
 @dataclass(frozen=True, eq=False)
 class DiagnosisData:
-    """What every refit of one diagnosis shares: the rotor, base model, mesh options, the data and
-    the amplitude sigma (label -> sigma per station, or ``None`` without shapes).
+    """What every refit of one diagnosis shares: the rotor, the base model (``spec``: its name and
+    the diagnosis's mesh options), the data, the amplitude sigma (label -> sigma per station, or
+    ``None`` without shapes) and the cache its models come from (``models``: building the library
+    model of every mechanism costs about 0.3 s, and a Monte-Carlo study diagnoses one rotor many
+    times; default the process's :data:`~rotor_id.models.spec.PROCESS_MODELS`).
 
     ``places``: the 0-based elastic model mode of each measured mode when pairing by order (no
     shapes); by default label k is model mode k, a gap in the labels skipping a model mode
@@ -108,20 +89,30 @@ class DiagnosisData:
     """
 
     rotor: Rotor
-    base_model: str
-    options: ModelOptions
+    spec: ModelSpec
     measured: MeasuredModes
     shapes: MeasuredShapes | None
     shape_sigma: Mapping[int, np.ndarray] | None
     places: tuple[int, ...] | None = None
+    models: ModelCache = PROCESS_MODELS
 
     def __post_init__(self) -> None:
         if self.places is None:
             object.__setattr__(self, "places", order_places(self.measured.labels))
 
+    @property
+    def base_model(self) -> str:
+        """The base model's name."""
+        return self.spec.name
+
+    @property
+    def options(self) -> ModelOptions:
+        """The diagnosis's model options (its mesh)."""
+        return self.spec.options
+
     def model(self, extensions: tuple[str, ...] = ()) -> FEModel:
-        """The base model extended by ``extensions`` (order-independent), built once (:func:`cached_model`)."""
-        return cached_model(self.rotor, self.base_model, self.options, extensions)
+        """The base model extended by ``extensions`` (order-independent), from :attr:`models`."""
+        return self.models.get(self.spec.with_extensions(extensions), self.rotor)
 
     @property
     def model_modes(self) -> tuple[int, ...] | None:
@@ -144,7 +135,7 @@ class DiagnosisData:
             places = [p - 1 if p > gone else p for p in places]
         modes, shapes = without_mode(self.measured, self.shapes, label)
         sigma = None if self.shape_sigma is None else {k: v for k, v in self.shape_sigma.items() if k != label}
-        return DiagnosisData(self.rotor, self.base_model, self.options, modes, shapes, sigma, tuple(places))
+        return DiagnosisData(self.rotor, self.spec, modes, shapes, sigma, tuple(places), self.models)
 
 
 def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: int) -> tuple[MeasuredModes, MeasuredShapes | None]:

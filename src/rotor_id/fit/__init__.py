@@ -22,6 +22,8 @@ _LAZY = {
     **dict.fromkeys(("JointResult",), "joint_result"),
     **dict.fromkeys(("calibrate",), "joint"),
     **dict.fromkeys(("fit_rotor", "NOISE_MODELS"), "budgeted"),
+    **dict.fromkeys(("FitOptions", "SOLVERS"), "options"),
+    **dict.fromkeys(("fit_many", "calibrate_many", "FitCaseError"), "batch"),
     **dict.fromkeys(("calibrate_budgeted", "BudgetedCalibration"), "budgeted_joint"),
 }
 
@@ -42,6 +44,11 @@ __all__ = [
     "LocalMinimum",
     "fit_rotor",
     "NOISE_MODELS",
+    "FitOptions",
+    "SOLVERS",
+    "fit_many",
+    "calibrate_many",
+    "FitCaseError",
     "calibrate_budgeted",
     "BudgetedCalibration",
     "JointResult",

@@ -27,29 +27,31 @@ Progress: ``progress=True`` shows a tqdm bar on stderr; the default writes nothi
 from __future__ import annotations
 
 import dataclasses
-import functools
-import inspect
 from collections import OrderedDict
 from concurrent.futures import Executor
-from typing import Any, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
-from ..errors import RotorIdError
+from ..errors import InputError, RotorIdError
 from ..geometry import Rotor
 from ..measured import MeasuredModes
-from ..models import MODEL_NAMES, build_model
-from ..models.base import ModelOptions
+from ..models.spec import PROCESS_MODELS, ModelSpec, as_model_spec
 from ..parallel import executor_scope, map_cases, run_cases
+from .budgeted import fit_with
 from .evaluation import ModalEvaluator, shared_solves
 from .joint import OBJECTIVES, calibrate
 from .joint_result import JointResult
-from .parameters import unknown_names_error
+from .options import FitOptions
 from .result import FitResult
-from .single import fit_rotor
 
-__all__ = ["fit_many", "calibrate_many", "model_for", "FitCaseError", "calibration_jobs", "calibration_results",
-           "calibrate_subset"]
+__all__ = ["fit_many", "calibrate_many", "FitCaseError", "FitJob", "CalibrationJob", "STATED_SIGMA",
+           "calibration_jobs", "calibration_results", "calibrate_subset"]
+
+#: :func:`fit_many`'s default settings: the defaults of :class:`~rotor_id.fit.options.FitOptions` on the
+#: file's stated sigma (``noise_model="measured"``), as :func:`calibrate_many`'s per-rotor fits use.
+STATED_SIGMA = FitOptions(noise_model="measured")
 
 
 class FitCaseError(RotorIdError):
@@ -65,10 +67,19 @@ class FitCaseError(RotorIdError):
         return (FitCaseError, (self.index, self.rotor, self.error))
 
 
-def _fit_case(job: tuple[Rotor, MeasuredModes, str, ModelOptions | None, Mapping[str, Any]]) -> FitResult:
+@dataclass(frozen=True)
+class FitJob:
+    """One task of :func:`fit_many`: a rotor, its data, the model to build for it and how to fit."""
+
+    rotor: Rotor
+    measured: MeasuredModes
+    model: ModelSpec
+    options: FitOptions
+
+
+def _fit_case(job: FitJob) -> FitResult:
     """Build and fit one case (runs where the task runs)."""
-    rotor, measured, model_name, options, fit_kwargs = job
-    return fit_rotor(build_model(rotor, model_name, options), measured, **fit_kwargs)
+    return fit_with(job.model.build(job.rotor), job.measured, None, job.options)
 
 
 def _check_cases(cases: Sequence[tuple[Rotor, MeasuredModes]]) -> list[tuple[Rotor, MeasuredModes]]:
@@ -86,44 +97,29 @@ def _check_cases(cases: Sequence[tuple[Rotor, MeasuredModes]]) -> list[tuple[Rot
     return out
 
 
-#: fit_rotor keywords fit_many cannot pass (it builds each case's model and data itself).
-_NOT_PASSABLE = ("model", "measured", "shapes")
-
-
-def _check_fit_kwargs(model_name: str, fit_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Checked model name and fit_rotor keywords (InputError listing the valid names)."""
-    if model_name not in MODEL_NAMES:
-        raise unknown_names_error("model", [model_name], MODEL_NAMES, argument="model_name")
-    kwargs = dict(fit_kwargs or {})
-    valid = [n for n in inspect.signature(fit_rotor).parameters if n not in _NOT_PASSABLE]
-    unknown = [k for k in kwargs if k not in valid]
-    if unknown:
-        raise unknown_names_error("fit_rotor keyword", unknown, valid, argument="fit_kwargs")
-    return kwargs
-
-
 def fit_many(
     cases: Sequence[tuple[Rotor, MeasuredModes]],
-    model_name: str,
+    model: ModelSpec | str,
     *,
+    fit_options: FitOptions = STATED_SIGMA,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
-    options: ModelOptions | None = None,
-    fit_kwargs: Mapping[str, Any] | None = None,
 ) -> list[FitResult]:
-    """Fit ``model_name`` to every ``(rotor, measured)`` case; results in input order.
+    """Fit ``model`` to every ``(rotor, measured)`` case; results in input order.
 
     Parameters
     ----------
     cases: ``(Rotor, MeasuredModes)`` pairs.
-    model_name: a :data:`~rotor_id.models.MODEL_NAMES` entry, built per case with ``options``.
+    model: the :class:`~rotor_id.models.spec.ModelSpec` built for each case where it runs (a core
+        model's name is shorthand for ``ModelSpec(name)``: the default mesh).
+    fit_options: how every case is fitted (:class:`~rotor_id.fit.options.FitOptions`; default
+        :data:`STATED_SIGMA`: the defaults on the file's stated sigma). Every parameter of the model
+        varies from its default.
     executor: any :class:`concurrent.futures.Executor` to run the cases on (left open).
     workers: processes of a local pool made for this call (at most one per case);
         with neither ``executor`` nor ``workers`` the cases run in the calling process.
     progress: a tqdm bar on stderr as cases finish (default: nothing written).
-    options: :class:`~rotor_id.models.base.ModelOptions` for every case's model (default mesh when ``None``).
-    fit_kwargs: keyword arguments of :func:`~rotor_id.fit.single.fit_rotor` (e.g. ``solver``, ``varied``).
 
     Returns
     -------
@@ -132,11 +128,15 @@ def fit_many(
     Raises
     ------
     FitCaseError: a case failed; names the lowest failing index, wraps the original error.
-    InputError: ``workers`` not a positive integer, ``executor`` not an executor, or both given.
+    InputError: an unknown model name (the valid ones listed), ``fit_options`` not FitOptions,
+        ``workers`` not a positive integer, ``executor`` not an executor, or both given.
     """
+    spec = as_model_spec(model)
+    if not isinstance(fit_options, FitOptions):
+        raise InputError(f"fit_options must be FitOptions (rotor_id.fit.FitOptions), got {type(fit_options).__name__}",
+                         field="fit_options")
     checked = _check_cases(cases)
-    kwargs = _check_fit_kwargs(model_name, fit_kwargs)
-    jobs = [(rotor, measured, model_name, options, kwargs) for rotor, measured in checked]
+    jobs = [FitJob(rotor, measured, spec, fit_options) for rotor, measured in checked]
     outcomes = run_cases(_fit_case, jobs, executor=executor, workers=workers, progress=progress, desc="fit")
     if outcomes.failures:
         i = min(outcomes.failures)
@@ -144,29 +144,37 @@ def fit_many(
     return outcomes.results
 
 
-@functools.lru_cache(maxsize=128)
-def model_for(rotor: Rotor, model_name: str, options: ModelOptions | None = None):
-    """``build_model(rotor, model_name, options)``, kept per process for the next task of the same rotor.
+@dataclass(frozen=True)
+class CalibrationJob:
+    """One task of :func:`calibrate_many`: a joint calibration of ``model`` on ``rotors`` (with their
+    ``measured`` modes) by ``objective``, and the held-out rotor with its data (or ``None``)."""
 
-    Tasks that calibrate on overlapping subsets of the same rotors (leave one out) build each
-    model once per process, as a serial loop over prebuilt models would (a model is immutable).
-    """
-    return build_model(rotor, model_name, options)
+    rotors: tuple[Rotor, ...]
+    measured: tuple[MeasuredModes, ...]
+    model: ModelSpec
+    objective: str
+    per_rotor_values: tuple[float, ...] | None
+    held_out: tuple[Rotor, MeasuredModes] | None
 
 
-def calibrate_subset(job: tuple) -> tuple[JointResult, float | None]:
-    """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error."""
-    rotors, measured, model_name, options, objective, per_rotor_values, held_out = job
-    models = [model_for(r, model_name, options) for r in rotors]
+def calibrate_subset(job: CalibrationJob) -> tuple[JointResult, float | None]:
+    """One joint calibration on a subset of rotors (runs where the task runs), and the held-out rotor's error.
+
+    The models come from :data:`~rotor_id.models.spec.PROCESS_MODELS`, the process's one model cache:
+    the tasks a process runs calibrate overlapping subsets of the same rotors (leave one out), and
+    build each model once, as a serial loop over prebuilt models would."""
+    models = [PROCESS_MODELS.get(job.model, r) for r in job.rotors]
+    values = None if job.per_rotor_values is None else list(job.per_rotor_values)
     with shared_solves(_PROCESS_SOLVES):  # the other subsets' tasks in this process solve the same points
-        sub = calibrate(models, measured, objective, leave_one_out=False, per_rotor_values=per_rotor_values)
-    if held_out is None:
+        sub = calibrate(models, list(job.measured), job.objective, leave_one_out=False, per_rotor_values=values)
+    if job.held_out is None:
         return sub, None
-    rotor, data = held_out
-    return sub, _held_out_error_pct(model_for(rotor, model_name, options), data, sub.value)
+    rotor, data = job.held_out
+    return sub, _held_out_error_pct(PROCESS_MODELS.get(job.model, rotor), data, sub.value)
 
 
-#: The solves of :func:`calibrate_subset`'s tasks in this process (models from :func:`model_for`).
+#: The solves of :func:`calibrate_subset`'s tasks in this process (models from
+#: :data:`~rotor_id.models.spec.PROCESS_MODELS`).
 _PROCESS_SOLVES: OrderedDict = OrderedDict()
 
 
@@ -181,24 +189,24 @@ def _held_out_error_pct(model, measured: MeasuredModes, value: float) -> float:
     return float(np.mean(np.abs(f - f_meas) / f_meas) * 100.0)
 
 
-def _without(seq: Sequence | None, i: int) -> list | None:
-    return None if seq is None else [v for j, v in enumerate(seq) if j != i]
+def _without(seq: Sequence | None, i: int) -> tuple | None:
+    return None if seq is None else tuple(v for j, v in enumerate(seq) if j != i)
 
 
 def calibrate_many(
     rotors: Sequence[Rotor],
     measured: Sequence[MeasuredModes],
-    model_name: str,
+    model: ModelSpec | str,
     objectives: Sequence[str] = ("lsq",),
     *,
     leave_one_out: bool = True,
     per_rotor_values: Sequence[float] | None = None,
-    options: ModelOptions | None = None,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
 ) -> dict[str, JointResult]:
-    """:func:`~rotor_id.fit.joint.calibrate` of ``model_name`` for each objective, its loops spread over an executor.
+    """:func:`~rotor_id.fit.joint.calibrate` of ``model`` (a :class:`~rotor_id.models.spec.ModelSpec`, or a core
+    model's name for ``ModelSpec(name)``) for each objective, its loops spread over an executor.
 
     The independent calibrations - per objective the one on all rotors and, with
     ``leave_one_out``, one without each rotor - are one task each (a task ships its
@@ -213,6 +221,7 @@ def calibrate_many(
     The values and errors are :func:`calibrate`'s own; ``evaluations`` counts the
     calibration on all rotors only.
     """
+    spec = as_model_spec(model)
     unknown = [o for o in objectives if o not in OBJECTIVES]
     if unknown:
         raise ValueError(f"objectives must be among {OBJECTIVES}, got {unknown}")
@@ -220,36 +229,38 @@ def calibrate_many(
     if len(rotors) != len(measured):
         raise ValueError(f"{len(rotors)} rotors but {len(measured)} measured sets")
     with executor_scope(executor, workers) as pool:
-        return _calibrate_on(pool, rotors, measured, model_name, objectives, leave_one_out=leave_one_out,
-                             per_rotor_values=per_rotor_values, options=options, progress=progress)
+        return _calibrate_on(pool, rotors, measured, spec, objectives, leave_one_out=leave_one_out,
+                             per_rotor_values=per_rotor_values, progress=progress)
 
 
-def _calibrate_on(pool, rotors, measured, model_name, objectives, *, leave_one_out, per_rotor_values, options, progress):
-    run = dict(executor=pool, progress=progress)
+def _calibrate_on(pool: Executor | None, rotors: list[Rotor], measured: list[MeasuredModes], spec: ModelSpec,
+                  objectives: Sequence[str], *, leave_one_out: bool, per_rotor_values: Sequence[float] | None,
+                  progress: bool) -> dict[str, JointResult]:
     if "paper_rule" in objectives and per_rotor_values is None:
-        fits = fit_many(list(zip(rotors, measured)), model_name, options=options, fit_kwargs={"per_mode": False}, **run)
+        fits = fit_many(list(zip(rotors, measured)), spec, fit_options=dataclasses.replace(STATED_SIGMA, per_mode=False),
+                        executor=pool, progress=progress)
         per_rotor_values = [r.value for r in fits]
-    jobs, keys = calibration_jobs(rotors, measured, model_name, objectives, leave_one_out=leave_one_out,
-                                  per_rotor_values=per_rotor_values, options=options)
-    done = dict(zip(keys, map_cases(calibrate_subset, jobs, desc="calibrate", **run)))
+    jobs, keys = calibration_jobs(rotors, measured, spec, objectives, leave_one_out=leave_one_out,
+                                  per_rotor_values=per_rotor_values)
+    done = dict(zip(keys, map_cases(calibrate_subset, jobs, desc="calibrate", executor=pool, progress=progress)))
     return calibration_results(rotors, objectives, done, leave_one_out=leave_one_out)
 
 
-def calibration_jobs(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes], model_name: str,
+def calibration_jobs(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes], model: ModelSpec,
                      objectives: Sequence[str], *, leave_one_out: bool, per_rotor_values: Sequence[float] | None,
-                     options: ModelOptions | None) -> tuple[list[tuple], list[tuple[str, int | None]]]:
+                     ) -> tuple[list[CalibrationJob], list[tuple[str, int | None]]]:
     """The tasks of :func:`calibrate_many` (each for :func:`calibrate_subset`) and their keys
     ``(objective, left-out index or None)``, for a caller that runs them with other tasks."""
     n = len(rotors)
     loo = leave_one_out and n > 1
     jobs, keys = [], []
     for objective in objectives:
-        values = per_rotor_values if objective == "paper_rule" else None
-        jobs.append((rotors, measured, model_name, options, objective, values, None))
+        values = tuple(per_rotor_values) if objective == "paper_rule" and per_rotor_values is not None else None
+        jobs.append(CalibrationJob(tuple(rotors), tuple(measured), model, objective, values, None))
         keys.append((objective, None))
         for i in range(n if loo else 0):
-            jobs.append((_without(rotors, i), _without(measured, i), model_name, options, objective,
-                         _without(values, i), (rotors[i], measured[i])))
+            jobs.append(CalibrationJob(_without(rotors, i), _without(measured, i), model, objective,
+                                       _without(values, i), (rotors[i], measured[i])))
             keys.append((objective, i))
     return jobs, keys
 

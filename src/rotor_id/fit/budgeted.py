@@ -29,13 +29,13 @@ from ..measured import MeasuredModes, MeasuredShapes
 from ..models.base import FEModel
 from . import single
 from .lack_of_fit import with_noise_test
+from .options import NOISE_MODELS, FitOptions
 from .parameters import Parameters
 from .result import FitResult
 
-__all__ = ["NOISE_MODELS", "BUDGET_RTOL", "MAX_BUDGET_REFITS", "fit_rotor", "with_sigma", "check_noise_model",
-           "start_values"]
+__all__ = ["NOISE_MODELS", "BUDGET_RTOL", "MAX_BUDGET_REFITS", "fit_rotor", "fit_with", "with_sigma",
+           "check_noise_model", "start_values"]
 
-NOISE_MODELS = ("budget", "measured")
 #: The iteration stops when no mode's budget total moves by more than this fraction.
 BUDGET_RTOL = 0.01
 #: Refits at most after the first fit.
@@ -53,14 +53,11 @@ def with_sigma(measured: MeasuredModes, sigma_hz: np.ndarray) -> MeasuredModes:
     return dataclasses.replace(measured, std_hz=np.asarray(sigma_hz, float).copy())
 
 
-def start_values(model: FEModel, params: Parameters | None, fixed_values: Mapping[str, float] | None,
-                 initial: Mapping[str, float] | None) -> tuple[float, ...]:
-    """The model's full parameter vector a fit starts from (SI units)."""
+def start_values(model: FEModel, params: Parameters | None) -> tuple[float, ...]:
+    """The model's full parameter vector a fit starts from (SI units): ``params``' values, else the defaults."""
     start = dict(zip(model.parameter_names, (float(v) for v in model.default_values())))
     if params is not None:
         start.update({n: float(params[n].value) for n in params.names if n in start})
-    start.update({k: float(v) for k, v in (fixed_values or {}).items() if k in start})
-    start.update({k: float(v) for k, v in (initial or {}).items() if k in start})
     return tuple(start[n] for n in model.parameter_names)
 
 
@@ -77,9 +74,6 @@ def fit_rotor(
     repeatability_pct: float | None = None,
     params: Parameters | None = None,
     solver: str = "scipy",
-    varied: Sequence[str] | None = None,
-    fixed_values: Mapping[str, float] | None = None,
-    initial: Mapping[str, float] | None = None,
     per_mode: bool = True,
     model_modes: Sequence[int] | None = None,
     max_iterations: int | None = None,
@@ -88,24 +82,33 @@ def fit_rotor(
 ) -> FitResult:
     """:func:`rotor_id.fit.single.fit_rotor` (every other argument as there) with the noise model:
     ``"budget"`` (default; ``repeatability_pct`` the budget's floor, default
-    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`) or ``"measured"`` (the file's ``std_hz``)."""
-    check_noise_model(noise_model)
+    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`) or ``"measured"`` (the file's ``std_hz``).
+    The settings are checked as one :class:`~rotor_id.fit.options.FitOptions` (:func:`fit_with`)."""
+    options = FitOptions(solver=solver, per_mode=per_mode, max_iterations=max_iterations, tolerance=tolerance,
+                         noise_model=noise_model, repeatability_pct=repeatability_pct)
+    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma)
 
-    def fit(data: MeasuredModes, with_per_mode: bool = per_mode) -> FitResult:
-        return single.fit_rotor(model, data, shapes, params=params, solver=solver, varied=varied,
-                                fixed_values=fixed_values, initial=initial, per_mode=with_per_mode,
-                                model_modes=model_modes, max_iterations=max_iterations, shape_sigma=shape_sigma,
-                                tolerance=tolerance)
 
-    if noise_model == "measured":
-        if repeatability_pct is not None:
-            raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
+def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, options: FitOptions, *,
+             params: Parameters | None = None, model_modes: Sequence[int] | None = None,
+             shape_sigma: Mapping[int, np.ndarray] | None = None) -> FitResult:
+    """:func:`fit_rotor` with its settings as one :class:`~rotor_id.fit.options.FitOptions`."""
+    if not isinstance(options, FitOptions):
+        raise InputError(f"options must be FitOptions (rotor_id.fit.FitOptions), got {type(options).__name__}",
+                         field="options")
+    stated = dataclasses.replace(options, noise_model="measured", repeatability_pct=None)
+
+    def fit(data: MeasuredModes, with_per_mode: bool = options.per_mode) -> FitResult:
+        return single.fit_with(model, data, shapes, dataclasses.replace(stated, per_mode=with_per_mode), params=params,
+                               model_modes=model_modes, shape_sigma=shape_sigma)
+
+    if options.noise_model == "measured":
         return fit(measured)
     if not isinstance(model, FEModel) or not isinstance(measured, MeasuredModes) or len(measured) == 0:
         return fit(measured)  # fit_rotor's own checks name the problem
+    repeatability_pct = options.repeatability_pct
     order = tuple(model_modes) if model_modes is not None else tuple(range(len(measured)))
-    used = start_budget(model, measured, start_values(model, params, fixed_values, initial), order,
-                        repeatability_pct=repeatability_pct)
+    used = start_budget(model, measured, start_values(model, params), order, repeatability_pct=repeatability_pct)
     result = fit(with_sigma(measured, used.total_hz), False)  # refitted as a rule: no per-mode values yet
     models = budget_models(model)  # after the first fit has checked the arguments; built once for every budget
     refits = 0
@@ -123,7 +126,7 @@ def fit_rotor(
         budget = error_budget(model, measured, result.all_values, result.pairing.model_modes,
                               repeatability_pct=repeatability_pct, models=models)
         moved = _moved(budget, used.total_hz)
-    if refits == 0 and per_mode:  # the start budget held: the same fit again, with its per-mode values
+    if refits == 0 and options.per_mode:  # the start budget held: the same fit again, with its per-mode values
         result = fit(with_sigma(measured, used.total_hz))
     if moved > BUDGET_RTOL:
         result = dataclasses.replace(result, warnings=result.warnings + (

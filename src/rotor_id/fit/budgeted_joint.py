@@ -25,8 +25,7 @@ from ..budget.budget import ErrorBudget
 from ..budget.compute import BudgetModels, budget_models, error_budget, start_budget
 from ..geometry import Rotor
 from ..measured import MeasuredModes
-from ..models import build_model
-from ..models.base import ModelOptions
+from ..models.spec import ModelSpec, as_model_spec
 from .batch import calibrate_many
 from .budgeted import BUDGET_RTOL, MAX_BUDGET_REFITS, with_sigma
 from .joint_result import JointResult
@@ -70,17 +69,18 @@ def _moved(new: list[ErrorBudget], used: list[ErrorBudget]) -> float:
     return max(float(np.max(np.abs(a.total_hz - b.total_hz) / b.total_hz)) for a, b in zip(new, used))
 
 
-def calibrate_budgeted(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes], model_name: str,
+def calibrate_budgeted(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes], model: ModelSpec | str,
                        objective: str = "lsq", *, repeatability_pct: float | None = None,
-                       options: ModelOptions | None = None, leave_one_out: bool = True,
-                       executor: Executor | None = None, workers: int | None = None,
+                       leave_one_out: bool = True, executor: Executor | None = None, workers: int | None = None,
                        progress: bool = False) -> BudgetedCalibration:
-    """:func:`~rotor_id.fit.batch.calibrate_many` of one ``objective`` with each rotor's budget total as sigma."""
-    models = [budget_models(build_model(r, model_name, options)) for r in rotors]
+    """:func:`~rotor_id.fit.batch.calibrate_many` of one ``objective`` with each rotor's budget total as sigma
+    (``model``: a :class:`~rotor_id.models.spec.ModelSpec`, or a core model's name for ``ModelSpec(name)``)."""
+    spec = as_model_spec(model)
+    models = [budget_models(spec.build(r)) for r in rotors]
 
     def run(budgets: list[ErrorBudget]) -> JointResult:
         data = [with_sigma(m, b.total_hz) for m, b in zip(measured, budgets)]
-        return calibrate_many(rotors, data, model_name, (objective,), leave_one_out=leave_one_out, options=options,
+        return calibrate_many(rotors, data, spec, (objective,), leave_one_out=leave_one_out,
                               executor=executor, workers=workers, progress=progress)[objective]
 
     used = _budgets(models, measured, None, repeatability_pct)

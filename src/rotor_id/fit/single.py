@@ -49,13 +49,15 @@ from .ipopt import IPOPT_SECOND_DERIVATIVES, refine_ipopt
 from .noise import standard_uncertainty_hz, uncertainty_basis
 from .pairing import Pairing, order_places, pair_by_order
 from .per_mode import values_per_mode
-from .parameters import Parameters, from_legacy
+from .options import SOLVERS, FitOptions
+from .parameters import Parameters
 from .result import FitResult, LocalMinimum
 from .shape_fit import MacTracker, estimated_sigma, given_sigma, mac_pairing, mac_per_mode, shape_pairing_map
 from .status import FLAT_RELATIVE_CHANGE, FLAT_SWEEP_SIGMA, ILL_CONDITIONED_COND, status_flags
 
 __all__ = [
     "fit_rotor",
+    "fit_with",
     "fit_problem",
     "COMPETING_DELTA_CHI2",
     "BOUND_TOLERANCE",
@@ -69,11 +71,10 @@ __all__ = [
 
 #: Model modes computed beyond the measured ones when pairing by MAC.
 EXTRA_PAIRING_MODES = 2
-SOLVERS = ("scipy", "ipopt")
 
 
 # ------------------------------------------------------------------ checks
-def _check_arguments(model, measured, shapes, solver, max_iterations) -> None:
+def _check_arguments(model, measured, shapes) -> None:
     if not isinstance(model, FEModel):
         raise InputError(f"model must be an FEModel (rotor_id.models.build_model), got {type(model).__name__}", field="model")
     if not isinstance(measured, MeasuredModes):
@@ -81,23 +82,14 @@ def _check_arguments(model, measured, shapes, solver, max_iterations) -> None:
                          field="measured")
     if shapes is not None and not isinstance(shapes, MeasuredShapes):
         raise InputError(f"shapes must be MeasuredShapes or None, got {type(shapes).__name__}", field="shapes")
-    if solver not in SOLVERS:
-        raise InputError(f"solver must be one of {SOLVERS}, got {solver!r}; valid names: {', '.join(SOLVERS)}",
-                         field="solver")
-    if max_iterations is not None and (isinstance(max_iterations, bool) or not isinstance(max_iterations, int)
-                                       or max_iterations < 1):
-        raise InputError(f"max_iterations must be a positive integer or None, got {max_iterations!r}",
-                         field="max_iterations")
     if len(measured) == 0:
         raise InputError("no measured frequencies to fit", file=measured.source)
 
 
-def _resolve_params(model: FEModel, params: Parameters | None, varied, fixed_values, initial) -> Parameters:
-    """The Parameters to fit: ``params`` (checked against the model), else built from the older keywords."""
+def _resolve_params(model: FEModel, params: Parameters | None) -> Parameters:
+    """The Parameters to fit: ``params`` (checked against the model), else the model's own (all varied)."""
     if params is None:
-        return from_legacy(model, varied=varied, fixed_values=fixed_values, initial=initial)
-    if varied is not None or fixed_values or initial:
-        raise InputError("give either params or varied/fixed_values/initial, not both", field="params")
+        return model.make_params()
     if not isinstance(params, Parameters):
         raise InputError(f"params must be a Parameters set (rotor_id.fit.parameters_for(model)), got {type(params).__name__}",
                          field="params")
@@ -167,9 +159,6 @@ def fit_rotor(
     *,
     params: Parameters | None = None,
     solver: str = "scipy",
-    varied: Sequence[str] | None = None,
-    fixed_values: Mapping[str, float] | None = None,
-    initial: Mapping[str, float] | None = None,
     per_mode: bool = True,
     model_modes: Sequence[int] | None = None,
     max_iterations: int | None = None,
@@ -198,12 +187,12 @@ def fit_rotor(
         (re-paired at the optimum, refitted once if the pairing moved), else by order.
     params: which parameters vary, their bounds and start values
         (:func:`~rotor_id.fit.parameters.parameters_for` / ``model.make_params()``; default: all
-        parameters vary from their defaults within the model's bounds).
-    solver: ``"scipy"`` or ``"ipopt"``.
-    varied, fixed_values, initial: the older spelling of ``params`` (names checked): which
-        parameters vary, values of the others, start values. A one-parameter fit searches from
-        both bounds, and from the start value too when one is given (a value other than the
+        parameters vary from their defaults within the model's bounds). Some parameters only:
+        ``parameters_for(model, vary=names)``; one held at a value: ``params[name].set(value=v,
+        vary=False)``; a start value: ``params[name].set(value=v)``. A one-parameter fit searches
+        from both bounds, and from the start value too when one is given (a value other than the
         model default).
+    solver: ``"scipy"`` or ``"ipopt"``.
     per_mode: also find, for each mode alone, the parameter values reproducing it (one-parameter fits;
         the modes paired as at the optimum).
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
@@ -257,17 +246,30 @@ def fit_rotor(
     >>> print(result.fit_report().splitlines()[0])
     [[Fit]] rotor 225IIP, model branched, solver scipy
     """
-    _check_arguments(model, measured, shapes, solver, max_iterations)
-    if tolerance is not None and not (isinstance(tolerance, (int, float)) and 0.0 < tolerance < 1.0):
-        raise InputError(f"tolerance must be a number in (0, 1) or None, got {tolerance!r}", field="tolerance")
-    params = _resolve_params(model, params, varied, fixed_values, initial)
+    options = FitOptions(solver=solver, per_mode=per_mode, max_iterations=max_iterations, tolerance=tolerance,
+                         noise_model="measured")
+    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma)
+
+
+def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, options: FitOptions, *,
+             params: Parameters | None = None, model_modes: Sequence[int] | None = None,
+             shape_sigma: Mapping[int, np.ndarray] | None = None) -> FitResult:
+    """:func:`fit_rotor` with its settings as one :class:`~rotor_id.fit.options.FitOptions` (the data and
+    ``params``, ``model_modes``, ``shape_sigma`` as there). The sigma is the stated one (``measured.std_hz``):
+    ``options.noise_model`` must be ``"measured"`` (:func:`rotor_id.fit.budgeted.fit_with` applies the budget)."""
+    if not isinstance(options, FitOptions):
+        raise InputError(f"options must be FitOptions (rotor_id.fit.FitOptions), got {type(options).__name__}",
+                         field="options")
+    if options.noise_model != "measured":
+        raise InputError(f"this fit uses the stated sigma: noise_model must be 'measured', got {options.noise_model!r} "
+                         "(rotor_id.fit.fit_rotor applies the error budget)", field="noise_model")
+    _check_arguments(model, measured, shapes)
+    params = _resolve_params(model, params)
     _check_counts(model, measured, params.varied, shapes)
     modes_given = _check_model_modes(model_modes, measured)
     basis = uncertainty_basis(measured.std_hz)
     evaluator = _evaluator(model, measured, params, with_shapes=shapes is not None, modes_given=modes_given)
     u_start = prepare_fit(params).u0
-    run = dict(refiner=refine_ipopt if solver == "ipopt" else None, max_iterations=max_iterations, basis=basis,
-               tolerance=tolerance)
     # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
     tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
     with single_blas_thread(model.n_dof):  # the fit's solves, small: one BLAS thread for all
@@ -275,11 +277,12 @@ def fit_rotor(
                    else _pairing(evaluator, u_start, measured, shapes))
         problem, outcome, sigma_basis = _solve(
             model, measured, shapes, params=params, evaluator=evaluator, pairing=pairing, tracker=tracker,
-            shape_sigma=shape_sigma, starts=[u_start] if _start_given(params, solver) else [], run=run)
+            shape_sigma=shape_sigma, starts=[u_start] if _start_given(params, options.solver) else [],
+            options=options, basis=basis)
         if tracker is not None:
             pairing = tracker.pairing(outcome.best.u)
-        return _result(model, measured, problem=problem, outcome=outcome, pairing=pairing, solver=solver, basis=basis,
-                       per_mode=per_mode, sigma_basis=sigma_basis)
+        return _result(model, measured, problem=problem, outcome=outcome, pairing=pairing, solver=options.solver,
+                       basis=basis, per_mode=options.per_mode, sigma_basis=sigma_basis)
 
 
 
@@ -320,18 +323,21 @@ def _fixed_shape_sigma(measured: MeasuredModes, shapes: MeasuredShapes | None, p
 
 def _solve(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, *, params: Parameters,
            evaluator: ModalEvaluator, pairing: Pairing, tracker: MacTracker | None, shape_sigma, starts: list,
-           run: dict) -> tuple[FitProblem, Outcome, str | None]:
+           options: FitOptions, basis: str) -> tuple[FitProblem, Outcome, str | None]:
     """The engine's minimisation: ``(problem, outcome, shape_sigma_basis)``.
 
     Without shapes, or with a sigma to estimate, the frequency-only (base) fit first; an estimated
     amplitude sigma is computed once at the base optimum, then held in every evaluation of the
-    joint fit of frequencies and shapes, started from the base optimum.
+    joint fit of frequencies and shapes, started from the base optimum. ``options``: the solver, the
+    refinement's cap and tolerance; ``basis``: the uncertainty basis of the data's sigma.
     """
+    refiner = refine_ipopt if options.solver == "ipopt" else None
 
     def solve(sigma, starts) -> tuple[FitProblem, Outcome]:
         problem = fit_problem(model, measured, params, pairing, evaluator, shapes=shapes if sigma is not None else None,
                               shape_sigma=sigma, pairer=tracker)
-        return problem, minimise(problem, starts, **run)
+        return problem, minimise(problem, starts, refiner=refiner, max_iterations=options.max_iterations, basis=basis,
+                                 tolerance=options.tolerance)
 
     sigma, sigma_basis = _fixed_shape_sigma(measured, shapes, pairing, shape_sigma)
     problem, outcome = solve(sigma, starts)

@@ -18,7 +18,7 @@ and :data:`MODE_BIAS_MIN_ROTORS` (:data:`DESIGN_AFTER_DATA`, in the report).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Sequence
 
 import numpy as np
@@ -26,7 +26,8 @@ import numpy as np
 from ..errors import InputError
 from ..fit.noise import standard_uncertainty_hz
 from ..measured import MeasuredModes
-from ..models import build_model
+from ..models import ModelOptions
+from ..models.spec import ModelSpec, as_model_spec
 from ..parallel import map_cases
 from .covariates import covariate_values
 from .geometry import GeometryPrior
@@ -39,7 +40,7 @@ from .scores import paired_difference, score_draws, summarise_scores
 from .profile import profile_interval
 from .table import build_table
 
-__all__ = ["FleetCalibration", "calibrate_fleet", "METHODS", "N_STORED_DRAWS", "MODE_BIAS_MIN_ROTORS", "population_priors", "DESIGN_AFTER_DATA", "PRIOR_SOURCE"]
+__all__ = ["FleetCalibration", "calibrate_fleet", "fleet_model", "METHODS", "N_STORED_DRAWS", "MODE_BIAS_MIN_ROTORS", "population_priors", "DESIGN_AFTER_DATA", "PRIOR_SOURCE"]
 
 METHODS = ("laplace", "emcee")
 #: Posterior draws of the hyperparameters kept in the result (and CAL.json) for prediction.
@@ -241,21 +242,42 @@ def _reconstructed(geometries: Sequence[GeometryPrior]) -> tuple[str, ...]:
     return tuple(g.rotor.name for g in geometries if g.source == "paper" or g.rotor.name in names)
 
 
-def _table_job(args):
-    geometry, model, n_modes, element_length_m, z_range = args
-    return build_table(geometry, model, n_modes, element_length_m=element_length_m, z_range=z_range)
+@dataclass(frozen=True)
+class _TableJob:
+    """One task of :func:`_table_job`: a rotor's geometry prior, the model, the modes, the tabulated z range."""
+
+    geometry: GeometryPrior
+    model: ModelSpec
+    n_modes: int
+    z_range: tuple[float, float] | None
+
+
+def _table_job(job: _TableJob):
+    return build_table(job.geometry, job.model.name, job.n_modes, element_length_m=job.model.element_length_m,
+                       z_range=job.z_range)
+
+
+def fleet_model(model: ModelSpec | str) -> ModelSpec:
+    """``model`` as a :class:`ModelSpec` a fleet calibration can record (its name and ``element_length_m``);
+    an :class:`InputError` naming the other options set."""
+    spec = as_model_spec(model)
+    plain = ModelOptions(element_length_m=spec.element_length_m)
+    other = [f.name for f in fields(ModelOptions) if getattr(spec.options, f.name) != getattr(plain, f.name)]
+    if other:
+        raise InputError(f"a fleet calibration records the model as its name and element_length_m only (CAL.json); "
+                         f"options {', '.join(other)} are not supported", field="model.options")
+    return spec
 
 
 def calibrate_fleet(
     geometries: Sequence[GeometryPrior],
     measured: Sequence[MeasuredModes],
-    model: str,
+    model: ModelSpec | str,
     *,
     covariates: Sequence[str] = (),
     method: str = "laplace",
     leave_one_out: bool = True,
     mode_bias: bool | None = None,
-    element_length_m: float | None = None,
     sampler_steps: int = 3000,
     seed: int = 0,
     z_range: tuple[float, float] | None = None,
@@ -265,6 +287,10 @@ def calibrate_fleet(
     workers: int | None = None,
 ) -> FleetCalibration:
     """Multilevel calibration of ``model``'s core parameter over the rotors ``geometries[i]`` with data ``measured[i]``.
+
+    ``model``: a :class:`~rotor_id.models.spec.ModelSpec` (or a core model's name for ``ModelSpec(name)``);
+    the calibration (and CAL.json, which predictions rebuild the model from) records the model by its name
+    and its options' ``element_length_m``, so other options are refused (:func:`fleet_model`).
 
     Measured modes pair with the model's lowest modes by order. The per-rotor
     tables and the leave-one-out folds run through :func:`rotor_id.parallel.map_cases`
@@ -280,6 +306,8 @@ def calibrate_fleet(
     ``per_rotor`` entry its ``ceiling``: the probability that each measured frequency lies above the
     physical ceiling over its geometry prior (:func:`~.ceiling_prior.ceiling_probability`, that many draws).
     """
+    spec = fleet_model(model)
+    model, element_length_m = spec.name, spec.element_length_m
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; valid: {', '.join(METHODS)}", field="method")
     if len(geometries) != len(measured) or len(geometries) < 2:
@@ -287,18 +315,18 @@ def calibrate_fleet(
     n_modes = max(len(d) for d in measured)
     if mode_bias is None:
         mode_bias = len(geometries) >= MODE_BIAS_MIN_ROTORS
-    jobs = [(g, model, n_modes, element_length_m, z_range) for g in geometries]
+    jobs = [_TableJob(g, spec, n_modes, z_range) for g in geometries]
     run = {"executor": executor, "workers": workers}
     tables = map_cases(_table_job, jobs, **run)
     rotors = [
         rotor_data(t, d.frequencies_hz, standard_uncertainty_hz(d.frequencies_hz, d.std_hz) / d.frequencies_hz, covariate_values(g.rotor, covariates))
         for t, d, g in zip(tables, measured, geometries)
     ]
-    spec = build_model(geometries[0].rotor, model, element_length_m=element_length_m).parameters[0]
-    fleet = fleet_data(rotors, population_priors(spec.name, *tables[0].transform.z_bounds(spec.lower, spec.upper)), covariates, mode_bias=mode_bias)
+    core = spec.build(geometries[0].rotor).parameters[0]
+    fleet = fleet_data(rotors, population_priors(core.name, *tables[0].transform.z_bounds(core.lower, core.upper)), covariates, mode_bias=mode_bias)
     post = _posterior(fleet, method, None, seed, sampler_steps)
     loo, loo_summary, scored = _loo(fleet, method, seed, sampler_steps, run) if leave_one_out else (None, None, None)
-    base = _baselines(fleet, geometries, spec.name, scored, seed, element_length_m) if leave_one_out and baselines else None
+    base = _baselines(fleet, geometries, core.name, scored, seed, element_length_m) if leave_one_out and baselines else None
     per_rotor = _per_rotor(fleet, post)
     if ceiling_draws > 0:
         ceilings = map_cases(ceiling_case, [(g, d, ceiling_draws, element_length_m) for g, d in zip(geometries, measured)], **run)
@@ -307,7 +335,7 @@ def calibrate_fleet(
     keep = post.draws[np.linspace(0, post.draws.shape[0] - 1, min(N_STORED_DRAWS, post.draws.shape[0])).astype(int)]
     stored = PosteriorDraws(post.method, post.names, keep, post.mode, post.covariance, post.diagnostics)
     return FleetCalibration(
-        model=model, parameter=spec.name, unit=spec.unit, method=method, geometry_source=_source(geometries),
+        model=model, parameter=core.name, unit=core.unit, method=method, geometry_source=_source(geometries),
         covariate_names=tuple(covariates), covariate_centre=fleet.covariate_centre, covariate_scale=fleet.covariate_scale,
         element_length_m=element_length_m, n_modes=n_modes, posterior=stored, population=_population_summary(fleet, post),
         per_rotor=per_rotor, leave_one_out=loo, leave_one_out_summary=loo_summary, baselines=base,

@@ -46,6 +46,10 @@ __all__ = [
     "Extension",
     "Modifiers",
     "applicable_extensions",
+    "ModelSpec",
+    "ModelCache",
+    "as_model_spec",
+    "PROCESS_MODELS",
 ]
 
 MODEL_BUILDERS: dict[str, Callable[[Rotor, ModelOptions], FEModel]] = {
@@ -74,3 +78,7 @@ def build_model(rotor: Rotor, name: str, options: ModelOptions | None = None, **
     if opts.extensions and not core_model(name).takes_extensions:
         raise ModelError(f"the {name!r} model takes no extensions")
     return MODEL_BUILDERS[name](rotor, opts)
+
+
+# the spec builds through build_model above: imported once it is defined
+from .spec import PROCESS_MODELS, ModelCache, ModelSpec, as_model_spec  # noqa: E402

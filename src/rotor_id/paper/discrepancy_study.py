@@ -23,7 +23,6 @@ Numerics only (the notebook ``notebooks/discrepancy_study.ipynb`` tells the stor
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections import Counter
 from concurrent.futures import Executor
@@ -36,7 +35,6 @@ from ..core_models import core_model, paper_core_models
 from ..discrepancy.diagnose import SPURIOUS, diagnose
 from ..errors import InputError, RotorIdError
 from ..fit.engine import minimise
-from ..fit.batch import model_for
 from ..fit.evaluation import ModalEvaluator
 from ..fit.joint import calibrate, joint_problem
 from ..fit.parameters import Parameters, parameters_for
@@ -44,8 +42,7 @@ from ..geometry import Rotor
 from ..io import load_modes
 from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
-from ..models import build_model
-from ..models.base import ModelOptions
+from ..models.spec import PROCESS_MODELS, ModelSpec, as_model_spec
 from ..models.extensions import EXTENSIONS, applicable_extensions
 from ..parallel import map_cases
 from ..fleet.geometry import PAPER_PRIORS
@@ -361,10 +358,26 @@ def _fit_shared(models, data, params: Parameters, starts_ext: Sequence[float | N
     return minimise(problem, starts, basis="residual").best.u
 
 
-def _extended_loo_case(job: tuple) -> tuple[dict[str, float], float]:
-    """Rotor ``i`` held out: the shared values fitted on the others, and its mean |error| % with them."""
-    rotors, data, i, base_model, options, varied, fixed, starts, n_grid = job
-    models = [model_for(r, base_model, options) for r in rotors]
+@dataclass(frozen=True)
+class _LooJob:
+    """One task of :func:`_extended_loo_case`: rotor ``i`` of ``rotors`` held out, the ``varied`` parameters of
+    ``model`` shared (``fixed``: held values), from ``starts`` (fit variables) and a grid of ``n_grid``."""
+
+    rotors: tuple[Rotor, ...]
+    data: tuple[MeasuredModes, ...]
+    i: int
+    model: ModelSpec
+    varied: tuple[str, ...]
+    fixed: dict[str, float] | None
+    starts: tuple
+    n_grid: int
+
+
+def _extended_loo_case(job: _LooJob) -> tuple[dict[str, float], float]:
+    """Rotor ``i`` held out: the shared values fitted on the others, and its mean |error| % with them
+    (the models from the process's :data:`~rotor_id.models.spec.PROCESS_MODELS`)."""
+    rotors, data, i, varied, fixed, starts, n_grid = job.rotors, job.data, job.i, job.varied, job.fixed, list(job.starts), job.n_grid
+    models = [PROCESS_MODELS.get(job.model, r) for r in rotors]
     train = [j for j in range(len(rotors)) if j != i]
     params = parameters_for(models[0])
     for p in params.values():
@@ -381,19 +394,19 @@ def _extended_loo_case(job: tuple) -> tuple[dict[str, float], float]:
 
 
 def joint_extended_leave_one_out(
-    base_model: str,
+    model: ModelSpec | str,
     extension: str | None,
     rotors: Sequence[Rotor],
     measured: Mapping[str, MeasuredModes],
     *,
-    options: ModelOptions | None = None,
     hold_extension_at: float | None = None,
     n_grid: int = 9,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
 ) -> JointLOO:
-    """For each rotor, fit the shared (base, extension) values on the others and predict it.
+    """For each rotor, fit the shared (base, extension) values on the others and predict it (``model``: the
+    base model, a :class:`~rotor_id.models.spec.ModelSpec` or a core model's name; ``extension`` added to it).
 
     The fit is the package's engine (:func:`rotor_id.fit.joint.joint_problem`, one frequency
     block per rotor, :func:`rotor_id.fit.engine.minimise`) over the fit variables of both
@@ -405,9 +418,9 @@ def joint_extended_leave_one_out(
     ``workers``, ``progress`` as there); the same numbers for any executor.
     """
     t0 = time.perf_counter()
-    exts = () if extension is None else (extension,)
-    options = dataclasses.replace(options or ModelOptions(), extensions=exts)
-    models = [model_for(r, base_model, options) for r in rotors]
+    spec = as_model_spec(model).with_extensions(() if extension is None else (extension,))
+    base_model = spec.name
+    models = [PROCESS_MODELS.get(spec, r) for r in rotors]
     data = [measured[r.name] for r in rotors]
     names = models[0].parameter_names
     fixed = None
@@ -419,15 +432,16 @@ def joint_extended_leave_one_out(
         if extension is None:
             starts = [None]
         else:
-            spec = models[0].parameters[1]
+            p_spec = models[0].parameters[1]
             probe = EXTENSIONS[extension].probe_values(rotors[0])[0] if not extension.startswith("end_mass") else None
-            starts = [spec.to_internal(spec.default)]
+            starts = [p_spec.to_internal(p_spec.default)]
             if probe is not None:
-                starts.append(spec.to_internal(probe))
+                starts.append(p_spec.to_internal(probe))
             else:  # end mass: a probe as a fraction of each rotor's mass means nothing shared; use a small share of the bound
                 starts.append(0.25 * min(m.parameters[1].upper for m in models))
     rotors = list(rotors)
-    jobs = [(rotors, data, i, base_model, options, varied, fixed, starts, n_grid) for i in range(len(rotors))]
+    jobs = [_LooJob(tuple(rotors), tuple(data), i, spec, tuple(varied), fixed, tuple(starts), n_grid)
+            for i in range(len(rotors))]
     held = map_cases(_extended_loo_case, jobs, executor=executor, workers=workers, progress=progress,
                      desc=f"{base_model} + {extension or 'nothing'}")
     per_rotor = {r.name: err for r, (_, err) in zip(rotors, held)}
@@ -435,10 +449,11 @@ def joint_extended_leave_one_out(
     return JointLOO(base_model, extension, tuple(varied), per_rotor, values, time.perf_counter() - t0)
 
 
-def joint_lsq_leave_one_out(base_model: str, rotors: Sequence[Rotor], measured: Mapping[str, MeasuredModes],
-                            *, options: ModelOptions | None = None) -> dict[str, float]:
+def joint_lsq_leave_one_out(model: ModelSpec | str, rotors: Sequence[Rotor],
+                            measured: Mapping[str, MeasuredModes]) -> dict[str, float]:
     """The one-parameter joint least-squares leave-one-out of :func:`rotor_id.fit.calibrate` (rotor -> mean |error| %)."""
-    res = calibrate([build_model(r, base_model, options) for r in rotors], [measured[r.name] for r in rotors], "lsq")
+    spec = as_model_spec(model)
+    res = calibrate([spec.build(r) for r in rotors], [measured[r.name] for r in rotors], "lsq")
     return {k: float(v[1]) for k, v in res.leave_one_out.items()}
 
 

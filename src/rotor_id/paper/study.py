@@ -26,14 +26,16 @@ import numpy as np
 import scipy.optimize
 
 from ..core_models import core_model, paper_core_models
-from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results, model_for
+from ..fit.batch import calibrate_subset, calibration_jobs, calibration_results
 from ..fit.evaluation import ModalEvaluator
 from ..fit.joint_result import JointResult
 from ..fit.noise import standard_uncertainty_hz
 from ..fit.single import fit_rotor
+from ..errors import InputError
 from ..geometry import Rotor
 from ..measured import MeasuredModes
-from ..models.base import FEModel, ModelOptions
+from ..models.base import FEModel
+from ..models.spec import PROCESS_MODELS, ModelSpec, as_model_spec
 from ..parallel import executor_scope, map_cases
 from .tables import table5
 
@@ -190,10 +192,30 @@ def _kink_is_minimum(ev: ModalEvaluator, f_meas: np.ndarray, u: float, mode: int
     return bool(abs(float(np.sum(np.sign(e[others]) * g[others]))) < abs(float(g[mode])))
 
 
-def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
-    """One rotor, one model: the least-squares fit, the error curve and the minimum of the criterion."""
-    rotor, d, model_name, options, curve_points = job
-    model = model_for(rotor, model_name, options)
+@dataclass(frozen=True)
+class _RotorJob:
+    """One task of :func:`_rotor_case`: a rotor, its data, the model and the error curve's points."""
+
+    rotor: Rotor
+    measured: MeasuredModes
+    model: ModelSpec
+    curve_points: int
+
+
+@dataclass(frozen=True)
+class _PaperValuesJob:
+    """One task of :func:`_paper_values`: the model, the study's rotors and their data."""
+
+    model: ModelSpec
+    rotors: tuple[Rotor, ...]
+    measured: tuple[MeasuredModes, ...]
+
+
+def _rotor_case(job: _RotorJob) -> tuple[RotorFit, ErrorCurve | None]:
+    """One rotor, one model: the least-squares fit, the error curve and the minimum of the criterion
+    (the model from the process's :data:`~rotor_id.models.spec.PROCESS_MODELS`)."""
+    d, curve_points, model_name = job.measured, job.curve_points, job.model.name
+    model = PROCESS_MODELS.get(job.model, job.rotor)
     res = fit_rotor(model, d)
     curve, ev = (None, ModalEvaluator(model, len(d)))
     grid_u = None
@@ -227,12 +249,12 @@ def _rotor_case(job: tuple) -> tuple[RotorFit, ErrorCurve | None]:
     return fit, curve
 
 
-def _paper_values(model_name: str, rotors: Sequence[Rotor], data: Sequence[MeasuredModes], options) -> dict[str, float]:
+def _paper_values(job: _PaperValuesJob) -> dict[str, float]:
     """Rotor -> mean |error| % at the paper's Table 5 average (clamped to each rotor's bounds)."""
-    avg = _paper_average(model_name)
+    avg = _paper_average(job.model.name)
     out = {}
-    for rotor, d in zip(rotors, data):
-        model = model_for(rotor, model_name, options)
+    for rotor, d in zip(job.rotors, job.measured):
+        model = PROCESS_MODELS.get(job.model, rotor)
         spec = model.parameters[0]
         v = min(max(avg, spec.lower), spec.upper)
         f = ModalEvaluator(model, len(d)).frequencies([spec.to_internal(v)])
@@ -255,10 +277,9 @@ def run_study(
     measured: dict[str, MeasuredModes],
     *,
     variant: str = "nominal",
-    models: Sequence[str] = tuple(PAPER_MODELS),
+    models: Sequence[ModelSpec | str] = tuple(PAPER_MODELS),
     curve_points: int = CURVE_POINTS,
     leave_one_out: bool = True,
-    options: ModelOptions | None = None,
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
@@ -268,10 +289,12 @@ def run_study(
     The per-rotor fits (one task per rotor and model) and the joint calibrations (one
     task per objective and left-out rotor, as :func:`~rotor_id.fit.batch.calibrate_many`'s)
     run through :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and
-    ``progress`` as there; the result is the same, float for float, for any executor.
+    ``progress`` as there; the result is the same, float for float, for any executor. ``models``:
+    :class:`~rotor_id.models.spec.ModelSpec` s (or core model names for ``ModelSpec(name)``) with
+    distinct names; results are keyed by the name.
     """
     spec = StudySpec(variant, tuple(rotors), curve_points, leave_one_out)
-    return run_studies([spec], measured, models=models, options=options, executor=executor, workers=workers,
+    return run_studies([spec], measured, models=models, executor=executor, workers=workers,
                        progress=progress)[variant]
 
 
@@ -279,8 +302,7 @@ def run_studies(
     specs: Sequence[StudySpec],
     measured: dict[str, MeasuredModes],
     *,
-    models: Sequence[str] = tuple(PAPER_MODELS),
-    options: ModelOptions | None = None,
+    models: Sequence[ModelSpec | str] = tuple(PAPER_MODELS),
     executor: Executor | None = None,
     workers: int | None = None,
     progress: bool = False,
@@ -296,33 +318,38 @@ def run_studies(
     variants = [s.variant for s in specs]
     if len(set(variants)) != len(variants):
         raise ValueError(f"variant names must be distinct, got {variants}")
+    model_specs = {m.name: m for m in (as_model_spec(m, argument="models") for m in models)}
+    if len(model_specs) != len(models):
+        raise InputError(f"models must have distinct names, got {[as_model_spec(m).name for m in models]}",
+                         field="models")
     with executor_scope(executor, workers) as pool:
         run = dict(executor=pool, progress=progress)
         data = {s.variant: [measured[r.name] for r in s.rotors] for s in specs}
         first, first_keys = [], []
         for objective in ("minimax", "lsq"):
             for s in specs:
-                for model_name in models:
-                    jobs, keys = calibration_jobs(s.rotors, data[s.variant], model_name, (objective,),
-                                                  leave_one_out=s.leave_one_out, per_rotor_values=None, options=options)
+                for model_name, model in model_specs.items():
+                    jobs, keys = calibration_jobs(s.rotors, data[s.variant], model, (objective,),
+                                                  leave_one_out=s.leave_one_out, per_rotor_values=None)
                     first += [("calibrate", j) for j in jobs]
                     first_keys += [(s.variant, model_name, k) for k in keys]
         for s in specs:
-            for m in models:
+            for m, model in model_specs.items():
                 for r, d in zip(s.rotors, data[s.variant]):
-                    first.append(("rotor", (r, d, m, options, s.curve_points)))
+                    first.append(("rotor", _RotorJob(r, d, model, s.curve_points)))
                     first_keys.append((s.variant, m, r.name))
         done = dict(zip(first_keys, map_cases(_study_task, first, desc="studies: fits and calibrations", **run)))
         second, second_keys = [], []
         for s in specs:
-            for m in models:
+            for m, model in model_specs.items():
                 values = [done[(s.variant, m, r.name)][0].value_at_min_mae for r in s.rotors]
-                jobs, keys = calibration_jobs(s.rotors, data[s.variant], m, ("paper_rule",),
-                                              leave_one_out=s.leave_one_out, per_rotor_values=values, options=options)
-                second += [("calibrate", j) for j in jobs] + [("paper_values", (m, s.rotors, data[s.variant], options))]
+                jobs, keys = calibration_jobs(s.rotors, data[s.variant], model, ("paper_rule",),
+                                              leave_one_out=s.leave_one_out, per_rotor_values=values)
+                second += [("calibrate", j) for j in jobs] + [
+                    ("paper_values", _PaperValuesJob(model, tuple(s.rotors), tuple(data[s.variant])))]
                 second_keys += [(s.variant, m, k) for k in keys] + [(s.variant, m, _PAPER_VALUES)]
         done.update(zip(second_keys, map_cases(_study_task, second, desc="studies: paper rule", **run)))
-        return {s.variant: _study_result(s, done, models=models) for s in specs}
+        return {s.variant: _study_result(s, done, models=tuple(model_specs)) for s in specs}
 
 
 #: The key of a study's paper-values task among :func:`run_studies`' results (not a rotor name).
@@ -334,7 +361,7 @@ def _study_task(job: tuple):
     -> :func:`~rotor_id.fit.batch.calibrate_subset`, ``("paper_values", args)`` -> :func:`_paper_values`."""
     kind, payload = job
     if kind == "paper_values":
-        return _paper_values(*payload)
+        return _paper_values(payload)
     return _rotor_case(payload) if kind == "rotor" else calibrate_subset(payload)
 
 
