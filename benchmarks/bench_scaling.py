@@ -56,10 +56,10 @@ import scipy
 
 import rotor_id
 from rotor_id.errors import RotorIdError
-from rotor_id.fit.batch import fit_many
+from rotor_id.fit.batch import STATED_SIGMA, FitJob, fit_many
 from rotor_id.io import load_rotor
 from rotor_id.modal import eigen, frequency_sensitivities, solve_modes
-from rotor_id.models import build_model
+from rotor_id.models import ModelSpec, build_model
 from rotor_id.paper.reconstruction import Assumptions, reconstruct
 from rotor_id.synthetic import synthesize
 
@@ -233,8 +233,9 @@ def part_batch(n_variants: int, base_rotor: str, use_dask: bool) -> None:
             on_dask, t_dask = _timed_fit(f"Dask LocalCluster, {n_cpu} workers", cases, executor=client.get_executor(),
                                          cpu_label="CPU of client + scheduler (this process; workers not counted)")
         print(f"speed-up Dask vs in-process: {t_serial / t_dask:.2f}x; identical floats: {_same(serial, on_dask)}")
-    job = (cases[0][0], cases[0][1], MODEL, None, {})
-    print(f"one task ships {len(pickle.dumps(job))} bytes (pickled Rotor + MeasuredModes + model name) and returns "
+    job = FitJob(cases[0][0], cases[0][1], ModelSpec(MODEL), STATED_SIGMA)  # what fit_many ships per case
+    print(f"one task ships {len(pickle.dumps(job))} bytes (pickled FitJob: Rotor + MeasuredModes + ModelSpec + "
+          f"FitOptions) and returns "
           f"{len(pickle.dumps(serial[0]))} bytes (pickled FitResult)")
     kc = np.array([r.values[0] for r in serial])
     conv = sum(r.converged for r in serial)
