@@ -171,3 +171,30 @@ def test_the_older_keywords_are_gone():
     for function in (single.fit_rotor, budgeted.fit_rotor):
         names = set(inspect.signature(function).parameters)
         assert not names & {"varied", "fixed_values", "initial"}
+
+
+def test_a_diagnosis_takes_its_models_from_the_cache_it_is_given():
+    """The refits' models come from the cache passed in (built there once); a second diagnosis of the
+    same rotor builds none and decides the same, float for float. Data: the exact reference solver
+    (no FE code) at Kc = 8e10 N/m, perturbed by +0.4, -0.5, +0.3, -0.2 %, the second mode then 5 %
+    higher (a discrepancy, so candidates are refitted on their extended models), sigma 0.5 %."""
+    from rotor_id.discrepancy.diagnose import diagnose
+    from rotor_id.io import load_rotor
+    from rotor_id.measured import MeasuredModes
+    from rotor_id.paper.tables import rotors_dir
+
+    rotor = load_rotor(rotors_dir() / "225IIP.toml")
+    f_hz = np.array([510.8, 934.3 * 1.05, 2614.8, 2794.1])
+    data = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=0.005 * f_hz)
+    cache = ModelCache(16)
+    first = diagnose(rotor, data, ModelSpec("branched"), candidates=("core_shear", "core_mass"), heldout=False,
+                     noise_model="measured", models=cache)
+    built = cache.misses
+    assert first.verdict == "discrepancy" and built > 1 and len(cache) == built  # the base and extended models
+    second = diagnose(rotor, data, "branched", candidates=("core_shear", "core_mass"), heldout=False,
+                      noise_model="measured", models=cache)
+    assert cache.misses == built and cache.hits > 0
+    assert (first.verdict, first.causes, first.base.chi2, first.estimates) == \
+        (second.verdict, second.causes, second.base.chi2, second.estimates)
+    with pytest.raises(InputError, match="models must be a ModelCache"):
+        diagnose(rotor, data, "branched", heldout=False, noise_model="measured", models={})  # type: ignore[arg-type]
