@@ -253,14 +253,16 @@ def fit_rotor(
     """
     options = FitOptions(solver=solver, per_mode=per_mode, max_iterations=max_iterations, tolerance=tolerance,
                          noise_model="measured")
-    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma)
+    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma,
+                    solve_cache=solve_cache)
 
 
 def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, options: FitOptions, *,
              params: Parameters | None = None, model_modes: Sequence[int] | None = None,
-             shape_sigma: Mapping[int, np.ndarray] | None = None) -> FitResult:
+             shape_sigma: Mapping[int, np.ndarray] | None = None, solve_cache: SolveCache | None = None) -> FitResult:
     """:func:`fit_rotor` with its settings as one :class:`~rotor_id.fit.options.FitOptions` (the data and
-    ``params``, ``model_modes``, ``shape_sigma`` as there). The sigma is the stated one (``measured.std_hz``):
+    ``params``, ``model_modes``, ``shape_sigma``, ``solve_cache`` as there). The sigma is the stated one
+    (``measured.std_hz``):
     ``options.noise_model`` must be ``"measured"`` (:func:`rotor_id.fit.budgeted.fit_with` applies the budget)."""
     if not isinstance(options, FitOptions):
         raise InputError(f"options must be FitOptions (rotor_id.fit.FitOptions), got {type(options).__name__}",
