@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
+import scipy.special  # chdtrc and stdtrit are scipy.stats.chi2.sf and t.ppf: scipy.stats costs about 0.4 s CPU to import
 
 __all__ = ["NOISE_TEST_LEVEL", "NoiseTest", "noise_test", "with_noise_test"]
 
@@ -68,7 +68,7 @@ def _num(v: float) -> float | None:
 def _birge_interval(result, ratio: float) -> np.ndarray:
     """The formal interval widened by ``ratio`` in the fit variable, Student-t quantile, cut at the bounds."""
     scale = max(ratio, 1.0) if math.isfinite(ratio) else math.nan
-    quantile = float(scipy.stats.t.ppf(0.975, result.dof)) if result.dof > 0 else math.nan
+    quantile = float(scipy.special.stdtrit(result.dof, 0.975)) if result.dof > 0 else math.nan
     out = []
     for spec, value, se in zip(result.specs, result.values, result.stderr):
         u = spec.to_internal(float(value))
@@ -92,7 +92,7 @@ def _excludes_every_per_mode_value(result) -> bool:
 def noise_test(result) -> NoiseTest:
     """The noise test of a :class:`~rotor_id.fit.result.FitResult` whose sigma is stated."""
     chi2, dof = float(result.chi2), int(result.dof)
-    p = float(scipy.stats.chi2.sf(chi2, dof)) if dof > 0 else math.nan
+    p = float(scipy.special.chdtrc(dof, chi2)) if dof > 0 else math.nan
     failed = bool(dof > 0 and p < NOISE_TEST_LEVEL)
     ratio = math.sqrt(chi2 / dof) if dof > 0 else math.nan
     excludes = _excludes_every_per_mode_value(result)
