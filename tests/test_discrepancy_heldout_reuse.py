@@ -12,6 +12,9 @@ frequencies with 0.3 % noise (std_hz given) and shapes at 9 stations with 2 % no
 - Its predicted drops are counted from what the base parameter alone gains there: at the whole
   data's own point that gain is that of the fold's rows alone, and a prediction on the fold's
   own linearisation is the restricted one's plus that offset (checked on every family).
+- So do the further linearisations a fold takes from the whole data: the forward step's at a
+  fitted single and a set-aside mode's (the modes above it moved down a place).
+- A fold reads no alternatives and skips the refit made only for them: the same choice.
 - The folds give the same result in this process and over two worker processes.
 
 The data state their noise exactly (std_hz), so the diagnoses are told it (``noise_model="measured"``);
@@ -71,26 +74,8 @@ def test_restricted_screen_equals_the_folds_own_at_the_same_point(with_shapes):
     restricted = whole.without(label, fold.measured, fold.shapes)
     assert restricted is not None
     alone = _screen(fold, base, families)
-    scale = np.max(np.abs(alone.r0))
-    np.testing.assert_allclose(restricted.r0, alone.r0, rtol=0, atol=1e-9 * scale)
-    np.testing.assert_allclose(restricted.base_column, alone.base_column, rtol=0,
-                               atol=1e-9 * np.max(np.abs(alone.base_column)))
-    checked = 0
-    for key, column in restricted._columns.items():
-        name, held, probe = key
-        own = alone.column(name, dict(held), probe)
-        if column is None or own is None:
-            assert column is None and own is None
-            continue
-        np.testing.assert_allclose(column, own, rtol=0, atol=1e-9 * max(np.max(np.abs(own)), 1e-300))
-        checked += 1
-    assert checked > 10
-    # the predictions: the fold's own at this point minus what the base alone gains there
-    offset = restricted.reference_drop
-    assert offset >= 0.0
-    for name, pred in _screen_families(alone, data.rotor, families):
-        got = restricted.predict(pred.terms).predicted_drop
-        assert got == pytest.approx(max(pred.predicted_drop - offset, 0.0), rel=1e-6, abs=1e-6 * max(offset, 1.0))
+    assert restricted.reference_drop >= 0.0
+    _assert_same_linearisation(restricted, alone, families, data.rotor)
 
 
 @pytest.mark.slow
@@ -100,3 +85,96 @@ def test_folds_in_two_processes_equal_the_folds_in_this_one():
     two = diagnose(data.rotor, data.measured, shapes=data.shapes, workers=2, noise_model="measured")
     assert one.verdict == "discrepancy" and one.heldout is not None
     assert one.heldout == two.heldout
+
+
+def _assert_same_linearisation(restricted, alone, families, rotor) -> None:
+    """``restricted`` (a whole data's linearisation restricted to a fold) against ``alone`` (the fold's
+    own at the same point): residual, base column and every secant column to 1e-9 of their size (the
+    same eigen-solves), the predictions the fold's own minus what the base alone gains there."""
+    np.testing.assert_allclose(restricted.r0, alone.r0, rtol=0, atol=1e-9 * np.max(np.abs(alone.r0)))
+    np.testing.assert_allclose(restricted.base_column, alone.base_column, rtol=0,
+                               atol=1e-9 * np.max(np.abs(alone.base_column)))
+    checked = 0
+    for (name, held, probe), column in restricted._columns.items():
+        own = alone.column(name, dict(held), probe)
+        if column is None or own is None:
+            assert column is None and own is None
+            continue
+        np.testing.assert_allclose(column, own, rtol=0, atol=1e-9 * max(np.max(np.abs(own)), 1e-300))
+        checked += 1
+    assert checked > 10
+    offset = restricted.reference_drop
+    for name, pred in _screen_families(alone, rotor, families):
+        got = restricted.predict(pred.terms).predicted_drop
+        assert got == pytest.approx(max(pred.predicted_drop - offset, 0.0), rel=1e-6, abs=1e-6 * max(offset, 1.0))
+
+
+def test_forward_linearisation_restricted_equals_the_folds_own():
+    """The forward step's linearisation at a fitted single (here an end mass of 0.4 kg at the
+    left end), made on the whole data and restricted to a fold, is the fold's own at that point."""
+    from rotor_id.discrepancy.heldout import _restricted
+
+    data = _data(False)
+    families = _families(data.rotor, "branched", None)
+    others = [f for f in families if f != "end_mass_left"]
+    base = fit_rotor(data.model(), data.measured, per_mode=False, noise_model="measured").value
+    at = {"end_mass_left_kg": 0.4, "end_mass_left_inertia_kg_m2": 0.0, "end_mass_left_overhang_m": 0.0}
+    whole = LinearScreen(data.model(tuple(families)), data.measured, None, None, base, data.rotor,
+                         places=data.places, at=at)
+    _screen_families(whole, data.rotor, others)  # every column the forward step asks for
+    label = data.measured.labels[2]
+    fold = data.without(label, held_out=True)
+    key = ("forward", "end_mass_left[point_mass]")
+    restricted = _restricted({key: whole}, fold, int(label))[key]
+    alone = LinearScreen(fold.model(tuple(families)), fold.measured, None, None, base, data.rotor,
+                         places=fold.places, at=at)
+    _assert_same_linearisation(restricted, alone, others, data.rotor)
+
+
+def test_set_aside_linearisation_restricted_equals_the_folds_own():
+    """A set-aside mode's linearisation (mode 3 set aside: the modes above move down a place), made
+    on the whole data and restricted to the fold without mode 2, is the fold's own with mode 3 set
+    aside (mode 2 held out keeps the places); the fold never gets the one of the mode it holds out."""
+    from rotor_id.discrepancy.heldout import _restricted
+
+    data = _data(False)
+    families = _families(data.rotor, "branched", None)
+    base = fit_rotor(data.model(), data.measured, per_mode=False, noise_model="measured").value
+    aside, held = data.measured.labels[2], data.measured.labels[1]
+    sub = data.without(aside)
+    whole = LinearScreen(sub.model(tuple(families)), sub.measured, None, None, base, data.rotor, places=sub.places)
+    _screen_families(whole, data.rotor, families)
+    fold = data.without(held, held_out=True)
+    got = _restricted({("spurious", int(aside)): whole, ("spurious", int(held)): whole}, fold, int(held))
+    assert set(got) == {("spurious", int(aside))}
+    own = fold.without(aside)
+    assert own.places == tuple(p for lab, p in zip(sub.measured.labels, sub.places) if lab != held)
+    alone = LinearScreen(own.model(tuple(families)), own.measured, None, None, base, data.rotor, places=own.places)
+    _assert_same_linearisation(got[("spurious", int(aside))], alone, families, data.rotor)
+
+
+@pytest.mark.slow
+def test_a_fold_reading_no_alternatives_chooses_the_same():
+    """A fold reads no alternatives (``select(..., alternatives=False)``), so it skips the pair of
+    geometry errors refitted for a material single only as an alternative: the causes and the
+    chosen fit are the same, float for float (the same refits in the same order). The data:
+    400IIP with its core's shear stiffness scaled down in the exact reference's own terms at the
+    "above" strength (tests/diagnosis_cases.py), frequencies 0.3 % noise stated, no shapes."""
+    import diagnosis_cases as dc
+    from rotor_id.discrepancy.candidates import kind_of
+    from rotor_id.discrepancy.selection import select
+
+    case = next(c for c in dc.make_cases(rotors=["400IIP"], shapes=False, n_clean=0)
+                if c.forms and c.forms[0][0] == "core_shear" and c.magnitude == "above" and len(c.forms) == 1
+                and c.spurious_label is None)
+    rotor = dc.rotor("400IIP")
+    data = DiagnosisData(rotor, "branched", diagnosis_options(rotor, None), case.measured, None, None)
+    families = _families(rotor, "branched", None)
+    full = select(data, families, True)
+    lean = select(data, families, True, alternatives=False)
+    assert full.chosen is not None and kind_of(full.chosen.causes[0]) == "material"
+    assert any(len(c.causes) == 2 and all(kind_of(x) == "geometry" for x in c.causes) for c in full.candidates)
+    assert not any(len(c.causes) == 2 for c in lean.candidates)
+    assert lean.causes == full.causes and lean.alternatives == ()
+    assert lean.chosen.key == full.chosen.key and lean.chosen.estimates == full.chosen.estimates
+    assert lean.chosen.chi2 == full.chosen.chi2

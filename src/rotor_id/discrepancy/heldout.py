@@ -15,7 +15,12 @@ mode ``j``: each refit's first start is the same candidate's estimates on the wh
 fold's optimum is near; the fold's own starts follow when that one does not beat the fold's
 base), and its screening is the whole data's linearisation restricted to the fold's rows
 (:meth:`~rotor_id.discrepancy.screening.LinearScreen.without`; where the fold's shapes would pair
-otherwise, the fold linearises itself). The folds are independent cases
+otherwise, the fold linearises itself). So are the further linearisations the whole data's search
+made (:attr:`~rotor_id.discrepancy.search.Search.made_screens`): the forward step's at a fitted
+single (the same candidate, same form) and a set-aside mode's, each restricted to the fold's rows
+where the fold asks for the same one; the others the fold makes itself. A fold reads no
+alternatives (only its causes and its chosen fit are used), so it skips the refit made only for
+them (``select(..., alternatives=False)``). The folds are independent cases
 (:func:`rotor_id.parallel.map_cases`: in this process, or over ``workers`` processes or an
 ``executor``), each returning its label, causes and the two errors.
 """
@@ -84,16 +89,36 @@ class _Fold:
     allow_spurious: bool
     hints: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     screen: HeldOutScreen | None = None
+    screens: Mapping[tuple, HeldOutScreen] = field(default_factory=dict)
 
 
 def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float]:
     """The fold's chosen causes and the held-out mode's errors (%) before and after (module level: for workers)."""
     sub = fold.data.without(fold.label, held_out=True)
-    sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen)
+    sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen,
+                 screens=fold.screens, alternatives=False)
     with single_blas_thread(fold.data.model().n_dof):
         before = _predict(fold.data, sel.base, fold.label)
         after = _predict(fold.data, sel.chosen if sel.chosen is not None else sel.base, fold.label)
     return sel.causes, before, after
+
+
+def _restricted(screens: Mapping[tuple, object], sub: DiagnosisData, label: int) -> dict[tuple, HeldOutScreen]:
+    """The whole data's further linearisations (keyed as ``Search.linearised``) restricted to the
+    fold ``sub`` without mode ``label``; one whose fold would pair otherwise is left out, and so is
+    the set-aside mode ``label``'s (the fold never sets aside a mode it does not see)."""
+    out = {}
+    for key, screen in screens.items():
+        if key[0] == "spurious":
+            if key[1] == label:
+                continue
+            fold = sub.without(key[1])
+        else:
+            fold = sub
+        got = screen.without(label, fold.measured, fold.shapes)
+        if got is not None:
+            out[key] = got
+    return out
 
 
 def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious: bool,
@@ -107,11 +132,12 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
     for label in data.measured.labels:
         if label in skip or len(data.measured) - 1 < 2:
             continue
-        screen = None
+        screen, screens = None, {}
         if whole is not None and whole.screen is not None:
             sub = data.without(label, held_out=True)
             screen = whole.screen.without(label, sub.measured, sub.shapes)
-        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen))
+            screens = _restricted(whole.screens, sub, int(label))
+        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen, screens))
     got = map_cases(_run_fold, folds, executor=executor, workers=workers)
     return HeldOut(tuple(f.label for f in folds), tuple(c for c, _, _ in got), tuple(b for _, b, _ in got),
                    tuple(a for _, _, a in got))

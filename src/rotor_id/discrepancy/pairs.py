@@ -73,8 +73,9 @@ def _forward(search: Search, single: CandidateFit) -> list[CandidateFit]:
     data, base_name, name = search.data, search.data.model().parameter_names[0], single.causes[0]
     held = {k: float(v) for k, v in Term(name, single.forms[name]).form_of(data.rotor).fixed.items()}
     at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
-    forward = LinearScreen(data.model(search.families), data.measured, data.shapes, data.shape_sigma,
-                           single.estimates[base_name], data.rotor, places=data.places, at=at)
+    forward = search.linearised(("forward", single.key), lambda: LinearScreen(
+        data.model(search.families), data.measured, data.shapes, data.shape_sigma, single.estimates[base_name],
+        data.rotor, places=data.places, at=at))
     others = [f for f in search.families if f != name]
     out = []
     for other, pred in screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:

@@ -13,7 +13,7 @@ mode), or, without a shape, when no single mechanism explains the data.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
@@ -51,9 +51,16 @@ class Search:
     """The refits of one selection, each candidate fitted once."""
 
     def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str],
-                 hints: Mapping[str, Mapping[str, float]] | None = None) -> None:
+                 hints: Mapping[str, Mapping[str, float]] | None = None,
+                 screens: Mapping[tuple, Screen] | None = None) -> None:
         self.data, self.base, self.families = data, base, tuple(families)
         self.hints = dict(hints or {})
+        #: linearisations given to this search (key as :meth:`linearised`'s), used instead of making them
+        self.given_screens: dict[tuple, Screen] = dict(screens or {})
+        #: the linearisations this search made beyond its screening, by key: ``("forward", key)`` at a
+        #: fitted single (:mod:`~rotor_id.discrepancy.pairs`), ``("spurious", label)`` at the fit with a
+        #: mode set aside (:mod:`~rotor_id.discrepancy.selection`)
+        self.made_screens: dict[tuple, Screen] = {}
         self.fits: dict[str, CandidateFit] = {}
         self.refitted_families: set[str] = set()
         #: candidate key -> (geometry cause, its change in stated standard uncertainties) for the
@@ -76,6 +83,16 @@ class Search:
                 return None
             self.fits[spec.key] = got
         return self.fits[spec.key]
+
+    def linearised(self, key: tuple, make: Callable[[], Screen]) -> Screen:
+        """The linearisation ``key``: the one given (a held-out fold's: the whole data's restricted to
+        the fold's rows, :meth:`~rotor_id.discrepancy.screening.LinearScreen.without`), else ``make()``,
+        kept in :attr:`made_screens`."""
+        if key in self.given_screens:
+            return self.given_screens[key]
+        if key not in self.made_screens:
+            self.made_screens[key] = make()
+        return self.made_screens[key]
 
     def family(self, name: str, screen: Screen | None, excluded: int | None = None) -> None:
         """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen)."""

@@ -107,6 +107,8 @@ class Selection:
     notes: tuple[str, ...] = field(default=())
     closest_fit: CandidateFit | None = None
     screen: object | None = None  # the screening's linearisation (a LinearScreen), None when consistent
+    #: the further linearisations the search made (:attr:`~rotor_id.discrepancy.search.Search.made_screens`)
+    screens: Mapping[tuple, object] = field(default_factory=dict)
     within_tolerance: tuple[tuple[str, float], ...] = ()
     sides: tuple[tuple[str, str], ...] = ()
     spurious_rule: str | None = None
@@ -158,24 +160,29 @@ def _base(data: DiagnosisData, per_mode: bool):
 
 
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True,
-           hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None) -> Selection:
+           hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None,
+           screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True) -> Selection:
     """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
     computes its per-mode values (the report's; a held-out fold does without). A held-out fold
     (:mod:`~rotor_id.discrepancy.heldout`) passes ``hints`` (candidate key -> estimates, SI: each
-    refit's first start) and ``screen`` (the screening to use instead of one linearised at this
-    data's base fit). Every eigen-solve of the search runs with BLAS on one thread where the model
+    refit's first start), ``screen`` (the screening to use instead of one linearised at this
+    data's base fit), ``screens`` (the further linearisations to use instead of making them, keyed
+    as :meth:`~rotor_id.discrepancy.search.Search.linearised`) and ``alternatives=False`` (the
+    alternatives are not read, so the pair of geometry errors refitted only for them is not
+    refitted: nothing else of the selection depends on either). Every eigen-solve of the search runs with BLAS on one thread where the model
     is small (:func:`~rotor_id.modal.eigen.single_blas_thread`), the screening's as the fits'."""
     with single_blas_thread(data.model().n_dof):
-        return _select(data, families, allow_spurious, per_mode, hints, screen)
+        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives)
 
 
 def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, per_mode: bool,
-            hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None) -> Selection:
+            hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
+            screens: Mapping[tuple, Screen] | None, read_alternatives: bool) -> Selection:
     base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
-    search = Search(data, base, families, hints)
+    search = Search(data, base, families, hints, screens)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
                               base_fit.value, data.rotor, places=data.places)
@@ -204,11 +211,11 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     if chosen is None:
         return _unexplained(search, base_fit, base, ranked, allowed, screen)
     notes: list[str] = []
-    _widen_for_alternatives(search, chosen, ranked, screen)
+    _widen_for_alternatives(search, chosen, ranked, screen, read_alternatives)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
     notes.extend(form_note)
-    alternatives = _alternatives(search, chosen)
+    alternatives = _alternatives(search, chosen) if read_alternatives else ()
     notes.extend(_kind_notes(chosen, alternatives))
     side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
     chosen = side.chosen or chosen
@@ -218,6 +225,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     notes.extend([f"set aside as no bending mode: {rule}"] if rule else [])
     return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
+                     screens=dict(search.made_screens),
                      within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule)
 
 
@@ -238,7 +246,7 @@ def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: 
     return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                      "+".join(closest.causes) if closest is not None else None, tuple(fits),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen,
-                     within_tolerance=_tolerated(search))
+                     dict(search.made_screens), within_tolerance=_tolerated(search))
 
 
 def _tolerated(search: Search) -> tuple[tuple[str, float], ...]:
@@ -279,8 +287,9 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
         if alone.get(label) is None or not families:
             continue
         sub = data.without(label)
-        screen = LinearScreen(sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
-                              alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places)
+        screen = search.linearised(("spurious", label), lambda: LinearScreen(
+            sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
+            alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places))
         for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
 
@@ -321,13 +330,14 @@ def _all_forms(search: Search, chosen: CandidateFit) -> tuple[CandidateFit, list
     return best, [f"forms the data cannot tell apart from {best.key}: {', '.join(close)}"]
 
 
-def _widen_for_alternatives(search: Search, chosen: CandidateFit, ranked, screen) -> None:
-    """Refit what could rival the chosen candidate before alternatives are read (module docstring)."""
+def _widen_for_alternatives(search: Search, chosen: CandidateFit, ranked, screen, geometry_pair: bool = True) -> None:
+    """Refit what could rival the chosen candidate before alternatives are read (module docstring);
+    the pair of geometry errors (an alternative only) with ``geometry_pair``."""
     gain = search.base.chi2 - chosen.chi2
     for name, pred in ranked:
         if name not in search.refitted_families and pred.predicted_drop >= RIVAL_FRACTION * gain:
             search.family(name, screen)
-    if len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material":
+    if geometry_pair and len(chosen.causes) == 1 and kind_of(chosen.causes[0]) == "material":
         geometry = [c for c in search.all() if len(c.causes) == 1 and kind_of(c.causes[0]) == "geometry"]
         best: dict[str, CandidateFit] = {}
         for c in geometry:
