@@ -178,3 +178,26 @@ def test_a_fold_reading_no_alternatives_chooses_the_same():
     assert lean.causes == full.causes and lean.alternatives == ()
     assert lean.chosen.key == full.chosen.key and lean.chosen.estimates == full.chosen.estimates
     assert lean.chosen.chi2 == full.chosen.chi2
+
+
+@pytest.mark.slow
+def test_the_folds_looser_refits_predict_as_the_tight_ones(monkeypatch):
+    """A fold's refits stop at FOLD_REFIT_TOLERANCE (1e-4) instead of the whole data's 1e-6: the
+    folds choose the same causes and predict their held-out modes within 0.01 percentage points
+    (the report's precision; a 1e-4 relative change of the parameters moves a frequency by about
+    as much). The data of :func:`_data` (an end body hidden in the exact reference), frequencies only."""
+    from rotor_id.discrepancy import heldout
+    from rotor_id.discrepancy.selection import select
+
+    data = _data(False)
+    families = _families(data.rotor, "branched", None)
+    whole = select(data, families, True)
+    assert whole.verdict == "discrepancy"
+    skip = whole.chosen.excluded_modes if whole.chosen is not None else ()
+    loose = heldout.nested_heldout(data, families, True, skip, whole=whole)
+    monkeypatch.setattr(heldout, "FOLD_REFIT_TOLERANCE", 1e-6)
+    tight = heldout.nested_heldout(data, families, True, skip, whole=whole)
+    assert loose.labels == tight.labels and len(loose.labels) >= 3
+    assert loose.fold_causes == tight.fold_causes
+    np.testing.assert_allclose(loose.errors_before_pct, tight.errors_before_pct, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(loose.errors_after_pct, tight.errors_after_pct, rtol=0, atol=0.01)

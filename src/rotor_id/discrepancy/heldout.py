@@ -20,7 +20,8 @@ made (:attr:`~rotor_id.discrepancy.search.Search.made_screens`): the forward ste
 single (the same candidate, same form) and a set-aside mode's, each restricted to the fold's rows
 where the fold asks for the same one; the others the fold makes itself. A fold reads no
 alternatives (only its causes and its chosen fit are used), so it skips the refit made only for
-them (``select(..., alternatives=False)``). The folds are independent cases
+them (``select(..., alternatives=False)``), and its refits stop at a looser tolerance
+(:data:`FOLD_REFIT_TOLERANCE`). The folds are independent cases
 (:func:`rotor_id.parallel.map_cases`: in this process, or over ``workers`` processes or an
 ``executor``), each returning its label, causes and the two errors.
 """
@@ -42,7 +43,15 @@ from .refit import CandidateFit, DiagnosisData
 from .screening import HeldOutScreen
 from .selection import Selection, select
 
-__all__ = ["HeldOut", "nested_heldout"]
+__all__ = ["FOLD_REFIT_TOLERANCE", "HeldOut", "nested_heldout"]
+
+#: xtol, ftol and gtol of a fold's candidate refits (the whole data's: ``refit.REFIT_TOLERANCE``, 1e-6).
+#: A fold only predicts its held-out mode (its choice and that error; the whole data's decision does
+#: not depend on it), and its refits start from the whole data's optimum. Measured on 225IIP with an
+#: end body and shapes (benchmarks/bench_diagnose_cli.py's case): the folds' CPU 4.61 s at 1e-6,
+#: 2.76 s at 1e-4 (the held-out errors as printed the same), 2.35 s at 1e-3 (one printed figure
+#: moved, 0.49 -> 0.46 %).
+FOLD_REFIT_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
@@ -96,7 +105,7 @@ def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float]:
     """The fold's chosen causes and the held-out mode's errors (%) before and after (module level: for workers)."""
     sub = fold.data.without(fold.label, held_out=True)
     sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen,
-                 screens=fold.screens, alternatives=False)
+                 screens=fold.screens, alternatives=False, refit_tolerance=FOLD_REFIT_TOLERANCE)
     with single_blas_thread(fold.data.model().n_dof):
         before = _predict(fold.data, sel.base, fold.label)
         after = _predict(fold.data, sel.chosen if sel.chosen is not None else sel.base, fold.label)

@@ -166,11 +166,11 @@ def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: 
 
 
 def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str, float]] = (), *,
-          good_below: float | None = None) -> CandidateFit | None:
+          good_below: float | None = None, tolerance: float = REFIT_TOLERANCE) -> CandidateFit | None:
     """Fit the candidate ``spec`` from each start (name -> SI value of free parameters; the base
     fit's values when none): the best fit, or ``None`` when no fit succeeds or no degree of freedom
     would remain for the noise test. With ``good_below``, the starts after the first fit whose
-    chi-square is below it are not tried."""
+    chi-square is below it are not tried. ``tolerance``: the fit's xtol, ftol and gtol."""
     sub = data.without(spec.excluded)
     model = sub.model(spec.extensions)
     params = model.make_params()
@@ -196,7 +196,7 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
                             spec_p.to_internal(spec_p.upper))
                 trial[name].set(value=spec_p.from_internal(float(u)))
         try:
-            res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=REFIT_TOLERANCE,
+            res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=tolerance,
                             shape_sigma=sub.shape_sigma if sub.shapes is not None else None,
                             model_modes=sub.model_modes)
         except RotorIdError:

@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
-from .refit import CandidateFit, DiagnosisData, refit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, refit
 from .screening import Screen, Screened
 from .statistics import ALPHA, lrt_p_value
 from .tolerance import tolerance_sd, WITHIN_TOLERANCE_SD
@@ -52,8 +52,9 @@ class Search:
 
     def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str],
                  hints: Mapping[str, Mapping[str, float]] | None = None,
-                 screens: Mapping[tuple, Screen] | None = None) -> None:
+                 screens: Mapping[tuple, Screen] | None = None, tolerance: float = REFIT_TOLERANCE) -> None:
         self.data, self.base, self.families = data, base, tuple(families)
+        self.tolerance = tolerance  # every refit's (:func:`~rotor_id.discrepancy.refit.refit`)
         self.hints = dict(hints or {})
         #: linearisations given to this search (key as :meth:`linearised`'s), used instead of making them
         self.given_screens: dict[tuple, Screen] = dict(screens or {})
@@ -78,7 +79,8 @@ class Search:
         if spec.key not in self.fits:
             hint = self.hints.get(spec.key)
             starts = ([dict(hint)] if hint is not None else []) + list(starts)
-            got = refit(self.data, spec, starts, good_below=self.base.chi2 if good_below is None else good_below)
+            got = refit(self.data, spec, starts, good_below=self.base.chi2 if good_below is None else good_below,
+                        tolerance=self.tolerance)
             if got is None:
                 return None
             self.fits[spec.key] = got

@@ -50,7 +50,7 @@ from ..modal.mac import mac_matrix
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
-from .refit import CandidateFit, DiagnosisData, candidate_fit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
@@ -161,7 +161,8 @@ def _base(data: DiagnosisData, per_mode: bool):
 
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True,
            hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None,
-           screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True) -> Selection:
+           screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True,
+           refit_tolerance: float = REFIT_TOLERANCE) -> Selection:
     """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
     computes its per-mode values (the report's; a held-out fold does without). A held-out fold
     (:mod:`~rotor_id.discrepancy.heldout`) passes ``hints`` (candidate key -> estimates, SI: each
@@ -169,20 +170,21 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
     data's base fit), ``screens`` (the further linearisations to use instead of making them, keyed
     as :meth:`~rotor_id.discrepancy.search.Search.linearised`) and ``alternatives=False`` (the
     alternatives are not read, so the pair of geometry errors refitted only for them is not
-    refitted: nothing else of the selection depends on either). Every eigen-solve of the search runs with BLAS on one thread where the model
+    refitted: nothing else of the selection depends on either); ``refit_tolerance``: every
+    candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`). Every eigen-solve of the search runs with BLAS on one thread where the model
     is small (:func:`~rotor_id.modal.eigen.single_blas_thread`), the screening's as the fits'."""
     with single_blas_thread(data.model().n_dof):
-        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives)
+        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance)
 
 
 def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, per_mode: bool,
             hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
-            screens: Mapping[tuple, Screen] | None, read_alternatives: bool) -> Selection:
+            screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float) -> Selection:
     base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
-    search = Search(data, base, families, hints, screens)
+    search = Search(data, base, families, hints, screens, tolerance)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
                               base_fit.value, data.rotor, places=data.places)
