@@ -15,7 +15,8 @@ with ``git archive``) every case also runs on that version, the two alternating 
 that both see the same load; printed per case: both times and their ratio, whether the reports are
 the same text, and the median and slowest of each with their ratios, with the load average at start
 and end (the machine may be shared: absolute times are inflated by the load; the ratios, measured in
-one run, are the figures to compare).
+one run, are the figures to compare). Each case's CPU time (user + system of the process and its
+workers) is printed too, with its ratios: the load inflates it least.
 
 Run: ``python benchmarks/bench_diagnose_cli.py [--before /tmp/main/src] [--rotors ...] [--no-paper]
 [--no-synthetic] [--show-diffs]``.
@@ -26,6 +27,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -91,16 +93,23 @@ def paper_cases() -> list[CliCase]:
     return [CliCase(f"paper {n}", (str(ROOT / "measurements" / "rotors" / f"{n}.toml"), modes)) for n in PAPER_ROTORS]
 
 
-def run_cli(case: CliCase, src: Path, extra: tuple[str, ...] = ()) -> tuple[float, str, int]:
-    """(seconds, stdout, exit code) of one diagnose subprocess on the package at ``src`` (``extra``: more options)."""
+def _children_cpu_s() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def run_cli(case: CliCase, src: Path, extra: tuple[str, ...] = ()) -> tuple[float, str, int, float]:
+    """(seconds, stdout, exit code, CPU seconds) of one diagnose subprocess on the package at ``src``
+    (``extra``: more options); the CPU (user + system, the process and its workers) is what the load
+    inflates least."""
     env = {**os.environ, "PYTHONPATH": str(src)}
-    t0 = time.perf_counter()
+    cpu0, t0 = _children_cpu_s(), time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "rotor_id.cli", "diagnose", *case.argv, *extra], env=env,
                           capture_output=True, text=True)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
     if done.returncode:
         print(f"    {case.name} on {src}: exit {done.returncode}: {done.stderr.strip().splitlines()[-1:]}")
-    return seconds, done.stdout, done.returncode
+    return seconds, done.stdout, done.returncode, cpu
 
 
 def start_cost(src: Path) -> float:
@@ -138,32 +147,35 @@ def main() -> None:
               + (f"; variant: after with {' '.join(args.variant)}" if args.variant else ""))
         print("process start + import of the diagnosis: " + ", ".join(f"{k} {v:.2f} s" for k, v in starts.items()))
         times: dict[str, list[float]] = {label: [] for label, _, _ in versions}
+        cpus: dict[str, list[float]] = {label: [] for label, _, _ in versions}
         differing = []
         for case in cases:
             got = {label: run_cli(case, src, extra) for label, src, extra in versions}
             line = f"  {case.name:34s}"
-            for label, (t, _, code) in got.items():
+            for label, (t, _, code, cpu) in got.items():
                 times[label].append(t)
-                line += f" {label} {t:6.2f} s" + (f" (exit {code})" if code else "")
+                cpus[label].append(cpu)
+                line += f" {label} {t:6.2f} s (cpu {cpu:5.2f})" + (f" (exit {code})" if code else "")
             if args.before:
-                (tb, ob, _), (ta, oa, _) = got["before"], got["after"]
+                (tb, ob, _, cb), (ta, oa, _, ca) = got["before"], got["after"]
                 same = ob == oa
-                line += f"  after/before {ta / tb:5.2f}  report {'same' if same else 'DIFFERS'}"
+                line += f"  after/before {ta / tb:5.2f} (cpu {ca / cb:4.2f})  report {'same' if same else 'DIFFERS'}"
+                if not same:
+                    differing.append((case.name, ob, oa))
             if args.variant:
                 line += f"  variant/after {got['variant'][0] / got['after'][0]:5.2f}" + (
                     "" if got["variant"][1] == got["after"][1] else " (variant's report DIFFERS)")
-                if not same:
-                    differing.append((case.name, ob, oa))
             print(line, flush=True)
         load1 = os.getloadavg()
         print(f"\nload average at end {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} (times inflated by the load; "
               "compare the ratios)")
         for label, ts in times.items():
-            print(_summary(label, ts))
+            print(_summary(label, ts) + f"; CPU median {statistics.median(cpus[label]):6.2f} s, most {max(cpus[label]):6.2f} s")
         if args.before:
-            b, a = times["before"], times["after"]
-            print(f"ratios after/before: median {statistics.median(a) / statistics.median(b):.2f}, slowest "
-                  f"{max(a) / max(b):.2f}, per case median {statistics.median(x / y for x, y in zip(a, b)):.2f}")
+            for what, series in (("wall", times), ("CPU", cpus)):
+                b, a = series["before"], series["after"]
+                print(f"ratios after/before ({what}): median {statistics.median(a) / statistics.median(b):.2f}, slowest "
+                      f"{max(a) / max(b):.2f}, per case median {statistics.median(x / y for x, y in zip(a, b)):.2f}")
             print(f"reports differing: {len(differing)} of {len(cases)}" + (": " + ", ".join(n for n, _, _ in differing)
                                                                           if differing else ""))
             if args.show_diffs:
