@@ -13,11 +13,11 @@ mode), or, without a shape, when no single mechanism explains the data.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
-from .refit import CandidateFit, DiagnosisData, refit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, refit
 from .screening import Screen, Screened
 from .statistics import ALPHA, lrt_p_value
 from .tolerance import tolerance_sd, WITHIN_TOLERANCE_SD
@@ -51,9 +51,17 @@ class Search:
     """The refits of one selection, each candidate fitted once."""
 
     def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str],
-                 hints: Mapping[str, Mapping[str, float]] | None = None) -> None:
+                 hints: Mapping[str, Mapping[str, float]] | None = None,
+                 screens: Mapping[tuple, Screen] | None = None, tolerance: float = REFIT_TOLERANCE) -> None:
         self.data, self.base, self.families = data, base, tuple(families)
+        self.tolerance = tolerance  # every refit's (:func:`~rotor_id.discrepancy.refit.refit`)
         self.hints = dict(hints or {})
+        #: linearisations given to this search (key as :meth:`linearised`'s), used instead of making them
+        self.given_screens: dict[tuple, Screen] = dict(screens or {})
+        #: the linearisations this search made beyond its screening, by key: ``("forward", key)`` at a
+        #: fitted single (:mod:`~rotor_id.discrepancy.pairs`), ``("spurious", label)`` at the fit with a
+        #: mode set aside (:mod:`~rotor_id.discrepancy.selection`)
+        self.made_screens: dict[tuple, Screen] = {}
         self.fits: dict[str, CandidateFit] = {}
         self.refitted_families: set[str] = set()
         #: candidate key -> (geometry cause, its change in stated standard uncertainties) for the
@@ -71,11 +79,22 @@ class Search:
         if spec.key not in self.fits:
             hint = self.hints.get(spec.key)
             starts = ([dict(hint)] if hint is not None else []) + list(starts)
-            got = refit(self.data, spec, starts, good_below=self.base.chi2 if good_below is None else good_below)
+            got = refit(self.data, spec, starts, good_below=self.base.chi2 if good_below is None else good_below,
+                        tolerance=self.tolerance)
             if got is None:
                 return None
             self.fits[spec.key] = got
         return self.fits[spec.key]
+
+    def linearised(self, key: tuple, make: Callable[[], Screen]) -> Screen:
+        """The linearisation ``key``: the one given (a held-out fold's: the whole data's restricted to
+        the fold's rows, :meth:`~rotor_id.discrepancy.screening.LinearScreen.without`), else ``make()``,
+        kept in :attr:`made_screens`."""
+        if key in self.given_screens:
+            return self.given_screens[key]
+        if key not in self.made_screens:
+            self.made_screens[key] = make()
+        return self.made_screens[key]
 
     def family(self, name: str, screen: Screen | None, excluded: int | None = None) -> None:
         """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen)."""
