@@ -169,7 +169,7 @@ def test_a_fold_reading_no_alternatives_chooses_the_same():
                 if c.forms and c.forms[0][0] == "core_shear" and c.magnitude == "above" and len(c.forms) == 1
                 and c.spurious_label is None)
     rotor = dc.rotor("400IIP")
-    data = DiagnosisData(rotor, "branched", diagnosis_options(rotor, None), case.measured, None, None)
+    data = DiagnosisData(rotor, ModelSpec("branched", diagnosis_options(rotor, None)), case.measured, None, None)
     families = _families(rotor, "branched", None)
     full = select(data, families, True)
     lean = select(data, families, True, alternatives=False)
