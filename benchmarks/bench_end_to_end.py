@@ -23,8 +23,17 @@ coverage of the truth's ``Kc`` by ``fit``'s 95 % interval (target 90-98 %), its 
 width, the median reduced chi-square, and the seconds per seed. Coverage counts seeds whose
 chain ran; a failing command is counted and its message's first line printed.
 
+Each seed prints one line as it ends (flush), so a run stopped early still reports what it did;
+``--rows FILE`` also writes each seed's row as a JSON line (``--summarise FILE`` prints their summary
+again). "Kc covered" is the interval the report quotes (Birge-scaled where the noise test flags
+``lack_of_fit``, else the formal one); "formal covered" the formal one always. ``--fit-only MODEL ...``: for those
+noise models ``diagnose`` is not run (only the coverage of ``fit``'s interval is wanted; ``diagnose``
+under ``measured`` takes ~7x longer per seed). ``--cause-seeds N``: seeds for the cases with a
+hidden cause (default ``--seeds``). Rates carry their Clopper-Pearson 95 % interval.
+
 Run: ``PYTHONPATH=src python benchmarks/bench_end_to_end.py [--seeds 100] [--workers 2]
-[--cases clean end_body_left ...] [--noise-models budget measured] [--shapes] [--subprocess]``.
+[--cases clean end_body_left ...] [--noise-models budget measured] [--fit-only measured]
+[--cause-seeds 10] [--rows FILE] [--shapes] [--subprocess]``.
 """
 
 from __future__ import annotations
@@ -47,6 +56,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import diagnosis_cases as dc  # noqa: E402
 
+from rotor_id.fleet.scores import clopper_pearson  # noqa: E402
 from rotor_id.parallel import map_cases  # noqa: E402
 from rotor_id.reference import mass_normalised_deflection_at, solve_reference  # noqa: E402
 from rotor_id.synthetic_frf import grid_datasets, modal_superposition_accelerance, uff_bytes  # noqa: E402
@@ -74,6 +84,7 @@ class Job:
     noise_model: str | None
     shapes: bool
     subprocess: bool
+    fit_only: bool = False
 
 
 def _cli(args: list[str], use_subprocess: bool) -> tuple[int, str, str]:
@@ -111,7 +122,46 @@ def impact_test_bytes(job: Job) -> tuple[bytes, float]:
 
 
 def run_one(job: Job) -> dict:
+    """One seed's chain; never raises (an exception is a failed row); prints the seed's line as it ends."""
     t0 = time.perf_counter()
+    try:
+        out = _chain(job)
+    except Exception as err:  # counted as a failure of the chain, not of the benchmark
+        out = {"case": job.case, "seed": job.seed, "noise_model": job.noise_model or "default", "kc_true": dc.KC_TRUE,
+               "failed": f"exception {type(err).__name__}: {err}"}
+    out["seconds"] = time.perf_counter() - t0
+    print(_seed_line(out), flush=True)
+    return out
+
+
+def _seed_line(r: dict) -> str:
+    head = f"  {r['case']:15s} {r['noise_model']:9s} seed {r['seed']:4d} {r['seconds']:6.1f} s: "
+    if "failed" in r:
+        return head + r["failed"]
+    lo, hi = _interval(r["fit"])
+    verdict = "-" if r.get("diagnose") is None else (r["diagnose"]["verdict"] + " " + "+".join(r["diagnose"]["causes"]))
+    return head + f"Kc 95% [{lo:.4g}, {hi:.4g}] {'covers' if lo <= r['kc_true'] <= hi else 'MISSES'}; diagnose: {verdict}"
+
+
+def _interval(fit: dict, which: str = "quoted") -> tuple[float, float]:
+    """``fit``'s 95 % interval of Kc: ``"formal"``, or ``"quoted"`` (the Birge-scaled one where the noise test
+    says to quote it, :mod:`rotor_id.fit.lack_of_fit`, as the report prints it; else the formal one)."""
+    test = fit.get("noise_test")
+    if which == "quoted" and test is not None and test["quote"] == "birge":
+        lo, hi = test["ci95_birge"][0]
+    else:
+        lo, hi = fit["ci95"][0] if isinstance(fit["ci95"][0], list) else fit["ci95"]
+    return float(lo), float(hi)
+
+
+def _rate(k: int, n: int) -> str:
+    if n == 0:
+        return "-"
+    lo, hi = clopper_pearson(k, n)
+    return f"{k}/{n} [{lo:.0%}-{hi:.0%}]"
+
+
+def _chain(job: Job) -> dict:
     data, kc_true = impact_test_bytes(job)
     extra = [] if job.noise_model is None else ["--noise-model", job.noise_model]
     with tempfile.TemporaryDirectory() as tmp:
@@ -125,6 +175,8 @@ def run_one(job: Job) -> dict:
             "diagnose": ["diagnose", str(ROTOR_FILE), str(modes), "--json", *extra]
                         + (["--shapes", str(shapes)] if job.shapes else []),
         }
+        if job.fit_only:
+            del steps["diagnose"]
         out: dict = {"case": job.case, "seed": job.seed, "noise_model": job.noise_model or "default"}
         for step, args in steps.items():
             code, stdout, stderr = _cli(args, job.subprocess)
@@ -132,7 +184,6 @@ def run_one(job: Job) -> dict:
                 out["failed"] = f"{step}: exit {code}: {(stderr.strip().splitlines() or ['(no message)'])[-1]}"
                 break
             out[step] = json.loads(stdout) if step != "modal" else None
-    out["seconds"] = time.perf_counter() - t0
     out["kc_true"] = kc_true
     return out
 
@@ -141,26 +192,36 @@ def summarise(rows: list[dict]) -> None:
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         groups.setdefault((r["case"], r["noise_model"]), []).append(r)
-    print(f"{'case':16s} {'noise model':12s} {'ran':>5s} {'verdict ok':>11s} {'Kc covered':>11s} {'median width %':>15s} "
-          f"{'median chi2/dof':>16s} {'s/seed':>7s}")
+    print(f"{'case':16s} {'noise model':12s} {'ran':>5s} {'verdict ok [95% CI]':>22s} {'Kc covered [95% CI]':>22s} "
+          f"{'formal covered':>22s} {'lack_of_fit':>11s} {'median width %':>15s} {'median chi2/dof':>16s} {'s/seed':>7s}")
     for (case, nm), rs in sorted(groups.items()):
         ok = [r for r in rs if "failed" not in r]
+        diagnosed = [r for r in ok if r.get("diagnose") is not None]
         expect = CASES[case][1]
         if expect == "consistent":
-            hits = sum(r["diagnose"]["verdict"] == "consistent" for r in ok)
+            hits = sum(r["diagnose"]["verdict"] == "consistent" for r in diagnosed)
         else:
-            hits = sum(expect in r["diagnose"]["causes"] for r in ok)
-        covered, widths, red = 0, [], []
+            hits = sum(expect in r["diagnose"]["causes"] for r in diagnosed)
+        covered, formal, flagged, widths, red = 0, 0, 0, [], []
         for r in ok:
-            lo, hi = r["fit"]["ci95"][0] if isinstance(r["fit"]["ci95"][0], list) else r["fit"]["ci95"]
+            lo, hi = _interval(r["fit"])
             covered += lo <= r["kc_true"] <= hi
+            flo, fhi = _interval(r["fit"], "formal")
+            formal += flo <= r["kc_true"] <= fhi
+            flagged += "lack_of_fit" in r["fit"].get("flags", [])
             widths.append(100 * (hi - lo) / r["kc_true"])
             if r["fit"].get("dof"):
                 red.append(r["fit"]["chi2"] / r["fit"]["dof"])
-        n = max(len(ok), 1)
-        print(f"{case:16s} {nm:12s} {len(ok):5d} {hits / n:11.0%} {covered / n:11.0%} "
+        print(f"{case:16s} {nm:12s} {len(ok):5d} {_rate(hits, len(diagnosed)):>22s} {_rate(covered, len(ok)):>22s} "
+              f"{_rate(formal, len(ok)):>22s} {flagged:11d} "
               f"{statistics.median(widths) if widths else float('nan'):15.3g} "
               f"{statistics.median(red) if red else float('nan'):16.3g} {statistics.median(r['seconds'] for r in rs):7.1f}")
+        named: dict[str, int] = {}
+        for r in diagnosed:
+            key = r["diagnose"]["verdict"] + (": " + "+".join(r["diagnose"]["causes"]) if r["diagnose"]["causes"] else "")
+            named[key] = named.get(key, 0) + 1
+        if named:
+            print("    diagnose said: " + ", ".join(f"{k} x{v}" for k, v in sorted(named.items(), key=lambda kv: -kv[1])))
         for r in rs:
             if "failed" in r:
                 print(f"    seed {r['seed']}: {r['failed']}")
@@ -176,18 +237,33 @@ def main() -> None:
     ap.add_argument("--frf-noise", type=float, default=0.01)
     ap.add_argument("--scatter", type=float, default=0.003)
     ap.add_argument("--stations", type=int, default=13)
+    ap.add_argument("--fit-only", nargs="*", default=[], help="noise models for which diagnose is not run")
+    ap.add_argument("--cause-seeds", type=int, default=None, help="seeds per case with a hidden cause (default --seeds)")
+    ap.add_argument("--rows", type=Path, default=None, help="also write each seed's row here as a JSON line")
+    ap.add_argument("--summarise", type=Path, default=None, metavar="ROWS",
+                    help="print the summary of a --rows file of an earlier run, and run nothing")
     ap.add_argument("--shapes", action="store_true", help="fit and diagnose with the identified shapes")
     ap.add_argument("--subprocess", action="store_true", help="each command a real rotor-id process")
     a = ap.parse_args()
-    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess)
-            for case in a.cases for nm in (a.noise_models or [None])
-            for seed in range(a.first_seed, a.first_seed + a.seeds)]
-    t0 = time.perf_counter()
-    rows = map_cases(run_one, jobs, workers=a.workers)
+    if a.summarise is not None:
+        summarise([json.loads(line) for line in a.summarise.read_text().splitlines() if line.strip()])
+        return
+    models = a.noise_models or [None]
+    n_cause = a.seeds if a.cause_seeds is None else a.cause_seeds
+    # seed-major within the clean case, then within the cases with a cause: a run stopped early is balanced
+    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only)
+            for group in ([c for c in a.cases if CASES[c][0] is None], [c for c in a.cases if CASES[c][0] is not None])
+            for seed in range(a.first_seed, a.first_seed + (a.seeds if group and CASES[group[0]][0] is None else n_cause))
+            for case in group for nm in models]
     print(f"{ROTOR}, truth Kc = {dc.KC_TRUE:.3g} N/m; FRF noise {a.frf_noise:.1%}, test-to-test scatter {a.scatter:.1%} "
           f"(neither stated in any file); {a.stations} stations; shapes {'used' if a.shapes else 'not used'}; "
-          f"{a.seeds} seeds per case; {time.perf_counter() - t0:.0f} s on {a.workers} workers, "
-          f"load {os.getloadavg()[0]:.1f}")
+          f"{a.seeds} seeds per clean case, {n_cause} per case with a cause; diagnose skipped for {a.fit_only or 'none'}; "
+          f"{len(jobs)} chains on {a.workers} workers, load {os.getloadavg()[0]:.1f} at the start", flush=True)
+    t0 = time.perf_counter()
+    rows = map_cases(run_one, jobs, workers=a.workers)
+    if a.rows is not None:
+        a.rows.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    print(f"{time.perf_counter() - t0:.0f} s on {a.workers} workers, load {os.getloadavg()[0]:.1f} at the end")
     summarise(rows)
 
 
