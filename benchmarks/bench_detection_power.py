@@ -25,9 +25,13 @@ noise-free clean truth (held fixed along ``s``). "power (theory)" is
 - ``estimated_sigma``: the shapes without ``amplitude_std`` (the diagnosis estimates it);
 - ``std_half``: ``std_hz`` stated as half the real scatter (0.15 % f stated, 0.3 % f real).
 
+The false alarms are printed first (one line per null), then one line per mechanism and strength
+as each ends (flush), so a run stopped early keeps what it did; every rate with its Clopper-Pearson
+95 % interval. ``--workers N`` spreads each line's seeds over N processes (:mod:`rotor_id.parallel`).
+
 Run: ``PYTHONPATH=src nice -n 10 python benchmarks/bench_detection_power.py --quick`` (one rotor,
 5 strengths, 4 seeds per point, 10 per null); without ``--quick``: two rotors, 8 strengths, 20 and
-40 seeds. Measured on 2 cores loaded 10 deep: ``--quick --seeds 3 --null-seeds 6`` took 614 s for
+40 seeds; ``--seeds``, ``--null-seeds``, ``--multiples``, ``--workers`` change them. Measured on 2 cores loaded 10 deep: ``--quick --seeds 3 --null-seeds 6`` took 614 s for
 three mechanisms and the five nulls (a case is 2-8 s: the budget's fit, then the diagnosis), so the
 quick defaults take about 20 minutes there; ``--forms`` and ``--nulls`` choose a part.
 """
@@ -36,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 import time
 import warnings
@@ -51,6 +56,8 @@ import diagnosis_cases as dc  # noqa: E402
 
 from rotor_id.discrepancy import diagnose  # noqa: E402
 from rotor_id.errors import InputError  # noqa: E402
+from rotor_id.fleet.scores import clopper_pearson  # noqa: E402
+from rotor_id.parallel import executor_scope, map_cases  # noqa: E402
 from rotor_id.discrepancy.statistics import (detection_noncentrality, detection_strength,  # noqa: E402
                                              noise_test_power)
 from rotor_id.fit.budgeted import fit_rotor, with_sigma  # noqa: E402
@@ -128,27 +135,6 @@ def detection_limit(rot, form: str, shapes: bool) -> Limit:
     return Limit(rot.name, form, s50, box["dof"], ok, lam)
 
 
-def hit_row(rot, lim: Limit, k: float, seeds: int, shapes: bool) -> tuple[float, float, float, dict[str, int]] | None:
-    """(theory power, flagged share, named share, what the flagged misses named instead) at ``k x s50``;
-    ``None`` where that strength exceeds the truth form's ``max_strength`` (a lost zone longer than the stack)."""
-    s = k * lim.s50
-    if s > dc.FORMS[lim.form].max_strength:
-        return None
-    power = noise_test_power(max(lim.noncentrality_of(s), 0.0), lim.dof)
-    cause = dc.FORMS[lim.form].cause
-    flagged = named = 0
-    misses: dict[str, int] = {}
-    for i in range(seeds):
-        modes, sh = dc.truth_data(rot, dc.truth(rot, ((lim.form, s),)), seed=_seed(rot.name, lim.form, k, i), shapes=shapes)
-        d = user_diagnosis(rot, modes, sh)
-        flagged += d.verdict == "discrepancy"
-        named += cause in d.causes
-        if d.verdict == "discrepancy" and cause not in d.causes:
-            key = "+".join(d.causes) + (f" (closest {d.closest})" if d.closest else "")
-            misses[key] = misses.get(key, 0) + 1
-    return power, flagged / seeds, named / seeds, misses
-
-
 def null_case(rot, null: str, i: int, shapes: bool):
     """(rotor as the diagnosis reads it, measured, shapes) of one clean truth under ``null``."""
     seed = _seed(rot.name, null, i)
@@ -170,12 +156,82 @@ def null_case(rot, null: str, i: int, shapes: bool):
     return read, modes, sh
 
 
+@dataclass(frozen=True)
+class HitCase:
+    """One seed of one mechanism at strength ``strength`` on rotor ``rotor`` (plain data for a worker)."""
+
+    rotor: str
+    form: str
+    k: float
+    strength: float
+    index: int
+    shapes: bool
+
+
+@dataclass(frozen=True)
+class NullCase:
+    """One clean seed under the null ``null`` on rotor ``rotor``."""
+
+    rotor: str
+    null: str
+    index: int
+    shapes: bool
+
+
+@dataclass(frozen=True)
+class LimitRow:
+    """A mechanism's ``s50``, the noise test's dof, ``reached``, and the theory's power at each ``k x s50``
+    (``None`` where that strength exceeds the form's ``max_strength``)."""
+
+    rotor: str
+    form: str
+    s50: float
+    dof: int
+    reached: bool
+    power: tuple[tuple[float, float | None], ...]
+
+
+def limit_row(item: tuple[str, str, bool, tuple[float, ...]]) -> LimitRow:
+    """:func:`detection_limit` of ``(rotor, form, shapes, multiples)`` and the theory's power along the multiples."""
+    warnings.simplefilter("ignore")
+    name, form, shapes, multiples = item
+    lim = detection_limit(dc.rotor(name), form, shapes)
+    power = tuple((k, None if k * lim.s50 > dc.FORMS[form].max_strength
+                   else float(noise_test_power(max(lim.noncentrality_of(k * lim.s50), 0.0), lim.dof))) for k in multiples)
+    return LimitRow(name, form, lim.s50, lim.dof, lim.reached, power)
+
+
+def hit_case(c: HitCase) -> tuple[str, tuple[str, ...], str | None]:
+    """(verdict, causes, closest) of one seed at ``c.strength``."""
+    warnings.simplefilter("ignore")
+    rot = dc.rotor(c.rotor)
+    modes, sh = dc.truth_data(rot, dc.truth(rot, ((c.form, c.strength),)), seed=_seed(c.rotor, c.form, c.k, c.index),
+                              shapes=c.shapes)
+    d = user_diagnosis(rot, modes, sh)
+    return d.verdict, tuple(d.causes), d.closest
+
+
+def null_run(c: NullCase) -> tuple[str, tuple[str, ...]]:
+    """(verdict, causes) of one clean seed under ``c.null``."""
+    warnings.simplefilter("ignore")
+    read, modes, sh = null_case(dc.rotor(c.rotor), c.null, c.index, c.shapes)
+    d = user_diagnosis(read, modes, sh)
+    return d.verdict, tuple(d.causes)
+
+
+def _rate(k: int, n: int) -> str:
+    lo, hi = clopper_pearson(k, n)
+    return f"{k:2d}/{n:<2d} [{lo:4.2f}-{hi:4.2f}]"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one rotor, 5 strengths, 4 seeds per point, 10 clean seeds per null")
     ap.add_argument("--rotors", nargs="+")
     ap.add_argument("--seeds", type=int, help="seeds per strength (default 4 quick, 20 full)")
     ap.add_argument("--null-seeds", type=int, help="seeds per null (default 10 quick, 40 full)")
+    ap.add_argument("--multiples", type=float, nargs="+", help="the k of k x s50 (default 5 quick, 8 full)")
+    ap.add_argument("--workers", type=int, default=1, help="processes for the seeds (default 1: this process)")
     ap.add_argument("--no-shapes", action="store_true", help="frequencies only")
     ap.add_argument("--forms", nargs="*", default=list(MECHANISMS), choices=list(MECHANISMS), help="mechanisms (none: skip the hit rates)")
     ap.add_argument("--nulls", nargs="*", default=list(NULLS), choices=list(NULLS), help="the false-alarm nulls (none: skip)")
@@ -184,51 +240,60 @@ def main() -> None:
     rotors = args.rotors or (["225IIP"] if args.quick else ["225IIP", "400IIP"])
     seeds = args.seeds or (4 if args.quick else 20)
     null_seeds = args.null_seeds or (10 if args.quick else 40)
-    multiples = MULTIPLES_QUICK if args.quick else MULTIPLES_FULL
+    multiples = tuple(args.multiples or (MULTIPLES_QUICK if args.quick else MULTIPLES_FULL))
     shapes = not args.no_shapes
     t_start = time.perf_counter()
     print(f"# data: {dc.N_MODES} frequencies, noise {dc.NOISE:.1%} f stated as std_hz"
           + (f"; shapes at {dc.N_STATIONS} stations, noise {dc.SHAPE_NOISE} stated" if shapes else "; no shapes")
-          + "; sigma = the error budget (CLI default); held-out folds skipped (no effect on the verdict)")
-    for name in rotors:
-        rot = dc.rotor(name)
-        if args.forms:
-            print(f"\n## {name}: hit rate against strength (k x s50, s50 = 50 % power of the noise test)")
-            print(f"{'mechanism':14s} {'s50':>10s} {'dof':>4s} {'lam50':>6s} " + " ".join(f"{'k=' + format(k, 'g'):>16s}" for k in multiples))
-            print(f"{'':14s} {'':>10s} {'':>4s} {'':>6s} " + " ".join(f"{'power/flag/named':>16s}" for _ in multiples))
-        for form in args.forms:
+          + "; sigma = the error budget (CLI default); held-out folds skipped (no effect on the verdict); "
+          + f"{args.workers} workers, load {os.getloadavg()[0]:.1f} at the start; rates k/n [Clopper-Pearson 95 %]", flush=True)
+    with executor_scope(workers=args.workers) as ex:
+        for name in rotors:
+            if args.nulls:
+                print(f"\n## {name}: false alarms on clean truths (share not 'consistent'; {null_seeds} seeds; nominal 5 %)")
+                print(f"{'null':18s} {'false alarms':>20s} {'named causes (count)':s}", flush=True)
+            for null in args.nulls:
+                t0 = time.perf_counter()
+                out = map_cases(null_run, [NullCase(name, null, i, shapes) for i in range(null_seeds)], executor=ex)
+                named: dict[str, int] = {}
+                for verdict, causes in out:
+                    if verdict != "consistent":
+                        key = verdict + (": " + "+".join(causes) if causes else "")
+                        named[key] = named.get(key, 0) + 1
+                alarms = sum(named.values())
+                text = ", ".join(f"{k} {v}" for k, v in sorted(named.items(), key=lambda kv: -kv[1])) or "-"
+                print(f"{null:18s} {_rate(alarms, null_seeds):>20s} {text}   [{time.perf_counter() - t0:.0f} s]", flush=True)
+            if not args.forms:
+                continue
             t0 = time.perf_counter()
-            lim = detection_limit(rot, form, shapes)
-            cells, missed = [], []
-            for k in multiples:
-                row = hit_row(rot, lim, k, seeds, shapes)
-                if row is None:
-                    cells.append("> max_strength")
-                    continue
-                power, flagged, named, misses = row
-                cells.append(f"{power:4.2f}/{flagged:4.2f}/{named:4.2f}")
-                missed += [f"k={k:g}: {m} x{n}" for m, n in misses.items()]
-            print(f"{MECHANISMS[form]:14s} {lim.s50:10.4g} {lim.dof:4d} {detection_noncentrality(lim.dof):6.2f} "
-                  + " ".join(f"{c:>16s}" for c in cells)
-                  + ("" if lim.reached else "  (s50 not reached: max_strength)")
-                  + f"   [{time.perf_counter() - t0:.0f} s, {seeds} seeds]", flush=True)
-            if missed:
-                print(f"{'':14s} flagged but named otherwise: " + "; ".join(missed), flush=True)
-        print(f"\n## {name}: false alarms on clean truths (share not 'consistent'; {null_seeds} seeds; nominal 5 %)")
-        print(f"{'null':18s} {'false alarms':>12s} {'named causes (count)':s}")
-        for null in args.nulls:
-            t0 = time.perf_counter()
-            alarms, named = 0, {}
-            for i in range(null_seeds):
-                read, modes, sh = null_case(rot, null, i, shapes)
-                d = user_diagnosis(read, modes, sh)
-                if d.verdict != "consistent":
-                    alarms += 1
-                    key = "+".join(d.causes)
-                    named[key] = named.get(key, 0) + 1
-            causes = ", ".join(f"{k} {v}" for k, v in sorted(named.items(), key=lambda kv: -kv[1])) or "-"
-            print(f"{null:18s} {alarms / null_seeds:12.2f} {causes}   [{time.perf_counter() - t0:.0f} s]", flush=True)
-    print(f"\n# total {time.perf_counter() - t_start:.0f} s")
+            limits = map_cases(limit_row, [(name, form, shapes, multiples) for form in args.forms], executor=ex)
+            print(f"\n## {name}: hit rate against strength (k x s50, s50 = 50 % power of the noise test; "
+                  f"{seeds} seeds per point; limits in {time.perf_counter() - t0:.0f} s)")
+            print(f"{'mechanism':14s} {'s50':>10s} {'dof':>4s} {'lam50':>6s} {'k':>5s} {'power':>6s} "
+                  f"{'flagged':>20s} {'named':>20s}  flagged but named otherwise", flush=True)
+            for lim in limits:
+                for k, power in lim.power:
+                    head = (f"{MECHANISMS[lim.form]:14s} {lim.s50:10.4g} {lim.dof:4d} {detection_noncentrality(lim.dof):6.2f} "
+                            f"{k:5g}")
+                    if power is None:
+                        print(head + "  > max_strength", flush=True)
+                        continue
+                    t1 = time.perf_counter()
+                    cases = [HitCase(name, lim.form, k, k * lim.s50, i, shapes) for i in range(seeds)]
+                    out = map_cases(hit_case, cases, executor=ex)
+                    cause = dc.FORMS[lim.form].cause
+                    flagged = sum(v == "discrepancy" for v, _, _ in out)
+                    hits = sum(cause in c for _, c, _ in out)
+                    misses: dict[str, int] = {}
+                    for v, c, closest in out:
+                        if v == "discrepancy" and cause not in c:
+                            key = "+".join(c) + (f" (closest {closest})" if closest else "")
+                            misses[key] = misses.get(key, 0) + 1
+                    print(head + f" {power:6.2f} {_rate(flagged, seeds):>20s} {_rate(hits, seeds):>20s}  "
+                          + ("; ".join(f"{m} x{n}" for m, n in misses.items()) or "-")
+                          + ("" if lim.reached else "  (s50 not reached: max_strength)")
+                          + f"   [{time.perf_counter() - t1:.0f} s]", flush=True)
+    print(f"\n# total {time.perf_counter() - t_start:.0f} s, load {os.getloadavg()[0]:.1f} at the end")
 
 
 if __name__ == "__main__":
