@@ -7,18 +7,21 @@ files are not changed; ``--write-dir DIR`` writes each bundled file with the tab
 its ``[uncertainty]`` section (for ``rotor-id diagnose DIR/<rotor>.toml measurements/modes_table3.csv``).
 
 Run (one command): ``PYTHONPATH=src nice -n 10 python benchmarks/paper_tolerance_study.py``
-(``--rotors 225IIP 400IIP`` for a subset; ``--models`` for other base models).
+(``--rotors 225IIP 400IIP`` for a subset; ``--models`` for other base models; ``--workers N``: N rotors
+at a time, each in its own process, :mod:`rotor_id.parallel`; the rows print as each group of N ends).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import warnings
 
 from rotor_id.fleet.paper_tolerances import paper_tolerance_table, uncertainty_toml
 from rotor_id.fleet.tolerance_study import SETTINGS, tolerance_row
 from rotor_id.io.atomic import write_folder
+from rotor_id.parallel import executor_scope, map_cases
 from rotor_id.paper.tables import paper_rotor_names, rotor_file_stem, rotors_dir
 
 
@@ -32,11 +35,18 @@ def _pct(values) -> str:
     return "/".join(f"{x:.1f}" for x in values)
 
 
+def _row(item: tuple[str, str]):
+    """:func:`tolerance_row` of ``(rotor, base model)``, in a worker (warnings off there too)."""
+    warnings.simplefilter("ignore")
+    return tolerance_row(*item)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rotors", nargs="+", help="a subset of the nine (default: all)")
     ap.add_argument("--models", nargs="+", default=["branched"], help="base models (default branched)")
     ap.add_argument("--write-dir", metavar="DIR", help="write the bundled rotor files with the table appended (a new folder)")
+    ap.add_argument("--workers", type=int, default=1, help="rotors diagnosed at a time (default 1: this process)")
     ap.add_argument("--show-tables", action="store_true", help="print each rotor's [uncertainty] table")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
@@ -48,7 +58,7 @@ def main() -> None:
         write_folder(files, args.write_dir, protect=[rotors_dir()])
         print(f"# {len(files)} rotor files with tolerance tables written to {args.write_dir}/")
     print("# Table 3 frequencies (no std_hz); every candidate that can exist on the rotor and spurious modes; "
-          "held-out errors off (no effect on the verdict)")
+          f"held-out errors off (no effect on the verdict); {args.workers} workers, load {os.getloadavg()[0]:.1f} at the start")
     print("# settings: paper = the paper study's default sigma 1 % f; budget = the error budget as sigma (CLI default), "
           "no [uncertainty]; budget+tolerances = the budget with the reconstruction's free choices as [uncertainty]; "
           "budget+choices = that budget, its geometry part the choices propagated with their correlations")
@@ -58,23 +68,26 @@ def main() -> None:
         print(f"\n## base model {model}")
         print(f"{'rotor':10s} | " + " | ".join(f"{s:44s}" for s in SETTINGS)
               + " | sigma % f per setting (mode 1/2/..) | geometry % f: table / correlated")
-        for name in names:
-            t0 = time.perf_counter()
-            row = tolerance_row(name, model)
-            rows.append(row)
-            if args.show_tables:
-                print(uncertainty_toml(row.table))
-            v = row.verdicts
-            sig = " ; ".join(_pct(v[s].sigma_pct) for s in SETTINGS)
-            print(f"{name:10s} | " + " | ".join(f"{_cell(v[s]):44s}" for s in SETTINGS)
-                  + f" | {sig} | {_pct(row.geometry_table_pct)} / {_pct(row.geometry_correlated_pct)}"
-                  + f"   [{time.perf_counter() - t0:.0f} s]", flush=True)
+        with executor_scope(workers=args.workers) as ex:
+            for start in range(0, len(names), args.workers):
+                group = names[start:start + args.workers]
+                t0 = time.perf_counter()
+                done = map_cases(_row, [(name, model) for name in group], executor=ex)
+                for name, row in zip(group, done):
+                    rows.append(row)
+                    if args.show_tables:
+                        print(uncertainty_toml(row.table))
+                    v = row.verdicts
+                    sig = " ; ".join(_pct(v[s].sigma_pct) for s in SETTINGS)
+                    print(f"{name:10s} | " + " | ".join(f"{_cell(v[s]):44s}" for s in SETTINGS)
+                          + f" | {sig} | {_pct(row.geometry_table_pct)} / {_pct(row.geometry_correlated_pct)}"
+                          + f"   [{time.perf_counter() - t0:.0f} s for {len(group)}]", flush=True)
         for s in SETTINGS:
             n_un = sum(r.verdicts[s].cause == "unexplained" for r in rows)
             n_con = sum(r.verdicts[s].verdict == "consistent" for r in rows)
             print(f"# {model}, {s:18s}: {n_un} of {len(rows)} unexplained, {n_con} consistent, "
                   f"{len(rows) - n_un - n_con} with a named cause")
-    print(f"# total {time.perf_counter() - t_all:.0f} s")
+    print(f"# total {time.perf_counter() - t_all:.0f} s, load {os.getloadavg()[0]:.1f} at the end")
 
 
 if __name__ == "__main__":
