@@ -64,6 +64,7 @@ from rotor_id.synthetic_frf import grid_datasets, modal_superposition_acceleranc
 ROTOR = "400IIP"
 ROTOR_FILE = Path(__file__).resolve().parents[1] / "measurements" / "rotors" / f"{ROTOR}.toml"
 #: case -> (truth form, the cause diagnose should name) at the "above" strength of tests/diagnosis_cases.py
+#: (its STRENGTHS: set with the measured std_hz and shapes, the former definition of docs/detection_limit.md)
 CASES = {
     "clean": (None, "consistent"),
     "end_body_left": ("end_body_left", "end_mass_left"),
@@ -188,6 +189,17 @@ def _chain(job: Job) -> dict:
     return out
 
 
+def named_cause(diagnosis: dict, expect: str) -> bool:
+    """Whether ``diagnose``'s JSON names ``expect``: among its causes, or as the undetermined side of one
+    (``end_mass`` with ``sides = {"end_mass": "undetermined"}`` and ``expect`` among its ``alternatives``:
+    the rotor is mirror-symmetric and frequencies alone cannot tell the ends apart)."""
+    if expect in diagnosis["causes"]:
+        return True
+    sides = diagnosis.get("sides") or {}
+    return any(sides.get(c) == "undetermined" and expect in (diagnosis.get("alternatives") or [])
+               for c in diagnosis["causes"])
+
+
 def summarise(rows: list[dict]) -> None:
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
@@ -201,7 +213,7 @@ def summarise(rows: list[dict]) -> None:
         if expect == "consistent":
             hits = sum(r["diagnose"]["verdict"] == "consistent" for r in diagnosed)
         else:
-            hits = sum(expect in r["diagnose"]["causes"] for r in diagnosed)
+            hits = sum(named_cause(r["diagnose"], expect) for r in diagnosed)
         covered, formal, flagged, widths, red = 0, 0, 0, [], []
         for r in ok:
             lo, hi = _interval(r["fit"])
