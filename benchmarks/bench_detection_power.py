@@ -231,6 +231,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, help="seeds per strength (default 4 quick, 20 full)")
     ap.add_argument("--null-seeds", type=int, help="seeds per null (default 10 quick, 40 full)")
     ap.add_argument("--multiples", type=float, nargs="+", help="the k of k x s50 (default 5 quick, 8 full)")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="the first seed index of every point and null (to add seeds to an earlier run's, disjoint)")
     ap.add_argument("--workers", type=int, default=1, help="processes for the seeds (default 1: this process)")
     ap.add_argument("--no-shapes", action="store_true", help="frequencies only")
     ap.add_argument("--forms", nargs="*", default=list(MECHANISMS), choices=list(MECHANISMS), help="mechanisms (none: skip the hit rates)")
@@ -246,7 +248,8 @@ def main() -> None:
     print(f"# data: {dc.N_MODES} frequencies, noise {dc.NOISE:.1%} f stated as std_hz"
           + (f"; shapes at {dc.N_STATIONS} stations, noise {dc.SHAPE_NOISE} stated" if shapes else "; no shapes")
           + "; sigma = the error budget (CLI default); held-out folds skipped (no effect on the verdict); "
-          + f"{args.workers} workers, load {os.getloadavg()[0]:.1f} at the start; rates k/n [Clopper-Pearson 95 %]", flush=True)
+          + f"{args.workers} workers, load {os.getloadavg()[0]:.1f} at the start; seed indices from {args.first_seed}; "
+          + "rates k/n [Clopper-Pearson 95 %]", flush=True)
     with executor_scope(workers=args.workers) as ex:
         for name in rotors:
             if args.nulls:
@@ -254,7 +257,8 @@ def main() -> None:
                 print(f"{'null':18s} {'false alarms':>20s} {'named causes (count)':s}", flush=True)
             for null in args.nulls:
                 t0 = time.perf_counter()
-                out = map_cases(null_run, [NullCase(name, null, i, shapes) for i in range(null_seeds)], executor=ex)
+                out = map_cases(null_run, [NullCase(name, null, i, shapes)
+                                           for i in range(args.first_seed, args.first_seed + null_seeds)], executor=ex)
                 named: dict[str, int] = {}
                 for verdict, causes in out:
                     if verdict != "consistent":
@@ -279,7 +283,8 @@ def main() -> None:
                         print(head + "  > max_strength", flush=True)
                         continue
                     t1 = time.perf_counter()
-                    cases = [HitCase(name, lim.form, k, k * lim.s50, i, shapes) for i in range(seeds)]
+                    cases = [HitCase(name, lim.form, k, k * lim.s50, i, shapes)
+                             for i in range(args.first_seed, args.first_seed + seeds)]
                     out = map_cases(hit_case, cases, executor=ex)
                     cause = dc.FORMS[lim.form].cause
                     flagged = sum(v == "discrepancy" for v, _, _ in out)
