@@ -86,6 +86,7 @@ class Job:
     shapes: bool
     subprocess: bool
     fit_only: bool = False
+    no_heldout: bool = False
 
 
 def _cli(args: list[str], use_subprocess: bool) -> tuple[int, str, str]:
@@ -174,7 +175,7 @@ def _chain(job: Job) -> dict:
             "fit": ["fit", str(ROTOR_FILE), str(modes), "--model", "branched", "--json", *extra]
                    + (["--shapes", str(shapes)] if job.shapes else []),
             "diagnose": ["diagnose", str(ROTOR_FILE), str(modes), "--json", *extra]
-                        + (["--shapes", str(shapes)] if job.shapes else []),
+                        + (["--shapes", str(shapes)] if job.shapes else []) + (["--no-heldout"] if job.no_heldout else []),
         }
         if job.fit_only:
             del steps["diagnose"]
@@ -252,6 +253,8 @@ def main() -> None:
     ap.add_argument("--fit-only", nargs="*", default=[], help="noise models for which diagnose is not run")
     ap.add_argument("--cause-seeds", type=int, default=None, help="seeds per case with a hidden cause (default --seeds)")
     ap.add_argument("--rows", type=Path, default=None, help="also write each seed's row here as a JSON line")
+    ap.add_argument("--no-heldout", action="store_true",
+                    help="diagnose --no-heldout (the held-out errors do not enter the verdict or the causes)")
     ap.add_argument("--summarise", type=Path, default=None, metavar="ROWS",
                     help="print the summary of a --rows file of an earlier run, and run nothing")
     ap.add_argument("--shapes", action="store_true", help="fit and diagnose with the identified shapes")
@@ -263,13 +266,14 @@ def main() -> None:
     models = a.noise_models or [None]
     n_cause = a.seeds if a.cause_seeds is None else a.cause_seeds
     # seed-major within the clean case, then within the cases with a cause: a run stopped early is balanced
-    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only)
+    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only, a.no_heldout)
             for group in ([c for c in a.cases if CASES[c][0] is None], [c for c in a.cases if CASES[c][0] is not None])
             for seed in range(a.first_seed, a.first_seed + (a.seeds if group and CASES[group[0]][0] is None else n_cause))
             for case in group for nm in models]
     print(f"{ROTOR}, truth Kc = {dc.KC_TRUE:.3g} N/m; FRF noise {a.frf_noise:.1%}, test-to-test scatter {a.scatter:.1%} "
           f"(neither stated in any file); {a.stations} stations; shapes {'used' if a.shapes else 'not used'}; "
           f"{a.seeds} seeds per clean case, {n_cause} per case with a cause; diagnose skipped for {a.fit_only or 'none'}; "
+          f"diagnose {'--no-heldout' if a.no_heldout else 'with its held-out errors (the default)'}; "
           f"{len(jobs)} chains on {a.workers} workers, load {os.getloadavg()[0]:.1f} at the start", flush=True)
     t0 = time.perf_counter()
     rows = map_cases(run_one, jobs, workers=a.workers)
