@@ -42,7 +42,21 @@ from rotor_id.synthetic import reference_truth, synthesize
 STATIONS = tuple(np.linspace(0.05, 0.95, 9))
 
 
-def _data(with_shapes: bool) -> DiagnosisData:
+def _normalised(shapes):
+    """Each mode scaled by its station of largest amplitude, whose ``amplitude_std`` is then 0, as ``rotor-id modal``
+    writes a shapes CSV (docs/formats.md section 3): the residual has no row at that station."""
+    amps, stds = [], []
+    for a in shapes.amplitudes:
+        j = int(np.argmax(np.abs(a)))
+        s = np.full(a.size, 0.02) / abs(a[j])
+        s[j] = 0.0
+        amps.append(a / a[j])
+        stds.append(s)
+    return dataclasses.replace(shapes, amplitudes=tuple(amps), amplitude_std=tuple(stds))
+
+
+def _data(with_shapes: bool | str) -> DiagnosisData:
+    """``with_shapes``: ``False``, ``True`` (2 % stated at every station) or ``"normalised"`` (:func:`_normalised`)."""
     rotor = load_rotor(rotors_dir() / "225IIP.toml")
     truth = with_end_body(reference_truth(rotor, "branched", {"Kc": 3e10}), side="left", mass_kg=0.5)
     syn = synthesize(rotor, "branched", n_modes=4, relative_noise=0.003, seed=7, truth=truth,
@@ -52,7 +66,9 @@ def _data(with_shapes: bool) -> DiagnosisData:
     sigma = None
     if shapes is not None:
         shapes = dataclasses.replace(shapes, amplitude_std=tuple(np.full(a.size, 0.02) for a in shapes.amplitudes))
-        sigma = {lab: np.full(a.size, 0.02) for lab, a in zip(shapes.labels, shapes.amplitudes)}
+        if with_shapes == "normalised":
+            shapes = _normalised(shapes)
+        sigma = {lab: np.asarray(shapes.std_for_mode(lab), float) for lab in shapes.labels}
     return DiagnosisData(rotor, ModelSpec("branched", diagnosis_options(rotor, None)), syn.modes, shapes, sigma)
 
 
@@ -61,7 +77,7 @@ def _screen(data: DiagnosisData, base_value: float, families) -> LinearScreen:
                         data.rotor, places=data.places)
 
 
-@pytest.mark.parametrize("with_shapes", [False, True], ids=["frequencies", "shapes"])
+@pytest.mark.parametrize("with_shapes", [False, True, "normalised"], ids=["frequencies", "shapes", "normalised_shapes"])
 def test_restricted_screen_equals_the_folds_own_at_the_same_point(with_shapes):
     data = _data(with_shapes)
     families = _families(data.rotor, "branched", None)
@@ -202,3 +218,16 @@ def test_the_folds_looser_refits_predict_as_the_tight_ones(monkeypatch):
     assert loose.fold_causes == tight.fold_causes
     np.testing.assert_allclose(loose.errors_before_pct, tight.errors_before_pct, rtol=0, atol=1e-12)
     np.testing.assert_allclose(loose.errors_after_pct, tight.errors_after_pct, rtol=0, atol=0.01)
+
+
+def test_a_shape_block_counts_the_rows_its_residual_has():
+    """A normalising station (amplitude_std 0) has no residual row: the block's size says so (it counted
+    every station, and a held-out fold's rows ran past the residual's end: an IndexError on modal's shapes)."""
+    data = _data("normalised")
+    base = fit_rotor(data.model(), data.measured, data.shapes, per_mode=False, shape_sigma=data.shape_sigma,
+                     noise_model="measured")
+    screen = _screen(data, base.value, ())
+    block = next(b for b in screen._problem.blocks if hasattr(b, "shapes"))
+    n_stations = sum(a.size for a in data.shapes.amplitudes)
+    assert block.size == block.residual(screen.u0).size == n_stations - len(data.shapes.labels)
+    assert screen._problem.size == screen.r0.size

@@ -194,14 +194,10 @@ class LinearScreen(Screen):
         """The residual rows of every measured mode but ``label`` (its frequency row and its shape rows)."""
         labels = list(self._measured.labels)
         keep = [i for i, lab in enumerate(labels) if lab != label]
-        if self._shapes is not None:
+        if self._shapes is not None:  # the shape rows as the residual lays them out (a normalising station has none)
             block = next(b for b in self._problem.blocks if hasattr(b, "shapes"))
-            at = len(labels)
-            for lab in block.shapes.labels:
-                if lab in block.pairing:
-                    n = len(block.shapes.for_mode(lab)[0])
-                    keep.extend(range(at, at + n) if lab != label else [])
-                    at += n
+            rows_label = block.at(self.u0).label_of_row
+            keep.extend(len(labels) + np.flatnonzero(rows_label != label))
         return np.asarray(keep, dtype=int)
 
     def without(self, label: int, measured, shapes) -> "HeldOutScreen | None":

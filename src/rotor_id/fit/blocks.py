@@ -135,7 +135,10 @@ class ShapeBlock:
 
     @property
     def size(self) -> int:
-        return int(sum(len(self.shapes.for_mode(lab)[0]) for lab in self.shapes.labels if lab in self.pairing))
+        """Residual rows: every station of each paired mode but one whose sigma is 0 (the normalising
+        station, left out by :func:`~rotor_id.modal.shapes.residual.mode_shape_residual`)."""
+        return int(sum(np.count_nonzero(np.asarray(self.sigma[lab], float) > 0)
+                       for lab in self.shapes.labels if lab in self.pairing))
 
     @property
     def nuisance(self) -> int:
