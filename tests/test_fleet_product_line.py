@@ -23,7 +23,7 @@ import pytest
 from rotor_id.fleet.calibration import calibrate_fleet
 from rotor_id.fleet.geometry import uncertainty_geometry
 from rotor_id.fleet.population import laplace, sample
-from rotor_id.fleet.product_line import synthetic_product_line
+from rotor_id.fleet.product_line import product_line_from_rotors, scaled_family
 from rotor_id.io import load_rotor
 from rotor_id.paper.tables import rotors_dir
 
@@ -33,7 +33,8 @@ pytestmark = pytest.mark.slow  # about a minute on a quiet machine (3.5 min unde
 
 @pytest.fixture(scope="module")
 def line_and_calibration():
-    line = synthetic_product_line(load_rotor(rotors_dir() / "355IIP_A.toml"), z_mean=Z_MEAN, z_sd=Z_SD, noise_rel=0.005, seed=1)
+    line = product_line_from_rotors(scaled_family(load_rotor(rotors_dir() / "355IIP_A.toml")), z_mean=Z_MEAN, z_sd=Z_SD,
+                                    noise_rel=0.005, seed=1)
     cal = calibrate_fleet([uncertainty_geometry(r) for r in line.files], line.measured, "branched", z_range=(7.0, 13.0))
     return line, cal
 

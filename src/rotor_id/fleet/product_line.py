@@ -1,6 +1,6 @@
 """A synthetic product line whose truth is the exact reference solver (validation of the fleet calibration).
 
-One family: scaled variants of a base rotor (every length x s, every mass x
+One family (:func:`scaled_family`): scaled variants of a base rotor (every length x s, every mass x
 s^3, inertias x s^5, the steel unchanged). Each variant's file carries an
 ``[uncertainty]`` table (:data:`FAMILY_UNCERTAINTY`, relative sds); the rotor
 actually "built" deviates from its file by a hidden draw from those priors,
@@ -29,7 +29,7 @@ from ..measured import MeasuredModes
 from ..value_paths import get_value, replace_value
 from .transforms import core_transform
 
-__all__ = ["ProductLine", "scaled_rotor", "synthetic_product_line", "product_line_from_rotors", "reference_truth", "FAMILY_UNCERTAINTY"]
+__all__ = ["ProductLine", "scaled_rotor", "scaled_family", "FAMILY_SCALES", "product_line_from_rotors", "reference_truth", "FAMILY_UNCERTAINTY"]
 
 #: Tolerances of the family's files: dotted path -> relative standard uncertainty.
 FAMILY_UNCERTAINTY = {
@@ -99,23 +99,14 @@ class ProductLine:
     noise_rel: float
 
 
-def synthetic_product_line(
-    base: Rotor,
-    *,
-    scales: Sequence[float] = (0.7, 0.78, 0.86, 0.94, 1.02, 1.1, 1.18, 1.26),
-    model: str = "branched",
-    parameter: str = "Kc",
-    z_mean: float = 10.0,
-    z_sd: float = 0.3,
-    noise_rel: float = 0.005,
-    n_modes: int = 4,
-    seed: int = 0,
-    truth: Callable[[Rotor, str, float, int], np.ndarray] = reference_truth,
-) -> ProductLine:
-    """Draw a product line of ``len(scales)`` scaled variants of ``base`` (see the module docstring)."""
-    rotors = [scaled_rotor(base, s, f"line-{i + 1}") for i, s in enumerate(scales)]
-    return product_line_from_rotors(rotors, model=model, parameter=parameter, z_mean=z_mean, z_sd=z_sd, noise_rel=noise_rel,
-                                    n_modes=n_modes, seed=seed, truth=truth)  # fmt: skip
+#: The scale factors of :func:`scaled_family`'s variants (every length x s).
+FAMILY_SCALES = (0.7, 0.78, 0.86, 0.94, 1.02, 1.1, 1.18, 1.26)
+
+
+def scaled_family(base: Rotor, scales: Sequence[float] = FAMILY_SCALES) -> tuple[Rotor, ...]:
+    """``len(scales)`` scaled variants of ``base`` (see the module docstring), named ``line-1``, ``line-2``, ...:
+    a family to draw a line from with :func:`product_line_from_rotors`."""
+    return tuple(scaled_rotor(base, s, f"line-{i + 1}") for i, s in enumerate(scales))
 
 
 def product_line_from_rotors(
