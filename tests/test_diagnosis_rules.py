@@ -23,7 +23,6 @@ from rotor_id.discrepancy.tolerance import tolerance_sd, value_changes
 from rotor_id.errors import InputError
 from rotor_id.fit.budgeted import fit_rotor as budgeted_fit
 from rotor_id.models import build_model
-from rotor_id.synthetic import synthesize
 
 ROTOR = "225IIP"
 END_MASS = ("end_mass_left", "end_mass_right", "core_mass")

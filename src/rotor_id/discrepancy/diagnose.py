@@ -357,16 +357,16 @@ def diagnose(
     if shapes is not None and not isinstance(shapes, MeasuredShapes):
         raise InputError(f"shapes must be MeasuredShapes or None, got {type(shapes).__name__}", field="shapes")
     check_noise_model(noise_model)
+    cache = PROCESS_MODELS if models is None else models
+    if not isinstance(cache, ModelCache):
+        raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
     budget = None
     if noise_model == "budget":  # the budget at the base model's fit becomes every fit's sigma
-        budget = budgeted_fit(spec.build(rotor), measured, shapes, per_mode=False,
+        budget = budgeted_fit(cache.get(spec, rotor), measured, shapes, per_mode=False,
                               repeatability_pct=repeatability_pct).error_budget
         measured = with_sigma(measured, budget.total_hz)
     elif repeatability_pct is not None:
         raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
-    cache = PROCESS_MODELS if models is None else models
-    if not isinstance(cache, ModelCache):
-        raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
     spec = replace(spec, options=diagnosis_options(rotor, spec.options))
     data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache)
     sigma_basis = None

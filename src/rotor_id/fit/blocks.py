@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import RepeatedEigenvalueError
 from .evaluation import ModalEvaluator
-from ..modal.shapes import ShapeResidual, shape_residuals
+from ..modal.shapes import ShapeResidual, residual_stations, shape_residuals
 
 __all__ = ["ResidualBlock", "FrequencyBlock", "ShapeBlock", "REPEATED_FD_STEP"]
 
@@ -137,7 +137,7 @@ class ShapeBlock:
     def size(self) -> int:
         """Residual rows: every station of each paired mode but one whose sigma is 0 (the normalising
         station, left out by :func:`~rotor_id.modal.shapes.residual.mode_shape_residual`)."""
-        return int(sum(np.count_nonzero(np.asarray(self.sigma[lab], float) > 0)
+        return int(sum(np.count_nonzero(residual_stations(self.sigma[lab]))
                        for lab in self.shapes.labels if lab in self.pairing))
 
     @property

@@ -26,13 +26,15 @@ MAC itself is :func:`rotor_id.modal.mac.mac` (the package's one implementation).
 from .comparison import CROSS_MAC_EXTRA, CURVE_POINTS, STATION_TOLERANCE_M, ShapeComparison, compare_shapes
 from .pairing import (MAC_MARGIN, MAC_MIN, MacTracker, Pairing, mac_matrix, mac_pairing, mode_macs, order_places,
                       pair_by_mac, pair_by_order, shape_pairing_map, with_order_notes)
-from .residual import ModeResidual, ShapeResidual, mac_per_mode, mode_shape_residual, shape_residuals, station_shapes
+from .residual import (ModeResidual, ShapeResidual, mac_per_mode, mode_shape_residual, residual_stations, shape_residuals,
+                       station_shapes)
 from .sigma import SIGMA_BASES, AmplitudeSigma, amplitude_sigma, estimated_sigma, given_sigma, pooled_relative_sigma
 
 __all__ = [
     "ShapeComparison", "compare_shapes", "CURVE_POINTS", "CROSS_MAC_EXTRA", "STATION_TOLERANCE_M",
     "Pairing", "MAC_MIN", "MAC_MARGIN", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
     "with_order_notes", "mode_macs", "mac_pairing", "shape_pairing_map", "MacTracker",
-    "ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes", "mac_per_mode",
+    "ModeResidual", "ShapeResidual", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes",
+    "mac_per_mode",
     "SIGMA_BASES", "AmplitudeSigma", "amplitude_sigma", "pooled_relative_sigma", "given_sigma", "estimated_sigma",
 ]

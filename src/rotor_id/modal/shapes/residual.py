@@ -48,7 +48,7 @@ from ..mac import mac
 from ..shape_sensitivity import mode_shape_sensitivities
 from ..stations import station_matrix, station_matrix_derivatives
 
-__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "shape_residuals", "station_shapes", "mac_per_mode"]
+__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes", "mac_per_mode"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +61,12 @@ class ModeResidual:
     jacobian: np.ndarray | None
     scale: float
     mac: float
+
+
+def residual_stations(sigma) -> np.ndarray:
+    """The stations of a mode that have a residual row: all but the normalising station (sigma 0,
+    docs/formats.md section 3), whose amplitude is 1 by construction. Boolean, shape (n_stations,)."""
+    return np.asarray(sigma, float) > 0
 
 
 def mode_shape_residual(
@@ -83,7 +89,7 @@ def mode_shape_residual(
             "residual: it must be positive and finite (zero only at the station the mode was normalised by, amplitude 1)",
             field="amplitude_std",
         )
-    keep = s > 0  # the normalising station (sigma 0) is left out: its amplitude is 1 by construction
+    keep = residual_stations(s)
     a, s, phi = a_all[keep], s[keep], phi_all[keep]
     w = 1.0 / s**2
     norm = float(phi @ (w * phi))
