@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from ..models.base import FEModel
-from .solves import paired_hz, variant
+from .solves import PointSolves, paired_hz, variant
 
 __all__ = ["NOMINAL_RATE", "refined", "richardson_error_hz", "discretisation_hz"]
 
@@ -49,9 +49,11 @@ def richardson_error_hz(coarse_hz: np.ndarray, fine_hz: np.ndarray, rate: float 
 
 
 def discretisation_hz(model: FEModel, values: Sequence[float], model_modes: Sequence[int], *,
-                      model_hz: np.ndarray | None = None, fine: FEModel | None = None) -> np.ndarray:
+                      model_hz: np.ndarray | None = None, fine: FEModel | None = None,
+                      solves: PointSolves | None = None) -> np.ndarray:
     """|Richardson error| of the model's paired frequencies at ``values``, Hz (``model_hz``: its
-    frequencies there when already solved; ``fine``: :func:`refined` of it when already built)."""
-    coarse = paired_hz(model, values, model_modes) if model_hz is None else np.asarray(model_hz, float)
-    fine_hz = paired_hz(fine if fine is not None else refined(model), values, model_modes)
+    frequencies there when already solved; ``fine``: :func:`refined` of it when already built;
+    ``solves``: the point's shared solves)."""
+    coarse = paired_hz(model, values, model_modes, solves=solves) if model_hz is None else np.asarray(model_hz, float)
+    fine_hz = paired_hz(fine if fine is not None else refined(model), values, model_modes, solves=solves)
     return np.abs(richardson_error_hz(coarse, fine_hz))

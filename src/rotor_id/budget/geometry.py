@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import InputError
 from ..models.base import FEModel
 from ..value_paths import get_value, replace_value
-from .solves import paired_hz, variant
+from .solves import PointSolves, paired_hz, variant
 
 __all__ = ["MovedModels", "moved_models", "path_changes_hz", "geometry_parts"]
 
@@ -53,8 +53,11 @@ def path_changes_hz(model: FEModel, values: Sequence[float], model_modes: Sequen
     return paired_hz(up, values, model_modes), paired_hz(down, values, model_modes)
 
 
-def geometry_parts(moved: MovedModels, values: Sequence[float], model_modes: Sequence[int]) -> tuple[tuple[str, ...], np.ndarray]:
-    """``(paths, |df/dp_j| s_j per path and mode (n_paths, n_modes) in Hz)`` (``moved`` from :func:`moved_models`)."""
-    rows = [np.abs(paired_hz(up, values, model_modes) - paired_hz(down, values, model_modes)) / 2.0
+def geometry_parts(moved: MovedModels, values: Sequence[float], model_modes: Sequence[int], *,
+                   solves: PointSolves | None = None) -> tuple[tuple[str, ...], np.ndarray]:
+    """``(paths, |df/dp_j| s_j per path and mode (n_paths, n_modes) in Hz)`` (``moved`` from :func:`moved_models`;
+    ``solves``: the point's shared solves)."""
+    rows = [np.abs(paired_hz(up, values, model_modes, solves=solves)
+                   - paired_hz(down, values, model_modes, solves=solves)) / 2.0
             for _, _, up, down in moved]
     return tuple(p for p, _, _, _ in moved), np.array(rows, float).reshape(len(rows), len(model_modes))

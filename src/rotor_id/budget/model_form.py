@@ -26,7 +26,7 @@ import numpy as np
 
 from ..fe.elements import ElasticLayer
 from ..models.base import FEModel
-from .solves import paired_hz, variant
+from .solves import PointSolves, paired_hz, variant
 
 __all__ = ["SWAPS", "applicable_swaps", "swapped_models", "model_form_parts", "model_form_note"]
 
@@ -62,10 +62,11 @@ def swapped_models(model: FEModel) -> tuple[tuple[str, FEModel], ...]:
 
 
 def model_form_parts(swapped: tuple[tuple[str, FEModel], ...], values: Sequence[float], model_modes: Sequence[int], *,
-                     model_hz: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
+                     model_hz: np.ndarray, solves: PointSolves | None = None) -> tuple[tuple[str, ...], np.ndarray]:
     """``(swap names, |change| per swap and mode (n_swaps, n_modes) in Hz)`` at ``values`` (``swapped``
-    from :func:`swapped_models`, ``model_hz`` the unswapped model's paired frequencies there)."""
-    rows = [np.abs(paired_hz(m, values, model_modes) - model_hz) for _, m in swapped]
+    from :func:`swapped_models`, ``model_hz`` the unswapped model's paired frequencies there;
+    ``solves``: the point's shared solves)."""
+    rows = [np.abs(paired_hz(m, values, model_modes, solves=solves) - model_hz) for _, m in swapped]
     return tuple(n for n, _ in swapped), np.array(rows, float).reshape(len(rows), len(model_hz))
 
 

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import InputError
-from ._noise import add_noise_arguments, noise_options
+from ._noise import add_noise_arguments, noise_options, shape_noise_option
 from ._common import EXIT_OK, FIT_MODEL_CHOICES, add_executor_arguments, dumps, executor_from, read_one_rotor, with_provenance
 
 HELP = "test the base model against one rotor's data and name the missing mechanism"
@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p, default_workers=HELDOUT_WORKERS)  # the held-out folds' processes
     p.add_argument("--figures", metavar="DIR", help="write residuals.png, per_mode_values.png (and mode_shapes.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
-    add_noise_arguments(p)
+    add_noise_arguments(p, shapes=True)
 
 
 def _figures(diagnosis, rotor, base, comparison, values, labels, model_name: str) -> dict[str, bytes]:
@@ -50,7 +50,7 @@ def _figures(diagnosis, rotor, base, comparison, values, labels, model_name: str
 
 def run(args: argparse.Namespace) -> int:
     from ..discrepancy import diagnose
-    from ..report.budget import format_budget
+    from ..report.budget import format_budget, format_shape_budget
     from ..io.atomic import write_into_folder
     from ..models import build_model
     from ..discrepancy.sides import SIDELESS_MECHANISMS
@@ -62,9 +62,11 @@ def run(args: argparse.Namespace) -> int:
     case = read_one_rotor(args.rotor, args.modes, args.shapes)
     rotor, measured, shapes, inputs = case.rotor, case.measured, case.shapes, case.inputs
     noise_model, repeatability_pct = noise_options(args)
+    shape_pct = shape_noise_option(args)
     with executor_from(args) as where:  # the budget (by default) becomes every fit's sigma inside diagnose
         diagnosis = diagnose(rotor, measured, args.model, heldout=not args.no_heldout, shapes=shapes,
-                             noise_model=noise_model, repeatability_pct=repeatability_pct, **where)
+                             noise_model=noise_model, repeatability_pct=repeatability_pct,
+                             shape_repeatability_pct=shape_pct, **where)
     budget = diagnosis.error_budget
     labels = [int(v) for v in measured.labels]
     base = build_model(rotor, args.model)  # names and specs only: the numbers come from the diagnosis's mesh
@@ -85,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
         if clash:
             raise RuntimeError(f"diagnosis keys {clash} collide with the CLI's extra keys")
         options = {"model": args.model, "heldout": not args.no_heldout, "figures": args.figures,
-                   "noise_model": noise_model, "repeatability_pct": repeatability_pct}
+                   "noise_model": noise_model, "repeatability_pct": repeatability_pct,
+                   "shape_repeatability_pct": shape_pct}
         print(dumps(with_provenance({**result, **extra}, inputs, options)))
     else:
         mechanisms = {name: ext.mechanism for name, ext in EXTENSIONS.items()}
@@ -96,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
                                     shapes=comparison))
         if budget is not None:
             print(format_budget(budget, title="[[Error budget]]  (every fit's sigma)"))
+        if diagnosis.shape_error_budget is not None:
+            print(format_shape_budget(diagnosis.shape_error_budget, title="[[Shape error budget]]  (every fit's shapes' sigma)"))
         if written:
             print(f"\n{len(written)} figures written to {args.figures}/ ({', '.join(w.name for w in written)})")
     return EXIT_OK

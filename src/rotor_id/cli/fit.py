@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._noise import add_noise_arguments, noise_options
+from ._noise import add_noise_arguments, noise_options, shape_noise_option
 from ._common import (
     ELEMENT_LENGTH_HELP,
     EXIT_OK,
@@ -38,7 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "frequency lies above the physical ceiling (default 10, each a model build and a solve: Monte Carlo "
                         "standard error <= 0.16, printed beside it); without the table there is no probability, the report says so")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
-    add_noise_arguments(p)
+    add_noise_arguments(p, shapes=True)
 
 
 def status_lines(result) -> list[str]:
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     noise_model, repeatability_pct = noise_options(args)
     params = parameters_for(model, vary=varied)
     result = fit_rotor(model, case.measured, case.shapes, params=params, solver=args.solver, noise_model=noise_model,
-                       repeatability_pct=repeatability_pct)
+                       repeatability_pct=repeatability_pct, shape_repeatability_pct=shape_noise_option(args))
     limits = core_limits(case.rotor, n_modes=max(result.pairing.model_modes) + 1, element_length_m=args.element_length)
     above = beyond_ceiling(limits, result.measured_hz, result.pairing.model_modes)
     draws = args.ceiling_draws or N_FILE_CEILING_DRAWS
@@ -83,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
                                     {"element_length_m": args.element_length, "noise_model": noise_model,
                                      "repeatability_pct": result.error_budget.repeatability_pct
                                      if result.error_budget is not None else None,
+                                     "shape_repeatability_pct": result.shape_error_budget.repeatability_pct
+                                     if result.shape_error_budget is not None else None,
                                      "ceiling_draws": draws})))
     else:
         print(result.fit_report())

@@ -17,7 +17,9 @@ them, and ``("unexplained",)`` with the ``closest`` candidate named when nothing
 brings the residuals within the noise.
 
 **With measured shapes** every fit minimises the joint residual of frequencies and shapes, with
-one amplitude sigma for all: the file's ``amplitude_std``, else estimated once
+one amplitude sigma for all: under the budget with the file's ``amplitude_std``, the shapes' budget's
+total per station (:class:`~rotor_id.budget.ShapeErrorBudget`, from the budgeted base fit, as the
+frequencies'); under ``"measured"`` the file's ``amplitude_std``; without it, estimated once
 (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma`) at the frequency-only base fit. The noise
 test and the likelihood-ratio tests count both parts. With an estimated sigma the shape
 chi-square at the base equals its dof by construction, so the shape part then tests only the
@@ -56,6 +58,7 @@ from ..fit.parameters import unknown_names_error
 from ..fit.budgeted import check_noise_model, fit_rotor as budgeted_fit, with_sigma
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..budget.budget import ErrorBudget
+from ..budget.shape_budget import ShapeErrorBudget
 from ..geometry import Rotor
 from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
@@ -133,7 +136,8 @@ class Diagnosis:
         number comes without its status.
     uses_shapes: whether measured shapes entered every fit (module docstring);
         ``shape_sigma_basis`` where their sigma came from (as ``FitResult.shape_sigma_basis``:
-        ``"amplitude_std"`` or ``"estimated_at_frequency_fit"``), ``None`` without shapes.
+        ``"budget"``, ``"amplitude_std"`` or ``"estimated_at_frequency_fit"``), ``None`` without shapes;
+        ``shape_error_budget`` the shapes' budget whose total was their sigma (``"budget"``), else ``None``.
     shape_comparison: MAC per mode and COMAC per station of the measured shapes against the
         base model at the base fit, on the mesh the diagnosis used
         (:class:`~rotor_id.modal.shapes.ShapeComparison`); ``None`` without shapes.
@@ -170,6 +174,7 @@ class Diagnosis:
     shape_comparison: ShapeComparison | None = None
     sigma_basis: str = "measured"
     error_budget: ErrorBudget | None = None
+    shape_error_budget: ShapeErrorBudget | None = None
     within_tolerance: tuple[tuple[str, float], ...] = ()
     sides: dict[str, str] = field(default_factory=dict)
     spurious_rule: str | None = None
@@ -216,6 +221,7 @@ class Diagnosis:
             "noise_model": self.noise_model,
             "sigma_basis": self.sigma_basis,
             "error_budget": None if self.error_budget is None else self.error_budget.to_dict(),
+            "shape_error_budget": None if self.shape_error_budget is None else self.shape_error_budget.to_dict(),
             "within_tolerance": [{"cause": c, "change_sd": num(sd)} for c, sd in self.within_tolerance],
             "sides": dict(self.sides),
             "spurious_rule": self.spurious_rule,
@@ -291,6 +297,7 @@ def diagnose(
     noise_model: str = "budget",
     repeatability_pct: float | None = None,
     models: ModelCache | None = None,
+    shape_repeatability_pct: float | None = None,
 ) -> Diagnosis:
     """Test the base model against the data and, on a discrepancy, name the missing mechanism.
 
@@ -308,8 +315,10 @@ def diagnose(
     ``executor``, ``workers``: where the held-out folds run (:func:`rotor_id.parallel.map_cases`;
     default: in this process); the result is the same for any. ``noise_model``: ``"budget"``
     (default: every fit's sigma the error budget's total, ``repeatability_pct`` its floor, default
-    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`) or ``"measured"`` (the file's ``std_hz``;
-    module docstring).
+    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`; with shapes whose every mode has
+    ``amplitude_std``, their sigma the shapes' budget's total, ``shape_repeatability_pct`` its floor,
+    default :data:`rotor_id.budget.DEFAULT_SHAPE_REPEATABILITY_PCT`) or ``"measured"`` (the file's
+    ``std_hz`` and ``amplitude_std``; module docstring).
 
     Returns
     -------
@@ -360,18 +369,21 @@ def diagnose(
     cache = PROCESS_MODELS if models is None else models
     if not isinstance(cache, ModelCache):
         raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
-    budget = None
-    if noise_model == "budget":  # the budget at the base model's fit becomes every fit's sigma
-        budget = budgeted_fit(cache.get(spec, rotor), measured, shapes, per_mode=False,
-                              repeatability_pct=repeatability_pct).error_budget
+    budget = shape_budget = None
+    if noise_model == "budget":  # the budgets at the base model's fit become every fit's sigma
+        budgeted = budgeted_fit(cache.get(spec, rotor), measured, shapes, per_mode=False,
+                                repeatability_pct=repeatability_pct, shape_repeatability_pct=shape_repeatability_pct)
+        budget, shape_budget = budgeted.error_budget, budgeted.shape_error_budget
         measured = with_sigma(measured, budget.total_hz)
-    elif repeatability_pct is not None:
-        raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
+    elif repeatability_pct is not None or shape_repeatability_pct is not None:
+        raise InputError("repeatability_pct and shape_repeatability_pct apply to noise_model='budget' only",
+                         field="repeatability_pct" if repeatability_pct is not None else "shape_repeatability_pct")
     spec = replace(spec, options=diagnosis_options(rotor, spec.options))
     data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache)
     sigma_basis = None
-    if shapes is not None:
-        sigma, sigma_basis = _base_shape_sigma(data.model(), measured, shapes)
+    if shapes is not None:  # the shapes' budget (with amplitude_std under the budget), else as measured
+        sigma, sigma_basis = ((shape_budget.as_sigma(), "budget") if shape_budget is not None
+                              else _base_shape_sigma(data.model(), measured, shapes))
         data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache)
     families = _families(rotor, spec.name, candidates)
     allow_spurious = candidates is None or SPURIOUS in candidates
@@ -380,11 +392,11 @@ def diagnose(
     if heldout and sel.verdict == "discrepancy":
         skip = sel.chosen.excluded_modes if sel.chosen is not None else ()
         held = nested_heldout(data, families, allow_spurious, skip, whole=sel, executor=executor, workers=workers)
-    return _diagnosis(data, sel, held, sigma_basis, budget)
+    return _diagnosis(data, sel, held, sigma_basis, budget, shape_budget)
 
 
 def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_basis: str | None,
-               budget: ErrorBudget | None) -> Diagnosis:
+               budget: ErrorBudget | None, shape_budget: ShapeErrorBudget | None = None) -> Diagnosis:
     """The :class:`Diagnosis` of a selection (and its held-out gain)."""
     measured, base_fit = data.measured, sel.base_fit
     unexplained = sel.causes == ("unexplained",)
@@ -416,5 +428,6 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
         base_flags=tuple(base_fit.flags),
         uses_shapes=data.shapes is not None, shape_sigma_basis=sigma_basis, shape_comparison=comparison,
         sigma_basis="budget" if budget is not None else "measured", error_budget=budget,
+        shape_error_budget=shape_budget,
         within_tolerance=sel.within_tolerance, sides=dict(sel.sides), spurious_rule=sel.spurious_rule,
     )

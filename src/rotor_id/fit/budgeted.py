@@ -10,7 +10,15 @@ form depend on the fitted point, so the fit iterates:
    from the sigma that refit used, stop; else refit with it, at most :data:`MAX_BUDGET_REFITS`
    refits (a warning if the totals still move).
 
-The result carries the budget its sigma came from, the noise test and the ``lack_of_fit`` flag
+**With measured shapes** whose every used mode has ``amplitude_std``, the shapes' sigma is the
+shapes' budget's total per station (:class:`~rotor_id.budget.ShapeErrorBudget`: the same parts,
+from the same solves): the start one (measurement and repeatability), then the full one at each
+fitted point, with the pairing and the scaling of that fit's residual; the iteration stops when
+neither budget moved by more than :data:`BUDGET_RTOL`. Shapes without ``amplitude_std`` keep the
+estimate of :mod:`rotor_id.modal.shapes.sigma` (a note says so); a ``shape_sigma`` passed in is
+used as given.
+
+The result carries the budget(s) its sigma came from, the noise test and the ``lack_of_fit`` flag
 (:mod:`rotor_id.fit.lack_of_fit`). ``noise_model="measured"``: the file's ``std_hz`` (the 1 %
 default where empty), exactly the fit of :func:`rotor_id.fit.single.fit_rotor`.
 """
@@ -23,9 +31,12 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..budget.budget import ErrorBudget
-from ..budget.compute import budget_models, error_budget, start_budget
+from ..budget.compute import budget_models, checked_shape_pct, error_budgets, start_budget
+from ..budget.shape_budget import ShapeErrorBudget
+from ..budget.shape_parts import start_shape_budget
 from ..errors import InputError
 from ..measured import MeasuredModes, MeasuredShapes
+from ..modal.shapes import given_sigma, shape_pairing_map
 from ..models.base import FEModel
 from . import single
 from .lack_of_fit import with_noise_test
@@ -79,13 +90,17 @@ def fit_rotor(
     max_iterations: int | None = None,
     shape_sigma: Mapping[int, np.ndarray] | None = None,
     tolerance: float | None = None,
+    shape_repeatability_pct: float | None = None,
 ) -> FitResult:
     """:func:`rotor_id.fit.single.fit_rotor` (every other argument as there) with the noise model:
     ``"budget"`` (default; ``repeatability_pct`` the budget's floor, default
-    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`) or ``"measured"`` (the file's ``std_hz``).
-    The settings are checked as one :class:`~rotor_id.fit.options.FitOptions` (:func:`fit_with`)."""
+    :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`; ``shape_repeatability_pct`` the shapes'
+    floor, default :data:`rotor_id.budget.DEFAULT_SHAPE_REPEATABILITY_PCT`) or ``"measured"`` (the
+    file's ``std_hz`` and ``amplitude_std``). The settings are checked as one
+    :class:`~rotor_id.fit.options.FitOptions` (:func:`fit_with`)."""
     options = FitOptions(solver=solver, per_mode=per_mode, max_iterations=max_iterations, tolerance=tolerance,
-                         noise_model=noise_model, repeatability_pct=repeatability_pct)
+                         noise_model=noise_model, repeatability_pct=repeatability_pct,
+                         shape_repeatability_pct=shape_repeatability_pct)
     return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma)
 
 
@@ -96,40 +111,71 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
     if not isinstance(options, FitOptions):
         raise InputError(f"options must be FitOptions (rotor_id.fit.FitOptions), got {type(options).__name__}",
                          field="options")
-    stated = dataclasses.replace(options, noise_model="measured", repeatability_pct=None)
+    stated = dataclasses.replace(options, noise_model="measured", repeatability_pct=None, shape_repeatability_pct=None)
 
-    def fit(data: MeasuredModes, with_per_mode: bool = options.per_mode) -> FitResult:
+    def fit(data: MeasuredModes, with_per_mode: bool = options.per_mode,
+            shape_budget: ShapeErrorBudget | None = None) -> FitResult:
         return single.fit_with(model, data, shapes, dataclasses.replace(stated, per_mode=with_per_mode), params=params,
-                               model_modes=model_modes, shape_sigma=shape_sigma)
+                               model_modes=model_modes,
+                               shape_sigma=shape_budget.as_sigma() if shape_budget is not None else shape_sigma)
 
     if options.noise_model == "measured":
         return fit(measured)
     if not isinstance(model, FEModel) or not isinstance(measured, MeasuredModes) or len(measured) == 0:
         return fit(measured)  # fit_rotor's own checks name the problem
     repeatability_pct = options.repeatability_pct
+    shape_labels, shape_note = _budgeted_shapes(measured, shapes, shape_sigma)
+    shape_pct = checked_shape_pct(options.shape_repeatability_pct)
     order = tuple(model_modes) if model_modes is not None else tuple(range(len(measured)))
     used = start_budget(model, measured, start_values(model, params), order, repeatability_pct=repeatability_pct)
-    result = fit(with_sigma(measured, used.total_hz), False)  # refitted as a rule: no per-mode values yet
+    used_shapes = start_shape_budget(shapes, shape_labels, shape_pct) if shape_labels else None
+    result = fit(with_sigma(measured, used.total_hz), False, used_shapes)  # refitted as a rule: no per-mode values yet
     models = budget_models(model)  # after the first fit has checked the arguments; built once for every budget
-    refits = 0
-    moved = np.inf
-    for _ in range(MAX_BUDGET_REFITS):
-        budget = error_budget(model, measured, result.all_values, result.pairing.model_modes,
-                              repeatability_pct=repeatability_pct, models=models)
+
+    def budgets_at(fitted: FitResult) -> tuple[ErrorBudget, ShapeErrorBudget | None, float]:
+        pairing = shape_pairing_map(measured, shapes, fitted.pairing) if used_shapes is not None else None
+        budget, shape_budget = error_budgets(
+            model, measured, fitted.all_values, fitted.pairing.model_modes, repeatability_pct=repeatability_pct,
+            models=models, shapes=shapes if pairing else None, shape_pairing=pairing,
+            shape_scale_sigma=used_shapes.as_sigma() if used_shapes is not None else None,
+            shape_repeatability_pct=shape_pct)
         moved = _moved(budget, used.total_hz)
+        if shape_budget is not None:
+            moved = max(moved, shape_budget.moved_from(used_shapes.as_sigma()))
+        return budget, shape_budget, moved
+
+    refits = 0
+    for _ in range(MAX_BUDGET_REFITS):
+        budget, shape_budget, moved = budgets_at(result)
         if moved <= BUDGET_RTOL:
             break
-        used = budget
-        result = fit(with_sigma(measured, used.total_hz))
+        used, used_shapes = budget, shape_budget
+        result = fit(with_sigma(measured, used.total_hz), shape_budget=used_shapes)
         refits += 1
     else:
-        budget = error_budget(model, measured, result.all_values, result.pairing.model_modes,
-                              repeatability_pct=repeatability_pct, models=models)
-        moved = _moved(budget, used.total_hz)
+        budget, shape_budget, moved = budgets_at(result)
     if refits == 0 and options.per_mode:  # the start budget held: the same fit again, with its per-mode values
-        result = fit(with_sigma(measured, used.total_hz))
+        result = fit(with_sigma(measured, used.total_hz), shape_budget=used_shapes)
     if moved > BUDGET_RTOL:
         result = dataclasses.replace(result, warnings=result.warnings + (
             f"the error budget still moved by {moved:.1%} (> {BUDGET_RTOL:.0%}) after {MAX_BUDGET_REFITS} refits: "
             "the fitted point and the budget are not yet consistent",))
-    return with_noise_test(result, used)
+    if shape_note:
+        result = dataclasses.replace(result, notes=result.notes + (shape_note,))
+    return with_noise_test(result, used, used_shapes)
+
+
+def _budgeted_shapes(measured: MeasuredModes, shapes: MeasuredShapes | None,
+                     shape_sigma: Mapping[int, np.ndarray] | None) -> tuple[tuple[int, ...], str | None]:
+    """The measured modes whose shapes get the shapes' budget (every one with a shape, when each has
+    ``amplitude_std`` and no ``shape_sigma`` is given), and a note when shapes are left out of it."""
+    if shapes is None or not isinstance(shapes, MeasuredShapes) or shape_sigma is not None:
+        return (), None
+    labels = tuple(int(lab) for lab in measured.labels if lab in shapes.labels)
+    if not labels:
+        return (), None
+    if given_sigma(shapes, labels) is None:
+        return (), ("the shapes' error budget needs amplitude_std for every measured mode's shape: without it the "
+                    "shapes' sigma is the pooled estimate at the frequency-only fit (which absorbs the model's own "
+                    "error in the shapes), as under noise_model='measured'")
+    return labels, None

@@ -115,12 +115,15 @@ def _sentences(test: NoiseTest, result) -> list[str]:
     return out
 
 
-def with_noise_test(result, budget):
-    """``result`` with its budget, noise model ``"budget"``, noise test, ``lack_of_fit`` flag and sentences."""
+def with_noise_test(result, budget, shape_budget=None):
+    """``result`` with its budget (and its shapes' budget, ``None`` without), noise model ``"budget"``,
+    noise test, ``lack_of_fit`` flag and sentences."""
     from .result import FLAGS
 
     test = noise_test(result)
     flags = set(result.flags) | ({"lack_of_fit"} if test.lack_of_fit else set())
     warnings = tuple(dict.fromkeys(list(result.warnings) + _sentences(test, result)))
-    return dataclasses.replace(result, noise_model="budget", error_budget=budget, noise_test=test,
+    return dataclasses.replace(result, noise_model="budget", error_budget=budget, shape_error_budget=shape_budget,
+                               shape_sigma_basis="budget" if shape_budget is not None else result.shape_sigma_basis,
+                               noise_test=test,
                                flags=tuple(f for f in FLAGS if f in flags), warnings=warnings)

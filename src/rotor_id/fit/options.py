@@ -46,6 +46,9 @@ class FitOptions:
         (the file's ``std_hz``) (:data:`NOISE_MODELS`).
     repeatability_pct: the budget's repeatability floor, % of each frequency (finite, >= 0;
         ``None``: :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`); with ``"budget"`` only.
+    shape_repeatability_pct: the shapes' budget's repeatability floor, % of each mode's largest
+        |amplitude| (finite, >= 0; ``None``: :data:`rotor_id.budget.DEFAULT_SHAPE_REPEATABILITY_PCT`);
+        with ``"budget"`` only.
 
     Raises
     ------
@@ -58,6 +61,7 @@ class FitOptions:
     tolerance: float | None = None
     noise_model: str = "budget"
     repeatability_pct: float | None = None
+    shape_repeatability_pct: float | None = None
 
     def __post_init__(self) -> None:
         _one_of("solver", self.solver, SOLVERS)
@@ -70,7 +74,8 @@ class FitOptions:
         t = self.tolerance
         if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 < t < 1.0):
             raise InputError(f"tolerance must be a number in (0, 1) or None, got {t!r}", field="tolerance")
-        if self.repeatability_pct is not None:
-            if self.noise_model != "budget":
-                raise InputError("repeatability_pct applies to noise_model='budget' only", field="repeatability_pct")
-            checked_repeatability_pct(self.repeatability_pct)
+        for name in ("repeatability_pct", "shape_repeatability_pct"):
+            if getattr(self, name) is not None:
+                if self.noise_model != "budget":
+                    raise InputError(f"{name} applies to noise_model='budget' only", field=name)
+                checked_repeatability_pct(getattr(self, name), field=name)

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..budget.budget import ErrorBudget
+from ..budget.shape_budget import ShapeErrorBudget
 from ..io.json_out import finite_or_none
 from ..modal.shapes import Pairing
 from .result_common import FLAGS, FitSummary, matrix_or_none
@@ -100,7 +101,8 @@ class FitResult(FitSummary):
         ``"amplitude_std"`` (the shapes CSV), ``"estimated_at_frequency_fit"``
         (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma` at a frequency-only base fit, held
         fixed in the joint fit; the shape chi-square is then about its dof by construction), or
-        ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``).
+        ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``), or ``"budget"`` (the shapes'
+        error budget's total, ``shape_error_budget``).
     chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``
         without shapes); ``chi2`` is their sum and ``dof`` counts both parts (measured
         frequencies plus shape stations, minus the fitted parameters and one shape scale per mode).
@@ -110,6 +112,8 @@ class FitResult(FitSummary):
     noise_model: ``"budget"`` (``std_hz`` is the error budget's total per mode,
         :mod:`rotor_id.budget`) or ``"measured"`` (the file's ``std_hz``, the 1 % default where empty).
     error_budget: the :class:`~rotor_id.budget.ErrorBudget` used as sigma (``None`` under ``"measured"``).
+    shape_error_budget: with shapes under the budget, the :class:`~rotor_id.budget.ShapeErrorBudget`
+        whose total per station was the shapes' sigma (``shape_sigma_basis`` ``"budget"``); else ``None``.
     noise_test: the :class:`~rotor_id.fit.lack_of_fit.NoiseTest` under the budget (``None`` under
         ``"measured"``): the chi-square test at 1 % and the Birge-scaled interval.
     notes: what a reader should know that is not a problem: rows of the modes file skipped as not
@@ -188,6 +192,7 @@ class FitResult(FitSummary):
     mac: tuple[float | None, ...] = ()
     noise_model: str = "measured"
     error_budget: ErrorBudget | None = None
+    shape_error_budget: ShapeErrorBudget | None = None
     noise_test: Any = None
     notes: tuple[str, ...] = ()
 
@@ -279,6 +284,7 @@ class FitResult(FitSummary):
             "mac": [None if m is None else num(m) for m in self.mac],
             "noise_model": self.noise_model,
             "error_budget": None if self.error_budget is None else self.error_budget.to_dict(),
+            "shape_error_budget": None if self.shape_error_budget is None else self.shape_error_budget.to_dict(),
             "noise_test": None if self.noise_test is None else self.noise_test.to_dict(),
             "notes": list(self.notes),
         }

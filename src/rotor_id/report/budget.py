@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .values import format_value
 
-__all__ = ["format_budget", "format_noise_test"]
+__all__ = ["format_budget", "format_shape_budget", "format_noise_test"]
 
 _HEAD = ("mode", "measurement", "repeatability", "discretisation", "model_form", "geometry", "total")
 
@@ -25,6 +25,32 @@ def format_budget(budget, title: str = "[[Error budget]]") -> str:
         lines.append("    * measurement part defaulted (no std_hz in the file)")
     for name, row in zip(budget.model_form_swaps, [] if budget.model_form_by_swap is None else budget.model_form_by_swap):
         lines.append(f"    model form swap {name}: " + ", ".join(f"{v:.4g}" for v in row) + " Hz (per mode)")
+    if budget.geometry_paths:
+        lines.append("    geometry paths: " + ", ".join(budget.geometry_paths))
+    lines.extend(f"    note: {n}" for n in budget.notes)
+    return "\n".join(lines)
+
+
+def format_shape_budget(budget, title: str = "[[Shape error budget]]") -> str:
+    """A table of a :class:`~rotor_id.budget.ShapeErrorBudget`: per mode, one row per station, each part
+    and the total, in the mode's amplitude scale."""
+    from ..budget.budget import PARTS
+
+    lines = [f"{title}  (standard uncertainties of the amplitudes, each mode's own scale; total = root-sum-square; "
+             f"repeatability {budget.repeatability_pct:g} % of the mode's largest |amplitude|)"]
+    total = budget.total
+    for i, label in enumerate(budget.labels):
+        paired = f", model mode {budget.model_modes[i] + 1}" if budget.model_modes else ""
+        lines.append(f"    mode {label}{paired}:")
+        lines.append("    " + "  ".join(f"{h:>14s}" if j else f"{'x m':>8s}" for j, h in enumerate(("x",) + _HEAD[1:])))
+        for j, x in enumerate(budget.positions_m[i]):
+            if total[i][j] == 0:
+                lines.append(f"    {x:8.4f}  (normalising station: sigma 0, no residual row)")
+                continue
+            lines.append(f"    {x:8.4f}  " + "  ".join(f"{budget.part(p)[i][j]:14.3g}" for p in PARTS)
+                         + f"  {total[i][j]:14.3g}")
+    if budget.model_form_swaps:
+        lines.append("    model form swaps: " + ", ".join(budget.model_form_swaps))
     if budget.geometry_paths:
         lines.append("    geometry paths: " + ", ".join(budget.geometry_paths))
     lines.extend(f"    note: {n}" for n in budget.notes)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .budget import format_budget, format_noise_test
+from .budget import format_budget, format_noise_test, format_shape_budget
 from ..fit.vary import CORRELATION_LIMIT, inseparable_pairs
 from .mac import format_mac_matrix
 from .values import format_value
@@ -62,6 +62,8 @@ def format_fit(result) -> str:
             lines.append(f"    spread: {format_value(spread[0], unit)} to {format_value(spread[1], unit)}")
     if getattr(result, "error_budget", None) is not None:
         lines.append(format_budget(result.error_budget))
+        if getattr(result, "shape_error_budget", None) is not None:
+            lines.append(format_shape_budget(result.shape_error_budget))
         lines.append(format_noise_test(result))
     if result.warnings:
         lines.append("[[Warnings]]")

@@ -53,8 +53,9 @@ __all__ = ["SIGMA_BASES", "AmplitudeSigma", "amplitude_sigma", "pooled_relative_
 
 #: ``shape_sigma_basis`` values: every mode's sigma from the file's ``amplitude_std``; every
 #: mode's estimated at the frequency-only base fit; some of each; passed in by the caller
-#: (``fit_rotor(..., shape_sigma=)``, e.g. the diagnosis's base estimate).
-SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given")
+#: (``fit_rotor(..., shape_sigma=)``, e.g. the diagnosis's base estimate); the shapes' error budget's
+#: total (``rotor_id.budget``: ``amplitude_std`` and the model's own error in the shapes).
+SIGMA_BASES = ("amplitude_std", "estimated_at_frequency_fit", "mixed", "given", "budget")
 
 
 def pooled_relative_sigma(

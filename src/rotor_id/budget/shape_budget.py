@@ -1,0 +1,112 @@
+"""The :class:`ShapeErrorBudget` of one rotor's measured mode shapes: per mode, per station, per part.
+
+The shapes' units: each mode's amplitudes in the scale the file gives them (``rotor-id modal``
+writes them normalised to 1 at the station of the largest |amplitude|). The parts are those of the
+frequencies' budget (:data:`~rotor_id.budget.budget.PARTS`), each a standard uncertainty (1 sigma)
+per station; at a mode's normalising station (``amplitude_std`` 0, docs/formats.md section 3) every
+part is 0 and the residual has no row. The estimators: :mod:`.shape_parts`, docs/error_budget.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..io.json_out import finite_or_none
+from .budget import PARTS
+
+__all__ = ["ShapeErrorBudget"]
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeErrorBudget:
+    """The standard uncertainty of each measured amplitude against the model, split into parts.
+
+    Per measured mode ``labels[i]`` (those with a shape, in the measured modes' order):
+    ``positions_m[i]`` its stations (n_i,), m; each part ``<part>[i]`` (n_i,) in the mode's own
+    amplitude scale; ``model_modes[i]`` the paired 0-based elastic model mode the model-dependent
+    parts were evaluated with (``()`` for a start budget). ``model_form_by_swap[i]`` (n_swaps, n_i)
+    each swap's |change|, ``geometry_by_path[i]`` (n_paths, n_i) each path's part. ``total`` is the
+    root-sum-square of the parts (independent parts); it is the shapes' sigma of a fit under the
+    budget, 0 exactly at a normalising station (no residual row there).
+    """
+
+    labels: tuple[int, ...]
+    positions_m: tuple[np.ndarray, ...]
+    measurement: tuple[np.ndarray, ...]
+    repeatability: tuple[np.ndarray, ...]
+    discretisation: tuple[np.ndarray, ...]
+    model_form: tuple[np.ndarray, ...]
+    geometry: tuple[np.ndarray, ...]
+    repeatability_pct: float
+    model_modes: tuple[int, ...] = ()
+    model_form_swaps: tuple[str, ...] = ()
+    model_form_by_swap: tuple[np.ndarray, ...] = ()
+    geometry_paths: tuple[str, ...] = ()
+    geometry_by_path: tuple[np.ndarray, ...] = ()
+    notes: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        sizes = [np.asarray(x).size for x in self.positions_m]
+        if len(sizes) != len(self.labels):
+            raise ValueError(f"{len(self.labels)} labels but {len(sizes)} modes of stations")
+        for name in PARTS:
+            arrays = tuple(np.asarray(v, float) for v in getattr(self, name))
+            if [a.shape for a in arrays] != [(n,) for n in sizes] or any(np.any(~np.isfinite(a) | (a < 0)) for a in arrays):
+                raise ValueError(f"shape budget part {name} must be finite non-negative values per station, "
+                                 f"stations {sizes}, got {[a.shape for a in arrays]}")
+            object.__setattr__(self, name, arrays)
+
+    def part(self, name: str) -> tuple[np.ndarray, ...]:
+        """One part by name (:data:`~rotor_id.budget.budget.PARTS`), one array per mode."""
+        if name not in PARTS:
+            raise KeyError(f"unknown budget part {name!r}; parts: {', '.join(PARTS)}")
+        return getattr(self, name)
+
+    @property
+    def total(self) -> tuple[np.ndarray, ...]:
+        """The root-sum-square of the parts per station, one array per mode (the amplitudes' scale)."""
+        return tuple(np.sqrt(sum(self.part(p)[i] ** 2 for p in PARTS)) for i in range(len(self.labels)))
+
+    def as_sigma(self) -> dict[int, np.ndarray]:
+        """``{label: total per station}``: the shapes' sigma a fit takes (``fit_rotor(..., shape_sigma=)``)."""
+        return dict(zip(self.labels, self.total))
+
+    def moved_from(self, sigma: dict[int, np.ndarray]) -> float:
+        """The largest relative change of a station's total from ``sigma`` (stations with a residual row)."""
+        worst = 0.0
+        for label, total in zip(self.labels, self.total):
+            used = np.asarray(sigma[label], float)
+            rows = used > 0
+            if rows.any():
+                worst = max(worst, float(np.max(np.abs(total[rows] - used[rows]) / used[rows])))
+        return worst
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: per mode, per station, per part and the total (the amplitudes' own scale)."""
+        num = finite_or_none
+        total = self.total
+        modes = []
+        for i, label in enumerate(self.labels):
+            row = {"label": int(label), "model_mode": int(self.model_modes[i]) + 1 if self.model_modes else None,
+                   "positions_m": [num(x) for x in self.positions_m[i]],
+                   **{p: [num(v) for v in self.part(p)[i]] for p in PARTS}, "total": [num(v) for v in total[i]]}
+            if self.model_form_by_swap:
+                row["model_form_swaps"] = {s: [num(v) for v in r] for s, r in zip(self.model_form_swaps, self.model_form_by_swap[i])}
+            if self.geometry_by_path:
+                row["geometry_paths"] = {p: [num(v) for v in r] for p, r in zip(self.geometry_paths, self.geometry_by_path[i])}
+            modes.append(row)
+        return {
+            "parts": list(PARTS),
+            "units": "each mode's amplitude scale (as the shapes file gives it)",
+            "modes": modes,
+            "repeatability_pct": num(self.repeatability_pct),
+            "repeatability_of": "the mode's largest |amplitude| over its stations",
+            "model_form_swaps": list(self.model_form_swaps),
+            "geometry_paths": list(self.geometry_paths),
+            "normalising_station": "every part 0, no residual row (amplitude_std 0: docs/formats.md section 3)",
+            "combination": "root-sum-square (parts independent)",
+            "notes": list(self.notes),
+        }
