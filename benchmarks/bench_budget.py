@@ -11,9 +11,12 @@
    fraction flagged ``lack_of_fit`` (nominal 1 % at most: the model-form part is a swap the truth
    does not make, so the test is conservative), and the same with the default repeatability.
 3. Time of one fit (per-mode values on, as ``rotor-id fit``): budget vs measured, median of
-   ``--repeats``, with the load average.
+   ``--repeats``, with the load average; and with 13 stations of shapes (exact-reference shapes,
+   amplitude noise 0.2 % of the largest |amplitude| stated as ``amplitude_std``): ``measured``, the
+   budget with the shapes' sigma given (their ``amplitude_std``: the frequencies' budget alone), and
+   the budget with the shapes' budget (the default): the last two's ratio is the shapes' part's cost.
 
-Run: ``python benchmarks/bench_budget.py [--seeds 60] [--scatter 0.005] [--repeats 5]``.
+Run: ``python benchmarks/bench_budget.py [--seeds 60] [--scatter 0.005] [--repeats 5] [--timing-only]``.
 """
 
 from __future__ import annotations
@@ -87,11 +90,35 @@ def timing(model, rotor, repeats: int) -> dict[str, float]:
     return out
 
 
+SHAPE_NOISE = 0.002
+
+
+def shape_timing(model, rotor, repeats: int) -> dict[str, float]:
+    x = np.linspace(0.005, rotor.shaft_length_m - 0.005, 13)
+    test = synthesize(rotor, "branched", {"Kc": TRUTH_KC}, relative_noise=0.0005, seed=7, positions_m=x,
+                      shape_noise=SHAPE_NOISE)
+    shapes = dataclasses.replace(test.shapes, amplitude_std=tuple(np.full(x.size, SHAPE_NOISE) for _ in test.shapes.labels))
+    given = {lab: np.full(x.size, SHAPE_NOISE) for lab in shapes.labels}
+    runs = {"measured": dict(noise_model="measured"), "budget, shapes' sigma given": dict(shape_sigma=given),
+            "budget, shapes' budget": {}}
+    out = {}
+    for name, kw in runs.items():
+        fit_rotor(model, test.modes, shapes, **kw)  # warm-up
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            fit_rotor(model, test.modes, shapes, **kw)
+            times.append(time.perf_counter() - t)
+        out[name] = statistics.median(times)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=60)
     ap.add_argument("--scatter", type=float, default=0.005)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--timing-only", action="store_true", help="the timings only (no coverage, no false flags)")
     args = ap.parse_args()
     rotor = load_rotor(rotors_dir() / "225IIP.toml")
     model = build_model(rotor, "branched")
@@ -99,6 +126,14 @@ def main() -> None:
     t = timing(model, rotor, args.repeats)
     print(f"fit time (median of {args.repeats}): measured {t['measured'] * 1e3:.0f} ms, budget {t['budget'] * 1e3:.0f} ms, "
           f"ratio {t['budget'] / t['measured']:.1f}")
+    ts = shape_timing(model, rotor, args.repeats)
+    full, given = ts["budget, shapes' budget"], ts["budget, shapes' sigma given"]
+    print(f"fit time with 13 stations of shapes (median of {args.repeats}): "
+          + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in ts.items())
+          + f"; shapes' budget / shapes' sigma given {full / given:.2f}, / measured {full / ts['measured']:.1f}")
+    print(f"load after the timings: {os.getloadavg()}")
+    if args.timing_only:
+        return
     n = args.seeds
     for pct in (None, 100 * args.scatter):
         c = coverage(model, rotor, n, args.scatter, pct)

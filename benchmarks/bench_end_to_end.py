@@ -33,7 +33,7 @@ hidden cause (default ``--seeds``). Rates carry their Clopper-Pearson 95 % inter
 
 Run: ``PYTHONPATH=src python benchmarks/bench_end_to_end.py [--seeds 100] [--workers 2]
 [--cases clean end_body_left ...] [--noise-models budget measured] [--fit-only measured]
-[--cause-seeds 10] [--rows FILE] [--shapes] [--subprocess]``.
+[--cause-seeds 10] [--rows FILE] [--shapes [--shape-repeatability-pct P]] [--subprocess]``.
 """
 
 from __future__ import annotations
@@ -87,6 +87,7 @@ class Job:
     subprocess: bool
     fit_only: bool = False
     no_heldout: bool = False
+    shape_repeatability_pct: float | None = None
 
 
 def _cli(args: list[str], use_subprocess: bool) -> tuple[int, str, str]:
@@ -166,6 +167,8 @@ def _rate(k: int, n: int) -> str:
 def _chain(job: Job) -> dict:
     data, kc_true = impact_test_bytes(job)
     extra = [] if job.noise_model is None else ["--noise-model", job.noise_model]
+    if job.shape_repeatability_pct is not None:
+        extra += ["--shape-repeatability-pct", f"{job.shape_repeatability_pct:g}"]
     with tempfile.TemporaryDirectory() as tmp:
         uff, modes, shapes = (Path(tmp) / n for n in ("test.uff", "MODES.csv", "SHAPES.csv"))
         uff.write_bytes(data)
@@ -258,6 +261,8 @@ def main() -> None:
     ap.add_argument("--summarise", type=Path, default=None, metavar="ROWS",
                     help="print the summary of a --rows file of an earlier run, and run nothing")
     ap.add_argument("--shapes", action="store_true", help="fit and diagnose with the identified shapes")
+    ap.add_argument("--shape-repeatability-pct", type=float, default=None, metavar="P",
+                    help="with --shapes: fit and diagnose --shape-repeatability-pct P (default: the commands' own)")
     ap.add_argument("--subprocess", action="store_true", help="each command a real rotor-id process")
     a = ap.parse_args()
     if a.summarise is not None:
@@ -266,12 +271,14 @@ def main() -> None:
     models = a.noise_models or [None]
     n_cause = a.seeds if a.cause_seeds is None else a.cause_seeds
     # seed-major within the clean case, then within the cases with a cause: a run stopped early is balanced
-    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only, a.no_heldout)
+    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only, a.no_heldout,
+                a.shape_repeatability_pct)
             for group in ([c for c in a.cases if CASES[c][0] is None], [c for c in a.cases if CASES[c][0] is not None])
             for seed in range(a.first_seed, a.first_seed + (a.seeds if group and CASES[group[0]][0] is None else n_cause))
             for case in group for nm in models]
     print(f"{ROTOR}, truth Kc = {dc.KC_TRUE:.3g} N/m; FRF noise {a.frf_noise:.1%}, test-to-test scatter {a.scatter:.1%} "
-          f"(neither stated in any file); {a.stations} stations; shapes {'used' if a.shapes else 'not used'}; "
+          f"(neither stated in any file); {a.stations} stations; shapes {'used' if a.shapes else 'not used'}"
+          f"{'' if a.shape_repeatability_pct is None else f' (--shape-repeatability-pct {a.shape_repeatability_pct:g})'}; "
           f"{a.seeds} seeds per clean case, {n_cause} per case with a cause; diagnose skipped for {a.fit_only or 'none'}; "
           f"diagnose {'--no-heldout' if a.no_heldout else 'with its held-out errors (the default)'}; "
           f"{len(jobs)} chains on {a.workers} workers, load {os.getloadavg()[0]:.1f} at the start", flush=True)
