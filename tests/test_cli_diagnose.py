@@ -125,7 +125,7 @@ def test_hidden_end_mass_is_a_discrepancy_named_with_its_estimate(data):
     assert d["forms"][named] in ("point_mass", "rigid_body")
     assert d["sigma_basis"] == "budget"
     assert d["options"] == {"model": "branched", "heldout": True, "figures": None, "noise_model": "budget",
-                            "repeatability_pct": None}
+                            "repeatability_pct": None, "shape_repeatability_pct": None}
     assert d["error_budget"]["repeatability_pct"] == 0.3 and len(d["error_budget"]["total_hz"]) == 4
 
 

@@ -121,7 +121,8 @@ def test_fit_json_records_the_inputs_hashes(fit_run):
         "rotor": {"path": str(R225), "sha256": sha256(R225)},
         "modes": {"path": str(MODES), "sha256": sha256(MODES)},
     }
-    assert data["options"] == {"element_length_m": None, "noise_model": "budget", "repeatability_pct": 0.3, "ceiling_draws": 10}
+    assert data["options"] == {"element_length_m": None, "noise_model": "budget", "repeatability_pct": 0.3,
+                               "shape_repeatability_pct": None, "ceiling_draws": 10}
 
 
 def test_fit_json_is_one_sorted_object_without_nan(fit_run):
@@ -276,8 +277,22 @@ def test_fit_with_amplitude_std_and_without_shapes_json_keys(tmp_path):
     code, out, err = run("fit", R225, modes, "--model", "branched", "--shapes", shapes, "--json")
     assert code == 0, err
     result = json.loads(out)
-    assert result["uses_shapes"] is True and result["shape_sigma_basis"] == "amplitude_std"
+    # under the budget (the default) the shapes' sigma is their budget's total, amplitude_std its measurement part
+    assert result["uses_shapes"] is True and result["shape_sigma_basis"] == "budget"
     assert result["chi2_shapes"] > 0 and len(result["mac"]) == 4
+    budget = result["shape_error_budget"]
+    assert [m["label"] for m in budget["modes"]] == [1, 2, 3, 4] and budget["repeatability_pct"] == 1.0
+    for mode in budget["modes"]:
+        assert mode["measurement"] == [0.02] * 5 and len(mode["total"]) == 5
+        assert all(t >= 0.02 for t in mode["total"])
+    assert result["options"]["shape_repeatability_pct"] == 1.0
+    code, out, err = run("fit", R225, modes, "--model", "branched", "--shapes", shapes, "--json", "--noise-model", "measured")
+    assert code == 0, err
+    stated = json.loads(out)
+    assert stated["shape_sigma_basis"] == "amplitude_std" and stated["shape_error_budget"] is None
+    code, out, err = run("fit", R225, modes, "--model", "branched", "--shapes", shapes, "--noise-model", "measured",
+                         "--shape-repeatability-pct", "2")
+    assert code == 3 and "--shape-repeatability-pct" in assert_one_error_line(err)
     code, out, err = run("fit", R225, modes, "--model", "branched", "--json")
     assert code == 0, err
     plain = json.loads(out)
