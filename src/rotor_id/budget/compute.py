@@ -102,10 +102,10 @@ def error_budgets(model: FEModel, measured: MeasuredModes, values: Sequence[floa
     notes.append(model_form_note(model, swaps))
     budget = ErrorBudget(**common, discretisation_hz=discretisation_hz(model, values, model_modes, model_hz=f_model,
                                                                        fine=models.fine, solves=solves),
-                         model_form_hz=np.sqrt(np.sum(by_swap**2, axis=0)), geometry_hz=np.sqrt(np.sum(by_path**2, axis=0)),
-                         model_form_swaps=swaps, model_form_by_swap=by_swap, geometry_paths=paths,
-                         geometry_by_path=by_path, parameter_names=tuple(model.parameter_names), values=values,
-                         notes=tuple(notes))
+                         model_form_hz=np.sqrt(np.sum(by_swap**2, axis=0)),
+                         geometry_hz=np.sqrt(np.sum(by_path**2, axis=0)), model_form_swaps=swaps,
+                         model_form_by_swap=by_swap, geometry_paths=paths, geometry_by_path=by_path,
+                         parameter_names=tuple(model.parameter_names), values=values, notes=tuple(notes))
     if shapes is None or not shape_pairing:
         return budget, None
     scale = shape_scale_sigma if shape_scale_sigma is not None else {

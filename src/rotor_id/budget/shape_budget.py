@@ -54,7 +54,8 @@ class ShapeErrorBudget:
             raise ValueError(f"{len(self.labels)} labels but {len(sizes)} modes of stations")
         for name in PARTS:
             arrays = tuple(np.asarray(v, float) for v in getattr(self, name))
-            if [a.shape for a in arrays] != [(n,) for n in sizes] or any(np.any(~np.isfinite(a) | (a < 0)) for a in arrays):
+            bad = any(np.any(~np.isfinite(a) | (a < 0)) for a in arrays)
+            if [a.shape for a in arrays] != [(n,) for n in sizes] or bad:
                 raise ValueError(f"shape budget part {name} must be finite non-negative values per station, "
                                  f"stations {sizes}, got {[a.shape for a in arrays]}")
             object.__setattr__(self, name, arrays)
@@ -94,9 +95,9 @@ class ShapeErrorBudget:
                    "positions_m": [num(x) for x in self.positions_m[i]],
                    **{p: [num(v) for v in self.part(p)[i]] for p in PARTS}, "total": [num(v) for v in total[i]]}
             if self.model_form_by_swap:
-                row["model_form_swaps"] = {s: [num(v) for v in r] for s, r in zip(self.model_form_swaps, self.model_form_by_swap[i])}
+                row["model_form_swaps"] = _named_rows(self.model_form_swaps, self.model_form_by_swap[i])
             if self.geometry_by_path:
-                row["geometry_paths"] = {p: [num(v) for v in r] for p, r in zip(self.geometry_paths, self.geometry_by_path[i])}
+                row["geometry_paths"] = _named_rows(self.geometry_paths, self.geometry_by_path[i])
             modes.append(row)
         return {
             "parts": list(PARTS),
@@ -110,3 +111,7 @@ class ShapeErrorBudget:
             "combination": "root-sum-square (parts independent)",
             "notes": list(self.notes),
         }
+
+
+def _named_rows(names: tuple[str, ...], rows: np.ndarray) -> dict[str, list]:
+    return {n: [finite_or_none(v) for v in r] for n, r in zip(names, rows)}

@@ -73,8 +73,9 @@ def start_shape_budget(shapes: MeasuredShapes, labels: Sequence[int], repeatabil
     every one with ``amplitude_std``."""
     rows = _measured(shapes, labels, repeatability_pct)
     zero = tuple(np.zeros(x.size) for x, _, _, _ in rows)
-    return ShapeErrorBudget(tuple(int(v) for v in labels), tuple(x for x, _, _, _ in rows), tuple(s for _, _, s, _ in rows),
-                            tuple(r for _, _, _, r in rows), zero, zero, zero, repeatability_pct,
+    return ShapeErrorBudget(tuple(int(v) for v in labels), tuple(x for x, _, _, _ in rows),
+                            tuple(s for _, _, s, _ in rows), tuple(r for _, _, _, r in rows), zero, zero, zero,
+                            repeatability_pct,
                             notes=("start budget: the shapes' discretisation, model form and geometry not yet "
                                    "evaluated (zero)",))
 
@@ -103,7 +104,8 @@ def shape_error_budget(model: FEModel, fine: FEModel, swapped: Sequence[tuple[st
 
         disc.append(np.where(rows_kept, np.abs(q - scaled_station_shape(refined_modes, x, a, w, k)) / factor, 0.0))
         swap_rows = np.array([np.abs(at(m) - q) for _, m in swapped], float).reshape(len(swapped), x.size)
-        path_rows = np.array([np.abs(at(up) - at(down)) / 2.0 for _, _, up, down in moved], float).reshape(len(moved), x.size)
+        path_rows = np.array([np.abs(at(up) - at(down)) / 2.0 for _, _, up, down in moved],
+                             float).reshape(len(moved), x.size)
         swap_rows, path_rows = swap_rows * rows_kept, path_rows * rows_kept
         by_swap.append(swap_rows)
         by_path.append(path_rows)

@@ -47,7 +47,10 @@ def paired_hz(model: FEModel, values: Sequence[float], model_modes: Sequence[int
     """The model's elastic frequencies at ``values`` (SI), of the 0-based ``model_modes``, Hz
     (``solves``: the point's :class:`PointSolves`, at these ``values``, to share the solve)."""
     modes = [int(m) for m in model_modes]
-    result = solves.modes(model) if solves is not None else solve_modes(model, np.asarray(values, float), max(modes) + 1)
+    if solves is not None:
+        result = solves.modes(model)
+    else:
+        result = solve_modes(model, np.asarray(values, float), max(modes) + 1)
     return np.asarray(result.frequencies_hz, float)[modes]
 
 

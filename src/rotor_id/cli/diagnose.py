@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         if budget is not None:
             print(format_budget(budget, title="[[Error budget]]  (every fit's sigma)"))
         if diagnosis.shape_error_budget is not None:
-            print(format_shape_budget(diagnosis.shape_error_budget, title="[[Shape error budget]]  (every fit's shapes' sigma)"))
+            print(format_shape_budget(diagnosis.shape_error_budget,
+                                      title="[[Shape error budget]]  (every fit's shapes' sigma)"))
         if written:
             print(f"\n{len(written)} figures written to {args.figures}/ ({', '.join(w.name for w in written)})")
     return EXIT_OK

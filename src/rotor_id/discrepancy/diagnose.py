@@ -405,7 +405,8 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
     kept = sel.base if unexplained else final
     if budget is not None:
         noise_model = ("error budget: each mode's sigma the total of measurement, repeatability, discretisation, "
-                       "model form and geometry (docs/error_budget.md)")
+                       "model form and geometry (docs/error_budget.md)"
+                       + ("; the shapes' sigma the same parts per station" if shape_budget is not None else ""))
     else:
         noise_model = ("measured: std_hz as given" if not np.isnan(measured.std_hz).any()
                        else "measured: std_hz, the default 1 % of the frequency where it is empty")

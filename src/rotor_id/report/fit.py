@@ -23,7 +23,9 @@ def format_fit(result) -> str:
         f"uncertainty basis: {result.uncertainty_basis}"
     )
     if getattr(result, "noise_model", "measured") == "budget":
-        lines.append("    noise model: budget (sigma = the error budget's total per mode)")
+        lines.append("    noise model: budget (sigma = the error budget's total per mode"
+                     + ("; the shapes' sigma their budget's total per station)"
+                        if getattr(result, "shape_error_budget", None) is not None else ")"))
     lines.append("[[Parameters]]")
     test = getattr(result, "noise_test", None)
     birge = test.ci95_birge if test is not None and test.quote == "birge" else [None] * len(result.parameters)
