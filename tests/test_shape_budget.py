@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.stats
@@ -238,3 +240,51 @@ def test_shape_repeatability_option_is_checked():
         fit_rotor(model, measured, noise_model="measured", shape_repeatability_pct=1.0)
     with pytest.raises(InputError, match="shape_repeatability_pct"):
         fit_rotor(model, measured, shape_repeatability_pct=-1.0)
+
+
+def test_shaft_modulus_moves_the_frequencies_and_not_the_shapes(exact_case):
+    """The 'shaft' model: every stiffness is proportional to E and the masses do not depend on it, so the
+    mode shapes do not depend on E (closed form): the shapes' geometry part of the modulus is zero to
+    rounding while the frequencies' is f (sqrt(1 + s/E) - sqrt(1 - s/E)) / 2."""
+    rotor, x, columns, *_ = exact_case
+    step = 4.0e9
+    rotor = dataclasses.replace(rotor, uncertainty=(("shaft.material.youngs_modulus_pa", step),))
+    model = build_model(rotor, "shaft")
+    shapes = _measured_shapes(rotor, x, columns)
+    f_hz = np.asarray(solve_modes(model, np.array([]), 4).frequencies_hz, float)
+    measured = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=1e-3 * f_hz)
+    budget, shape_budget = error_budgets(model, measured, [], MODES, shapes=shapes,
+                                         shape_pairing=dict(zip((1, 2, 3, 4), MODES)))
+    e = rotor.material.youngs_modulus_pa
+    np.testing.assert_allclose(budget.geometry_hz, f_hz * (np.sqrt(1 + step / e) - np.sqrt(1 - step / e)) / 2, rtol=1e-8)
+    assert shape_budget.geometry_paths == ("shaft.material.youngs_modulus_pa",)
+    assert max(float(np.max(g)) for g in shape_budget.geometry) < 1e-9
+
+
+GEOMETRY = (("core.mass_kg", 0.5), ("core.outer_diameter_m", 1e-3))
+
+
+def test_shapes_geometry_part_is_linear_over_its_step(exact_case):
+    """Per [uncertainty] path (400IIP, branched): the shapes' geometry part (secant over +/- s) against the
+    secant over +/- s/10 times 10, both models moved and shapes scaled here, not by the package: within
+    3 % at every station the path moves by more than 1e-6 (as run: within 0.5 %)."""
+    from rotor_id.value_paths import get_value, replace_value
+
+    rotor, x, columns, *_ = exact_case
+    rotor = dataclasses.replace(rotor, uncertainty=GEOMETRY)
+    model = build_model(rotor, "branched")
+    shapes = _measured_shapes(rotor, x, columns)
+    f_hz = np.asarray(solve_modes(model, np.array([KC]), 4).frequencies_hz, float)
+    _, shape_budget = _shape_budget(model, shapes, f_hz)
+    for j, (path, s) in enumerate(GEOMETRY):
+        small = []
+        for sign in (1.0, -1.0):
+            moved = replace_value(rotor, path, get_value(rotor, path) + sign * s / 10)
+            small.append(_fe_at_stations(build_model(moved, "branched"), x))
+        for i, (a, sig) in enumerate(columns):
+            secant = 10 * np.abs(_scaled(small[0][:, i], a, sig) - _scaled(small[1][:, i], a, sig)) / 2 * (sig > 0)
+            part = shape_budget.geometry_by_path[i][j]
+            moves = secant > 1e-6
+            print(f"{path} mode {i + 1}: largest part {part.max():.3g}, worst ratio "
+                  f"{np.max(np.abs(part[moves] / secant[moves] - 1)) if moves.any() else 0:.2e}")
+            np.testing.assert_allclose(part[moves], secant[moves], rtol=1e-3)
