@@ -9,6 +9,7 @@ Usage::
     rotor-id fit ROTOR.toml MODES.csv --model {equivalent,unbranched,branched}
              [--shapes SHAPES.csv] [--solver {scipy,ipopt}] [--element-length M] [--vary NAMES]
              [--ceiling-draws N] [--json] [--noise-model {budget,measured}] [--repeatability-pct P]
+             [--shape-repeatability-pct P]
     rotor-id calibrate ROTOR.toml [ROTOR.toml ...] --modes MODES.csv
              --model {equivalent,unbranched,branched} [--objective {lsq,minimax,paper_rule}]
              [--element-length M] [--json] [--workers N | --scheduler ADDRESS]
@@ -17,7 +18,7 @@ Usage::
               [--covariate NAME] [--geometry {file,paper}]]
     rotor-id diagnose ROTOR.toml MODES.csv [--model {equivalent,unbranched,branched}]
              [--shapes SHAPES.csv] [--no-heldout] [--workers N | --scheduler ADDRESS] [--figures DIR] [--json]
-             [--noise-model {budget,measured}] [--repeatability-pct P]
+             [--noise-model {budget,measured}] [--repeatability-pct P] [--shape-repeatability-pct P]
     rotor-id reproduce [--out DIR] [--no-band] [--discrepancy] [--fleet]
              [--workers N | --scheduler ADDRESS]
     rotor-id modal FRF.uff [--rotor ROTOR.toml] [--model {shaft,equivalent,api684,unbranched,branched}]
