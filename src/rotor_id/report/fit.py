@@ -10,6 +10,16 @@ from .values import format_value
 __all__ = ["format_fit", "format_ceiling", "ceiling_sentence", "ceiling_probability_sentence", "separation_sentences"]
 
 
+def _budget_lines(result) -> list[str]:
+    """The error budget, the shapes' budget (if any) and the noise test of a fit under the budget."""
+    if getattr(result, "error_budget", None) is None:
+        return []
+    lines = [format_budget(result.error_budget)]
+    if getattr(result, "shape_error_budget", None) is not None:
+        lines.append(format_shape_budget(result.shape_error_budget))
+    return lines + [format_noise_test(result)]
+
+
 def format_fit(result) -> str:
     """Multi-line report of a :class:`~rotor_id.fit.result.FitResult`."""
     lines = [f"[[Fit]] rotor {result.rotor}, model {result.model}, solver {result.solver}"]
@@ -62,11 +72,7 @@ def format_fit(result) -> str:
         spread = result.per_mode_spread
         if spread is not None:
             lines.append(f"    spread: {format_value(spread[0], unit)} to {format_value(spread[1], unit)}")
-    if getattr(result, "error_budget", None) is not None:
-        lines.append(format_budget(result.error_budget))
-        if getattr(result, "shape_error_budget", None) is not None:
-            lines.append(format_shape_budget(result.shape_error_budget))
-        lines.append(format_noise_test(result))
+    lines += _budget_lines(result)
     if result.warnings:
         lines.append("[[Warnings]]")
         lines.extend(f"    {w}" for w in result.warnings)
