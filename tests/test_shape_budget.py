@@ -127,7 +127,7 @@ def test_discretisation_part_is_the_fe_shapes_error_against_the_exact_reference(
 @pytest.mark.slow
 def test_observed_order_of_the_station_shapes_is_the_nominal_rate(exact_case):
     """The scaled station shapes at h = 16, 8, 4 mm: log2 of successive differences' norms, per mode,
-    within 0.25 of p = 2 (as run: 1.9-2.1; the frequencies' 1.83-1.86 on this model, docs/error_budget.md)."""
+    within 0.25 of p = 2 (as run: 1.85-1.96; the frequencies' 1.83-1.86 on this model, docs/error_budget.md)."""
     rotor, x, columns, *_ = exact_case
     q = [_fe_at_stations(build_model(rotor, "branched", element_length_m=h), x) for h in (0.016, 0.008, 0.004)]
     for i, (a, s) in enumerate(columns):
@@ -140,8 +140,8 @@ def test_observed_order_of_the_station_shapes_is_the_nominal_rate(exact_case):
 
 def test_shear_swap_on_the_shapes_is_the_exact_references_own_swap(exact_case):
     """The shear_formula part per station against the exact reference's Cowper-minus-Hutchinson change of
-    the scaled shapes (scaling by hand): the norms within 15 % per mode (as run at the default 45 mm
-    mesh: 1-9 %; the FE swap carries the mesh's error of the difference)."""
+    the scaled shapes (scaling by hand): the norms within 5 % per mode (as run at the default 45 mm
+    mesh: 0.5-0.8 %; the FE swap carries the mesh's error of the difference, hence the margin)."""
     rotor, x, columns, model, shapes, f_hz, (_, shape_budget) = exact_case
     cowper = _exact_shapes(rotor, x, shear_formula="cowper")
     i_swap = shape_budget.model_form_swaps.index("shear_formula")
@@ -151,7 +151,7 @@ def test_shear_swap_on_the_shapes_is_the_exact_references_own_swap(exact_case):
         ratio = np.linalg.norm(fe_change) / np.linalg.norm(exact_change)
         print(f"mode {i + 1}: shear swap FE {np.linalg.norm(fe_change):.3g}, exact {np.linalg.norm(exact_change):.3g}, "
               f"ratio {ratio:.3f}")
-        assert ratio == pytest.approx(1.0, abs=0.15)
+        assert ratio == pytest.approx(1.0, abs=0.05)
 
 
 def test_normalising_station_has_no_part_and_the_total_is_the_root_sum_square(exact_case):

@@ -16,7 +16,7 @@ Per measured mode with a shape (amplitudes ``a`` at stations ``x``, the file's `
 
   - ``discretisation``: the frequencies' Richardson step on the same two meshes (the model's and
     :func:`~rotor_id.budget.discretisation.refined`), ``|q_h - q_h/2| / (1 - 2^-p)``, ``p`` =
-    :data:`~rotor_id.budget.discretisation.NOMINAL_RATE` (observed 1.9-2.1 at the stations:
+    :data:`~rotor_id.budget.discretisation.NOMINAL_RATE` (observed 1.85-1.96 at the stations:
     tests/test_shape_budget.py);
   - ``model_form``: per swap of :mod:`.model_form`, ``|q_swapped - q|``; root-sum-square;
   - ``geometry``: per ``[uncertainty]`` path, ``|q(p + s_j) - q(p - s_j)| / 2``; root-sum-square.
