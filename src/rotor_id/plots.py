@@ -58,7 +58,10 @@ def error_curves_png(curves: Sequence, title: str, optima: dict[str, float] | No
         ax.axis("off")
     axes.ravel()[0].legend(fontsize=7)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
+    # Fixed margins, not tight_layout: on log axes that one spent about three quarters of the figure's
+    # time measuring tick labels (5.6 s against 1.25 s for a 3 x 3 grid, measured under load 6).
+    fig.subplots_adjust(left=0.055, right=0.99, bottom=0.06 / rows * 3, top=1.0 - 0.075 / rows * 3,
+                        wspace=0.22, hspace=0.42 + 0.1 * (rows == 1))
     return figure_png(fig)
 
 
