@@ -2,6 +2,7 @@
 
     python notebooks/regenerate.py                 # every notebook in this folder
     python notebooks/regenerate.py fleet_calibration plan_a_test
+    python notebooks/regenerate.py --quick-only hammer_to_campbell
 
 Each notebook runs twice, top to bottom, in a fresh kernel whose working folder is a
 temporary one (what a notebook writes there is thrown away):
@@ -16,6 +17,11 @@ The key numbers are the JSON object printed by the code cell tagged ``key-number
 stored ones, and that every code cell of a committed notebook has been executed. The
 notebook file is replaced whole only after both runs succeeded; a failing cell stops the
 command with the cell's error and leaves the file as it was.
+
+``--quick-only`` runs the quick mode alone and refreshes only the stored quick key numbers,
+keeping the committed cells' outputs: for a change that touches nothing but the quick mode's
+own settings (its branch of the first cell's ``QUICK`` switches), where the full run's outputs
+still stand. Any other change (the package's results, a cell's code) needs the full regeneration.
 """
 
 from __future__ import annotations
@@ -90,9 +96,26 @@ def regenerate(path: Path) -> dict:
     return {"notebook": path.name, "full_seconds": round(t_full, 1), "key_numbers": key_numbers(full)}
 
 
+def refresh_quick(path: Path) -> dict:
+    """Run ``path`` in its quick mode only and replace the stored quick key numbers (outputs kept)."""
+    t0 = time.perf_counter()
+    quick = execute(path, quick=True)
+    nb = nbformat.read(path, as_version=4)
+    meta = nb.metadata.setdefault("rotor_id", {})
+    meta["quick_key_numbers"] = key_numbers(quick)
+    meta["quick_executed"] = {"date": datetime.date.today().isoformat(), "commit": _commit(),
+                              "seconds": round(time.perf_counter() - t0, 1)}
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(nbformat.writes(nb), encoding="utf-8")
+    os.replace(tmp, path)
+    return {"notebook": path.name, "quick_seconds": meta["quick_executed"]["seconds"], "quick_key_numbers": meta["quick_key_numbers"]}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="notebook names without .ipynb (default: all in this folder)")
+    ap.add_argument("--quick-only", action="store_true",
+                    help="run the quick mode only and refresh its stored key numbers (a change to the quick mode's settings alone)")
     args = ap.parse_args(argv)
     paths = [HERE / f"{n.removesuffix('.ipynb')}.ipynb" for n in args.names] or sorted(HERE.glob("*.ipynb"))
     missing = [p.name for p in paths if not p.is_file()]
@@ -100,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"regenerate: no such notebook: {', '.join(missing)}", file=sys.stderr)
         return 2
     for p in paths:
-        print(json.dumps(regenerate(p), sort_keys=True), flush=True)
+        print(json.dumps(refresh_quick(p) if args.quick_only else regenerate(p), sort_keys=True), flush=True)
     return 0
 
 
