@@ -125,11 +125,27 @@ def test_a_failed_study_writes_nothing(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_two_runs_give_identical_files_in_process_and_on_a_pool(tmp_path):
+def test_two_runs_give_identical_files_in_process_and_on_a_pool_with_a_further_section(tmp_path):
+    """A two-rotor study twice, in this process and on a pool of 2, gives the same files byte for byte.
+
+    Both runs are passed one further section (how ``--fleet`` reaches the summary without the paper
+    layer importing the fleet's): it is run once per study, on the study's executor (none in
+    process, the pool of ``workers=2`` on the pool), and its Markdown goes before the list of files.
+    """
     two = ("225IIP", "560IIP")
     serial, pooled = tmp_path / "serial", tmp_path / "pooled"
-    repro.reproduce(serial, band=False, rotors=two)
-    repro.reproduce(pooled, band=False, rotors=two, workers=2)
+    seen = []
+
+    def section(*, executor):
+        seen.append(executor)
+        return "## A further study\n\nits text\n"
+
+    files = repro.reproduce(serial, band=False, rotors=two, sections=[section])
+    repro.reproduce(pooled, band=False, rotors=two, workers=2, sections=[section])
+    assert len(seen) == 2 and seen[0] is None and seen[1] is not None
+    summary = files["summary.md"].decode()
+    assert summary.index("## A further study\n\nits text\n") < summary.index("## Files")
+    assert (serial / "summary.md").read_bytes() == files["summary.md"]
     compared = sorted(p.relative_to(serial) for p in serial.rglob("*") if p.suffix in {".json", ".csv", ".md"})
     assert len(compared) == 8  # six CSV tables, results.json, summary.md
     for rel in compared:
@@ -163,23 +179,6 @@ def test_summary_names_the_measured_frequencies_above_the_physical_ceiling(out_d
     section = text.split("## The physical ceiling")[1].split("\n## ")[0]
     row = next(line for line in section.splitlines() if line.startswith("| 225IIP |"))
     assert row.split("|")[5].strip().startswith("mode 1")
-
-
-@pytest.mark.slow  # a one-rotor study
-def test_further_sections_join_the_summary_before_its_files_run_on_the_studys_executor(tmp_path):
-    """How ``--fleet`` reaches the summary without the paper layer importing the fleet's: a section
-    passed in is run once, on the study's executor, and its Markdown put before the list of files."""
-    seen = []
-
-    def section(*, executor):
-        seen.append(executor)
-        return "## A further study\n\nits text\n"
-
-    files = repro.reproduce(tmp_path / "out", band=False, rotors=["225IIP"], workers=2, sections=[section])
-    summary = files["summary.md"].decode()
-    assert len(seen) == 1 and seen[0] is not None  # the pool of workers=2
-    assert summary.index("## A further study\n\nits text\n") < summary.index("## Files")
-    assert (tmp_path / "out" / "summary.md").read_bytes() == files["summary.md"]
 
 
 def test_reproduce_fleet_on_the_command_line_passes_the_fleet_section(tmp_path, monkeypatch, capsys):
