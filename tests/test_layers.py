@@ -11,6 +11,7 @@ list may only shrink: a new upward import fails, and so does an entry that is no
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -69,8 +70,9 @@ def _imports_in(source: str, package: str) -> list[tuple[str, int]]:
     return found
 
 
-def _edges() -> list[tuple[str, str, int]]:
-    return [(str(p.relative_to(SRC.parent)), target, line) for p in sorted(SRC.rglob("*.py")) for target, line in _imports(p)]
+@functools.cache  # the source tree does not change during a session; parsed once, read by every test
+def _edges() -> tuple[tuple[str, str, int], ...]:
+    return tuple((str(p.relative_to(SRC.parent)), target, line) for p in sorted(SRC.rglob("*.py")) for target, line in _imports(p))
 
 
 def test_the_scan_sees_every_kind_of_import():
