@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -241,7 +242,10 @@ def test_joint_extended_recovers_shared_values_on_synthetic_data(two_rotors):
 
 @pytest.mark.slow  # 31 s of a worker under load 9 (the suite 4.7x its quiet time: ~7 s)
 def test_diagnose_paper_rotors_rows_and_summary(table3):
-    rows = ds.diagnose_paper_rotors(models=("equivalent",), variants=("two_step",), rotors=("225IIP",))
+    # on a one-process pool: the diagnosis job and its row cross a process boundary (pickled there and back),
+    # the one test that runs diagnose_paper_rotors off this process (the study's own test runs it in process)
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        rows = ds.diagnose_paper_rotors(models=("equivalent",), variants=("two_step",), rotors=("225IIP",), executor=pool)
     assert len(rows) == 1
     row = rows[0]
     assert row.rotor == "225IIP" and row.variant == ds.NOMINAL_VARIANT and row.kind == "nominal"
@@ -290,7 +294,10 @@ def test_reproduce_discrepancy_carries_the_band_table(tmp_path, monkeypatch):
     # 3 layouts tell a count taken from the wrong group apart as 4 did (3 != 2), members dropped or
     # counted twice give n_sample 0 or 4, not 2, and the total must be 3 + 2.
     monkeypatch.setattr(repro, "DISCREPANCY_BAND_SAMPLES", 2)
-    files = repro.reproduce(tmp_path / "out", rotors=["225IIP"], discrepancy=True, workers=2)
+    # In this process (a local pool of 2 cost a third more of the machine's time: each worker imports the
+    # package and builds its own models); the diagnoses on a pool: test_diagnose_paper_rotors_rows_and_summary,
+    # the study on a pool: tests/test_reproduce.py.
+    files = repro.reproduce(tmp_path / "out", rotors=["225IIP"], discrepancy=True)
     md = files["summary.md"].decode()
     section = md[md.index("## Discrepancy diagnosis"):md.index("## Files")]
     nominal = [line for line in section.splitlines() if line.startswith("| 225IIP | ") and "| branched |" not in line]
