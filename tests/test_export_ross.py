@@ -43,7 +43,7 @@ def _ross():
 
 
 def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
-    """ROSS's own free-free lateral frequencies (its run_modal; see ``lateral_frequencies_hz``), Hz."""
+    """ROSS's own free-free lateral frequencies (its dense eigen-solve, as run_modal; see ``lateral_frequencies_hz``), Hz."""
     from rotor_id.export.ross import lateral_frequencies_hz
 
     return lateral_frequencies_hz(rotor, n_modes)

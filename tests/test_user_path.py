@@ -7,7 +7,9 @@
 - the chain a modal-test engineer runs: impact-test FRFs (``rotor_impact_test`` from the exact,
   mesh-free reference solver, no FE code: 225IIP's branched rotor at Kc = 2e10 N/m, 13 stations,
   0.5 % noise, 1 % damping) -> ``rotor-id modal`` -> ``fit --shapes`` -> ``diagnose --shapes``
-  -> ``export-ross`` -> ROSS's modal analysis (``run_modal(..., sparse=False)``; skipped without ROSS).
+  -> ``export-ross`` -> ROSS's modal analysis (its dense solve, as ``run_modal(..., sparse=False)``; skipped
+  without ROSS). Every command runs as a subprocess; the second, text, ``fit`` report (the same command as
+  the ``--json`` one before it) and ROSS's modal analysis of the export run in this process.
 
 Each step must exit 0 with no traceback and no internal error, and each output must be accepted
 by the next command. The truth's Kc is used only to judge the fit.
@@ -15,10 +17,11 @@ by the next command. The truth's Kc is used only to judge the fit.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import io
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -79,7 +82,7 @@ def chain_dir(tmp_path_factory) -> Path:
     return work
 
 
-@pytest.mark.slow  # about a minute: modal, fit, diagnose, and ROSS imported twice (export, modal analysis)
+@pytest.mark.slow  # modal, fit, diagnose, and ROSS imported twice (the export, this process)
 def test_frf_to_modes_to_fit_to_diagnosis_to_ross(chain_dir):
     work, rotor = chain_dir, f"{ROTOR}.toml"
     true_hz = np.load(work / "true_hz.npy")
@@ -94,8 +97,13 @@ def test_frf_to_modes_to_fit_to_diagnosis_to_ross(chain_dir):
     assert fit["pairing"]["method"] == "mac" and fit["pairing"]["model_modes"] == [1, 2, 3, 4]
     # the default-mesh FE model's bias in Kc against the exact truth is a few % (tests/test_fit_single.py)
     assert abs(fit["value"] / TRUTH_KC - 1) < 0.1 and "at_bound" not in fit["flags"]
-    text = _run(["rotor-id", "fit", rotor, "modes.csv", "--model", "branched", "--shapes", "shapes.csv"], work).stdout
-    assert "[[MAC]]" in text and text[text.index("[[MAC]]"):].count("*") >= 4  # a pair marked per mode
+    # the text report in this process (the command itself ran as a subprocess just above, with --json)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = cli.main(["fit", str(work / rotor), str(work / "modes.csv"), "--model", "branched", "--shapes",
+                         str(work / "shapes.csv")])
+    text = out.getvalue()
+    assert code == 0 and "[[MAC]]" in text and text[text.index("[[MAC]]"):].count("*") >= 4  # a pair marked per mode
     diagnosis = _run(["rotor-id", "diagnose", rotor, "modes.csv", "--shapes", "shapes.csv", "--no-heldout"], work).stdout
     assert "[[Mode shapes]]" in diagnosis and "cross-MAC" in diagnosis
     if importlib.util.find_spec("ross") is None:
@@ -103,9 +111,10 @@ def test_frf_to_modes_to_fit_to_diagnosis_to_ross(chain_dir):
     export = _run(["rotor-id", "export-ross", rotor, "--model", "branched", "--fit", "fit.json", "--out",
                    "rotor_ross.json"], work)
     assert export.stdout.startswith("wrote rotor_ross.json") and "REFPROP" not in export.stdout + export.stderr
-    code = ("import json; from rotor_id.export.ross import lateral_frequencies_hz, load_ross; "
-            "print(json.dumps(lateral_frequencies_hz(load_ross('rotor_ross.json'), 4).tolist()))")
-    ross_hz = np.array(json.loads(_run([sys.executable, "-c", code], work).stdout.strip().splitlines()[-1]))
+    # ROSS's modal analysis of the exported file, in this process (the export ran as a subprocess)
+    from rotor_id.export.ross import lateral_frequencies_hz, load_ross
+
+    ross_hz = lateral_frequencies_hz(load_ross(work / "rotor_ross.json"), 4)
     diff = ross_hz / np.array(fit["frequencies_hz"]) - 1
     print(f"ROSS free-free (sparse=False) {np.round(ross_hz, 1).tolist()} Hz, vs the fit's model {np.round(100 * diff, 3).tolist()} %")
     assert ross_hz.size == 4 and np.all(np.abs(diff) < 0.01)  # the export's stated agreement (docs/ross_export.md)

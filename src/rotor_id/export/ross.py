@@ -250,10 +250,15 @@ def lateral_fraction(vector: Any, n_dof_per_node: int = 6) -> float:
 
 
 def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float = 0.0) -> Any:
-    """The lowest ``n_modes`` distinct lateral natural frequencies of a ROSS rotor, by ROSS's ``run_modal`` (Hz).
+    """The lowest ``n_modes`` distinct lateral natural frequencies of a ROSS rotor, by ROSS's dense eigen-solve (Hz).
 
     ROSS's dense eigensolver (``run_modal(..., sparse=False)``): its default sparse one gives wrong
     frequencies on a free-free rotor (its rigid-body modes at zero); call ROSS the same way yourself.
+    The eigenpairs are those ``run_modal`` takes, from the eigen-solve it calls (``Rotor._eigen`` of
+    ROSS 2.3.0, the version the extra pins), and ``wn`` is computed as ``run_modal`` does; the
+    ``ModalResults`` it would wrap them in are not built: building them JIT-compiles ROSS's orbit
+    code (numba) in every new process, about 30 s on a loaded 2-core machine, for mode-shape plots
+    this function never draws.
 
     A mode is lateral when most of its eigenvector lies in the lateral DOFs (ROSS's own
     ``mode_type`` counts entries above a fixed level and misnames torsional modes on fine
@@ -262,11 +267,11 @@ def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float =
     """
     import numpy as np  # noqa: PLC0415
 
-    modal = rotor.run_modal(speed=speed_rad_s, num_modes=ROSS_NUM_MODES, sparse=False)
+    evalues, evectors = rotor._eigen(speed_rad_s, num_modes=ROSS_NUM_MODES, sparse=False)
     out: list[float] = []
-    for k, wn in enumerate(modal.wn):
+    for k, wn in enumerate(np.absolute(evalues)[: ROSS_NUM_MODES // 2]):  # run_modal's wn
         f = float(wn) / (2.0 * np.pi)
-        if f < RIGID_BELOW_HZ or lateral_fraction(modal.evectors[: rotor.ndof, k]) < 0.5:
+        if f < RIGID_BELOW_HZ or lateral_fraction(evectors[: rotor.ndof, k]) < 0.5:
             continue
         if out and abs(f / out[-1] - 1.0) < 1e-6:
             continue
