@@ -87,7 +87,7 @@ class Discretisation:
             lp = p.member_length_m
             dz = member_dynamic_stiffness(p.span, lp, omega_rad_s)
             nb = dz.shape[0] // 4
-            r = np.tile([1.0, lp / lg], 2 * nb)
+            r = np.array([1.0, lp / lg] * (2 * nb))
             factor = p.span.shaft.bending_stiffness_n_m2 / eig * (lg / lp) ** 3
             block = factor * (r[:, None] * dz * r[None, :])
             idx = p.dofs

@@ -78,7 +78,9 @@ def state_matrix(span: Span, omega_rad_s: float) -> np.ndarray:
             k[2 + j, 2 + j] += stiff
             k[j, 2 + j] -= stiff
             k[2 + j, j] -= stiff
-    return np.block([[b, c], [k, -b.T]])
+    a = np.empty((2 * n, 2 * n))  # [[B, C], [K, -B^T]], filled in place (np.block costs more than the rest here)
+    a[:n, :n], a[:n, n:], a[n:, :n], a[n:, n:] = b, c, k, -b.T
+    return a
 
 
 def scaling(span: Span, length_m: float) -> np.ndarray:
@@ -113,7 +115,8 @@ def member_dynamic_stiffness(span: Span, length_m: float, omega_rad_s: float) ->
     t11, t12, t21, t22 = t[:n, :n], t[:n, n:], t[n:, :n], t[n:, n:]
     inv12 = np.linalg.inv(t12)
     a = inv12 @ t11
-    d = np.block([[a, -inv12], [t21 - t22 @ a, t22 @ inv12]])
+    d = np.empty_like(t)
+    d[:n, :n], d[:n, n:], d[n:, :n], d[n:, n:] = a, -inv12, t21 - t22 @ a, t22 @ inv12
     return 0.5 * (d + d.T)
 
 
