@@ -47,6 +47,7 @@ def _rotor():
     return load_rotor(rotors_dir() / f"{ROTOR}.toml")
 
 
+@functools.lru_cache(maxsize=None)  # the two false-alarm tests diagnose the same 40 data sets (0.2 s each to make)
 def _clean(seed: int):
     rot = _rotor()
     return synthesize(rot, "branched", {"Kc": KC_TRUE}, n_modes=N_MODES, relative_noise=NOISE, seed=seed,
