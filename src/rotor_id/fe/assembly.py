@@ -45,16 +45,16 @@ class GlobalMatrixBuilder:
     def add(self, dofs: tuple[int, ...], block: Any) -> None:
         if block is None:
             return
-        d = np.asarray(dofs, dtype=np.int64)
-        if d.max() >= self.n_dof or d.min() < 0:
+        if max(dofs) >= self.n_dof or min(dofs) < 0:
             raise ValueError(f"an element uses DOFs {dofs} outside 0..{self.n_dof - 1}")
+        d = np.asarray(dofs, dtype=np.int64)
         rows = np.repeat(d, d.size)  # row-major pairs (i, j)
-        cols = np.tile(d, d.size)
+        cols = np.broadcast_to(d, (d.size, d.size)).ravel()  # np.tile(d, d.size), without its overhead
         if isinstance(block, (ca.SX, ca.MX)):
             # ca.vec is column-major: entry (i, j) at j * n + i
             self._sym_blocks.append(ca.vec(ca.densify(block)))
-            self._sym_rows.append(np.tile(d, d.size))
-            self._sym_cols.append(np.repeat(d, d.size))
+            self._sym_rows.append(cols)
+            self._sym_cols.append(rows)
         else:
             self._rows.append(rows)
             self._cols.append(cols)

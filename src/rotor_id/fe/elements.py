@@ -103,10 +103,10 @@ class TimoshenkoBeam:
     def matrices(self) -> tuple[np.ndarray | ca.SX, np.ndarray | ca.SX]:
         """(stiffness, mass), both 4x4: NumPy for numeric properties, CasADi SX otherwise."""
         args = self._template_args()
-        k, m = _beam_template()(*args)
         if any(_is_symbolic(a) for a in args):
-            return k, m
-        return np.array(k), np.array(m)
+            return _beam_template()(*args)
+        k, m = _numeric_beam_matrices(tuple(float(a) for a in args))
+        return k.copy(), m.copy()
 
     def stiffness_matrix(self) -> np.ndarray | ca.SX:
         """4x4 stiffness on (w1, theta1, w2, theta2), N/m, N, N m/rad."""
@@ -173,6 +173,19 @@ def _beam_mass_entries(L: Any, phi: Any, mu: Any, j: Any) -> list[list[Any]]:
         [m3 - r1, m4 - r2, m1 + r1, -m2 - r2],
         [-m4 + r2, -m6 + r4, -m2 - r2, m5 + r3],
     ]
+
+
+@functools.lru_cache(maxsize=4096)
+def _numeric_beam_matrices(args: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_beam_template` at numeric ``(L, EI, phi, rho A, rho I)``, read-only (callers get copies).
+
+    A mesh repeats its elements (equal lengths over a section) and a diagnosis or a Monte-Carlo study
+    rebuilds the same rotor's shaft many times: the same call to the same Function gives the same
+    floats, so each distinct element is evaluated once (the last 4096 kept).
+    """
+    k, m = (np.array(v) for v in _beam_template()(*args))
+    k.flags.writeable = m.flags.writeable = False
+    return k, m
 
 
 @functools.cache
