@@ -32,6 +32,7 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 from scipy.optimize import brentq
+from threadpoolctl import threadpool_limits
 
 from ..errors import SolverError
 from .description import POSITION_TOLERANCE_M, ReferenceRotor
@@ -301,10 +302,15 @@ def solve_reference(rotor: ReferenceRotor, n_modes: int = 4, *, subdivision_fact
     if not (isinstance(n_modes, int) and n_modes >= 1):
         raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
     n_roots = n_modes + N_RIGID
-    disc, j_hi = _band(rotor, n_roots, subdivision_factor)
-    roots = _roots(disc, n_roots, j_hi)
-    if len(roots) != n_modes:
-        raise SolverError(f"reference rotor {rotor.name!r}: found {len(roots)} elastic roots, expected {n_modes}")
-    omegas = np.array(roots)
-    shapes = np.column_stack([_null_vector(disc, w, N_RIGID + k) for k, w in enumerate(omegas)])
+    # One BLAS thread: the solve is thousands of 4x4 to 16x16 (or banded) operations, where threaded BLAS
+    # only adds its threads' hand-over (measured on a loaded 2-core machine: scipy's expm of an 8x8
+    # matrix 14 ms with the default threads, 0.06 ms with one; `rotor-id modes --method exact` 5.7 s
+    # against 2.0 s). The limit costs about 1.5 ms per solve.
+    with threadpool_limits(limits=1, user_api="blas"):
+        disc, j_hi = _band(rotor, n_roots, subdivision_factor)
+        roots = _roots(disc, n_roots, j_hi)
+        if len(roots) != n_modes:
+            raise SolverError(f"reference rotor {rotor.name!r}: found {len(roots)} elastic roots, expected {n_modes}")
+        omegas = np.array(roots)
+        shapes = np.column_stack([_null_vector(disc, w, N_RIGID + k) for k, w in enumerate(omegas)])
     return ReferenceModes(rotor=rotor, frequencies_hz=omegas / (2.0 * math.pi), nodal_shapes=shapes, discretisation=disc)
