@@ -294,9 +294,9 @@ def test_reproduce_discrepancy_carries_the_band_table(tmp_path, monkeypatch):
     # 3 layouts tell a count taken from the wrong group apart as 4 did (3 != 2), members dropped or
     # counted twice give n_sample 0 or 4, not 2, and the total must be 3 + 2.
     monkeypatch.setattr(repro, "DISCREPANCY_BAND_SAMPLES", 2)
-    # In this process (a local pool of 2 cost a third more of the machine's time: each worker imports the
-    # package and builds its own models); the diagnoses on a pool: test_diagnose_paper_rotors_rows_and_summary,
-    # the study on a pool: tests/test_reproduce.py.
+    # In this process (on a local pool of 2 the test took 153.7 s against 109.6 s here, -n 0 under load 6-8: each
+    # worker imports the package and builds its own models); the diagnoses on a pool:
+    # test_diagnose_paper_rotors_rows_and_summary, the study on a pool: tests/test_reproduce.py.
     files = repro.reproduce(tmp_path / "out", rotors=["225IIP"], discrepancy=True)
     md = files["summary.md"].decode()
     section = md[md.index("## Discrepancy diagnosis"):md.index("## Files")]
