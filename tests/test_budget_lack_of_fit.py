@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 import scipy.stats
 
+from rotor_id.budget import budget_models
 from rotor_id.cli import main
+from rotor_id.errors import InputError
 from rotor_id.fit import fit_rotor
 from rotor_id.fit.lack_of_fit import NOISE_TEST_LEVEL, noise_test
 from rotor_id.io import load_rotor
@@ -39,6 +41,25 @@ def model(rotor):
     return build_model(rotor, "branched")
 
 
+@pytest.fixture(scope="module")
+def shared(model):
+    """The budget's models of ``model`` (refined mesh, swaps), built once for the seeds of a study."""
+    return budget_models(model)
+
+
+def test_a_fit_given_the_budgets_models_equals_one_that_builds_its_own(rotor, model, shared):
+    data = _clean(rotor, 7, 0.005, 0.0005)
+    own, given = fit_rotor(model, data), fit_rotor(model, data, budget_models=shared)
+    assert given.values.tolist() == own.values.tolist() and given.ci95.tolist() == own.ci95.tolist()
+    assert given.chi2 == own.chi2 and given.flags == own.flags
+    assert given.error_budget.total_hz.tolist() == own.error_budget.total_hz.tolist()
+    with pytest.raises(InputError, match="budget_models") as info:
+        fit_rotor(build_model(rotor, "branched"), data, budget_models=shared)  # another model's
+    assert info.value.field == "budget_models"
+    with pytest.raises(InputError, match="noise_model='measured' uses none"):
+        fit_rotor(model, data, noise_model="measured", budget_models=shared)
+
+
 def _clean(rotor, seed: int, scatter: float, stated: float):
     modes = synthesize(rotor, "branched", {"Kc": KC}, relative_noise=scatter, seed=seed).modes
     return dataclasses.replace(modes, std_hz=modes.std_hz * (stated / scatter))
@@ -59,22 +80,24 @@ def test_hidden_end_mass_is_lack_of_fit(rotor, model):
     assert birge_half == pytest.approx(formal_half * ratio, rel=1e-6)
 
 
-def test_scatter_larger_than_stated_is_lack_of_fit(rotor, model):
+def test_scatter_larger_than_stated_is_lack_of_fit(rotor, model, shared):
     """3 % test-to-test scatter, 0.1 % stated: flagged on at least 9 of 10 seeds (as run: 10)."""
-    flagged = sum("lack_of_fit" in fit_rotor(model, _clean(rotor, s, 0.03, 0.001), per_mode=False).flags
+    flagged = sum("lack_of_fit" in fit_rotor(model, _clean(rotor, s, 0.03, 0.001), per_mode=False,
+                                             budget_models=shared).flags
                   for s in range(10))
     assert flagged >= 9
 
 
 @pytest.mark.slow
-def test_clean_data_at_the_stated_noise_is_rarely_flagged(rotor, model):
+def test_clean_data_at_the_stated_noise_is_rarely_flagged(rotor, model, shared):
     """50 seeds of clean data, 0.5 % scatter stated exactly, repeatability 0: the false-flag rate.
 
     At a nominal 1 % rate, P(4 or more of 50) = 0.0016: the test can tell a rate well above 1 %
     (e.g. 10 %: P(<= 3 of 50) = 0.25), not one between 0 and 2 %. The model-form part (a shear swap
     the truth does not make) makes the test conservative. As run: 0 of 50.
     """
-    flags = [fit_rotor(model, _clean(rotor, 1000 + s, 0.005, 0.005), per_mode=False, repeatability_pct=0.0).flags
+    flags = [fit_rotor(model, _clean(rotor, 1000 + s, 0.005, 0.005), per_mode=False, repeatability_pct=0.0,
+                       budget_models=shared).flags
              for s in range(50)]
     assert sum("lack_of_fit" in f for f in flags) <= 3
 
@@ -135,7 +158,7 @@ def test_noise_model_choices_agree():
 
 
 @pytest.mark.slow
-def test_coverage_under_an_unstated_scatter(rotor, model):
+def test_coverage_under_an_unstated_scatter(rotor, model, shared):
     """0.5 % test-to-test scatter, std_hz stated 10x smaller, 50 seeds: the fraction whose quoted 95 %
     interval (Birge-scaled where lack_of_fit, else formal) covers the truth.
 
@@ -151,8 +174,8 @@ def test_coverage_under_an_unstated_scatter(rotor, model):
     for seed in range(50):
         data = _clean(rotor, seed, 0.005, 0.0005)
         for key, result, ci in (
-            ("budget", r := fit_rotor(model, data, per_mode=False), quoted(r)),
-            ("stated", s := fit_rotor(model, data, per_mode=False, repeatability_pct=0.5), quoted(s)),
+            ("budget", r := fit_rotor(model, data, per_mode=False, budget_models=shared), quoted(r)),
+            ("stated", s := fit_rotor(model, data, per_mode=False, repeatability_pct=0.5, budget_models=shared), quoted(s)),
             ("measured", m := fit_rotor(model, data, per_mode=False, noise_model="measured"), m.ci95[0]),
         ):
             hits[key] += bool(ci[0] <= KC <= ci[1])

@@ -15,7 +15,7 @@ from .._lazy import lazy_exports
 #: not import the models. Name -> its submodule.
 _LAZY = {
     **dict.fromkeys(("PARTS", "ErrorBudget"), "budget"),
-    **dict.fromkeys(("error_budget", "error_budgets", "start_budget"), "compute"),
+    **dict.fromkeys(("error_budget", "error_budgets", "start_budget", "budget_models", "BudgetModels"), "compute"),
     "ShapeErrorBudget": "shape_budget",
     **dict.fromkeys(("DEFAULT_REPEATABILITY_PCT", "DEFAULT_SHAPE_REPEATABILITY_PCT"), "repeatability"),
     "DEFAULT_RELATIVE_STD": "measurement",
@@ -23,5 +23,6 @@ _LAZY = {
 
 __getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
 
-__all__ = ["PARTS", "ErrorBudget", "ShapeErrorBudget", "error_budget", "error_budgets", "start_budget",
+__all__ = ["PARTS", "ErrorBudget", "ShapeErrorBudget", "error_budget", "error_budgets", "start_budget", "budget_models",
+           "BudgetModels",
            "DEFAULT_REPEATABILITY_PCT", "DEFAULT_SHAPE_REPEATABILITY_PCT", "DEFAULT_RELATIVE_STD"]

@@ -31,7 +31,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..budget.budget import ErrorBudget
-from ..budget.compute import budget_models, checked_shape_pct, error_budgets, start_budget
+from ..budget.compute import BudgetModels, budget_models as build_budget_models, checked_shape_pct, error_budgets, start_budget
 from ..budget.shape_budget import ShapeErrorBudget
 from ..budget.shape_parts import start_shape_budget
 from ..errors import InputError
@@ -91,26 +91,33 @@ def fit_rotor(
     shape_sigma: Mapping[int, np.ndarray] | None = None,
     tolerance: float | None = None,
     shape_repeatability_pct: float | None = None,
+    budget_models: BudgetModels | None = None,
 ) -> FitResult:
     """:func:`rotor_id.fit.single.fit_rotor` (every other argument as there) with the noise model:
     ``"budget"`` (default; ``repeatability_pct`` the budget's floor, default
     :data:`rotor_id.budget.DEFAULT_REPEATABILITY_PCT`; ``shape_repeatability_pct`` the shapes'
     floor, default :data:`rotor_id.budget.DEFAULT_SHAPE_REPEATABILITY_PCT`) or ``"measured"`` (the
     file's ``std_hz`` and ``amplitude_std``). The settings are checked as one
-    :class:`~rotor_id.fit.options.FitOptions` (:func:`fit_with`)."""
+    :class:`~rotor_id.fit.options.FitOptions` (:func:`fit_with`). ``budget_models``: the budget's
+    models of ``model`` (:func:`rotor_id.budget.compute.budget_models`: the refined mesh, the
+    model-form swaps, the geometry's moved models), built once by the caller for many fits of the
+    same model (a Monte-Carlo study); by default each budgeted fit builds its own."""
     options = FitOptions(solver=solver, per_mode=per_mode, max_iterations=max_iterations, tolerance=tolerance,
                          noise_model=noise_model, repeatability_pct=repeatability_pct,
                          shape_repeatability_pct=shape_repeatability_pct)
-    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma)
+    return fit_with(model, measured, shapes, options, params=params, model_modes=model_modes, shape_sigma=shape_sigma,
+                    budget_models=budget_models)
 
 
 def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | None, options: FitOptions, *,
              params: Parameters | None = None, model_modes: Sequence[int] | None = None,
-             shape_sigma: Mapping[int, np.ndarray] | None = None) -> FitResult:
+             shape_sigma: Mapping[int, np.ndarray] | None = None,
+             budget_models: BudgetModels | None = None) -> FitResult:
     """:func:`fit_rotor` with its settings as one :class:`~rotor_id.fit.options.FitOptions`."""
     if not isinstance(options, FitOptions):
         raise InputError(f"options must be FitOptions (rotor_id.fit.FitOptions), got {type(options).__name__}",
                          field="options")
+    _check_budget_models(budget_models, model, options)
     stated = dataclasses.replace(options, noise_model="measured", repeatability_pct=None, shape_repeatability_pct=None)
 
     def fit(data: MeasuredModes, with_per_mode: bool = options.per_mode,
@@ -130,7 +137,8 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
     used = start_budget(model, measured, start_values(model, params), order, repeatability_pct=repeatability_pct)
     used_shapes = start_shape_budget(shapes, shape_labels, shape_pct) if shape_labels else None
     result = fit(with_sigma(measured, used.total_hz), False, used_shapes)  # refitted as a rule: no per-mode values yet
-    models = budget_models(model)  # after the first fit has checked the arguments; built once for every budget
+    # after the first fit has checked the arguments; built once for every budget of this fit (or given)
+    models = budget_models if budget_models is not None else build_budget_models(model)
 
     def budgets_at(fitted: FitResult) -> tuple[ErrorBudget, ShapeErrorBudget | None, float]:
         pairing = shape_pairing_map(measured, shapes, fitted.pairing) if used_shapes is not None else None
@@ -163,6 +171,19 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
     if shape_note:
         result = dataclasses.replace(result, notes=result.notes + (shape_note,))
     return with_noise_test(result, used, used_shapes)
+
+
+def _check_budget_models(given: BudgetModels | None, model: FEModel, options: FitOptions) -> None:
+    """Refuse ``budget_models`` that are not the full budget models of this very ``model``."""
+    if given is None:
+        return
+    if options.noise_model == "measured":
+        raise InputError("budget_models are the error budget's models; noise_model='measured' uses none",
+                         field="budget_models")
+    if not isinstance(given, BudgetModels) or given.model is not model or given.fine is None or given.swapped is None:
+        raise InputError("budget_models must be rotor_id.budget.compute.budget_models(model) of the model fitted "
+                         f"(full, with its refined and swapped models), got {type(given).__name__}",
+                         field="budget_models")
 
 
 def _budgeted_shapes(measured: MeasuredModes, shapes: MeasuredShapes | None,
