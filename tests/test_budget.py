@@ -178,3 +178,26 @@ def test_fit_under_the_budget_uses_its_total_as_sigma():
 
 def result_measured(rotor, f):
     return _measured(rotor, f, 0.001 * f)
+
+
+def test_budget_models_from_a_model_cache_are_built_once_and_equal_the_fresh_ones():
+    """``budget_models(model, cache=)`` takes the refined, swapped and moved models from the cache (a
+    diagnosis's): a second call builds nothing, and every model has the fresh build's K and M."""
+    from rotor_id.budget import budget_models
+    from rotor_id.models.spec import ModelCache
+
+    rotor = dataclasses.replace(load_rotor(rotors_dir() / "225IIP.toml"),
+                                uncertainty={"core.length_m": 0.002})
+    model = build_model(rotor, "branched")
+    cache = ModelCache()
+    first = budget_models(model, cache=cache)
+    built = cache.misses
+    second = budget_models(model, cache=cache)
+    assert built == 2 + 3 + 1 and cache.misses == built  # moved +/-, three swaps, the refined mesh
+    assert second.fine is first.fine and [m for _, m in second.swapped] == [m for _, m in first.swapped]
+    fresh = budget_models(model)
+    pairs = [(first.fine, fresh.fine)] + [(a, b) for (_, a), (_, b) in zip(first.swapped, fresh.swapped)]
+    pairs += [(a, b) for (_, _, *ma), (_, _, *mb) in zip(first.moved, fresh.moved) for a, b in zip(ma, mb)]
+    for a, b in pairs:
+        for x, y in zip(a.matrices(None), b.matrices(None)):
+            assert np.array_equal(x, y)

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..measured import MeasuredModes, MeasuredShapes
 from ..models.base import FEModel
+from ..models.spec import ModelCache
 from .budget import ErrorBudget
 from .discretisation import discretisation_hz, refined
 from .geometry import MovedModels, geometry_parts, moved_models
@@ -39,10 +40,14 @@ class BudgetModels:
     moved: MovedModels | None = None
 
 
-def budget_models(model: FEModel, *, with_geometry: bool = True, full: bool = True) -> BudgetModels:
-    """Build the budget's models of ``model`` once (the geometry's, and the refined and swapped ones when ``full``)."""
-    return BudgetModels(model, refined(model) if full else None, swapped_models(model) if full else None,
-                        moved_models(model) if with_geometry else None)
+def budget_models(model: FEModel, *, with_geometry: bool = True, full: bool = True,
+                  cache: ModelCache | None = None) -> BudgetModels:
+    """Build the budget's models of ``model`` once (the geometry's, and the refined and swapped ones when
+    ``full``); with ``cache`` (a :class:`~rotor_id.models.spec.ModelCache`, e.g. a diagnosis's) each is
+    taken from it, so the diagnoses of one rotor in a process build them once."""
+    return BudgetModels(model, refined(model, cache=cache) if full else None,
+                        swapped_models(model, cache=cache) if full else None,
+                        moved_models(model, cache=cache) if with_geometry else None)
 
 
 def _common(measured: MeasuredModes, repeatability_pct: float | None) -> tuple[dict, list[str]]:

@@ -18,6 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from ..models.base import FEModel
+from ..models.spec import ModelCache
 from .solves import PointSolves, paired_hz, variant
 
 __all__ = ["NOMINAL_RATE", "refined", "richardson_error_hz", "discretisation_hz"]
@@ -26,17 +27,18 @@ __all__ = ["NOMINAL_RATE", "refined", "richardson_error_hz", "discretisation_hz"
 NOMINAL_RATE = 2.0
 
 
-def refined(model: FEModel, ratio: float = 2.0) -> FEModel:
+def refined(model: FEModel, ratio: float = 2.0, *, cache: ModelCache | None = None) -> FEModel:
     """``model`` rebuilt on a uniform mesh ``ratio`` times finer than its largest element (the
-    core's largest if smaller)."""
+    core's largest if smaller); ``cache``: taken from that :class:`~rotor_id.models.spec.ModelCache`."""
     x = np.asarray(model.mesh.x_m, float)
     h = np.diff(x)
     core = model.rotor.core
     if core is not None:
         inside = h[(x[:-1] >= core.start_m - 1e-12) & (x[1:] <= core.end_m + 1e-12)]
         if inside.size:
-            return variant(model, options=replace(model.options, element_length_m=min(h.max(), inside.max()) / ratio))
-    return variant(model, options=replace(model.options, element_length_m=float(h.max()) / ratio))
+            return variant(model, options=replace(model.options, element_length_m=min(h.max(), inside.max()) / ratio),
+                           cache=cache)
+    return variant(model, options=replace(model.options, element_length_m=float(h.max()) / ratio), cache=cache)
 
 
 def richardson_error_hz(coarse_hz: np.ndarray, fine_hz: np.ndarray, rate: float = NOMINAL_RATE) -> np.ndarray:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..models.base import FEModel
+from ..models.spec import ModelCache
 from ..value_paths import get_value, replace_value
 from .solves import PointSolves, paired_hz, variant
 
@@ -26,7 +27,7 @@ __all__ = ["MovedModels", "moved_models", "path_changes_hz", "geometry_parts"]
 MovedModels = tuple[tuple[str, float, FEModel, FEModel], ...]
 
 
-def _moved_pair(model: FEModel, path: str, step: float) -> tuple[FEModel, FEModel]:
+def _moved_pair(model: FEModel, path: str, step: float, cache: ModelCache | None = None) -> tuple[FEModel, FEModel]:
     rotor = model.rotor
     centre = get_value(rotor, path)
     out = []
@@ -37,13 +38,15 @@ def _moved_pair(model: FEModel, path: str, step: float) -> tuple[FEModel, FEMode
             raise InputError(f"the geometry part moves {path} by {sign * step:+g} to {centre + sign * step:g}, "
                              f"which the rotor refuses ({err}); state a smaller uncertainty",
                              file=rotor.source, field=f'uncertainty."{path}"') from err
-        out.append(variant(model, rotor=moved))
+        out.append(variant(model, rotor=moved, cache=cache))
     return out[0], out[1]
 
 
-def moved_models(model: FEModel) -> MovedModels:
-    """The models moved by +/- each path's standard uncertainty of the rotor's ``[uncertainty]`` table."""
-    return tuple((path, float(s), *_moved_pair(model, path, float(s))) for path, s in model.rotor.uncertainty_map.items())
+def moved_models(model: FEModel, *, cache: ModelCache | None = None) -> MovedModels:
+    """The models moved by +/- each path's standard uncertainty of the rotor's ``[uncertainty]`` table
+    (``cache``: taken from that :class:`~rotor_id.models.spec.ModelCache`)."""
+    return tuple((path, float(s), *_moved_pair(model, path, float(s), cache))
+                 for path, s in model.rotor.uncertainty_map.items())
 
 
 def path_changes_hz(model: FEModel, values: Sequence[float], model_modes: Sequence[int], path: str,

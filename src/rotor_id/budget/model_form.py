@@ -26,6 +26,7 @@ import numpy as np
 
 from ..fe.elements import ElasticLayer
 from ..models.base import FEModel
+from ..models.spec import ModelCache
 from .solves import PointSolves, paired_hz, variant
 
 __all__ = ["SWAPS", "applicable_swaps", "swapped_models", "model_form_parts", "model_form_note"]
@@ -54,10 +55,11 @@ def applicable_swaps(model: FEModel) -> tuple[str, ...]:
     return tuple(name for name in SWAPS if has[name])
 
 
-def swapped_models(model: FEModel) -> tuple[tuple[str, FEModel], ...]:
-    """``(swap name, the model with that choice swapped)`` for every swap that applies to ``model``."""
+def swapped_models(model: FEModel, *, cache: ModelCache | None = None) -> tuple[tuple[str, FEModel], ...]:
+    """``(swap name, the model with that choice swapped)`` for every swap that applies to ``model``
+    (``cache``: taken from that :class:`~rotor_id.models.spec.ModelCache`)."""
     opts = model.options
-    return tuple((name, variant(model, options=replace(opts, **{name: _OTHER[name][getattr(opts, name)]})))
+    return tuple((name, variant(model, options=replace(opts, **{name: _OTHER[name][getattr(opts, name)]}), cache=cache))
                  for name in applicable_swaps(model))
 
 

@@ -15,6 +15,7 @@ from ..modal.eigen import ModalResult, solve_modes
 from ..errors import ModelError
 from ..models import MODEL_NAMES, build_model
 from ..models.base import FEModel, ModelOptions
+from ..models.spec import ModelCache, ModelSpec
 
 __all__ = ["PointSolves", "paired_hz", "variant"]
 
@@ -54,12 +55,17 @@ def paired_hz(model: FEModel, values: Sequence[float], model_modes: Sequence[int
     return np.asarray(result.frequencies_hz, float)[modes]
 
 
-def variant(model: FEModel, *, rotor: Rotor | None = None, options: ModelOptions | None = None) -> FEModel:
-    """``model`` rebuilt as the same core model on ``rotor`` and/or with ``options`` (default: its own)."""
+def variant(model: FEModel, *, rotor: Rotor | None = None, options: ModelOptions | None = None,
+            cache: ModelCache | None = None) -> FEModel:
+    """``model`` rebuilt as the same core model on ``rotor`` and/or with ``options`` (default: its own);
+    with ``cache`` (a :class:`~rotor_id.models.spec.ModelCache`) taken from it, built there once."""
     opts = options if options is not None else model.options
     base = model.name.split("+", 1)[0]  # an extended model's name lists its extensions; they come from opts
     if base not in MODEL_NAMES:
         raise ModelError(f"the error budget rebuilds the model (refined mesh, model-form swaps, geometry), but "
                          f"{model.name!r} is not one of build_model's ({', '.join(MODEL_NAMES)}): fit it with "
                          "noise_model='measured'")
-    return build_model(rotor if rotor is not None else model.rotor, base, opts)
+    target = rotor if rotor is not None else model.rotor
+    if cache is not None:
+        return cache.get(ModelSpec(base, opts), target)
+    return build_model(target, base, opts)
