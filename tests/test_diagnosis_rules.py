@@ -81,21 +81,81 @@ def test_tolerance_changes_are_the_drawing_changes_the_truth_makes():
 @pytest.mark.parametrize("sd_fraction, named", [(1.0, False), (0.2, True)])
 def test_a_geometry_error_within_the_tolerance_is_no_cause(sd_fraction, named):
     """Rings twice as heavy as drawn (truth from the changed drawing), frequencies only: with a stated
-    ring-mass uncertainty of one ring mass the fitted change (about 1.3 sd) is within tolerance and
-    not named (reported, the verdict as without it); with a fifth of it (about 6 sd) ring_mass is named."""
+    ring-mass uncertainty of one ring mass the base model with the drawing free within its table
+    passes the noise test (the rings' most probable change about 1 sd each, the truth's 1 sd): the
+    verdict is consistent, the change reported; with a fifth of it (the truth 5 sd) it fails, and
+    ring_mass is named."""
     rot = dc.rotor(ROTOR)
     modes, _ = _data((("ring_mass", 1.0),), seed=3, shapes=False)
     masses = {r.side: r.mass_kg for r in rot.rings}
     toleranced = dataclasses.replace(rot, uncertainty={f"rings.{k}.mass_kg": sd_fraction * m for k, m in masses.items()})
     d = diagnose(toleranced, modes, heldout=False, noise_model="measured", candidates=("ring_mass", "core_mass"))
-    assert d.verdict == "discrepancy"
+    assert d.base_p_value < 0.05  # the drawing as stated fails the noise test in both
+    assert d.tolerance_test is not None
     if named:
-        assert d.causes == ("ring_mass",) and d.within_tolerance == ()
+        assert d.verdict == "discrepancy" and d.causes == ("ring_mass",) and not d.tolerance_test.passes
     else:
-        assert "ring_mass" not in d.causes and d.causes == ("unexplained",)
-        assert [c for c, _ in d.within_tolerance] == ["ring_mass"] and d.within_tolerance[0][1] <= 2.0
-        assert any("within the drawing's tolerance" in n for n in d.notes)
-        assert d.to_dict()["within_tolerance"][0]["cause"] == "ring_mass"
+        assert d.verdict == "consistent" and d.causes == () and d.tolerance_test.passes
+        change = dict(d.tolerance_test.change_sd)
+        assert 0.5 < change["rings.left.mass_kg"] < 1.5 and 0.5 < change["rings.right.mass_kg"] < 1.5
+        assert any("within its [uncertainty] table" in n for n in d.notes)
+        out = d.to_dict()["tolerance_test"]
+        assert out["passes"] and set(out["change_sd"]) == {"rings.left.mass_kg", "rings.right.mass_kg"}
+
+
+#: The geometry null's table of benchmarks/bench_detection_power.py (``tolerances``): every shaft diameter
+#: 0.05 mm, the core's length 0.5 mm and mass 1 %, each ring's mass 2 % (standard uncertainties).
+def _table(rot) -> dict[str, float]:
+    out = {f"shaft.segments.{i + 1}.outer_diameter_m": 0.05e-3 for i in range(len(rot.segments))}
+    out.update({"core.length_m": 0.5e-3, "core.mass_kg": 0.01 * rot.core.mass_kg})
+    out.update({f"rings.{r.side}.mass_kg": 0.02 * r.mass_kg for r in rot.rings})
+    return out
+
+
+def _drawn_within_table(rot, seed: int):
+    """The geometry null's seed: a drawing drawn from the table (each path normal with its sd, in the
+    table's order), its truth's data with shapes, and the rotor as the diagnosis reads it (with the table)."""
+    from rotor_id.reference import from_rotor
+    from rotor_id.value_paths import get_value, replace_value
+
+    table, rng, drawn = _table(rot), np.random.default_rng(seed), rot
+    for path, sd in table.items():
+        drawn = replace_value(drawn, path, get_value(drawn, path) + sd * rng.standard_normal())
+    modes, shapes = dc.truth_data(rot, from_rotor(drawn, "branched", dc.KC_TRUE), seed=seed, shapes=True)
+    return dataclasses.replace(rot, uncertainty=tuple(table.items())), drawn, modes, shapes
+
+
+@pytest.mark.slow
+def test_a_drawing_drawn_inside_its_tolerance_table_is_consistent():
+    """Seed 5 of the geometry null (225IIP, shapes, the budget): the core 1.16 sd longer than drawn (its
+    start held) moves the shapes so that the base fails the noise test (chi2 53 on 35 dof); before the
+    drawing was tested free within its table, shaft_diameter_left (a fitted change of 12 sd) was named.
+    Now it is consistent, and the most probable drawing change is the truth's core length."""
+    import zlib
+
+    rot = dc.rotor(ROTOR)
+    read, drawn, modes, shapes = _drawn_within_table(rot, zlib.crc32(b"225IIP/geometry_in_tol/5"))
+    drawn_sd = (drawn.core.length_m - rot.core.length_m) / 0.5e-3
+    assert 1.0 < drawn_sd < 1.3
+    d = diagnose(read, modes, "branched", shapes=shapes, heldout=False)
+    assert d.base_p_value < 0.05
+    assert d.verdict == "consistent" and d.causes == (), (d.verdict, d.causes)
+    assert d.tolerance_test.passes
+    assert abs(dict(d.tolerance_test.change_sd)["core.length_m"] - drawn_sd) < 0.4
+
+
+@pytest.mark.slow
+def test_a_geometry_error_outside_the_tolerance_table_is_still_named():
+    """The same table; the truth's core, rings and seat shifted by 5 % of the core's length (0.96 mm, the
+    table's core length moving the core's centre by 0.25 mm per sd): the drawing free within its table
+    does not explain it (the drawing part fails), and core_position is named."""
+    rot = dc.rotor(ROTOR)
+    modes, shapes = dc.truth_data(rot, dc.truth(rot, (("core_position", 0.005),)), seed=11, shapes=True)
+    d = diagnose(dataclasses.replace(rot, uncertainty=tuple(_table(rot).items())), modes, "branched", shapes=shapes,
+                 heldout=False)
+    assert d.tolerance_test is not None and not d.tolerance_test.passes
+    assert d.tolerance_test.drawing_p_value < 0.025
+    assert d.verdict == "discrepancy" and "core_position" in d.causes, d.causes
 
 
 # ------------------------------------------------------------------ sides

@@ -70,6 +70,7 @@ from .candidates import SPURIOUS, kind_of
 from .heldout import HeldOut, nested_heldout
 from .refit import CandidateFit, DiagnosisData
 from .selection import ALTERNATIVE_DELTA_AIC, MAC_BENDING, Selection, select
+from .tolerance import ToleranceTest
 from .statistics import ALPHA, noise_test
 
 __all__ = [
@@ -128,6 +129,9 @@ class Diagnosis:
         candidate not named because its change lies within the rotor file's ``[uncertainty]`` tolerance.
     sides: mechanism (without its side) -> ``"undetermined"`` where the data cannot tell the ends apart.
     spurious_rule: why the set-aside mode is no bending mode (``None`` when none is set aside).
+    tolerance_test: the base's noise test with the drawing free within the rotor file's
+        ``[uncertainty]`` table (:func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`;
+        ``None`` without the table or when the base passed the plain test); ``consistent`` when it passes.
     notes: sentences on what could not be done or concluded.
     base_flags: the base fit's status flags (:data:`rotor_id.fit.result.FLAGS`), so no
         number comes without its status.
@@ -173,6 +177,7 @@ class Diagnosis:
     within_tolerance: tuple[tuple[str, float], ...] = ()
     sides: dict[str, str] = field(default_factory=dict)
     spurious_rule: str | None = None
+    tolerance_test: ToleranceTest | None = None
 
     def to_dict(self) -> dict:
         num = finite_or_none
@@ -219,6 +224,12 @@ class Diagnosis:
             "within_tolerance": [{"cause": c, "change_sd": num(sd)} for c, sd in self.within_tolerance],
             "sides": dict(self.sides),
             "spurious_rule": self.spurious_rule,
+            "tolerance_test": None if self.tolerance_test is None else {
+                "chi2": num(self.tolerance_test.chi2), "dof": self.tolerance_test.dof,
+                "p_value": num(self.tolerance_test.p_value), "base_chi2": num(self.tolerance_test.base_chi2),
+                "drawing_chi2": num(self.tolerance_test.drawing_chi2), "drawing_dof": self.tolerance_test.drawing_dof,
+                "drawing_p_value": num(self.tolerance_test.drawing_p_value), "passes": self.tolerance_test.passes,
+                "change_sd": {k: num(v) for k, v in self.tolerance_test.change_sd}},
             "notes": list(self.notes),
             "base_flags": sorted(self.base_flags),
             "uses_shapes": self.uses_shapes,
@@ -375,7 +386,7 @@ def diagnose(
         data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache)
     families = _families(rotor, spec.name, candidates)
     allow_spurious = candidates is None or SPURIOUS in candidates
-    sel = select(data, families, allow_spurious)
+    sel = select(data, families, allow_spurious, geometry_sigma_hz=None if budget is None else budget.geometry_hz)
     held = None
     if heldout and sel.verdict == "discrepancy":
         skip = sel.chosen.excluded_modes if sel.chosen is not None else ()
@@ -417,4 +428,5 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
         uses_shapes=data.shapes is not None, shape_sigma_basis=sigma_basis, shape_comparison=comparison,
         sigma_basis="budget" if budget is not None else "measured", error_budget=budget,
         within_tolerance=sel.within_tolerance, sides=dict(sel.sides), spurious_rule=sel.spurious_rule,
+        tolerance_test=sel.tolerance_test,
     )

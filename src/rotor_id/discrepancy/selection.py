@@ -1,7 +1,10 @@
 """The search and the decision of one diagnosis, on one data set (the whole data or one fold).
 
 1. **Base fit**, noise test: consistent when its upper-tail probability is at least
-   :data:`~rotor_id.discrepancy.statistics.ALPHA`.
+   :data:`~rotor_id.discrepancy.statistics.ALPHA`, or, on a rotor file with an ``[uncertainty]``
+   table, when the base passes the noise test with the drawing free within that table (a normal
+   prior per path, :func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`): a misfit the
+   drawing's tolerances explain is no discrepancy.
 2. **Screening** of every mechanism form (:mod:`rotor_id.discrepancy.screening`); the families
    it ranks first, or predicts a clear gain for, are **refitted in every form**.
 3. **Spurious modes judged by their shapes**: with shapes, a measured mode whose shape matches
@@ -38,7 +41,7 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -54,7 +57,7 @@ from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
-from .tolerance import WITHIN_TOLERANCE_SD
+from .tolerance import WITHIN_TOLERANCE_SD, ToleranceTest, tolerance_prior_test
 from .statistics import ALPHA
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
@@ -91,7 +94,10 @@ class Selection:
     would have counted but lies within the drawing's tolerance (:mod:`~rotor_id.discrepancy.tolerance`),
     not named; ``sides``: (mechanism without its side, ``"undetermined"``) for each one-sided cause
     whose side the data cannot tell (:mod:`~rotor_id.discrepancy.sides`); ``spurious_rule``: why the
-    chosen candidate's set-aside mode is no bending mode (``None`` when none is set aside).
+    chosen candidate's set-aside mode is no bending mode (``None`` when none is set aside);
+    ``tolerance_test``: the base's noise test with the drawing free within its ``[uncertainty]``
+    table (:func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`), made when the base fails
+    the plain one on a rotor with the table; the verdict is ``consistent`` when it passes.
     """
 
     base_fit: object
@@ -112,6 +118,8 @@ class Selection:
     within_tolerance: tuple[tuple[str, float], ...] = ()
     sides: tuple[tuple[str, str], ...] = ()
     spurious_rule: str | None = None
+    #: the base's noise test with the drawing free within its tolerances (None: no table, or the base passed)
+    tolerance_test: ToleranceTest | None = None
 
 
 def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
@@ -161,7 +169,7 @@ def _base(data: DiagnosisData, per_mode: bool):
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True,
            hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None,
            screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True,
-           refit_tolerance: float = REFIT_TOLERANCE) -> Selection:
+           refit_tolerance: float = REFIT_TOLERANCE, geometry_sigma_hz: Sequence[float] | None = None) -> Selection:
     """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
     computes its per-mode values (the report's; a held-out fold does without). A held-out fold
     (:mod:`~rotor_id.discrepancy.heldout`) passes ``hints`` (candidate key -> estimates, SI: each
@@ -170,19 +178,28 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
     as :meth:`~rotor_id.discrepancy.search.Search.linearised`) and ``alternatives=False`` (the
     alternatives are not read, so the pair of geometry errors refitted only for them is not
     refitted: nothing else of the selection depends on either); ``refit_tolerance``: every
-    candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`). Every eigen-solve of the search runs with BLAS on one thread where the model
+    candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`);
+    ``geometry_sigma_hz``: the budget's geometry part inside the frequencies' sigma (Hz per mode),
+    which the tolerance test (step 1) removes (``None``: none, e.g. a held-out fold, which is then
+    conservative). Every eigen-solve of the search runs with BLAS on one thread where the model
     is small (:func:`~rotor_id.modal.eigen.single_blas_thread`), the screening's as the fits'."""
     with single_blas_thread(data.model().n_dof):
-        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance)
+        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance,
+                       geometry_sigma_hz)
 
 
 def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, per_mode: bool,
             hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
-            screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float) -> Selection:
+            screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float,
+            geometry_sigma_hz: Sequence[float] | None) -> Selection:
     base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
+    drawing = tolerance_prior_test(data, base_fit, geometry_sigma_hz)
+    if drawing is not None and drawing.passes:  # the drawing's tolerances explain the misfit
+        return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), (drawing.note(),),
+                         tolerance_test=drawing)
     search = Search(data, base, families, hints, screens, tolerance)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
@@ -210,7 +227,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         search_pairs(search, screen)
         chosen = _decide(search, pairs=True)
     if chosen is None:
-        return _unexplained(search, base_fit, base, ranked, allowed, screen)
+        return replace(_unexplained(search, base_fit, base, ranked, allowed, screen), tolerance_test=drawing)
     notes: list[str] = []
     _widen_for_alternatives(search, chosen, ranked, screen, read_alternatives)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
@@ -227,7 +244,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
                      screens=dict(search.made_screens),
-                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule)
+                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule, tolerance_test=drawing)
 
 
 def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: tuple[int, ...],

@@ -29,15 +29,62 @@ ring_mass                ``rings.<side>.mass_kg`` of each ring                  
 1.5
 >>> tolerance_sd(rot, "core_length", {"core_length_factor": 1.01}) == float("inf")  # no tolerance stated
 True
+
+**The drawing free within its tolerances: the noise test with the table as a prior**
+(:func:`tolerance_prior_test`). The rule above judges one candidate's fitted change along its own
+paths; it cannot say that the data's misfit is what the *other* paths of the table, each inside its
+tolerance, make together. On a clean exact-reference truth whose drawing was drawn from the table
+(benchmarks/bench_detection_power.py, null ``geometry_in_tol``, 225IIP with shapes), the core's
+length within 1.2 sd (its start held, so its centre moved by half that) raised the base chi-square
+from about 33 to 53 through the **shapes** (the noise-free chi-square of a 1 sd length change is 10.6,
+of 2 sd 40; of the frequencies alone 0.013: the budget's geometry part, carried by the frequencies
+only, misses it); the noise test fired and a shaft diameter at 10-12 sd or a core shift (a path the
+table does not list, so tolerance zero) absorbed it and was named. So the base model is tested as
+the drawing is specified: every path ``j`` of the table free with a normal prior of its stated
+standard uncertainty ``s_j``. Linearised at the base fit (whitened residual ``r``, the base
+parameter's column ``J``, each path's central difference over ``+/- s_j`` on the model rebuilt on
+the moved drawing, ``G[:, j]``, per standard uncertainty; over a halved step where the drawing refuses
+``+/- s_j``, :data:`N_STEP_HALVINGS`):
+
+    chi2_tol = min over (d, u) of |r + J d + G u|^2 + |u|^2
+
+a generalised least-squares fit with covariance ``I + G G^T`` (the prior's rows add as many rows as
+unknowns, so its dof are the base's). Under the null (the drawing within its table, the noise as
+stated) it follows the chi-square law of the base's dof (exactly, in the linear model). It is one
+omnibus sum: a drawing change of 4 sd along one path costs 16 spread over 35 dof, which it does not
+notice (a core shifted by 5 % of its length, 0.96 mm, passed it through the core length at 3.8 sd).
+So the drawing the fit needs is tested too: in the singular directions of ``G`` (re-profiled;
+singular values ``s_i`` above :data:`DIRECTION_FLOOR`, ``z_i`` the residual's components there),
+``chi2_tol = |r|^2 - sum z_i^2 s_i^2 / (1 + s_i^2)`` and the **drawing part**
+``D = sum z_i^2 / (1 + s_i^2)``, which under the null follows the chi-square law of the number of
+those directions, independent of the fit with the drawing free. The base is ``consistent`` by its
+tolerances when both pass at ``ALPHA / 2`` (Bonferroni: at most ``ALPHA`` together under the null):
+the drawing's tolerances explain the residuals. The frequencies' sigma carries the budget's geometry
+part already (its diagonal, :mod:`rotor_id.budget.geometry`); the test removes it
+(``geometry_sigma_hz``), so that the geometry is counted once, with its correlations between modes
+and its effect on the shapes. ``u`` at the optimum is the most probable drawing change, in stated
+standard uncertainties per path (reported). Where the base fails this test too, the search goes on
+as before and the rule above still holds for each geometry candidate.
 """
 
 from __future__ import annotations
 
-from typing import Mapping
+import dataclasses
+from dataclasses import dataclass
+from typing import Mapping, Sequence
 
+import numpy as np
+
+from ..errors import InputError
+from ..fit.evaluation import ModalEvaluator
+from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
 from ..geometry import Rotor
+from ..models.spec import ModelCache
+from ..value_paths import get_value, replace_value
+from .statistics import ALPHA, noise_test
 
-__all__ = ["WITHIN_TOLERANCE_SD", "value_changes", "tolerance_sd", "within_tolerance"]
+__all__ = ["WITHIN_TOLERANCE_SD", "value_changes", "tolerance_sd", "within_tolerance", "ToleranceTest",
+           "tolerance_prior_test"]
 
 #: A fitted change of at most this many stated standard uncertainties lies within the drawing's tolerance
 #: (two standard uncertainties: about the 95 % range of a normal tolerance).
@@ -89,3 +136,121 @@ def within_tolerance(rotor: Rotor, cause: str, estimates: Mapping[str, float]) -
     """Whether ``cause``'s fitted change lies within :data:`WITHIN_TOLERANCE_SD` stated standard uncertainties."""
     sd = tolerance_sd(rotor, cause, estimates)
     return sd is not None and sd <= WITHIN_TOLERANCE_SD
+
+
+# ----------------------------------------------------- the drawing free within its table (a prior)
+#: The models rebuilt on drawings moved by +/- one standard uncertainty of a path (apart from the
+#: diagnosis's cache: a Monte-Carlo study of one rotor reuses them, and they would evict its candidates).
+_MOVED_MODELS = ModelCache(maxsize=32)
+#: A direction of the drawing whose one-sd change moves the whitened residual by less than this (after the
+#: base parameters are re-profiled) is no direction the data see; it is left out of both parts.
+DIRECTION_FLOOR = 1e-3
+
+
+@dataclass(frozen=True)
+class ToleranceTest:
+    """The noise test of the base model with the drawing free within its ``[uncertainty]`` table (module docstring).
+
+    ``chi2`` (the linearised generalised least-squares minimum), ``dof`` (the base's), ``p_value``
+    (its upper-tail probability); ``drawing_chi2``, ``drawing_dof``, ``drawing_p_value``: the second
+    part, whether the drawing that fit needs is within the table; ``change_sd``: path -> the most
+    probable drawing change there, in stated standard uncertainties; ``base_chi2``: the base's
+    chi-square with the same sigma (the frequencies' without the budget's geometry part), for comparison.
+    """
+
+    chi2: float
+    dof: int
+    p_value: float
+    change_sd: tuple[tuple[str, float], ...]
+    base_chi2: float
+    drawing_chi2: float = 0.0
+    drawing_dof: int = 0
+    drawing_p_value: float = float("nan")
+
+    @property
+    def passes(self) -> bool:
+        """Both parts pass at half :data:`~rotor_id.discrepancy.statistics.ALPHA` each (Bonferroni: the
+        false-alarm rate of the two together stays at most ``ALPHA`` under the null)."""
+        return bool(self.p_value >= 0.5 * ALPHA and (self.drawing_dof == 0 or self.drawing_p_value >= 0.5 * ALPHA))
+
+    def note(self) -> str:
+        top = sorted(self.change_sd, key=lambda kv: -abs(kv[1]))[:3]
+        return (f"with the drawing free within its [uncertainty] table (a normal prior per path) the base model "
+                f"passes the noise test: chi2 {self.chi2:.1f} on {self.dof} dof (p = {self.p_value:.3g}; "
+                f"{self.base_chi2:.1f} with the drawing as stated), and the drawing it needs is within the table "
+                f"(chi2 {self.drawing_chi2:.1f} on {self.drawing_dof} dof, p = {self.drawing_p_value:.3g}); most probable drawing change "
+                + ", ".join(f"{path} {sd:+.2g} sd" for path, sd in top))
+
+
+#: The secant of a path is taken over +/- its stated standard uncertainty, or, where the drawing refuses
+#: that (a ring mass of 0 kg at an uncertainty of 100 %), over the largest of its halvings it accepts, this many.
+N_STEP_HALVINGS = 3
+
+
+def _moved_pair(rotor: Rotor, path: str, sd: float) -> tuple[float, Rotor, Rotor]:
+    """``(step, drawing at +step, drawing at -step)`` for ``path`` (module docstring, :data:`N_STEP_HALVINGS`)."""
+    centre, step = get_value(rotor, path), float(sd)
+    for _ in range(N_STEP_HALVINGS + 1):
+        try:
+            return step, replace_value(rotor, path, centre + step), replace_value(rotor, path, centre - step)
+        except InputError as err:
+            last, step = err, 0.5 * step
+    raise InputError(f"the tolerance test moves {path} by +/- {2 * step:g} from {centre:g}, which the rotor refuses "
+                     f"({last}); state a smaller uncertainty", file=rotor.source, field=f'uncertainty."{path}"') from last
+
+
+def tolerance_prior_test(data, base_fit, geometry_sigma_hz: Sequence[float] | None = None) -> ToleranceTest | None:
+    """The base model's noise test with the drawing free within the rotor's ``[uncertainty]`` table
+    (module docstring); ``None`` without the table.
+
+    ``data``: the :class:`~rotor_id.discrepancy.refit.DiagnosisData`; ``base_fit``: its base
+    :class:`~rotor_id.fit.result.FitResult` (its values and pairing are the point of the
+    linearisation); ``geometry_sigma_hz``: the budget's geometry part per mode (Hz, shape
+    (n_modes,)) inside the frequencies' ``std_hz``, removed here (``None``: the sigma carries none).
+    """
+    table = data.rotor.uncertainty_map
+    if not table:
+        return None
+    measured = data.measured
+    if geometry_sigma_hz is not None:
+        sigma = np.asarray(measured.std_hz, float)
+        rest = sigma**2 - np.asarray(geometry_sigma_hz, float) ** 2
+        measured = dataclasses.replace(measured, std_hz=np.sqrt(np.clip(rest, (0.1 * sigma) ** 2, None)))
+    model = data.model()
+    places = tuple(base_fit.pairing.model_modes)
+    n_modes = max(len(measured), max(places) + 1) + EXTRA_PAIRING_MODES
+
+    def problem(m):
+        """The whitened residual problem on model ``m`` at the base fit's values, and that point (fit variables)."""
+        params = m.make_params()
+        for name, value in zip(m.parameter_names, base_fit.all_values):
+            params[name].set(value=float(value))
+        u0 = np.array([p.to_internal(params[p.name].value) for p in m.parameters])
+        return fit_problem(m, measured, params, base_fit.pairing, ModalEvaluator(m, n_modes),
+                           shapes=data.shapes, shape_sigma=data.shape_sigma), u0
+
+    base, u0 = problem(model)
+    r0, jac = base.residual(u0), base.jacobian(u0)
+    paths = list(table)
+    cols = []
+    for path in paths:
+        step, up, down = _moved_pair(data.rotor, path, table[path])
+        r_up, r_down = (pr.residual(u) for pr, u in (problem(_MOVED_MODELS.get(data.spec, m)) for m in (up, down)))
+        cols.append((r_up - r_down) * (float(table[path]) / (2.0 * step)))  # per stated standard uncertainty
+    return _prior_test(r0, jac, np.column_stack(cols), paths, int(base_fit.dof))
+
+
+def _prior_test(r0: np.ndarray, jac: np.ndarray, g: np.ndarray, paths: Sequence[str], dof: int) -> ToleranceTest:
+    """The two parts of the test (module docstring) from the whitened residual ``r0`` (n,), the base
+    parameters' columns ``jac`` (n, k) and the paths' ``g`` (n, p), per standard uncertainty."""
+    q = np.linalg.qr(jac)[0]  # the base parameters re-profiled: everything orthogonal to their columns
+    r = r0 - q @ (q.T @ r0)
+    u, sv, vt = np.linalg.svd(g - q @ (q.T @ g), full_matrices=False)
+    keep = sv > DIRECTION_FLOOR
+    u, sv, vt = u[:, keep], sv[keep], vt[keep]
+    z = u.T @ r
+    chi2 = float(r @ r - np.sum(z**2 * sv**2 / (1.0 + sv**2)))
+    drawing = float(np.sum(z**2 / (1.0 + sv**2)))
+    change = -vt.T @ (sv / (1.0 + sv**2) * z)  # the u of min |r + G u|^2 + |u|^2: -(G^T G + I)^-1 G^T r, in sd
+    return ToleranceTest(chi2, dof, noise_test(chi2, dof), tuple(zip(paths, (float(v) for v in change))),
+                         float(r0 @ r0), drawing, int(keep.sum()), noise_test(drawing, int(keep.sum())))
