@@ -71,6 +71,11 @@ from rotor_id.value_paths import get_value, replace_value  # noqa: E402
 #: Truth form -> the mechanism's name in the tables (expected cause: tests/diagnosis_cases.py FORMS).
 MECHANISMS = {"end_body_left": "end mass", "core_mass": "core mass", "loose_middle": "contact loss",
               "core_shear": "core shear", "shaft_modulus": "shaft modulus"}
+#: Geometry errors of the drawing (``--forms`` may name them; with ``--tolerance-table`` the rotor is read
+#: with :func:`tolerances` as its ``[uncertainty]`` table, so the tolerance rules act on them).
+GEOMETRY = {"shaft_diameter_left": "shaft diam. L", "core_position": "core position", "core_length": "core length",
+            "ring_mass": "ring mass"}
+NAMES = {**MECHANISMS, **GEOMETRY}
 MULTIPLES_QUICK = (0.5, 1.0, 2.0, 5.0, 10.0)
 MULTIPLES_FULL = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0)
 NULLS = ("correct", "cowper_truth", "geometry_in_tol", "estimated_sigma", "std_half")
@@ -97,10 +102,9 @@ def _seed(*parts) -> int:
 
 
 def user_diagnosis(rot, measured, shapes):
-    """What ``rotor-id diagnose`` (its defaults, without the held-out errors) decides on these data."""
-    budget = fit_rotor(build_model(rot, "branched"), measured, shapes, per_mode=False).error_budget
-    return diagnose(rot, with_sigma(measured, budget.total_hz), "branched", shapes=shapes, heldout=False,
-                    noise_model="measured")  # the budget's total already set as sigma
+    """What ``rotor-id diagnose`` (its defaults, without the held-out errors) decides on these data: the
+    budget computed by ``diagnose`` itself (so the tolerance test knows the budget's geometry part)."""
+    return diagnose(rot, measured, "branched", shapes=shapes, heldout=False, noise_model="budget")
 
 
 @dataclass(frozen=True)
@@ -115,10 +119,15 @@ class Limit:
     noncentrality_of: Callable[[float], float]
 
 
-def detection_limit(rot, form: str, shapes: bool) -> Limit:
-    """``s50`` with the budget of the noise-free clean truth as sigma (module docstring)."""
+def detection_limit(rot, form: str, shapes: bool, read=None, stated_std: float | None = None) -> Limit:
+    """``s50`` with the budget of the noise-free clean truth as sigma (module docstring); ``read``: the rotor
+    as the diagnosis reads it (default ``rot``; with a tolerance table its budget has a geometry part);
+    ``stated_std``: the ``std_hz`` the data state, x f (default ``dc.NOISE``; the budget's measurement part)."""
+    read = rot if read is None else read
     clean_modes, clean_shapes = dc.truth_data(rot, dc.truth(rot), seed=None, noise=False, shapes=shapes)
-    sigma = fit_rotor(build_model(rot, "branched"), clean_modes, clean_shapes, per_mode=False).error_budget.total_hz
+    if stated_std is not None:
+        clean_modes = with_sigma(clean_modes, stated_std * np.asarray(clean_modes.frequencies_hz))
+    sigma = fit_rotor(build_model(read, "branched"), clean_modes, clean_shapes, per_mode=False).error_budget.total_hz
     box: dict[str, int] = {}
     seen: dict[float, float] = {}
 
@@ -126,7 +135,7 @@ def detection_limit(rot, form: str, shapes: bool) -> Limit:
         if s in seen:
             return seen[s]
         modes, sh = dc.truth_data(rot, dc.truth(rot, ((form, s),)), seed=None, noise=False, shapes=shapes)
-        d = diagnose(rot, with_sigma(modes, sigma), "branched", shapes=sh, candidates=(), heldout=False,
+        d = diagnose(read, with_sigma(modes, sigma), "branched", shapes=sh, candidates=(), heldout=False,
                      noise_model="measured")
         box["dof"] = int(d.base.dof)
         seen[s] = float(d.base.chi2)
@@ -138,6 +147,11 @@ def detection_limit(rot, form: str, shapes: bool) -> Limit:
     return Limit(rot.name, form, s50, box["dof"], ok, lam)
 
 
+def with_table(rot):
+    """``rot`` read with :func:`tolerances` as its ``[uncertainty]`` table."""
+    return dataclasses.replace(rot, uncertainty=tuple(tolerances(rot).items()))
+
+
 def null_case(rot, null: str, i: int, shapes: bool):
     """(rotor as the diagnosis reads it, measured, shapes) of one clean truth under ``null``."""
     seed = _seed(rot.name, null, i)
@@ -146,7 +160,7 @@ def null_case(rot, null: str, i: int, shapes: bool):
         ref = from_rotor(rot, "branched", dc.KC_TRUE, shear_formula="cowper")
     elif null == "geometry_in_tol":
         table = tolerances(rot)
-        read = dataclasses.replace(rot, uncertainty=tuple(table.items()))
+        read = with_table(rot)
         rng, drawn = np.random.default_rng(seed), rot
         for path, sd in table.items():
             drawn = replace_value(drawn, path, get_value(drawn, path) + sd * rng.standard_normal())
@@ -169,6 +183,7 @@ class HitCase:
     strength: float
     index: int
     shapes: bool
+    table: bool = False
 
 
 @dataclass(frozen=True)
@@ -194,11 +209,12 @@ class LimitRow:
     power: tuple[tuple[float, float | None], ...]
 
 
-def limit_row(item: tuple[str, str, bool, tuple[float, ...]]) -> LimitRow:
-    """:func:`detection_limit` of ``(rotor, form, shapes, multiples)`` and the theory's power along the multiples."""
+def limit_row(item: tuple[str, str, bool, tuple[float, ...], bool]) -> LimitRow:
+    """:func:`detection_limit` of ``(rotor, form, shapes, multiples, table)`` and the theory's power along the multiples."""
     warnings.simplefilter("ignore")
-    name, form, shapes, multiples = item
-    lim = detection_limit(dc.rotor(name), form, shapes)
+    name, form, shapes, multiples, table = item
+    rot = dc.rotor(name)
+    lim = detection_limit(rot, form, shapes, with_table(rot) if table else None)
     power = tuple((k, None if k * lim.s50 > dc.FORMS[form].max_strength
                    else float(noise_test_power(max(lim.noncentrality_of(k * lim.s50), 0.0), lim.dof))) for k in multiples)
     return LimitRow(name, form, lim.s50, lim.dof, lim.reached, power)
@@ -210,7 +226,7 @@ def hit_case(c: HitCase) -> tuple[str, tuple[str, ...], str | None]:
     rot = dc.rotor(c.rotor)
     modes, sh = dc.truth_data(rot, dc.truth(rot, ((c.form, c.strength),)), seed=_seed(c.rotor, c.form, c.k, c.index),
                               shapes=c.shapes)
-    d = user_diagnosis(rot, modes, sh)
+    d = user_diagnosis(with_table(rot) if c.table else rot, modes, sh)
     return d.verdict, tuple(d.causes), d.closest
 
 
@@ -238,7 +254,9 @@ def main() -> None:
                     help="the first seed index of every point and null (to add seeds to an earlier run's, disjoint)")
     ap.add_argument("--workers", type=int, default=1, help="processes for the seeds (default 1: this process)")
     ap.add_argument("--no-shapes", action="store_true", help="frequencies only")
-    ap.add_argument("--forms", nargs="*", default=list(MECHANISMS), choices=list(MECHANISMS), help="mechanisms (none: skip the hit rates)")
+    ap.add_argument("--forms", nargs="*", default=list(MECHANISMS), choices=list(NAMES), help="mechanisms (none: skip the hit rates)")
+    ap.add_argument("--tolerance-table", action="store_true",
+                    help="the hit cases' rotor read with the geometry null's [uncertainty] table (tolerances())")
     ap.add_argument("--nulls", nargs="*", default=list(NULLS), choices=list(NULLS), help="the false-alarm nulls (none: skip)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
@@ -273,20 +291,21 @@ def main() -> None:
             if not args.forms:
                 continue
             t0 = time.perf_counter()
-            limits = map_cases(limit_row, [(name, form, shapes, multiples) for form in args.forms], executor=ex)
+            limits = map_cases(limit_row, [(name, form, shapes, multiples, args.tolerance_table) for form in args.forms],
+                               executor=ex)
             print(f"\n## {name}: hit rate against strength (k x s50, s50 = 50 % power of the noise test; "
                   f"{seeds} seeds per point; limits in {time.perf_counter() - t0:.0f} s)")
             print(f"{'mechanism':14s} {'s50':>10s} {'dof':>4s} {'lam50':>6s} {'k':>5s} {'power':>6s} "
                   f"{'flagged':>20s} {'named':>20s}  flagged but named otherwise", flush=True)
             for lim in limits:
                 for k, power in lim.power:
-                    head = (f"{MECHANISMS[lim.form]:14s} {lim.s50:10.4g} {lim.dof:4d} {detection_noncentrality(lim.dof):6.2f} "
+                    head = (f"{NAMES[lim.form]:14s} {lim.s50:10.4g} {lim.dof:4d} {detection_noncentrality(lim.dof):6.2f} "
                             f"{k:5g}")
                     if power is None:
                         print(head + "  > max_strength", flush=True)
                         continue
                     t1 = time.perf_counter()
-                    cases = [HitCase(name, lim.form, k, k * lim.s50, i, shapes)
+                    cases = [HitCase(name, lim.form, k, k * lim.s50, i, shapes, args.tolerance_table)
                              for i in range(args.first_seed, args.first_seed + seeds)]
                     out = map_cases(hit_case, cases, executor=ex)
                     cause = dc.FORMS[lim.form].cause

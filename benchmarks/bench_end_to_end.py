@@ -31,6 +31,13 @@ noise models ``diagnose`` is not run (only the coverage of ``fit``'s interval is
 under ``measured`` takes ~7x longer per seed). ``--cause-seeds N``: seeds for the cases with a
 hidden cause (default ``--seeds``). Rates carry their Clopper-Pearson 95 % interval.
 
+**Strength.** By default each hidden cause is at the "above" strength of tests/diagnosis_cases.py.
+``--limit-multiples K ...``: at ``K x s50`` instead, ``s50`` the noise test's 50 % power limit of that
+cause on this rotor as this chain sees it (docs/detection_limit.md: noncentral chi-square; frequencies
+only unless ``--shapes``, then the shapes' stated noise of tests/diagnosis_cases.py; sigma the budget
+of the noise-free clean truth whose ``std_hz`` is :data:`STATED_STD` x f, about what ``modal`` states),
+computed by benchmarks/bench_detection_power.py's ``detection_limit`` and printed first.
+
 Run: ``PYTHONPATH=src python benchmarks/bench_end_to_end.py [--seeds 100] [--workers 2]
 [--cases clean end_body_left ...] [--noise-models budget measured] [--fit-only measured]
 [--cause-seeds 10] [--rows FILE] [--shapes] [--subprocess]``.
@@ -71,6 +78,9 @@ CASES = {
     "loose_left_end": ("loose_left_end", "contact_profile"),
     "core_position": ("core_position", "core_position"),
 }
+#: The ``std_hz`` (x f) of the clean truth whose budget is the sigma of ``--limit-multiples``' limits:
+#: ``modal``'s stated uncertainty is 1e-5 of f or less (docs/error_budget.md), so the budget is its other parts.
+STATED_STD = 1e-5
 DAMPING_RATIO = 0.01
 DF_HZ = 0.5
 
@@ -87,6 +97,8 @@ class Job:
     subprocess: bool
     fit_only: bool = False
     no_heldout: bool = False
+    strength: float | None = None  # the hidden cause's strength (None: the "above" one)
+    multiple: float | None = None  # strength / s50 (reported)
 
 
 def _cli(args: list[str], use_subprocess: bool) -> tuple[int, str, str]:
@@ -105,7 +117,8 @@ def impact_test_bytes(job: Job) -> tuple[bytes, float]:
     """The UFF bytes of one seed's impact test, and the truth's Kc."""
     rot = dc.rotor(ROTOR)
     form = CASES[job.case][0]
-    effects = () if form is None else ((form, dc._strength(ROTOR, form, "above")),)
+    strength = dc._strength(ROTOR, form, "above") if job.strength is None and form is not None else job.strength
+    effects = () if form is None else ((form, strength),)
     ref = dc.truth(rot, effects)
     modes = solve_reference(ref, 8)
     f_max = 1.15 * float(modes.frequencies_hz[3])
@@ -131,13 +144,14 @@ def run_one(job: Job) -> dict:
     except Exception as err:  # counted as a failure of the chain, not of the benchmark
         out = {"case": job.case, "seed": job.seed, "noise_model": job.noise_model or "default", "kc_true": dc.KC_TRUE,
                "failed": f"exception {type(err).__name__}: {err}"}
+    out["multiple"] = job.multiple
     out["seconds"] = time.perf_counter() - t0
     print(_seed_line(out), flush=True)
     return out
 
 
 def _seed_line(r: dict) -> str:
-    head = f"  {r['case']:15s} {r['noise_model']:9s} seed {r['seed']:4d} {r['seconds']:6.1f} s: "
+    head = f"  {_case_label(r):15s} {r['noise_model']:9s} seed {r['seed']:4d} {r['seconds']:6.1f} s: "
     if "failed" in r:
         return head + r["failed"]
     lo, hi = _interval(r["fit"])
@@ -201,16 +215,20 @@ def named_cause(diagnosis: dict, expect: str) -> bool:
                for c in diagnosis["causes"])
 
 
+def _case_label(r: dict) -> str:
+    return r["case"] + (f" {r['multiple']:g}x s50" if r.get("multiple") is not None else "")
+
+
 def summarise(rows: list[dict]) -> None:
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
-        groups.setdefault((r["case"], r["noise_model"]), []).append(r)
+        groups.setdefault((_case_label(r), r["noise_model"]), []).append(r)
     print(f"{'case':16s} {'noise model':12s} {'ran':>5s} {'verdict ok [95% CI]':>22s} {'Kc covered [95% CI]':>22s} "
           f"{'formal covered':>22s} {'lack_of_fit':>11s} {'median width %':>15s} {'median chi2/dof':>16s} {'s/seed':>7s}")
     for (case, nm), rs in sorted(groups.items()):
         ok = [r for r in rs if "failed" not in r]
         diagnosed = [r for r in ok if r.get("diagnose") is not None]
-        expect = CASES[case][1]
+        expect = CASES[rs[0]["case"]][1]
         if expect == "consistent":
             hits = sum(r["diagnose"]["verdict"] == "consistent" for r in diagnosed)
         else:
@@ -240,6 +258,27 @@ def summarise(rows: list[dict]) -> None:
                 print(f"    seed {r['seed']}: {r['failed']}")
 
 
+def _limit_strengths(cases, multiples, shapes: bool) -> dict[str, list[tuple[float, float]]]:
+    """Case -> [(k, k x s50)] for each multiple (module docstring), the limits printed; ``{}`` without multiples."""
+    if not multiples:
+        return {}
+    from bench_detection_power import detection_limit  # the same limit as the hit-rate curve's
+    from rotor_id.discrepancy.statistics import detection_noncentrality
+
+    out = {}
+    for case in cases:
+        form = CASES[case][0]
+        if form is None:
+            continue
+        lim = detection_limit(dc.rotor(ROTOR), form, shapes, stated_std=STATED_STD)
+        above = dc._strength(ROTOR, form, "above")
+        print(f"# {case}: s50 = {lim.s50:.4g} (dof {lim.dof}, lambda50 {detection_noncentrality(lim.dof):.2f}"
+              f"{'' if lim.reached else ', not reached'}); the 'above' strength {above:.4g} = {above / lim.s50:.3g} x s50 "
+              f"(lambda {lim.noncentrality_of(above):.3g})", flush=True)
+        out[case] = [(k, k * lim.s50) for k in multiples]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=100)
@@ -259,6 +298,8 @@ def main() -> None:
                     help="print the summary of a --rows file of an earlier run, and run nothing")
     ap.add_argument("--shapes", action="store_true", help="fit and diagnose with the identified shapes")
     ap.add_argument("--subprocess", action="store_true", help="each command a real rotor-id process")
+    ap.add_argument("--limit-multiples", type=float, nargs="+", default=None,
+                    help="the hidden causes at these multiples of their 50 %% power limit (module docstring)")
     a = ap.parse_args()
     if a.summarise is not None:
         summarise([json.loads(line) for line in a.summarise.read_text().splitlines() if line.strip()])
@@ -266,10 +307,12 @@ def main() -> None:
     models = a.noise_models or [None]
     n_cause = a.seeds if a.cause_seeds is None else a.cause_seeds
     # seed-major within the clean case, then within the cases with a cause: a run stopped early is balanced
-    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only, a.no_heldout)
+    strengths = _limit_strengths(a.cases, a.limit_multiples, a.shapes)
+    jobs = [Job(case, seed, a.frf_noise, a.scatter, a.stations, nm, a.shapes, a.subprocess, nm in a.fit_only, a.no_heldout,
+                s, k)
             for group in ([c for c in a.cases if CASES[c][0] is None], [c for c in a.cases if CASES[c][0] is not None])
             for seed in range(a.first_seed, a.first_seed + (a.seeds if group and CASES[group[0]][0] is None else n_cause))
-            for case in group for nm in models]
+            for case in group for k, s in strengths.get(case, [(None, None)]) for nm in models]
     print(f"{ROTOR}, truth Kc = {dc.KC_TRUE:.3g} N/m; FRF noise {a.frf_noise:.1%}, test-to-test scatter {a.scatter:.1%} "
           f"(neither stated in any file); {a.stations} stations; shapes {'used' if a.shapes else 'not used'}; "
           f"{a.seeds} seeds per clean case, {n_cause} per case with a cause; diagnose skipped for {a.fit_only or 'none'}; "
