@@ -32,7 +32,10 @@ as each ends (flush), so a run stopped early keeps what it did; every rate with 
 Run: ``PYTHONPATH=src nice -n 10 python benchmarks/bench_detection_power.py --quick`` (one rotor,
 5 strengths, 4 seeds per point, 10 per null); without ``--quick``: two rotors, 8 strengths, 20 and
 40 seeds; ``--seeds``, ``--null-seeds``, ``--multiples``, ``--first-seed``, ``--workers`` change them;
-``--forms`` and ``--nulls`` choose a part. Measured: ``--rotors 225IIP --seeds 10 --null-seeds 20
+``--forms`` and ``--nulls`` choose a part (``--forms`` also takes the drawing's geometry errors,
+:data:`GEOMETRY`; ``--tolerance-table`` reads their rotor with :func:`tolerances` as its table, so that
+the tolerance rules of :mod:`rotor_id.discrepancy.tolerance` act on them and their ``s50`` is under
+the budget with its geometry part). Measured: ``--rotors 225IIP --seeds 10 --null-seeds 20
 --multiples 0.5 1 2 5 10 --workers 2`` (five mechanisms, 21 points, five nulls) took 749 s on 2
 cores, load average 8.7 at the start and 3.9 at the end (docs/detection_limit.md); before the
 workers, ``--quick --seeds 3 --null-seeds 6`` took 614 s in this process for three mechanisms and

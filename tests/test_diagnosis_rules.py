@@ -145,6 +145,24 @@ def test_a_drawing_drawn_inside_its_tolerance_table_is_consistent():
 
 
 @pytest.mark.slow
+def test_a_shaft_diameter_far_outside_its_tolerance_is_named_though_the_table_could_absorb_it():
+    """The left shaft 1.35 % thicker (1.02 mm, 20 sd of the table; twice its 50 %-power limit there): the
+    drawing free within its table passes both parts (the core length about -2.5 sd, start held, moves
+    the shapes alike), but shaft_diameter_left beats that base by the likelihood-ratio test with the
+    same prior, and is named."""
+    import zlib
+
+    rot = dc.rotor(ROTOR)
+    modes, shapes = dc.truth_data(rot, dc.truth(rot, (("shaft_diameter_left", 0.0135),)),
+                                  seed=zlib.crc32(b"225IIP/shaft_diameter_left/2.0/1"), shapes=True)
+    d = diagnose(dataclasses.replace(rot, uncertainty=tuple(_table(rot).items())), modes, "branched", shapes=shapes,
+                 heldout=False)
+    assert d.tolerance_test is not None and d.tolerance_test.passes
+    assert d.verdict == "discrepancy" and d.causes == ("shaft_diameter_left",), d.causes
+    assert any("beats the base model with the drawing free" in n for n in d.notes)
+
+
+@pytest.mark.slow
 def test_a_geometry_error_outside_the_tolerance_table_is_still_named():
     """The same table; the truth's core, rings and seat shifted by 5 % of the core's length (0.96 mm, the
     table's core length moving the core's centre by 0.25 mm per sd): the drawing free within its table

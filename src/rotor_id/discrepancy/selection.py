@@ -1,10 +1,12 @@
 """The search and the decision of one diagnosis, on one data set (the whole data or one fold).
 
 1. **Base fit**, noise test: consistent when its upper-tail probability is at least
-   :data:`~rotor_id.discrepancy.statistics.ALPHA`, or, on a rotor file with an ``[uncertainty]``
-   table, when the base passes the noise test with the drawing free within that table (a normal
-   prior per path, :func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`): a misfit the
-   drawing's tolerances explain is no discrepancy.
+   :data:`~rotor_id.discrepancy.statistics.ALPHA`. On a rotor file with an ``[uncertainty]``
+   table the base is also tested with the drawing free within that table (a normal prior per
+   path, :func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`); where that passes, the
+   verdict is consistent unless the chosen cause (step 4, no mode set aside) beats that base by the
+   likelihood-ratio test with the same prior (:func:`~rotor_id.discrepancy.tolerance.candidate_lrt`):
+   a misfit the drawing's tolerances explain is no discrepancy.
 2. **Screening** of every mechanism form (:mod:`rotor_id.discrepancy.screening`); the families
    it ranks first, or predicts a clear gain for, are **refitted in every form**.
 3. **Spurious modes judged by their shapes**: with shapes, a measured mode whose shape matches
@@ -57,7 +59,7 @@ from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
-from .tolerance import WITHIN_TOLERANCE_SD, ToleranceTest, tolerance_prior_test
+from .tolerance import WITHIN_TOLERANCE_SD, ToleranceTest, candidate_lrt, tolerance_prior_test
 from .statistics import ALPHA
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
@@ -197,9 +199,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
     drawing = tolerance_prior_test(data, base_fit, geometry_sigma_hz)
-    if drawing is not None and drawing.passes:  # the drawing's tolerances explain the misfit
-        return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), (drawing.note(),),
-                         tolerance_test=drawing)
+    tolerated = drawing is not None and drawing.passes  # the drawing within its tolerances explains the misfit
     search = Search(data, base, families, hints, screens, tolerance)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
@@ -226,6 +226,8 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     if chosen is None:
         search_pairs(search, screen)
         chosen = _decide(search, pairs=True)
+    if chosen is None and tolerated:
+        return _within_drawing(base_fit, base, drawing, None)
     if chosen is None:
         return replace(_unexplained(search, base_fit, base, ranked, allowed, screen), tolerance_test=drawing)
     notes: list[str] = []
@@ -233,6 +235,12 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
     notes.extend(form_note)
+    if tolerated and not chosen.excluded_modes:  # a cause must explain what the drawing's tolerances cannot
+        p_drawing = candidate_lrt(data, drawing, chosen)
+        if not p_drawing < ALPHA:
+            return _within_drawing(base_fit, base, drawing, (chosen.key, p_drawing))
+        notes.append(f"{chosen.key} beats the base model with the drawing free within its [uncertainty] table "
+                     f"(which alone passes the noise test): likelihood-ratio p = {p_drawing:.3g}")
     alternatives = _alternatives(search, chosen) if read_alternatives else ()
     notes.extend(_kind_notes(chosen, alternatives))
     side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
@@ -245,6 +253,15 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
                      screens=dict(search.made_screens),
                      within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule, tolerance_test=drawing)
+
+
+def _within_drawing(base_fit, base: CandidateFit, drawing: ToleranceTest, rival: tuple[str, float] | None) -> Selection:
+    """The ``consistent`` :class:`Selection` of a misfit the drawing's tolerances explain (step 1); ``rival``:
+    the chosen candidate and its likelihood-ratio p-value against that base (``None``: nothing counted)."""
+    notes = [drawing.note()]
+    if rival is not None:
+        notes.append(f"the best candidate {rival[0]} does not beat it (likelihood-ratio p = {rival[1]:.3g})")
+    return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), tuple(notes), tolerance_test=drawing)
 
 
 def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: tuple[int, ...],

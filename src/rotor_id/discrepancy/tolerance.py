@@ -57,9 +57,20 @@ So the drawing the fit needs is tested too: in the singular directions of ``G`` 
 singular values ``s_i`` above :data:`DIRECTION_FLOOR`, ``z_i`` the residual's components there),
 ``chi2_tol = |r|^2 - sum z_i^2 s_i^2 / (1 + s_i^2)`` and the **drawing part**
 ``D = sum z_i^2 / (1 + s_i^2)``, which under the null follows the chi-square law of the number of
-those directions, independent of the fit with the drawing free. The base is ``consistent`` by its
-tolerances when both pass at ``ALPHA / 2`` (Bonferroni: at most ``ALPHA`` together under the null):
-the drawing's tolerances explain the residuals. The frequencies' sigma carries the budget's geometry
+those directions, independent of the fit with the drawing free. The drawing explains the misfit
+when both pass at ``ALPHA / 2`` (Bonferroni: at most ``ALPHA`` together under the null).
+
+Both are omnibus tests: they ask whether *some* drawing within the table explains the data, not
+whether a named mechanism explains it better. A left shaft 20 sd thicker than drawn moves the shapes
+as the core's length at -2.5 sd (start held) does, and passes both. So where they pass, the chosen
+cause (no mode set aside) must still beat this base by the **likelihood-ratio test with the same
+prior** (:func:`candidate_lrt`: the candidate's own fit, linearised there, the drawing free within
+the table in both; its added parameters as every likelihood-ratio test of the diagnosis counts
+them, at ``ALPHA``), else the verdict is ``consistent``. That is the tolerance as a prior in the
+likelihood-ratio test: the candidate is compared with the best drawing the table allows, not with
+the drawing as stated. The test is made on the best candidate of a search, as every one of the
+diagnosis's likelihood-ratio tests is, so its level is that of the search's other tests, not
+``ALPHA`` exactly. The frequencies' sigma carries the budget's geometry
 part already (its diagonal, :mod:`rotor_id.budget.geometry`); the test removes it
 (``geometry_sigma_hz``), so that the geometry is counted once, with its correlations between modes
 and its effect on the shapes. ``u`` at the optimum is the most probable drawing change, in stated
@@ -70,7 +81,7 @@ as before and the rule above still holds for each geometry candidate.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -81,10 +92,12 @@ from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
 from ..geometry import Rotor
 from ..models.spec import ModelCache
 from ..value_paths import get_value, replace_value
-from .statistics import ALPHA, noise_test
+from ..modal.eigen import solve_modes
+from ..modal.shapes import Pairing, mac_pairing
+from .statistics import ALPHA, lrt_p_value, noise_test
 
 __all__ = ["WITHIN_TOLERANCE_SD", "value_changes", "tolerance_sd", "within_tolerance", "ToleranceTest",
-           "tolerance_prior_test"]
+           "tolerance_prior_test", "candidate_lrt"]
 
 #: A fitted change of at most this many stated standard uncertainties lies within the drawing's tolerance
 #: (two standard uncertainties: about the 95 % range of a normal tolerance).
@@ -166,6 +179,10 @@ class ToleranceTest:
     drawing_chi2: float = 0.0
     drawing_dof: int = 0
     drawing_p_value: float = float("nan")
+    #: the paths' whitened columns per standard uncertainty, (n_rows, n_paths), and the frequencies' sigma (Hz)
+    #: they were whitened with: a candidate is tested against this base with the same (:func:`candidate_lrt`)
+    columns: np.ndarray | None = field(default=None, repr=False, compare=False)
+    sigma_hz: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def passes(self) -> bool:
@@ -216,28 +233,54 @@ def tolerance_prior_test(data, base_fit, geometry_sigma_hz: Sequence[float] | No
         sigma = np.asarray(measured.std_hz, float)
         rest = sigma**2 - np.asarray(geometry_sigma_hz, float) ** 2
         measured = dataclasses.replace(measured, std_hz=np.sqrt(np.clip(rest, (0.1 * sigma) ** 2, None)))
-    model = data.model()
-    places = tuple(base_fit.pairing.model_modes)
-    n_modes = max(len(measured), max(places) + 1) + EXTRA_PAIRING_MODES
-
-    def problem(m):
-        """The whitened residual problem on model ``m`` at the base fit's values, and that point (fit variables)."""
-        params = m.make_params()
-        for name, value in zip(m.parameter_names, base_fit.all_values):
-            params[name].set(value=float(value))
-        u0 = np.array([p.to_internal(params[p.name].value) for p in m.parameters])
-        return fit_problem(m, measured, params, base_fit.pairing, ModalEvaluator(m, n_modes),
-                           shapes=data.shapes, shape_sigma=data.shape_sigma), u0
-
-    base, u0 = problem(model)
-    r0, jac = base.residual(u0), base.jacobian(u0)
     paths = list(table)
+    base, u0 = _problem(data, data.model(), measured, base_fit.all_values, base_fit.pairing)
+    r0, jac = base.residual(u0), base.jacobian(u0)
     cols = []
     for path in paths:
         step, up, down = _moved_pair(data.rotor, path, table[path])
-        r_up, r_down = (pr.residual(u) for pr, u in (problem(_MOVED_MODELS.get(data.spec, m)) for m in (up, down)))
+        r_up, r_down = (pr.residual(u) for pr, u in (_problem(data, _MOVED_MODELS.get(data.spec, m), measured,
+                                                                base_fit.all_values, base_fit.pairing)
+                                                       for m in (up, down)))
         cols.append((r_up - r_down) * (float(table[path]) / (2.0 * step)))  # per stated standard uncertainty
-    return _prior_test(r0, jac, np.column_stack(cols), paths, int(base_fit.dof))
+    g = np.column_stack(cols)
+    return dataclasses.replace(_prior_test(r0, jac, g, paths, int(base_fit.dof)), columns=g,
+                               sigma_hz=np.asarray(measured.std_hz, float))
+
+
+def _problem(data, model, measured, values: Sequence[float], pairing, free: Sequence[str] | None = None):
+    """The whitened residual problem of ``model`` on ``measured`` (and the data's shapes) at ``values``
+    (SI, every model parameter), paired as ``pairing``, varying ``free`` (default all); and that point."""
+    params = model.make_params()
+    for name, value in zip(model.parameter_names, values):
+        params[name].set(value=float(value), vary=free is None or name in free)
+    u0 = np.array([p.to_internal(params[p.name].value) for p in model.parameters if params[p.name].vary])
+    n_modes = max(len(measured), max(pairing.model_modes) + 1) + EXTRA_PAIRING_MODES
+    fixed = {p.name: p.value for p in params.values() if not p.vary}
+    return fit_problem(model, measured, params, pairing, ModalEvaluator(model, n_modes, params.varied, fixed),
+                       shapes=data.shapes, shape_sigma=data.shape_sigma), u0
+
+
+def candidate_lrt(data, test: ToleranceTest, candidate) -> float:
+    """The likelihood-ratio p-value of ``candidate`` (a :class:`~rotor_id.discrepancy.refit.CandidateFit`
+    with no mode set aside) against the base with the drawing free within its table (``test``): both
+    with the same prior (module docstring), linearised at each one's fit, the candidate's paths'
+    columns the base's (the drawing's effect is linear over its tolerances); its added parameters
+    counted as :func:`~rotor_id.discrepancy.statistics.lrt_p_value` counts them (chi-bar-square on a bound)."""
+    measured = dataclasses.replace(data.measured, std_hz=test.sigma_hz)
+    extensions = tuple(n for n in candidate.forms)
+    model = data.model(extensions)
+    values = np.asarray(candidate.all_values, float)
+    if data.shapes is not None:
+        modes = solve_modes(model, values, max(data.places) + 1 + EXTRA_PAIRING_MODES)
+        pairing = mac_pairing(modes, measured, data.shapes)
+    else:
+        pairing = Pairing("given", tuple(data.places))
+    problem, u0 = _problem(data, model, measured, values, pairing, tuple(candidate.estimates))
+    r, jac = problem.residual(u0), problem.jacobian(u0)
+    chi2 = _prior_test(r, jac, test.columns, [p for p, _ in test.change_sd], int(candidate.dof)).chi2
+    return lrt_p_value(test.chi2 - chi2, n_interior=candidate.n_interior, n_bounded=candidate.n_bounded,
+                       rho=candidate.rho_bounded)
 
 
 def _prior_test(r0: np.ndarray, jac: np.ndarray, g: np.ndarray, paths: Sequence[str], dof: int) -> ToleranceTest:
