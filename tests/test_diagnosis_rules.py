@@ -142,6 +142,11 @@ def test_a_drawing_drawn_inside_its_tolerance_table_is_consistent():
     assert d.verdict == "consistent" and d.causes == (), (d.verdict, d.causes)
     assert d.tolerance_test.passes
     assert abs(dict(d.tolerance_test.change_sd)["core.length_m"] - drawn_sd) < 0.4
+    from rotor_id.report.diagnosis import format_diagnosis_text
+
+    specs = {p.name: p for p in build_model(rot, "branched").parameters}
+    text = format_diagnosis_text(d, labels=modes.labels, measured_hz=list(modes.frequencies_hz), specs=specs)
+    assert "free within its [uncertainty] tolerances" in text and "with the drawing free within its tolerances" in text
 
 
 @pytest.mark.slow

@@ -67,7 +67,11 @@ def _verdict_lines(d, specs: dict[str, Any]) -> list[str]:
     base, p = d.base, _opt(d.base_p_value)
     base_name = _base_name(d)
     lines = [f"[[Diagnosis]] rotor {d.rotor}, base model {d.base_model}"]
-    if d.verdict == "consistent":
+    drawing = getattr(d, "tolerance_test", None)
+    if d.verdict == "consistent" and drawing is not None:
+        lines.append("    verdict: CONSISTENT - the base model fits the data within the noise once the drawing is "
+                     "free within its [uncertainty] tolerances (the drawing as stated does not; see the notes)")
+    elif d.verdict == "consistent":
         lines.append("    verdict: CONSISTENT - the base model fits the frequencies within the measurement noise")
     else:
         what = ("no candidate mechanism explains it" if tuple(d.causes) == ("unexplained",)
@@ -76,6 +80,10 @@ def _verdict_lines(d, specs: dict[str, Any]) -> list[str]:
     rel = ">=" if p is None or p >= ALPHA else "<"
     lines.append(f"    noise test: chi2 = {float(base.chi2):.4g}, dof {base.dof}, {_p_text(p)} "
                  f"({rel} alpha = {ALPHA * 100:g} %)")
+    if drawing is not None:
+        lines.append(f"    with the drawing free within its tolerances: chi2 = {drawing.chi2:.4g}, dof {drawing.dof}, "
+                     f"{_p_text(_opt(drawing.p_value))}; the drawing it needs: chi2 = {drawing.drawing_chi2:.4g}, "
+                     f"dof {drawing.drawing_dof}, {_p_text(_opt(drawing.drawing_p_value))} (each against alpha/2)")
     lines.append(f"    noise model: {d.noise_model}")
     lines.append(f"    base fit: {base_name} = {_value(base_name, base.estimates[base_name], specs)}")
     return lines
