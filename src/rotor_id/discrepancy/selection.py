@@ -8,7 +8,8 @@
    likelihood-ratio test with the same prior (:func:`~rotor_id.discrepancy.tolerance.candidate_lrt`):
    a misfit the drawing's tolerances explain is no discrepancy.
 2. **Screening** of every mechanism form (:mod:`rotor_id.discrepancy.screening`); the families
-   it ranks first, or predicts a clear gain for, are **refitted in every form**.
+   it ranks first, or predicts a clear gain for, are **refitted in every form**; a form that frees a
+   lost zone's length and centre also from a small zone at each end plate (:data:`END_PLATE_STARTS`).
 3. **Spurious modes judged by their shapes**: with shapes, a measured mode whose shape matches
    a model mode at the base fit (MAC >= :data:`MAC_BENDING`) is a bending mode and is never set
    aside; a mode without shape rows while others have them is a prime suspect. Without shapes
@@ -55,7 +56,7 @@ from ..modal.shapes import mode_macs
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
-from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
@@ -81,6 +82,13 @@ N_SPURIOUS_REFIT = 2
 MAC_SCAN_POINTS = 7
 #: Set-aside modes (beyond the prime suspects) searched together with mechanisms: the best this many.
 N_SPURIOUS_LABELS = 2
+#: A single whose form frees both a lost zone's length and its centre is refitted again from a small zone at
+#: each end plate (stack fractions), the better fit kept: its refit stops at the first start that beats the
+#: base, and the screening's start (a zone mid-stack) can stop far from a zone at an end. Found end to end on
+#: 400IIP, contact lost from the left end plate at twice its 50 % power limit, frequencies only: the search's
+#: lost zone stopped mid-stack at chi2 67 and 74 (the base 72 and 78), from an end plate 0.56 and 0.03.
+END_PLATE_STARTS = ({"contact_lost_fraction": 0.1, "contact_lost_centre": 0.05},
+                    {"contact_lost_fraction": 0.1, "contact_lost_centre": 0.95})
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,6 +215,8 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
+    restarted: set[str] = set()
+    _restart_zones(search, restarted)
     allowed: tuple[int, ...] = ()
     prime: tuple[int, ...] = ()
     best_mac: dict[int, float] = {}
@@ -219,6 +229,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         for name, _ in ranked:
             if name not in search.refitted_families:
                 search.family(name, screen)
+        _restart_zones(search, restarted)
         chosen = _decide(search, pairs=False)
     if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
@@ -327,6 +338,21 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
             alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places))
         for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
+
+
+def _restart_zones(search: Search, done: set[str]) -> None:
+    """Refit each single (no mode set aside) whose form frees every parameter of :data:`END_PLATE_STARTS`
+    from those starts too, keeping the better fit (``done``: the keys already restarted)."""
+    names = set(END_PLATE_STARTS[0])
+    for key, c in list(search.fits.items()):
+        if key in done or c.excluded_modes or len(c.forms) != 1 or not names <= set(c.estimates):
+            continue
+        done.add(key)
+        (name, form), = c.forms.items()
+        got = refit(search.data, CandidateSpec((Term(name, form),)), [dict(s) for s in END_PLATE_STARTS],
+                    tolerance=search.tolerance)
+        if got is not None and got.chi2 < c.chi2:
+            search.fits[key] = got
 
 
 def _decide(search: Search, *, pairs: bool) -> CandidateFit | None:
