@@ -211,8 +211,8 @@ def named_cause(diagnosis: dict, expect: str) -> bool:
     if expect in diagnosis["causes"]:
         return True
     sides = diagnosis.get("sides") or {}
-    return any(sides.get(c) == "undetermined" and expect in (diagnosis.get("alternatives") or [])
-               for c in diagnosis["causes"])
+    return any(sides.get(c) == "undetermined" and expect.startswith(c + "_") and expect in (diagnosis.get("alternatives") or [])
+               for c in diagnosis["causes"])  # only the sided form of the sideless cause (not any alternative)
 
 
 def _case_label(r: dict) -> str:
