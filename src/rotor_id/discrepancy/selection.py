@@ -215,8 +215,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
-    restarted: set[str] = set()
-    _restart_zones(search, restarted)
+    restarted = _restart_zones(search, set())
     allowed: tuple[int, ...] = ()
     prime: tuple[int, ...] = ()
     best_mac: dict[int, float] = {}
@@ -250,8 +249,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         p_drawing = candidate_lrt(data, drawing, chosen)
         if not p_drawing < ALPHA:
             return _within_drawing(base_fit, base, drawing, (chosen.key, p_drawing))
-        notes.append(f"{chosen.key} beats the base model with the drawing free within its [uncertainty] table "
-                     f"(which alone passes the noise test): likelihood-ratio p = {p_drawing:.3g}")
+        notes.append(_beats_drawing_note(chosen, p_drawing))
     alternatives = _alternatives(search, chosen) if read_alternatives else ()
     notes.extend(_kind_notes(chosen, alternatives))
     side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
@@ -340,9 +338,14 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
             search.family(name, screen, excluded=label)
 
 
-def _restart_zones(search: Search, done: set[str]) -> None:
+def _beats_drawing_note(chosen: CandidateFit, p_value: float) -> str:
+    return (f"{chosen.key} beats the base model with the drawing free within its [uncertainty] table "
+            f"(which alone passes the noise test): likelihood-ratio p = {p_value:.3g}")
+
+
+def _restart_zones(search: Search, done: set[str]) -> set[str]:
     """Refit each single (no mode set aside) whose form frees every parameter of :data:`END_PLATE_STARTS`
-    from those starts too, keeping the better fit (``done``: the keys already restarted)."""
+    from those starts too, keeping the better fit; ``done``: the keys already restarted (updated, returned)."""
     names = set(END_PLATE_STARTS[0])
     for key, c in list(search.fits.items()):
         if key in done or c.excluded_modes or len(c.forms) != 1 or not names <= set(c.estimates):
@@ -353,6 +356,7 @@ def _restart_zones(search: Search, done: set[str]) -> None:
                     tolerance=search.tolerance)
         if got is not None and got.chi2 < c.chi2:
             search.fits[key] = got
+    return done
 
 
 def _decide(search: Search, *, pairs: bool) -> CandidateFit | None:
