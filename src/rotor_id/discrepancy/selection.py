@@ -1,9 +1,15 @@
 """The search and the decision of one diagnosis, on one data set (the whole data or one fold).
 
 1. **Base fit**, noise test: consistent when its upper-tail probability is at least
-   :data:`~rotor_id.discrepancy.statistics.ALPHA`.
+   :data:`~rotor_id.discrepancy.statistics.ALPHA`. On a rotor file with an ``[uncertainty]``
+   table the base is also tested with the drawing free within that table (a normal prior per
+   path, :func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`); where that passes, the
+   verdict is consistent unless the chosen cause (step 4, no mode set aside) beats that base by the
+   likelihood-ratio test with the same prior (:func:`~rotor_id.discrepancy.tolerance.candidate_lrt`):
+   a misfit the drawing's tolerances explain is no discrepancy.
 2. **Screening** of every mechanism form (:mod:`rotor_id.discrepancy.screening`); the families
-   it ranks first, or predicts a clear gain for, are **refitted in every form**.
+   it ranks first, or predicts a clear gain for, are **refitted in every form**; a form that frees a
+   lost zone's length and centre also from a small zone at each end plate (:data:`END_PLATE_STARTS`).
 3. **Spurious modes judged by their shapes**: with shapes, a measured mode whose shape matches
    a model mode at the base fit (MAC >= :data:`MAC_BENDING`) is a bending mode and is never set
    aside; a mode without shape rows while others have them is a prime suspect. Without shapes
@@ -38,7 +44,7 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -50,11 +56,11 @@ from ..modal.shapes import mode_macs
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
-from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
-from .tolerance import WITHIN_TOLERANCE_SD
+from .tolerance import WITHIN_TOLERANCE_SD, ToleranceTest, candidate_lrt, tolerance_prior_test
 from .statistics import ALPHA
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
@@ -76,6 +82,13 @@ N_SPURIOUS_REFIT = 2
 MAC_SCAN_POINTS = 7
 #: Set-aside modes (beyond the prime suspects) searched together with mechanisms: the best this many.
 N_SPURIOUS_LABELS = 2
+#: A single whose form frees both a lost zone's length and its centre is refitted again from a small zone at
+#: each end plate (stack fractions), the better fit kept: its refit stops at the first start that beats the
+#: base, and the screening's start (a zone mid-stack) can stop far from a zone at an end. Found end to end on
+#: 400IIP, contact lost from the left end plate at twice its 50 % power limit, frequencies only: the search's
+#: lost zone stopped mid-stack at chi2 67 and 74 (the base 72 and 78), from an end plate 0.56 and 0.03.
+END_PLATE_STARTS = ({"contact_lost_fraction": 0.1, "contact_lost_centre": 0.05},
+                    {"contact_lost_fraction": 0.1, "contact_lost_centre": 0.95})
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +104,10 @@ class Selection:
     would have counted but lies within the drawing's tolerance (:mod:`~rotor_id.discrepancy.tolerance`),
     not named; ``sides``: (mechanism without its side, ``"undetermined"``) for each one-sided cause
     whose side the data cannot tell (:mod:`~rotor_id.discrepancy.sides`); ``spurious_rule``: why the
-    chosen candidate's set-aside mode is no bending mode (``None`` when none is set aside).
+    chosen candidate's set-aside mode is no bending mode (``None`` when none is set aside);
+    ``tolerance_test``: the base's noise test with the drawing free within its ``[uncertainty]``
+    table (:func:`~rotor_id.discrepancy.tolerance.tolerance_prior_test`), made when the base fails
+    the plain one on a rotor with the table; the verdict is ``consistent`` when it passes.
     """
 
     base_fit: object
@@ -112,6 +128,8 @@ class Selection:
     within_tolerance: tuple[tuple[str, float], ...] = ()
     sides: tuple[tuple[str, str], ...] = ()
     spurious_rule: str | None = None
+    #: the base's noise test with the drawing free within its tolerances (None: no table, or the base passed)
+    tolerance_test: ToleranceTest | None = None
 
 
 def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
@@ -161,7 +179,7 @@ def _base(data: DiagnosisData, per_mode: bool):
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True,
            hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None,
            screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True,
-           refit_tolerance: float = REFIT_TOLERANCE) -> Selection:
+           refit_tolerance: float = REFIT_TOLERANCE, geometry_sigma_hz: Sequence[float] | None = None) -> Selection:
     """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
     computes its per-mode values (the report's; a held-out fold does without). A held-out fold
     (:mod:`~rotor_id.discrepancy.heldout`) passes ``hints`` (candidate key -> estimates, SI: each
@@ -170,19 +188,26 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
     as :meth:`~rotor_id.discrepancy.search.Search.linearised`) and ``alternatives=False`` (the
     alternatives are not read, so the pair of geometry errors refitted only for them is not
     refitted: nothing else of the selection depends on either); ``refit_tolerance``: every
-    candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`). Every eigen-solve of the search runs with BLAS on one thread where the model
+    candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`);
+    ``geometry_sigma_hz``: the budget's geometry part inside the frequencies' sigma (Hz per mode),
+    which the tolerance test (step 1) removes (``None``: none, e.g. a held-out fold, which is then
+    conservative). Every eigen-solve of the search runs with BLAS on one thread where the model
     is small (:func:`~rotor_id.modal.eigen.single_blas_thread`), the screening's as the fits'."""
     with single_blas_thread(data.model().n_dof):
-        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance)
+        return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance,
+                       geometry_sigma_hz)
 
 
 def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, per_mode: bool,
             hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
-            screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float) -> Selection:
+            screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float,
+            geometry_sigma_hz: Sequence[float] | None) -> Selection:
     base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
+    drawing = tolerance_prior_test(data, base_fit, geometry_sigma_hz)
+    tolerated = drawing is not None and drawing.passes  # the drawing within its tolerances explains the misfit
     search = Search(data, base, families, hints, screens, tolerance)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
@@ -190,6 +215,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
+    restarted = _restart_zones(search, set())
     allowed: tuple[int, ...] = ()
     prime: tuple[int, ...] = ()
     best_mac: dict[int, float] = {}
@@ -202,6 +228,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         for name, _ in ranked:
             if name not in search.refitted_families:
                 search.family(name, screen)
+        _restart_zones(search, restarted)
         chosen = _decide(search, pairs=False)
     if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
@@ -209,13 +236,20 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     if chosen is None:
         search_pairs(search, screen)
         chosen = _decide(search, pairs=True)
+    if chosen is None and tolerated:
+        return _within_drawing(base_fit, base, drawing, None)
     if chosen is None:
-        return _unexplained(search, base_fit, base, ranked, allowed, screen)
+        return replace(_unexplained(search, base_fit, base, ranked, allowed, screen), tolerance_test=drawing)
     notes: list[str] = []
     _widen_for_alternatives(search, chosen, ranked, screen, read_alternatives)
     chosen = _same_size_best(search, chosen)  # a rival refitted only now may explain the data better
     chosen, form_note = _all_forms(search, chosen)
     notes.extend(form_note)
+    if tolerated and not chosen.excluded_modes:  # a cause must explain what the drawing's tolerances cannot
+        p_drawing = candidate_lrt(data, drawing, chosen)
+        if not p_drawing < ALPHA:
+            return _within_drawing(base_fit, base, drawing, (chosen.key, p_drawing))
+        notes.append(_beats_drawing_note(chosen, p_drawing))
     alternatives = _alternatives(search, chosen) if read_alternatives else ()
     notes.extend(_kind_notes(chosen, alternatives))
     side = resolve_sides(search, chosen, alternatives, ALTERNATIVE_DELTA_AIC)
@@ -227,7 +261,16 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
                      screens=dict(search.made_screens),
-                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule)
+                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule, tolerance_test=drawing)
+
+
+def _within_drawing(base_fit, base: CandidateFit, drawing: ToleranceTest, rival: tuple[str, float] | None) -> Selection:
+    """The ``consistent`` :class:`Selection` of a misfit the drawing's tolerances explain (step 1); ``rival``:
+    the chosen candidate and its likelihood-ratio p-value against that base (``None``: nothing counted)."""
+    notes = [drawing.note()]
+    if rival is not None:
+        notes.append(f"the best candidate {rival[0]} does not beat it (likelihood-ratio p = {rival[1]:.3g})")
+    return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), tuple(notes), tolerance_test=drawing)
 
 
 def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: tuple[int, ...],
@@ -293,6 +336,27 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
             alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places))
         for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
+
+
+def _beats_drawing_note(chosen: CandidateFit, p_value: float) -> str:
+    return (f"{chosen.key} beats the base model with the drawing free within its [uncertainty] table "
+            f"(which alone passes the noise test): likelihood-ratio p = {p_value:.3g}")
+
+
+def _restart_zones(search: Search, done: set[str]) -> set[str]:
+    """Refit each single (no mode set aside) whose form frees every parameter of :data:`END_PLATE_STARTS`
+    from those starts too, keeping the better fit; ``done``: the keys already restarted (updated, returned)."""
+    names = set(END_PLATE_STARTS[0])
+    for key, c in list(search.fits.items()):
+        if key in done or c.excluded_modes or len(c.forms) != 1 or not names <= set(c.estimates):
+            continue
+        done.add(key)
+        (name, form), = c.forms.items()
+        got = refit(search.data, CandidateSpec((Term(name, form),)), [dict(s) for s in END_PLATE_STARTS],
+                    tolerance=search.tolerance)
+        if got is not None and got.chi2 < c.chi2:
+            search.fits[key] = got
+    return done
 
 
 def _decide(search: Search, *, pairs: bool) -> CandidateFit | None:
