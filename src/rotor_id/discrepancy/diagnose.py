@@ -58,6 +58,7 @@ from ..fit.parameters import unknown_names_error
 from ..fit.budgeted import check_noise_model, fit_rotor as budgeted_fit, with_sigma
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
 from ..budget.budget import ErrorBudget
+from ..budget.compute import budget_models
 from ..budget.shape_budget import ShapeErrorBudget
 from ..geometry import Rotor
 from ..io.json_out import finite_or_none
@@ -382,7 +383,8 @@ def diagnose(
         raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
     budget = shape_budget = None
     if noise_model == "budget":  # the budgets at the base model's fit become every fit's sigma
-        budgeted = budgeted_fit(cache.get(spec, rotor), measured, shapes, per_mode=False,
+        base = cache.get(spec, rotor)  # the budget's own models (refined mesh, swaps, moved drawings) from the cache too
+        budgeted = budgeted_fit(base, measured, shapes, per_mode=False, budget_models=budget_models(base, cache=cache),
                                 repeatability_pct=repeatability_pct, shape_repeatability_pct=shape_repeatability_pct)
         budget, shape_budget = budgeted.error_budget, budgeted.shape_error_budget
         measured = with_sigma(measured, budget.total_hz)
