@@ -101,6 +101,11 @@ def test_a_geometry_error_within_the_tolerance_is_no_cause(sd_fraction, named):
         assert any("within its [uncertainty] table" in n for n in d.notes)
         out = d.to_dict()["tolerance_test"]
         assert out["passes"] and set(out["change_sd"]) == {"rings.left.mass_kg", "rings.right.mass_kg"}
+        from rotor_id.report.diagnosis import format_diagnosis_text
+
+        specs = {p.name: p for p in build_model(rot, "branched").parameters}
+        text = format_diagnosis_text(d, labels=modes.labels, measured_hz=list(modes.frequencies_hz), specs=specs)
+        assert "free within its [uncertainty] tolerances" in text and "with the drawing free within its tolerances" in text
 
 
 #: The geometry null's table of benchmarks/bench_detection_power.py (``tolerances``): every shaft diameter
@@ -128,9 +133,13 @@ def _drawn_within_table(rot, seed: int):
 @pytest.mark.slow
 def test_a_drawing_drawn_inside_its_tolerance_table_is_consistent():
     """Seed 5 of the geometry null (225IIP, shapes, the budget): the core 1.16 sd longer than drawn (its
-    start held) moves the shapes so that the base fails the noise test (chi2 53 on 35 dof); before the
-    drawing was tested free within its table, shaft_diameter_left (a fitted change of 12 sd) was named.
-    Now it is consistent, and the most probable drawing change is the truth's core length."""
+    start held) moves the shapes. Before the shapes had a budget, the base failed the noise test (chi2 53
+    on 35 dof) and shaft_diameter_left (a fitted change of 12 sd) was named. The shapes' budget now
+    carries the table's geometry part (docs/error_budget.md), so the base passes the noise test and no
+    cause is searched (measured on the merged code: p 0.62). With the stated noise alone
+    (``noise_model="measured"``: no budget, no geometry part) the base fails, and the drawing free within
+    its table finds the truth's core length (+1.21 sd); its verdict there stays a discrepancy
+    (shaft_diameter_left beats the augmented base under the stated noise alone, which has no model error)."""
     import zlib
 
     rot = dc.rotor(ROTOR)
@@ -138,15 +147,12 @@ def test_a_drawing_drawn_inside_its_tolerance_table_is_consistent():
     drawn_sd = (drawn.core.length_m - rot.core.length_m) / 0.5e-3
     assert 1.0 < drawn_sd < 1.3
     d = diagnose(read, modes, "branched", shapes=shapes, heldout=False)
-    assert d.base_p_value < 0.05
+    assert d.base_p_value > 0.05 and d.tolerance_test is None
     assert d.verdict == "consistent" and d.causes == (), (d.verdict, d.causes)
-    assert d.tolerance_test.passes
-    assert abs(dict(d.tolerance_test.change_sd)["core.length_m"] - drawn_sd) < 0.4
-    from rotor_id.report.diagnosis import format_diagnosis_text
-
-    specs = {p.name: p for p in build_model(rot, "branched").parameters}
-    text = format_diagnosis_text(d, labels=modes.labels, measured_hz=list(modes.frequencies_hz), specs=specs)
-    assert "free within its [uncertainty] tolerances" in text and "with the drawing free within its tolerances" in text
+    assert max(float(np.max(g)) for g in d.shape_error_budget.geometry) > 0  # the table reaches the shapes' sigma
+    stated = diagnose(read, modes, "branched", shapes=shapes, heldout=False, noise_model="measured")
+    assert stated.base_p_value < 0.05 and stated.tolerance_test.passes
+    assert abs(dict(stated.tolerance_test.change_sd)["core.length_m"] - drawn_sd) < 0.4
 
 
 @pytest.mark.slow
