@@ -158,6 +158,20 @@ def test_only_the_wanted_modes_are_computed_and_checked():
         mode_shape_sensitivities(close, only=[2])
 
 
+def test_some_parameters_only_are_those_columns_of_all():
+    """``parameters=``: the derivatives of those parameters, in that order, as computed with all (a fit
+    varying few parameters of a model with many, the diagnosis's library model, pays for those few)."""
+    model = build_model(ROTOR, "branched", extensions=("core_shear", "end_mass_left"))
+    values = model.default_values()
+    values[:3] = [2e10, 0.3, 0.2]  # Kc, core_shear_factor, end_mass_left_kg; the end body's inertia and overhang 0
+    modes = solve_modes(model, values, N_MODES)
+    full = mode_shape_sensitivities(modes)
+    part = mode_shape_sensitivities(modes, only=[0, 1], parameters=[2, 0])
+    assert part.shape == (model.n_dof, N_MODES, 2)
+    scale = np.abs(full[:, [0, 1]]).max()
+    np.testing.assert_allclose(part[:, [0, 1]], full[:, [0, 1]][:, :, [2, 0]], rtol=0, atol=1e-12 * scale)
+
+
 def test_a_repeat_with_a_mode_not_solved_is_a_repeated_eigenvalue_error():
     """K = diag(1, 1, 4, 9), M = I: the eigenvalue 1 is double; with only its first mode solved the gap
     check cannot see the repeat, and Nelson's reduced system (pivot row and column out) is singular

@@ -91,7 +91,9 @@ def test_station_off_the_shaft_is_refused():
 
 @pytest.mark.parametrize(
     "name, extensions, values",
-    [("equivalent", (), [0.2]), ("branched", ("core_shear",), [1e9, 0.3]), ("unbranched", (), [3e10])],
+    [("equivalent", (), [0.2]), ("branched", ("core_shear",), [1e9, 0.3]), ("unbranched", (), [3e10]),
+     # core faces that move with a parameter: its row by central differences, the shear rows exact
+     ("branched", ("core_length", "core_shear"), [1e9, 1.05, 0.3])],
 )
 def test_station_matrix_derivatives_match_central_differences(name, extensions, values):
     model = build_model(ROTOR, name, extensions=extensions)
@@ -110,6 +112,17 @@ def test_station_matrix_derivatives_match_central_differences(name, extensions, 
         assert err < FD_RTOL
     nodes = station_matrix_derivatives(model, model.mesh.x_m[[3, 10]], values)
     assert np.abs(nodes).max() < 1e-12  # at nodes S is 0/1 whatever phi
+
+
+def test_station_derivatives_of_some_parameters_only_are_those_rows_of_all():
+    """``parameters=``: those parameters' rows of the full array, in that order, where nodes move too."""
+    model = build_model(ROTOR, "branched", extensions=("core_length", "core_shear"))
+    values = np.array([1e9, 1.05, 0.3])  # Kc, core_length_factor, core_shear_factor
+    x = np.array([0.1 + 0.3e-3, 0.3 + 1.7e-3, 0.4 + 2.3e-3, 0.7])
+    exact = station_matrix_derivatives(model, x, values)
+    some = station_matrix_derivatives(model, x, values, parameters=[2, 1])
+    assert some.shape == (2, x.size, model.n_dof)
+    np.testing.assert_allclose(some, exact[[2, 1]], rtol=0, atol=1e-12 * np.abs(exact).max())
 
 
 @pytest.mark.parametrize("extension, value", [("core_length", 1.1), ("core_position", 0.01)])

@@ -39,7 +39,7 @@ from ..modal.eigen import single_blas_thread, solve_modes
 from ..modal.mac import mac_matrix
 from .candidates import SPURIOUS
 from ..parallel import map_cases
-from .refit import CandidateFit, DiagnosisData
+from .refit import CandidateFit, DiagnosisData, values_on
 from .screening import HeldOutScreen
 from .selection import Selection, select
 
@@ -72,12 +72,14 @@ class HeldOut:
         return float(np.mean(self.errors_after_pct)) if self.errors_after_pct else float("nan")
 
 
-def _predict(data: DiagnosisData, fit: CandidateFit, label: int) -> float:
-    """|error| (%) of mode ``label`` of ``data`` predicted by ``fit`` (a fit to a fold without ``label``)."""
+def _predict(data: DiagnosisData, fit: CandidateFit, label: int, library: Sequence[str]) -> float:
+    """|error| (%) of mode ``label`` of ``data`` predicted by ``fit`` (a fit to a fold without
+    ``label``), solved on the model its refit used (the library model of ``library`` where it holds
+    the fit's mechanisms)."""
     exts = tuple(c for c in fit.causes if c != SPURIOUS)
-    model = data.model(exts)
+    model, _ = data.candidate_model(exts, library)
     n = max(len(data.measured), max(data.places) + 1) + EXTRA_PAIRING_MODES
-    modes = solve_modes(model, np.asarray(fit.all_values), n)
+    modes = solve_modes(model, values_on(model, fit), n)
     f_meas = float(np.asarray(data.measured.frequencies_hz)[list(data.measured.labels).index(label)])
     if data.shapes is not None and label in data.shapes.labels:
         x, a = data.shapes.for_mode(label)
@@ -107,8 +109,8 @@ def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float]:
     sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen,
                  screens=fold.screens, alternatives=False, refit_tolerance=FOLD_REFIT_TOLERANCE)
     with single_blas_thread(fold.data.model().n_dof):
-        before = _predict(fold.data, sel.base, fold.label)
-        after = _predict(fold.data, sel.chosen if sel.chosen is not None else sel.base, fold.label)
+        before = _predict(fold.data, sel.base, fold.label, fold.families)
+        after = _predict(fold.data, sel.chosen if sel.chosen is not None else sel.base, fold.label, fold.families)
     return sel.causes, before, after
 
 

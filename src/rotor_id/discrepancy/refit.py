@@ -6,6 +6,17 @@ form's free parameters vary, the form's held parameters stay at their stated val
 parameter of the extension at its neutral default. A set-aside mode leaves the data (its frequency
 and its shape rows); the others are then paired by MAC where they have shapes, by order where
 none has (:func:`~rotor_id.modal.shapes.pairing.mac_pairing`).
+
+**One model per rotor.** A candidate whose mechanisms are all in the search's library (its
+families) is fitted on the *library model* (the base model with every family at once,
+:meth:`DiagnosisData.candidate_model`), the other mechanisms held at their neutral defaults, not
+varied: every extension's defaults leave the model unchanged, so there it is the candidate's own
+model (frequencies equal to about 1e-11, measured on every family of 225IIP and 450IVP; the fit
+varies the same parameters in the same order from the same starts). Building a model per candidate
+extension set (0.05-0.3 s each) was most of a diagnosis's time: the paper's 450IVP, 44 builds,
+10.0 of 16.3 s CPU. The result is mapped back to the candidate's own model: ``all_values`` in the
+order of ``parameter_names``, the names its own model would have (:func:`values_on` puts them on
+any model holding them).
 """
 
 from __future__ import annotations
@@ -23,10 +34,11 @@ from ..geometry import Rotor
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..models.base import FEModel, ModelOptions
+from ..models.extension_registry import extended_parameter_names
 from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec
 from .candidates import CandidateSpec, bound_neutral
 
-__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit"]
+__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "values_on"]
 
 #: xtol, ftol and gtol of every candidate refit: the decisions compare chi-squares at the 0.1 level,
 #: and the fit's relative change of chi-square at its end is below this (halves a diagnosis's time
@@ -41,8 +53,10 @@ class CandidateFit:
     parameter and the free ones); ``chi2``, ``dof`` of the joint residual; ``n_parameters`` fitted;
     ``excluded_modes``: labels set aside; ``errors_pct``: per kept mode; ``n_bounded``,
     ``n_interior``: the mechanisms' free parameters whose neutral value is on a bound / inside;
-    ``rho_bounded``: correlation of two bounded ones (0 otherwise); ``all_values``: every model
-    parameter (SI) for predictions; ``flags``: the fit's status flags.
+    ``rho_bounded``: correlation of two bounded ones (0 otherwise); ``all_values``: every parameter
+    (SI) of the candidate's own model (the base model with its mechanisms), for predictions, named
+    by ``parameter_names`` in that order (the fit may have run on the library model:
+    :func:`values_on`); ``flags``: the fit's status flags.
     """
 
     causes: tuple[str, ...]
@@ -60,6 +74,7 @@ class CandidateFit:
     rho_bounded: float = 0.0
     all_values: tuple[float, ...] = ()
     flags: tuple[str, ...] = ()
+    parameter_names: tuple[str, ...] = ()
 
     @property
     def p_value(self) -> float:
@@ -114,6 +129,15 @@ class DiagnosisData:
         """The base model extended by ``extensions`` (order-independent), from :attr:`models`."""
         return self.models.get(self.spec.with_extensions(extensions), self.rotor)
 
+    def candidate_model(self, extensions: Sequence[str], library: Sequence[str] = ()) -> tuple[FEModel, tuple[str, ...]]:
+        """The model a candidate with mechanisms ``extensions`` is fitted on, and the parameter names
+        of its own model (the base model with ``extensions``, not built here): the library model
+        (``library``'s mechanisms) when it holds them all, else its own model (module docstring)."""
+        own = self.spec.with_extensions(extensions).options.extensions
+        names = extended_parameter_names(self.rotor, self.model().parameter_names, own)
+        use = tuple(library) if own and set(own) <= set(library) else own
+        return self.model(use), names
+
     @property
     def model_modes(self) -> tuple[int, ...] | None:
         """The explicit order pairing to pass to a fit: ``None`` with shapes (MAC pairs) or the default order."""
@@ -157,26 +181,29 @@ def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: 
 
 
 def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str, float]] = (), *,
-          good_below: float | None = None, tolerance: float = REFIT_TOLERANCE) -> CandidateFit | None:
+          good_below: float | None = None, tolerance: float = REFIT_TOLERANCE,
+          library: Sequence[str] = ()) -> CandidateFit | None:
     """Fit the candidate ``spec`` from each start (name -> SI value of free parameters; the base
     fit's values when none): the best fit, or ``None`` when no fit succeeds or no degree of freedom
     would remain for the noise test. With ``good_below``, the starts after the first fit whose
-    chi-square is below it are not tried. ``tolerance``: the fit's xtol, ftol and gtol."""
+    chi-square is below it are not tried. ``tolerance``: the fit's xtol, ftol and gtol.
+    ``library``: the search's mechanisms; a candidate among them is fitted on their library model
+    (module docstring)."""
     sub = data.without(spec.excluded)
-    model = sub.model(spec.extensions)
+    n_rows = len(sub.measured) + (0 if sub.shapes is None else sum(a.size - 1 for a in sub.shapes.amplitudes))
+    forms = [term.form_of(data.rotor) for term in spec.terms]
+    if n_rows - 1 - sum(len(f.free) for f in forms) < 1:  # before any model is asked for
+        return None
+    model, own_names = sub.candidate_model(spec.extensions, library)
     params = model.make_params()
     free: list[str] = [model.parameter_names[0]]
-    for term in spec.terms:
-        form = term.form_of(data.rotor)
+    for form in forms:
         for name, value in form.fixed.items():
             params[name].set(value=value)
         free.extend(p.name for p in model.parameters if p.name in form.free)
     for name in model.parameter_names:
         if name not in free:
             params[name].set(vary=False)
-    n_rows = len(sub.measured) + (0 if sub.shapes is None else sum(a.size - 1 for a in sub.shapes.amplitudes))
-    if n_rows - len(free) < 1:
-        return None
     best = None
     for start in (list(starts) or [{}]):
         trial = params.copy()
@@ -198,10 +225,16 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
             break
     if best is None:
         return None
-    return candidate_fit(model, spec, best, free)
+    return candidate_fit(model, spec, best, free, own_names)
 
 
-def candidate_fit(model: FEModel, spec: CandidateSpec, res, free: Sequence[str]) -> CandidateFit:
+def candidate_fit(model: FEModel, spec: CandidateSpec, res, free: Sequence[str],
+                  own_names: Sequence[str] | None = None) -> CandidateFit:
+    """``res`` (a fit of ``model``, the parameters ``free`` varied) as the :class:`CandidateFit` of
+    ``spec``; ``own_names``: the parameters of the candidate's own model (default ``model``'s), which
+    its ``all_values`` keep, in that order."""
+    names = model.parameter_names if own_names is None else tuple(own_names)
+    index = [model.parameter_names.index(n) for n in names]
     specs = {p.name: p for p in model.parameters}
     mech = list(free[1:])
     bounded = [n for n in mech if bound_neutral(specs[n])]
@@ -224,6 +257,17 @@ def candidate_fit(model: FEModel, spec: CandidateSpec, res, free: Sequence[str])
         n_bounded=len(bounded),
         n_interior=len(mech) - len(bounded),
         rho_bounded=rho,
-        all_values=tuple(float(v) for v in res.all_values),
+        all_values=tuple(float(res.all_values[i]) for i in index),
         flags=tuple(res.flags),
+        parameter_names=tuple(names),
     )
+
+
+def values_on(model: FEModel, fit: CandidateFit) -> np.ndarray:
+    """The parameter vector of ``model`` (shape (n_parameters,), SI) at ``fit``: its ``all_values`` by
+    name, every other parameter of ``model`` at its neutral default; ``model`` must hold them all (the
+    candidate's own model or the library model)."""
+    values = model.default_values()
+    for name, value in zip(fit.parameter_names, fit.all_values):
+        values[model.parameter_names.index(name)] = value
+    return values

@@ -74,13 +74,14 @@ class Search:
 
     def fit(self, spec: CandidateSpec, starts: Sequence[dict], good_below: float | None = None) -> CandidateFit | None:
         """Refit ``spec`` once (later starts only if the first does not reach ``good_below``, default
-        the base's chi-square); a hint for its key (the same candidate's estimates on related data)
-        is the first start."""
+        the base's chi-square), on the library model of :attr:`families` (one model per rotor,
+        :mod:`~rotor_id.discrepancy.refit`); a hint for its key (the same candidate's estimates on
+        related data) is the first start."""
         if spec.key not in self.fits:
             hint = self.hints.get(spec.key)
             starts = ([dict(hint)] if hint is not None else []) + list(starts)
             got = refit(self.data, spec, starts, good_below=self.base.chi2 if good_below is None else good_below,
-                        tolerance=self.tolerance)
+                        tolerance=self.tolerance, library=self.families)
             if got is None:
                 return None
             self.fits[spec.key] = got

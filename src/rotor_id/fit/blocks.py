@@ -128,7 +128,8 @@ class ShapeBlock:
         hit = cache.get(key) or (cache.get((key[0], True)) if not with_jacobian else None)
         if hit is None:
             pairing = self.pairing if self.pairer is None else self.pairer.shape_map(u)
-            hit = shape_residuals(self.evaluator.modes(u), self.shapes, pairing, self.sigma, jacobian=with_jacobian)
+            hit = shape_residuals(self.evaluator.modes(u), self.shapes, pairing, self.sigma, jacobian=with_jacobian,
+                                  parameters=self.evaluator.indices)
             cache.clear()
             cache[key] = hit
         return hit
@@ -157,10 +158,10 @@ class ShapeBlock:
         eigenvector derivatives are undefined and central differences of :data:`REPEATED_FD_STEP`
         in the fit variables are used instead (the residual there follows the MAC pairing)."""
         try:
-            jac = self._at(u, True).jacobian  # per SI unit of every model parameter
+            jac = self._at(u, True).jacobian  # per SI unit of each varied parameter (the evaluator's indices)
         except RepeatedEigenvalueError:
             return self._central_differences(np.asarray(u, float))
-        return jac[:, list(self.evaluator.indices)] * self.evaluator.chain(u)[None, :]
+        return jac * self.evaluator.chain(u)[None, :]
 
     def _central_differences(self, u: np.ndarray) -> np.ndarray:
         cols = []

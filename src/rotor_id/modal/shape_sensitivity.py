@@ -135,12 +135,15 @@ def _check_residuals(k, m, lam: np.ndarray, v: np.ndarray, rhs: np.ndarray, want
         )
 
 
-def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None = None) -> np.ndarray:
+def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None = None,
+                             parameters: Sequence[int] | None = None) -> np.ndarray:
     """d phi / d p of the mass-normalised, sign-fixed shapes, shape (n_dof, n_modes, n_parameters).
 
     Per unit of each parameter (SI), at ``modes.parameter_values``. ``only``: the
     0-based modes wanted (default: all); the others' columns are NaN and their
-    eigenvalues are not checked among themselves. Raises
+    eigenvalues are not checked among themselves. ``parameters``: the indices of the parameters
+    wanted, in that order (default all; the last axis then has ``len(parameters)``: a fit varying
+    a few parameters of a model with many). Raises
     :class:`~rotor_id.errors.RepeatedEigenvalueError` (a :class:`SolverError`) at a repeated
     eigenvalue of a wanted mode (see the module docstring).
     """
@@ -148,13 +151,14 @@ def mode_shape_sensitivities(modes: ModalResult, *, only: Sequence[int] | None =
     wanted = list(range(modes.n_modes)) if only is None else sorted({int(i) for i in only})
     if any(not 0 <= i < modes.n_modes for i in wanted):
         raise ValueError(f"modes {wanted} asked, {modes.n_modes} solved")
-    out = np.full((model.n_dof, modes.n_modes, model.n_parameters), np.nan)
+    columns = list(range(model.n_parameters)) if parameters is None else [int(j) for j in parameters]
+    out = np.full((model.n_dof, modes.n_modes, len(columns)), np.nan)
     out[:, wanted, :] = 0.0
-    if model.n_parameters == 0:
+    if not columns:
         return out
     _check_distinct(modes.eigenvalues, wanted)
     k, m = (sp.csc_matrix(a) for a in model.sparse_matrices(modes.parameter_values))
-    dk, dm = model.sparse_matrix_derivatives(modes.parameter_values)
+    dk, dm = model.sparse_matrix_derivatives(modes.parameter_values, columns)
     structure = band_structure(k, m)
     bands = (structure, general_band(k, structure), general_band(m, structure))
     phi = modes.shapes[:, wanted]

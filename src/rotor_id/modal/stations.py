@@ -34,8 +34,9 @@ CasADi's dphi/dp; where nodes move, by central differences of ``S``).
 from __future__ import annotations
 
 import weakref
-from typing import Any, Literal
+from typing import Any, Literal, Sequence
 
+import casadi as ca
 import numpy as np
 
 from ..errors import InputError
@@ -103,22 +104,25 @@ _CACHE: "weakref.WeakKeyDictionary[FEModel, dict]" = weakref.WeakKeyDictionary()
 _CACHE_SIZE = 16
 
 
-def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, derivative: bool) -> np.ndarray:
-    """S (n_stations, n_dof), or dS/dp (n_parameters, n_stations, n_dof) when ``derivative``.
+def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, derivative: bool,
+              parameters: tuple[int, ...] | None = None) -> np.ndarray:
+    """S (n_stations, n_dof), or dS/dp (n_parameters, n_stations, n_dof) when ``derivative``
+    (``parameters``: those parameters' only, in that order).
 
     Cached per model by the positions, values and flags (a read-only array is returned).
     """
     x = _checked_positions(model, positions_m)
     p = np.asarray(model.default_values() if values is None else values, dtype=float).ravel()
-    key = (x.tobytes(), p.tobytes(), surface, derivative)
+    columns = tuple(range(model.n_parameters)) if parameters is None else tuple(int(j) for j in parameters)
+    key = (x.tobytes(), p.tobytes(), surface, derivative, columns if derivative else None)
     per_model = _CACHE.setdefault(model, {})
     hit = per_model.get(key)
     if hit is not None:
         return hit
     if derivative and model.node_positions_sx is not None:
-        out = _moving_node_derivatives(model, x, p, surface)
+        out = _moving_node_derivatives(model, x, p, surface, columns)
     else:
-        out = _station_rows(model, x, p, surface, derivative)
+        out = _station_rows(model, x, p, surface, derivative, columns)
     out.setflags(write=False)
     if len(per_model) >= _CACHE_SIZE:
         per_model.pop(next(iter(per_model)))
@@ -126,11 +130,13 @@ def _assemble(model: FEModel, positions_m: Any, values: Any, surface: Surface, d
     return out
 
 
-def _station_rows(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface, derivative: bool) -> np.ndarray:
-    """S at ``p`` (the nodes where ``p`` puts them), or its derivative through the shear parameters."""
+def _station_rows(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface, derivative: bool,
+                  columns: tuple[int, ...] = ()) -> np.ndarray:
+    """S at ``p`` (the nodes where ``p`` puts them), or its derivative through the shear parameters
+    (the parameters ``columns``, in that order)."""
     on = surface_beams(model, x, surface, p)
     node_x = model.node_positions_m(p)
-    out = np.zeros((model.n_parameters, x.size, model.n_dof) if derivative else (x.size, model.n_dof))
+    out = np.zeros((len(columns), x.size, model.n_dof) if derivative else (x.size, model.n_dof))
     for group, beams in (("shaft", model.shaft_beams), ("core", model.core_beams)):
         rows = np.flatnonzero(on == group)
         if rows.size == 0:
@@ -141,7 +147,7 @@ def _station_rows(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface
         dofs = np.array([list(beams[e].dofs()) for e in elem])  # (rows, 4)
         if derivative:
             dn = beam_deflection_shape_functions(xi, phi + 1j * _COMPLEX_STEP, lengths).imag / _COMPLEX_STEP
-            dphi = np.asarray(dphis, float)[elem]  # (rows, n_parameters)
+            dphi = np.asarray(dphis, float)[elem][:, list(columns)]  # (rows, n_columns)
             for k, row in enumerate(rows):
                 out[:, row, dofs[k]] = np.outer(dphi[k], dn[k])
         else:
@@ -149,17 +155,37 @@ def _station_rows(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface
     return out
 
 
-def _moving_node_derivatives(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface) -> np.ndarray:
-    """dS/dp where parameters move nodes (a core's faces): central differences of :func:`_station_rows`,
-    step 1e-6 of each parameter's range (error O(step^2), about 1e-12 relative)."""
-    out = np.zeros((model.n_parameters, x.size, model.n_dof))
+#: Per model (weakly): the indices of the parameters that move some node.
+_MOVING: "weakref.WeakKeyDictionary[FEModel, np.ndarray]" = weakref.WeakKeyDictionary()
+
+
+def _moving_parameters(model: FEModel) -> np.ndarray:
+    """Indices of the parameters on which some node's position depends (structurally nonzero
+    d x_node / d p_j of ``node_positions_sx``), computed once per model."""
+    if model not in _MOVING:
+        jac = ca.jacobian(model.node_positions_sx, model.p_sx)
+        _MOVING[model] = np.unique(np.asarray(jac.sparsity().get_triplet()[1], dtype=np.int64))
+    return _MOVING[model]
+
+
+def _moving_node_derivatives(model: FEModel, x: np.ndarray, p: np.ndarray, surface: Surface,
+                             columns: tuple[int, ...]) -> np.ndarray:
+    """dS/dp where parameters move nodes (a core's faces): for those parameters central differences of
+    :func:`_station_rows`, step 1e-6 of each parameter's range (error O(step^2), about 1e-12 relative);
+    for the others (S depends on them through the shear parameters alone) the exact derivative, as
+    without moving nodes (a model with every mechanism at once has 19 parameters, of which 2 or 3
+    move nodes)."""
+    out = _station_rows(model, x, p, surface, True, columns)
     lower = np.array([s.lower for s in model.parameters])
     upper = np.array([s.upper for s in model.parameters])
-    for j in range(model.n_parameters):
+    moving = set(_moving_parameters(model).tolist())
+    for col, j in enumerate(columns):
+        if j not in moving:
+            continue
         h = _NODE_MOTION_STEP * (upper[j] - lower[j])
         hi, lo = p.copy(), p.copy()
         hi[j], lo[j] = min(p[j] + h, upper[j]), max(p[j] - h, lower[j])
-        out[j] = (_station_rows(model, x, hi, surface, False) - _station_rows(model, x, lo, surface, False)) / (hi[j] - lo[j])
+        out[col] = (_station_rows(model, x, hi, surface, False) - _station_rows(model, x, lo, surface, False)) / (hi[j] - lo[j])
     return out
 
 
@@ -172,6 +198,10 @@ def station_matrix(model: FEModel, positions_m: Any, values: Any = None, *, surf
     return _assemble(model, positions_m, values, surface, derivative=False)
 
 
-def station_matrix_derivatives(model: FEModel, positions_m: Any, values: Any = None, *, surface: Surface = "measured") -> np.ndarray:
-    """Exact dS/dp_j of :func:`station_matrix`, shape (n_parameters, n_stations, n_dof); zero at nodes."""
-    return _assemble(model, positions_m, values, surface, derivative=True)
+def station_matrix_derivatives(model: FEModel, positions_m: Any, values: Any = None, *, surface: Surface = "measured",
+                               parameters: Sequence[int] | None = None) -> np.ndarray:
+    """Exact dS/dp_j of :func:`station_matrix`, shape (n_parameters, n_stations, n_dof); zero at nodes.
+    ``parameters``: the indices of the parameters wanted, in that order (default all; the first axis
+    then has ``len(parameters)``)."""
+    return _assemble(model, positions_m, values, surface, derivative=True,
+                     parameters=None if parameters is None else tuple(parameters))

@@ -302,15 +302,18 @@ class FEModel:
         k_nz, m_nz = evaluate(self._values_fn, p)
         return self._sparse(self._k_csc, k_nz.ravel()), self._sparse(self._m_csc, m_nz.ravel())
 
-    def sparse_matrix_derivatives(self, values: Any = None) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
-        """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter."""
+    def sparse_matrix_derivatives(self, values: Any = None, parameters: Sequence[int] | None = None
+                                  ) -> tuple[list[sp.csc_matrix], list[sp.csc_matrix]]:
+        """Exact ``dK/dp_j``, ``dM/dp_j`` as lists of sparse matrices, one per parameter (``parameters``:
+        those parameters' indices only, in that order; default all)."""
         p = self.check_values(values)
         if self.n_parameters == 0:
             return [], []
         dk, dm = evaluate(self._jacobian_fn, p)
+        columns = range(self.n_parameters) if parameters is None else parameters
         return (
-            [self._sparse(self._k_csc, dk[:, j]) for j in range(self.n_parameters)],
-            [self._sparse(self._m_csc, dm[:, j]) for j in range(self.n_parameters)],
+            [self._sparse(self._k_csc, dk[:, j]) for j in columns],
+            [self._sparse(self._m_csc, dm[:, j]) for j in columns],
         )
 
     def derivative_quadratic_forms(self, values: Any, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from .base import ModelAssembly
 from .modifiers import AppliedExtensions, Modifiers, modifiers_from
 
 __all__ = ["Extension", "Form", "EXTENSIONS", "register", "apply_extensions", "applicable_extensions", "CORE_MODELS",
-           "Symbols", "sets_modifier"]
+           "Symbols", "sets_modifier", "extended_parameter_names"]
 
 #: The core models the extensions may extend (their records say ``takes_extensions``).
 CORE_MODELS = tuple(n for n in core_model_names() if core_model(n).takes_extensions)
@@ -143,6 +143,20 @@ def apply_extensions(asm: ModelAssembly, base: str) -> AppliedExtensions:
         if ext.elements is not None:
             completions.append(lambda a, make=ext.elements, s=syms: make(a, s))
     return AppliedExtensions(names=names, modifiers=modifiers_from(changes, source=setter), completions=tuple(completions))
+
+
+def extended_parameter_names(rotor: Rotor, base_names: tuple[str, ...], extensions: tuple[str, ...]) -> tuple[str, ...]:
+    """The parameter names of a model built with ``extensions`` (in that order, as its options list
+    them), without building it: the base model's ``base_names`` first, then each extension's own
+    parameters in its order, as :func:`apply_extensions` registers them."""
+    return tuple(base_names) + tuple(p.name for name in _check_names(extensions) for p in EXTENSIONS[name].parameters(rotor))
+
+
+def _check_names(names: tuple[str, ...]) -> tuple[str, ...]:
+    unknown = [n for n in names if n not in EXTENSIONS]
+    if unknown:
+        raise ModelError(f"unknown extension(s) {unknown}; known: {', '.join(EXTENSIONS)}")
+    return tuple(names)
 
 
 def applicable_extensions(rotor: Rotor, base: str) -> tuple[str, ...]:

@@ -36,7 +36,7 @@ matrix's (:func:`rotor_id.modal.stations.station_matrix_derivatives`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,15 +105,17 @@ def mode_shape_residual(
     return ModeResidual(residual, jacobian, c, mac(a_all, phi_all))
 
 
-def station_shapes(modes: ModalResult, positions_m: np.ndarray, mode: int, dphi: np.ndarray | None = None):
+def station_shapes(modes: ModalResult, positions_m: np.ndarray, mode: int, dphi: np.ndarray | None = None,
+                   parameters: Sequence[int] | None = None):
     """Model mode ``mode``'s deflection at the stations (n_stations,) and, given Nelson's ``dphi``
-    (n_dof, n_modes, n_parameters), its derivative (n_stations, n_parameters); else ``None``."""
+    (n_dof, n_modes, n_parameters), its derivative (n_stations, n_parameters); else ``None``.
+    ``parameters``: the indices of the parameters ``dphi`` holds, in its order (default all)."""
     model, p = modes.model, modes.parameter_values
     s = station_matrix(model, positions_m, p)
     shape = s @ modes.shapes[:, mode]
     if dphi is None:
         return shape, None
-    ds = station_matrix_derivatives(model, positions_m, p)  # (n_parameters, n_stations, n_dof)
+    ds = station_matrix_derivatives(model, positions_m, p, parameters=parameters)  # (n_parameters, n_stations, n_dof)
     return shape, s @ dphi[:, mode, :] + np.einsum("jsd,d->sj", ds, modes.shapes[:, mode])
 
 
@@ -150,6 +152,7 @@ def shape_residuals(
     *,
     jacobian: bool = True,
     dphi: np.ndarray | None = None,
+    parameters: Sequence[int] | None = None,
 ) -> ShapeResidual:
     """Stacked shape residuals of the measured modes in ``pairing``.
 
@@ -158,17 +161,21 @@ def shape_residuals(
     amplitudes' standard uncertainty per station (the file's ``amplitude_std`` or
     :func:`rotor_id.modal.shapes.sigma.amplitude_sigma`). ``jacobian``: also the exact
     Jacobian; ``dphi``: Nelson's derivatives if already computed
-    (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`).
+    (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`). ``parameters``: the
+    Jacobian's columns, the indices of those parameters in that order (default all; a fit's varied
+    ones, so that a model with many parameters of which few vary pays for those few); ``dphi``, if
+    given, holds the same.
     """
     used = [(label, int(pairing[label])) for label in shapes.labels if label in pairing]
     if jacobian and dphi is None and used:
-        dphi = mode_shape_sensitivities(modes, only=[k for _, k in used if 0 <= k < modes.n_modes])
+        dphi = mode_shape_sensitivities(modes, only=[k for _, k in used if 0 <= k < modes.n_modes],
+                                        parameters=parameters)
     rows, jac, label_of_row, scale, macs = [], [], [], [], []
     for label, k in used:
         if not 0 <= k < modes.n_modes:
             raise ValueError(f"measured mode {label} pairs with model mode {k + 1}, but {modes.n_modes} were solved")
         x, a = shapes.for_mode(label)
-        phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None)
+        phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None, parameters)
         try:
             one = mode_shape_residual(a, np.asarray(sigma[label], float), phi, dphi_st)
         except InputError as err:
@@ -178,7 +185,7 @@ def shape_residuals(
         label_of_row.append(np.full(one.residual.size, label))
         scale.append(one.scale)
         macs.append(one.mac)
-    n_p = modes.model.n_parameters
+    n_p = modes.model.n_parameters if parameters is None else len(parameters)
     cat = lambda parts, empty: np.concatenate(parts) if parts else empty  # noqa: E731
     return ShapeResidual(
         residual=cat(rows, np.empty(0)),
