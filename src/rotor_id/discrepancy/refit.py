@@ -186,7 +186,11 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
     """Fit the candidate ``spec`` from each start (name -> SI value of free parameters; the base
     fit's values when none): the best fit, or ``None`` when no fit succeeds or no degree of freedom
     would remain for the noise test. With ``good_below``, the starts after the first fit whose
-    chi-square is below it are not tried. ``tolerance``: the fit's xtol, ftol and gtol.
+    chi-square is below it by more than ``tolerance`` (relative) are not tried: a start that falls
+    back to the neutral point reproduces the base's chi-square to rounding, below or above it by
+    chance, and has not beaten it (measured: on benchmarks/bench_diagnosis.py --quick two cases,
+    225IIP end body + core shear and 250IVP one loose end, turned on which side of the base's
+    chi-square such a fit fell, to 1e-10). ``tolerance``: the fit's xtol, ftol and gtol.
     ``library``: the search's mechanisms; a candidate among them is fitted on their library model
     (module docstring)."""
     sub = data.without(spec.excluded)
@@ -221,7 +225,7 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
             continue
         if best is None or res.chi2 < best.chi2:
             best = res
-        if good_below is not None and best.chi2 < good_below:
+        if good_below is not None and best.chi2 < good_below * (1.0 - tolerance):
             break
     if best is None:
         return None
