@@ -8,8 +8,8 @@ own built model, the data the same: the exact reference solver (:mod:`rotor_id.r
 body hidden at the left end, in the reference's own terms; 4 frequencies with 0.3 % noise (std_hz
 given), with and without shapes at 9 stations with 2 % noise (amplitude_std given).
 
-Tolerances: the two models' frequencies agree to about 1e-11 (every family of 225IIP and 450IVP at
-its probe values), and both fits vary the same parameters in the same order from the same start,
+Tolerances: the two models' frequencies agree to 1.2e-10 or better (every family of 225IIP and
+450IVP at its probe values), and both fits vary the same parameters in the same order from the same start,
 so they take the same steps to rounding; they stop at the refit's xtol/ftol/gtol 1e-6
 (``refit.REFIT_TOLERANCE``). Chi-square and values are required to agree to 1e-6 relative (a value
 whose neutral is 0, an end mass, to 1e-6 of its range), the printed differences are far below.

@@ -11,10 +11,10 @@ none has (:func:`~rotor_id.modal.shapes.pairing.mac_pairing`).
 families) is fitted on the *library model* (the base model with every family at once,
 :meth:`DiagnosisData.candidate_model`), the other mechanisms held at their neutral defaults, not
 varied: every extension's defaults leave the model unchanged, so there it is the candidate's own
-model (frequencies equal to about 1e-11, measured on every family of 225IIP and 450IVP; the fit
-varies the same parameters in the same order from the same starts). Building a model per candidate
-extension set (0.05-0.3 s each) was most of a diagnosis's time: the paper's 450IVP, 44 builds,
-10.0 of 16.3 s CPU. The result is mapped back to the candidate's own model: ``all_values`` in the
+model (frequencies equal to 1.2e-10 or better, measured on every family of 225IIP and 450IVP at
+its probe values; the fit varies the same parameters in the same order from the same starts).
+Building a model per candidate extension set (0.05-0.3 s each) was most of a diagnosis's time:
+the paper's 450IVP, 44 builds, 10.0 of 16.3 s CPU. The result is mapped back to the candidate's own model: ``all_values`` in the
 order of ``parameter_names``, the names its own model would have (:func:`values_on` puts them on
 any model holding them).
 """
