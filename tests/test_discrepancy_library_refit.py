@@ -119,12 +119,20 @@ def test_the_parameter_names_of_an_extended_model_without_building_it():
 
 
 @pytest.mark.slow
-def test_a_diagnosis_builds_three_models():
+def test_a_diagnosis_builds_three_models_and_its_budgets():
     """The base at the default mesh (the error budget's fit), the base and the library at the
-    diagnosis's mesh; held-out folds and all. Fails if a build per candidate comes back."""
+    diagnosis's mesh, and the error budget's own models of that base (its refined mesh and model-form
+    swaps, from the same cache); held-out folds and all. Fails if a build per candidate comes back; a
+    second diagnosis of the same rotor on the same cache builds nothing."""
+    from rotor_id.budget import budget_models
+
     cache = ModelCache()
     data = _data(True, ModelCache())
     d = diagnose(data.rotor, data.measured, shapes=data.shapes, models=cache)
     assert d.verdict == "discrepancy" and d.heldout is not None and len(d.candidates) > 5
     print(f"\n{d.causes}, {len(d.candidates)} candidates refitted, {cache.misses} models built, {cache.hits} look-ups")
-    assert cache.misses == 3
+    counted = ModelCache()
+    budget_models(counted.get(ModelSpec("branched"), data.rotor), cache=counted)  # the budget's models alone
+    assert cache.misses == 3 + (counted.misses - 1)
+    diagnose(data.rotor, data.measured, shapes=data.shapes, models=cache, heldout=False)
+    assert cache.misses == 3 + (counted.misses - 1)

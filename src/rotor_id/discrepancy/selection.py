@@ -353,7 +353,7 @@ def _restart_zones(search: Search, done: set[str]) -> set[str]:
         done.add(key)
         (name, form), = c.forms.items()
         got = refit(search.data, CandidateSpec((Term(name, form),)), [dict(s) for s in END_PLATE_STARTS],
-                    tolerance=search.tolerance)
+                    tolerance=search.tolerance, library=search.families)  # on the search's library model
         if got is not None and got.chi2 < c.chi2:
             search.fits[key] = got
     return done
