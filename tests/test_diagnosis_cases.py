@@ -27,6 +27,7 @@ def cases():
     return dc.make_cases()
 
 
+@pytest.mark.slow  # the case set: 165 exact-reference truths, about 6 s (module fixture)
 def test_the_case_set_covers_what_the_benchmark_promises(cases):
     assert len(cases) >= 60 and len({c.rotor for c in cases}) >= 4
     assert {c.category for c in cases} == set(dc.CATEGORIES)
@@ -43,6 +44,7 @@ def test_the_case_set_covers_what_the_benchmark_promises(cases):
         assert c.shapes is not None and all(np.all(s == dc.SHAPE_NOISE) for s in c.shapes.amplitude_std)
 
 
+@pytest.mark.slow  # the case set (module fixture)
 def test_spurious_frequency_has_no_shape_rows(cases):
     c = next(c for c in cases if c.spurious_label is not None)
     assert c.causes[0] == "spurious_mode" and len(c.measured) == dc.N_MODES + 1
