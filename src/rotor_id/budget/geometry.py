@@ -16,30 +16,37 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..geometry import Rotor
 from ..models.base import FEModel
 from ..models.spec import ModelCache
 from ..value_paths import get_value, replace_value
 from .solves import PointSolves, paired_hz, variant
 
-__all__ = ["MovedModels", "moved_models", "path_changes_hz", "geometry_parts"]
+__all__ = ["MovedModels", "moved_drawings", "moved_models", "path_changes_hz", "geometry_parts"]
 
 #: Per ``[uncertainty]`` path: ``(path, step, model moved by +step, model moved by -step)``.
 MovedModels = tuple[tuple[str, float, FEModel, FEModel], ...]
 
 
-def _moved_pair(model: FEModel, path: str, step: float, cache: ModelCache | None = None) -> tuple[FEModel, FEModel]:
-    rotor = model.rotor
-    centre = get_value(rotor, path)
-    out = []
-    for sign in (1.0, -1.0):
+def moved_drawings(rotor: Rotor, path: str, step: float, *, halvings: int = 0,
+                   who: str = "the geometry part") -> tuple[float, Rotor, Rotor]:
+    """``(step used, rotor at path + step, rotor at path - step)``; where the rotor refuses a move (a ring
+    mass below 0 kg), the step halved up to ``halvings`` times, then an :class:`InputError` naming the
+    path's ``[uncertainty]`` entry (``who``: what moved it, for the message)."""
+    centre, step = get_value(rotor, path), float(step)
+    for _ in range(halvings + 1):
         try:
-            moved = replace_value(rotor, path, centre + sign * step)
+            return step, replace_value(rotor, path, centre + step), replace_value(rotor, path, centre - step)
         except InputError as err:
-            raise InputError(f"the geometry part moves {path} by {sign * step:+g} to {centre + sign * step:g}, "
-                             f"which the rotor refuses ({err}); state a smaller uncertainty",
-                             file=rotor.source, field=f'uncertainty."{path}"') from err
-        out.append(variant(model, rotor=moved, cache=cache))
-    return out[0], out[1]
+            last, step = err, 0.5 * step
+    refused = 2.0 * step  # the last step tried
+    raise InputError(f"{who} moves {path} by +/- {refused:g} from {centre:g}, which the rotor refuses ({last}); "
+                     "state a smaller uncertainty", file=rotor.source, field=f'uncertainty."{path}"') from last
+
+
+def _moved_pair(model: FEModel, path: str, step: float, cache: ModelCache | None = None) -> tuple[FEModel, FEModel]:
+    _, up, down = moved_drawings(model.rotor, path, step)
+    return variant(model, rotor=up, cache=cache), variant(model, rotor=down, cache=cache)
 
 
 def moved_models(model: FEModel, *, cache: ModelCache | None = None) -> MovedModels:

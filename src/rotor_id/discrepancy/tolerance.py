@@ -86,12 +86,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError
+from ..budget.geometry import moved_drawings
 from ..fit.evaluation import ModalEvaluator
 from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
 from ..geometry import Rotor
-from ..models.spec import ModelCache
-from ..value_paths import get_value, replace_value
 from ..modal.eigen import solve_modes
 from ..modal.shapes import Pairing, mac_pairing
 from .statistics import ALPHA, lrt_p_value, noise_test
@@ -152,9 +150,6 @@ def within_tolerance(rotor: Rotor, cause: str, estimates: Mapping[str, float]) -
 
 
 # ----------------------------------------------------- the drawing free within its table (a prior)
-#: The models rebuilt on drawings moved by +/- one standard uncertainty of a path (apart from the
-#: diagnosis's cache: a Monte-Carlo study of one rotor reuses them, and they would evict its candidates).
-_MOVED_MODELS = ModelCache(maxsize=32)
 #: A direction of the drawing whose one-sd change moves the whitened residual by less than this (after the
 #: base parameters are re-profiled) is no direction the data see; it is left out of both parts.
 DIRECTION_FLOOR = 1e-3
@@ -204,18 +199,6 @@ class ToleranceTest:
 N_STEP_HALVINGS = 3
 
 
-def _moved_pair(rotor: Rotor, path: str, sd: float) -> tuple[float, Rotor, Rotor]:
-    """``(step, drawing at +step, drawing at -step)`` for ``path`` (module docstring, :data:`N_STEP_HALVINGS`)."""
-    centre, step = get_value(rotor, path), float(sd)
-    for _ in range(N_STEP_HALVINGS + 1):
-        try:
-            return step, replace_value(rotor, path, centre + step), replace_value(rotor, path, centre - step)
-        except InputError as err:
-            last, step = err, 0.5 * step
-    raise InputError(f"the tolerance test moves {path} by +/- {2 * step:g} from {centre:g}, which the rotor refuses "
-                     f"({last}); state a smaller uncertainty", file=rotor.source, field=f'uncertainty."{path}"') from last
-
-
 def tolerance_prior_test(data, base_fit, geometry_sigma_hz: Sequence[float] | None = None) -> ToleranceTest | None:
     """The base model's noise test with the drawing free within the rotor's ``[uncertainty]`` table
     (module docstring); ``None`` without the table.
@@ -238,8 +221,9 @@ def tolerance_prior_test(data, base_fit, geometry_sigma_hz: Sequence[float] | No
     r0, jac = base.residual(u0), base.jacobian(u0)
     cols = []
     for path in paths:
-        step, up, down = _moved_pair(data.rotor, path, table[path])
-        r_up, r_down = (pr.residual(u) for pr, u in (_problem(data, _MOVED_MODELS.get(data.spec, m), measured,
+        step, up, down = moved_drawings(data.rotor, path, table[path], halvings=N_STEP_HALVINGS, who="the tolerance test")
+        # the moved drawings' models from the diagnosis's cache (a study of one rotor builds them once)
+        r_up, r_down = (pr.residual(u) for pr, u in (_problem(data, data.models.get(data.spec, m), measured,
                                                                 base_fit.all_values, base_fit.pairing)
                                                        for m in (up, down)))
         cols.append((r_up - r_down) * (float(table[path]) / (2.0 * step)))  # per stated standard uncertainty
