@@ -80,6 +80,13 @@ def _commit() -> str:
         return "unknown"
 
 
+def _replace(path: Path, nb: nbformat.NotebookNode) -> None:
+    """Write ``nb`` over ``path`` whole (a temporary file beside it, then renamed)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(nbformat.writes(nb), encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def regenerate(path: Path) -> dict:
     """Run ``path`` full and quick, then replace it whole with the full run and the quick key numbers."""
     t0 = time.perf_counter()
@@ -89,10 +96,7 @@ def regenerate(path: Path) -> dict:
     meta = full.metadata.setdefault("rotor_id", {})
     meta["quick_key_numbers"] = key_numbers(quick)
     meta["executed"] = {"date": datetime.date.today().isoformat(), "commit": _commit(), "seconds": round(t_full, 1)}
-    text = nbformat.writes(full)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    _replace(path, full)
     return {"notebook": path.name, "full_seconds": round(t_full, 1), "key_numbers": key_numbers(full)}
 
 
@@ -105,9 +109,7 @@ def refresh_quick(path: Path) -> dict:
     meta["quick_key_numbers"] = key_numbers(quick)
     meta["quick_executed"] = {"date": datetime.date.today().isoformat(), "commit": _commit(),
                               "seconds": round(time.perf_counter() - t0, 1)}
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(nbformat.writes(nb), encoding="utf-8")
-    os.replace(tmp, path)
+    _replace(path, nb)
     return {"notebook": path.name, "quick_seconds": meta["quick_executed"]["seconds"], "quick_key_numbers": meta["quick_key_numbers"]}
 
 
