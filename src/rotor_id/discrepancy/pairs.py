@@ -7,9 +7,12 @@ benchmarks/bench_diagnosis.py --quick it named a second cause in 5 of 18 single-
 cases (15/18 -> 10/18 right; the candidates' forms absorbing where the truths' forms differ),
 while on benchmarks/bench_pairs.py it changed no pair (17/21 either way). They are formed (:func:`search_pairs`)
 among the best :data:`N_PAIR_FAMILIES` singles by AIC and as many by the screening's prediction
-at the base fit (each in its best refitted form), and forward from each of the best singles: the
-:data:`N_PAIR_ADDITIONS` mechanisms the screening predicts to gain most when linearised at that
-single's fit. A pair counts when it counts against the base (:meth:`Search.counts`) and beats
+at the base fit (each in its best refitted form), and forward from each of those singles (the best by
+AIC and the best by prediction): the :data:`N_PAIR_ADDITIONS` mechanisms the screening predicts to gain
+most when linearised at that single's fit. The forward step from the best-predicted singles too, not
+only from the best by AIC: under the error budget an end mass on 225IIP was fourth by AIC but second by
+prediction, and its partner (a stiffer shaft) was among no pair tried (benchmarks/bench_pairs.py,
+docs/diagnosis.md). A pair counts when it counts against the base (:meth:`Search.counts`) and beats
 each of its parts by a likelihood-ratio test (:func:`beats_parts`).
 """
 
@@ -63,7 +66,7 @@ def search_pairs(search: Search, screen: Screen | None) -> None:
         fit_pair(search, best[a], best[b])
     if screen is None:
         return
-    for name in top:
+    for name in dict.fromkeys(top + predicted):
         _forward(search, best[name])
 
 
