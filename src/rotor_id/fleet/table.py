@@ -140,17 +140,26 @@ def _hermite(z, logf, slope, zq):
 
 
 def _refined_grid(model, transform, z, n_modes, tolerance: float = REFINE_TOLERANCE, rounds: int = REFINE_ROUNDS):
-    """The grid with cells halved where the Hermite midpoint misses the exact solve by more than ``tolerance``."""
+    """The grid with cells halved where the Hermite midpoint misses the exact solve by more than ``tolerance``.
+
+    Each round tests only the cells the previous round made (the halves of the cells that failed): a cell
+    that passed keeps its ends, so its midpoint's test would come out the same again (the solves are
+    deterministic). The grid is the one testing every cell every round gives, at fewer solves.
+    """
     logf, slope = exact_log_frequencies(model, transform, z, n_modes)
+    test = np.ones(z.size - 1, dtype=bool)  # cells (by left node) still to test
     for _ in range(rounds):
-        mid = 0.5 * (z[1:] + z[:-1])
+        mid = 0.5 * (z[1:] + z[:-1])[test]
         lm, sm = exact_log_frequencies(model, transform, mid, n_modes)
         bad = np.max(np.abs(_hermite(z, logf, slope, mid) - lm), axis=1) > tolerance
         if not bad.any():
             break
+        new = np.concatenate([np.zeros(z.size, dtype=bool), np.ones(int(bad.sum()), dtype=bool)])
         z = np.concatenate([z, mid[bad]])
         order = np.argsort(z)
         z, logf, slope = z[order], np.concatenate([logf, lm[bad]])[order], np.concatenate([slope, sm[bad]])[order]
+        new = new[order]
+        test = new[1:] | new[:-1]  # the two halves of each halved cell
     return z, logf, slope
 
 
