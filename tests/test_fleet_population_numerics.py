@@ -1,13 +1,12 @@
-"""The posterior's own numerics against SciPy's: the shifted log-sum-exp and the batched forward difference."""
+"""The posterior's own numerics: the shifted log-sum-exp against SciPy's, the batched Hessian against a closed form."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import approx_fprime
 from scipy.special import logsumexp as scipy_logsumexp
 
-from rotor_id.fleet.population import _forward_difference, logsumexp
+from rotor_id.fleet.population import _hessian, logsumexp
 
 
 @pytest.mark.parametrize("shape, axis", [((1, 40), 1), ((7, 40), 1), ((3, 5), 0), ((4, 6, 3), -1)])
@@ -27,16 +26,14 @@ def test_logsumexp_does_not_overflow_where_exp_would():
     assert logsumexp(np.array([[1000.0, 1000.0]]), 1)[0] == pytest.approx(1000.0 + np.log(2.0), rel=1e-15)
 
 
-def test_forward_difference_is_the_two_point_rule():
-    """Against the closed-form gradient of a smooth function, and SciPy's own forward difference."""
+def test_batched_hessian_is_the_closed_form():
+    """The central second differences, all points in one call, against the exact Hessian of a smooth function."""
 
     def f_batch(phi):
-        return np.sin(phi[:, 0]) * np.exp(0.3 * phi[:, 1]) + phi[:, 2] ** 3
+        return np.sin(phi[:, 0]) * np.exp(0.3 * phi[:, 1]) + phi[:, 2] ** 3 + phi[:, 0] * phi[:, 2]
 
     x = np.array([0.7, -1.9, 2.5])
-    exact = np.array([np.cos(0.7) * np.exp(0.3 * -1.9), 0.3 * np.sin(0.7) * np.exp(0.3 * -1.9), 3 * 2.5**2])
-    g = _forward_difference(f_batch, x)
-    # forward differences: error ~ sqrt(eps) * |f''| * max(1, |x|) ~ 1e-7 here
-    np.testing.assert_allclose(g, exact, rtol=0, atol=1e-6)
-    h = np.sqrt(np.finfo(float).eps) * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
-    np.testing.assert_allclose(g, approx_fprime(x, lambda v: f_batch(v[None])[0], h), rtol=1e-12, atol=1e-12)
+    s, c, e = np.sin(0.7), np.cos(0.7), np.exp(0.3 * -1.9)
+    exact = np.array([[-s * e, 0.3 * c * e, 1.0], [0.3 * c * e, 0.09 * s * e, 0.0], [1.0, 0.0, 6 * 2.5]])
+    # step 1e-3: truncation ~ step^2 |4th derivative| / 12 ~ 1e-7, rounding ~ eps |f| / step^2 ~ 4e-9
+    np.testing.assert_allclose(_hessian(f_batch, x), exact, rtol=0, atol=1e-6)

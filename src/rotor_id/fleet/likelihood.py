@@ -30,7 +30,7 @@ import numpy as np
 
 from .table import RotorTable
 
-__all__ = ["RotorData", "rotor_data", "log_likelihood_grid", "QUADRATURE_STEP"]
+__all__ = ["RotorData", "rotor_data", "log_likelihood_grid", "log_likelihood_and_gradient", "QUADRATURE_STEP"]
 
 #: Spacing of the quadrature grid in z (decades of Kc/E_core, logit units of pt): a 1 % frequency
 #: noise pins z to ~0.05 at best on the steep part of the curve.
@@ -96,9 +96,32 @@ def log_likelihood_grid(data: RotorData, sigma_model, bias=None) -> np.ndarray:
     (log f_model + bias is compared with y); ``None``: none.
     """
     sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
-    m = data.y.size
-    var = data.eig[None] + (sm**2)[:, None, None]
-    rho = data.rho[None]
-    if bias is not None:
-        rho = rho - np.einsum("qmk,wm->wqk", data.vec, np.atleast_2d(bias)[:, :m])
-    return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * m * np.log(2.0 * np.pi)
+    return _log_density(_residual(data, bias), data.eig[None] + (sm**2)[:, None, None])
+
+
+def _log_density(rho: np.ndarray, var: np.ndarray) -> np.ndarray:
+    """The normal log density of residuals ``rho`` with variances ``var`` in the eigenbasis, summed over the last axis."""
+    return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * rho.shape[-1] * np.log(2.0 * np.pi)
+
+
+def _residual(data: RotorData, bias) -> np.ndarray:
+    """The residual in the eigenvectors' basis, ``rho - U^T bias``, shape (W, Q, m) (W = 1 without ``bias``)."""
+    if bias is None:
+        return data.rho[None]
+    # U^T bias for every grid point as one matrix product (W, m) x (m, Q, m)
+    return data.rho[None] - np.tensordot(np.atleast_2d(bias)[:, : data.y.size], data.vec, axes=([1], [1]))
+
+
+def log_likelihood_and_gradient(data: RotorData, sigma_model: float, bias=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`log_likelihood_grid` at one ``sigma_model`` (and ``bias`` (>= m,) or ``None``) and its derivatives in closed form.
+
+    Returns ``(log p, d/d log sigma_model, d/d bias_j)``, shapes (Q,), (Q,) and (Q, m): with ``v = lambda + sigma^2``
+    and ``r = rho - U^T bias``, ``d/d log sigma = sigma^2 sum_k (r_k^2 / v_k - 1) / v_k`` and
+    ``d/d bias_j = sum_k U_jk r_k / v_k``.
+    """
+    sm2 = float(sigma_model) ** 2
+    var = data.eig + sm2
+    rho = _residual(data, None if bias is None else np.asarray(bias, dtype=float)[None])[0]
+    d_log_sigma = sm2 * np.sum((rho**2 / var - 1.0) / var, axis=-1)
+    d_bias = np.einsum("qjk,qk->qj", data.vec, rho / var)
+    return _log_density(rho, var), d_log_sigma, d_bias

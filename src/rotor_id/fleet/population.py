@@ -34,9 +34,10 @@ import numpy as np
 import scipy.optimize
 from scipy.special import ndtr
 
-from .likelihood import RotorData, log_likelihood_grid
+from .likelihood import RotorData, log_likelihood_and_gradient, log_likelihood_grid
 
-__all__ = ["Priors", "FleetData", "fleet_data", "log_posterior", "PosteriorDraws", "laplace", "sample", "Diagnostics", "rotor_z_posterior", "SIGMA_MODEL_SCALE", "default_starts"]
+__all__ = ["Priors", "FleetData", "fleet_data", "log_posterior", "PosteriorDraws", "laplace", "sample", "Diagnostics", "rotor_z_posterior", "SIGMA_MODEL_SCALE", "default_starts",
+           "log_posterior_and_gradient"]
 
 #: Scale of the half-normal prior of sigma_model (relative frequency discrepancy).
 SIGMA_MODEL_SCALE = 0.10
@@ -124,12 +125,27 @@ def logsumexp(a: np.ndarray, axis: int, keepdims: bool = False) -> np.ndarray:
     return out if keepdims else np.squeeze(out, axis=axis)
 
 
+def _cell_probabilities(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, P): the cell edges around zq (open end cells) standardised, ``u = (edge - mean) / tau`` (W, Q + 1), and
+    P(z in cell q) for z ~ N(mean, tau) (W, Q).
+
+    From the smaller tail ``t = Phi(-|u|)`` at each edge: cells below the mean ``t_{q+1} - t_q``, above it
+    ``t_q - t_{q+1}``, the one holding it ``1 - t_q - t_{q+1}``. The difference of two values of ``Phi``
+    near 1 would keep no digits of a cell far in the upper tail (8 sd: ``1 - Phi = 6e-16``), a staircase
+    the posterior's gradient does not follow.
+    """
+    edges = np.concatenate([[-np.inf], 0.5 * (zq[1:] + zq[:-1]), [np.inf]])
+    u = (edges[None, :] - mean[:, None]) / tau[:, None]
+    t = ndtr(-np.abs(u))
+    lo, hi = t[:, :-1], t[:, 1:]
+    cell = np.where(u[:, 1:] <= 0.0, hi - lo, np.where(u[:, :-1] > 0.0, lo - hi, 1.0 - lo - hi))
+    return u, np.maximum(cell, 0.0)
+
+
 def _cell_log_weights(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """log P(z in cell q) for z ~ N(mean, tau) (W,), cells around zq with open end cells, shape (W, Q)."""
-    edges = np.concatenate([[-np.inf], 0.5 * (zq[1:] + zq[:-1]), [np.inf]])
-    cdf = ndtr((edges[None, :] - mean[:, None]) / tau[:, None])
     with np.errstate(divide="ignore"):
-        return np.log(np.maximum(np.diff(cdf, axis=1), 0.0))
+        return np.log(_cell_probabilities(zq, mean, tau)[1])
 
 
 def _split(fleet: FleetData, phi: np.ndarray):
@@ -165,6 +181,76 @@ def log_posterior(fleet: FleetData, phi, *, exclude: int | None = None) -> np.nd
     return np.where(np.isfinite(out), out, -np.inf)
 
 
+def _cell_log_weights_and_slopes(zq: np.ndarray, mean: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_cell_log_weights` at one (mean, tau) and its d/d mean and d/d log tau, each shape (Q,); slopes 0 on empty cells.
+
+    ``P_q = Phi(u_{q+1}) - Phi(u_q)`` with ``u = (edge - mean) / tau``: ``dP/dmean = (phi(u_q) - phi(u_{q+1})) / tau``,
+    ``dP/dlog tau = u_q phi(u_q) - u_{q+1} phi(u_{q+1})`` (both terms 0 at the open ends).
+    """
+    u, cell = (v[0] for v in _cell_probabilities(zq, np.array([mean]), np.array([tau])))
+    with np.errstate(over="ignore", divide="ignore"):  # u^2 past the float range: phi(u) = 0; an empty cell: log 0
+        pdf = np.exp(-0.5 * u**2) / np.sqrt(2.0 * np.pi)
+        log_cell = np.log(cell)
+    updf = np.where(np.isfinite(u), u, 0.0) * pdf  # u phi(u) -> 0 at the open ends
+    full = cell > 0.0
+    safe = np.where(full, cell, 1.0)
+    return log_cell, np.where(full, (pdf[:-1] - pdf[1:]) / tau / safe, 0.0), np.where(full, (updf[:-1] - updf[1:]) / safe, 0.0)
+
+
+def _log_prior_gradient(fleet: FleetData, phi: np.ndarray) -> np.ndarray:
+    """Gradient of :func:`log_prior` at phi (P,), shape (P,)."""
+    p = fleet.priors
+    c = len(fleet.covariate_names)
+    a, b, tau, sm, bias = (None if v is None else v[0] for v in _split(fleet, phi[None]))
+    g = np.zeros(phi.size)
+    g[0] = -(a - p.a_mean) / p.a_sd**2
+    g[1 : 1 + c] = -b / p.a_sd**2
+    g[1 + c] = 1.0 - (tau / p.a_sd) ** 2
+    g[2 + c] = 1.0 - (sm / p.sigma_model_scale) ** 2
+    if bias is not None:
+        g[3 + c :] = -bias / p.bias_sd**2
+    return g
+
+
+def log_posterior_and_gradient(fleet: FleetData, phi, *, exclude: int | None = None) -> tuple[float, np.ndarray]:
+    """:func:`log_posterior` at one phi (P,) and its gradient (P,) in closed form.
+
+    Each rotor's term is ``logsumexp_q(w_q + l_q)``, so its gradient is the mean of ``grad w_q + grad l_q``
+    over the rotor's z posterior on its cells (softmax of ``w + l``): ``w_q`` the cell's log population weight
+    (:func:`_cell_log_weights_and_slopes`), ``l_q`` the likelihood (:func:`~.likelihood.log_likelihood_and_gradient`);
+    the population mean ``a + b . x_i`` carries ``d/d mean`` to ``a`` and to each slope times ``x_i``.
+    A point of zero posterior density gives ``(-inf, 0)``.
+    """
+    phi = np.asarray(phi, dtype=float)
+    c = len(fleet.covariate_names)
+    a, b, tau, sm, bias = (None if v is None else v[0] for v in _split(fleet, phi[None]))
+    out = float(log_prior(fleet, phi[None])[0])
+    g = _log_prior_gradient(fleet, phi)
+    for i, r in enumerate(fleet.rotors):
+        if i == exclude:
+            continue
+        x = fleet.standardised(r.covariates) if c else np.zeros(0)
+        mean = float(a + b @ x) if c else float(a)
+        log_cell, d_mean, d_log_tau = _cell_log_weights_and_slopes(r.zq, mean, tau)
+        ll, d_log_sigma, d_bias = log_likelihood_and_gradient(r, sm, bias)
+        terms = log_cell + ll
+        total = float(logsumexp(terms, axis=0))
+        out += total
+        if not np.isfinite(total):
+            continue
+        w = np.exp(terms - total)
+        g_mean = float(w @ d_mean)
+        g[0] += g_mean
+        g[1 : 1 + c] += g_mean * x
+        g[1 + c] += float(w @ d_log_tau)
+        g[2 + c] += float(w @ d_log_sigma)
+        if bias is not None:
+            g[3 + c : 3 + c + r.y.size] += w @ d_bias
+    if not np.isfinite(out):
+        return -np.inf, np.zeros(phi.size)
+    return out, g
+
+
 def rotor_z_posterior(fleet: FleetData, index: int, phi_draws: np.ndarray) -> np.ndarray:
     """Posterior probability of rotor ``index``'s z on its quadrature cells, averaged over phi draws (S, P); shape (Q,)."""
     a, b, tau, sm, bias = _split(fleet, np.atleast_2d(phi_draws))
@@ -197,28 +283,21 @@ class PosteriorDraws:
     diagnostics: "Diagnostics | None" = None
 
 
-def _hessian(f, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
+def _hessian(f_batch, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
+    """Central second differences of ``f_batch`` (rows of points (W, P) -> (W,)) at ``x`` (P,), shape (P, P):
+    the diagonal from ``x +- step e_i``, the rest from the four points ``x +- step e_i +- step e_j``, all
+    ``1 + 2 P^2`` points in one vectorised call."""
     n = x.size
-    h = np.zeros((n, n))
     e = np.eye(n) * step
-    f0 = f(x)
-    for i in range(n):
-        for j in range(i, n):
-            v = (f(x + e[i] + e[j]) - f(x + e[i] - e[j]) - f(x - e[i] + e[j]) + f(x - e[i] - e[j])) / (4 * step**2) if i != j else (f(x + e[i]) - 2 * f0 + f(x - e[i])) / step**2
-            h[i, j] = h[j, i] = v
+    iu, ju = np.triu_indices(n, 1)
+    pts = [x[None], x + e, x - e]
+    pts += [x + s * e[iu] + t * e[ju] for s, t in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+    f = f_batch(np.vstack(pts))
+    f0, fp, fm = f[0], f[1 : 1 + n], f[1 + n : 1 + 2 * n]
+    fpp, fpm, fmp, fmm = np.split(f[1 + 2 * n :], 4)
+    h = np.diag((fp - 2 * f0 + fm) / step**2)
+    h[iu, ju] = h[ju, iu] = (fpp - fpm - fmp + fmm) / (4 * step**2)
     return h
-
-
-def _forward_difference(f_batch, x: np.ndarray) -> np.ndarray:
-    """Forward-difference gradient of ``f_batch`` (rows of points (W, P) -> (W,)) at ``x`` (P,), its P + 1
-    points in one call: the steps of SciPy's default ``"2-point"`` rule (``sqrt(eps) max(1, |x|)``, signed
-    like ``x``, rounded to representable ``x + h``), so BFGS follows the path it would with its own
-    finite differences, at one vectorised evaluation instead of P + 1."""
-    x = np.asarray(x, dtype=float)
-    h = np.sqrt(np.finfo(float).eps) * np.where(x >= 0.0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
-    h = (x + h) - x
-    f = f_batch(np.vstack([x[None, :], x[None, :] + np.diag(h)]))
-    return (f[1:] - f[0]) / h
 
 
 def default_starts(fleet: FleetData) -> list[np.ndarray]:
@@ -232,20 +311,19 @@ def default_starts(fleet: FleetData) -> list[np.ndarray]:
 
 
 def laplace(fleet: FleetData, *, exclude: int | None = None, n_draws: int = 1000, seed: int = 0, starts: Sequence[np.ndarray] | None = None) -> PosteriorDraws:
-    """Posterior mode of phi (best BFGS from ``starts``, default three spread ones) and draws from the Gaussian at it."""
+    """Posterior mode of phi (best BFGS from ``starts``, default three spread ones, on the closed-form gradient
+    :func:`log_posterior_and_gradient`) and draws from the Gaussian at it (Hessian by central differences)."""
 
     def neg(x):
-        return -float(log_posterior(fleet, x[None], exclude=exclude)[0])
-
-    def neg_grad(x):
-        return _forward_difference(lambda phi: -log_posterior(fleet, phi, exclude=exclude), x)
+        value, grad = log_posterior_and_gradient(fleet, x, exclude=exclude)
+        return -value, -grad
 
     best = None
     for x0 in default_starts(fleet) if starts is None else starts:
-        res = scipy.optimize.minimize(neg, x0, jac=neg_grad, method="BFGS", options={"gtol": 1e-5})
+        res = scipy.optimize.minimize(neg, x0, jac=True, method="BFGS", options={"gtol": 1e-5})
         if best is None or res.fun < best.fun:
             best = res
-    h = _hessian(neg, best.x)
+    h = _hessian(lambda phi: -log_posterior(fleet, phi, exclude=exclude), best.x)
     try:
         cov = np.linalg.inv(h)
         np.linalg.cholesky(cov)
