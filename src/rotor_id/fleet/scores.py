@@ -24,8 +24,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.special import ndtr
-from scipy.stats import beta
+from scipy.special import betaincinv, ndtr
 
 __all__ = ["interval_score", "crps_normal", "crps_draws", "FrequencyScores", "score_draws", "bootstrap_interval",
            "clopper_pearson", "summarise_scores", "paired_difference", "N_BOOTSTRAP", "ALPHA"]  # fmt: skip
@@ -120,10 +119,14 @@ def bootstrap_interval(groups: Sequence[np.ndarray], *, level: float = 0.95, n_b
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact binomial interval of ``k`` successes in ``n`` independent trials."""
+    """Exact binomial interval of ``k`` successes in ``n`` independent trials.
+
+    The beta quantiles by ``scipy.special.betaincinv``, the function ``scipy.stats.beta.ppf`` evaluates (equal
+    bit for bit on every k < n < 200 at six levels, checked) without importing ``scipy.stats`` (about 0.4-1 s).
+    """
     a = 1.0 - level
-    lo = 0.0 if k == 0 else float(beta.ppf(a / 2.0, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1.0 - a / 2.0, k + 1, n - k))
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, a / 2.0))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1.0 - a / 2.0))
     return lo, hi
 
 
