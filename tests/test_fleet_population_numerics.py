@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.special import logsumexp as scipy_logsumexp
 
-from rotor_id.fleet.population import _hessian, logsumexp
+from rotor_id.fleet.population import _cell_probabilities, _hessian, logsumexp
 
 
 @pytest.mark.parametrize("shape, axis", [((1, 40), 1), ((7, 40), 1), ((3, 5), 0), ((4, 6, 3), -1)])
@@ -37,3 +39,20 @@ def test_batched_hessian_is_the_closed_form():
     exact = np.array([[-s * e, 0.3 * c * e, 1.0], [0.3 * c * e, 0.09 * s * e, 0.0], [1.0, 0.0, 6 * 2.5]])
     # step 1e-3: truncation ~ step^2 |4th derivative| / 12 ~ 1e-7, rounding ~ eps |f| / step^2 ~ 4e-9
     np.testing.assert_allclose(_hessian(f_batch, x), exact, rtol=0, atol=1e-6)
+
+
+def test_cell_probabilities_keep_their_digits_in_both_tails():
+    """Cells up to 30 sd either side of the mean against the C library's erfc (an independent implementation)."""
+    zq = np.linspace(-40.0, 40.0, 161)
+    mean, tau = np.array([1.3]), np.array([1.1])
+    _, p = _cell_probabilities(zq, mean, tau)
+    edges = np.concatenate([[-np.inf], 0.5 * (zq[1:] + zq[:-1]), [np.inf]])
+    u = (edges - 1.3) / 1.1
+    upper = [0.5 * (math.erfc(a / math.sqrt(2)) - math.erfc(b / math.sqrt(2))) for a, b in zip(u[:-1], u[1:])]
+    lower = [0.5 * (math.erfc(-b / math.sqrt(2)) - math.erfc(-a / math.sqrt(2))) for a, b in zip(u[:-1], u[1:])]
+    exact = np.where(u[:-1] > 0, upper, lower)
+    keep = (np.abs(u[:-1]) < 30) & (np.abs(u[1:]) < 30)
+    # measured 1.6e-13 (cells far out are differences of two close tail values); the difference of Phi itself
+    # misses the upper cells by 100 %
+    np.testing.assert_allclose(p[0, keep], exact[keep], rtol=1e-12, atol=0)
+    assert p.sum() == pytest.approx(1.0, rel=1e-15)
