@@ -20,7 +20,8 @@ the range's centre, :func:`rotor_id.fleet.calibration.population_priors`);
 ``sigma_model ~ HalfNormal(0.10)`` (a relative frequency discrepancy of about
 10 % is the scale; a model within 1 % gets little penalty); ``bias_j ~ N(0, 0.10^2)``.
 
-:func:`laplace` finds the posterior mode and the Gaussian at it;
+:func:`laplace` finds the posterior mode (BFGS on the closed-form gradient of
+:func:`log_posterior_and_gradient`) and the Gaussian at it;
 :func:`sample` runs emcee from there and reports R-hat and ESS (ArviZ,
 walkers as chains).
 """
