@@ -14,9 +14,11 @@ so they take the same steps to rounding; they stop at the refit's xtol/ftol/gtol
 (``refit.REFIT_TOLERANCE``). Chi-square and values are required to agree to 1e-6 relative (a value
 whose neutral is 0, an end mass, to 1e-6 of its range), the printed differences are far below.
 
-And a diagnosis builds three models (the base at the default mesh for the error budget, the base
-and the library at the diagnosis's mesh), counted by its :class:`~rotor_id.models.spec.ModelCache`:
-before the library refits it built one per candidate extension set (9 on this case with shapes).
+And a diagnosis builds two models (the base at the default mesh for the error budget, the library at
+the diagnosis's mesh; the base there is the budget's refined model, the same mesh), counted by its
+:class:`~rotor_id.models.spec.ModelCache`: before the library refits it built one per candidate
+extension set (9 on this case with shapes), and the base at the diagnosis's mesh apart from the budget's
+refined one.
 """
 
 from __future__ import annotations
@@ -119,11 +121,13 @@ def test_the_parameter_names_of_an_extended_model_without_building_it():
 
 
 @pytest.mark.slow
-def test_a_diagnosis_builds_three_models_and_its_budgets():
-    """The base at the default mesh (the error budget's fit), the base and the library at the
-    diagnosis's mesh, and the error budget's own models of that base (its refined mesh and model-form
-    swaps, from the same cache); held-out folds and all. Fails if a build per candidate comes back; a
-    second diagnosis of the same rotor on the same cache builds nothing."""
+def test_a_diagnosis_builds_two_models_and_its_budgets():
+    """The base at the default mesh (the error budget's fit), the library at the diagnosis's mesh, and
+    the error budget's own models of that base (its refined mesh and model-form swaps, from the same
+    cache); the base at the diagnosis's mesh is the budget's refined one (on 225IIP the two lengths are
+    one mesh: ``diagnose.diagnosis_options``); held-out folds and all. Fails if a build per candidate
+    comes back or the base is built twice; a second diagnosis of the same rotor on the same cache builds
+    nothing."""
     from rotor_id.budget import budget_models
 
     cache = ModelCache()
@@ -133,6 +137,6 @@ def test_a_diagnosis_builds_three_models_and_its_budgets():
     print(f"\n{d.causes}, {len(d.candidates)} candidates refitted, {cache.misses} models built, {cache.hits} look-ups")
     counted = ModelCache()
     budget_models(counted.get(ModelSpec("branched"), data.rotor), cache=counted)  # the budget's models alone
-    assert cache.misses == 3 + (counted.misses - 1)
+    assert cache.misses == 2 + (counted.misses - 1)
     diagnose(data.rotor, data.measured, shapes=data.shapes, models=cache, heldout=False)
-    assert cache.misses == 3 + (counted.misses - 1)
+    assert cache.misses == 2 + (counted.misses - 1)

@@ -53,7 +53,6 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..fe.mesh import DEFAULT_ELEMENTS_ALONG_SHAFT, DEFAULT_MIN_CORE_ELEMENTS
 from ..fit.parameters import unknown_names_error
 from ..fit.budgeted import check_noise_model, fit_rotor as budgeted_fit, with_sigma
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
@@ -65,14 +64,16 @@ from ..io.json_out import finite_or_none
 from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..modal.eigen import solve_modes
+from ..modal.solve_cache import SolveCache
 from ..modal.shapes import (ShapeComparison, compare_shapes, estimated_sigma, given_sigma, mac_pairing, order_places,
                             shape_pairing_map)
-from ..models.base import FEModel, ModelOptions
+from ..models.base import FEModel
 from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec, as_model_spec
 from ..models.extensions import EXTENSIONS
 from .candidates import SPURIOUS, kind_of
 from .heldout import HeldOut, nested_heldout
-from .refit import CandidateFit, DiagnosisData
+from .mesh import MESH_REFINEMENT, diagnosis_options
+from .refit import DIAGNOSIS_SOLVES, CandidateFit, DiagnosisData
 from .selection import ALTERNATIVE_DELTA_AIC, MAC_BENDING, Selection, select
 from .tolerance import ToleranceTest
 from .statistics import ALPHA, noise_test
@@ -90,10 +91,6 @@ __all__ = [
     "noise_test",
 ]
 
-#: Unless told otherwise, a diagnosis meshes this many times finer than the default, so that the
-#: model's own discretisation error (h^2, about 0.1 % at the default) stays well below
-#: the measurement noise the test compares the residuals with.
-MESH_REFINEMENT = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,17 +276,6 @@ def _base_shape_sigma(base: FEModel, measured: MeasuredModes, shapes: MeasuredSh
     return estimated_sigma(modes, shapes, pairing)
 
 
-def diagnosis_options(rotor: Rotor, options: ModelOptions | None) -> ModelOptions:
-    """The options with the diagnosis's mesh (:data:`MESH_REFINEMENT` finer) unless an element length is given."""
-    opts = options or ModelOptions()
-    if opts.element_length_m is None:
-        h = rotor.shaft_length_m / (MESH_REFINEMENT * DEFAULT_ELEMENTS_ALONG_SHAFT)
-        if rotor.core is not None:
-            h = min(h, rotor.core.length_m / (MESH_REFINEMENT * DEFAULT_MIN_CORE_ELEMENTS))
-        opts = replace(opts, element_length_m=h)
-    return opts
-
-
 def _families(rotor: Rotor, base_model: str, candidates: tuple[str, ...] | None) -> tuple[str, ...]:
     """The mechanisms searched: those asked for (all by default) that apply to the model and can exist on the rotor."""
     names = tuple(EXTENSIONS) if candidates is None else tuple(c for c in candidates if c != SPURIOUS)
@@ -381,23 +367,26 @@ def diagnose(
     cache = PROCESS_MODELS if models is None else models
     if not isinstance(cache, ModelCache):
         raise InputError(f"models must be a ModelCache or None, got {type(cache).__name__}", field="models")
-    budget = shape_budget = None
+    budget = shape_budget = refined_m = None
     if noise_model == "budget":  # the budgets at the base model's fit become every fit's sigma
         base = cache.get(spec, rotor)  # the budget's own models (refined mesh, swaps, moved drawings) from the cache too
-        budgeted = budgeted_fit(base, measured, shapes, per_mode=False, budget_models=budget_models(base, cache=cache),
+        own = budget_models(base, cache=cache)  # its refined mesh may be the diagnosis's (diagnosis_options)
+        budgeted = budgeted_fit(base, measured, shapes, per_mode=False, budget_models=own,
                                 repeatability_pct=repeatability_pct, shape_repeatability_pct=shape_repeatability_pct)
         budget, shape_budget = budgeted.error_budget, budgeted.shape_error_budget
         measured = with_sigma(measured, budget.total_hz)
+        refined_m = None if own.fine is None else own.fine.options.element_length_m
     elif repeatability_pct is not None or shape_repeatability_pct is not None:
         raise InputError("repeatability_pct and shape_repeatability_pct apply to noise_model='budget' only",
                          field="repeatability_pct" if repeatability_pct is not None else "shape_repeatability_pct")
-    spec = replace(spec, options=diagnosis_options(rotor, spec.options))
-    data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache)
+    spec = replace(spec, options=diagnosis_options(rotor, spec.options, refined_m=refined_m))
+    solves = SolveCache(DIAGNOSIS_SOLVES)  # the diagnosis's eigen-solves, shared by all its fits
+    data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache, solves=solves)
     sigma_basis = None
     if shapes is not None:  # the shapes' budget (with amplitude_std under the budget), else as measured
         sigma, sigma_basis = ((shape_budget.as_sigma(), "budget") if shape_budget is not None
                               else _base_shape_sigma(data.model(), measured, shapes))
-        data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache)
+        data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache, solves=solves)
     families = _families(rotor, spec.name, candidates)
     allow_spurious = candidates is None or SPURIOUS in candidates
     sel = select(data, families, allow_spurious, geometry_sigma_hz=None if budget is None else budget.geometry_hz)

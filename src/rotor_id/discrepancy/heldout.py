@@ -35,7 +35,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..fit.single import EXTRA_PAIRING_MODES
-from ..modal.eigen import single_blas_thread, solve_modes
+from ..modal.eigen import single_blas_thread
 from ..modal.mac import mac_matrix
 from .candidates import SPURIOUS
 from ..parallel import map_cases
@@ -79,7 +79,7 @@ def _predict(data: DiagnosisData, fit: CandidateFit, label: int, library: Sequen
     exts = tuple(c for c in fit.causes if c != SPURIOUS)
     model, _ = data.candidate_model(exts, library)
     n = max(len(data.measured), max(data.places) + 1) + EXTRA_PAIRING_MODES
-    modes = solve_modes(model, values_on(model, fit), n)
+    modes = data.modes(model, values_on(model, fit), n)
     f_meas = float(np.asarray(data.measured.frequencies_hz)[list(data.measured.labels).index(label)])
     if data.shapes is not None and label in data.shapes.labels:
         x, a = data.shapes.for_mode(label)

@@ -75,7 +75,7 @@ def _forward(search: Search, single: CandidateFit) -> list[CandidateFit]:
     at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
     forward = search.linearised(("forward", single.key), lambda: LinearScreen(
         data.model(search.families), data.measured, data.shapes, data.shape_sigma, single.estimates[base_name],
-        data.rotor, places=data.places, at=at))
+        data.rotor, places=data.places, at=at, solves=data.solves))
     others = [f for f in search.families if f != name]
     out = []
     for other, pred in screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:

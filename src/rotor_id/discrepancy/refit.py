@@ -36,14 +36,19 @@ from ..io.shapes_csv import MeasuredShapes
 from ..models.base import FEModel, ModelOptions
 from ..models.extension_registry import extended_parameter_names
 from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec
+from ..modal.eigen import ModalResult, solve_modes
+from ..modal.solve_cache import SolveCache
 from .candidates import CandidateSpec, bound_neutral
 
-__all__ = ["CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "values_on"]
+__all__ = ["DIAGNOSIS_SOLVES", "CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "values_on"]
 
 #: xtol, ftol and gtol of every candidate refit: the decisions compare chi-squares at the 0.1 level,
 #: and the fit's relative change of chi-square at its end is below this (halves a diagnosis's time
 #: against the 1e-10 of a user's fit, measured on 225IIP: 3.6 -> 1.9 s).
 REFIT_TOLERANCE = 1e-6
+#: Entries of a diagnosis's store of eigen-solves (:attr:`DiagnosisData.solves`): the paper's 315IIP with
+#: its held-out folds makes 688 distinct solves.
+DIAGNOSIS_SOLVES = 2048
 @dataclass(frozen=True)
 class CandidateFit:
     """One candidate explanation refitted.
@@ -101,6 +106,13 @@ class DiagnosisData:
     (:func:`~rotor_id.modal.shapes.pairing.order_places`). A mode **held out** keeps the places of the
     others (it is still a bending mode, only unseen); a mode **set aside** as no bending mode moves
     the modes above it down by one.
+
+    ``solves``: the eigen-solves every fit, linearisation and prediction of the diagnosis shares
+    (:class:`~rotor_id.modal.solve_cache.SolveCache`, one per diagnosis, :func:`diagnose`'s; ``None``:
+    each fit its own). A solve is a function of the model and the parameter values alone, and a
+    diagnosis solves the same point again and again (the bounds of every one-parameter fit, the
+    set-aside modes' linearisations at the same base value, a fold's refit started at the whole
+    data's optimum): on the paper's 315IIP, 846 solves without it, 717 with it.
     """
 
     rotor: Rotor
@@ -110,6 +122,7 @@ class DiagnosisData:
     shape_sigma: Mapping[int, np.ndarray] | None
     places: tuple[int, ...] | None = None
     models: ModelCache = PROCESS_MODELS
+    solves: SolveCache | None = None
 
     def __post_init__(self) -> None:
         if self.places is None:
@@ -138,6 +151,13 @@ class DiagnosisData:
         use = tuple(library) if own and set(own) <= set(library) else own
         return self.model(use), names
 
+    def modes(self, model: FEModel, values: np.ndarray, n_modes: int) -> ModalResult:
+        """The ``n_modes`` lowest elastic modes of ``model`` at ``values`` (SI, every parameter), from
+        :attr:`solves` when given (:func:`~rotor_id.modal.eigen.solve_modes`'s result either way)."""
+        if self.solves is None:
+            return solve_modes(model, values, n_modes)
+        return self.solves.modes(model, values, n_modes)
+
     @property
     def model_modes(self) -> tuple[int, ...] | None:
         """The explicit order pairing to pass to a fit: ``None`` with shapes (MAC pairs) or the default order."""
@@ -159,7 +179,7 @@ class DiagnosisData:
             places = [p - 1 if p > gone else p for p in places]
         modes, shapes = without_mode(self.measured, self.shapes, label)
         sigma = None if self.shape_sigma is None else {k: v for k, v in self.shape_sigma.items() if k != label}
-        return DiagnosisData(self.rotor, self.spec, modes, shapes, sigma, tuple(places), self.models)
+        return DiagnosisData(self.rotor, self.spec, modes, shapes, sigma, tuple(places), self.models, self.solves)
 
 
 def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: int) -> tuple[MeasuredModes, MeasuredShapes | None]:
@@ -220,7 +240,7 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
         try:
             res = fit_rotor(model, sub.measured, sub.shapes, params=trial, per_mode=False, tolerance=tolerance,
                             shape_sigma=sub.shape_sigma if sub.shapes is not None else None,
-                            model_modes=sub.model_modes)
+                            model_modes=sub.model_modes, solve_cache=sub.solves)
         except RotorIdError:
             continue
         if best is None or res.chi2 < best.chi2:

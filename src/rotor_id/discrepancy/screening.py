@@ -37,11 +37,12 @@ from ..errors import RotorIdError
 from ..fit.evaluation import ModalEvaluator
 from ..modal.shapes import MacTracker, Pairing, mac_pairing, order_places
 from ..fit.single import EXTRA_PAIRING_MODES, fit_problem
+from ..modal.solve_cache import SolveCache
 from ..models.base import FEModel
 from ..models.extensions import EXTENSIONS
 from .candidates import Term
 
-__all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "Screen", "LinearScreen", "HeldOutScreen"]
+__all__ = ["N_REFIT", "RECALL_FRACTION", "Screened", "PredictionMemo", "Screen", "LinearScreen", "HeldOutScreen"]
 
 #: Families refitted whatever their predicted gain (the best this many by prediction).
 N_REFIT = 5
@@ -58,6 +59,33 @@ class Screened:
     start: dict[str, float]
 
 
+class PredictionMemo:
+    """The predictions one linearisation made (:meth:`Screen.predict`), by the exact values they
+    depend on: per term its mechanism and form, and the held values and probe (SI, as floats) of
+    each of its secant columns. A screening asks for the same prediction again (the families'
+    ranking, each refitted family's forms, the pair search's ranking: on the paper's 315IIP 846
+    predictions, 623 distinct). ``hits`` and ``misses`` count the look-ups."""
+
+    def __init__(self) -> None:
+        self.hits = 0
+        self.misses = 0
+        self._made: dict[tuple, Screened] = {}
+
+    def __len__(self) -> int:
+        return len(self._made)
+
+    def get(self, key: tuple) -> Screened | None:
+        got = self._made.get(key)
+        if got is not None:
+            self.hits += 1
+        return got
+
+    def put(self, key: tuple, value: Screened) -> Screened:
+        self.misses += 1
+        self._made[key] = value
+        return value
+
+
 class Screen:
     """A linearisation of the stacked weighted residual at one point: ``r0`` (shape (n_rows,)),
     ``base_column`` (the base parameter's, (n_rows,)), ``u0`` (every library parameter's fit
@@ -72,6 +100,7 @@ class Screen:
     base_column: np.ndarray
     u0: np.ndarray
     reference_drop: float = 0.0
+    memo: PredictionMemo  # the predictions made at this linearisation
     _specs: dict
     _names: tuple[str, ...]
 
@@ -102,12 +131,10 @@ class Screen:
         return value
 
     # ------------------------------------------------------------- prediction
-    def predict(self, terms: Sequence[Term]) -> Screened:
-        """The predicted chi-square drop of refitting the base parameter with ``terms``' free parameters."""
-        b = self._specs[self._names[0]]
-        cols, names = [self.base_column], []
-        lo, hi = [b.to_internal(b.lower) - self.u0[0]], [b.to_internal(b.upper) - self.u0[0]]
+    def _secants(self, terms: Sequence[Term]) -> tuple[dict[str, float], list[tuple[str, dict[str, float], float]]]:
+        """The values ``terms`` hold (name -> SI) and each secant column's (name, held values, probe)."""
         held_all: dict[str, float] = {}
+        secants = []
         for term in terms:
             form = term.form_of(self.rotor)
             held = {k: float(v) for k, v in form.fixed.items()}
@@ -116,16 +143,35 @@ class Screen:
                 # the other free parameters at the form's start values, where it gives them: a lost
                 # zone's length is probed where the form starts its centre (an end), not mid-stack
                 others = {k: float(v) for k, v in form.start.items() if k != name and k in form.free}
-                c = self.column(name, {**held, **others}, self._probe(term, name))
-                if c is None:
-                    continue
-                spec = self._specs[name]
-                u_n = spec.to_internal(spec.default)
-                u_lo, u_hi = spec.to_internal(spec.lower) - u_n, spec.to_internal(spec.upper) - u_n
-                cols.append(c)
-                names.append(name)
-                lo.append(u_lo)
-                hi.append(u_hi)
+                secants.append((name, {**held, **others}, self._probe(term, name)))
+        return held_all, secants
+
+    def predict(self, terms: Sequence[Term], memo: PredictionMemo | None = None) -> Screened:
+        """The predicted chi-square drop of refitting the base parameter with ``terms``' free parameters;
+        ``memo``: the predictions this linearisation already made (default its own, :attr:`memo`)."""
+        memo = self.memo if memo is None else memo
+        held_all, secants = self._secants(terms)
+        key = (tuple((t.extension, t.form) for t in terms), tuple(sorted(held_all.items())),
+               tuple(self._column_key(*s) for s in secants))
+        got = memo.get(key)
+        return got if got is not None else memo.put(key, self._predict(tuple(terms), held_all, secants))
+
+    def _predict(self, terms: tuple[Term, ...], held_all: dict[str, float],
+                 secants: list[tuple[str, dict[str, float], float]]) -> Screened:
+        b = self._specs[self._names[0]]
+        cols, names = [self.base_column], []
+        lo, hi = [b.to_internal(b.lower) - self.u0[0]], [b.to_internal(b.upper) - self.u0[0]]
+        for name, held, probe in secants:
+            c = self.column(name, held, probe)
+            if c is None:
+                continue
+            spec = self._specs[name]
+            u_n = spec.to_internal(spec.default)
+            u_lo, u_hi = spec.to_internal(spec.lower) - u_n, spec.to_internal(spec.upper) - u_n
+            cols.append(c)
+            names.append(name)
+            lo.append(u_lo)
+            hi.append(u_hi)
         a = np.column_stack(cols)
         r0 = self.r0
         sol = scipy.optimize.lsq_linear(a, -r0, bounds=(np.array(lo), np.array(hi)), method="bvls")
@@ -145,12 +191,14 @@ class LinearScreen(Screen):
     ``model``: the library model (base parameter first, every candidate mechanism's parameters
     after, all neutral at their defaults); ``base_value``: the base parameter's fitted value (SI);
     ``places``: the order pairing without shapes (:attr:`DiagnosisData.places`); ``at``: other
-    parameters' values (SI) to linearise at, e.g. a fitted single's, to predict a second mechanism.
+    parameters' values (SI) to linearise at, e.g. a fitted single's, to predict a second mechanism;
+    ``solves``: the diagnosis's shared eigen-solves (:attr:`DiagnosisData.solves`).
     Columns are computed on first use and kept.
     """
 
     def __init__(self, model: FEModel, measured, shapes, shape_sigma: Mapping | None, base_value: float, rotor, *,
-                 places: Sequence[int] | None = None, at: Mapping[str, float] | None = None) -> None:
+                 places: Sequence[int] | None = None, at: Mapping[str, float] | None = None,
+                 solves: SolveCache | None = None) -> None:
         self.model, self.rotor = model, rotor
         params = model.make_params()
         params[model.parameter_names[0]].set(value=base_value)
@@ -158,7 +206,7 @@ class LinearScreen(Screen):
             params[name].set(value=value)
         places = order_places(measured.labels) if places is None else tuple(places)
         n_modes = max(len(measured), max(places) + 1) + EXTRA_PAIRING_MODES
-        self._evaluator = ModalEvaluator(model, n_modes)
+        self._evaluator = ModalEvaluator(model, n_modes, solve_cache=solves)
         self._specs = {p.name: p for p in model.parameters}
         self._names = tuple(model.parameter_names)
         self.u0 = np.array([p.to_internal(params[p.name].value) for p in model.parameters])
@@ -171,6 +219,7 @@ class LinearScreen(Screen):
         self.r0 = self._problem.residual(self.u0)
         self.base_column = self._problem.jacobian(self.u0)[:, 0]
         self._columns: dict[tuple[str, tuple], np.ndarray | None] = {}
+        self.memo = PredictionMemo()
 
     # ---------------------------------------------------------------- columns
     def column(self, name: str, held: Mapping[str, float], probe: float) -> np.ndarray | None:
@@ -228,6 +277,7 @@ class HeldOutScreen(Screen):
                  names: tuple[str, ...], columns: dict) -> None:
         self.rotor, self.r0, self.base_column, self.u0 = rotor, r0, base_column, u0
         self._specs, self._names, self._columns = dict(specs), tuple(names), dict(columns)
+        self.memo = PredictionMemo()
         b = self._specs[self._names[0]]
         bounds = ([b.to_internal(b.lower) - u0[0]], [b.to_internal(b.upper) - u0[0]])
         sol = scipy.optimize.lsq_linear(base_column[:, None], -r0, bounds=bounds, method="bvls")

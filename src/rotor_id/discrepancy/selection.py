@@ -51,7 +51,7 @@ import numpy as np
 
 from ..errors import RotorIdError
 from ..fit.single import EXTRA_PAIRING_MODES, fit_rotor
-from ..modal.eigen import single_blas_thread, solve_modes
+from ..modal.eigen import single_blas_thread
 from ..modal.shapes import mode_macs
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
@@ -160,7 +160,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
     best = {lab: 0.0 for lab in shaped}
     for p in points:
         try:
-            modes = solve_modes(model, p, len(labels) + EXTRA_PAIRING_MODES)
+            modes = data.modes(model, p, len(labels) + EXTRA_PAIRING_MODES)
         except RotorIdError:
             continue
         for lab in shaped:
@@ -172,7 +172,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
 def _base(data: DiagnosisData, per_mode: bool):
     """The base fit (per-mode values only with ``per_mode``) and it as a CandidateFit."""
     res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=per_mode, model_modes=data.model_modes,
-                    shape_sigma=data.shape_sigma if data.shapes is not None else None)
+                    shape_sigma=data.shape_sigma if data.shapes is not None else None, solve_cache=data.solves)
     return res, candidate_fit(data.model(), CandidateSpec(), res, [res.parameters[0]])
 
 
@@ -211,7 +211,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     search = Search(data, base, families, hints, screens, tolerance)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
-                              base_fit.value, data.rotor, places=data.places)
+                              base_fit.value, data.rotor, places=data.places, solves=data.solves)
     ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
@@ -333,7 +333,7 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
         sub = data.without(label)
         screen = search.linearised(("spurious", label), lambda: LinearScreen(
             sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
-            alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places))
+            alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places, solves=sub.solves))
         for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
             search.family(name, screen, excluded=label)
 

@@ -10,7 +10,8 @@ floats). Its value is the :class:`~rotor_id.modal.eigen.ModalResult` and, once s
 them, its exact frequency sensitivities (``frequency_sensitivities``, (n_modes, n_parameters)).
 
 A solve is deterministic, so a result is the same with or without a cache: a hit returns the
-very object stored. The oldest used entry goes first beyond ``maxsize``.
+very object stored. The oldest used entry goes first beyond ``maxsize``. A cache pickled (sent
+to a worker process with a task) arrives there empty, with the same ``maxsize``.
 """
 
 from __future__ import annotations
@@ -63,6 +64,11 @@ class SolveCache:
 
     def __len__(self) -> int:
         return len(self._entries)
+
+    def __reduce__(self):
+        # sent to another process (with a task), a cache arrives empty there: its keys hold models by
+        # identity, which mean nothing in another process; the solves are the same floats either way
+        return (SolveCache, (self.maxsize,))
 
     def __contains__(self, key: SolveKey) -> bool:
         return key in self._entries
