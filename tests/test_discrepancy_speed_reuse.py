@@ -62,7 +62,7 @@ def test_the_diagnosis_takes_the_budgets_refined_float_where_the_two_are_one_mes
     fine = refined(ModelSpec("branched").build(rotor))
     fine_m = fine.options.element_length_m
     own_m = diagnosis_options(rotor, None).element_length_m
-    assert own_m != fine_m and abs(own_m - fine_m) < 1e-15 * 100  # the same length, computed two ways
+    assert own_m != fine_m and abs(own_m / fine_m - 1) < 1e-14  # the same length, computed two ways
     assert diagnosis_options(rotor, None, refined_m=fine_m).element_length_m == fine_m
     own = ModelSpec("branched", diagnosis_options(rotor, None)).build(rotor)
     np.testing.assert_array_equal(own.mesh.x_m, fine.mesh.x_m)
