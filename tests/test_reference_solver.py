@@ -378,13 +378,17 @@ def test_bad_descriptions_are_model_errors():
 
 
 # ============================================================ 7. large systems (stiff layers)
-# Kc = 1e15 N/m: the dense path on the stiffest layer's many members, 43 s of a worker under load 9 (~9 s quiet)
+# Kc = 1e15 N/m: the stiffest layer's many members (1000 unknowns), one dense eigen-solve per count
 @pytest.mark.parametrize("kc", [1e14, pytest.param(1e15, marks=pytest.mark.slow)])
-def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc, monkeypatch):
+def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc):
     """A stiff layer needs many short members: counts by pivot signs and roots by the determinant
     must equal the dense eigen-solver's (counts exactly; frequencies to 1e-9: measured 8.5e-11 on one BLAS
     thread and 1.2e-10 with threaded BLAS in a CI run — round-off of the stiff-layer system at Kc = 1e15 —
-    so the bound sits about 8x above the worst seen)."""
+    so the bound sits about 8x above the worst seen).
+
+    Frequency k (0-based, elastic) lies within 1e-9 of the dense eigen-solver's root number k when the
+    dense count (eigenvalues of D below zero) is N_RIGID + k just below it and N_RIGID + k + 1 just above:
+    the dense root is bracketed by two dense solves instead of searched for (about 19 solves per root)."""
     import rotor_id.reference.solver as solver
 
     ref = from_rotor(R225, "branched", kc)
@@ -394,9 +398,9 @@ def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path
     w = 2 * math.pi * banded.frequencies_hz
     for omega in np.concatenate([w * (1 - 1e-7), w * (1 + 1e-7), np.linspace(5.0, disc.omega_max_rad_s, 13)]):
         assert count_roots(disc, omega, banded=True) == count_roots(disc, omega, banded=False), omega
-    monkeypatch.setattr(solver, "BANDED_MIN_DOF", 10**9)
-    dense = solve_reference(ref, 4)
-    np.testing.assert_allclose(banded.frequencies_hz, dense.frequencies_hz, rtol=1e-9)
+    for k, omega in enumerate(w):
+        below, above = (count_roots(disc, omega * (1 + s * 1e-9), banded=False) for s in (-1, 1))
+        assert (below, above) == (solver.N_RIGID + k, solver.N_RIGID + k + 1), (k, omega)
 
 
 def test_the_reference_imports_no_fe_code():
