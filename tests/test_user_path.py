@@ -8,8 +8,9 @@
   mesh-free reference solver, no FE code: 225IIP's branched rotor at Kc = 2e10 N/m, 13 stations,
   0.5 % noise, 1 % damping) -> ``rotor-id modal`` -> ``fit --shapes`` -> ``diagnose --shapes``
   -> ``export-ross`` -> ROSS's modal analysis (its dense solve, as ``run_modal(..., sparse=False)``; skipped
-  without ROSS). Every command runs as a subprocess; the second, text, ``fit`` report (the same command as
-  the ``--json`` one before it) and ROSS's modal analysis of the export run in this process.
+  without ROSS). ``modal`` and ``export-ross`` run as subprocesses; ``fit`` and ``diagnose``, which the
+  README's blocks above already run as subprocesses, and ROSS's modal analysis of the export run in this
+  process (each command's output still read back from the file or text a user gets).
 
 Each step must exit 0 with no traceback and no internal error, and each output must be accepted
 by the next command. The truth's Kc is used only to judge the fit.
@@ -82,6 +83,17 @@ def chain_dir(tmp_path_factory) -> Path:
     return work
 
 
+def _in_process(args, cwd: Path) -> str:
+    """``rotor-id ARGS`` in this process with relative paths from ``cwd``: its stdout, checked as :func:`_run` checks."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main([str(a) for a in args])
+    assert code == 0, f"rotor-id {' '.join(map(str, args))}: exit {code}\n{err.getvalue()[-3000:]}"
+    for bad in ("Traceback", "internal error"):
+        assert bad not in err.getvalue(), f"rotor-id {' '.join(map(str, args))}: {bad}\n{err.getvalue()[-3000:]}"
+    return out.getvalue()
+
+
 @pytest.mark.slow  # modal, fit, diagnose, and ROSS imported twice (the export, this process)
 def test_frf_to_modes_to_fit_to_diagnosis_to_ross(chain_dir):
     work, rotor = chain_dir, f"{ROTOR}.toml"
@@ -89,22 +101,17 @@ def test_frf_to_modes_to_fit_to_diagnosis_to_ross(chain_dir):
     modal = _run(["rotor-id", "modal", "test.uff", "--rotor", rotor, "--out", "modes.csv", "--shapes-out",
                   "shapes.csv"], work)
     assert "written: modes.csv, shapes.csv" in modal.stdout
-    fit = json.loads(_run(["rotor-id", "fit", rotor, "modes.csv", "--model", "branched", "--shapes", "shapes.csv",
-                           "--json"], work).stdout)
+    fit = json.loads(_in_process(["fit", rotor, "modes.csv", "--model", "branched", "--shapes", "shapes.csv", "--json"], work))
     (work / "fit.json").write_text(json.dumps(fit))
     print(f"\nfit: Kc {fit['value']:.4g} N/m (truth {TRUTH_KC:.3g}), flags {fit['flags']}, "
           f"modes {np.round(fit['frequencies_hz'], 1).tolist()} Hz vs truth {np.round(true_hz, 1).tolist()}")
     assert fit["pairing"]["method"] == "mac" and fit["pairing"]["model_modes"] == [1, 2, 3, 4]
     # the default-mesh FE model's bias in Kc against the exact truth is a few % (tests/test_fit_single.py)
     assert abs(fit["value"] / TRUTH_KC - 1) < 0.1 and "at_bound" not in fit["flags"]
-    # the text report in this process (the command itself ran as a subprocess just above, with --json)
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        code = cli.main(["fit", str(work / rotor), str(work / "modes.csv"), "--model", "branched", "--shapes",
-                         str(work / "shapes.csv")])
-    text = out.getvalue()
-    assert code == 0 and "[[MAC]]" in text and text[text.index("[[MAC]]"):].count("*") >= 4  # a pair marked per mode
-    diagnosis = _run(["rotor-id", "diagnose", rotor, "modes.csv", "--shapes", "shapes.csv", "--no-heldout"], work).stdout
+    # the text report of the same command
+    text = _in_process(["fit", rotor, "modes.csv", "--model", "branched", "--shapes", "shapes.csv"], work)
+    assert "[[MAC]]" in text and text[text.index("[[MAC]]"):].count("*") >= 4  # a pair marked per mode
+    diagnosis = _in_process(["diagnose", rotor, "modes.csv", "--shapes", "shapes.csv", "--no-heldout"], work)
     assert "[[Mode shapes]]" in diagnosis and "cross-MAC" in diagnosis
     if importlib.util.find_spec("ross") is None:
         pytest.skip("ROSS is not installed (pip install -e '.[ross]'): export and ROSS modal analysis not run")
