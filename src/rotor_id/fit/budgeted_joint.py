@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.stats
+import scipy.special  # chdtrc is scipy.stats.chi2.sf: scipy.stats costs about 1 s of a calibrate's start
 
 from ..budget.budget import ErrorBudget
 from ..budget.compute import BudgetModels, budget_models, error_budget, start_budget
@@ -97,7 +97,7 @@ def calibrate_budgeted(rotors: Sequence[Rotor], measured: Sequence[MeasuredModes
     if moved > BUDGET_RTOL:
         warnings.append(f"the error budgets still moved by {moved:.1%} (> {BUDGET_RTOL:.0%}) after "
                         f"{MAX_BUDGET_REFITS} recalibrations")
-    p = float(scipy.stats.chi2.sf(result.chi2, result.dof)) if result.dof > 0 and math.isfinite(result.chi2) else math.nan
+    p = float(scipy.special.chdtrc(result.dof, result.chi2)) if result.dof > 0 and math.isfinite(result.chi2) else math.nan
     flags = list(result.flags)
     if math.isfinite(p) and p < NOISE_TEST_LEVEL:
         flags.append("lack_of_fit")

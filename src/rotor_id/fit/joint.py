@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import cvxpy as cp
 import numpy as np
 
 from ..errors import InputError, ModelError
@@ -141,6 +140,8 @@ def _check_params(models: Sequence[FEModel], params: Parameters | None) -> Param
 
 
 def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
+    import cvxpy as cp  # noqa: PLC0415 - the minimax objective's only: about 0.35 s of every calibrate's start
+
     lo, hi = float(problem.lower[0]), float(problem.upper[0])
     grid = np.linspace(lo, hi, MINIMAX_GRID)
     worst = [_worst(problem, g) for g in grid]
