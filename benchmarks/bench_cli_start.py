@@ -2,14 +2,14 @@
 
 Each case is one subprocess ``python -m rotor_id.cli ...`` with its default options, timed from start
 to exit (interpreter start, imports, the work, the report), in the folder holding ``measurements/``:
-the README's ``fit`` and ``calibrate`` blocks, ``modes`` (what tests/test_cli_pipe.py starts 15 times)
+the README's ``fit`` and ``calibrate`` blocks, notebooks/plan_a_test.ipynb's ``plan``, ``modes`` (what tests/test_cli_pipe.py starts 15 times)
 and ``--help`` (the interpreter and the parser alone). With ``--before SRC`` (the ``src`` folder of
 another version, e.g. ``git archive main src | tar -x -C /tmp/main``) every case also runs on that
 version, the two alternating round by round so that both see the same load. Printed per case: the
 median wall and CPU seconds (user + system of the process and its children: the load inflates it
 least) of each tree, their ratios, and the load average at start and end.
 
-Run: ``python benchmarks/bench_cli_start.py [--before /tmp/main/src] [--rounds 5]``.
+Run: ``python benchmarks/bench_cli_start.py [--before /tmp/main/src] [--rounds 5] [--cases NAME ...]``.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ CASES = {
     "fit (README)": ["fit", f"{ROTORS}/225IIP.toml", "measurements/modes_table3.csv", "--model", "unbranched"],
     "calibrate (README)": ["calibrate", *(f"{ROTORS}/{r}.toml" for r in ("225IIP", "355IIP_A", "560IIP")),
                            "--modes", "measurements/modes_table3.csv", "--model", "unbranched"],
+    "plan (notebook)": ["plan", f"{ROTORS}/225IIP.toml", "--model", "branched", "--stations", "6", "--json"],
     "modes --model shaft": ["modes", f"{ROTORS}/225IIP.toml", "--model", "shaft"],
-    "--help": ["--help"],
+    "help": ["--help"],
 }
 
 
@@ -53,10 +54,13 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--before", type=Path, help="another version's src folder to time against")
     p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES), metavar="NAME",
+                   help=f"the cases to run (default: all): {', '.join(repr(c) for c in CASES)}")
     args = p.parse_args()
     trees = {"this": ROOT / "src", **({"before": args.before.resolve()} if args.before else {})}
     print(f"load average at start {os.getloadavg()}")
-    for name, argv in CASES.items():
+    for name in args.cases:
+        argv = CASES[name]
         times: dict[str, list[tuple[float, float]]] = {t: [] for t in trees}
         outputs: dict[str, set[str]] = {t: set() for t in trees}
         for _ in range(args.rounds):

@@ -336,6 +336,17 @@ def test_version_imports_no_heavy_library():
     assert out.strip() == "[]"
 
 
+def test_calibrate_and_plan_import_neither_cvxpy_nor_scipy_stats():
+    """cvxpy (the minimax objective's, imported when it runs) and scipy.stats cost about 1 s of a ``calibrate``'s
+    or a ``plan``'s start (benchmarks/bench_cli_start.py): the modules these commands load import neither."""
+    import subprocess
+
+    code = ("import sys, rotor_id.cli.calibrate, rotor_id.cli.plan, rotor_id.fit.budgeted_joint, rotor_id.fit.joint, "
+            "rotor_id.plan; print(sorted(m for m in ('cvxpy', 'scipy.stats') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
 @pytest.mark.parametrize(
     ("error", "code"),
     [

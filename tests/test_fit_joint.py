@@ -266,14 +266,3 @@ def test_joint_input_validation():
     with pytest.raises(ValueError, match="objective must be one of"):
         calibrate(_models("branched"), data, "median")
 
-
-def test_a_calibration_imports_cvxpy_only_for_minimax_and_never_scipy_stats():
-    """``rotor-id calibrate``'s modules leave cvxpy (the minimax objective's) and scipy.stats unimported:
-    about 1 s of every calibrate's start (benchmarks/bench_cli_start.py); a minimax run then loads cvxpy."""
-    import subprocess
-    import sys
-
-    code = ("import sys, rotor_id.cli.calibrate, rotor_id.fit.budgeted_joint, rotor_id.fit.joint; "
-            "print(sorted(m for m in ('cvxpy', 'scipy.stats') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"

@@ -42,7 +42,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats
+import scipy.special  # not scipy.stats: about 1 s of every plan's start
 
 from ..modal import mac_matrix
 from .information import PlanData
@@ -51,7 +51,7 @@ __all__ = ["LAMBDA_DETECT", "MECHANISM_WEIGHT", "AUTOMAC_MAX", "AUTOMAC_PENALTY"
            "fisher_information", "noncentralities", "separation", "reference_strength_sq", "objective"]
 
 #: Noncentrality at which a 1-parameter likelihood-ratio test at 5 % fires in about half of the tests.
-LAMBDA_DETECT = float(scipy.stats.chi2.ppf(0.95, 1))
+LAMBDA_DETECT = float(scipy.special.chdtri(1, 1.0 - 0.95))  # scipy.stats.chi2.ppf(0.95, 1), the same bits
 MECHANISM_WEIGHT = 1.0
 #: AutoMAC off-diagonals wanted at most this; above it the objective is penalised.
 AUTOMAC_MAX = 0.1
