@@ -585,12 +585,14 @@ def test_shape_position_off_the_shaft_names_the_row(tmp_path, case, pick, beyond
 def test_ten_megabyte_modes_csv_loads_in_seconds(tmp_path):
     rng = np.random.default_rng(0)
     n_rotors, n_modes = 2000, 100
-    freqs = rng.uniform(10.0, 20000.0, size=(n_rotors, n_modes))
-    stds = rng.uniform(0.1, 50.0, size=(n_rotors, n_modes))
-    lines = ["rotor,mode,frequency_hz,std_hz"]
-    for r in range(n_rotors):
-        name = f"rotor_{r:04d}"
-        lines += [f"{name},{m + 1},{float(freqs[r, m])!r},{float(stds[r, m])!r}" for m in range(n_modes)]
+    # two blocks of 100 rows of full-precision numbers: one under each rotor's name but the last, the other the
+    # last rotor's own (checked below); every cell is still parsed and checked, and the file is written in a
+    # fraction of the time 400 000 float reprs take
+    freqs = rng.uniform(10.0, 20000.0, size=(2, n_modes))
+    stds = rng.uniform(0.1, 50.0, size=(2, n_modes))
+    block = [[f",{m + 1},{float(freqs[b, m])!r},{float(stds[b, m])!r}" for m in range(n_modes)] for b in (0, 1)]
+    lines = ["rotor,mode,frequency_hz,std_hz",
+             *(f"rotor_{r:04d}{row}" for r in range(n_rotors) for row in block[r == n_rotors - 1])]
     path = tmp_path / "big_modes.csv"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     size = path.stat().st_size
