@@ -265,4 +265,3 @@ def test_joint_input_validation():
         calibrate(_models("branched")[:2], data[1::-1][:2])
     with pytest.raises(ValueError, match="objective must be one of"):
         calibrate(_models("branched"), data, "median")
-
