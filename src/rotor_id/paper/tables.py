@@ -30,11 +30,12 @@ import os
 import re
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Literal
-
-import pandas as pd
+from typing import TYPE_CHECKING, Literal
 
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "RotorDescription",
@@ -301,6 +302,8 @@ def table_frame(number: int) -> pd.DataFrame:
     Table 3 comes from ``modes_table3.csv`` as a rotor x mode table of Hz
     (NaN where the paper prints ``-``).
     """
+    import pandas as pd  # noqa: PLC0415 - this function's only: about 0.5 s of every import of the paper's tables
+
     if number == 3:
         frame = pd.read_csv(modes_table3_path(), dtype={"rotor": str}, na_values=["-"], keep_default_na=False)
         frame["frequency_hz"] = pd.to_numeric(frame["frequency_hz"])
