@@ -336,13 +336,15 @@ def test_version_imports_no_heavy_library():
     assert out.strip() == "[]"
 
 
-def test_calibrate_and_plan_import_neither_cvxpy_nor_scipy_stats():
+def test_calibrate_plan_and_reproduce_import_neither_cvxpy_nor_scipy_stats_nor_pandas():
     """cvxpy (the minimax objective's, imported when it runs) and scipy.stats cost about 1 s of a ``calibrate``'s
-    or a ``plan``'s start (benchmarks/bench_cli_start.py): the modules these commands load import neither."""
+    or a ``plan``'s start (benchmarks/bench_cli_start.py), pandas (the paper tables' DataFrame view's) about
+    0.5 s of a ``reproduce``'s: the modules these commands load import none of them."""
     import subprocess
 
     code = ("import sys, rotor_id.cli.calibrate, rotor_id.cli.plan, rotor_id.fit.budgeted_joint, rotor_id.fit.joint, "
-            "rotor_id.plan; print(sorted(m for m in ('cvxpy', 'scipy.stats') if m in sys.modules))")
+            "rotor_id.plan, rotor_id.paper.reproduce; "
+            "print(sorted(m for m in ('cvxpy', 'scipy.stats', 'pandas') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 
