@@ -2,10 +2,11 @@
 
 Each case is one subprocess ``python -m rotor_id.cli ...`` with its default options, timed from start
 to exit (interpreter start, imports, the work, the report), in the folder holding ``measurements/``:
-the README's ``fit`` and ``calibrate`` blocks, notebooks/plan_a_test.ipynb's ``plan``, ``modes`` (what tests/test_cli_pipe.py starts 15 times)
-and ``--help`` (the interpreter and the parser alone). With ``--before SRC`` (the ``src`` folder of
-another version, e.g. ``git archive main src | tar -x -C /tmp/main``) every case also runs on that
-version, the two alternating round by round so that both see the same load. Printed per case: the
+the README's ``fit``, ``calibrate`` and ``calibrate --hierarchical`` + ``predict`` blocks,
+notebooks/plan_a_test.ipynb's ``plan``, ``modes`` (what tests/test_cli_pipe.py starts 15 times) and
+``--help`` (the interpreter and the parser alone). With ``--before SRC`` (the ``src`` folder of another
+version, e.g. ``git archive main src | tar -x -C /tmp/main``, with ``measurements/`` beside it: a link to
+this clone's will do) every case also runs on that version, the two alternating round by round so that both see the same load. Printed per case: the
 median wall and CPU seconds (user + system of the process and its children: the load inflates it
 least) of each tree, their ratios, and the load average at start and end.
 
@@ -16,9 +17,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -28,14 +31,26 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_diagnose_cli import _children_cpu_s  # noqa: E402
 
 ROTORS = "measurements/rotors"
-CASES = {
-    "fit (README)": ["fit", f"{ROTORS}/225IIP.toml", "measurements/modes_table3.csv", "--model", "unbranched"],
-    "calibrate (README)": ["calibrate", *(f"{ROTORS}/{r}.toml" for r in ("225IIP", "355IIP_A", "560IIP")),
-                           "--modes", "measurements/modes_table3.csv", "--model", "unbranched"],
-    "plan (notebook)": ["plan", f"{ROTORS}/225IIP.toml", "--model", "branched", "--stations", "6", "--json"],
-    "modes --model shaft": ["modes", f"{ROTORS}/225IIP.toml", "--model", "shaft"],
-    "help": ["--help"],
-}
+
+
+def cases(work: Path) -> dict[str, list[str]]:
+    """The command lines by name; ``work``: a folder for the hierarchical calibration's file (``predict`` reads it)."""
+    cal = str(work / "cal.json")
+    return {
+        "fit (README)": ["fit", f"{ROTORS}/225IIP.toml", "measurements/modes_table3.csv", "--model", "unbranched"],
+        "calibrate (README)": ["calibrate", *(f"{ROTORS}/{r}.toml" for r in ("225IIP", "355IIP_A", "560IIP")),
+                               "--modes", "measurements/modes_table3.csv", "--model", "unbranched"],
+        "calibrate --hierarchical (README)": [
+            "calibrate", *(f"{ROTORS}/{r}.toml" for r in ("225IIP", "250IVP", "355IIP_A")), "--modes",
+            "measurements/modes_table3.csv", "--model", "branched", "--hierarchical", "--out", cal],
+        "predict (README)": ["predict", f"{ROTORS}/355IIP_B.toml", "--calibration", cal],
+        "plan (notebook)": ["plan", f"{ROTORS}/225IIP.toml", "--model", "branched", "--stations", "6", "--json"],
+        "modes --model shaft": ["modes", f"{ROTORS}/225IIP.toml", "--model", "shaft"],
+        "help": ["--help"],
+    }
+
+
+CASES = tuple(cases(Path(".")))
 
 
 def run_once(argv: list[str], src: Path) -> tuple[float, float, str]:
@@ -54,13 +69,15 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--before", type=Path, help="another version's src folder to time against")
     p.add_argument("--rounds", type=int, default=5)
-    p.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES), metavar="NAME",
+    p.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), metavar="NAME",
                    help=f"the cases to run (default: all): {', '.join(repr(c) for c in CASES)}")
     args = p.parse_args()
     trees = {"this": ROOT / "src", **({"before": args.before.resolve()} if args.before else {})}
     print(f"load average at start {os.getloadavg()}")
-    for name in args.cases:
-        argv = CASES[name]
+    work = Path(tempfile.mkdtemp(prefix="bench_cli_start."))
+    argvs = cases(work)
+    for name in sorted(args.cases, key=CASES.index):  # predict after the calibration that writes its file
+        argv = argvs[name]
         times: dict[str, list[tuple[float, float]]] = {t: [] for t in trees}
         outputs: dict[str, set[str]] = {t: set() for t in trees}
         for _ in range(args.rounds):
@@ -74,7 +91,8 @@ def main() -> None:
             (w1, c1), (w0, c0) = med["this"], med["before"]
             same = "same" if outputs["this"] == outputs["before"] else "DIFFERENT"
             line += f"  ratio this/before: wall {w1 / w0:.2f}, CPU {c1 / c0:.2f}; stdout {same}"
-        print(f"{name:20s} {line}")
+        print(f"{name:34s} {line}")
+    shutil.rmtree(work)
     print(f"load average at end {os.getloadavg()}")
 
 
