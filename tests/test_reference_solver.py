@@ -378,8 +378,9 @@ def test_bad_descriptions_are_model_errors():
 
 
 # ============================================================ 7. large systems (stiff layers)
-# Kc = 1e15 N/m: the stiffest layer's many members (1000 unknowns), one dense eigen-solve per count
-@pytest.mark.parametrize("kc", [1e14, pytest.param(1e15, marks=pytest.mark.slow)])
+# Kc = 1e15 N/m: the stiffest layer's many members (1000 unknowns), one dense eigen-solve per count (29 of
+# them): 3.2 s under load 3 (the dense root search it replaced: 7.8 to 8.1 s), so not marked slow
+@pytest.mark.parametrize("kc", [1e14, 1e15])
 def test_band_elimination_counts_and_determinant_roots_agree_with_the_dense_path(kc):
     """A stiff layer needs many short members: counts by pivot signs and roots by the determinant
     must equal the dense eigen-solver's (counts exactly; frequencies to 1e-9: measured 8.5e-11 on one BLAS
