@@ -204,10 +204,12 @@ def test_fit_with_exact_shapes_under_the_budget(exact_case):
     - under ``measured`` the shapes' chi-square is far above its 99.9 % quantile (the mesh's own error
       in the shapes, up to 2e-3, is 10x the stated noise) and the formal interval misses Kc = 3e10;
     - under the budget with both repeatability floors 0 (only the model's own parts added) the
-      chi-square is below that quantile: the parts account for the misfit. Its interval is printed, not
-      asserted: it is too narrow (as run [2.935e10, 2.992e10]), because the mesh's error is a bias
-      smooth along the shaft and the same in every seed, which the budget counts as independent
-      per station (docs/error_budget.md);
+      chi-square is below that quantile: the parts account for the misfit (as run 46.8 on 47 dof with
+      the model parts as rank-one terms of a covariance per mode; 13.8 when they were counted as
+      independent per station). Its interval is printed, not asserted: on this seed it misses (as run
+      [2.925e10, 2.992e10]; before the covariance [2.935e10, 2.992e10]): on the noise-free shapes the
+      fitted Kc is 0.993 x the truth with the interval [0.982, 1.005] x it, and the amplitude noise of
+      seed 3 moves it by a further 0.7 % (docs/error_budget.md);
     - with the default floors the quoted interval covers the truth.
     """
     rotor, x, columns, model, _, f_hz, _ = exact_case
@@ -288,3 +290,49 @@ def test_shapes_geometry_part_is_linear_over_its_step(exact_case):
             print(f"{path} mode {i + 1}: largest part {part.max():.3g}, worst ratio "
                   f"{np.max(np.abs(part[moves] / secant[moves] - 1)) if moves.any() else 0:.2e}")
             np.testing.assert_allclose(part[moves], secant[moves], rtol=1e-3)
+
+
+def test_model_parts_enter_as_signed_rank_one_terms(exact_case):
+    """The shapes' noise of a fit (``as_noise``): per mode the independent parts on the diagonal and each
+    model term (discretisation, each swap; no [uncertainty] table here) one signed station vector whose
+    |value| is that part per station; sqrt(diag C) is the per-station total."""
+    *_, (_, shape_budget) = exact_case
+    noise = shape_budget.as_noise()
+    assert shape_budget.model_term_names == ("discretisation", "model_form:shear_formula", "model_form:layer_form",
+                                             "model_form:ring_form")
+    for i, label in enumerate(shape_budget.labels):
+        terms = shape_budget.model_terms[i]
+        np.testing.assert_allclose(np.abs(terms[0]), shape_budget.discretisation[i], rtol=1e-14)
+        np.testing.assert_allclose(np.abs(terms[1:]), shape_budget.model_form_by_swap[i], rtol=1e-14)
+        np.testing.assert_allclose(noise[label].sigma, shape_budget.total[i], rtol=1e-12)
+        np.testing.assert_array_equal(noise[label].rows, shape_budget.measurement[i] > 0)
+    d = shape_budget.to_dict()
+    assert "rank-one" in d["noise_structure"] and d["model_term_names"][0] == "discretisation"
+    assert set(d["modes"][0]["model_terms"]) == set(shape_budget.model_term_names)
+
+
+def test_fit_chi_square_under_the_budget_is_the_dense_one(exact_case):
+    """The shapes' chi-square of a budgeted fit equals ``e^T C^-1 e`` mode by mode, with ``C`` made here from
+    the budget the fit used (its independent parts and signed terms), ``e = a - c phi`` and ``c`` the
+    generalised least-squares scale, by numpy.linalg.solve on the dense C at the fitted point."""
+    from rotor_id.modal.shapes import shape_pairing_map
+
+    rotor, x, columns, model, shapes, f_hz, _ = exact_case
+    measured = MeasuredModes(rotor=rotor.name, labels=(1, 2, 3, 4), frequencies_hz=f_hz, std_hz=1e-3 * f_hz)
+    result = fit_rotor(model, measured, shapes, per_mode=False, shape_repeatability_pct=0.0)
+    used = result.shape_error_budget
+    assert used is not None and used.model_terms and result.to_dict()["shape_error_budget"]["noise_structure"]
+    pairing = shape_pairing_map(measured, shapes, result.pairing)
+    modes = solve_modes(model, np.asarray(result.all_values, float), 6)
+    total = 0.0
+    for i, label in enumerate(used.labels):
+        a, keep = shapes.for_mode(label)[1], used.measurement[i] > 0
+        phi = station_shapes(modes, x, pairing[label])[0][keep]
+        t = used.model_terms[i][:, keep]
+        c_mat = np.diag(used.measurement[i][keep] ** 2 + used.repeatability[i][keep] ** 2) + t.T @ t
+        ci_phi = np.linalg.solve(c_mat, phi)
+        e = a[keep] - (a[keep] @ ci_phi) / (phi @ ci_phi) * phi
+        total += float(e @ np.linalg.solve(c_mat, e))
+    print(f"\nshapes' chi2: fit {result.chi2_shapes:.6g}, dense {total:.6g} on {result.dof} dof (whole fit)")
+    # 1e-6: the fit's point is stored through its log10 fit variable and solved again here (as run 1.4e-8)
+    assert result.chi2_shapes == pytest.approx(total, rel=1e-6)

@@ -10,14 +10,20 @@ part is 0 and the residual has no row. The estimators: :mod:`.shape_parts`, docs
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from ..io.json_out import finite_or_none
+from ..modal.shapes.covariance import StationCovariance, covariance_sigma
 from .budget import PARTS
 
-__all__ = ["ShapeErrorBudget"]
+__all__ = ["NOISE_STRUCTURE", "ShapeErrorBudget"]
+
+#: How the parts enter a fit: the JSON's ``noise_structure`` and the report's words.
+NOISE_STRUCTURE = ("covariance per mode over its stations: measurement and repeatability independent per station "
+                   "(diagonal), each model term (discretisation, each model-form swap, each geometry path) one "
+                   "signed rank-one term d d^T along the stations; the residual whitened by its Cholesky factor")
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,8 +35,14 @@ class ShapeErrorBudget:
     amplitude scale; ``model_modes[i]`` the paired 0-based elastic model mode the model-dependent
     parts were evaluated with (``()`` for a start budget). ``model_form_by_swap[i]`` (n_swaps, n_i)
     each swap's |change|, ``geometry_by_path[i]`` (n_paths, n_i) each path's part. ``total`` is the
-    root-sum-square of the parts (independent parts); it is the shapes' sigma of a fit under the
-    budget, 0 exactly at a normalising station (no residual row there).
+    root-sum-square of the parts, 0 exactly at a normalising station (no residual row there).
+
+    ``model_terms[i]`` (n_terms, n_i): the model parts' **signed** station vectors, one row per
+    ``model_term_names`` entry (``"discretisation"``, ``"model_form:<swap>"``, ``"geometry:<path>"``;
+    none in a start budget); their absolute values are the per-station parts above. A fit under the
+    budget takes :meth:`as_noise`: per mode the covariance ``diag(measurement^2 + repeatability^2)``
+    plus one rank-one term ``d d^T`` per model term (:data:`NOISE_STRUCTURE`), whose diagonal is
+    ``total^2``.
     """
 
     labels: tuple[int, ...]
@@ -46,6 +58,8 @@ class ShapeErrorBudget:
     model_form_by_swap: tuple[np.ndarray, ...] = ()
     geometry_paths: tuple[str, ...] = ()
     geometry_by_path: tuple[np.ndarray, ...] = ()
+    model_term_names: tuple[str, ...] = ()
+    model_terms: tuple[np.ndarray, ...] = ()
     notes: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
@@ -59,6 +73,11 @@ class ShapeErrorBudget:
                 raise ValueError(f"shape budget part {name} must be finite non-negative values per station, "
                                  f"stations {sizes}, got {[a.shape for a in arrays]}")
             object.__setattr__(self, name, arrays)
+        terms = tuple(np.asarray(d, float).reshape(len(self.model_term_names), n) for d, n in
+                      zip(self.model_terms, sizes)) if self.model_terms else ()
+        if terms and len(terms) != len(sizes):
+            raise ValueError(f"model terms for {len(terms)} modes, stations of {len(sizes)}")
+        object.__setattr__(self, "model_terms", terms)
 
     def part(self, name: str) -> tuple[np.ndarray, ...]:
         """One part by name (:data:`~rotor_id.budget.budget.PARTS`), one array per mode."""
@@ -71,15 +90,26 @@ class ShapeErrorBudget:
         """The root-sum-square of the parts per station, one array per mode (the amplitudes' scale)."""
         return tuple(np.sqrt(sum(self.part(p)[i] ** 2 for p in PARTS)) for i in range(len(self.labels)))
 
-    def as_sigma(self) -> dict[int, np.ndarray]:
-        """``{label: total per station}``: the shapes' sigma a fit takes (``fit_rotor(..., shape_sigma=)``)."""
-        return dict(zip(self.labels, self.total))
+    def as_noise(self) -> dict[int, StationCovariance]:
+        """``{label: covariance over the stations}``: the shapes' noise a fit takes
+        (``fit_rotor(..., shape_sigma=)``): the independent parts (measurement, repeatability) on the
+        diagonal, each model term rank one (:data:`NOISE_STRUCTURE`)."""
+        cached = self.__dict__.get("_noise")
+        if cached is None:  # each covariance's Cholesky factor made once
+            cached = {}
+            for i, label in enumerate(self.labels):
+                independent = np.sqrt(self.measurement[i] ** 2 + self.repeatability[i] ** 2)
+                terms = self.model_terms[i] if self.model_terms else np.zeros((0, independent.size))
+                cached[label] = StationCovariance(independent, terms, self.model_term_names)
+            object.__setattr__(self, "_noise", cached)
+        return dict(cached)
 
-    def moved_from(self, sigma: dict[int, np.ndarray]) -> float:
-        """The largest relative change of a station's total from ``sigma`` (stations with a residual row)."""
+    def moved_from(self, sigma: Mapping[int, np.ndarray | StationCovariance]) -> float:
+        """The largest relative change of a station's total from ``sigma`` (per station, or a covariance's
+        ``sqrt(diag C)``; stations with a residual row)."""
         worst = 0.0
         for label, total in zip(self.labels, self.total):
-            used = np.asarray(sigma[label], float)
+            used = covariance_sigma(sigma[label])
             rows = used > 0
             if rows.any():
                 worst = max(worst, float(np.max(np.abs(total[rows] - used[rows]) / used[rows])))
@@ -98,6 +128,8 @@ class ShapeErrorBudget:
                 row["model_form_swaps"] = _named_rows(self.model_form_swaps, self.model_form_by_swap[i])
             if self.geometry_by_path:
                 row["geometry_paths"] = _named_rows(self.geometry_paths, self.geometry_by_path[i])
+            if self.model_terms:
+                row["model_terms"] = _named_rows(self.model_term_names, self.model_terms[i])
             modes.append(row)
         return {
             "parts": list(PARTS),
@@ -108,7 +140,9 @@ class ShapeErrorBudget:
             "model_form_swaps": list(self.model_form_swaps),
             "geometry_paths": list(self.geometry_paths),
             "normalising_station": "every part 0, no residual row (amplitude_std 0: docs/formats.md section 3)",
-            "combination": "root-sum-square (parts independent)",
+            "combination": "total per station: root-sum-square of the parts (= sqrt of the covariance's diagonal)",
+            "noise_structure": NOISE_STRUCTURE,
+            "model_term_names": list(self.model_term_names),
             "notes": list(self.notes),
         }
 

@@ -35,7 +35,8 @@ import numpy as np
 
 from ..measured import MeasuredShapes
 from ..modal.eigen import ModalResult
-from ..modal.shapes.residual import residual_stations, station_shapes
+from ..modal.shapes.covariance import StationCovariance
+from ..modal.shapes.residual import fitted_scale, residual_stations, station_shapes
 from ..models.base import FEModel
 from .discretisation import NOMINAL_RATE
 from .geometry import MovedModels
@@ -46,16 +47,13 @@ from .solves import PointSolves
 __all__ = ["scaled_station_shape", "shape_error_budget", "start_shape_budget"]
 
 
-def scaled_station_shape(modes: ModalResult, positions_m: np.ndarray, amplitudes: np.ndarray, sigma: np.ndarray,
-                         mode: int) -> np.ndarray:
+def scaled_station_shape(modes: ModalResult, positions_m: np.ndarray, amplitudes: np.ndarray,
+                         sigma: np.ndarray | StationCovariance, mode: int) -> np.ndarray:
     """Model mode ``mode`` (0-based) of ``modes`` at the stations, scaled onto ``amplitudes`` as the fit's
-    residual scales it (weights ``1/sigma^2`` over the stations with ``sigma > 0``), shape (n_stations,)."""
+    residual scales it (:func:`~rotor_id.modal.shapes.residual.fitted_scale`: weights ``1/sigma^2`` over
+    the stations with ``sigma > 0``, or ``C^-1`` of a covariance), shape (n_stations,)."""
     phi = station_shapes(modes, np.asarray(positions_m, float), int(mode))[0]
-    s = np.asarray(sigma, float)
-    rows = residual_stations(s)
-    w = np.where(rows, 1.0 / np.where(rows, s, 1.0) ** 2, 0.0)
-    norm = float(phi @ (w * phi))
-    return phi * (float(np.asarray(amplitudes, float) @ (w * phi)) / norm if norm > 0 else 0.0)
+    return phi * fitted_scale(amplitudes, sigma, phi)
 
 
 def _measured(shapes: MeasuredShapes, labels: Sequence[int], repeatability_pct: float):
@@ -82,39 +80,47 @@ def start_shape_budget(shapes: MeasuredShapes, labels: Sequence[int], repeatabil
 
 def shape_error_budget(model: FEModel, fine: FEModel, swapped: Sequence[tuple[str, FEModel]], moved: MovedModels,
                        shapes: MeasuredShapes, pairing: Mapping[int, int], solves: PointSolves, *,
-                       scale_sigma: Mapping[int, np.ndarray], repeatability_pct: float) -> ShapeErrorBudget:
+                       scale_sigma: Mapping[int, np.ndarray | StationCovariance],
+                       repeatability_pct: float) -> ShapeErrorBudget:
     """Every part of the shapes' budget (module docstring) at the point of ``solves``.
 
     ``model`` and the frequency budget's ``fine``, ``swapped`` and ``moved`` models; ``pairing``:
     measured label -> 0-based model mode for each measured mode with a shape (every one with
     ``amplitude_std``), all below ``solves.n_modes``; ``scale_sigma``: label -> the shapes' sigma per
-    station the residual is scaled with (the fit's)."""
+    station (or covariance) the residual is scaled with (the fit's). Besides the per-station parts,
+    each model part's **signed** station vectors (``model_terms``: the Richardson difference, each
+    swap's difference, each path's central difference), the rank-one terms of the shapes' covariance
+    (:meth:`~rotor_id.budget.shape_budget.ShapeErrorBudget.as_noise`)."""
     labels = tuple(int(v) for v in pairing)
     rows = _measured(shapes, labels, repeatability_pct)
     base, refined_modes = solves.modes(model), solves.modes(fine)
     factor = 1.0 - 2.0 ** (-NOMINAL_RATE)
-    disc, form, geo, by_swap, by_path = [], [], [], [], []
+    terms = []
     for label, (x, a, s, _) in zip(labels, rows):
-        k, rows_kept = int(pairing[label]), residual_stations(s)
-        w = np.asarray(scale_sigma[label], float)
+        k, w = int(pairing[label]), scale_sigma[label]
         q = scaled_station_shape(base, x, a, w, k)
 
         def at(m: FEModel) -> np.ndarray:
             return scaled_station_shape(solves.modes(m), x, a, w, k)
 
-        disc.append(np.where(rows_kept, np.abs(q - scaled_station_shape(refined_modes, x, a, w, k)) / factor, 0.0))
-        swap_rows = np.array([np.abs(at(m) - q) for _, m in swapped], float).reshape(len(swapped), x.size)
-        path_rows = np.array([np.abs(at(up) - at(down)) / 2.0 for _, _, up, down in moved],
-                             float).reshape(len(moved), x.size)
-        swap_rows, path_rows = swap_rows * rows_kept, path_rows * rows_kept
-        by_swap.append(swap_rows)
-        by_path.append(path_rows)
-        form.append(np.sqrt(np.sum(swap_rows**2, axis=0)))
-        geo.append(np.sqrt(np.sum(path_rows**2, axis=0)))
+        signed = ([(q - scaled_station_shape(refined_modes, x, a, w, k)) / factor]
+                  + [at(m) - q for _, m in swapped] + [(at(up) - at(down)) / 2.0 for _, _, up, down in moved])
+        terms.append(np.array(signed, float).reshape(len(signed), x.size) * residual_stations(s))
+    n_swaps = len(swapped)
+    disc = tuple(np.abs(d[0]) for d in terms)
+    by_swap = tuple(np.abs(d[1:1 + n_swaps]) for d in terms)
+    by_path = tuple(np.abs(d[1 + n_swaps:]) for d in terms)
     notes = () if moved else ("the rotor file has no [uncertainty] table: the shapes' geometry part is zero",)
+    names = (("discretisation",) + tuple(f"model_form:{n}" for n, _ in swapped)
+             + tuple(f"geometry:{p}" for p, _, _, _ in moved))
     return ShapeErrorBudget(labels, tuple(x for x, _, _, _ in rows), tuple(s for _, _, s, _ in rows),
-                            tuple(r for _, _, _, r in rows), tuple(disc), tuple(form), tuple(geo), repeatability_pct,
+                            tuple(r for _, _, _, r in rows), disc, _rss(by_swap), _rss(by_path), repeatability_pct,
                             model_modes=tuple(int(pairing[lab]) for lab in labels),
-                            model_form_swaps=tuple(n for n, _ in swapped), model_form_by_swap=tuple(by_swap),
-                            geometry_paths=tuple(p for p, _, _, _ in moved), geometry_by_path=tuple(by_path),
-                            notes=notes)
+                            model_form_swaps=tuple(n for n, _ in swapped), model_form_by_swap=by_swap,
+                            geometry_paths=tuple(p for p, _, _, _ in moved), geometry_by_path=by_path,
+                            model_term_names=names, model_terms=tuple(terms), notes=notes)
+
+
+def _rss(rows: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The root-sum-square over the terms (axis 0) of each mode's (n_terms, n_stations) rows."""
+    return tuple(np.sqrt(np.sum(r**2, axis=0)) for r in rows)

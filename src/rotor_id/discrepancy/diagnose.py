@@ -17,8 +17,9 @@ them, and ``("unexplained",)`` with the ``closest`` candidate named when nothing
 brings the residuals within the noise.
 
 **With measured shapes** every fit minimises the joint residual of frequencies and shapes, with
-one amplitude sigma for all: under the budget with the file's ``amplitude_std``, the shapes' budget's
-total per station (:class:`~rotor_id.budget.ShapeErrorBudget`, from the budgeted base fit, as the
+one amplitude noise for all: under the budget with the file's ``amplitude_std``, the shapes' budget's
+covariance per mode (:meth:`~rotor_id.budget.ShapeErrorBudget.as_noise`: measurement and
+repeatability per station, each model part a rank-one term; from the budgeted base fit, as the
 frequencies'); under ``"measured"`` the file's ``amplitude_std``; without it, estimated once
 (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma`) at the frequency-only base fit. The noise
 test and the likelihood-ratio tests count both parts. With an estimated sigma the shape
@@ -395,7 +396,7 @@ def diagnose(
     data = DiagnosisData(rotor, spec, measured, shapes, None, models=cache)
     sigma_basis = None
     if shapes is not None:  # the shapes' budget (with amplitude_std under the budget), else as measured
-        sigma, sigma_basis = ((shape_budget.as_sigma(), "budget") if shape_budget is not None
+        sigma, sigma_basis = ((shape_budget.as_noise(), "budget") if shape_budget is not None
                               else _base_shape_sigma(data.model(), measured, shapes))
         data = DiagnosisData(rotor, spec, measured, shapes, sigma, models=cache)
     families = _families(rotor, spec.name, candidates)
@@ -419,7 +420,8 @@ def _diagnosis(data: DiagnosisData, sel: Selection, held: HeldOut | None, sigma_
     if budget is not None:
         noise_model = ("error budget: each mode's sigma the total of measurement, repeatability, discretisation, "
                        "model form and geometry (docs/error_budget.md)"
-                       + ("; the shapes' sigma the same parts per station" if shape_budget is not None else ""))
+                       + ("; the shapes' noise the same parts per station, the model's as rank-one terms of a "
+                          "covariance per mode" if shape_budget is not None else ""))
     else:
         noise_model = ("measured: std_hz as given" if not np.isnan(measured.std_hz).any()
                        else "measured: std_hz, the default 1 % of the frequency where it is empty")

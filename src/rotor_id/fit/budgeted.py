@@ -10,11 +10,14 @@ form depend on the fitted point, so the fit iterates:
    from the sigma that refit used, stop; else refit with it, at most :data:`MAX_BUDGET_REFITS`
    refits (a warning if the totals still move).
 
-**With measured shapes** whose every used mode has ``amplitude_std``, the shapes' sigma is the
-shapes' budget's total per station (:class:`~rotor_id.budget.ShapeErrorBudget`: the same parts,
-from the same solves): the start one (measurement and repeatability), then the full one at each
-fitted point, with the pairing and the scaling of that fit's residual; the iteration stops when
-neither budget moved by more than :data:`BUDGET_RTOL`. Shapes without ``amplitude_std`` keep the
+**With measured shapes** whose every used mode has ``amplitude_std``, the shapes' noise is the
+shapes' budget (:class:`~rotor_id.budget.ShapeErrorBudget`: the same parts, from the same solves)
+as a covariance per mode over its stations (:meth:`~rotor_id.budget.ShapeErrorBudget.as_noise`:
+measurement and repeatability independent per station, each model term a signed rank-one term; the
+residual whitened by its Cholesky factor, :mod:`rotor_id.modal.shapes.covariance`): the start one
+(measurement and repeatability), then the full one at each fitted point, with the pairing and the
+scaling of that fit's residual; the iteration stops when neither budget's per-station total
+(``sqrt(diag C)``) moved by more than :data:`BUDGET_RTOL`. Shapes without ``amplitude_std`` keep the
 estimate of :mod:`rotor_id.modal.shapes.sigma` (a note says so); a ``shape_sigma`` passed in is
 used as given.
 
@@ -124,7 +127,7 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
             shape_budget: ShapeErrorBudget | None = None) -> FitResult:
         return single.fit_with(model, data, shapes, dataclasses.replace(stated, per_mode=with_per_mode), params=params,
                                model_modes=model_modes,
-                               shape_sigma=shape_budget.as_sigma() if shape_budget is not None else shape_sigma)
+                               shape_sigma=shape_budget.as_noise() if shape_budget is not None else shape_sigma)
 
     if options.noise_model == "measured":
         return fit(measured)
@@ -145,11 +148,11 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
         budget, shape_budget = error_budgets(
             model, measured, fitted.all_values, fitted.pairing.model_modes, repeatability_pct=repeatability_pct,
             models=models, shapes=shapes if pairing else None, shape_pairing=pairing,
-            shape_scale_sigma=used_shapes.as_sigma() if used_shapes is not None else None,
+            shape_scale_sigma=used_shapes.as_noise() if used_shapes is not None else None,
             shape_repeatability_pct=shape_pct)
         moved = _moved(budget, used.total_hz)
         if shape_budget is not None:
-            moved = max(moved, shape_budget.moved_from(used_shapes.as_sigma()))
+            moved = max(moved, shape_budget.moved_from(used_shapes.as_noise()))
         return budget, shape_budget, moved
 
     refits = 0

@@ -102,7 +102,7 @@ class FitResult(FitSummary):
         (:func:`~rotor_id.modal.shapes.sigma.amplitude_sigma` at a frequency-only base fit, held
         fixed in the joint fit; the shape chi-square is then about its dof by construction), or
         ``"mixed"``, or ``"given"`` (``fit_rotor(..., shape_sigma=)``), or ``"budget"`` (the shapes'
-        error budget's total, ``shape_error_budget``).
+        error budget, ``shape_error_budget``, as a covariance per mode).
     chi2_frequencies: the frequency part of ``chi2``; ``chi2_shapes`` the shape part (``None``
         without shapes); ``chi2`` is their sum and ``dof`` counts both parts (measured
         frequencies plus shape stations, minus the fitted parameters and one shape scale per mode).
@@ -113,7 +113,9 @@ class FitResult(FitSummary):
         :mod:`rotor_id.budget`) or ``"measured"`` (the file's ``std_hz``, the 1 % default where empty).
     error_budget: the :class:`~rotor_id.budget.ErrorBudget` used as sigma (``None`` under ``"measured"``).
     shape_error_budget: with shapes under the budget, the :class:`~rotor_id.budget.ShapeErrorBudget`
-        whose total per station was the shapes' sigma (``shape_sigma_basis`` ``"budget"``); else ``None``.
+        whose covariance per mode was the shapes' noise (``shape_sigma_basis`` ``"budget"``: its
+        independent parts on the diagonal, each model term rank one; its JSON's ``noise_structure``
+        says so); else ``None``.
     noise_test: the :class:`~rotor_id.fit.lack_of_fit.NoiseTest` under the budget (``None`` under
         ``"measured"``): the chi-square test at 1 % and the Birge-scaled interval.
     notes: what a reader should know that is not a problem: rows of the modes file skipped as not

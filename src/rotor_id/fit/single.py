@@ -40,8 +40,8 @@ import numpy as np
 from ..errors import InputError, ModelError
 from ..measured import MeasuredModes, MeasuredShapes
 from ..modal.eigen import single_blas_thread
-from ..modal.shapes import (MacTracker, Pairing, estimated_sigma, given_sigma, mac_pairing, mac_per_mode, order_places,
-                            pair_by_order, shape_pairing_map)
+from ..modal.shapes import (MacTracker, Pairing, StationCovariance, covariance_sigma, estimated_sigma, given_sigma,
+                            mac_pairing, mac_per_mode, order_places, pair_by_order, shape_pairing_map)
 from ..modal.solve_cache import SolveCache
 from ..models.base import FEModel
 from ..parameter import prepare_fit
@@ -200,8 +200,9 @@ def fit_rotor(
     model_modes: an explicit pairing, the 0-based elastic model mode of each measured mode
         (e.g. to fit a subset of modes while keeping their places); overrides order and MAC.
     shape_sigma: with ``shapes``, the amplitude sigma to use (measured label -> sigma per
-        station, in that mode's scale), e.g. estimated once at a base fit and passed to every
-        refit (the diagnosis's candidates): ``shape_sigma_basis`` ``"given"``; it overrides
+        station, in that mode's scale, or a :class:`~rotor_id.modal.shapes.StationCovariance` over
+        its stations, e.g. the shapes' error budget's), e.g. estimated once at a base fit and passed
+        to every refit (the diagnosis's candidates): ``shape_sigma_basis`` ``"given"``; it overrides
         ``amplitude_std`` and the estimate.
     tolerance: the several-parameter refinement's xtol, ftol and gtol (default
         :data:`~rotor_id.fit.engine.TRF_TOLERANCE`; e.g. looser for the diagnosis's many refits).
@@ -357,16 +358,19 @@ def _solve(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | Non
     return problem, outcome, sigma_basis
 
 
-def _checked_sigma(shape_sigma, shapes: MeasuredShapes, used: Mapping[int, int]) -> dict[int, np.ndarray]:
-    """``shape_sigma`` for every used label, each of its mode's station count; else an InputError."""
+def _checked_sigma(shape_sigma, shapes: MeasuredShapes,
+                   used: Mapping[int, int]) -> dict[int, np.ndarray | StationCovariance]:
+    """``shape_sigma`` for every used label (a sigma per station or a covariance over the stations),
+    each of its mode's station count; else an InputError."""
     out = {}
     for label in used:
         if label not in shape_sigma:
             raise InputError(f"shape_sigma has no sigma for measured mode {label}; given: {sorted(shape_sigma)}",
                              field="shape_sigma")
-        value = np.asarray(shape_sigma[label], float)
-        if value.shape != shapes.for_mode(label)[1].shape:
-            raise InputError(f"shape_sigma of mode {label} has shape {value.shape}, its stations "
+        value = shape_sigma[label]
+        value = value if isinstance(value, StationCovariance) else np.asarray(value, float)
+        if covariance_sigma(value).shape != shapes.for_mode(label)[1].shape:
+            raise InputError(f"shape_sigma of mode {label} has shape {covariance_sigma(value).shape}, its stations "
                              f"{shapes.for_mode(label)[1].shape}", field="shape_sigma")
         out[label] = value
     return out

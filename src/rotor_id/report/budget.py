@@ -35,6 +35,7 @@ def format_shape_budget(budget, title: str = "[[Shape error budget]]") -> str:
     """A table of a :class:`~rotor_id.budget.ShapeErrorBudget`: per mode, one row per station, each part
     and the total, in the mode's amplitude scale."""
     from ..budget.budget import PARTS
+    from ..budget.shape_budget import NOISE_STRUCTURE
 
     lines = [f"{title}  (standard uncertainties of the amplitudes, each mode's own scale; total = root-sum-square; "
              f"repeatability {budget.repeatability_pct:g} % of the mode's largest |amplitude|)"]
@@ -53,6 +54,7 @@ def format_shape_budget(budget, title: str = "[[Shape error budget]]") -> str:
         lines.append("    model form swaps: " + ", ".join(budget.model_form_swaps))
     if budget.geometry_paths:
         lines.append("    geometry paths: " + ", ".join(budget.geometry_paths))
+    lines.append(f"    noise structure: {NOISE_STRUCTURE}")
     lines.extend(f"    note: {n}" for n in budget.notes)
     return "\n".join(lines)
 

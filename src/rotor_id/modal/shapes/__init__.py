@@ -12,6 +12,9 @@ calibration, the diagnosis, the test planner, the report and the figures) import
 - **the fit's residual**: the model shape scaled optimally (weighted least squares) onto the
   measured one, the normalising station (sigma 0, formats.md section 3) left out, with its exact
   Jacobian (:mod:`.residual`: :func:`shape_residuals`, :class:`ShapeResidual`);
+- **the shapes' covariance** over a mode's stations (independent sigmas plus signed rank-one
+  terms, the model's own errors in the shape) and its whitening by the Cholesky factor, which the
+  residual applies in place of a sigma per station (:mod:`.covariance`: :class:`StationCovariance`);
 - **the amplitude sigma**: the file's ``amplitude_std``, else the pooled estimate at the
   frequency-only base fit (:mod:`.sigma`: :func:`amplitude_sigma`, :func:`given_sigma`,
   :func:`estimated_sigma`, :data:`SIGMA_BASES`);
@@ -26,7 +29,8 @@ MAC itself is :func:`rotor_id.modal.mac.mac` (the package's one implementation).
 from .comparison import CROSS_MAC_EXTRA, CURVE_POINTS, STATION_TOLERANCE_M, ShapeComparison, compare_shapes
 from .pairing import (MAC_MARGIN, MAC_MIN, MacTracker, Pairing, mac_matrix, mac_pairing, mode_macs, order_places,
                       pair_by_mac, pair_by_order, shape_pairing_map, with_order_notes)
-from .residual import (ModeResidual, ShapeResidual, mac_per_mode, mode_shape_residual, residual_stations, shape_residuals,
+from .covariance import MAX_CONDITION, StationCovariance, covariance_sigma
+from .residual import (ModeResidual, ShapeResidual, fitted_scale, mac_per_mode, mode_shape_residual, residual_stations, shape_residuals,
                        station_shapes)
 from .sigma import SIGMA_BASES, AmplitudeSigma, amplitude_sigma, estimated_sigma, given_sigma, pooled_relative_sigma
 
@@ -34,7 +38,8 @@ __all__ = [
     "ShapeComparison", "compare_shapes", "CURVE_POINTS", "CROSS_MAC_EXTRA", "STATION_TOLERANCE_M",
     "Pairing", "MAC_MIN", "MAC_MARGIN", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
     "with_order_notes", "mode_macs", "mac_pairing", "shape_pairing_map", "MacTracker",
-    "ModeResidual", "ShapeResidual", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes",
+    "MAX_CONDITION", "StationCovariance", "covariance_sigma",
+    "ModeResidual", "ShapeResidual", "fitted_scale", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes",
     "mac_per_mode",
     "SIGMA_BASES", "AmplitudeSigma", "amplitude_sigma", "pooled_relative_sigma", "given_sigma", "estimated_sigma",
 ]

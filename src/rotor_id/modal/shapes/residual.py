@@ -27,6 +27,13 @@ with ``dphi/dp = S dPhi/dp + dS/dp Phi`` from Nelson's eigenvector
 derivatives (:mod:`rotor_id.modal.shape_sensitivity`) and the station
 matrix's (:func:`rotor_id.modal.stations.station_matrix_derivatives`).
 
+With a covariance over the stations instead of a sigma per station
+(:class:`~rotor_id.modal.shapes.covariance.StationCovariance`, ``C = L L^T``: the shapes' error
+budget's model parts as rank-one terms) the same formulas hold for the whitened vectors
+``L^-1 a``, ``L^-1 phi``, ``L^-1 dphi/dp`` with unit weights: ``c`` is the generalised
+least-squares scale and ``r = L^-1 (a - c phi)``, whose sum of squares is
+``(a - c phi)^T C^-1 (a - c phi)``. The modes stay independent of each other (one block each).
+
 >>> a, s = np.array([2.0, 1.0, -2.0]), np.full(3, 0.1)
 >>> phi = np.array([-1.0, -0.5, 1.0])  # the same shape, other scale and sign
 >>> r = mode_shape_residual(a, s, phi)
@@ -47,8 +54,9 @@ from ..eigen import ModalResult
 from ..mac import mac
 from ..shape_sensitivity import mode_shape_sensitivities
 from ..stations import station_matrix, station_matrix_derivatives
+from .covariance import StationCovariance
 
-__all__ = ["ModeResidual", "ShapeResidual", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes", "mac_per_mode"]
+__all__ = ["ModeResidual", "ShapeResidual", "fitted_scale", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes", "mac_per_mode"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,45 +71,92 @@ class ModeResidual:
     mac: float
 
 
-def residual_stations(sigma) -> np.ndarray:
+def residual_stations(sigma: np.ndarray | StationCovariance) -> np.ndarray:
     """The stations of a mode that have a residual row: all but the normalising station (sigma 0,
-    docs/formats.md section 3), whose amplitude is 1 by construction. Boolean, shape (n_stations,)."""
+    docs/formats.md section 3), whose amplitude is 1 by construction. Boolean, shape (n_stations,).
+    ``sigma``: per station, or a :class:`~rotor_id.modal.shapes.covariance.StationCovariance`."""
+    if isinstance(sigma, StationCovariance):
+        return sigma.rows
     return np.asarray(sigma, float) > 0
 
 
+def _whitener(sigma: np.ndarray | StationCovariance, n: int):
+    """``(independent sigma (n,), whiten)``: ``whiten(x)`` maps ``x`` (n,) or (n, k) over the stations to
+    the residual rows in standard uncertainties: ``x / s`` for a diagonal sigma, ``L^-1 x`` for a covariance."""
+    if isinstance(sigma, StationCovariance):
+        if sigma.rows.size != n:
+            raise ValueError(f"the covariance has {sigma.rows.size} stations, the mode {n}")
+        return sigma.independent_std, sigma.whiten
+    s = np.asarray(sigma, float)
+    if s.shape != (n,):
+        raise ValueError(f"amplitudes and sigma differ in shape: ({n},), {s.shape}")
+    keep = s > 0
+
+    def whiten(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, float)[keep]
+        return x / (s[keep] if x.ndim == 1 else s[keep][:, None])
+
+    return s, whiten
+
+
+def _checked(amplitudes: np.ndarray, sigma: np.ndarray | StationCovariance):
+    """``(amplitudes, whiten)`` after the checks of :func:`mode_shape_residual` on the independent sigma."""
+    a = np.asarray(amplitudes, float)
+    if a.ndim != 1:
+        raise ValueError(f"amplitudes must be one mode's (n_stations,), got {a.shape}")
+    s, whiten = _whitener(sigma, a.size)
+    bad = np.flatnonzero(~(np.isfinite(s) & (s >= 0)))
+    j = int(bad[0]) if bad.size else misplaced_zero_std(a, s)
+    if j is not None:
+        raise InputError(
+            f"amplitude sigma {s[j]!r} at station {j + 1} of {s.size} (amplitude {a[j]:.6g}) cannot weight a "
+            "residual: it must be positive and finite (zero only at the station the mode was normalised by, amplitude 1)",
+            field="amplitude_std",
+        )
+    return a, whiten
+
+
+def _scale(a_white: np.ndarray, phi_white: np.ndarray) -> tuple[float, float]:
+    """``(c, norm)``: the generalised least-squares scale of the whitened model shape onto the whitened
+    amplitudes, ``c = (phi^T C^-1 a) / (phi^T C^-1 phi)``, and ``norm = phi^T C^-1 phi``."""
+    norm = float(phi_white @ phi_white)
+    if not norm > 0:
+        raise InputError("the model shape is zero at every station of the mode: no scale can be fitted", field="position_m")
+    return float(a_white @ phi_white) / norm, norm
+
+
+def fitted_scale(amplitudes: np.ndarray, sigma: np.ndarray | StationCovariance, model_shape: np.ndarray) -> float:
+    """The scale ``c`` of ``model_shape`` onto ``amplitudes`` that the residual fits (arrays (n_stations,);
+    ``sigma`` per station or a covariance): weighted (generalised) least squares over the residual rows."""
+    a, whiten = _checked(amplitudes, sigma)
+    return _scale(whiten(a), whiten(np.asarray(model_shape, float)))[0]
+
+
 def mode_shape_residual(
-    amplitudes: np.ndarray, sigma: np.ndarray, model_shape: np.ndarray, model_shape_derivative: np.ndarray | None = None
+    amplitudes: np.ndarray, sigma: np.ndarray | StationCovariance, model_shape: np.ndarray,
+    model_shape_derivative: np.ndarray | None = None
 ) -> ModeResidual:
     """The residual of one mode (module docstring); arrays over its stations.
 
     ``amplitudes``, ``sigma`` (> 0, same scale as the amplitudes) and
     ``model_shape`` have shape (n_stations,); ``model_shape_derivative``,
-    d model_shape / dp of shape (n_stations, n_parameters), gives the Jacobian.
+    d model_shape / dp of shape (n_stations, n_parameters), gives the Jacobian. ``sigma`` may be a
+    :class:`~rotor_id.modal.shapes.covariance.StationCovariance`: the same formulas on the
+    whitened vectors ``L^-1 a``, ``L^-1 phi``, ``L^-1 dphi`` with unit weights (generalised least
+    squares), so that the chi-square is ``r^T C^-1 r``.
     """
-    a_all, s, phi_all = (np.asarray(v, float) for v in (amplitudes, sigma, model_shape))
-    if not (a_all.shape == s.shape == phi_all.shape and a_all.ndim == 1):
-        raise ValueError(f"amplitudes, sigma and model_shape differ in shape: {a_all.shape}, {s.shape}, {phi_all.shape}")
-    bad = np.flatnonzero(~(np.isfinite(s) & (s >= 0)))
-    j = int(bad[0]) if bad.size else misplaced_zero_std(a_all, s)
-    if j is not None:
-        raise InputError(
-            f"amplitude sigma {s[j]!r} at station {j + 1} of {s.size} (amplitude {a_all[j]:.6g}) cannot weight a "
-            "residual: it must be positive and finite (zero only at the station the mode was normalised by, amplitude 1)",
-            field="amplitude_std",
-        )
-    keep = residual_stations(s)
-    a, s, phi = a_all[keep], s[keep], phi_all[keep]
-    w = 1.0 / s**2
-    norm = float(phi @ (w * phi))
-    if not norm > 0:
-        raise InputError("the model shape is zero at every station of the mode: no scale can be fitted", field="position_m")
-    c = float(a @ (w * phi)) / norm
-    residual = (a - c * phi) / s
+    a_all, phi_all = np.asarray(amplitudes, float), np.asarray(model_shape, float)
+    if phi_all.shape != a_all.shape:
+        raise ValueError(f"amplitudes and model_shape differ in shape: {a_all.shape}, {phi_all.shape}")
+    a_all, whiten = _checked(a_all, sigma)
+    a, phi = whiten(a_all), whiten(phi_all)
+    c, norm = _scale(a, phi)
+    residual = a - c * phi
     jacobian = None
     if model_shape_derivative is not None:
-        dphi = np.asarray(model_shape_derivative, float).reshape(phi_all.size, -1)[keep]
-        dc = ((w * a) @ dphi - 2.0 * c * (w * phi) @ dphi) / norm
-        jacobian = -(np.outer(phi, dc) + c * dphi) / s[:, None]
+        dphi = whiten(np.asarray(model_shape_derivative, float).reshape(phi_all.size, -1))
+        dc = (a @ dphi - 2.0 * c * phi @ dphi) / norm
+        jacobian = -(np.outer(phi, dc) + c * dphi)
     return ModeResidual(residual, jacobian, c, mac(a_all, phi_all))
 
 
@@ -148,7 +203,7 @@ def shape_residuals(
     modes: ModalResult,
     shapes: MeasuredShapes,
     pairing: Mapping[int, int],
-    sigma: Mapping[int, np.ndarray],
+    sigma: Mapping[int, np.ndarray | StationCovariance],
     *,
     jacobian: bool = True,
     dphi: np.ndarray | None = None,
@@ -159,7 +214,9 @@ def shape_residuals(
     ``pairing``: measured label -> paired elastic model mode (0-based, < modes.n_modes);
     labels without a measured shape are skipped. ``sigma``: measured label -> the
     amplitudes' standard uncertainty per station (the file's ``amplitude_std`` or
-    :func:`rotor_id.modal.shapes.sigma.amplitude_sigma`). ``jacobian``: also the exact
+    :func:`rotor_id.modal.shapes.sigma.amplitude_sigma`), or their covariance over the stations
+    (:class:`~rotor_id.modal.shapes.covariance.StationCovariance`, e.g. the shapes' error budget's:
+    each mode's residual whitened by its Cholesky factor). ``jacobian``: also the exact
     Jacobian; ``dphi``: Nelson's derivatives if already computed
     (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`). ``parameters``: the
     Jacobian's columns, the indices of those parameters in that order (default all; a fit's varied
@@ -177,7 +234,7 @@ def shape_residuals(
         x, a = shapes.for_mode(label)
         phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None, parameters)
         try:
-            one = mode_shape_residual(a, np.asarray(sigma[label], float), phi, dphi_st)
+            one = mode_shape_residual(a, sigma[label], phi, dphi_st)
         except InputError as err:
             raise InputError(f"mode {label}: {err.message}", file=shapes.source, field=err.field) from None
         rows.append(one.residual)
