@@ -15,6 +15,10 @@
    amplitude noise 0.2 % of the largest |amplitude| stated as ``amplitude_std``): ``measured``, the
    budget with the shapes' sigma given (their ``amplitude_std``: the frequencies' budget alone), and
    the budget with the shapes' budget (the default): the last two's ratio is the shapes' part's cost.
+   And the shapes' budget entered as a sigma per station (each part's |value|, root-sum-square: how
+   it entered before its model parts became rank-one terms of a covariance per mode), by replacing
+   ``ShapeErrorBudget.as_noise`` in this process only for that run: the default's ratio to it is the
+   covariance's cost (its Cholesky factor and the whitening's triangular solves).
 
 Run: ``python benchmarks/bench_budget.py [--seeds 60] [--scatter 0.005] [--repeats 5] [--timing-only]``.
 """
@@ -22,6 +26,7 @@ Run: ``python benchmarks/bench_budget.py [--seeds 60] [--scatter 0.005] [--repea
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
@@ -100,17 +105,32 @@ def shape_timing(model, rotor, repeats: int) -> dict[str, float]:
     shapes = dataclasses.replace(test.shapes, amplitude_std=tuple(np.full(x.size, SHAPE_NOISE) for _ in test.shapes.labels))
     given = {lab: np.full(x.size, SHAPE_NOISE) for lab in shapes.labels}
     runs = {"measured": dict(noise_model="measured"), "budget, shapes' sigma given": dict(shape_sigma=given),
-            "budget, shapes' budget": {}}
+            "budget, shapes' budget per station": {}, "budget, shapes' budget": {}}
     out = {}
     for name, kw in runs.items():
-        fit_rotor(model, test.modes, shapes, **kw)  # warm-up
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            fit_rotor(model, test.modes, shapes, **kw)
-            times.append(time.perf_counter() - t)
+        with _per_station_sigma(name.endswith("per station")):
+            fit_rotor(model, test.modes, shapes, **kw)  # warm-up
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                fit_rotor(model, test.modes, shapes, **kw)
+                times.append(time.perf_counter() - t)
         out[name] = statistics.median(times)
     return out
+
+
+@contextlib.contextmanager
+def _per_station_sigma(active: bool):
+    """While active, the shapes' budget enters a fit as its total per station (a diagonal sigma)."""
+    from rotor_id.budget.shape_budget import ShapeErrorBudget
+
+    real = ShapeErrorBudget.as_noise
+    if active:
+        ShapeErrorBudget.as_noise = lambda self: dict(zip(self.labels, self.total))
+    try:
+        yield
+    finally:
+        ShapeErrorBudget.as_noise = real
 
 
 def main() -> None:
@@ -128,9 +148,11 @@ def main() -> None:
           f"ratio {t['budget'] / t['measured']:.1f}")
     ts = shape_timing(model, rotor, args.repeats)
     full, given = ts["budget, shapes' budget"], ts["budget, shapes' sigma given"]
+    diagonal = ts["budget, shapes' budget per station"]
     print(f"fit time with 13 stations of shapes (median of {args.repeats}): "
           + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in ts.items())
-          + f"; shapes' budget / shapes' sigma given {full / given:.2f}, / measured {full / ts['measured']:.1f}")
+          + f"; shapes' budget / shapes' sigma given {full / given:.2f}, / measured {full / ts['measured']:.1f}, "
+          f"covariance / per station {full / diagonal:.2f}")
     print(f"load after the timings: {os.getloadavg()}")
     if args.timing_only:
         return

@@ -104,7 +104,9 @@ class ShapeBlock:
     """Weighted mode-shape residuals of one rotor (:func:`rotor_id.modal.shapes.residual.shape_residuals`).
 
     ``shapes``: the measured shapes; ``pairing``: measured label -> 0-based elastic model mode;
-    ``sigma``: measured label -> amplitude standard uncertainties per station; ``pairer``
+    ``sigma``: measured label -> amplitude standard uncertainties per station, or their covariance
+    over the stations (:class:`~rotor_id.modal.shapes.StationCovariance`: the residual whitened by its
+    Cholesky factor, :func:`~rotor_id.modal.shapes.residual.mode_shape_residual`); ``pairer``
     (optional, e.g. :class:`~rotor_id.modal.shapes.pairing.MacTracker`): re-pairs at every ``u``
     (``.shape_map(u)``) instead of the fixed ``pairing``. The modes come
     from ``evaluator`` (shared with the rotor's :class:`FrequencyBlock`: no second eigen-solve);

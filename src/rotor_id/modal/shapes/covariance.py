@@ -78,8 +78,12 @@ class StationCovariance:
         if not condition <= MAX_CONDITION:
             raise ModelError(f"the shapes' covariance is ill-conditioned (condition number {condition:.3g} > "
                              f"{MAX_CONDITION:g}): an independent sigma is too small against the model's terms")
+        factor = np.linalg.cholesky(c) if c.size else c
+        # L^-1 once (triangular, n_rows <= ~50): every whitening is then one product, not a solve
+        inverse = (scipy.linalg.solve_triangular(factor, np.eye(factor.shape[0]), lower=True, check_finite=False)
+                   if c.size else c)
         for name, value in (("independent_std", s), ("terms", d), ("_rows", rows), ("_matrix", c),
-                            ("_factor", np.linalg.cholesky(c) if c.size else c), ("condition", condition)):
+                            ("_inverse_factor", inverse), ("condition", condition)):
             object.__setattr__(self, name, value)
 
     @property
@@ -101,11 +105,8 @@ class StationCovariance:
     def whiten(self, x: np.ndarray) -> np.ndarray:
         """``L^-1 x[rows]``: ``x`` (n_stations,) or (n_stations, k) over every station, the result over
         the residual rows, (n_rows,) or (n_rows, k)."""
-        x = np.asarray(x, float)
-        kept = x[self._rows]
-        if kept.shape[0] == 0:
-            return kept
-        return scipy.linalg.solve_triangular(self._factor, kept, lower=True, check_finite=False)
+        kept = np.asarray(x, float)[self._rows]
+        return self._inverse_factor @ kept if kept.shape[0] else kept
 
 
 def covariance_sigma(sigma: np.ndarray | StationCovariance) -> np.ndarray:
