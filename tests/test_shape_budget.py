@@ -290,6 +290,16 @@ def test_shapes_geometry_part_is_linear_over_its_step(exact_case):
             print(f"{path} mode {i + 1}: largest part {part.max():.3g}, worst ratio "
                   f"{np.max(np.abs(part[moves] / secant[moves] - 1)) if moves.any() else 0:.2e}")
             np.testing.assert_allclose(part[moves], secant[moves], rtol=1e-3)
+    # the paths' signed vectors are kept, and enter the fit's covariance per station (RANK_ONE_TERMS)
+    noise = shape_budget.as_noise()
+    for i, label in enumerate(shape_budget.labels):
+        geo = shape_budget.model_terms[i][-len(GEOMETRY):]
+        np.testing.assert_allclose(np.abs(geo), shape_budget.geometry_by_path[i], rtol=1e-14)
+        assert noise[label].names == ("discretisation", "model_form:shear_formula", "model_form:layer_form",
+                                      "model_form:ring_form")
+        np.testing.assert_allclose(noise[label].independent_std**2, shape_budget.measurement[i] ** 2
+                                   + shape_budget.repeatability[i] ** 2 + shape_budget.geometry[i] ** 2, rtol=1e-12)
+        np.testing.assert_allclose(noise[label].sigma, shape_budget.total[i], rtol=1e-12)
 
 
 def test_model_parts_enter_as_signed_rank_one_terms(exact_case):

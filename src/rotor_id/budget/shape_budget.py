@@ -18,12 +18,24 @@ from ..io.json_out import finite_or_none
 from ..modal.shapes.covariance import StationCovariance, covariance_sigma
 from .budget import PARTS
 
-__all__ = ["NOISE_STRUCTURE", "ShapeErrorBudget"]
+__all__ = ["NOISE_STRUCTURE", "RANK_ONE_TERMS", "ShapeErrorBudget"]
 
 #: How the parts enter a fit: the JSON's ``noise_structure`` and the report's words.
-NOISE_STRUCTURE = ("covariance per mode over its stations: measurement and repeatability independent per station "
-                   "(diagonal), each model term (discretisation, each model-form swap, each geometry path) one "
-                   "signed rank-one term d d^T along the stations; the residual whitened by its Cholesky factor")
+NOISE_STRUCTURE = ("covariance per mode over its stations: measurement, repeatability and geometry independent per "
+                   "station (diagonal), each discretisation and model-form term (the Richardson difference, each "
+                   "swap) one signed rank-one term d d^T along the stations; the residual whitened by its Cholesky "
+                   "factor")
+
+#: The model terms that enter the covariance as rank-one terms (``model_term_names`` prefixes). The
+#: geometry paths' signed vectors are kept (``model_terms``) but enter per station, as before the
+#: covariance: a path is one number of the rotor, the same in every mode, and a rank-one term per mode
+#: gives it a free amplitude in each mode; with a tolerance table of 7 paths (225IIP,
+#: tests/test_diagnosis_rules.py) those per-mode amplitudes absorbed a shaft diameter 20 sd outside the
+#: table and a core shifted by 5 % of its length (the base model's p-value 0.0064 -> 0.35 and
+#: 2.8e-7 -> 0.16, both then `consistent`); per station they are named as before (p 0.0057 and
+#: 2.1e-7). The diagnosis's tolerance test frees the drawing within its table with one value per path
+#: for all modes, which is the right form of that freedom.
+RANK_ONE_TERMS = ("discretisation", "model_form:")
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,9 +52,9 @@ class ShapeErrorBudget:
     ``model_terms[i]`` (n_terms, n_i): the model parts' **signed** station vectors, one row per
     ``model_term_names`` entry (``"discretisation"``, ``"model_form:<swap>"``, ``"geometry:<path>"``;
     none in a start budget); their absolute values are the per-station parts above. A fit under the
-    budget takes :meth:`as_noise`: per mode the covariance ``diag(measurement^2 + repeatability^2)``
-    plus one rank-one term ``d d^T`` per model term (:data:`NOISE_STRUCTURE`), whose diagonal is
-    ``total^2``.
+    budget takes :meth:`as_noise`: per mode the covariance ``diag(measurement^2 + repeatability^2 +
+    geometry^2)`` plus one rank-one term ``d d^T`` per discretisation and model-form term
+    (:data:`NOISE_STRUCTURE`, :data:`RANK_ONE_TERMS`), whose diagonal is ``total^2``.
     """
 
     labels: tuple[int, ...]
@@ -92,15 +104,20 @@ class ShapeErrorBudget:
 
     def as_noise(self) -> dict[int, StationCovariance]:
         """``{label: covariance over the stations}``: the shapes' noise a fit takes
-        (``fit_rotor(..., shape_sigma=)``): the independent parts (measurement, repeatability) on the
-        diagonal, each model term rank one (:data:`NOISE_STRUCTURE`)."""
+        (``fit_rotor(..., shape_sigma=)``): the independent parts (measurement, repeatability, and the
+        geometry paths: :data:`RANK_ONE_TERMS`) on the diagonal, each discretisation and model-form
+        term rank one (:data:`NOISE_STRUCTURE`); ``sqrt(diag C)`` is :attr:`total`."""
         cached = self.__dict__.get("_noise")
         if cached is None:  # each covariance's Cholesky factor made once
             cached = {}
             for i, label in enumerate(self.labels):
-                independent = np.sqrt(self.measurement[i] ** 2 + self.repeatability[i] ** 2)
-                terms = self.model_terms[i] if self.model_terms else np.zeros((0, independent.size))
-                cached[label] = StationCovariance(independent, terms, self.model_term_names)
+                terms = self.model_terms[i] if self.model_terms else np.zeros((0, self.measurement[i].size))
+                rank_one = np.array([n.startswith(RANK_ONE_TERMS) for n in self.model_term_names[:terms.shape[0]]],
+                                    bool)
+                independent = np.sqrt(self.measurement[i] ** 2 + self.repeatability[i] ** 2
+                                      + np.sum(terms[~rank_one] ** 2, axis=0))
+                cached[label] = StationCovariance(independent, terms[rank_one],
+                                                  tuple(n for n, r in zip(self.model_term_names, rank_one) if r))
             object.__setattr__(self, "_noise", cached)
         return dict(cached)
 
