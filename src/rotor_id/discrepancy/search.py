@@ -97,8 +97,13 @@ class Search:
             self.made_screens[key] = make()
         return self.made_screens[key]
 
-    def family(self, name: str, screen: Screen | None, excluded: int | None = None) -> None:
-        """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen)."""
+    def family(self, name: str, screen: Screen | None, excluded: int | None = None,
+               nested: CandidateFit | None = None) -> None:
+        """Refit mechanism ``name`` in its :data:`N_FORMS` best-predicted forms (all without a screen).
+
+        ``nested``: the candidate without the mechanism (a mode set aside alone); its estimates, the
+        mechanism at its neutral default, are the last start, tried while the others stay above its
+        chi-square, so the candidate with the mechanism never fits worse than the one without."""
         forms = EXTENSIONS[name].family(self.data.rotor)
         preds = {f: screen.predict((Term(name, f),)) for f in forms} if screen is not None else {}
         order = sorted(forms, key=lambda f: -preds[f].predicted_drop)[:N_FORMS] if preds else list(forms)
@@ -106,7 +111,9 @@ class Search:
             spec = CandidateSpec((Term(name, form),), excluded)
             starts = [preds[form].start] if form in preds else []
             starts.append({k: float(v) for k, v in forms[form].start.items()})
-            self.fit(spec, starts)
+            if nested is not None:
+                starts.append(dict(nested.estimates))
+            self.fit(spec, starts, good_below=None if nested is None else nested.chi2)
         if excluded is None:
             self.refitted_families.add(name)
 

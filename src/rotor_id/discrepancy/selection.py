@@ -335,7 +335,7 @@ def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], fami
             sub.model(tuple(families)), sub.measured, sub.shapes, sub.shape_sigma,
             alone[label].estimates[data.model().parameter_names[0]], data.rotor, places=sub.places, solves=sub.solves))
         for name, _ in screen_families(screen, data.rotor, families)[:N_SPURIOUS_REFIT]:
-            search.family(name, screen, excluded=label)
+            search.family(name, screen, excluded=label, nested=alone[label])
 
 
 def _beats_drawing_note(chosen: CandidateFit, p_value: float) -> str:
