@@ -61,24 +61,19 @@ class ShapeErrorBudget:
     positions_m: tuple[np.ndarray, ...]
     measurement: tuple[np.ndarray, ...]
     repeatability: tuple[np.ndarray, ...]
-    discretisation: tuple[np.ndarray, ...]
-    model_form: tuple[np.ndarray, ...]
-    geometry: tuple[np.ndarray, ...]
     repeatability_pct: float
     model_modes: tuple[int, ...] = ()
-    model_form_swaps: tuple[str, ...] = ()
-    model_form_by_swap: tuple[np.ndarray, ...] = ()
-    geometry_paths: tuple[str, ...] = ()
-    geometry_by_path: tuple[np.ndarray, ...] = ()
     model_term_names: tuple[str, ...] = ()
     model_terms: tuple[np.ndarray, ...] = ()
     notes: tuple[str, ...] = field(default=())
+    #: :meth:`as_noise`'s covariances by label, each (its Cholesky factor) made on the first call.
+    _noise: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         sizes = [np.asarray(x).size for x in self.positions_m]
         if len(sizes) != len(self.labels):
             raise ValueError(f"{len(self.labels)} labels but {len(sizes)} modes of stations")
-        for name in PARTS:
+        for name in ("measurement", "repeatability"):
             arrays = tuple(np.asarray(v, float) for v in getattr(self, name))
             bad = any(np.any(~np.isfinite(a) | (a < 0)) for a in arrays)
             if [a.shape for a in arrays] != [(n,) for n in sizes] or bad:
@@ -89,7 +84,57 @@ class ShapeErrorBudget:
                       zip(self.model_terms, sizes)) if self.model_terms else ()
         if terms and len(terms) != len(sizes):
             raise ValueError(f"model terms for {len(terms)} modes, stations of {len(sizes)}")
+        if any(not np.all(np.isfinite(d)) for d in terms):
+            raise ValueError("shape budget model terms must be finite")
         object.__setattr__(self, "model_terms", terms)
+
+    # ------------------------------------------------- the model parts, from the signed terms
+    def _names_with(self, prefix: str) -> tuple[str, ...]:
+        return tuple(n[len(prefix):] for n in self.model_term_names if n.startswith(prefix))
+
+    def _rows_with(self, prefix: str) -> tuple[np.ndarray, ...]:
+        """Per mode the |signed terms| whose name starts with ``prefix``, (n_terms, n_i); ``()`` for a start budget."""
+        pick = np.array([n.startswith(prefix) for n in self.model_term_names], bool)
+        return tuple(np.abs(d[pick]) for d in self.model_terms)
+
+    def _part_of(self, prefix: str) -> tuple[np.ndarray, ...]:
+        """Per mode the root-sum-square over the terms with ``prefix``; zero for a start budget."""
+        if not self.model_terms:
+            return tuple(np.zeros(np.asarray(x).size) for x in self.positions_m)
+        return tuple(np.sqrt(np.sum(r**2, axis=0)) for r in self._rows_with(prefix))
+
+    @property
+    def discretisation(self) -> tuple[np.ndarray, ...]:
+        """|the signed Richardson term| per station, one array per mode."""
+        return self._part_of("discretisation")
+
+    @property
+    def model_form(self) -> tuple[np.ndarray, ...]:
+        """The swaps' root-sum-square per station, one array per mode."""
+        return self._part_of("model_form:")
+
+    @property
+    def geometry(self) -> tuple[np.ndarray, ...]:
+        """The ``[uncertainty]`` paths' root-sum-square per station, one array per mode."""
+        return self._part_of("geometry:")
+
+    @property
+    def model_form_swaps(self) -> tuple[str, ...]:
+        return self._names_with("model_form:")
+
+    @property
+    def model_form_by_swap(self) -> tuple[np.ndarray, ...]:
+        """Per mode each swap's |change| per station, (n_swaps, n_i); ``()`` for a start budget."""
+        return self._rows_with("model_form:")
+
+    @property
+    def geometry_paths(self) -> tuple[str, ...]:
+        return self._names_with("geometry:")
+
+    @property
+    def geometry_by_path(self) -> tuple[np.ndarray, ...]:
+        """Per mode each path's part per station, (n_paths, n_i); ``()`` for a start budget."""
+        return self._rows_with("geometry:")
 
     def part(self, name: str) -> tuple[np.ndarray, ...]:
         """One part by name (:data:`~rotor_id.budget.budget.PARTS`), one array per mode."""
@@ -102,24 +147,21 @@ class ShapeErrorBudget:
         """The root-sum-square of the parts per station, one array per mode (the amplitudes' scale)."""
         return tuple(np.sqrt(sum(self.part(p)[i] ** 2 for p in PARTS)) for i in range(len(self.labels)))
 
+    def _covariance(self, i: int) -> StationCovariance:
+        terms = self.model_terms[i] if self.model_terms else np.zeros((0, self.measurement[i].size))
+        rank_one = np.array([n.startswith(RANK_ONE_TERMS) for n in self.model_term_names[:terms.shape[0]]], bool)
+        independent = np.sqrt(self.measurement[i] ** 2 + self.repeatability[i] ** 2 + np.sum(terms[~rank_one] ** 2, axis=0))
+        return StationCovariance(independent, terms[rank_one],
+                                 tuple(n for n, r in zip(self.model_term_names, rank_one) if r))
+
     def as_noise(self) -> dict[int, StationCovariance]:
         """``{label: covariance over the stations}``: the shapes' noise a fit takes
         (``fit_rotor(..., shape_sigma=)``): the independent parts (measurement, repeatability, and the
         geometry paths: :data:`RANK_ONE_TERMS`) on the diagonal, each discretisation and model-form
         term rank one (:data:`NOISE_STRUCTURE`); ``sqrt(diag C)`` is :attr:`total`."""
-        cached = self.__dict__.get("_noise")
-        if cached is None:  # each covariance's Cholesky factor made once
-            cached = {}
-            for i, label in enumerate(self.labels):
-                terms = self.model_terms[i] if self.model_terms else np.zeros((0, self.measurement[i].size))
-                rank_one = np.array([n.startswith(RANK_ONE_TERMS) for n in self.model_term_names[:terms.shape[0]]],
-                                    bool)
-                independent = np.sqrt(self.measurement[i] ** 2 + self.repeatability[i] ** 2
-                                      + np.sum(terms[~rank_one] ** 2, axis=0))
-                cached[label] = StationCovariance(independent, terms[rank_one],
-                                                  tuple(n for n, r in zip(self.model_term_names, rank_one) if r))
-            object.__setattr__(self, "_noise", cached)
-        return dict(cached)
+        if not self._noise:
+            self._noise.update({label: self._covariance(i) for i, label in enumerate(self.labels)})
+        return dict(self._noise)
 
     def moved_from(self, sigma: Mapping[int, np.ndarray | StationCovariance]) -> float:
         """The largest relative change of a station's total from ``sigma`` (per station, or a covariance's

@@ -70,10 +70,8 @@ def start_shape_budget(shapes: MeasuredShapes, labels: Sequence[int], repeatabil
     (which need the fitted point and the pairing) zero. ``labels``: the measured modes with a shape,
     every one with ``amplitude_std``."""
     rows = _measured(shapes, labels, repeatability_pct)
-    zero = tuple(np.zeros(x.size) for x, _, _, _ in rows)
     return ShapeErrorBudget(tuple(int(v) for v in labels), tuple(x for x, _, _, _ in rows),
-                            tuple(s for _, _, s, _ in rows), tuple(r for _, _, _, r in rows), zero, zero, zero,
-                            repeatability_pct,
+                            tuple(s for _, _, s, _ in rows), tuple(r for _, _, _, r in rows), repeatability_pct,
                             notes=("start budget: the shapes' discretisation, model form and geometry not yet "
                                    "evaluated (zero)",))
 
@@ -106,21 +104,10 @@ def shape_error_budget(model: FEModel, fine: FEModel, swapped: Sequence[tuple[st
         signed = ([(q - scaled_station_shape(refined_modes, x, a, w, k)) / factor]
                   + [at(m) - q for _, m in swapped] + [(at(up) - at(down)) / 2.0 for _, _, up, down in moved])
         terms.append(np.array(signed, float).reshape(len(signed), x.size) * residual_stations(s))
-    n_swaps = len(swapped)
-    disc = tuple(np.abs(d[0]) for d in terms)
-    by_swap = tuple(np.abs(d[1:1 + n_swaps]) for d in terms)
-    by_path = tuple(np.abs(d[1 + n_swaps:]) for d in terms)
     notes = () if moved else ("the rotor file has no [uncertainty] table: the shapes' geometry part is zero",)
     names = (("discretisation",) + tuple(f"model_form:{n}" for n, _ in swapped)
              + tuple(f"geometry:{p}" for p, _, _, _ in moved))
     return ShapeErrorBudget(labels, tuple(x for x, _, _, _ in rows), tuple(s for _, _, s, _ in rows),
-                            tuple(r for _, _, _, r in rows), disc, _rss(by_swap), _rss(by_path), repeatability_pct,
+                            tuple(r for _, _, _, r in rows), repeatability_pct,
                             model_modes=tuple(int(pairing[lab]) for lab in labels),
-                            model_form_swaps=tuple(n for n, _ in swapped), model_form_by_swap=by_swap,
-                            geometry_paths=tuple(p for p, _, _, _ in moved), geometry_by_path=by_path,
                             model_term_names=names, model_terms=tuple(terms), notes=notes)
-
-
-def _rss(rows: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
-    """The root-sum-square over the terms (axis 0) of each mode's (n_terms, n_stations) rows."""
-    return tuple(np.sqrt(np.sum(r**2, axis=0)) for r in rows)
