@@ -386,7 +386,7 @@ def reproduce(
 
     ``band`` adds the other shaft-layout reconstructions. ``rotors`` restricts the study to
     these of the paper's rotors (default: all nine; e.g. for a quick check). The study's independent cases
-    (:func:`~rotor_id.paper.study.run_studies`: per rotor and model, per joint calibration)
+    (:func:`~rotor_id.paper.study.run_studies`: each model on each reconstruction)
     run on ``executor`` (any :class:`concurrent.futures.Executor`, e.g. a Dask client's
     ``get_executor()``), on a local pool of ``workers`` processes, or, with neither, in this
     process; the files are the same, byte for byte, for any of them. ``progress`` shows tqdm

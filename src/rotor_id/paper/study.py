@@ -286,10 +286,9 @@ def run_study(
 ) -> StudyResult:
     """Fit every rotor with every model, then calibrate one value per model across rotors.
 
-    The per-rotor fits (one task per rotor and model) and the joint calibrations (one
-    task per objective and left-out rotor, as :func:`~rotor_id.fit.batch.calibrate_many`'s)
-    run through :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and
-    ``progress`` as there; the result is the same, float for float, for any executor. ``models``:
+    One task per model (the per-rotor fits and the joint calibrations, each objective and
+    each rotor left out, as :func:`~rotor_id.fit.batch.calibrate_many`'s) through
+    :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and ``progress`` as there; the result is the same, float for float, for any executor. ``models``:
     :class:`~rotor_id.models.spec.ModelSpec` s (or core model names for ``ModelSpec(name)``) with
     distinct names; results are keyed by the name.
     """
@@ -310,10 +309,13 @@ def run_studies(
     """:func:`run_study` of several studies at once: variant -> its :class:`StudyResult`, the same
     float for float as one :func:`run_study` each.
 
-    All their tasks go to the executor together, in two rounds: every least-squares and
-    minimax calibration (largest first) with every per-rotor fit, then the paper-rule
-    calibrations (the mean of the per-rotor optima, known after the first round). Two
-    waits for the slowest task instead of four per study keep the workers busy.
+    One task per study and model (:class:`_ModelStudyJob`), the studies with the most rotors
+    first: its per-rotor fits, its least-squares and minimax calibrations, then its paper-rule
+    calibrations (the mean of its per-rotor optima). A task's computations share one process's
+    models and solves and no other task's, so a pool computes nothing twice (before, with a
+    task per fit and per calibration, both workers of a pool of 2 built most models and solved
+    the leave-one-out calibrations' common points each: the README's main job took 39.8 s of
+    CPU on a pool of 2 against 28.8 s in one process).
     """
     variants = [s.variant for s in specs]
     if len(set(variants)) != len(variants):
@@ -322,59 +324,65 @@ def run_studies(
     if len(model_specs) != len(models):
         raise InputError(f"models must have distinct names, got {[as_model_spec(m).name for m in models]}",
                          field="models")
+    jobs = [_ModelStudyJob(s, tuple(measured[r.name] for r in s.rotors), model)
+            for model in model_specs.values() for s in specs]
+    # the slowest first (the most rotors, then the given order), so that the last task to finish is short
+    jobs.sort(key=lambda j: -len(j.study.rotors))
     with executor_scope(executor, workers) as pool:
-        run = dict(executor=pool, progress=progress)
-        data = {s.variant: [measured[r.name] for r in s.rotors] for s in specs}
-        first, first_keys = [], []
-        for objective in ("minimax", "lsq"):
-            for s in specs:
-                for model_name, model in model_specs.items():
-                    jobs, keys = calibration_jobs(s.rotors, data[s.variant], model, (objective,),
-                                                  leave_one_out=s.leave_one_out, per_rotor_values=None)
-                    first += [("calibrate", j) for j in jobs]
-                    first_keys += [(s.variant, model_name, k) for k in keys]
-        for s in specs:
-            for m, model in model_specs.items():
-                for r, d in zip(s.rotors, data[s.variant]):
-                    first.append(("rotor", _RotorJob(r, d, model, s.curve_points)))
-                    first_keys.append((s.variant, m, r.name))
-        done = dict(zip(first_keys, map_cases(_study_task, first, desc="studies: fits and calibrations", **run)))
-        second, second_keys = [], []
-        for s in specs:
-            for m, model in model_specs.items():
-                values = [done[(s.variant, m, r.name)][0].value_at_min_mae for r in s.rotors]
-                jobs, keys = calibration_jobs(s.rotors, data[s.variant], model, ("paper_rule",),
-                                              leave_one_out=s.leave_one_out, per_rotor_values=values)
-                second += [("calibrate", j) for j in jobs] + [
-                    ("paper_values", _PaperValuesJob(model, tuple(s.rotors), tuple(data[s.variant])))]
-                second_keys += [(s.variant, m, k) for k in keys] + [(s.variant, m, _PAPER_VALUES)]
-        done.update(zip(second_keys, map_cases(_study_task, second, desc="studies: paper rule", **run)))
-        return {s.variant: _study_result(s, done, models=tuple(model_specs)) for s in specs}
+        done = map_cases(_model_study, jobs, executor=pool, progress=progress, desc="studies: one model of one study")
+    by_key = {(j.study.variant, j.model.name): d for j, d in zip(jobs, done)}
+    return {s.variant: _study_result(s, by_key, models=tuple(model_specs)) for s in specs}
 
 
-#: The key of a study's paper-values task among :func:`run_studies`' results (not a rotor name).
-_PAPER_VALUES = object()
+@dataclass(frozen=True)
+class _ModelStudyJob:
+    """One task of :func:`run_studies`: every computation of one study (``study``, its rotors'
+    ``measured`` modes) with one model. They run in one process, where they share its models
+    (:data:`~rotor_id.models.spec.PROCESS_MODELS`) and its solves (the leave-one-out
+    calibrations solve the same rotors at the same points); the tasks of other models and studies
+    share nothing with them, so nothing is computed twice on a pool."""
+
+    study: StudySpec
+    measured: tuple[MeasuredModes, ...]
+    model: ModelSpec
 
 
-def _study_task(job: tuple):
-    """One task of :func:`run_studies`: ``("rotor", case)`` -> :func:`_rotor_case`, ``("calibrate", job)``
-    -> :func:`~rotor_id.fit.batch.calibrate_subset`, ``("paper_values", args)`` -> :func:`_paper_values`."""
-    kind, payload = job
-    if kind == "paper_values":
-        return _paper_values(payload)
-    return _rotor_case(payload) if kind == "rotor" else calibrate_subset(payload)
+@dataclass(frozen=True)
+class _ModelStudy:
+    """What a :class:`_ModelStudyJob` computed: per rotor its fit and curve (``rotor_cases``, in the
+    study's rotor order), every calibration by its key of :func:`~rotor_id.fit.batch.calibration_jobs`
+    (``calibrations``) and the errors at the paper's Table 5 average (``paper_values``, rotor -> %)."""
+
+    rotor_cases: tuple[tuple[RotorFit, ErrorCurve | None], ...]
+    calibrations: dict
+    paper_values: dict[str, float]
+
+
+def _model_study(job: _ModelStudyJob) -> _ModelStudy:
+    """The per-rotor fits and curves, the least-squares and minimax calibrations, then the paper-rule
+    ones (the mean of the per-rotor optima) and the paper's own values, of one study and one model."""
+    s, data = job.study, list(job.measured)
+    cases = tuple(_rotor_case(_RotorJob(r, d, job.model, s.curve_points)) for r, d in zip(s.rotors, data))
+    calibrations = {}
+    values = [fit.value_at_min_mae for fit, _ in cases]
+    for objective, per_rotor in (("minimax", None), ("lsq", None), ("paper_rule", values)):
+        found, keys = calibration_jobs(s.rotors, data, job.model, (objective,), leave_one_out=s.leave_one_out,
+                                       per_rotor_values=per_rotor)
+        calibrations.update(zip(keys, (calibrate_subset(j) for j in found)))
+    paper = _paper_values(_PaperValuesJob(job.model, tuple(s.rotors), job.measured))
+    return _ModelStudy(cases, calibrations, paper)
 
 
 def _study_result(spec: StudySpec, done: dict, *, models: Sequence[str]) -> StudyResult:
-    """One study's result from the tasks' results ``done`` (keyed as :func:`run_studies` keys them)."""
-    per_rotor = [done[(spec.variant, m, r.name)] for m in models for r in spec.rotors]
+    """One study's result from its tasks' results ``done`` ((variant, model) -> :class:`_ModelStudy`)."""
+    mine = [done[(spec.variant, m)] for m in models]
+    per_rotor = [case for d in mine for case in d.rotor_cases]
     fits = tuple(f for f, _ in per_rotor)
     curves = tuple(c for _, c in per_rotor if c is not None)
     joint: dict[tuple[str, str], JointResult] = {}
     paper_values: dict[str, dict[str, float]] = {}
-    for model_name in models:
-        mine = {k[2]: v for k, v in done.items() if k[0] == spec.variant and k[1] == model_name and isinstance(k[2], tuple)}
-        results = calibration_results(spec.rotors, OBJECTIVES, mine, leave_one_out=spec.leave_one_out)
+    for model_name, d in zip(models, mine):
+        results = calibration_results(spec.rotors, OBJECTIVES, d.calibrations, leave_one_out=spec.leave_one_out)
         joint.update({(model_name, o): results[o] for o in OBJECTIVES})
-        paper_values[model_name] = done[(spec.variant, model_name, _PAPER_VALUES)]
+        paper_values[model_name] = d.paper_values
     return StudyResult(spec.variant, tuple(r.name for r in spec.rotors), fits, curves, joint, paper_values)
