@@ -42,7 +42,8 @@ from .joint_result import JointResult
 from .single import EXTRA_PAIRING_MODES, fit_rotor
 from .status import status_flags
 
-__all__ = ["JointResult", "calibrate", "joint_problem", "OBJECTIVES", "MINIMAX_MAX_ITERATIONS", "MINIMAX_GRID"]
+__all__ = ["JointResult", "calibrate", "joint_problem", "OBJECTIVES", "MINIMAX_MAX_ITERATIONS", "MINIMAX_GRID",
+           "MINIMAX_DECREASE_RTOL"]
 
 OBJECTIVES = ("lsq", "minimax", "paper_rule")
 #: Sequential convex iterations of the minimax solve.
@@ -50,6 +51,11 @@ MINIMAX_MAX_ITERATIONS = 60
 #: Points of the grid whose best point starts the minimax iterations.
 MINIMAX_GRID = 7
 _MINIMAX_RADIUS_TOL = 1e-10
+#: The iterations stop when the convex subproblem cannot lower the linearised worst error by more
+#: than this fraction of it: the subproblem's own accuracy (Clarabel's default relative gap, 1e-8).
+#: Below it the steps followed the subproblem's rounding (the worst error moving in its 10th digit,
+#: the value in its 9th, for 4-5 more iterations of every solve on the paper's rotors).
+MINIMAX_DECREASE_RTOL = 1e-8
 
 
 def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], params: Parameters, *,
@@ -140,6 +146,14 @@ def _check_params(models: Sequence[FEModel], params: Parameters | None) -> Param
 
 
 def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
+    """The fit variable minimising the worst |relative error| over every rotor's modes: (u, converged, status).
+
+    Started at the best of :data:`MINIMAX_GRID` points across the bounds (the worst error is not
+    convex in u); then sequential linear programs (cvxpy, Clarabel) on the modes' exact
+    sensitivities within a trust radius, a step kept only where the worst error falls. Stops when
+    the linear program finds no decrease beyond :data:`MINIMAX_DECREASE_RTOL` of the worst error
+    or the radius falls below its tolerance; ``u_start`` is not used (the grid decides the start).
+    """
     import cvxpy as cp  # noqa: PLC0415 - the minimax objective's only: about 0.35 s of every calibrate's start
 
     lo, hi = float(problem.lower[0]), float(problem.upper[0])
@@ -167,6 +181,8 @@ def _minimax(problem: FitProblem, u_start: float) -> tuple[float, bool, str]:
         convex.solve(solver=cp.CLARABEL)
         if d.value is None:
             return u, False, f"minimax: convex subproblem failed ({convex.status})"
+        if current - float(t.value) <= MINIMAX_DECREASE_RTOL * current:
+            return u, True, f"minimax: no decrease beyond {MINIMAX_DECREASE_RTOL:g} of the worst error left after {it + 1} iterations"
         step = float(d.value)
         trial = min(max(u + step, lo), hi)
         new = _worst(problem, trial)
