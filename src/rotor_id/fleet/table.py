@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..modal import solve_modes
+from ..modal import refine_modes, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
 from ..models import build_model
 from .geometry import GeometryPrior
@@ -111,12 +111,19 @@ class RotorTable:
 
 
 def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n_modes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(log f, d log f / dz) of ``model`` at each z, shapes (n_z, n_modes); the value clamped to the bounds."""
+    """(log f, d log f / dz) of ``model`` at each z, shapes (n_z, n_modes); the value clamped to the bounds.
+
+    Each point after the first starts from the previous point's modes (:func:`~rotor_id.modal.refine_modes`,
+    accepted only with every residual at rounding level and the inertia count confirming the lowest
+    modes; else solved from scratch): the same frequencies to rounding at about half a solve's time.
+    """
     spec = model.parameters[0]
     logf, slope = [], []
+    modes = None
     for zj in z:
         value = float(np.clip(transform.to_value(zj), spec.lower, spec.upper))
-        modes = solve_modes(model, [value], n_modes)
+        warm = None if modes is None else refine_modes(model, [value], modes)
+        modes = warm if warm is not None else solve_modes(model, [value], n_modes)
         f = modes.frequencies_hz
         logf.append(np.log(f))
         slope.append(frequency_sensitivities(modes)[:, 0] * transform.dvalue_dz(zj) / f)
