@@ -20,6 +20,8 @@ lumped into node-to-node links (up to 0.7 % over Kc = 1e7..1e14 N/m).
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +41,12 @@ TOLERANCE_PCT = 1.0
 
 
 def _ross():
-    return pytest.importorskip("ross", reason="ROSS export tests need the optional extra: pip install 'rotor_id[ross]'")
+    """ROSS as the export imports it (:func:`rotor_id.export.ross.import_ross`), or the test skipped without the extra."""
+    if importlib.util.find_spec("ross") is None:
+        pytest.skip("ROSS export tests need the optional extra: pip install 'rotor_id[ross]'")
+    from rotor_id.export.ross import import_ross
+
+    return import_ross()
 
 
 def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
@@ -80,6 +87,28 @@ def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name,
     assert np.all(np.abs(diff_pct) < bound), diff_pct
 
 
+@pytest.mark.slow  # ROSS: ~7 s import once, then seconds per rotor
+def test_the_symmetric_solve_gives_the_frequencies_of_ross_state_space_solve():
+    """lateral_frequencies_hz solves ROSS's K and M of an undamped rotor at rest; ROSS's own run_modal(sparse=False)
+    solve (``Rotor._eigen``, the state space) must give the same frequencies; damped or spinning: ROSS's solve itself."""
+    rs = _ross()
+    from rotor_id.export.ross import ROSS_NUM_MODES, lateral_frequencies_hz, ross_rotor, undamped_at_rest, with_bearings
+
+    rotor = ross_rotor(build_model(load_rotor(ROTORS_DIR / "225IIP.toml"), "branched"))  # the largest difference measured
+    assert undamped_at_rest(rotor) and not undamped_at_rest(rotor, 100.0)
+    ours = lateral_frequencies_hz(rotor)
+    evalues, _ = rotor._eigen(0.0, num_modes=ROSS_NUM_MODES, sparse=False)
+    ross_hz = np.absolute(evalues) / (2.0 * np.pi)
+    nearest = np.array([np.min(np.abs(ross_hz / f - 1.0)) for f in ours])
+    # measured 9e-10 at most (the non-symmetric state-space solve's rounding); a wrong matrix or mode moves it by > 1e-4
+    assert ours.size == 4 and np.all(nearest < 1e-8), nearest
+    shaft = ross_rotor(build_model(load_rotor(ROTORS_DIR / "225IIP.toml"), "shaft"))
+    damped = with_bearings(shaft, [rs.BearingElement(n=n, kxx=5e8, cxx=1e3) for n in (0, len(shaft.shaft_elements))])
+    assert not undamped_at_rest(damped)
+    evalues, _ = damped._eigen(0.0, num_modes=ROSS_NUM_MODES, sparse=False)
+    assert np.min(np.abs(np.absolute(evalues) / (2.0 * np.pi) / lateral_frequencies_hz(damped, 1)[0] - 1.0)) == 0.0
+
+
 @pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 @pytest.mark.parametrize("kc", [1e7, 1e9, 1e13])
 def test_branched_agrees_over_the_kc_range(kc, tmp_path):
@@ -97,14 +126,14 @@ def test_branched_agrees_over_the_kc_range(kc, tmp_path):
 @pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_path):
     rs = _ross()
-    from rotor_id.export.ross import export_ross, ross_rotor
+    from rotor_id.export.ross import ross_rotor, save_ross
 
     rotor = load_rotor(ROTORS_DIR / "400IIP.toml")
     model = build_model(rotor, "unbranched")
     out = tmp_path / "r.toml"
-    export_ross(model, [2.0e10], out)
+    built = ross_rotor(model, [2.0e10])  # what export_ross builds and saves (the CLI test runs export_ross itself)
+    save_ross(built, out)
     loaded = rs.Rotor.load(out)
-    built = ross_rotor(model, [2.0e10])
     assert type(loaded).__name__ == "Rotor"
     np.testing.assert_allclose(loaded.K(0), built.K(0), rtol=1e-12, atol=1e-6)
     np.testing.assert_allclose(loaded.M(0), built.M(0), rtol=1e-12, atol=1e-12)
@@ -115,15 +144,17 @@ def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_pat
 @pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
 def test_branched_file_loads_as_a_coaxial_rotor_with_the_core_in_place(tmp_path):
     _ross()
-    from rotor_id.export.ross import export_ross, load_ross, ross_rotor
+    from rotor_id.export.ross import load_ross, save_ross, to_ross
 
     rotor = load_rotor(ROTORS_DIR / "225IIP.toml")
     model = build_model(rotor, "branched")
     out = tmp_path / "b.json"
-    plan = export_ross(model, None, out)
+    plan = rotordynamic_plan(model)
+    built = to_ross(plan)  # what export_ross builds and saves (the free-free tests run export_ross itself)
+    save_ross(built, out)
     loaded = load_ross(out)
     assert type(loaded).__name__ == "CoAxialRotor"
-    np.testing.assert_allclose(loaded.K(0), ross_rotor(model).K(0), rtol=1e-12, atol=1e-3)
+    np.testing.assert_allclose(loaded.K(0), built.K(0), rtol=1e-12, atol=1e-3)
     # every node where the plan puts it, the ring levers' end nodes aside: ROSS's CoAxialRotor
     # places a shorter-than-its-neighbour end element by its own rule (plots only; the matrices
     # above do not depend on positions)
@@ -132,6 +163,36 @@ def test_branched_file_loads_as_a_coaxial_rotor_with_the_core_in_place(tmp_path)
     np.testing.assert_allclose(np.asarray(loaded.nodes_pos)[keep], plan.node_x_m[keep], atol=1e-12)
     core_x = model.node_x_m[list(model.node_groups["core"])]
     assert core_x[0] == pytest.approx(rotor.core.start_m) and core_x[-1] == pytest.approx(rotor.core.end_m)
+
+
+@pytest.mark.slow  # ROSS: ~7 s import once per process (whichever test of this file comes first)
+def test_import_ross_leaves_ccp_and_coolprop_unimported():
+    """ROSS's seal models' gas-state library (ccp, loading CoolProp) is not imported with ROSS (DEFERRED_MODULES)."""
+    _ross()
+    assert type(sys.modules["ccp"]).__name__ == "_DeferredModule", "ccp was imported before ROSS, or ROSS used it"
+    assert "CoolProp" not in sys.modules
+
+
+def test_a_deferred_module_is_imported_on_its_first_attribute(tmp_path, monkeypatch):
+    """Independent of ROSS: ``import NAME`` binds the stand-in without running the module; its first attribute runs it."""
+    from rotor_id.export.ross import _defer
+
+    marker = tmp_path / "ran"
+    (tmp_path / "rotor_id_toy_deferred.py").write_text(f"open({str(marker)!r}, 'a').write('x')\nVALUE = 42\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "rotor_id_toy_deferred", raising=False)
+    stand_in = _defer("rotor_id_toy_deferred")
+    try:
+        import rotor_id_toy_deferred as toy  # noqa: PLC0415 - the import statement is what is tested
+
+        assert toy is stand_in and not marker.exists()
+        assert toy.VALUE == 42 and marker.read_text() == "x"
+        assert sys.modules["rotor_id_toy_deferred"] is not stand_in and sys.modules["rotor_id_toy_deferred"].VALUE == 42
+        assert toy.VALUE == 42 and marker.read_text() == "x"  # run once
+        assert _defer("rotor_id_toy_deferred") is None  # imported already: left alone
+    finally:
+        sys.modules.pop("rotor_id_toy_deferred", None)
+    assert _defer("rotor_id_no_such_module") is None and "rotor_id_no_such_module" not in sys.modules
 
 
 def test_sections_recover_the_real_geometry_and_materials():
@@ -182,6 +243,21 @@ def test_output_suffix_and_existing_file(tmp_path):
     with pytest.raises(InputError, match="exists"):
         save_ross(object(), existing)
     assert existing.read_text() == "keep"
+
+
+def test_export_refuses_the_target_before_building(tmp_path, monkeypatch):
+    """An existing file or a wrong suffix is refused before any ROSS object is made (ROSS hidden: a build would fail)."""
+    from rotor_id.export.ross import export_ross
+
+    monkeypatch.setitem(sys.modules, "ross", None)
+    model = build_model(load_rotor(ROTORS_DIR / "400IIP.toml"), "equivalent")
+    existing = tmp_path / "r.json"
+    existing.write_text("keep")
+    with pytest.raises(InputError, match="exists"):
+        export_ross(model, None, existing)
+    with pytest.raises(InputError, match=r"\.toml or \.json"):
+        export_ross(model, None, tmp_path / "r.txt")
+    assert existing.read_text() == "keep" and not (tmp_path / "r.txt").exists()
 
 
 # ------------------------------------------------------------------ the command line

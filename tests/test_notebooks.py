@@ -57,9 +57,11 @@ def test_committed_notebooks_show_their_results(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
-    # a notebook that needs an optional extra names it in its metadata: {"rotor_id": {"requires": {"ross": "ross"}}}
+    # a notebook that needs an optional extra names it in its metadata: {"rotor_id": {"requires": {"ross": "ross"}}};
+    # looked up, not imported: the kernel imports it (ROSS's import is seconds of CPU, here for nothing)
     for module, extra in nb.metadata.get("rotor_id", {}).get("requires", {}).items():
-        pytest.importorskip(module, reason=f"{path.name} needs the optional extra: pip install 'rotor_id[{extra}]'")
+        if importlib.util.find_spec(module) is None:
+            pytest.skip(f"{path.name} needs the optional extra: pip install 'rotor_id[{extra}]'")
     first_code = next(c for c in nb.cells if c.cell_type == "code")
     assert "ROTOR_ID_NOTEBOOK_QUICK" in first_code.source  # every notebook has a quick mode for CI
     monkeypatch.setenv("ROTOR_ID_NOTEBOOK_QUICK", "1")  # the kernel inherits this process's environment

@@ -33,9 +33,12 @@ with ROSS's own element readers.
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import os
 import sys
 import tempfile
+import types
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -57,6 +60,7 @@ __all__ = [
     "load_ross",
     "with_bearings",
     "lateral_frequencies_hz",
+    "undamped_at_rest",
 ]
 
 ROSS_EXTRA = "ross"
@@ -94,16 +98,57 @@ def _quiet_import() -> Iterator[Any]:
                 os.close(copy)
 
 
+#: Modules ROSS 2.3 imports at its top level (``ross.seals``) but uses only inside the seal models'
+#: methods, which the export never calls: ccp (compressor gas states), which loads CoolProp, about
+#: 3.3 s of ROSS's 6.9 s import measured (``python -X importtime -c "import ross"``, 2 cores).
+DEFERRED_MODULES = ("ccp",)
+
+
+class _DeferredModule(types.ModuleType):
+    """Stands in ``sys.modules`` for a module not imported yet; the first attribute asked of it imports
+    the real module (replacing the stand-in there) and every attribute is then the real one's.
+
+    ``import ccp`` in ROSS's seal modules binds the stand-in; a seal model that computes a gas state
+    (``ccp.State``) imports ccp then, as it would have at ROSS's import, with its REFPROP notices quieted
+    in the same way (:func:`_quiet_import`).
+    """
+
+    def __getattr__(self, name: str) -> Any:  # only for attributes the stand-in lacks
+        if sys.modules.get(self.__name__) is self:
+            del sys.modules[self.__name__]
+            with _quiet_import():
+                importlib.import_module(self.__name__)
+        return getattr(sys.modules[self.__name__], name)
+
+
+def _defer(name: str) -> _DeferredModule | None:
+    """A stand-in for module ``name`` put in ``sys.modules`` (None: imported already, or not installed)."""
+    if name in sys.modules:
+        return None
+    spec = importlib.util.find_spec(name)
+    if spec is None:
+        return None
+    stand_in = _DeferredModule(name)
+    stand_in.__spec__ = spec  # what the import system reads of a module in sys.modules (not executed)
+    sys.modules[name] = stand_in
+    return stand_in
+
+
 def import_ross() -> Any:
-    """The ``ross`` module, imported without its dependencies' REFPROP notices (:func:`_quiet_import`);
+    """The ``ross`` module, imported without its dependencies' REFPROP notices (:func:`_quiet_import`)
+    and with :data:`DEFERRED_MODULES` imported only when first used (:class:`_DeferredModule`);
     a :class:`ModelError` naming the extra when it is not installed."""
     loaded = sys.modules.get("ross")
     if loaded is not None:
         return loaded
+    stand_ins = [m for m in map(_defer, DEFERRED_MODULES) if m is not None]
     try:
         with _quiet_import():
             import ross  # noqa: PLC0415 - optional, heavy
     except ImportError as err:
+        for m in stand_ins:  # leave sys.modules as it was
+            if sys.modules.get(m.__name__) is m:
+                del sys.modules[m.__name__]
         raise ModelError(
             f"exporting to ROSS needs the optional dependency ross-rotordynamics ({err}): "
             f"pip install -e '.[{ROSS_EXTRA}]' in the rotor_id clone"
@@ -164,17 +209,18 @@ def ross_rotor(model: FEModel, values: Any = None) -> Any:
     return to_ross(rotordynamic_plan(model, values))
 
 
-def _check_suffix(path: Path) -> None:
+def _check_target(path: Path, overwrite: bool) -> None:
+    """A ROSS file suffix, and no file there unless ``overwrite`` (an :class:`InputError` naming the file)."""
     if path.suffix.lower() not in ROSS_SUFFIXES:
         raise InputError(f"ROSS writes {' or '.join(ROSS_SUFFIXES)} files: name the output so", file=str(path))
+    if path.exists() and not overwrite:
+        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
 
 
 def save_ross(rotor: Any, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
     """``rotor.save`` into a temporary folder, then moved into ``path`` whole (:func:`~rotor_id.io.atomic.write_file`)."""
     path = Path(path)
-    _check_suffix(path)
-    if path.exists() and not overwrite:
-        raise InputError("the file exists already; pass overwrite=True to replace it", file=str(path))
+    _check_target(path, overwrite)
     with tempfile.TemporaryDirectory(prefix=".ross-export-") as tmp:
         staged = Path(tmp) / f"rotor{path.suffix.lower()}"
         rotor.save(staged)
@@ -183,8 +229,11 @@ def save_ross(rotor: Any, path: str | os.PathLike[str], *, overwrite: bool = Fal
 
 
 def export_ross(model: FEModel, values: Any, path: str | os.PathLike[str], *, overwrite: bool = False) -> RotordynamicPlan:
-    """Build the ROSS rotor of ``model`` at ``values`` and save it at ``path``; returns the plan (its notes say what was approximated)."""
-    _check_suffix(Path(path))
+    """Build the ROSS rotor of ``model`` at ``values`` and save it at ``path``; returns the plan (its notes say what was approximated).
+
+    The target is checked first: a refused file (suffix, or existing without ``overwrite``) costs no ROSS build.
+    """
+    _check_target(Path(path), overwrite)
     plan = rotordynamic_plan(model, values)
     save_ross(to_ross(plan), path, overwrite=overwrite)
     return plan
@@ -249,16 +298,53 @@ def lateral_fraction(vector: Any, n_dof_per_node: int = 6) -> float:
     return float(v.reshape(-1, n_dof_per_node)[:, [0, 1, 3, 4]].sum() / v.sum())
 
 
-def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float = 0.0) -> Any:
-    """The lowest ``n_modes`` distinct lateral natural frequencies of a ROSS rotor, by ROSS's dense eigen-solve (Hz).
+def undamped_at_rest(rotor: Any, speed_rad_s: float = 0.0) -> bool:
+    """Whether ROSS's state-space eigenvalues of ``rotor`` at ``speed_rad_s`` are ``+-i w`` with ``w^2`` those of
+    ``K v = w^2 M v``: at zero speed (no gyroscopic term), no damping, ``K`` and ``M`` symmetric (the export's
+    free-free rotor; bearings with damping or cross-coupled stiffness are not)."""
+    import numpy as np  # noqa: PLC0415
 
-    ROSS's dense eigensolver (``run_modal(..., sparse=False)``): its default sparse one gives wrong
-    frequencies on a free-free rotor (its rigid-body modes at zero); call ROSS the same way yourself.
-    The eigenpairs are those ``run_modal`` takes, from the eigen-solve it calls (``Rotor._eigen`` of
-    ROSS 2.3.0, the version the extra pins), and ``wn`` is computed as ``run_modal`` does; the
-    ``ModalResults`` it would wrap them in are not built: building them JIT-compiles ROSS's orbit
-    code (numba) in every new process, about 30 s on a loaded 2-core machine, for mode-shape plots
-    this function never draws.
+    if speed_rad_s != 0.0 or np.any(np.asarray(rotor.C(0.0)) != 0.0):
+        return False
+    return all(np.abs(a - a.T).max() <= 1e-12 * np.abs(a).max() for a in (np.asarray(rotor.K(0.0)), np.asarray(rotor.M(0.0))))
+
+
+def _eigenpairs(rotor: Any, speed_rad_s: float) -> tuple[Any, Any]:
+    """The ``ROSS_NUM_MODES // 2`` lowest natural frequencies (rad/s, above ROSS's 0.1 rad/s rigid-body filter)
+    and their displacement eigenvectors (columns, ``rotor.ndof`` rows), as ``run_modal(..., sparse=False)`` has them.
+
+    An undamped rotor at rest (:func:`undamped_at_rest`) by the symmetric generalised solve of ROSS's ``K`` and ``M``
+    (about ten times faster than the state-space one); otherwise ROSS's own dense state-space solve
+    (``Rotor._eigen`` of ROSS 2.3.0, the version the extra pins) with ``wn`` as ``run_modal`` computes it.
+    """
+    import numpy as np  # noqa: PLC0415
+    import scipy.linalg as la  # noqa: PLC0415
+
+    n = ROSS_NUM_MODES // 2
+    if undamped_at_rest(rotor, speed_rad_s):
+        try:
+            w2, vectors = la.eigh(np.asarray(rotor.K(0.0)), np.asarray(rotor.M(0.0)))
+        except la.LinAlgError:  # M not positive definite: the state-space solve below
+            pass
+        else:
+            w = np.sqrt(np.clip(w2, 0.0, None))
+            keep = np.flatnonzero(w > 0.1)[:n]  # _eigen's filter of |lambda| (rad/s)
+            return w[keep], vectors[:, keep]
+    evalues, evectors = rotor._eigen(speed_rad_s, num_modes=ROSS_NUM_MODES, sparse=False)
+    return np.absolute(evalues)[:n], evectors[: rotor.ndof, :n]
+
+
+def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float = 0.0) -> Any:
+    """The lowest ``n_modes`` distinct lateral natural frequencies of a ROSS rotor, by a dense eigen-solve of ROSS's matrices (Hz).
+
+    The eigenpairs ``run_modal(..., sparse=False)`` takes (:func:`_eigenpairs`): ROSS's dense
+    eigensolver, since its default sparse one gives wrong frequencies on a free-free rotor (its
+    rigid-body modes at zero); call ROSS the same way yourself. For the undamped rotor at rest
+    (the export as written) the same frequencies come from ROSS's ``K`` and ``M`` by the symmetric
+    solve, 0.08 s against ROSS's state-space 0.95 s on 400IIP branched (408 DOFs, measured); the
+    ``ModalResults`` that ``run_modal`` would wrap them in are not built: building them JIT-compiles
+    ROSS's orbit code (numba) in every new process, about 30 s on a loaded 2-core machine, for
+    mode-shape plots this function never draws.
 
     A mode is lateral when most of its eigenvector lies in the lateral DOFs (ROSS's own
     ``mode_type`` counts entries above a fixed level and misnames torsional modes on fine
@@ -267,11 +353,11 @@ def lateral_frequencies_hz(rotor: Any, n_modes: int = 4, *, speed_rad_s: float =
     """
     import numpy as np  # noqa: PLC0415
 
-    evalues, evectors = rotor._eigen(speed_rad_s, num_modes=ROSS_NUM_MODES, sparse=False)
+    wn, vectors = _eigenpairs(rotor, speed_rad_s)
     out: list[float] = []
-    for k, wn in enumerate(np.absolute(evalues)[: ROSS_NUM_MODES // 2]):  # run_modal's wn
-        f = float(wn) / (2.0 * np.pi)
-        if f < RIGID_BELOW_HZ or lateral_fraction(evectors[: rotor.ndof, k]) < 0.5:
+    for k, w in enumerate(wn):
+        f = float(w) / (2.0 * np.pi)
+        if f < RIGID_BELOW_HZ or lateral_fraction(vectors[:, k]) < 0.5:
             continue
         if out and abs(f / out[-1] - 1.0) < 1e-6:
             continue
