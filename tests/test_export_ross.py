@@ -193,6 +193,14 @@ def test_a_deferred_module_is_imported_on_its_first_attribute(tmp_path, monkeypa
     finally:
         sys.modules.pop("rotor_id_toy_deferred", None)
     assert _defer("rotor_id_no_such_module") is None and "rotor_id_no_such_module" not in sys.modules
+    (tmp_path / "rotor_id_toy_broken.py").write_text("raise ImportError('a library of its own is missing')\n")
+    broken = _defer("rotor_id_toy_broken")
+    try:
+        with pytest.raises(AttributeError, match="could not be imported.*a library of its own is missing"):
+            broken.VALUE
+        assert sys.modules["rotor_id_toy_broken"] is broken  # tried again on the next attribute
+    finally:
+        sys.modules.pop("rotor_id_toy_broken", None)
 
 
 def test_sections_recover_the_real_geometry_and_materials():

@@ -114,11 +114,16 @@ class _DeferredModule(types.ModuleType):
     """
 
     def __getattr__(self, name: str) -> Any:  # only for attributes the stand-in lacks
-        if sys.modules.get(self.__name__) is self:
-            del sys.modules[self.__name__]
-            with _quiet_import():
-                importlib.import_module(self.__name__)
-        return getattr(sys.modules[self.__name__], name)
+        real = sys.modules.get(self.__name__)
+        if real is self or real is None:
+            sys.modules.pop(self.__name__, None)
+            try:
+                with _quiet_import():
+                    real = importlib.import_module(self.__name__)
+            except ImportError as err:
+                sys.modules[self.__name__] = self  # tried again on the next attribute
+                raise AttributeError(f"module {self.__name__!r} has no attribute {name!r}: it could not be imported ({err})") from err
+        return getattr(real, name)
 
 
 def _defer(name: str) -> _DeferredModule | None:
