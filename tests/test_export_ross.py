@@ -78,35 +78,65 @@ def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name,
     ours = modes_table(rotor, model_name).frequencies_hz
     out = tmp_path / "rotor_ross.json"  # ROSS rewrites the file once per element: JSON is faster than TOML
     export_ross(build_model(rotor, model_name), None, out)
-    theirs = ross_bending_hz(load_ross(out))
+    loaded = load_ross(out)
+    theirs = ross_bending_hz(loaded)
     diff_pct = 100.0 * (theirs / ours - 1.0)
     print(f"\nROSS vs rotor-id modes, {rotor_name} {model_name}: ours {np.round(ours, 2).tolist()} Hz, "
           f"ROSS {np.round(theirs, 2).tolist()} Hz, diff {np.round(diff_pct, 3).tolist()} %")
     assert theirs.size == 4
+    if (rotor_name, model_name) == ("225IIP", "branched"):  # once (0.6 s), on the case its rounding differs most
+        # the symmetric solve of ROSS's K and M (lateral_frequencies_hz) against ROSS's own run_modal(sparse=False)
+        # solve, the state space: measured 9e-10 at most; a wrong matrix or mode would differ by > 1e-4
+        from rotor_id.export.ross import ROSS_NUM_MODES, undamped_at_rest
+
+        assert undamped_at_rest(loaded) and not undamped_at_rest(loaded, 100.0)
+        evalues, _ = loaded._eigen(0.0, num_modes=ROSS_NUM_MODES, sparse=False)
+        ross_hz = np.absolute(evalues) / (2.0 * np.pi)
+        nearest = np.array([np.min(np.abs(ross_hz / f - 1.0)) for f in theirs])
+        assert np.all(nearest < 1e-8), nearest
     bound = 1e-6 if model_name == "shaft" else TOLERANCE_PCT  # shaft: the same element, nothing approximated
     assert np.all(np.abs(diff_pct) < bound), diff_pct
 
 
-@pytest.mark.slow  # ROSS: ~7 s import once, then seconds per rotor
-def test_the_symmetric_solve_gives_the_frequencies_of_ross_state_space_solve():
-    """lateral_frequencies_hz solves ROSS's K and M of an undamped rotor at rest; ROSS's own run_modal(sparse=False)
-    solve (``Rotor._eigen``, the state space) must give the same frequencies; damped or spinning: ROSS's solve itself."""
-    rs = _ross()
-    from rotor_id.export.ross import ROSS_NUM_MODES, lateral_frequencies_hz, ross_rotor, undamped_at_rest, with_bearings
+class _Matrices:
+    """A stand-in rotor with ROSS's matrix methods (K, M, C at a frequency) and its state-space solve, for the dispatch."""
 
-    rotor = ross_rotor(build_model(load_rotor(ROTORS_DIR / "225IIP.toml"), "branched"))  # the largest difference measured
-    assert undamped_at_rest(rotor) and not undamped_at_rest(rotor, 100.0)
-    ours = lateral_frequencies_hz(rotor)
-    evalues, _ = rotor._eigen(0.0, num_modes=ROSS_NUM_MODES, sparse=False)
-    ross_hz = np.absolute(evalues) / (2.0 * np.pi)
-    nearest = np.array([np.min(np.abs(ross_hz / f - 1.0)) for f in ours])
-    # measured 9e-10 at most (the non-symmetric state-space solve's rounding); a wrong matrix or mode moves it by > 1e-4
-    assert ours.size == 4 and np.all(nearest < 1e-8), nearest
-    shaft = ross_rotor(build_model(load_rotor(ROTORS_DIR / "225IIP.toml"), "shaft"))
-    damped = with_bearings(shaft, [rs.BearingElement(n=n, kxx=5e8, cxx=1e3) for n in (0, len(shaft.shaft_elements))])
-    assert not undamped_at_rest(damped)
-    evalues, _ = damped._eigen(0.0, num_modes=ROSS_NUM_MODES, sparse=False)
-    assert np.min(np.abs(np.absolute(evalues) / (2.0 * np.pi) / lateral_frequencies_hz(damped, 1)[0] - 1.0)) == 0.0
+    ndof = 6
+
+    def __init__(self, k, m, c):
+        self._k, self._m, self._c = (np.asarray(a, dtype=float) for a in (k, m, c))
+        self.state_space_calls = 0
+
+    def K(self, frequency):
+        return self._k
+
+    def M(self, frequency):
+        return self._m
+
+    def C(self, frequency):
+        return self._c
+
+    def _eigen(self, speed, num_modes, sparse):  # counted only: its values are not what the test checks
+        self.state_space_calls += 1
+        return 1j * np.sqrt(np.diag(self._k)), np.eye(2 * self.ndof, self.ndof, dtype=complex)
+
+
+def test_lateral_frequencies_take_the_symmetric_solve_only_for_an_undamped_rotor_at_rest():
+    """Independent of ROSS: K v = w^2 M v for an undamped, symmetric rotor at zero speed; ROSS's state-space solve otherwise."""
+    from rotor_id.export.ross import lateral_frequencies_hz, undamped_at_rest
+
+    # one node's 6 DOFs (ROSS's order x, y, z, alpha, beta, theta), unit masses, uncoupled: x and y at 10 Hz,
+    # alpha and beta at 30 Hz (lateral), z at 50 Hz (axial) and theta at 70 Hz (torsional)
+    k = np.diag((2.0 * np.pi * np.array([10.0, 10.0, 50.0, 30.0, 30.0, 70.0])) ** 2)
+    m, c = np.eye(6), np.zeros((6, 6))
+    rotor = _Matrices(k, m, c)
+    assert undamped_at_rest(rotor) and not undamped_at_rest(rotor, 1.0)
+    np.testing.assert_allclose(lateral_frequencies_hz(rotor), [10.0, 30.0], rtol=1e-12)  # z and theta are not lateral
+    assert rotor.state_space_calls == 0
+    for other in (_Matrices(k, m, c + 1e-3 * np.eye(6)), _Matrices(k + np.triu(np.ones((6, 6)), 1), m, c)):
+        assert not undamped_at_rest(other)  # damped; non-symmetric stiffness (cross-coupled bearings)
+        lateral_frequencies_hz(other)
+        assert other.state_space_calls == 1
 
 
 @pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
