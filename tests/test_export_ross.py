@@ -57,7 +57,7 @@ def ross_bending_hz(rotor, n_modes: int = 4) -> np.ndarray:
 
 
 #: Every model on at least one rotor and every rotor with two models (the branched, coaxial export on
-#: the smallest and the largest), 6 of the 15 pairs: ROSS's dense free-free solve costs 3-10 s a case
+#: the smallest and the largest), 6 of the 15 pairs: a case (export, load, ROSS's free-free solve) costs 1-3 s
 #: here, and the export's code path depends on the model, not on the rotor's numbers.
 ROSS_CASES = (("225IIP", "equivalent"), ("225IIP", "branched"), ("400IIP", "unbranched"), ("400IIP", "shaft"),
               ("560IIP", "api684"), ("560IIP", "branched"))
@@ -68,7 +68,7 @@ def test_the_ross_cases_cover_every_model_and_rotor():
     assert {r for r, _ in ROSS_CASES} == set(ROTORS)
 
 
-@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
+@pytest.mark.slow  # ROSS: ~7 s import once per process, then seconds per rotor
 @pytest.mark.parametrize("rotor_name, model_name", ROSS_CASES)
 def test_ross_free_free_frequencies_match_rotor_id_modes(rotor_name, model_name, tmp_path):
     _ross()
@@ -139,7 +139,7 @@ def test_lateral_frequencies_take_the_symmetric_solve_only_for_an_undamped_rotor
         assert other.state_space_calls == 1
 
 
-@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
+@pytest.mark.slow  # ROSS: ~7 s import once per process, then seconds per rotor
 @pytest.mark.parametrize("kc", [1e7, 1e9, 1e13])
 def test_branched_agrees_over_the_kc_range(kc, tmp_path):
     _ross()
@@ -153,7 +153,7 @@ def test_branched_agrees_over_the_kc_range(kc, tmp_path):
     assert np.all(np.abs(diff_pct) < TOLERANCE_PCT), diff_pct
 
 
-@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
+@pytest.mark.slow  # ROSS: ~7 s import once per process, then seconds per rotor
 def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_path):
     rs = _ross()
     from rotor_id.export.ross import ross_rotor, save_ross
@@ -171,7 +171,7 @@ def test_one_beam_file_is_read_by_ross_rotor_load_and_keeps_the_matrices(tmp_pat
     assert abs(loaded.m - model.total_mass_kg([2.0e10])) < 1e-9 * loaded.m
 
 
-@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
+@pytest.mark.slow  # ROSS: ~7 s import once per process, then seconds per rotor
 def test_branched_file_loads_as_a_coaxial_rotor_with_the_core_in_place(tmp_path):
     _ross()
     from rotor_id.export.ross import load_ross, save_ross, to_ross
@@ -337,7 +337,7 @@ def test_cli_without_ross_names_the_extra_and_writes_nothing(monkeypatch, tmp_pa
     assert not out.exists()
 
 
-@pytest.mark.slow  # ROSS: ~13 s import once, then seconds per rotor
+@pytest.mark.slow  # ROSS: ~7 s import once per process, then seconds per rotor
 def test_cli_exports_the_fitted_value(tmp_path, capsys):
     _ross()
     from rotor_id.cli import main
