@@ -20,8 +20,10 @@ made (:attr:`~rotor_id.discrepancy.search.Search.made_screens`): the forward ste
 single (the same candidate, same form) and a set-aside mode's, each restricted to the fold's rows
 where the fold asks for the same one; the others the fold makes itself. A fold reads no
 alternatives (only its causes and its chosen fit are used), so it skips the refit made only for
-them (``select(..., alternatives=False)``), and its refits stop at a looser tolerance
-(:data:`FOLD_REFIT_TOLERANCE`). The folds are independent cases
+them (``select(..., alternatives=False)``), its refits stop at a looser tolerance
+(:data:`FOLD_REFIT_TOLERANCE`), and a lost zone the whole data's search refitted again from the end
+plates is not refitted from them again (``select(..., restarted=...)``: its first start, the whole
+data's estimates, is already the better of those fits). The folds are independent cases
 (:func:`rotor_id.parallel.map_cases`: in this process, or over ``workers`` processes or an
 ``executor``), each returning its label, causes and the two errors.
 """
@@ -56,12 +58,17 @@ FOLD_REFIT_TOLERANCE = 1e-4
 
 @dataclass(frozen=True)
 class HeldOut:
-    """Per held-out mode: its label, the causes the fold chose, the errors (%) before and after; and the means."""
+    """Per held-out mode: its label, the causes the fold chose, the errors (%) before and after; and the means.
+    ``fold_restarts``: per fold, the singles it refitted again from the end plates itself;
+    ``fold_linearisations``: per fold, the further linearisations it made itself (forward steps, set-aside
+    modes; not those taken from the whole data): what a fold computes beyond what it reuses."""
 
     labels: tuple[int, ...]
     fold_causes: tuple[tuple[str, ...], ...]
     errors_before_pct: tuple[float, ...]
     errors_after_pct: tuple[float, ...]
+    fold_restarts: tuple[int, ...] = ()
+    fold_linearisations: tuple[int, ...] = ()
 
     @property
     def mean_before_pct(self) -> float:
@@ -101,17 +108,19 @@ class _Fold:
     hints: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     screen: HeldOutScreen | None = None
     screens: Mapping[tuple, HeldOutScreen] = field(default_factory=dict)
+    restarted: frozenset[str] = frozenset()
 
 
-def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float]:
-    """The fold's chosen causes and the held-out mode's errors (%) before and after (module level: for workers)."""
+def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float, int, int]:
+    """The fold's chosen causes, the held-out mode's errors (%) before and after, and its own restarts and
+    linearisations (:class:`HeldOut`; module level: for workers)."""
     sub = fold.data.without(fold.label, held_out=True)
     sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen,
-                 screens=fold.screens, alternatives=False, refit_tolerance=FOLD_REFIT_TOLERANCE)
+                 screens=fold.screens, alternatives=False, refit_tolerance=FOLD_REFIT_TOLERANCE, restarted=fold.restarted)
     with single_blas_thread(fold.data.model().n_dof):
         before = _predict(fold.data, sel.base, fold.label, fold.families)
         after = _predict(fold.data, sel.chosen if sel.chosen is not None else sel.base, fold.label, fold.families)
-    return sel.causes, before, after
+    return sel.causes, before, after, len(sel.restarted), len(sel.screens)
 
 
 def _restricted(screens: Mapping[tuple, object], sub: DiagnosisData, label: int) -> dict[tuple, HeldOutScreen]:
@@ -139,6 +148,7 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
     the selection on all of ``data``, whose fits and screening the folds reuse; ``executor``,
     ``workers``: where the folds run (:func:`rotor_id.parallel.map_cases`)."""
     hints = {c.key: dict(c.estimates) for c in whole.candidates} if whole is not None else {}
+    restarted = whole.restarted if whole is not None else frozenset()
     folds = []
     for label in data.measured.labels:
         if label in skip or len(data.measured) - 1 < 2:
@@ -148,7 +158,7 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
             sub = data.without(label, held_out=True)
             screen = whole.screen.without(label, sub.measured, sub.shapes)
             screens = _restricted(whole.screens, sub, int(label))
-        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen, screens))
+        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen, screens, restarted))
     got = map_cases(_run_fold, folds, executor=executor, workers=workers)
-    return HeldOut(tuple(f.label for f in folds), tuple(c for c, _, _ in got), tuple(b for _, b, _ in got),
-                   tuple(a for _, _, a in got))
+    return HeldOut(tuple(f.label for f in folds), tuple(g[0] for g in got), tuple(g[1] for g in got),
+                   tuple(g[2] for g in got), tuple(g[3] for g in got), tuple(g[4] for g in got))

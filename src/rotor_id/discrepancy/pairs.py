@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 
 from .candidates import CandidateSpec, Term
-from .refit import CandidateFit
+from .refit import CandidateFit, degrees_left, fewest_free
 from .screening import LinearScreen, Screen
 from .search import Search, lrt_vs, screen_families
 from .statistics import ALPHA
@@ -72,14 +72,21 @@ def search_pairs(search: Search, screen: Screen | None) -> None:
 
 def _forward(search: Search, single: CandidateFit) -> list[CandidateFit]:
     """Refit ``single`` with each of the :data:`N_PAIR_ADDITIONS` mechanisms the screening predicts
-    to gain most when linearised at its fit; the pairs fitted."""
-    data, base_name, name = search.data, search.data.model().parameter_names[0], single.causes[0]
-    held = {k: float(v) for k, v in Term(name, single.forms[name]).form_of(data.rotor).fixed.items()}
+    to gain most when linearised at its fit; the pairs fitted. Not linearised where no such pair could
+    keep a degree of freedom (:func:`~rotor_id.discrepancy.refit.degrees_left`: the four-mode paper data
+    without a held-out mode, frequencies only): every refit it would start would not be made."""
+    data, name = search.data, single.causes[0]
+    others = [f for f in search.families if f != name]
+    form = Term(name, single.forms[name]).form_of(data.rotor)
+    fewest = fewest_free(data.rotor, others)
+    if fewest is None or degrees_left(data, None, len(form.free) + fewest) < 1:
+        return []
+    base_name = data.model().parameter_names[0]
+    held = {k: float(v) for k, v in form.fixed.items()}
     at = {**held, **{k: v for k, v in single.estimates.items() if k != base_name}}
     forward = search.linearised(("forward", single.key), lambda: LinearScreen(
         data.model(search.families), data.measured, data.shapes, data.shape_sigma, single.estimates[base_name],
         data.rotor, places=data.places, at=at, solves=data.solves))
-    others = [f for f in search.families if f != name]
     out = []
     for other, pred in screen_families(forward, data.rotor, others)[:N_PAIR_ADDITIONS]:
         terms = (Term(name, single.forms[name]),) + pred.terms

@@ -35,12 +35,14 @@ from ..io.modes_csv import MeasuredModes
 from ..io.shapes_csv import MeasuredShapes
 from ..models.base import FEModel, ModelOptions
 from ..models.extension_registry import extended_parameter_names
+from ..models.extensions import EXTENSIONS
 from ..models.spec import PROCESS_MODELS, ModelCache, ModelSpec
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.solve_cache import SolveCache
 from .candidates import CandidateSpec, bound_neutral
 
-__all__ = ["DIAGNOSIS_SOLVES", "CandidateFit", "DiagnosisData", "without_mode", "refit", "candidate_fit", "values_on"]
+__all__ = ["DIAGNOSIS_SOLVES", "CandidateFit", "DiagnosisData", "without_mode", "degrees_left", "fewest_free", "refit",
+           "candidate_fit", "values_on"]
 
 #: xtol, ftol and gtol of every candidate refit: the decisions compare chi-squares at the 0.1 level,
 #: and the fit's relative change of chi-square at its end is below this (halves a diagnosis's time
@@ -200,6 +202,22 @@ def without_mode(measured: MeasuredModes, shapes: MeasuredShapes | None, label: 
                                       amplitudes=tuple(shapes.amplitudes[i] for i in idx), amplitude_std=std)
 
 
+def degrees_left(data: DiagnosisData, excluded: int | None, n_free: int) -> int:
+    """Degrees of freedom the noise test of a refit on ``data`` (mode ``excluded`` set aside, ``None``:
+    none) keeps with ``n_free`` free mechanism parameters beside the base parameter: residual rows
+    (each frequency; each shape station but one per mode, its scale) minus the parameters. A refit
+    below 1 is not made (:func:`refit`), nor a linearisation only such refits would start from."""
+    sub = data.without(excluded)
+    n_rows = len(sub.measured) + (0 if sub.shapes is None else sum(a.size - 1 for a in sub.shapes.amplitudes))
+    return n_rows - 1 - n_free
+
+
+def fewest_free(rotor: Rotor, families: Sequence[str]) -> int | None:
+    """The fewest free parameters of any form of ``families`` (``None``: no family)."""
+    counts = [len(form.free) for name in families for form in EXTENSIONS[name].family(rotor).values()]
+    return min(counts) if counts else None
+
+
 def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str, float]] = (), *,
           good_below: float | None = None, tolerance: float = REFIT_TOLERANCE,
           library: Sequence[str] = ()) -> CandidateFit | None:
@@ -213,11 +231,10 @@ def refit(data: DiagnosisData, spec: CandidateSpec, starts: Sequence[Mapping[str
     chi-square such a fit fell, to 1e-10). ``tolerance``: the fit's xtol, ftol and gtol.
     ``library``: the search's mechanisms; a candidate among them is fitted on their library model
     (module docstring)."""
-    sub = data.without(spec.excluded)
-    n_rows = len(sub.measured) + (0 if sub.shapes is None else sum(a.size - 1 for a in sub.shapes.amplitudes))
     forms = [term.form_of(data.rotor) for term in spec.terms]
-    if n_rows - 1 - sum(len(f.free) for f in forms) < 1:  # before any model is asked for
+    if degrees_left(data, spec.excluded, sum(len(f.free) for f in forms)) < 1:  # before any model is asked for
         return None
+    sub = data.without(spec.excluded)
     model, own_names = sub.candidate_model(spec.extensions, library)
     params = model.make_params()
     free: list[str] = [model.parameter_names[0]]

@@ -13,7 +13,7 @@ mode), or, without a shape, when no single mechanism explains the data.
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Collection, Mapping, Sequence
 
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
@@ -52,7 +52,8 @@ class Search:
 
     def __init__(self, data: DiagnosisData, base: CandidateFit, families: Sequence[str],
                  hints: Mapping[str, Mapping[str, float]] | None = None,
-                 screens: Mapping[tuple, Screen] | None = None, tolerance: float = REFIT_TOLERANCE) -> None:
+                 screens: Mapping[tuple, Screen] | None = None, tolerance: float = REFIT_TOLERANCE,
+                 restarted_before: Collection[str] = ()) -> None:
         self.data, self.base, self.families = data, base, tuple(families)
         self.tolerance = tolerance  # every refit's (:func:`~rotor_id.discrepancy.refit.refit`)
         self.hints = dict(hints or {})
@@ -63,6 +64,11 @@ class Search:
         #: mode set aside (:mod:`~rotor_id.discrepancy.selection`)
         self.made_screens: dict[tuple, Screen] = {}
         self.fits: dict[str, CandidateFit] = {}
+        #: the singles this search refitted again from a lost zone at each end plate
+        #: (:data:`~rotor_id.discrepancy.selection.END_PLATE_STARTS`), and those the whole data's search
+        #: restarted (a held-out fold's, whose hints are their results): not restarted again
+        self.restarted: set[str] = set()
+        self.restarted_before: frozenset[str] = frozenset(restarted_before)
         self.refitted_families: set[str] = set()
         #: candidate key -> (geometry cause, its change in stated standard uncertainties) for the
         #: candidates that would count but name a geometry error within the drawing's tolerance

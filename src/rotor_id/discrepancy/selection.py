@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field, replace
-from typing import Mapping, Sequence
+from typing import Collection, Mapping, Sequence
 
 import numpy as np
 
@@ -56,7 +56,7 @@ from ..modal.shapes import mode_macs
 from ..models.extensions import EXTENSIONS
 from .candidates import CandidateSpec, Term, kind_of
 from .pairs import N_PAIR_FAMILIES, beats_parts, fit_pair, search_pairs
-from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit, refit
+from .refit import REFIT_TOLERANCE, CandidateFit, DiagnosisData, candidate_fit, degrees_left, fewest_free, refit
 from .screening import N_REFIT, RECALL_FRACTION, LinearScreen, Screen, Screened
 from .search import N_FORMS, Search, lrt_vs, screen_families
 from .sides import resolve_sides
@@ -130,6 +130,8 @@ class Selection:
     spurious_rule: str | None = None
     #: the base's noise test with the drawing free within its tolerances (None: no table, or the base passed)
     tolerance_test: ToleranceTest | None = None
+    #: the candidates this selection refitted again from the end plates (:data:`END_PLATE_STARTS`)
+    restarted: frozenset[str] = frozenset()
 
 
 def _refitted(ranked: Sequence[tuple[str, Screened]]) -> list[str]:
@@ -179,7 +181,8 @@ def _base(data: DiagnosisData, per_mode: bool):
 def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *, per_mode: bool = True,
            hints: Mapping[str, Mapping[str, float]] | None = None, screen: Screen | None = None,
            screens: Mapping[tuple, Screen] | None = None, alternatives: bool = True,
-           refit_tolerance: float = REFIT_TOLERANCE, geometry_sigma_hz: Sequence[float] | None = None) -> Selection:
+           refit_tolerance: float = REFIT_TOLERANCE, geometry_sigma_hz: Sequence[float] | None = None,
+           restarted: Collection[str] = ()) -> Selection:
     """Search the candidates on ``data`` and decide (module docstring); ``per_mode``: the base fit
     computes its per-mode values (the report's; a held-out fold does without). A held-out fold
     (:mod:`~rotor_id.discrepancy.heldout`) passes ``hints`` (candidate key -> estimates, SI: each
@@ -191,34 +194,33 @@ def select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, *
     candidate refit's (a fold's is looser: :data:`~rotor_id.discrepancy.heldout.FOLD_REFIT_TOLERANCE`);
     ``geometry_sigma_hz``: the budget's geometry part inside the frequencies' sigma (Hz per mode),
     which the tolerance test (step 1) removes (``None``: none, e.g. a held-out fold, which is then
-    conservative). Every eigen-solve of the search runs with BLAS on one thread where the model
+    conservative); ``restarted``: the candidates the whole data's selection restarted from the end plates
+    (a fold's, with ``hints``: not restarted again, step 2). Every eigen-solve of the search runs with BLAS on one thread where the model
     is small (:func:`~rotor_id.modal.eigen.single_blas_thread`), the screening's as the fits'."""
     with single_blas_thread(data.model().n_dof):
         return _select(data, families, allow_spurious, per_mode, hints, screen, screens, alternatives, refit_tolerance,
-                       geometry_sigma_hz)
+                       geometry_sigma_hz, frozenset(restarted))
 
 
 def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, per_mode: bool,
             hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
             screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float,
-            geometry_sigma_hz: Sequence[float] | None) -> Selection:
+            geometry_sigma_hz: Sequence[float] | None, restarted: frozenset[str]) -> Selection:
     base_fit, base = _base(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
     drawing = tolerance_prior_test(data, base_fit, geometry_sigma_hz)
     tolerated = drawing is not None and drawing.passes  # the drawing within its tolerances explains the misfit
-    search = Search(data, base, families, hints, screens, tolerance)
+    search = Search(data, base, families, hints, screens, tolerance, restarted)
     if screen is None and families:
         screen = LinearScreen(data.model(tuple(families)), data.measured, data.shapes, data.shape_sigma,
                               base_fit.value, data.rotor, places=data.places, solves=data.solves)
     ranked = screen_families(screen, data.rotor, families) if screen is not None else []
     for name in _refitted(ranked):
         search.family(name, screen)
-    restarted = _restart_zones(search, set())
-    allowed: tuple[int, ...] = ()
-    prime: tuple[int, ...] = ()
-    best_mac: dict[int, float] = {}
+    _restart_zones(search)
+    allowed, prime, best_mac = (), (), {}
     if allow_spurious and len(data.measured) >= 3:
         allowed, prime, best_mac = _spurious_allowed(data, np.asarray(base.all_values))
         search.unevidenced = frozenset(allowed if data.shapes is None else prime)
@@ -228,7 +230,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
         for name, _ in ranked:
             if name not in search.refitted_families:
                 search.family(name, screen)
-        _restart_zones(search, restarted)
+        _restart_zones(search)
         chosen = _decide(search, pairs=False)
     if chosen is None and allowed:  # the modes with shapes (or all, without shapes) set aside
         _spurious(search, [lab for lab in allowed if lab not in prime], (), families)
@@ -260,8 +262,8 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
     notes.extend([f"set aside as no bending mode: {rule}"] if rule else [])
     return Selection(base_fit, base, "discrepancy", chosen, side.causes, side.alternatives, None, tuple(search.all()),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), screen=screen,
-                     screens=dict(search.made_screens),
-                     within_tolerance=_tolerated(search), sides=side.sides, spurious_rule=rule, tolerance_test=drawing)
+                     screens=dict(search.made_screens), within_tolerance=_tolerated(search), sides=side.sides,
+                     spurious_rule=rule, tolerance_test=drawing, restarted=frozenset(search.restarted))
 
 
 def _within_drawing(base_fit, base: CandidateFit, drawing: ToleranceTest, rival: tuple[str, float] | None) -> Selection:
@@ -290,7 +292,8 @@ def _unexplained(search: Search, base_fit, base: CandidateFit, ranked, allowed: 
     return Selection(base_fit, base, "discrepancy", None, ("unexplained",), (),
                      "+".join(closest.causes) if closest is not None else None, tuple(fits),
                      tuple((n, p.predicted_drop) for n, p in ranked), allowed, tuple(notes), closest, screen,
-                     dict(search.made_screens), within_tolerance=_tolerated(search))
+                     dict(search.made_screens), within_tolerance=_tolerated(search),
+                     restarted=frozenset(search.restarted))
 
 
 def _tolerated(search: Search) -> tuple[tuple[str, float], ...]:
@@ -322,13 +325,15 @@ def _spurious_rule(data: DiagnosisData, chosen: CandidateFit, prime: Sequence[in
 def _spurious(search: Search, allowed: Sequence[int], prime: Sequence[int], families: Sequence[str]) -> None:
     """Refit each allowed mode set aside; then, for the prime suspects and the
     :data:`N_SPURIOUS_LABELS` best significant others, with the :data:`N_SPURIOUS_REFIT` mechanisms
-    predicted best at that optimum (in their :data:`N_FORMS` best forms)."""
+    predicted best at that optimum (in their :data:`N_FORMS` best forms); not linearised where no
+    mechanism could be refitted with the mode set aside (:func:`~rotor_id.discrepancy.refit.degrees_left`)."""
     data = search.data
     alone = {label: search.fit(CandidateSpec((), label), [{}]) for label in allowed}
     significant = sorted((lab for lab, c in alone.items() if c is not None and lab not in prime
                           and lrt_vs(c, search.base) < ALPHA), key=lambda lab: alone[lab].chi2)
+    fewest = fewest_free(data.rotor, families)
     for label in list(prime) + significant[:N_SPURIOUS_LABELS]:
-        if alone.get(label) is None or not families:
+        if alone.get(label) is None or fewest is None or degrees_left(data, label, fewest) < 1:
             continue
         sub = data.without(label)
         screen = search.linearised(("spurious", label), lambda: LinearScreen(
@@ -343,20 +348,22 @@ def _beats_drawing_note(chosen: CandidateFit, p_value: float) -> str:
             f"(which alone passes the noise test): likelihood-ratio p = {p_value:.3g}")
 
 
-def _restart_zones(search: Search, done: set[str]) -> set[str]:
+def _restart_zones(search: Search) -> None:
     """Refit each single (no mode set aside) whose form frees every parameter of :data:`END_PLATE_STARTS`
-    from those starts too, keeping the better fit; ``done``: the keys already restarted (updated, returned)."""
+    from those starts too, keeping the better fit; not one already restarted (:attr:`Search.restarted`),
+    nor one the whole data's selection restarted (:attr:`Search.restarted_before`, a fold's: its first
+    start, the whole data's estimates, is already the better of those restarts' fit and the first)."""
     names = set(END_PLATE_STARTS[0])
     for key, c in list(search.fits.items()):
-        if key in done or c.excluded_modes or len(c.forms) != 1 or not names <= set(c.estimates):
+        if (key in search.restarted or key in search.restarted_before or c.excluded_modes or len(c.forms) != 1
+                or not names <= set(c.estimates)):
             continue
-        done.add(key)
+        search.restarted.add(key)
         (name, form), = c.forms.items()
         got = refit(search.data, CandidateSpec((Term(name, form),)), [dict(s) for s in END_PLATE_STARTS],
                     tolerance=search.tolerance, library=search.families)  # on the search's library model
         if got is not None and got.chi2 < c.chi2:
             search.fits[key] = got
-    return done
 
 
 def _decide(search: Search, *, pairs: bool) -> CandidateFit | None:

@@ -1,0 +1,60 @@
+"""What a held-out fold no longer computes, against the fold computing it.
+
+The data: tests/test_discrepancy_heldout_reuse.py's (the exact reference solver of 225IIP, no FE code,
+with a 0.5 kg rigid body hidden at the left end in the reference's own terms; 4 frequencies with 0.3 %
+noise stated, with and without shapes at 9 stations, 2 % noise stated).
+
+- **No linearisation without a refit to start**: a fold of four frequencies-only modes keeps three, so
+  no pair of mechanisms (the base parameter and at least two more) and no mechanism with a mode set aside
+  keeps a degree of freedom for the noise test; the forward step's and the set-aside mode's
+  linearisations, which only start such refits, are not made. The folds' results are the same, float for
+  float, as with every linearisation made (the guard disabled); the folds made some then, none now.
+- **No second restart from the end plates**: a lost contact zone the whole data's selection refitted
+  again from a zone at each end plate is not refitted from them again in a fold, whose first start is
+  the whole data's result of those restarts: with shapes the folds' results are the same float for float
+  as with the restarts made again, and the folds made one each then, none now.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from rotor_id.discrepancy import pairs, selection
+from rotor_id.discrepancy.diagnose import _families
+from rotor_id.discrepancy.heldout import nested_heldout
+from rotor_id.discrepancy.selection import select
+from test_discrepancy_heldout_reuse import _data
+
+
+def _whole(with_shapes: bool):
+    data = _data(with_shapes)
+    families = _families(data.rotor, "branched", None)
+    whole = select(data, families, True)
+    assert whole.verdict == "discrepancy" and whole.chosen is not None
+    return data, families, whole, whole.chosen.excluded_modes
+
+
+@pytest.mark.slow
+def test_folds_make_no_linearisation_that_no_refit_could_use(monkeypatch):
+    data, families, whole, skip = _whole(False)
+    lean = nested_heldout(data, families, True, skip, whole=whole)
+    assert len(lean.labels) == 4 and "unexplained" in {c[0] for c in lean.fold_causes}  # some fold reaches the pairs
+    assert lean.fold_linearisations == (0,) * 4
+    for module in (pairs, selection):  # every linearisation made, as before the guard
+        monkeypatch.setattr(module, "degrees_left", lambda *args: 1)
+    full = nested_heldout(data, families, True, skip, whole=whole)
+    assert sum(full.fold_linearisations) > 0
+    assert dataclasses.replace(full, fold_linearisations=lean.fold_linearisations) == lean
+
+
+@pytest.mark.slow
+def test_folds_do_not_restart_what_the_whole_data_restarted():
+    data, families, whole, skip = _whole(True)
+    assert "contact_profile[lost_zone]" in whole.restarted
+    lean = nested_heldout(data, families, True, skip, whole=whole)
+    full = nested_heldout(data, families, True, skip, whole=dataclasses.replace(whole, restarted=frozenset()))
+    assert lean.fold_restarts == (0,) * len(lean.labels) and len(lean.labels) == 4
+    assert min(full.fold_restarts) >= 1
+    assert dataclasses.replace(full, fold_restarts=lean.fold_restarts) == lean
