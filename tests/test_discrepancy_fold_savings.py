@@ -13,6 +13,11 @@ noise stated, with and without shapes at 9 stations, 2 % noise stated).
   again from a zone at each end plate is not refitted from them again in a fold, whose first start is
   the whole data's result of those restarts: with shapes the folds' results are the same float for float
   as with the restarts made again, and the folds made one each then, none now.
+- **Nothing chosen, nothing searched**: when the whole data is ``unexplained`` (here a stiffer shaft the
+  only candidate: it does not explain an end body), the diagnosis keeps the base, and each fold fits the
+  base alone: the errors before are the full search's to the last bit, after = before, and no fold
+  searched (its causes ``()``); the full search names the shaft modulus in one fold, whose held-out error
+  after is then worse than before (2.31 % against 0.75 %).
 """
 
 from __future__ import annotations
@@ -58,3 +63,18 @@ def test_folds_do_not_restart_what_the_whole_data_restarted():
     assert lean.fold_restarts == (0,) * len(lean.labels) and len(lean.labels) == 4
     assert min(full.fold_restarts) >= 1
     assert dataclasses.replace(full, fold_restarts=lean.fold_restarts) == lean
+
+
+def test_folds_of_an_unexplained_diagnosis_fit_the_base_alone():
+    data = _data(False)
+    families = ("shaft_modulus",)
+    whole = select(data, families, False)
+    assert whole.causes == ("unexplained",)
+    lean = nested_heldout(data, families, False, whole=whole)
+    full = nested_heldout(data, families, False)  # no whole selection given: every fold searches
+    assert lean.labels == full.labels and len(lean.labels) == 4
+    assert lean.fold_causes == ((),) * 4 and all(c for c in full.fold_causes)
+    assert lean.errors_before_pct == full.errors_before_pct
+    assert lean.errors_after_pct == lean.errors_before_pct
+    named = [i for i, c in enumerate(full.fold_causes) if c == ("shaft_modulus",)]
+    assert named and all(full.errors_after_pct[i] > full.errors_before_pct[i] for i in named)

@@ -23,7 +23,15 @@ alternatives (only its causes and its chosen fit are used), so it skips the refi
 them (``select(..., alternatives=False)``), its refits stop at a looser tolerance
 (:data:`FOLD_REFIT_TOLERANCE`), and a lost zone the whole data's search refitted again from the end
 plates is not refitted from them again (``select(..., restarted=...)``: its first start, the whole
-data's estimates, is already the better of those fits). The folds are independent cases
+data's estimates, is already the better of those fits).
+
+**Nothing chosen, nothing searched.** When the whole data's selection is ``unexplained`` the diagnosis
+keeps the base model (its estimates and its errors "after" are the base's), so the model predicting a
+held-out mode *after* is the base too: each fold then fits the base alone (before = after, its causes
+``()``: not searched). A fold's search could only name a cause the diagnosis does not give. (Before,
+each fold searched in full and predicted by what it chose: on the paper's nine rotors, all
+``unexplained``, one fold of 250IVP named interface_rotation, the held-out error after 18.46 % against
+22.00 % before; the eight others after = before.) The folds are independent cases
 (:func:`rotor_id.parallel.map_cases`: in this process, or over ``workers`` processes or an
 ``executor``), each returning its label, causes and the two errors.
 """
@@ -43,7 +51,7 @@ from .candidates import SPURIOUS
 from ..parallel import map_cases
 from .refit import CandidateFit, DiagnosisData, values_on
 from .screening import HeldOutScreen
-from .selection import Selection, select
+from .selection import Selection, base_fit_of, select
 
 __all__ = ["FOLD_REFIT_TOLERANCE", "HeldOut", "nested_heldout"]
 
@@ -59,6 +67,7 @@ FOLD_REFIT_TOLERANCE = 1e-4
 @dataclass(frozen=True)
 class HeldOut:
     """Per held-out mode: its label, the causes the fold chose, the errors (%) before and after; and the means.
+    ``fold_causes`` is ``()`` for a fold that did not search (the whole data unexplained: module docstring).
     ``fold_restarts``: per fold, the singles it refitted again from the end plates itself;
     ``fold_linearisations``: per fold, the further linearisations it made itself (forward steps, set-aside
     modes; not those taken from the whole data): what a fold computes beyond what it reuses."""
@@ -109,12 +118,18 @@ class _Fold:
     screen: HeldOutScreen | None = None
     screens: Mapping[tuple, HeldOutScreen] = field(default_factory=dict)
     restarted: frozenset[str] = frozenset()
+    base_only: bool = False  # the whole data unexplained: the fold fits the base alone (module docstring)
 
 
 def _run_fold(fold: _Fold) -> tuple[tuple[str, ...], float, float, int, int]:
     """The fold's chosen causes, the held-out mode's errors (%) before and after, and its own restarts and
     linearisations (:class:`HeldOut`; module level: for workers)."""
     sub = fold.data.without(fold.label, held_out=True)
+    if fold.base_only:
+        with single_blas_thread(fold.data.model().n_dof):
+            _, base = base_fit_of(sub, per_mode=False)
+            before = _predict(fold.data, base, fold.label, fold.families)
+        return (), before, before, 0, 0
     sel = select(sub, fold.families, fold.allow_spurious, per_mode=False, hints=fold.hints, screen=fold.screen,
                  screens=fold.screens, alternatives=False, refit_tolerance=FOLD_REFIT_TOLERANCE, restarted=fold.restarted)
     with single_blas_thread(fold.data.model().n_dof):
@@ -149,16 +164,18 @@ def nested_heldout(data: DiagnosisData, families: Sequence[str], allow_spurious:
     ``workers``: where the folds run (:func:`rotor_id.parallel.map_cases`)."""
     hints = {c.key: dict(c.estimates) for c in whole.candidates} if whole is not None else {}
     restarted = whole.restarted if whole is not None else frozenset()
+    base_only = whole is not None and whole.causes == ("unexplained",)
     folds = []
     for label in data.measured.labels:
         if label in skip or len(data.measured) - 1 < 2:
             continue
         screen, screens = None, {}
-        if whole is not None and whole.screen is not None:
+        if whole is not None and whole.screen is not None and not base_only:
             sub = data.without(label, held_out=True)
             screen = whole.screen.without(label, sub.measured, sub.shapes)
             screens = _restricted(whole.screens, sub, int(label))
-        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen, screens, restarted))
+        folds.append(_Fold(data, int(label), tuple(families), allow_spurious, hints, screen, screens, restarted,
+                           base_only))
     got = map_cases(_run_fold, folds, executor=executor, workers=workers)
     return HeldOut(tuple(f.label for f in folds), tuple(g[0] for g in got), tuple(g[1] for g in got),
                    tuple(g[2] for g in got), tuple(g[3] for g in got), tuple(g[4] for g in got))

@@ -64,7 +64,7 @@ from .tolerance import WITHIN_TOLERANCE_SD, ToleranceTest, candidate_lrt, tolera
 from .statistics import ALPHA
 
 __all__ = ["RIVAL_FRACTION", "MAC_BENDING", "MAC_SCAN_POINTS", "ALTERNATIVE_DELTA_AIC", "N_PAIR_FAMILIES", "N_FORMS", "N_SPURIOUS_REFIT",
-           "Selection", "select", "lrt_vs"]
+           "Selection", "base_fit_of", "select", "lrt_vs"]
 
 #: A measured shape matching a model mode at least this well (MAC) is a bending mode, never set aside.
 MAC_BENDING = 0.9
@@ -171,7 +171,7 @@ def _spurious_allowed(data: DiagnosisData, base_values: np.ndarray) -> tuple[tup
     return tuple(sorted(allowed)), prime, best
 
 
-def _base(data: DiagnosisData, per_mode: bool):
+def base_fit_of(data: DiagnosisData, per_mode: bool):
     """The base fit (per-mode values only with ``per_mode``) and it as a CandidateFit."""
     res = fit_rotor(data.model(), data.measured, data.shapes, per_mode=per_mode, model_modes=data.model_modes,
                     shape_sigma=data.shape_sigma if data.shapes is not None else None, solve_cache=data.solves)
@@ -206,7 +206,7 @@ def _select(data: DiagnosisData, families: Sequence[str], allow_spurious: bool, 
             hints: Mapping[str, Mapping[str, float]] | None, screen: Screen | None,
             screens: Mapping[tuple, Screen] | None, read_alternatives: bool, tolerance: float,
             geometry_sigma_hz: Sequence[float] | None, restarted: frozenset[str]) -> Selection:
-    base_fit, base = _base(data, per_mode)
+    base_fit, base = base_fit_of(data, per_mode)
     if not (base.p_value < ALPHA):  # consistent, or untestable with dof 0
         notes = () if np.isfinite(base.p_value) else ("one mode per parameter: no degrees of freedom to test",)
         return Selection(base_fit, base, "consistent", None, (), (), None, (), (), (), notes)
