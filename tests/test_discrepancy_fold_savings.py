@@ -18,6 +18,8 @@ noise stated, with and without shapes at 9 stations, 2 % noise stated).
   base alone: the errors before are the full search's to the last bit, after = before, and no fold
   searched (its causes ``()``); the full search names the shaft modulus in one fold, whose held-out error
   after is then worse than before (2.31 % against 0.75 %).
+- **No model built twice**: the CLI names its parameters by the error budget's base from the diagnosis's
+  models, not by a build of its own.
 """
 
 from __future__ import annotations
@@ -78,3 +80,24 @@ def test_folds_of_an_unexplained_diagnosis_fit_the_base_alone():
     assert lean.errors_after_pct == lean.errors_before_pct
     named = [i for i, c in enumerate(full.fold_causes) if c == ("shaft_modulus",)]
     assert named and all(full.errors_after_pct[i] > full.errors_before_pct[i] for i in named)
+
+
+def test_the_cli_builds_no_model_the_diagnosis_has_not(tmp_path, monkeypatch, capsys):
+    """``rotor-id diagnose`` takes the base model it names its parameters by from the models the diagnosis
+    built (the error budget's base, the same spec), not a build of its own: a direct build fails here.
+    The frequencies: the exact reference's of 225IIP at Kc = 8e10 N/m perturbed by +0.4, -0.5, +0.3 and
+    -0.2 % with 0.5 % stated (the diagnose docstring's example: consistent)."""
+    import rotor_id.models
+    from rotor_id.cli import main
+    from rotor_id.paper.tables import rotors_dir
+
+    modes = tmp_path / "modes.csv"
+    modes.write_text("rotor,mode,frequency_hz,std_hz\n" + "".join(
+        f"225IIP,{k},{f},{0.005 * f}\n" for k, f in enumerate((510.8, 934.3, 2614.8, 2794.1), 1)), encoding="utf-8")
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the CLI built a model of its own")
+
+    monkeypatch.setattr(rotor_id.models, "build_model", no_build)
+    assert main(["diagnose", str(rotors_dir() / "225IIP.toml"), str(modes)]) == 0
+    assert "verdict: CONSISTENT" in capsys.readouterr().out

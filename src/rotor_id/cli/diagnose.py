@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from ..discrepancy import diagnose
     from ..report.budget import format_budget, format_shape_budget
     from ..io.atomic import write_into_folder
-    from ..models import build_model
+    from ..models.spec import PROCESS_MODELS, ModelSpec
     from ..discrepancy.sides import SIDELESS_MECHANISMS
     from ..models.extensions import EXTENSIONS
     from ..report.diagnosis import format_diagnosis_text, parameter_specs
@@ -69,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
                              shape_repeatability_pct=shape_pct, **where)
     budget = diagnosis.error_budget
     labels = [int(v) for v in measured.labels]
-    base = build_model(rotor, args.model)  # names and specs only: the numbers come from the diagnosis's mesh
+    # names and specs only (the numbers come from the diagnosis's mesh): the error budget's base, built once
+    base = PROCESS_MODELS.get(ModelSpec(args.model), rotor)
     specs = parameter_specs(rotor, base)
     values = [diagnosis.base.estimates[n] for n in base.parameter_names]
     comparison = diagnosis.shape_comparison  # MAC/COMAC on the mesh the diagnosis decided on
