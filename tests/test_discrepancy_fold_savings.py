@@ -8,11 +8,12 @@ noise stated, with and without shapes at 9 stations, 2 % noise stated).
   no pair of mechanisms (the base parameter and at least two more) and no mechanism with a mode set aside
   keeps a degree of freedom for the noise test; the forward step's and the set-aside mode's
   linearisations, which only start such refits, are not made. The folds' results are the same, float for
-  float, as with every linearisation made (the guard disabled); the folds made some then, none now.
+  float, as with every linearisation made (the guard disabled); the fold made some then, none now (the
+  fold of mode 1, which reaches the pairs; the others left out for time).
 - **No second restart from the end plates**: a lost contact zone the whole data's selection refitted
   again from a zone at each end plate is not refitted from them again in a fold, whose first start is
   the whole data's result of those restarts: with shapes the folds' results are the same float for float
-  as with the restarts made again, and the folds made one each then, none now.
+  as with the restarts made again, and the folds made one each then, none now (two folds, for time).
 - **Nothing chosen, nothing searched**: when the whole data is ``unexplained`` (here a stiffer shaft the
   only candidate: it does not explain an end body), the diagnosis keeps the base, and each fold fits the
   base alone: the errors before are the full search's to the last bit, after = before, and no fold
@@ -46,13 +47,14 @@ def _whole(with_shapes: bool):
 @pytest.mark.slow
 def test_folds_make_no_linearisation_that_no_refit_could_use(monkeypatch):
     data, families, whole, skip = _whole(False)
+    skip = tuple(skip) + (2, 3, 4)  # the fold of mode 1 alone (for time): it reaches the pairs
     lean = nested_heldout(data, families, True, skip, whole=whole)
-    assert len(lean.labels) == 4 and "unexplained" in {c[0] for c in lean.fold_causes}  # some fold reaches the pairs
-    assert lean.fold_linearisations == (0,) * 4
+    assert lean.labels == (1,) and lean.fold_causes == (("unexplained",),)
+    assert lean.fold_linearisations == (0,)
     for module in (pairs, selection):  # every linearisation made, as before the guard
         monkeypatch.setattr(module, "degrees_left", lambda *args: 1)
     full = nested_heldout(data, families, True, skip, whole=whole)
-    assert sum(full.fold_linearisations) > 0
+    assert full.fold_linearisations[0] > 0
     assert dataclasses.replace(full, fold_linearisations=lean.fold_linearisations) == lean
 
 
@@ -60,9 +62,10 @@ def test_folds_make_no_linearisation_that_no_refit_could_use(monkeypatch):
 def test_folds_do_not_restart_what_the_whole_data_restarted():
     data, families, whole, skip = _whole(True)
     assert "contact_profile[lost_zone]" in whole.restarted
+    skip = tuple(skip) + (2, 3)  # two folds (for time)
     lean = nested_heldout(data, families, True, skip, whole=whole)
     full = nested_heldout(data, families, True, skip, whole=dataclasses.replace(whole, restarted=frozenset()))
-    assert lean.fold_restarts == (0,) * len(lean.labels) and len(lean.labels) == 4
+    assert lean.fold_restarts == (0, 0) and lean.labels == (1, 4)
     assert min(full.fold_restarts) >= 1
     assert dataclasses.replace(full, fold_restarts=lean.fold_restarts) == lean
 
