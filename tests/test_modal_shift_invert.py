@@ -17,7 +17,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 
 from rotor_id.io import load_rotor
-from rotor_id.modal import eigen, solve_modes
+from rotor_id.modal import eigen, shift_invert, solve_modes
 from rotor_id.modal.shift_invert import lowest_eigenpairs
 from rotor_id.models import ModelOptions, build_model
 
@@ -117,6 +117,55 @@ def test_agrees_with_the_dense_solve(name, refine, extensions, values):
     assert np.all(err_d <= vec_bound_d) and np.all(err_a <= vec_bound_a)
     np.testing.assert_allclose(np.einsum("ij,ij->j", vec, md @ vec), 1.0, rtol=1e-12)
     assert np.abs(lam[:2]).max() < 1e-9 * lam[2]  # the two rigid-body pairs come first
+
+
+STALLING = [
+    pytest.param("315IIP", 1e12, id="315IIP-Kr-bound"),
+    pytest.param("225IIP", 1e11, id="225IIP-Kr-bound"),
+]
+
+
+@pytest.mark.parametrize("name, kc", STALLING)
+def test_a_refinement_stalled_at_the_rounding_floor_gives_up_at_once_and_the_fallback_agrees(name, kc, monkeypatch):
+    """``Kr`` at its bound (1e16 N m/rad: K's diagonal spans 1e8 to 2e14) puts the pencil's rounding floor
+    above ACCEPT_RESIDUAL: the refined residuals stop near 1e-8. The solve must say so at its first check
+    (the counter: before the stall rule it grew the space to its limit, 4 checks on both models here, 9
+    in the diagnosis's 315IIP library model) and the caller's fallback must agree with the dense solve
+    within both residual bounds (``_agreement_bounds``: the dense solve is the less accurate here)."""
+    model = _model(name, 1.0, ("interface_rotation",))
+    values = [kc, 1e16]
+    k, m = model.sparse_matrices(values)
+    shift = -eigen.SHIFT_FRACTION * eigen._first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+    checks = []
+    real = shift_invert._converged
+    monkeypatch.setattr(shift_invert, "_converged", lambda *a: checks.append(real(*a)) or checks[-1])
+    assert lowest_eigenpairs(k, m, N_LOWEST, shift) is None
+    assert len(checks) == 1 and checks[0].stalled and checks[0].found is None
+    monkeypatch.undo()
+    assert model.n_dof > eigen.DENSE_MAX_DOF  # solve_modes takes the banded path, then ARPACK
+    modes = solve_modes(model, values, N_LOWEST - 2)
+    lam_d, vec_d = eigen.solve_eigenproblem(*model.matrices(values), N_LOWEST)
+    lam = np.r_[lam_d[:2], modes.eigenvalues]
+    vec = np.c_[vec_d[:, :2], modes.shapes]
+    lam_bound, vec_bound = _agreement_bounds(k, m, lam, vec, lam_d, vec_d)
+    rel = np.abs(modes.eigenvalues / lam_d[2:] - 1)
+    print(f"\n{name} Kr 1e16: fallback vs dense |lambda ratio - 1| <= {rel.max():.1e} "
+          f"({np.max(rel / lam_bound):.0%} of its bound)")
+    assert np.all(rel <= lam_bound)
+    assert np.all(_vector_error(vec, vec_d, m) <= vec_bound)
+
+
+def test_a_pencil_that_converges_is_never_declared_stalled(monkeypatch):
+    """Every check of the ordinary cases above either accepts or asks for more space, never gives up."""
+    checks = []
+    real = shift_invert._converged
+    monkeypatch.setattr(shift_invert, "_converged", lambda *a: checks.append(real(*a)) or checks[-1])
+    for name, values in (("225IIP", None), ("225IIP", [1e14]), ("250IVP", None)):
+        model = _model(name)
+        k, m = model.sparse_matrices(values)
+        shift = -eigen.SHIFT_FRACTION * eigen._first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+        assert lowest_eigenpairs(k, m, N_LOWEST, shift) is not None
+    assert checks and not any(c.stalled for c in checks)
 
 
 def test_a_shift_inside_the_spectrum_is_refused_and_solve_modes_falls_back(monkeypatch):

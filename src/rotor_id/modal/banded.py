@@ -31,10 +31,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg.lapack as lapack
 import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-__all__ = ["BandStructure", "band_structure", "upper_band", "general_band"]
+__all__ = ["BandStructure", "band_structure", "upper_band", "general_band", "inverse_steps"]
 
 #: Patterns kept in the cache (a fit or a diagnosis uses a few models at a time).
 _CACHE_SIZE = 64
@@ -134,3 +135,28 @@ def general_band(a: sp.csc_matrix, structure: BandStructure) -> np.ndarray:
     out = np.zeros((3 * b + 1, structure.n), order="F")
     out[2 * b + q - r, r] = a.data
     return out
+
+
+def inverse_steps(structure: BandStructure, k_band: np.ndarray, m_band: np.ndarray, x: np.ndarray, mx: np.ndarray,
+                  theta: np.ndarray, todo: np.ndarray) -> np.ndarray | None:
+    """One inverse-iteration step per column ``i`` in ``todo``: ``x_i <- (K - theta_i M)^-1 (M x)_i``.
+
+    ``k_band``, ``m_band``: K and M renumbered in ``dgbtrf`` storage (:func:`general_band`), (3 b + 1, n);
+    ``x``, ``mx`` (= M x): (n, p) in the original numbering; ``theta`` (p,). One banded LU (``dgbtrf``) per
+    shift. Returns the new ``x`` (the other columns as they were), or ``None`` if a ``K - theta_i M`` is
+    singular or a step not finite.
+    """
+    b, perm = structure.bandwidth, structure.perm
+    rhs = mx[perm]  # in the band numbering, every column at once
+    step = x[perm]
+    for i in todo:
+        lu, ipiv, info = lapack.dgbtrf(k_band - theta[i] * m_band, b, b, overwrite_ab=1)
+        if info != 0:
+            return None
+        sol, info = lapack.dgbtrs(lu, b, b, rhs[:, i], ipiv)
+        if info != 0:
+            return None
+        step[:, i] = sol
+    out = np.empty_like(step)
+    out[perm] = step
+    return out if np.all(np.isfinite(out)) else None

@@ -24,6 +24,19 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
    is below :data:`ACCEPT_RESIDUAL`; else the space grows by a block and the
    steps repeat, up to :data:`MAX_DIMENSION_FRACTION` of the DOFs, after which
    :func:`lowest_eigenpairs` returns ``None`` (the caller falls back).
+5. A refinement that stalls (its last round leaves the largest residual above
+   :data:`STALL_ABOVE` and above :data:`STALL_RATIO` times the round's
+   before) has reached the rounding floor of the pencil: inverse iteration
+   converges cubically, so a round that gains less than that is rounding, not
+   convergence, and a larger Krylov space gives the same refined vectors. The
+   solve returns ``None`` at once instead of growing the space to its limit
+   (the caller's fallback is the same, a function of (K, M) alone, so the
+   result is too). Measured on the paper's 315IIP (the diagnosis with its
+   defaults, 804 solves): the 72 solves at ``Kr`` = 1e16 (the interface
+   rotation's bound: ``K`` spans 1e8 to 2e14 on its diagonal) stall at
+   ``rho`` 3e-9 to 2e-8 (ARPACK's own 9e-9 to 4e-8, the dense LAPACK solve's
+   5e-6 to 2e-5), and every one of them had grown to the limit before
+   (9 Rayleigh-Ritz checks, 18 refinement rounds each) and fallen back.
 
 ``rho_i`` bounds the error: the eigenvalue's relative error is about
 ``rho_i^2 / gap_i`` and the vector's angle at most ``rho_i / gap_i``, with
@@ -44,9 +57,9 @@ import scipy.linalg
 import scipy.linalg.lapack as lapack
 import scipy.sparse as sp
 
-from .banded import BandStructure, band_structure, general_band, upper_band
+from .banded import BandStructure, band_structure, general_band, inverse_steps, upper_band
 
-__all__ = ["lowest_eigenpairs", "ACCEPT_RESIDUAL", "REFINE_BELOW", "SEED"]
+__all__ = ["lowest_eigenpairs", "ACCEPT_RESIDUAL", "REFINE_BELOW", "STALL_RATIO", "STALL_ABOVE", "SEED"]
 
 #: A pair is accepted when its shift-invert residual ``rho`` is below this: under the dense
 #: solve's own (up to 3.3e-10 measured), far above the refined pairs' round-off (~1e-12).
@@ -68,6 +81,15 @@ MIN_BLOCKS = 4
 SEED = 20261215
 #: Ritz values at or below this fraction of the largest wanted one are rigid-body: not refined.
 RIGID_FRACTION = 1e-8
+#: A refinement round that leaves the largest residual above this fraction of the round's before
+#: (and above ACCEPT_RESIDUAL) has stalled at the rounding floor: the solve gives up (step 5).
+#: Inverse iteration from the residuals it refines (at most REFINE_BELOW) gains 1e-3 or more
+#: per round; the stalled 315IIP solves gained 0.25 at best, most none (their residual grew).
+STALL_RATIO = 0.1
+#: ... and only when that residual is above this: within a factor 10 of ACCEPT_RESIDUAL the rounding
+#: of the residual itself may pass a later check (measured: 6 of 804 315IIP solves passed so, after
+#: 2 to 18 checks hovering at 1e-10 to 3e-10), and those keep growing the space as before.
+STALL_ABOVE = 10.0 * ACCEPT_RESIDUAL
 
 
 class _ShiftInvert:
@@ -88,21 +110,12 @@ class _ShiftInvert:
         out[perm] = lapack.dpbtrs(self.cholesky, x[perm])[0]
         return out
 
-    def inverse_step(self, theta: float, mx: np.ndarray) -> np.ndarray | None:
-        """``(K - theta M)^-1 (M x)`` by banded LU, or ``None`` if ``K - theta M`` is singular."""
-        s = self.structure
+    def inverse_steps(self, theta: np.ndarray, mx: np.ndarray, todo: np.ndarray, x: np.ndarray) -> np.ndarray | None:
+        """``x`` (n, p) with each column ``i`` in ``todo`` replaced by ``(K - theta_i M)^-1 (M x)_i``
+        (``mx`` = M x, (n, p)): :func:`~rotor_id.modal.banded.inverse_steps`, or ``None`` if a shift is singular."""
         if self._k_general is None:
-            self._k_general, self._m_general = general_band(self.k, s), general_band(self.m, s)
-        b = s.bandwidth
-        lu, ipiv, info = lapack.dgbtrf(self._k_general - theta * self._m_general, b, b)
-        if info != 0:
-            return None
-        sol, info = lapack.dgbtrs(lu, b, b, mx[s.perm][:, None], ipiv)
-        if info != 0 or not np.all(np.isfinite(sol)):
-            return None
-        out = np.empty(s.n)
-        out[s.perm] = sol[:, 0]
-        return out
+            self._k_general, self._m_general = general_band(self.k, self.structure), general_band(self.m, self.structure)
+        return inverse_steps(self.structure, self._k_general, self._m_general, x, mx, theta, todo)
 
     def residuals(self, pairs: "_Pairs") -> np.ndarray:
         """The shift-invert residual ``rho`` of each pair, shape (n_pairs,)."""
@@ -142,12 +155,11 @@ def _rayleigh_ritz(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_l
 
 def _refined(op: _ShiftInvert, pairs: _Pairs, rho: np.ndarray) -> _Pairs | None:
     """One inverse-iteration step per elastic Ritz pair not yet accepted, then Rayleigh-Ritz over all."""
-    theta, z = pairs.theta, pairs.x.copy()
-    for i in np.flatnonzero((theta > RIGID_FRACTION * theta.max()) & (rho > ACCEPT_RESIDUAL)):
-        v = op.inverse_step(float(theta[i]), pairs.mx[:, i])
-        if v is None:
-            return None
-        z[:, i] = v
+    theta = pairs.theta
+    todo = np.flatnonzero((theta > RIGID_FRACTION * theta.max()) & (rho > ACCEPT_RESIDUAL))
+    z = op.inverse_steps(theta, pairs.mx, todo, pairs.x)
+    if z is None:
+        return None
     mz, kz = op.m @ z, op.k @ z
     scale = 1.0 / np.sqrt(np.einsum("ij,ij->j", z, mz))  # every column M-normalised
     z, mz, kz = z * scale, mz * scale, kz * scale
@@ -185,25 +197,36 @@ def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np
         basis[:, dim : dim + block], m_basis[:, dim : dim + block] = done
         dim += block
         if dim >= MIN_BLOCKS * block:
-            found = _converged(op, basis[:, :dim], m_basis[:, :dim], n_lowest)
-            if found is not None:
-                return found
+            check = _converged(op, basis[:, :dim], m_basis[:, :dim], n_lowest)
+            if check.found is not None or check.stalled:
+                return check.found
         w = op.solve(m_basis[:, dim - block : dim])
     return None
 
 
-def _converged(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_lowest: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """The accepted pairs of this Krylov space, or ``None`` if it is not yet good enough."""
+@dataclass(frozen=True)
+class _Check:
+    """One convergence check of a Krylov space: the accepted pairs ``(theta, x)`` or ``None``; ``stalled``
+    when the refinement reached the pencil's rounding floor (step 5: a larger space will not help)."""
+
+    found: tuple[np.ndarray, np.ndarray] | None
+    stalled: bool = False
+
+
+def _converged(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_lowest: int) -> _Check:
+    """The accepted pairs of this Krylov space, or why not: not yet good enough, or stalled."""
     pairs = _rayleigh_ritz(op, basis, m_basis, n_lowest)
     rho = op.residuals(pairs)
     if rho.max() > REFINE_BELOW:
-        return None
+        return _Check(None)
     for _ in range(REFINE_ROUNDS):
         if rho.max() <= ACCEPT_RESIDUAL:
-            return pairs.theta, pairs.x
+            return _Check((pairs.theta, pairs.x))
         refined = _refined(op, pairs, rho)
         if refined is None:
-            return None
-        pairs = refined
+            return _Check(None)
+        pairs, before = refined, rho.max()
         rho = op.residuals(pairs)
-    return (pairs.theta, pairs.x) if rho.max() <= ACCEPT_RESIDUAL else None
+    if rho.max() <= ACCEPT_RESIDUAL:
+        return _Check((pairs.theta, pairs.x))
+    return _Check(None, stalled=bool(rho.max() > max(STALL_RATIO * before, STALL_ABOVE)))

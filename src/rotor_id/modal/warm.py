@@ -49,7 +49,7 @@ import numpy as np
 import scipy.linalg.lapack as lapack
 
 from ..models.base import FEModel
-from .banded import BandStructure, band_structure
+from .banded import BandStructure, band_structure, inverse_steps
 from .eigen import DENSE_MAX_DOF, ModalResult, elastic_result, single_blas_thread
 
 __all__ = ["refine_modes", "inertia_below", "ACCEPT_RESIDUAL", "MAX_ROUNDS", "INERTIA_MARGIN", "RIGID_NULL_TOLERANCE"]
@@ -212,7 +212,7 @@ def _iterate(layout: _Banded, k: np.ndarray, m: np.ndarray, x: np.ndarray, n_mod
         if not todo.size:
             separated = np.all(np.diff(theta) > rho[1:] + rho[:-1])
             return (theta, x) if separated and theta[0] > 0.0 else None
-        x = _inverse_steps(layout, k_band, m_band, x, mx, theta, todo)
+        x = inverse_steps(layout.structure, k_band, m_band, x, mx, theta, todo)
         if x is None:
             return None
         x -= layout.rigid @ (project @ x)
@@ -232,26 +232,6 @@ def _gaps(theta: np.ndarray) -> np.ndarray:
         return theta.copy()
     near = np.minimum(np.append(d, d[-1]), np.insert(d, 0, d[0]))
     return np.minimum(near, theta)
-
-
-def _inverse_steps(layout: _Banded, k_band: np.ndarray, m_band: np.ndarray, x: np.ndarray, mx: np.ndarray,
-                   theta: np.ndarray, todo: np.ndarray) -> np.ndarray | None:
-    """``x_i <- (K - theta_i M)^-1 M x_i`` for the columns ``todo`` (banded LU), or ``None`` if a shift is singular."""
-    s = layout.structure
-    b, perm = s.bandwidth, s.perm
-    rhs = mx[perm]  # in the band numbering
-    step = x[perm]
-    for i in todo:
-        lu, ipiv, info = lapack.dgbtrf(k_band - theta[i] * m_band, b, b, overwrite_ab=1)
-        if info != 0:
-            return None
-        sol, info = lapack.dgbtrs(lu, b, b, rhs[:, i], ipiv)
-        if info != 0:
-            return None
-        step[:, i] = sol
-    out = np.empty_like(step)
-    out[perm] = step
-    return out if np.all(np.isfinite(out)) else None
 
 
 def _residual_norms(layout: _Banded, m_factor: np.ndarray, theta: np.ndarray, kx: np.ndarray, mx: np.ndarray
