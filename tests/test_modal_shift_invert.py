@@ -126,12 +126,13 @@ STALLING = [
 
 
 @pytest.mark.parametrize("name, kc", STALLING)
-def test_a_refinement_stalled_at_the_rounding_floor_gives_up_at_once_and_the_fallback_agrees(name, kc, monkeypatch):
+def test_a_refinement_stalled_at_the_rounding_floor_is_settled_at_its_first_check(name, kc, monkeypatch):
     """``Kr`` at its bound (1e16 N m/rad: K's diagonal spans 1e8 to 2e14) puts the pencil's rounding floor
-    above ACCEPT_RESIDUAL: the refined residuals stop near 1e-8. The solve must say so at its first check
-    (the counter: before the stall rule it grew the space to its limit, 4 checks on both models here, 9
-    in the diagnosis's 315IIP library model) and the caller's fallback must agree with the dense solve
-    within both residual bounds (``_agreement_bounds``: the dense solve is the less accurate here)."""
+    above ACCEPT_RESIDUAL: the refined residuals stop near 1e-8. The solve must see it at its first check
+    (the counter: before the stall rule the space grew to its limit, 4 checks on both models here, 9 in
+    the diagnosis's 315IIP library model, and ARPACK took over), accept the pairs within their rounding
+    allowances, and agree with the dense solve and with ARPACK within both sides' residual bounds
+    (``_agreement_bounds``; the dense solve is the least accurate here: its rho 5e-6 to 2e-5)."""
     model = _model(name, 1.0, ("interface_rotation",))
     values = [kc, 1e16]
     k, m = model.sparse_matrices(values)
@@ -139,20 +140,33 @@ def test_a_refinement_stalled_at_the_rounding_floor_gives_up_at_once_and_the_fal
     checks = []
     real = shift_invert._converged
     monkeypatch.setattr(shift_invert, "_converged", lambda *a: checks.append(real(*a)) or checks[-1])
-    assert lowest_eigenpairs(k, m, N_LOWEST, shift) is None
-    assert len(checks) == 1 and checks[0].stalled and checks[0].found is None
-    monkeypatch.undo()
-    assert model.n_dof > eigen.DENSE_MAX_DOF  # solve_modes takes the banded path, then ARPACK
-    modes = solve_modes(model, values, N_LOWEST - 2)
-    lam_d, vec_d = eigen.solve_eigenproblem(*model.matrices(values), N_LOWEST)
-    lam = np.r_[lam_d[:2], modes.eigenvalues]
-    vec = np.c_[vec_d[:, :2], modes.shapes]
-    lam_bound, vec_bound = _agreement_bounds(k, m, lam, vec, lam_d, vec_d)
-    rel = np.abs(modes.eigenvalues / lam_d[2:] - 1)
-    print(f"\n{name} Kr 1e16: fallback vs dense |lambda ratio - 1| <= {rel.max():.1e} "
-          f"({np.max(rel / lam_bound):.0%} of its bound)")
-    assert np.all(rel <= lam_bound)
-    assert np.all(_vector_error(vec, vec_d, m) <= vec_bound)
+    found = lowest_eigenpairs(k, m, N_LOWEST, shift)
+    assert len(checks) == 1 and checks[0].stalled
+    assert found is not None, "stalled within the rounding allowances: accepted"
+    lam, vec = found
+    kd, md = model.matrices(values)
+    lam_d, vec_d = eigen.solve_eigenproblem(kd, md, N_LOWEST)
+    lam_a, vec_a = scipy.sparse.linalg.eigsh(k.tocsc(), k=N_LOWEST, M=m.tocsc(), sigma=shift, which="LM",
+                                             v0=np.ones(model.n_dof))
+    order = np.argsort(lam_a)
+    lam_a, vec_a = lam_a[order], vec_a[:, order]
+    report = []
+    for label, lam_r, vec_r in (("dense", lam_d, vec_d), ("ARPACK", lam_a, vec_a)):
+        lam_bound, vec_bound = _agreement_bounds(k, m, lam, vec, lam_r, vec_r)
+        rel = np.abs(lam[2:] / lam_r[2:] - 1)
+        err = _vector_error(vec, vec_r, md)
+        report.append(f"{label} {rel.max():.1e} ({np.max(rel / lam_bound):.0%} of its bound), vectors {err.max():.1e}")
+        assert np.all(rel <= lam_bound) and np.all(err <= vec_bound)
+    print(f"\n{name} Kr 1e16, Kc {kc:g}: |lambda / lambda_ref - 1| <= " + "; ".join(report))
+    np.testing.assert_allclose(np.einsum("ij,ij->j", vec, md @ vec), 1.0, rtol=1e-12)
+    if np.finfo(np.longdouble).eps < EPS:  # extended precision: each vector's Rayleigh quotient, error ~angle^2
+        v, kl, ml = vec.astype(np.longdouble), kd.astype(np.longdouble), md.astype(np.longdouble)
+        quotient = np.einsum("ij,ij->j", v, kl @ v) / np.einsum("ij,ij->j", v, ml @ v)
+        rel_q = float(np.max(np.abs(lam[2:] / quotient[2:] - 1)))
+        print(f"  eigenvalues against their vectors' extended-precision Rayleigh quotients: {rel_q:.1e}")
+        # measured 1.2e-9 (315IIP) and 1.1e-8 (225IIP); ARPACK's own 2.5e-9 and 3.4e-8, the dense
+        # solve's 3.4e-6 and 9.7e-6: 1e-7 is ARPACK's worst with a margin of 3
+        assert rel_q < 1e-7
 
 
 def test_a_pencil_that_converges_is_never_declared_stalled(monkeypatch):

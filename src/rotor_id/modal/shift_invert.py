@@ -29,14 +29,20 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
    before) has reached the rounding floor of the pencil: inverse iteration
    converges cubically, so a round that gains less than that is rounding, not
    convergence, and a larger Krylov space gives the same refined vectors. The
-   solve returns ``None`` at once instead of growing the space to its limit
-   (the caller's fallback is the same, a function of (K, M) alone, so the
-   result is too). Measured on the paper's 315IIP (the diagnosis with its
-   defaults, 804 solves): the 72 solves at ``Kr`` = 1e16 (the interface
-   rotation's bound: ``K`` spans 1e8 to 2e14 on its diagonal) stall at
-   ``rho`` 3e-9 to 2e-8 (ARPACK's own 9e-9 to 4e-8, the dense LAPACK solve's
-   5e-6 to 2e-5), and every one of them had grown to the limit before
-   (9 Rayleigh-Ritz checks, 18 refinement rounds each) and fallen back.
+   refined pairs are then accepted if every ``rho_i`` is within its rounding
+   allowance ``delta_i = (q + 2) eps ||(K - sigma M)^-1 (|K| |x_i| + |theta_i|
+   |M| |x_i|)||_M`` (``q`` the most nonzeros in a row of ``K``: what the
+   rounding of ``K x_i - theta_i M x_i`` alone may leave, the allowance the
+   tests' residual bounds carry); else :func:`lowest_eigenpairs` returns
+   ``None`` at once instead of growing the space to its limit. Measured on the
+   paper's 315IIP (the diagnosis with its defaults, 804 solves): the 72 solves
+   at ``Kr`` = 1e16 (the interface rotation's bound: ``K`` spans 1e8 to 2e14
+   on its diagonal) stall at ``rho`` about 1e-8, 0.2 % to 0.4 % of their
+   allowance (12 of them measured); ARPACK's ``rho`` on them 9e-9 to 4e-8,
+   the dense LAPACK solve's 5e-6 to 2e-5. Before, each grew its space to the
+   limit (9 Rayleigh-Ritz checks, 18 refinement rounds) and fell back to
+   ARPACK, whose random start made the result differ from call to call by
+   about 1e-10 (relative, in the eigenvalues).
 
 ``rho_i`` bounds the error: the eigenvalue's relative error is about
 ``rho_i^2 / gap_i`` and the vector's angle at most ``rho_i / gap_i``, with
@@ -90,6 +96,7 @@ STALL_RATIO = 0.1
 #: of the residual itself may pass a later check (measured: 6 of 804 315IIP solves passed so, after
 #: 2 to 18 checks hovering at 1e-10 to 3e-10), and those keep growing the space as before.
 STALL_ABOVE = 10.0 * ACCEPT_RESIDUAL
+EPS = float(np.finfo(float).eps)
 
 
 class _ShiftInvert:
@@ -116,6 +123,13 @@ class _ShiftInvert:
         if self._k_general is None:
             self._k_general, self._m_general = general_band(self.k, self.structure), general_band(self.m, self.structure)
         return inverse_steps(self.structure, self._k_general, self._m_general, x, mx, theta, todo)
+
+    def rounding_allowances(self, pairs: "_Pairs") -> np.ndarray:
+        """Each pair's rounding allowance ``delta`` on ``rho`` (step 5 of the module docstring), shape (n_pairs,)."""
+        q = int(np.diff(self.k.indptr).max())
+        bound = (abs(self.k) @ abs(pairs.x) + (abs(self.m) @ abs(pairs.x)) * abs(pairs.theta)) * ((q + 2) * EPS)
+        z = self.solve(bound)
+        return np.sqrt(np.abs(np.einsum("ij,ij->j", z, self.m @ z)) / np.einsum("ij,ij->j", pairs.x, pairs.mx))
 
     def residuals(self, pairs: "_Pairs") -> np.ndarray:
         """The shift-invert residual ``rho`` of each pair, shape (n_pairs,)."""
@@ -175,8 +189,10 @@ def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np
     """The ``n_lowest`` lowest eigenpairs of sparse symmetric (K, M), ``shift`` < lambda_min, or ``None``.
 
     Returns ascending eigenvalues (n_lowest,) and M-normalised eigenvectors (n_dof, n_lowest),
-    each pair's residual below :data:`ACCEPT_RESIDUAL`; ``None`` when ``K - shift M`` is not
-    positive definite or the Krylov space reached its limit unconverged.
+    each pair's residual below :data:`ACCEPT_RESIDUAL` or, where the refinement stalled at the
+    pencil's rounding floor, below its rounding allowance (step 5 of the module docstring);
+    ``None`` when ``K - shift M`` is not positive definite, the refinement stalled above the
+    allowances, or the Krylov space reached its limit unconverged.
     """
     k, m = sp.csc_matrix(k), sp.csc_matrix(m)
     n = k.shape[0]
@@ -207,7 +223,8 @@ def lowest_eigenpairs(k, m, n_lowest: int, shift: float) -> tuple[np.ndarray, np
 @dataclass(frozen=True)
 class _Check:
     """One convergence check of a Krylov space: the accepted pairs ``(theta, x)`` or ``None``; ``stalled``
-    when the refinement reached the pencil's rounding floor (step 5: a larger space will not help)."""
+    when the refinement reached the pencil's rounding floor (step 5: a larger space will not help; the
+    pairs accepted if within their rounding allowances)."""
 
     found: tuple[np.ndarray, np.ndarray] | None
     stalled: bool = False
@@ -229,4 +246,7 @@ def _converged(op: _ShiftInvert, basis: np.ndarray, m_basis: np.ndarray, n_lowes
         rho = op.residuals(pairs)
     if rho.max() <= ACCEPT_RESIDUAL:
         return _Check((pairs.theta, pairs.x))
-    return _Check(None, stalled=bool(rho.max() > max(STALL_RATIO * before, STALL_ABOVE)))
+    if rho.max() <= max(STALL_RATIO * before, STALL_ABOVE):
+        return _Check(None)
+    at_floor = np.all(rho <= np.maximum(ACCEPT_RESIDUAL, op.rounding_allowances(pairs)))
+    return _Check((pairs.theta, pairs.x) if at_floor else None, stalled=True)
