@@ -127,7 +127,7 @@ STALLING = [
 
 @pytest.mark.parametrize("name, kc", STALLING)
 def test_a_refinement_stalled_at_the_rounding_floor_is_settled_at_its_first_check(name, kc, monkeypatch):
-    """``Kr`` at its bound (1e16 N m/rad: K's diagonal spans 1e8 to 2e14) puts the pencil's rounding floor
+    """``Kr`` at its bound (1e16 N m/rad: K's entries reach 2e14) puts the pencil's rounding floor
     above ACCEPT_RESIDUAL: the refined residuals stop near 1e-8. The solve must see it at its first check
     (the counter: before the stall rule the space grew to its limit, 4 checks on both models here, 9 in
     the diagnosis's 315IIP library model, and ARPACK took over), accept the pairs within their rounding

@@ -36,9 +36,9 @@ than a dense solve, whose tridiagonalisation costs O(n^3):
    tests' residual bounds carry); else :func:`lowest_eigenpairs` returns
    ``None`` at once instead of growing the space to its limit. Measured on the
    paper's 315IIP (the diagnosis with its defaults, 804 solves): the 72 solves
-   at ``Kr`` = 1e16 (the interface rotation's bound: ``K`` spans 1e8 to 2e14
-   on its diagonal) stall at ``rho`` about 1e-8, 0.2 % to 0.4 % of their
-   allowance (12 of them measured); ARPACK's ``rho`` on them 9e-9 to 4e-8,
+   at ``Kr`` = 1e16 (the interface rotation's bound: ``K``'s entries reach
+   2e14, its smallest diagonal entry 7e7) stall at ``rho`` about 1e-8, 0.2 % to 0.4 % of their
+   allowance (measured on 12 stalled pencils: 10 of these 72, the tests' two); ARPACK's ``rho`` on them 9e-9 to 4e-8,
    the dense LAPACK solve's 5e-6 to 2e-5. Before, each grew its space to the
    limit (9 Rayleigh-Ritz checks, 18 refinement rounds) and fell back to
    ARPACK, whose random start made the result differ from call to call by
@@ -88,7 +88,7 @@ SEED = 20261215
 #: Ritz values at or below this fraction of the largest wanted one are rigid-body: not refined.
 RIGID_FRACTION = 1e-8
 #: A refinement round that leaves the largest residual above this fraction of the round's before
-#: (and above ACCEPT_RESIDUAL) has stalled at the rounding floor: the solve gives up (step 5).
+#: (and above STALL_ABOVE) has stalled at the rounding floor: the check settles the solve (step 5).
 #: Inverse iteration from the residuals it refines (at most REFINE_BELOW) gains 1e-3 or more
 #: per round; the stalled 315IIP solves gained 0.25 at best, most none (their residual grew).
 STALL_RATIO = 0.1
