@@ -197,6 +197,17 @@ def test_a_shift_inside_the_spectrum_is_refused_and_solve_modes_falls_back(monke
     assert np.all(np.abs(modes.eigenvalues / lam_d[2:] - 1) <= lam_bound)
 
 
+def test_the_fallback_is_a_function_of_the_pencil_alone(monkeypatch):
+    """ARPACK's own random start differs from call to call (the same pencil's eigenvalues then differ at
+    ~1e-10): the fallback starts from a seeded vector, so two solves of one model at one point are the
+    same floats (what the solve store's reuse relies on)."""
+    model = _model("225IIP")
+    monkeypatch.setattr(eigen, "lowest_eigenpairs", lambda *a, **kw: None)  # ARPACK takes over
+    first, second = (solve_modes(model, [3e10], N_LOWEST - 2) for _ in range(2))
+    assert first.eigenvalues.tobytes() == second.eigenvalues.tobytes()
+    assert first.shapes.tobytes() == second.shapes.tobytes()
+
+
 def test_solve_modes_uses_it_above_the_switch(monkeypatch):
     model = _model("225IIP")
     assert model.n_dof > eigen.DENSE_MAX_DOF

@@ -28,7 +28,7 @@ from threadpoolctl import ThreadpoolController
 
 from ..errors import SolverError
 from ..models.base import FEModel
-from .shift_invert import lowest_eigenpairs
+from .shift_invert import SEED, lowest_eigenpairs
 from .stations import station_matrix
 
 __all__ = [
@@ -171,13 +171,17 @@ def solve_eigenproblem_sparse(k, m, n_lowest: int, shift: float) -> tuple[np.nda
     """The ``n_lowest`` eigenpairs nearest ``shift`` (below the spectrum) by shift-invert Krylov.
 
     The banded block Krylov solve of :func:`rotor_id.modal.shift_invert.lowest_eigenpairs`
-    (every pair's residual checked); ARPACK's shift-invert Lanczos when that one does not converge.
+    (every pair's residual checked); ARPACK's shift-invert Lanczos when that one does not converge,
+    from a seeded start vector: ARPACK's own random start changes from one call to the next (the
+    same pencil's eigenvalues differed by 1e-10 relative between two calls), so the result is a
+    function of (K, M) alone either way.
     """
     found = lowest_eigenpairs(k, m, n_lowest, shift)
     if found is not None:
         return found
+    start = np.random.default_rng(SEED).uniform(-1.0, 1.0, k.shape[0])  # as ARPACK's own: uniform on [-1, 1]
     try:
-        lam, vec = scipy.sparse.linalg.eigsh(k.tocsc(), k=n_lowest, M=m.tocsc(), sigma=shift, which="LM")
+        lam, vec = scipy.sparse.linalg.eigsh(k.tocsc(), k=n_lowest, M=m.tocsc(), sigma=shift, which="LM", v0=start)
     except (RuntimeError, ValueError, scipy.sparse.linalg.ArpackError) as err:
         raise SolverError(f"sparse eigen-solve failed: {err}") from err
     order = np.argsort(lam)
