@@ -17,7 +17,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 
 from rotor_id.io import load_rotor
-from rotor_id.modal import eigen, solve_modes
+from rotor_id.modal import eigen, shift_invert, solve_modes
 from rotor_id.modal.shift_invert import lowest_eigenpairs
 from rotor_id.models import ModelOptions, build_model
 
@@ -119,6 +119,69 @@ def test_agrees_with_the_dense_solve(name, refine, extensions, values):
     assert np.abs(lam[:2]).max() < 1e-9 * lam[2]  # the two rigid-body pairs come first
 
 
+STALLING = [
+    pytest.param("315IIP", 1e12, id="315IIP-Kr-bound"),
+    pytest.param("225IIP", 1e11, id="225IIP-Kr-bound"),
+]
+
+
+@pytest.mark.parametrize("name, kc", STALLING)
+def test_a_refinement_stalled_at_the_rounding_floor_is_settled_at_its_first_check(name, kc, monkeypatch):
+    """``Kr`` at its bound (1e16 N m/rad: K's entries reach 2e14) puts the pencil's rounding floor
+    above ACCEPT_RESIDUAL: the refined residuals stop near 1e-8. The solve must see it at its first check
+    (the counter: before the stall rule the space grew to its limit, 4 checks on both models here, 9 in
+    the diagnosis's 315IIP library model, and ARPACK took over), accept the pairs within their rounding
+    allowances, and agree with the dense solve and with ARPACK within both sides' residual bounds
+    (``_agreement_bounds``; the dense solve is the least accurate here: its rho 5e-6 to 2e-5)."""
+    model = _model(name, 1.0, ("interface_rotation",))
+    values = [kc, 1e16]
+    k, m = model.sparse_matrices(values)
+    shift = -eigen.SHIFT_FRACTION * eigen._first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+    checks = []
+    real = shift_invert._converged
+    monkeypatch.setattr(shift_invert, "_converged", lambda *a: checks.append(real(*a)) or checks[-1])
+    found = lowest_eigenpairs(k, m, N_LOWEST, shift)
+    assert len(checks) == 1 and checks[0].stalled
+    assert found is not None, "stalled within the rounding allowances: accepted"
+    lam, vec = found
+    kd, md = model.matrices(values)
+    lam_d, vec_d = eigen.solve_eigenproblem(kd, md, N_LOWEST)
+    lam_a, vec_a = scipy.sparse.linalg.eigsh(k.tocsc(), k=N_LOWEST, M=m.tocsc(), sigma=shift, which="LM",
+                                             v0=np.ones(model.n_dof))
+    order = np.argsort(lam_a)
+    lam_a, vec_a = lam_a[order], vec_a[:, order]
+    report = []
+    for label, lam_r, vec_r in (("dense", lam_d, vec_d), ("ARPACK", lam_a, vec_a)):
+        lam_bound, vec_bound = _agreement_bounds(k, m, lam, vec, lam_r, vec_r)
+        rel = np.abs(lam[2:] / lam_r[2:] - 1)
+        err = _vector_error(vec, vec_r, md)
+        report.append(f"{label} {rel.max():.1e} ({np.max(rel / lam_bound):.0%} of its bound), vectors {err.max():.1e}")
+        assert np.all(rel <= lam_bound) and np.all(err <= vec_bound)
+    print(f"\n{name} Kr 1e16, Kc {kc:g}: |lambda / lambda_ref - 1| <= " + "; ".join(report))
+    np.testing.assert_allclose(np.einsum("ij,ij->j", vec, md @ vec), 1.0, rtol=1e-12)
+    if np.finfo(np.longdouble).eps < EPS:  # extended precision: each vector's Rayleigh quotient, error ~angle^2
+        v, kl, ml = vec.astype(np.longdouble), kd.astype(np.longdouble), md.astype(np.longdouble)
+        quotient = np.einsum("ij,ij->j", v, kl @ v) / np.einsum("ij,ij->j", v, ml @ v)
+        rel_q = float(np.max(np.abs(lam[2:] / quotient[2:] - 1)))
+        print(f"  eigenvalues against their vectors' extended-precision Rayleigh quotients: {rel_q:.1e}")
+        # measured 1.2e-9 (315IIP) and 1.1e-8 (225IIP); ARPACK's own 2.5e-9 and 3.4e-8, the dense
+        # solve's 3.4e-6 and 9.7e-6: 1e-7 is ARPACK's worst with a margin of 3
+        assert rel_q < 1e-7
+
+
+def test_a_pencil_that_converges_is_never_declared_stalled(monkeypatch):
+    """Every check of the ordinary cases above either accepts or asks for more space, never gives up."""
+    checks = []
+    real = shift_invert._converged
+    monkeypatch.setattr(shift_invert, "_converged", lambda *a: checks.append(real(*a)) or checks[-1])
+    for name, values in (("225IIP", None), ("225IIP", [1e14]), ("250IVP", None)):
+        model = _model(name)
+        k, m = model.sparse_matrices(values)
+        shift = -eigen.SHIFT_FRACTION * eigen._first_eigenvalue_estimate(k, m, model.node_x_m, model.n_dof)
+        assert lowest_eigenpairs(k, m, N_LOWEST, shift) is not None
+    assert checks and not any(c.stalled for c in checks)
+
+
 def test_a_shift_inside_the_spectrum_is_refused_and_solve_modes_falls_back(monkeypatch):
     model = _model("225IIP")
     k, m = model.sparse_matrices()
@@ -132,6 +195,17 @@ def test_a_shift_inside_the_spectrum_is_refused_and_solve_modes_falls_back(monke
     vec = np.c_[vec_d[:, :2], modes.shapes]
     lam_bound, _ = _agreement_bounds(k, m, lam, vec, lam_d, vec_d)
     assert np.all(np.abs(modes.eigenvalues / lam_d[2:] - 1) <= lam_bound)
+
+
+def test_the_fallback_is_a_function_of_the_pencil_alone(monkeypatch):
+    """ARPACK's own random start differs from call to call (the same pencil's eigenvalues then differ at
+    ~1e-10): the fallback starts from a seeded vector, so two solves of one model at one point are the
+    same floats (what the solve store's reuse relies on)."""
+    model = _model("225IIP")
+    monkeypatch.setattr(eigen, "lowest_eigenpairs", lambda *a, **kw: None)  # ARPACK takes over
+    first, second = (solve_modes(model, [3e10], N_LOWEST - 2) for _ in range(2))
+    assert first.eigenvalues.tobytes() == second.eigenvalues.tobytes()
+    assert first.shapes.tobytes() == second.shapes.tobytes()
 
 
 def test_solve_modes_uses_it_above_the_switch(monkeypatch):
