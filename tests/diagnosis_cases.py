@@ -66,7 +66,7 @@ from rotor_id.synthetic import synthesize
 __all__ = ["KC_TRUE", "N_MODES", "NOISE", "SHAPE_NOISE", "N_STATIONS", "DEFAULT_ROTORS", "CATEGORIES",
            "TruthForm", "FORMS", "PAIRS", "SPURIOUS_WITH", "STRENGTHS", "CAPPED", "TARGET_RATIOS", "DiagnosisCase",
            "rotor", "station_positions_m", "truth", "truth_data", "with_spurious", "with_spurious_shapes",
-           "make_cases", "diagnosis_model"]
+           "make_cases", "single_case", "diagnosis_model"]
 
 # ------------------------------------------------------------------ settings
 KC_TRUE = 3.0e10  # N/m, the truth's link stiffness (branched core)
@@ -418,6 +418,16 @@ def _strength(name: str, form: str, magnitude: str) -> float | None:
         raise KeyError(f"no detection limit stored for rotor {name!r}, form {form!r}: run "
                        f"benchmarks/find_detection_limits.py (rotors stored: {', '.join(STRENGTHS)})")
     return dict(zip(TARGET_RATIOS, STRENGTHS[name][form]))[magnitude]
+
+
+def single_case(rotor_name: str, form: str, magnitude: str, *, seed: int = 1, shapes: bool = True) -> DiagnosisCase:
+    """The case of :func:`make_cases` with ``form`` alone at ``magnitude`` on ``rotor_name`` for ``seed`` (the same
+    truth, noise draw and name), built alone: one reference truth instead of the whole set's."""
+    strength = _strength(rotor_name, form, magnitude)
+    if strength is None:
+        raise KeyError(f"{form!r} has no {magnitude!r} strength on {rotor_name}")
+    return _case(rotor(rotor_name), category=FORMS[form].category, forms=((form, strength),), magnitude=magnitude,
+                 seed=seed, shapes=shapes)
 
 
 def make_cases(*, rotors: Sequence[str] = DEFAULT_ROTORS, seeds: Sequence[int] = (1,), shapes: bool = True,

@@ -45,6 +45,20 @@ def test_the_case_set_covers_what_the_benchmark_promises(cases):
 
 
 @pytest.mark.slow  # the case set (module fixture)
+def test_a_single_case_built_alone_is_the_case_sets(cases):
+    singles = {}  # the last single-form case of each rotor
+    for c in cases:
+        if len(c.forms) == 1 and c.category not in ("spurious+mechanism", "pair"):
+            singles[c.rotor] = c
+    assert len(singles) == len(dc.DEFAULT_ROTORS)
+    for c in singles.values():
+        alone = dc.single_case(c.rotor, c.forms[0][0], c.magnitude)
+        assert (alone.name, alone.forms, alone.seed, alone.causes) == (c.name, c.forms, c.seed, c.causes)
+        assert np.array_equal(alone.measured.frequencies_hz, c.measured.frequencies_hz)
+        assert np.array_equal(alone.shapes.amplitudes, c.shapes.amplitudes)
+
+
+@pytest.mark.slow  # the case set (module fixture)
 def test_spurious_frequency_has_no_shape_rows(cases):
     c = next(c for c in cases if c.spurious_label is not None)
     assert c.causes[0] == "spurious_mode" and len(c.measured) == dc.N_MODES + 1

@@ -181,9 +181,7 @@ def test_a_fold_reading_no_alternatives_chooses_the_same():
     from rotor_id.discrepancy.candidates import kind_of
     from rotor_id.discrepancy.selection import select
 
-    case = next(c for c in dc.make_cases(rotors=["400IIP"], shapes=False, n_clean=0)
-                if c.forms and c.forms[0][0] == "core_shear" and c.magnitude == "above" and len(c.forms) == 1
-                and c.spurious_label is None)
+    case = dc.single_case("400IIP", "core_shear", "above", shapes=False)
     rotor = dc.rotor("400IIP")
     data = DiagnosisData(rotor, ModelSpec("branched", diagnosis_options(rotor, None)), case.measured, None, None)
     families = _families(rotor, "branched", None)
