@@ -210,8 +210,8 @@ class LinearScreen(Screen):
         self._specs = {p.name: p for p in model.parameters}
         self._names = tuple(model.parameter_names)
         self.u0 = np.array([p.to_internal(params[p.name].value) for p in model.parameters])
-        tracker = MacTracker(self._evaluator, measured, shapes) if shapes is not None else None
-        pairing = (mac_pairing(self._evaluator.modes(self.u0), measured, shapes) if shapes is not None
+        tracker = MacTracker(self._evaluator, measured, shapes, stations=self._evaluator.stations) if shapes is not None else None
+        pairing = (mac_pairing(self._evaluator.modes(self.u0), measured, shapes, self._evaluator.stations) if shapes is not None
                    else Pairing("given", places))
         self._measured, self._shapes, self._pairing = measured, shapes, pairing
         self._problem = fit_problem(model, measured, params, pairing, self._evaluator, shapes=shapes,
@@ -255,7 +255,7 @@ class LinearScreen(Screen):
         paired otherwise at this point. Every column a screening of all families asks for must
         have been computed here first (:meth:`column`)."""
         if shapes is not None:
-            fold = mac_pairing(self._evaluator.modes(self.u0), measured, shapes)
+            fold = mac_pairing(self._evaluator.modes(self.u0), measured, shapes, self._evaluator.stations)
             kept = tuple(k for lab, k in zip(self._measured.labels, self._pairing.model_modes) if lab != label)
             if tuple(fold.model_modes) != kept:
                 return None

@@ -131,7 +131,7 @@ class ShapeBlock:
         if hit is None:
             pairing = self.pairing if self.pairer is None else self.pairer.shape_map(u)
             hit = shape_residuals(self.evaluator.modes(u), self.shapes, pairing, self.sigma, jacobian=with_jacobian,
-                                  parameters=self.evaluator.indices)
+                                  parameters=self.evaluator.indices, stations=self.evaluator.stations)
             cache.clear()
             cache[key] = hit
         return hit

@@ -41,6 +41,7 @@ from ..parameter import ParameterSpec
 from ..modal.eigen import ModalResult, solve_modes
 from ..modal.sensitivity import frequency_sensitivities
 from ..modal.solve_cache import SolveCache
+from ..modal.stations import StationStore
 from ..modal.warm import refine_modes
 
 __all__ = ["ModalEvaluator", "WARM_START_SHIFT", "WARM_START_MAX_STEP"]
@@ -69,6 +70,9 @@ class ModalEvaluator:
     from scratch and taken from the cache when there (its sensitivities too); a solve taken from
     it still counts in ``evaluations`` (the solves the fit asked for), so results and counts are
     the same with or without it.
+
+    ``stations``: a :class:`~rotor_id.modal.stations.StationStore` of this evaluator's own, the station
+    matrices at its last points, which its shape block and MAC pairing take (each built once per point).
     """
 
     def __init__(
@@ -107,6 +111,8 @@ class ModalEvaluator:
         self.warm_solves = 0
         self._cache: OrderedDict[tuple[float, ...], tuple[ModalResult, np.ndarray | None]] = OrderedDict()
         self._cache_size = cache_size
+        #: the station matrices at the last points (the fit's shape block and its MAC pairing share them)
+        self.stations = StationStore()
 
     @property
     def indices(self) -> tuple[int, ...]:

@@ -82,7 +82,7 @@ def joint_problem(models: Sequence[FEModel], measured: Sequence[MeasuredModes], 
         places = pair_by_order(d.labels).model_modes  # a gap in the labels skips that model mode
         ev = ModalEvaluator(m, max(places) + 1 + (EXTRA_PAIRING_MODES if s is not None else 0), varied, fixed, warm=False,
                             solve_cache=solve_cache)
-        tracker = MacTracker(ev, d, s) if s is not None else None
+        tracker = MacTracker(ev, d, s, stations=ev.stations) if s is not None else None
         f = np.asarray(d.frequencies_hz, float)
         blocks.append(FrequencyBlock(f"frequencies:{m.rotor.name}", ev, f, standard_uncertainty_hz(f, d.std_hz),
                                      places, tuple(d.labels), tracker))

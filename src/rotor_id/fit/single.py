@@ -133,7 +133,7 @@ def _check_model_modes(model_modes, measured: MeasuredModes) -> tuple[int, ...] 
 def _pairing(evaluator: ModalEvaluator, u: np.ndarray, measured: MeasuredModes, shapes: MeasuredShapes | None) -> Pairing:
     if shapes is None:
         return pair_by_order(measured.labels)
-    return mac_pairing(evaluator.modes(u), measured, shapes)
+    return mac_pairing(evaluator.modes(u), measured, shapes, evaluator.stations)
 
 
 # ------------------------------------------------------------------ problem
@@ -280,7 +280,7 @@ def fit_with(model: FEModel, measured: MeasuredModes, shapes: MeasuredShapes | N
                            solve_cache=solve_cache)
     u_start = prepare_fit(params).u0
     # with shapes (and no explicit pairing) the modes are re-paired by MAC at every evaluation
-    tracker = MacTracker(evaluator, measured, shapes) if shapes is not None and modes_given is None else None
+    tracker = MacTracker(evaluator, measured, shapes, stations=evaluator.stations) if shapes is not None and modes_given is None else None
     with single_blas_thread(model.n_dof):  # the fit's solves, small: one BLAS thread for all
         pairing = (Pairing("given", modes_given) if modes_given is not None
                    else _pairing(evaluator, u_start, measured, shapes))

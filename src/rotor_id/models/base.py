@@ -353,12 +353,23 @@ class FEModel:
         """Shear parameter phi of each shaft element at the parameter values, shape (n_elements,)."""
         return self.shear_parameters(values, "shaft")[0]
 
+    def all_shear_parameters(self, values: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Shear parameter phi of every beam element, the shaft's (:attr:`shaft_beams`) then the core's
+        (:attr:`core_beams`), and its exact derivative: shapes (n_elements,) and (n_elements, n_parameters).
+
+        One evaluation for both beams (through :func:`~rotor_id.models.numeric.evaluate`: the same
+        numbers as calling the CasADi function, without its element-by-element conversion)."""
+        p = self.check_values(values)
+        fn = self._phi_fn
+        dense = all(fn.nnz_out(i) == fn.numel_out(i) for i in range(fn.n_out()))
+        phi, dphi = evaluate(fn, p) if dense else (np.array(a) for a in fn(p))
+        phi = np.asarray(phi, dtype=float).ravel()
+        return phi, np.asarray(dphi, dtype=float).reshape(phi.size, self.n_parameters)
+
     def shear_parameters(self, values: Any = None, beams: Literal["shaft", "core"] = "shaft") -> tuple[np.ndarray, np.ndarray]:
         """Shear parameter phi of each element of ``beams`` (:attr:`shaft_beams` or :attr:`core_beams`)
         and its exact derivative: shapes (n_elements,) and (n_elements, n_parameters)."""
-        phi, dphi = self._phi_fn(self.check_values(values))
-        phi = np.array(phi).ravel()
-        dphi = np.array(dphi).reshape(phi.size, self.n_parameters)
+        phi, dphi = self.all_shear_parameters(values)
         n_shaft = len(self.shaft_beams)
         rows = slice(0, n_shaft) if beams == "shaft" else slice(n_shaft, phi.size)
         return phi[rows], dphi[rows]
@@ -371,7 +382,10 @@ class FEModel:
         p = self.check_values(values)
         if self.node_positions_sx is None:
             return self.node_x_m.copy()
-        return np.array(self._positions_fn(p)).ravel()
+        fn = self._positions_fn
+        if fn.nnz_out(0) == fn.numel_out(0):
+            return evaluate(fn, p)[0].ravel()
+        return np.array(fn(p)).ravel()
 
     # ------------------------------------------------------------- physics
     def rigid_body_modes(self) -> np.ndarray:

@@ -25,6 +25,7 @@ from ...errors import InputError
 from ...measured import MeasuredModes, MeasuredShapes
 from ..eigen import ModalResult
 from ..mac import mac_matrix as _mac_matrix
+from ..stations import StationsAt, StationStore
 
 __all__ = ["MAC_MIN", "MAC_MARGIN", "Pairing", "mac_matrix", "order_places", "pair_by_order", "pair_by_mac",
            "with_order_notes", "mode_macs", "mac_pairing", "shape_pairing_map", "MacTracker"]
@@ -125,25 +126,32 @@ def pair_by_mac(mac: np.ndarray, labels: tuple[int, ...]) -> Pairing:
     return Pairing("mac", tuple(int(j) for j in chosen), mac, tuple(warnings))
 
 
-def mode_macs(modes: ModalResult, shapes: MeasuredShapes, label: int, *, undefined: float = 0.0) -> np.ndarray:
+def mode_macs(modes: ModalResult, shapes: MeasuredShapes, label: int, *, undefined: float = 0.0,
+              stations: StationsAt | None = None) -> np.ndarray:
     """The MAC of measured mode ``label``'s shape with each of ``modes``' surface deflections at its stations,
-    shape (n_modes,); an entry with an all-zero shape is ``undefined`` (0, as a pairing needs a number)."""
+    shape (n_modes,); an entry with an all-zero shape is ``undefined`` (0, as a pairing needs a number).
+    ``stations``: the station matrices at ``modes``' point, if the caller keeps them."""
     x, a = shapes.for_mode(label)
-    return _mac_matrix(a[:, None], modes.surface_deflection_at(x), undefined=undefined)[0]
+    at = modes.surface_deflection_at(x) if stations is None else stations.matrix(x) @ modes.shapes
+    return _mac_matrix(a[:, None], at, undefined=undefined)[0]
 
 
-def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes) -> Pairing:
+def mac_pairing(modes: ModalResult, measured: MeasuredModes, shapes: MeasuredShapes,
+                stations: StationStore | None = None) -> Pairing:
     """Pair every measured mode by MAC of its measured shape with the model's surface deflections.
 
     Measured modes without a shape (while others have one: e.g. a peak whose shape was not
     measured) take, in label order, the model mode left over by the MAC assignment that is
     nearest in frequency. With no shape at all for any measured mode this is an :class:`InputError`.
-    The pairing's notes say where it differs from pairing by order (:func:`order_places`).
+    The pairing's notes say where it differs from pairing by order (:func:`order_places`). ``stations``:
+    the caller's store of station matrices (a fit's, shared with its shape residual at the same point);
+    without it they are built once for this call, every mode sharing them.
     """
     shaped = [label for label in measured.labels if label in shapes.labels]
     if not shaped:
         raise InputError(f"no measured shape for any of the modes {list(measured.labels)}", file=shapes.source)
-    mac = np.vstack([mode_macs(modes, shapes, label) for label in shaped])
+    at = StationsAt(modes.model, modes.parameter_values) if stations is None else stations.at(modes.model, modes.parameter_values)
+    mac = np.vstack([mode_macs(modes, shapes, label, stations=at) for label in shaped])
     by_mac = pair_by_mac(mac, tuple(shaped))
     if len(shaped) == len(measured.labels):
         return with_order_notes(by_mac, measured.labels)
@@ -183,8 +191,11 @@ class MacTracker:
     shared with the blocks through the evaluator).
     """
 
-    def __init__(self, evaluator: ModesAt, measured: MeasuredModes, shapes: MeasuredShapes, cache_size: int = 64) -> None:
+    def __init__(self, evaluator: ModesAt, measured: MeasuredModes, shapes: MeasuredShapes, cache_size: int = 64,
+                 stations: StationStore | None = None) -> None:
         self.evaluator, self.measured, self.shapes = evaluator, measured, shapes
+        #: the station matrices per point: the caller's (the evaluator's, shared with the shape block) or its own
+        self.stations = StationStore() if stations is None else stations
         self._cache: dict[tuple[float, ...], Pairing] = {}
         self._cache_size = cache_size
 
@@ -193,7 +204,7 @@ class MacTracker:
         key = tuple(float(x) for x in np.atleast_1d(u))
         hit = self._cache.get(key)
         if hit is None:
-            hit = mac_pairing(self.evaluator.modes(np.asarray(key)), self.measured, self.shapes)
+            hit = mac_pairing(self.evaluator.modes(np.asarray(key)), self.measured, self.shapes, self.stations)
             if len(self._cache) >= self._cache_size:
                 self._cache.pop(next(iter(self._cache)))
             self._cache[key] = hit

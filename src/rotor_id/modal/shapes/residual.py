@@ -53,7 +53,7 @@ from ...measured import MeasuredShapes, misplaced_zero_std
 from ..eigen import ModalResult
 from ..mac import mac
 from ..shape_sensitivity import mode_shape_sensitivities
-from ..stations import station_matrix, station_matrix_derivatives
+from ..stations import StationsAt, StationStore
 from .covariance import StationCovariance
 
 __all__ = ["ModeResidual", "ShapeResidual", "fitted_scale", "mode_shape_residual", "residual_stations", "shape_residuals", "station_shapes", "mac_per_mode"]
@@ -161,17 +161,29 @@ def mode_shape_residual(
 
 
 def station_shapes(modes: ModalResult, positions_m: np.ndarray, mode: int, dphi: np.ndarray | None = None,
-                   parameters: Sequence[int] | None = None):
+                   parameters: Sequence[int] | None = None, *, stations: StationsAt | None = None):
     """Model mode ``mode``'s deflection at the stations (n_stations,) and, given Nelson's ``dphi``
     (n_dof, n_modes, n_parameters), its derivative (n_stations, n_parameters); else ``None``.
-    ``parameters``: the indices of the parameters ``dphi`` holds, in its order (default all)."""
-    model, p = modes.model, modes.parameter_values
-    s = station_matrix(model, positions_m, p)
+    ``parameters``: the indices of the parameters ``dphi`` holds, in its order (default all).
+    ``stations``: the station matrices at ``modes``' point, if the caller keeps them (default: built here)."""
+    at = _stations_at(modes, stations)
+    s = at.matrix(positions_m)
     shape = s @ modes.shapes[:, mode]
     if dphi is None:
         return shape, None
-    ds = station_matrix_derivatives(model, positions_m, p, parameters=parameters)  # (n_parameters, n_stations, n_dof)
+    ds = at.derivatives(positions_m, parameters=parameters)  # (n_parameters, n_stations, n_dof)
     return shape, s @ dphi[:, mode, :] + np.einsum("jsd,d->sj", ds, modes.shapes[:, mode])
+
+
+def _stations_at(modes: ModalResult, stations: StationsAt | StationStore | None) -> StationsAt:
+    """The station matrices at ``modes``' model and point: ``stations`` if it is theirs, from it if a store."""
+    if isinstance(stations, StationStore):
+        return stations.at(modes.model, modes.parameter_values)
+    if stations is None:
+        return StationsAt(modes.model, modes.parameter_values)
+    if stations.model is not modes.model or not np.array_equal(stations.values, np.asarray(modes.parameter_values, float)):
+        raise ValueError("the station matrices given are of another model or parameter point than the modes")
+    return stations
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,6 +220,7 @@ def shape_residuals(
     jacobian: bool = True,
     dphi: np.ndarray | None = None,
     parameters: Sequence[int] | None = None,
+    stations: StationStore | None = None,
 ) -> ShapeResidual:
     """Stacked shape residuals of the measured modes in ``pairing``.
 
@@ -221,8 +234,11 @@ def shape_residuals(
     (:func:`~rotor_id.modal.shape_sensitivity.mode_shape_sensitivities`). ``parameters``: the
     Jacobian's columns, the indices of those parameters in that order (default all; a fit's varied
     ones, so that a model with many parameters of which few vary pays for those few); ``dphi``, if
-    given, holds the same.
+    given, holds the same. ``stations``: the caller's store of station matrices (a fit's, shared with
+    its MAC pairing at the same point); without it they are built once for this call, every mode
+    sharing them.
     """
+    at = _stations_at(modes, stations)
     used = [(label, int(pairing[label])) for label in shapes.labels if label in pairing]
     if jacobian and dphi is None and used:
         dphi = mode_shape_sensitivities(modes, only=[k for _, k in used if 0 <= k < modes.n_modes],
@@ -232,7 +248,7 @@ def shape_residuals(
         if not 0 <= k < modes.n_modes:
             raise ValueError(f"measured mode {label} pairs with model mode {k + 1}, but {modes.n_modes} were solved")
         x, a = shapes.for_mode(label)
-        phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None, parameters)
+        phi, dphi_st = station_shapes(modes, x, k, dphi if jacobian else None, parameters, stations=at)
         try:
             one = mode_shape_residual(a, sigma[label], phi, dphi_st)
         except InputError as err:
