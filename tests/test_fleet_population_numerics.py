@@ -56,3 +56,28 @@ def test_cell_probabilities_keep_their_digits_in_both_tails():
     # misses the upper cells by 100 %
     np.testing.assert_allclose(p[0, keep], exact[keep], rtol=1e-12, atol=0)
     assert p.sum() == pytest.approx(1.0, rel=1e-15)
+
+
+@pytest.mark.parametrize("relative_std", [1e-2, 1e-9], ids=["product_of_variances", "product_underflows"])
+def test_likelihood_of_many_modes_is_the_sum_of_normal_densities(relative_std):
+    """Forty modes, no geometry nuisance: the likelihood is the product of independent normal densities
+    (scipy's), whether the product of the forty variances is a normal float (1e-160) or underflows (1e-720,
+    where the log-determinant must be summed mode by mode)."""
+    from scipy.stats import norm
+
+    from rotor_id.fleet.likelihood import log_likelihood_grid, rotor_data
+    from rotor_id.fleet.table import RotorTable
+    from rotor_id.fleet.transforms import core_transform
+
+    m, z = 40, np.linspace(8.0, 12.0, 9)
+    logf = np.log(100.0 * np.arange(1, m + 1))[None] + 0.01 * (z[:, None] - 10.0)
+    empty = np.zeros((z.size, m, 0))
+    table = RotorTable("toy", "toy", core_transform("Kc"), z, logf, np.full((z.size, m), 0.01), empty, empty, ())
+    f = np.exp(logf[4]) * (1.0 + relative_std * np.linspace(-1.0, 1.0, m))
+    data = rotor_data(table, f, np.full(m, relative_std))
+    sigmas = np.array([0.0, relative_std])
+    got = log_likelihood_grid(data, sigmas)
+    for w, sm in enumerate(sigmas):
+        sd = np.sqrt(relative_std**2 + sm**2)
+        want = norm.logpdf(np.log(f)[None], table.log_frequencies(data.zq), sd).sum(axis=1)
+        np.testing.assert_allclose(got[w], want, rtol=1e-10)

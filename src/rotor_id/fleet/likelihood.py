@@ -30,7 +30,8 @@ import numpy as np
 
 from .table import RotorTable
 
-__all__ = ["RotorData", "rotor_data", "log_likelihood_grid", "log_likelihood_and_gradient", "QUADRATURE_STEP"]
+__all__ = ["RotorData", "rotor_data", "log_likelihood_grid", "log_likelihood_and_gradient", "QUADRATURE_STEP", "RotorStack", "stack_rotors",
+           "log_likelihood_stack"]
 
 #: Spacing of the quadrature grid in z (decades of Kc/E_core, logit units of pt): a 1 % frequency
 #: noise pins z to ~0.05 at best on the steep part of the curve.
@@ -95,33 +96,103 @@ def log_likelihood_grid(data: RotorData, sigma_model, bias=None) -> np.ndarray:
     ``bias`` (W, >= m): a relative discrepancy per mode shared by the product line
     (log f_model + bias is compared with y); ``None``: none.
     """
-    sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
-    return _log_density(_residual(data, bias), data.eig[None] + (sm**2)[:, None, None])
+    return log_likelihood_stack(stack_rotors([data])[0], sigma_model, bias)[0]
 
 
 def _log_density(rho: np.ndarray, var: np.ndarray) -> np.ndarray:
-    """The normal log density of residuals ``rho`` with variances ``var`` in the eigenbasis, summed over the last axis."""
-    return -0.5 * np.sum(rho**2 / var + np.log(var), axis=-1) - 0.5 * rho.shape[-1] * np.log(2.0 * np.pi)
+    """The normal log density of residuals ``rho`` (..., m, Q) with variances ``var`` in the eigenbasis, summed over
+    the modes' axis (-2), shape (..., Q).
+
+    The modes come before the grid points: a sum over a leading axis adds whole rows, where one over a last
+    axis of 4 values loops over them; and ``sum log var`` is taken as ``log prod var``, one logarithm per grid
+    point instead of one per mode (the sampler's posterior call 2.7 -> 1.7 ms, measured), unless the product
+    leaves the normal float range (tiny variances of many modes), where the logarithms are summed.
+    """
+    prod = np.prod(var, axis=-2)
+    if np.all((prod > _TINY) & (prod < _HUGE)):
+        log_det = np.log(prod)
+    else:
+        log_det = np.sum(np.log(var), axis=-2)
+    return -0.5 * (np.sum(rho**2 / var, axis=-2) + log_det) - 0.5 * rho.shape[-2] * np.log(2.0 * np.pi)
 
 
-def _residual(data: RotorData, bias) -> np.ndarray:
-    """The residual in the eigenvectors' basis, ``rho - U^T bias``, shape (W, Q, m) (W = 1 without ``bias``)."""
+#: Where a product of variances is still a normal float with all its digits.
+_TINY, _HUGE = 1e-300, 1e300
+
+
+@dataclass(frozen=True, eq=False)
+class RotorStack:
+    """Rotors sharing one quadrature grid and one number of modes, their arrays stacked on a leading axis.
+
+    A product line calibrated over one z range gives every rotor the same grid, so the posterior
+    evaluates them in one pass of array operations instead of one pass per rotor (the same numbers).
+    The grid is the last axis (see :func:`_log_density`).
+
+    Attributes
+    ----------
+    members: the rotors' indices in the sequence given to :func:`stack_rotors`, shape (R,).
+    zq: the shared grid, shape (Q,).
+    eig, rho: the rotors' ``RotorData.eig`` and ``.rho``, transposed to shape (R, m, Q).
+    vec: their eigenvectors ``vec[r, j, k, q] = RotorData.vec[q, j, k]``, shape (R, m, m, Q).
+    covariates: their covariate values (raw), shape (R, n_covariates).
+    """
+
+    members: np.ndarray
+    zq: np.ndarray
+    eig: np.ndarray
+    rho: np.ndarray
+    vec: np.ndarray
+    covariates: np.ndarray
+
+
+def stack_rotors(rotors) -> tuple[RotorStack, ...]:
+    """Group ``rotors`` (a sequence of :class:`RotorData`) by equal grid and mode count, in order of first appearance."""
+    groups: list[list[int]] = []
+    for i, r in enumerate(rotors):
+        for g in groups:
+            first = rotors[g[0]]
+            if first.y.size == r.y.size and np.array_equal(first.zq, r.zq):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+
+    def stacked(rs, name, axes):
+        return np.ascontiguousarray(np.stack([getattr(r, name) for r in rs]).transpose(axes))
+
+    out = []
+    for g in groups:
+        rs = [rotors[i] for i in g]
+        out.append(RotorStack(np.array(g), rs[0].zq, stacked(rs, "eig", (0, 2, 1)), stacked(rs, "rho", (0, 2, 1)), stacked(rs, "vec", (0, 2, 3, 1)),
+                              np.stack([r.covariates for r in rs])))
+    return tuple(out)
+
+
+def _stack_residual(stack: RotorStack, bias) -> np.ndarray:
+    """The residuals in the eigenvectors' bases, ``rho - U^T bias``, shape (R, W, m, Q) (W = 1 without ``bias`` (W, >= m))."""
+    rho = stack.rho[:, None]
     if bias is None:
-        return data.rho[None]
-    # U^T bias for every grid point as one matrix product (W, m) x (m, Q, m)
-    return data.rho[None] - np.tensordot(np.atleast_2d(bias)[:, : data.y.size], data.vec, axes=([1], [1]))
+        return rho
+    # U^T bias for every rotor and grid point as one matrix product (W, m) x (R, m, m, Q) -> (W, R, m, Q)
+    return rho - np.tensordot(np.atleast_2d(bias)[:, : rho.shape[2]], stack.vec, axes=([1], [1])).transpose(1, 0, 2, 3)
 
 
-def log_likelihood_and_gradient(data: RotorData, sigma_model: float, bias=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`log_likelihood_grid` at one ``sigma_model`` (and ``bias`` (>= m,) or ``None``) and its derivatives in closed form.
+def log_likelihood_stack(stack: RotorStack, sigma_model, bias=None) -> np.ndarray:
+    """:func:`log_likelihood_grid` of every rotor of ``stack`` for each sigma_model (W,), shape (R, W, Q)."""
+    sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
+    return _log_density(_stack_residual(stack, bias), stack.eig[:, None] + (sm**2)[None, :, None, None])
 
-    Returns ``(log p, d/d log sigma_model, d/d bias_j)``, shapes (Q,), (Q,) and (Q, m): with ``v = lambda + sigma^2``
+
+def log_likelihood_and_gradient(stack: RotorStack, sigma_model: float, bias=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`log_likelihood_stack` at one ``sigma_model`` (and ``bias`` (>= m,) or ``None``) and its derivatives in closed form.
+
+    Returns ``(log p, d/d log sigma_model, d/d bias_j)``, shapes (R, Q), (R, Q) and (R, m, Q): with ``v = lambda + sigma^2``
     and ``r = rho - U^T bias``, ``d/d log sigma = sigma^2 sum_k (r_k^2 / v_k - 1) / v_k`` and
     ``d/d bias_j = sum_k U_jk r_k / v_k``.
     """
     sm2 = float(sigma_model) ** 2
-    var = data.eig + sm2
-    rho = _residual(data, None if bias is None else np.asarray(bias, dtype=float)[None])[0]
-    d_log_sigma = sm2 * np.sum((rho**2 / var - 1.0) / var, axis=-1)
-    d_bias = np.einsum("qjk,qk->qj", data.vec, rho / var)
+    var = stack.eig + sm2
+    rho = _stack_residual(stack, None if bias is None else np.asarray(bias, dtype=float)[None])[:, 0]
+    d_log_sigma = sm2 * np.sum((rho**2 / var - 1.0) / var, axis=-2)
+    d_bias = np.einsum("rjkq,rkq->rjq", stack.vec, rho / var)
     return _log_density(rho, var), d_log_sigma, d_bias

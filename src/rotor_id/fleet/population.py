@@ -28,14 +28,14 @@ walkers as chains).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 import scipy.optimize
 from scipy.special import ndtr
 
-from .likelihood import RotorData, log_likelihood_and_gradient, log_likelihood_grid
+from .likelihood import RotorData, RotorStack, log_likelihood_and_gradient, log_likelihood_grid, log_likelihood_stack, stack_rotors
 
 __all__ = ["Priors", "FleetData", "fleet_data", "log_posterior", "PosteriorDraws", "laplace", "sample", "Diagnostics", "rotor_z_posterior", "SIGMA_MODEL_SCALE", "default_starts",
            "log_posterior_and_gradient"]
@@ -76,6 +76,7 @@ class FleetData:
     priors: the hyperpriors.
     n_bias: number of mode-wise biases (0: none; else the modes of the calibration,
         bias_j shared by every rotor's j-th mode paired by order).
+    stacks: the rotors grouped by shared grid (:func:`~.likelihood.stack_rotors`), made from ``rotors``.
     """
 
     rotors: tuple[RotorData, ...]
@@ -84,6 +85,10 @@ class FleetData:
     covariate_scale: np.ndarray
     priors: Priors
     n_bias: int = 0
+    stacks: tuple[RotorStack, ...] = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "stacks", stack_rotors(self.rotors))
 
     @property
     def n_parameters(self) -> int:
@@ -169,33 +174,49 @@ def log_prior(fleet: FleetData, phi) -> np.ndarray:
     return out
 
 
+def _stack_means(fleet: FleetData, st: RotorStack, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The population mean ``a + b . x_i`` of each rotor of ``st`` and each row of phi, shape (R, W); without
+    covariates one row for the whole stack, shape (1, W)."""
+    if not fleet.covariate_names:
+        return a[None, :]
+    return a[None, :] + fleet.standardised(st.covariates) @ b.T
+
+
 def log_posterior(fleet: FleetData, phi, *, exclude: int | None = None) -> np.ndarray:
-    """Unnormalised log posterior of phi (W, P) -> (W,); ``exclude`` leaves one rotor out."""
+    """Unnormalised log posterior of phi (W, P) -> (W,); ``exclude`` leaves one rotor out.
+
+    The rotors sharing a grid are evaluated together (:class:`~.likelihood.RotorStack`); without
+    covariates their population weights are one array for the whole stack.
+    """
     phi = np.atleast_2d(np.asarray(phi, dtype=float))
     a, b, tau, sm, bias = _split(fleet, phi)
     out = log_prior(fleet, phi)
-    for i, r in enumerate(fleet.rotors):
-        if i == exclude:
-            continue
-        mean = a + b @ fleet.standardised(r.covariates) if fleet.covariate_names else a
-        out = out + logsumexp(_cell_log_weights(r.zq, mean, tau) + log_likelihood_grid(r, sm, bias), axis=1)
+    terms = np.empty((len(fleet.rotors), phi.shape[0]))
+    for st in fleet.stacks:
+        means = _stack_means(fleet, st, a, b)
+        logw = _cell_log_weights(st.zq, means.reshape(-1), np.tile(tau, means.shape[0])).reshape(*means.shape, -1)
+        terms[st.members] = logsumexp(logw + log_likelihood_stack(st, sm, bias), axis=-1)
+    for i in range(len(fleet.rotors)):
+        if i != exclude:
+            out = out + terms[i]
     return np.where(np.isfinite(out), out, -np.inf)
 
 
-def _cell_log_weights_and_slopes(zq: np.ndarray, mean: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_cell_log_weights` at one (mean, tau) and its d/d mean and d/d log tau, each shape (Q,); slopes 0 on empty cells.
+def _cell_log_weights_and_slopes(zq: np.ndarray, mean: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_cell_log_weights` at each (mean, tau) (n,) and its d/d mean and d/d log tau, each shape (n, Q); slopes 0 on empty cells.
 
     ``P_q = Phi(u_{q+1}) - Phi(u_q)`` with ``u = (edge - mean) / tau``: ``dP/dmean = (phi(u_q) - phi(u_{q+1})) / tau``,
     ``dP/dlog tau = u_q phi(u_q) - u_{q+1} phi(u_{q+1})`` (both terms 0 at the open ends).
     """
-    u, cell = (v[0] for v in _cell_probabilities(zq, np.array([mean]), np.array([tau])))
+    u, cell = _cell_probabilities(zq, mean, tau)
     with np.errstate(over="ignore", divide="ignore"):  # u^2 past the float range: phi(u) = 0; an empty cell: log 0
         pdf = np.exp(-0.5 * u**2) / np.sqrt(2.0 * np.pi)
         log_cell = np.log(cell)
     updf = np.where(np.isfinite(u), u, 0.0) * pdf  # u phi(u) -> 0 at the open ends
     full = cell > 0.0
     safe = np.where(full, cell, 1.0)
-    return log_cell, np.where(full, (pdf[:-1] - pdf[1:]) / tau / safe, 0.0), np.where(full, (updf[:-1] - updf[1:]) / safe, 0.0)
+    d_mean = np.where(full, (pdf[:, :-1] - pdf[:, 1:]) / tau[:, None] / safe, 0.0)
+    return log_cell, d_mean, np.where(full, (updf[:, :-1] - updf[:, 1:]) / safe, 0.0)
 
 
 def _log_prior_gradient(fleet: FleetData, phi: np.ndarray) -> np.ndarray:
@@ -220,33 +241,37 @@ def log_posterior_and_gradient(fleet: FleetData, phi, *, exclude: int | None = N
     over the rotor's z posterior on its cells (softmax of ``w + l``): ``w_q`` the cell's log population weight
     (:func:`_cell_log_weights_and_slopes`), ``l_q`` the likelihood (:func:`~.likelihood.log_likelihood_and_gradient`);
     the population mean ``a + b . x_i`` carries ``d/d mean`` to ``a`` and to each slope times ``x_i``.
+    The rotors sharing a grid are evaluated together, as in :func:`log_posterior` (the same value to the bit).
     A point of zero posterior density gives ``(-inf, 0)``.
     """
     phi = np.asarray(phi, dtype=float)
     c = len(fleet.covariate_names)
-    a, b, tau, sm, bias = (None if v is None else v[0] for v in _split(fleet, phi[None]))
-    out = float(log_prior(fleet, phi[None])[0])
+    a, b, tau, sm, bias = _split(fleet, phi[None])
     g = _log_prior_gradient(fleet, phi)
-    for i, r in enumerate(fleet.rotors):
-        if i == exclude:
+    totals = np.empty(len(fleet.rotors))
+    for st in fleet.stacks:
+        means = _stack_means(fleet, st, a, b)[:, 0]
+        log_cell, d_mean, d_log_tau = _cell_log_weights_and_slopes(st.zq, means, np.full(means.size, tau[0]))
+        ll, d_log_sigma, d_bias = log_likelihood_and_gradient(st, sm[0], None if bias is None else bias[0])
+        terms = log_cell + ll  # (R, Q); log_cell has one row without covariates
+        total = logsumexp(terms, axis=-1)
+        totals[st.members] = total
+        keep = np.isfinite(total) & (st.members != (-1 if exclude is None else exclude))
+        if not keep.any():
             continue
-        x = fleet.standardised(r.covariates) if c else np.zeros(0)
-        mean = float(a + b @ x) if c else float(a)
-        log_cell, d_mean, d_log_tau = _cell_log_weights_and_slopes(r.zq, mean, tau)
-        ll, d_log_sigma, d_bias = log_likelihood_and_gradient(r, sm, bias)
-        terms = log_cell + ll
-        total = float(logsumexp(terms, axis=0))
-        out += total
-        if not np.isfinite(total):
-            continue
-        w = np.exp(terms - total)
-        g_mean = float(w @ d_mean)
-        g[0] += g_mean
-        g[1 : 1 + c] += g_mean * x
-        g[1 + c] += float(w @ d_log_tau)
-        g[2 + c] += float(w @ d_log_sigma)
+        w = np.exp(terms[keep] - total[keep, None])
+        g_mean = np.sum(w * (d_mean if d_mean.shape[0] == 1 else d_mean[keep]), axis=-1)
+        g[0] += g_mean.sum()
+        if c:
+            g[1 : 1 + c] += g_mean @ fleet.standardised(st.covariates)[keep]
+        g[1 + c] += np.sum(w * (d_log_tau if d_log_tau.shape[0] == 1 else d_log_tau[keep]))
+        g[2 + c] += np.sum(w * d_log_sigma[keep])
         if bias is not None:
-            g[3 + c : 3 + c + r.y.size] += w @ d_bias
+            g[3 + c : 3 + c + st.rho.shape[1]] += np.einsum("rq,rjq->j", w, d_bias[keep])
+    out = float(log_prior(fleet, phi[None])[0])
+    for i in range(len(fleet.rotors)):
+        if i != exclude:
+            out += float(totals[i])
     if not np.isfinite(out):
         return -np.inf, np.zeros(phi.size)
     return out, g
