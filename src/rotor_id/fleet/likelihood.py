@@ -133,7 +133,8 @@ class RotorStack:
     members: the rotors' indices in the sequence given to :func:`stack_rotors`, shape (R,).
     zq: the shared grid, shape (Q,).
     eig, rho: the rotors' ``RotorData.eig`` and ``.rho``, transposed to shape (R, m, Q).
-    vec: their eigenvectors ``vec[r, j, k, q] = RotorData.vec[q, j, k]``, shape (R, m, m, Q).
+    vec: their eigenvectors ``vec[j, r, k, q] = RotorData.vec[q, j, k]`` (rotor r), shape (m, R, m, Q): ``U^T bias``
+        for all rotors and grid points is one product of ``bias`` with it.
     covariates: their covariate values (raw), shape (R, n_covariates).
     """
 
@@ -163,24 +164,25 @@ def stack_rotors(rotors) -> tuple[RotorStack, ...]:
     out = []
     for g in groups:
         rs = [rotors[i] for i in g]
-        out.append(RotorStack(np.array(g), rs[0].zq, stacked(rs, "eig", (0, 2, 1)), stacked(rs, "rho", (0, 2, 1)), stacked(rs, "vec", (0, 2, 3, 1)),
+        out.append(RotorStack(np.array(g), rs[0].zq, stacked(rs, "eig", (0, 2, 1)), stacked(rs, "rho", (0, 2, 1)), stacked(rs, "vec", (2, 0, 3, 1)),
                               np.stack([r.covariates for r in rs])))
     return tuple(out)
 
 
 def _stack_residual(stack: RotorStack, bias) -> np.ndarray:
-    """The residuals in the eigenvectors' bases, ``rho - U^T bias``, shape (R, W, m, Q) (W = 1 without ``bias`` (W, >= m))."""
-    rho = stack.rho[:, None]
+    """The residuals in the eigenvectors' bases, ``rho - U^T bias``, shape (W, R, m, Q) (W = 1 without ``bias`` (W, >= m))."""
+    rho = stack.rho[None]
     if bias is None:
         return rho
-    # U^T bias for every rotor and grid point as one matrix product (W, m) x (R, m, m, Q) -> (W, R, m, Q)
-    return rho - np.tensordot(np.atleast_2d(bias)[:, : rho.shape[2]], stack.vec, axes=([1], [1])).transpose(1, 0, 2, 3)
+    # U^T bias for every rotor and grid point (W, m) x (m, R, m, Q) -> (W, R, m, Q); einsum's own loop, not BLAS:
+    # a product this wide starts OpenBLAS's threads, which on a loaded machine doubled the CPU of the call (measured)
+    return rho - np.einsum("wj,jrkq->wrkq", np.atleast_2d(bias)[:, : rho.shape[2]], stack.vec)
 
 
 def log_likelihood_stack(stack: RotorStack, sigma_model, bias=None) -> np.ndarray:
     """:func:`log_likelihood_grid` of every rotor of ``stack`` for each sigma_model (W,), shape (R, W, Q)."""
     sm = np.atleast_1d(np.asarray(sigma_model, dtype=float))
-    return _log_density(_stack_residual(stack, bias), stack.eig[:, None] + (sm**2)[None, :, None, None])
+    return _log_density(_stack_residual(stack, bias), stack.eig[None] + (sm**2)[:, None, None, None]).transpose(1, 0, 2)
 
 
 def log_likelihood_and_gradient(stack: RotorStack, sigma_model: float, bias=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -192,7 +194,7 @@ def log_likelihood_and_gradient(stack: RotorStack, sigma_model: float, bias=None
     """
     sm2 = float(sigma_model) ** 2
     var = stack.eig + sm2
-    rho = _stack_residual(stack, None if bias is None else np.asarray(bias, dtype=float)[None])[:, 0]
+    rho = _stack_residual(stack, None if bias is None else np.asarray(bias, dtype=float)[None])[0]
     d_log_sigma = sm2 * np.sum((rho**2 / var - 1.0) / var, axis=-2)
-    d_bias = np.einsum("rjkq,rkq->rjq", stack.vec, rho / var)
+    d_bias = np.einsum("jrkq,rkq->rjq", stack.vec, rho / var)
     return _log_density(rho, var), d_log_sigma, d_bias
