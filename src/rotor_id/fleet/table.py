@@ -110,15 +110,17 @@ class RotorTable:
         return np.exp(lf)
 
 
-def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n_modes: int, *, slope: bool = True
+                          ) -> tuple[np.ndarray, np.ndarray | None]:
     """(log f, d log f / dz) of ``model`` at each z, shapes (n_z, n_modes); the value clamped to the bounds.
+    ``slope=False``: the log frequencies only (the slope ``None``), without the eigenvalue sensitivities.
 
     Each point after the first starts from the previous point's modes (:func:`~rotor_id.modal.refine_modes`,
     accepted only with every residual at rounding level and the inertia count confirming the lowest
     modes; else solved from scratch): the same frequencies to rounding at about half a solve's time.
     """
     spec = model.parameters[0]
-    logf, slope = [], []
+    logf, slopes = [], []
     modes = None
     for zj in z:
         value = float(np.clip(transform.to_value(zj), spec.lower, spec.upper))
@@ -126,8 +128,9 @@ def exact_log_frequencies(model, transform: CoreTransform, z: Sequence[float], n
         modes = warm if warm is not None else solve_modes(model, [value], n_modes)
         f = modes.frequencies_hz
         logf.append(np.log(f))
-        slope.append(frequency_sensitivities(modes)[:, 0] * transform.dvalue_dz(zj) / f)
-    return np.array(logf), np.array(slope)
+        if slope:
+            slopes.append(frequency_sensitivities(modes)[:, 0] * transform.dvalue_dz(zj) / f)
+    return np.array(logf), (np.array(slopes) if slope else None)
 
 
 def _z_grid(model, transform: CoreTransform, z_step: float, z_range: tuple[float, float] | None) -> np.ndarray:
@@ -174,7 +177,7 @@ def _shifted(geometry: GeometryPrior, k: int, step: float, model_name: str, tran
     delta = np.zeros(geometry.n)
     delta[k] = step
     model = build_model(geometry.rebuild(delta), model_name, **options)
-    return exact_log_frequencies(model, transform, z, n_modes)[0]
+    return exact_log_frequencies(model, transform, z, n_modes, slope=False)[0]
 
 
 def _pair(args):
@@ -216,7 +219,7 @@ def build_table(
     transform = core_transform(model.parameters[0].name)
     z, logf, slope = _refined_grid(model, transform, _z_grid(model, transform, z_step, z_range), n_modes, refine_tolerance, refine_rounds)
     zj = z if jac_step is None else np.linspace(z[0], z[-1], max(2, int(np.ceil((z[-1] - z[0]) / jac_step)) + 1))
-    base = logf if zj is z else exact_log_frequencies(model, transform, zj, n_modes)[0]
+    base = logf if zj is z else exact_log_frequencies(model, transform, zj, n_modes, slope=False)[0]
     jobs = [(geometry, k, model_name, transform, zj, n_modes, options) for k in range(geometry.n)]
     pairs = list((executor.map if executor is not None else map)(_pair, jobs))
     shape = (z.size, n_modes, geometry.n)
@@ -264,7 +267,7 @@ class LinearisationCheck:
 def _exact_at(geometry, delta, table: RotorTable, z, element_length_m) -> np.ndarray:
     options = {} if element_length_m is None else {"element_length_m": element_length_m}
     model = build_model(geometry.rebuild(delta), table.model, **options)
-    return exact_log_frequencies(model, table.transform, z, table.n_modes)[0]
+    return exact_log_frequencies(model, table.transform, z, table.n_modes, slope=False)[0]
 
 
 def linearisation_check(
