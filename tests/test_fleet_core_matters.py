@@ -18,7 +18,7 @@ from rotor_id.fleet.product_line import product_line_from_rotors
 from rotor_id.io import load_rotor
 from rotor_id.paper.tables import paper_rotor_names, rotor_file_stem, rotors_dir
 
-pytestmark = pytest.mark.slow  # nine reference truths and a nine-rotor calibration: 1-4 min
+pytestmark = pytest.mark.slow  # nine reference truths and a nine-rotor calibration: 6.6-9.4 s measured under load 3.4-4
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,7 @@ from rotor_id.io import load_rotor
 from rotor_id.paper.tables import rotors_dir
 
 Z_MEAN, Z_SD = 10.0, 0.3
-pytestmark = pytest.mark.slow  # about a minute on a quiet machine (3.5 min under load 9)
+pytestmark = pytest.mark.slow  # 17-20 s measured under load 3.4-4 (fixture 7-10 s, the sampler check 6-9 s)
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,8 @@ The model error adds ``sigma_model^2 I``, which commutes with everything: with
 ``J J^T + C C^T / 2 + diag(s^2) = U Lambda U^T`` computed once per grid point
 (:func:`rotor_data`), the covariance is ``U (Lambda + sigma_model^2) U^T`` and
 the likelihood is elementwise in ``U``'s basis, whatever the modes' own
-uncertainties ``s``.
+uncertainties ``s``. Rotors on one grid are evaluated together
+(:class:`RotorStack`, :func:`log_likelihood_stack`): the posterior's cost.
 """
 
 from __future__ import annotations
