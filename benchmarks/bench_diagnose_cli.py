@@ -19,7 +19,10 @@ one run, are the figures to compare). Each case's CPU time (user + system of the
 workers) is printed too, with its ratios: the load inflates it least.
 
 Run: ``python benchmarks/bench_diagnose_cli.py [--before /tmp/main/src] [--rotors ...] [--no-paper]
-[--no-synthetic] [--show-diffs]``.
+[--no-synthetic] [--show-diffs] [--bytecode-off]``. The commands run with the bytecode cache on, as a
+user's Python has it (PYTHONDONTWRITEBYTECODE removed from their environment; one untimed start of each
+version writes the cache); ``--bytecode-off`` keeps the environment's setting, as the runs before 22 Dec
+2026 evening had it on this machine (every process then compiles the sources again, about 0.2 s).
 """
 
 from __future__ import annotations
@@ -98,11 +101,22 @@ def _children_cpu_s() -> float:
     return use.ru_utime + use.ru_stime
 
 
-def run_cli(case: CliCase, src: Path, extra: tuple[str, ...] = ()) -> tuple[float, str, int, float]:
+def _env(src: Path, bytecode: bool) -> dict[str, str]:
+    """The subprocesses' environment: ``src`` first on the path and, as a user's Python has it, the bytecode
+    cache on (this machine's environment sets PYTHONDONTWRITEBYTECODE, which costs every process about
+    0.2 s of compiling the package again: 0.78-0.88 s against 0.97-1.13 s to import the diagnosis, measured);
+    ``bytecode=False`` keeps the environment's setting (``--bytecode-off``)."""
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
+def run_cli(case: CliCase, src: Path, extra: tuple[str, ...] = (), bytecode: bool = True) -> tuple[float, str, int, float]:
     """(seconds, stdout, exit code, CPU seconds) of one diagnose subprocess on the package at ``src``
     (``extra``: more options); the CPU (user + system, the process and its workers) is what the load
     inflates least."""
-    env = {**os.environ, "PYTHONPATH": str(src)}
+    env = _env(src, bytecode)
     cpu0, t0 = _children_cpu_s(), time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "rotor_id.cli", "diagnose", *case.argv, *extra], env=env,
                           capture_output=True, text=True)
@@ -112,11 +126,14 @@ def run_cli(case: CliCase, src: Path, extra: tuple[str, ...] = ()) -> tuple[floa
     return seconds, done.stdout, done.returncode, cpu
 
 
-def start_cost(src: Path) -> float:
-    """Seconds to start the interpreter and import the diagnosis (what one more process costs)."""
-    env = {**os.environ, "PYTHONPATH": str(src)}
+def start_cost(src: Path, bytecode: bool = True) -> float:
+    """Seconds to start the interpreter and import the diagnosis (what one more process costs), after one
+    untimed start (which writes the bytecode cache where it is on, as a user's first run does)."""
+    env = _env(src, bytecode)
+    command = [sys.executable, "-c", "import rotor_id.cli.diagnose, rotor_id.discrepancy.diagnose"]
+    subprocess.run(command, env=env, check=True)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import rotor_id.discrepancy.diagnose"], env=env, check=True)
+    subprocess.run(command, env=env, check=True)
     return time.perf_counter() - t0
 
 
@@ -133,6 +150,8 @@ def main() -> None:
     ap.add_argument("--show-diffs", action="store_true", help="print the lines where the two reports differ")
     ap.add_argument("--variant", type=str.split, metavar="'OPTIONS'", default=(),
                     help="also run this version with these options (quoted, e.g. '--workers 1'), as 'variant'")
+    ap.add_argument("--bytecode-off", action="store_true",
+                    help="keep the environment's PYTHONDONTWRITEBYTECODE (every process compiles the sources again)")
     args = ap.parse_args()
     after_src = ROOT / "src"
     with tempfile.TemporaryDirectory() as tmp:
@@ -141,16 +160,17 @@ def main() -> None:
         versions = [("before", args.before, ()), ("after", after_src, ())] if args.before else [("after", after_src, ())]
         if args.variant:
             versions.append(("variant", after_src, tuple(args.variant)))
-        starts = {label: start_cost(src) for label, src, _ in versions if label != "variant"}
+        starts = {label: start_cost(src, not args.bytecode_off) for label, src, _ in versions if label != "variant"}
         print(f"rotor-id diagnose (CLI default) on {len(cases)} cases; load average at start "
-              f"{load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}; {os.cpu_count()} cores"
+              f"{load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}; {os.cpu_count()} cores; bytecode cache "
+              + ("off (--bytecode-off)" if args.bytecode_off else "on")
               + (f"; variant: after with {' '.join(args.variant)}" if args.variant else ""))
         print("process start + import of the diagnosis: " + ", ".join(f"{k} {v:.2f} s" for k, v in starts.items()))
         times: dict[str, list[float]] = {label: [] for label, _, _ in versions}
         cpus: dict[str, list[float]] = {label: [] for label, _, _ in versions}
         differing = []
         for case in cases:
-            got = {label: run_cli(case, src, extra) for label, src, extra in versions}
+            got = {label: run_cli(case, src, extra, not args.bytecode_off) for label, src, extra in versions}
             line = f"  {case.name:34s}"
             for label, (t, _, code, cpu) in got.items():
                 times[label].append(t)
