@@ -192,30 +192,12 @@ def _kink_is_minimum(ev: ModalEvaluator, f_meas: np.ndarray, u: float, mode: int
     return bool(abs(float(np.sum(np.sign(e[others]) * g[others]))) < abs(float(g[mode])))
 
 
-@dataclass(frozen=True)
-class _RotorJob:
-    """One task of :func:`_rotor_case`: a rotor, its data, the model and the error curve's points."""
-
-    rotor: Rotor
-    measured: MeasuredModes
-    model: ModelSpec
-    curve_points: int
-
-
-@dataclass(frozen=True)
-class _PaperValuesJob:
-    """One task of :func:`_paper_values`: the model, the study's rotors and their data."""
-
-    model: ModelSpec
-    rotors: tuple[Rotor, ...]
-    measured: tuple[MeasuredModes, ...]
-
-
-def _rotor_case(job: _RotorJob) -> tuple[RotorFit, ErrorCurve | None]:
-    """One rotor, one model: the least-squares fit, the error curve and the minimum of the criterion
-    (the model from the process's :data:`~rotor_id.models.spec.PROCESS_MODELS`)."""
-    d, curve_points, model_name = job.measured, job.curve_points, job.model.name
-    model = PROCESS_MODELS.get(job.model, job.rotor)
+def _rotor_case(rotor: Rotor, d: MeasuredModes, model_spec: ModelSpec, curve_points: int
+                ) -> tuple[RotorFit, ErrorCurve | None]:
+    """One rotor, one model: the least-squares fit, the error curve (``curve_points`` points; 0: none)
+    and the minimum of the criterion (the model from the process's :data:`~rotor_id.models.spec.PROCESS_MODELS`)."""
+    model_name = model_spec.name
+    model = PROCESS_MODELS.get(model_spec, rotor)
     res = fit_rotor(model, d)
     curve, ev = (None, ModalEvaluator(model, len(d)))
     grid_u = None
@@ -249,12 +231,12 @@ def _rotor_case(job: _RotorJob) -> tuple[RotorFit, ErrorCurve | None]:
     return fit, curve
 
 
-def _paper_values(job: _PaperValuesJob) -> dict[str, float]:
+def _paper_values(model_spec: ModelSpec, rotors: Sequence[Rotor], measured: Sequence[MeasuredModes]) -> dict[str, float]:
     """Rotor -> mean |error| % at the paper's Table 5 average (clamped to each rotor's bounds)."""
-    avg = _paper_average(job.model.name)
+    avg = _paper_average(model_spec.name)
     out = {}
-    for rotor, d in zip(job.rotors, job.measured):
-        model = PROCESS_MODELS.get(job.model, rotor)
+    for rotor, d in zip(rotors, measured):
+        model = PROCESS_MODELS.get(model_spec, rotor)
         spec = model.parameters[0]
         v = min(max(avg, spec.lower), spec.upper)
         f = ModalEvaluator(model, len(d)).frequencies([spec.to_internal(v)])
@@ -288,7 +270,8 @@ def run_study(
 
     One task per model (the per-rotor fits and the joint calibrations, each objective and
     each rotor left out, as :func:`~rotor_id.fit.batch.calibrate_many`'s) through
-    :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and ``progress`` as there; the result is the same, float for float, for any executor. ``models``:
+    :func:`rotor_id.parallel.map_cases`: ``executor``, ``workers`` and ``progress`` as there;
+    the result is the same, float for float, for any executor. ``models``:
     :class:`~rotor_id.models.spec.ModelSpec` s (or core model names for ``ModelSpec(name)``) with
     distinct names; results are keyed by the name.
     """
@@ -362,14 +345,14 @@ def _model_study(job: _ModelStudyJob) -> _ModelStudy:
     """The per-rotor fits and curves, the least-squares and minimax calibrations, then the paper-rule
     ones (the mean of the per-rotor optima) and the paper's own values, of one study and one model."""
     s, data = job.study, list(job.measured)
-    cases = tuple(_rotor_case(_RotorJob(r, d, job.model, s.curve_points)) for r, d in zip(s.rotors, data))
+    cases = tuple(_rotor_case(r, d, job.model, s.curve_points) for r, d in zip(s.rotors, data))
     calibrations = {}
     values = [fit.value_at_min_mae for fit, _ in cases]
     for objective, per_rotor in (("minimax", None), ("lsq", None), ("paper_rule", values)):
         found, keys = calibration_jobs(s.rotors, data, job.model, (objective,), leave_one_out=s.leave_one_out,
                                        per_rotor_values=per_rotor)
         calibrations.update(zip(keys, (calibrate_subset(j) for j in found)))
-    paper = _paper_values(_PaperValuesJob(job.model, tuple(s.rotors), job.measured))
+    paper = _paper_values(job.model, s.rotors, job.measured)
     return _ModelStudy(cases, calibrations, paper)
 
 
